@@ -1,0 +1,39 @@
+//! Controllers for quadsim.
+//!
+//! This crate holds the control side of the simulator and depends on no physics or rendering
+//! crate: a [`Controller`] sees a [`ControlInput`] (time, step, measurement, reference and the
+//! airframe's constants) and returns a [`Command`] (a body wrench U1..U4 or per-rotor speeds).
+//!
+//! The fault-tolerant stack of Nguyen et al., "Integral terminal sliding mode fault tolerant
+//! control of quadcopter UAV systems" (the paper), is implemented piece by piece:
+//!
+//! | module | paper | what |
+//! |---|---|---|
+//! | [`observer`] | eqs. (6)-(9), (14) | adaptive sliding-mode observer of gyro and actuator faults |
+//! | [`surface`] | eq. (27) | integral terminal sliding surface |
+//! | [`rbf`] | eqs. (30), (31), (33) | radial-basis-function approximator of the coupling terms |
+//! | [`proposed`] | eq. (32) | the proposed ITSMC fault-tolerant controller |
+//! | [`baseline`] | ref. 33 | the baseline ITSMC without fault estimation |
+//! | [`position`] | eqs. (38), (39) | cascade position loop and attitude reference |
+//! | [`model`] | eqs. (2), (3) | the model terms that the observer and the baseline use |
+//!
+//! Controllers are built by name from a typed configuration with [`registry::build`].
+
+pub mod baseline;
+pub mod config;
+pub mod controller;
+pub mod error;
+pub mod filter;
+pub mod model;
+pub mod observer;
+pub mod position;
+pub mod proposed;
+pub mod rbf;
+pub mod registry;
+pub mod surface;
+pub mod types;
+
+pub use config::ControllerConfig;
+pub use controller::Controller;
+pub use error::ControllerError;
+pub use types::{AirframeInfo, Command, ControlInput, InputLimits, Measurement, Reference};

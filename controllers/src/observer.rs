@@ -1,0 +1,158 @@
+//! The adaptive sliding-mode fault observer of eqs. (6)-(9) and (14).
+//!
+//! Augmented state (12): `X = [z, phi, theta, psi, z_dot, phi_dot, theta_dot, psi_dot,
+//! f_bar_zdot, f_bar_p, f_bar_q, f_bar_r]`, where `f_bar = f_s / tp_scale` (paper-notes: the
+//! factor 150 of T_p scales the observer's fault state). Output (8): `Y = C X` with
+//! `C = [I_8, T_p]`, `T_p = tp_scale [0_4x4; I_4]`, so the sensor faults sit on the four rate
+//! outputs. Observer (8), switching term (9), adaptive law (14), all forward Euler at the
+//! control step.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::config::ObserverConfig;
+use crate::model;
+use crate::types::AirframeInfo;
+
+type Vec12 = SVector<f64, 12>;
+type Vec8 = SVector<f64, 8>;
+type Vec4 = SVector<f64, 4>;
+
+/// Estimates of the augmented state and of the additive actuator fault.
+#[derive(Debug, Clone)]
+pub struct FaultObserver {
+    l0: SMatrix<f64, 12, 8>,
+    k1: SMatrix<f64, 4, 8>,
+    k2: SMatrix<f64, 4, 8>,
+    gamma: Vec4,
+    kappa: f64,
+    delta: f64,
+    tp_scale: f64,
+    x_hat: Vec12,
+    ua_hat: Vec4,
+}
+
+fn matrix<const R: usize>(rows: &[[f64; 8]; R]) -> SMatrix<f64, R, 8> {
+    SMatrix::from_fn(|r, c| rows[r][c])
+}
+
+impl FaultObserver {
+    /// An observer with all estimates at zero (paper-notes: all observer states start at zero).
+    pub fn new(cfg: &ObserverConfig) -> Self {
+        Self {
+            l0: matrix(&cfg.l0),
+            k1: matrix(&cfg.k1),
+            k2: matrix(&cfg.k2),
+            gamma: Vec4::from(cfg.gamma),
+            kappa: cfg.kappa,
+            delta: cfg.delta,
+            tp_scale: cfg.tp_scale,
+            x_hat: Vec12::zeros(),
+            ua_hat: Vec4::zeros(),
+        }
+    }
+
+    /// Output estimate `Y_hat = C X_hat`.
+    fn output_estimate(&self) -> Vec8 {
+        let mut y = self.x_hat.fixed_rows::<8>(0).into_owned();
+        for j in 0..4 {
+            y[4 + j] += self.tp_scale * self.x_hat[8 + j];
+        }
+        y
+    }
+
+    /// One forward-Euler step of (8) and (14).
+    ///
+    /// * `y`: measured outputs `[z, phi, theta, psi, z_dot, p, q, r]` (m, rad, m/s, rad/s);
+    /// * `u`: the applied (saturated) virtual inputs `[tau_z (m/s^2), U2, U3, U4 (N m)]`;
+    /// * `thrust_n`: the applied U1, and `omega_m` the residual rotor speed (rad/s), for g(X_hat).
+    pub fn update(&mut self, y: &[f64; 8], u: [f64; 4], thrust_n: f64, omega_m: f64, af: &AirframeInfo, dt_s: f64) {
+        let e_y = self.output_estimate() - Vec8::from(*y);
+        let k2e = self.k2 * e_y;
+        let v = k2e * (-self.kappa / (k2e.norm() + self.delta));
+        let b = model::input_gains(af);
+        let x = &self.x_hat;
+        let g = model::coupling([x[1], x[2]], [x[4], x[5], x[6], x[7]], thrust_n, omega_m, af);
+        let mut x_dot = -(self.l0 * e_y);
+        for j in 0..4 {
+            // A X: the kinematic rows.
+            x_dot[j] += x[4 + j];
+            // B (u + u_a_hat) + g(X_hat).
+            x_dot[4 + j] += b[j] * (u[j] + self.ua_hat[j]) + g[j];
+        }
+        // D v: the switching term enters the three angular-acceleration rows.
+        for j in 1..4 {
+            x_dot[4 + j] += v[j];
+        }
+        let ua_dot = -(self.gamma.component_mul(&(self.k1 * e_y)));
+        self.x_hat += x_dot * dt_s;
+        self.ua_hat += ua_dot * dt_s;
+    }
+
+    /// Estimated sensor faults on the rate outputs `[z_dot (m/s), p, q, r (rad/s)]`
+    /// (unsaturated): `tp_scale * f_bar_hat`.
+    pub fn sensor_fault(&self) -> [f64; 4] {
+        std::array::from_fn(|j| self.tp_scale * self.x_hat[8 + j])
+    }
+
+    /// Estimated additive actuator faults `[tau_z (m/s^2), U2, U3, U4 (N m)]` (unsaturated).
+    pub fn actuator_fault(&self) -> [f64; 4] {
+        self.ua_hat.into()
+    }
+
+    /// Estimated plant state `[z, phi, theta, psi, z_dot, phi_dot, theta_dot, psi_dot]`.
+    pub fn state(&self) -> [f64; 8] {
+        std::array::from_fn(|j| self.x_hat[j])
+    }
+
+    /// Zeroes every estimate.
+    pub fn reset(&mut self) {
+        self.x_hat = Vec12::zeros();
+        self.ua_hat = Vec4::zeros();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Closed-form plant of one channel under a constant input: the observer, fed exact
+    /// measurements of a hovering vehicle with a constant actuator fault, converges to it.
+    fn run_hover(ua: [f64; 4], fs: [f64; 4], seconds: f64) -> FaultObserver {
+        let af = AirframeInfo::paper();
+        let mut obs = FaultObserver::new(&ObserverConfig::default());
+        let dt = 0.0025;
+        // The vehicle is held still by the (unmodelled) rest of the loop: applied u = -u_a so
+        // that u + u_a = 0 and the true state stays at zero.
+        let u = ua.map(|a| -a);
+        let thrust = af.mass_kg * (af.gravity_m_s2 + u[0]);
+        for _ in 0..(seconds / dt) as usize {
+            let y = [0.0, 0.0, 0.0, 0.0, fs[0], fs[1], fs[2], fs[3]];
+            obs.update(&y, u, thrust, 0.0, &af, dt);
+        }
+        obs
+    }
+
+    #[test]
+    fn converges_to_a_constant_actuator_fault() {
+        let ua = [2.5, 0.05, 0.2, 0.01];
+        let obs = run_hover(ua, [0.0; 4], 30.0);
+        let est = obs.actuator_fault();
+        for j in 0..4 {
+            assert!((est[j] - ua[j]).abs() < 0.01 * ua[j].abs(), "channel {j}: {est:?} vs {ua:?}");
+        }
+    }
+
+    #[test]
+    fn converges_to_a_constant_gyro_fault() {
+        let fs = [0.0, 0.3, -0.2, 0.1];
+        let obs = run_hover([0.0; 4], fs, 30.0);
+        let est = obs.sensor_fault();
+        for j in 1..4 {
+            assert!((est[j] - fs[j]).abs() < 0.01 * fs[j].abs(), "channel {j}: {est:?} vs {fs:?}");
+        }
+        // The fault must not be mistaken for an actuator fault.
+        for (j, a) in obs.actuator_fault().iter().enumerate() {
+            assert!(a.abs() < 1e-3, "actuator estimate {j} = {a}");
+        }
+    }
+}

@@ -1,0 +1,144 @@
+//! Cascade position loop (38) and the attitude reference (39).
+
+use crate::config::{PositionLoopConfig, ReferenceFilterConfig};
+use crate::filter::DirtyDerivative;
+use crate::types::{AirframeInfo, Measurement, Reference};
+
+/// References of the four inner channels (z, roll, pitch, yaw) with their first and second
+/// time derivatives (m, rad and their rates).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ChannelReference {
+    /// z_d, phi_d, theta_d, psi_d.
+    pub value: [f64; 4],
+    /// Their first derivatives.
+    pub rate: [f64; 4],
+    /// Their second derivatives.
+    pub accel: [f64; 4],
+}
+
+/// The outer loop: position error -> commanded horizontal acceleration (38) -> roll and pitch
+/// references (39), with dirty derivatives of phi_d and theta_d for the inner loop.
+#[derive(Debug, Clone)]
+pub struct OuterLoop {
+    cfg: PositionLoopConfig,
+    feedforward_accel: bool,
+    integral: [f64; 2],
+    delta_rate: [DirtyDerivative; 2],
+    angle_rate: [DirtyDerivative; 2],
+    angle_accel: [DirtyDerivative; 2],
+    ref_filter_tau_s: f64,
+}
+
+impl OuterLoop {
+    /// A loop with the given gains and reference-derivative filter.
+    pub fn new(cfg: &PositionLoopConfig, filter: &ReferenceFilterConfig) -> Self {
+        let dd = |tau| [DirtyDerivative::new(tau), DirtyDerivative::new(tau)];
+        Self {
+            cfg: cfg.clone(),
+            feedforward_accel: filter.feedforward_accel,
+            integral: [0.0; 2],
+            delta_rate: dd(cfg.derivative_tau_s),
+            angle_rate: dd(filter.tau_s),
+            angle_accel: dd(filter.tau_s),
+            ref_filter_tau_s: filter.tau_s,
+        }
+    }
+
+    /// Forgets integrals and filter states.
+    pub fn reset(&mut self) {
+        *self = Self::new(
+            &self.cfg.clone(),
+            &ReferenceFilterConfig {
+                tau_s: self.ref_filter_tau_s,
+                feedforward_accel: self.feedforward_accel,
+            },
+        );
+    }
+
+    /// Commanded horizontal acceleration (x, y), m/s^2, from eq. (38).
+    fn acceleration(&mut self, meas: &Measurement, reference: &Reference, dt_s: f64) -> [f64; 2] {
+        let mut acc = [0.0; 2];
+        for (k, a) in acc.iter_mut().enumerate() {
+            let delta = self.cfg.kp_out[k] * (reference.position_m[k] - meas.position_m[k])
+                - meas.velocity_m_s[k];
+            let d_delta = self.delta_rate[k].update(delta, dt_s);
+            let raw = self.cfg.kp_in[k] * delta + self.cfg.ki_in[k] * self.integral[k] + self.cfg.kd_in[k] * d_delta;
+            *a = raw.clamp(-self.cfg.max_accel_m_s2, self.cfg.max_accel_m_s2);
+            // Integrate only while the output is not clamped (conditional anti-windup).
+            if raw == *a {
+                self.integral[k] += dt_s * delta;
+            }
+        }
+        acc
+    }
+
+    /// Runs one step: returns the references of the z, roll, pitch and yaw channels.
+    ///
+    /// `last_thrust_n` is the last applied U1 (eq. (39) divides by it).
+    pub fn update(
+        &mut self,
+        meas: &Measurement,
+        reference: &Reference,
+        last_thrust_n: f64,
+        af: &AirframeInfo,
+        dt_s: f64,
+    ) -> ChannelReference {
+        let [ax, ay] = self.acceleration(meas, reference, dt_s);
+        let (roll, pitch) = attitude_reference(ax, ay, meas.euler_rad[2], last_thrust_n, af.mass_kg);
+        let mut out = ChannelReference {
+            value: [reference.position_m[2], roll, pitch, reference.yaw_rad],
+            ..Default::default()
+        };
+        for k in 0..2 {
+            let rate = self.angle_rate[k].update(out.value[k + 1], dt_s);
+            out.rate[k + 1] = rate;
+            let accel = self.angle_accel[k].update(rate, dt_s);
+            if self.feedforward_accel {
+                out.accel[k + 1] = accel;
+            }
+        }
+        out
+    }
+}
+
+/// Eq. (39): roll and pitch (rad) that tilt the thrust `thrust_n` to give the horizontal
+/// acceleration (ax, ay) m/s^2 at yaw `yaw_rad`. The asin arguments are clipped to [-1, 1].
+pub fn attitude_reference(ax: f64, ay: f64, yaw_rad: f64, thrust_n: f64, mass_kg: f64) -> (f64, f64) {
+    let (s, c) = yaw_rad.sin_cos();
+    let u1 = thrust_n.max(f64::MIN_POSITIVE);
+    let roll = (mass_kg * (ax * s - ay * c) / u1).clamp(-1.0, 1.0).asin();
+    let pitch = (mass_kg * (ax * c + ay * s) / (u1 * roll.cos())).clamp(-1.0, 1.0).asin();
+    (roll, pitch)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Feeding (39)'s angles back into eq. (1)'s translational rows gives the commanded
+    /// horizontal acceleration.
+    #[test]
+    fn attitude_reference_inverts_the_translational_dynamics() {
+        let (m, u1, yaw) = (0.74, 8.0, 0.3);
+        let (ax, ay) = (1.2, -0.7);
+        let (phi, theta) = attitude_reference(ax, ay, yaw, u1, m);
+        let x_dd = u1 * (phi.cos() * theta.sin() * yaw.cos() + phi.sin() * yaw.sin()) / m;
+        let y_dd = u1 * (phi.cos() * theta.sin() * yaw.sin() - phi.sin() * yaw.cos()) / m;
+        assert!((x_dd - ax).abs() < 1e-12 && (y_dd - ay).abs() < 1e-12, "{x_dd} {y_dd}");
+    }
+
+    #[test]
+    fn default_cascade_is_the_paper_pd_law() {
+        let cfg = PositionLoopConfig::default();
+        let mut outer = OuterLoop::new(&cfg, &ReferenceFilterConfig::default());
+        let meas = Measurement {
+            position_m: [0.2, -0.1, 0.0],
+            velocity_m_s: [0.05, 0.02, 0.0],
+            ..Default::default()
+        };
+        let reference = Reference { position_m: [1.0, 1.0, 1.0], yaw_rad: 0.0 };
+        let acc = outer.acceleration(&meas, &reference, 0.0025);
+        assert!((acc[0] - (2.5 * 0.8 - 7.0 * 0.05)).abs() < 1e-12);
+        assert!((acc[1] - (2.5 * 1.1 - 7.0 * 0.02)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,170 @@
+//! The proposed integral terminal sliding mode fault-tolerant controller, eq. (32).
+
+use crate::config::{ControllerConfig, ProposedConfig};
+use crate::controller::Controller;
+use crate::error::ControllerError;
+use crate::model;
+use crate::observer::FaultObserver;
+use crate::position::OuterLoop;
+use crate::rbf::RbfNetwork;
+use crate::surface::{TerminalSurface, sig_pow};
+use crate::types::{AirframeInfo, Command, ControlInput, Measurement};
+
+/// Telemetry of the proposed controller, with units.
+const TELEMETRY: [&str; 16] = [
+    "f_s_hat_zdot[m/s]",
+    "f_s_hat_p[rad/s]",
+    "f_s_hat_q[rad/s]",
+    "f_s_hat_r[rad/s]",
+    "u_a_hat_z[m/s^2]",
+    "u_a_hat_roll[N m]",
+    "u_a_hat_pitch[N m]",
+    "u_a_hat_yaw[N m]",
+    "s_z[m/s]",
+    "s_roll[rad/s]",
+    "s_pitch[rad/s]",
+    "s_yaw[rad/s]",
+    "rbf_z[m/s^2]",
+    "rbf_roll[rad/s^2]",
+    "rbf_pitch[rad/s^2]",
+    "rbf_yaw[rad/s^2]",
+];
+
+/// Channel values (z, phi, theta, psi) and measured rates (z_dot, p, q, r) of a measurement.
+pub(crate) fn channels(m: &Measurement) -> ([f64; 4], [f64; 4]) {
+    (
+        [m.position_m[2], m.euler_rad[0], m.euler_rad[1], m.euler_rad[2]],
+        [m.velocity_m_s[2], m.gyro_rad_s[0], m.gyro_rad_s[1], m.gyro_rad_s[2]],
+    )
+}
+
+fn clamp_sym(v: [f64; 4], limit: [f64; 4]) -> [f64; 4] {
+    std::array::from_fn(|i| v[i].clamp(-limit[i], limit[i]))
+}
+
+/// Observer-based ITSMC with RBF approximation, double reaching law, fault compensation and
+/// input saturation.
+#[derive(Debug, Clone)]
+pub struct ProposedFtc {
+    cfg: ProposedConfig,
+    outer: OuterLoop,
+    surface: TerminalSurface,
+    rbf: RbfNetwork,
+    observer: FaultObserver,
+    last_wrench: Option<[f64; 4]>,
+    s: [f64; 4],
+    rbf_out: [f64; 4],
+    attitude_ref: [f64; 3],
+}
+
+impl ProposedFtc {
+    /// Builds the controller from a validated configuration.
+    pub fn new(cfg: &ControllerConfig) -> Self {
+        Self {
+            cfg: cfg.proposed.clone(),
+            outer: OuterLoop::new(&cfg.position, &cfg.reference),
+            surface: TerminalSurface::new(&cfg.surface),
+            rbf: RbfNetwork::new(&cfg.proposed.rbf),
+            observer: FaultObserver::new(&cfg.proposed.observer),
+            last_wrench: None,
+            s: [0.0; 4],
+            rbf_out: [0.0; 4],
+            attitude_ref: [0.0; 3],
+        }
+    }
+
+    /// The fault observer (for inspection).
+    pub fn observer(&self) -> &FaultObserver {
+        &self.observer
+    }
+
+    fn law(&mut self, input: &ControlInput<'_>, af: &AirframeInfo) -> [f64; 4] {
+        let dt = input.dt_s;
+        let meas = input.measurement;
+        // U1(0) = m g (paper-notes).
+        let last_thrust = self.last_wrench.map_or(af.weight_n(), |w| w[0]);
+        let r = self.outer.update(meas, input.reference, last_thrust, af, dt);
+        self.attitude_ref = [r.value[1], r.value[2], r.value[3]];
+
+        // Estimates of the previous step, saturated to the stated fault ranges.
+        let fs = if self.cfg.compensate_sensor_faults {
+            clamp_sym(self.observer.sensor_fault(), self.cfg.fs_limit)
+        } else {
+            [0.0; 4]
+        };
+        let ua = if self.cfg.compensate_actuator_faults {
+            clamp_sym(self.observer.actuator_fault(), self.cfg.ua_limit)
+        } else {
+            [0.0; 4]
+        };
+
+        let (x1, rates) = channels(meas);
+        let e: [f64; 4] = std::array::from_fn(|i| r.value[i] - x1[i]);
+        // (26): the corrected rate is the measured rate minus the estimated sensor fault.
+        let e_dot: [f64; 4] = std::array::from_fn(|i| r.rate[i] - (rates[i] - fs[i]));
+        let sv = self.surface.evaluate(e, e_dot);
+        let b = model::input_gains(af);
+        let (k1, k2) = (self.surface.k1(), self.surface.k2());
+        let mut u = [0.0; 4];
+        for i in 0..4 {
+            let s = sv.s[i];
+            self.rbf_out[i] = self.rbf.evaluate(i, e[i], e_dot[i]);
+            let reach = self.cfg.lambda[i] * s
+                + self.cfg.h1[i] * sig_pow(s, self.cfg.alpha)
+                + self.cfg.h2[i] * sig_pow(s, self.cfg.beta);
+            // (32), with k1 (x_dot_d - x_dot_1) + k1 f_s_hat = k1 e_dot.
+            u[i] = (r.accel[i] - self.rbf_out[i] - b[i] * ua[i] + k1[i] * e_dot[i] + k2[i] * sv.e_pow[i] + reach)
+                / b[i];
+        }
+        self.s = sv.s;
+
+        let wrench = af.limits.saturate(model::wrench_from_virtual(u, af));
+        let applied = model::virtual_inputs(wrench, af);
+        let y = [x1[0], x1[1], x1[2], x1[3], rates[0], rates[1], rates[2], rates[3]];
+        let omega_m = model::residual_rotor_speed(wrench, af);
+        self.observer.update(&y, applied, wrench[0], omega_m, af, dt);
+        for i in 0..4 {
+            self.rbf.adapt(i, sv.s[i], dt);
+        }
+        self.surface.integrate(&sv, dt);
+        self.last_wrench = Some(wrench);
+        wrench
+    }
+}
+
+impl Controller for ProposedFtc {
+    fn name(&self) -> &str {
+        "proposed"
+    }
+
+    fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControllerError> {
+        let af = input.airframe;
+        Ok(Command::Wrench(self.law(input, af)))
+    }
+
+    fn reset(&mut self) {
+        self.outer.reset();
+        self.surface.reset();
+        self.rbf.reset();
+        self.observer.reset();
+        self.last_wrench = None;
+        self.s = [0.0; 4];
+        self.rbf_out = [0.0; 4];
+        self.attitude_ref = [0.0; 3];
+    }
+
+    fn telemetry_names(&self) -> Vec<String> {
+        TELEMETRY.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn write_telemetry(&self, out: &mut [f64]) {
+        out[0..4].copy_from_slice(&self.observer.sensor_fault());
+        out[4..8].copy_from_slice(&self.observer.actuator_fault());
+        out[8..12].copy_from_slice(&self.s);
+        out[12..16].copy_from_slice(&self.rbf_out);
+    }
+
+    fn attitude_reference(&self) -> Option<[f64; 3]> {
+        Some(self.attitude_ref)
+    }
+}

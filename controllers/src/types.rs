@@ -1,0 +1,156 @@
+//! Plain data exchanged between the simulator and a controller.
+//!
+//! Frames: world frame Z-up (x, y, z in metres), body frame x forward, y left, z up. Attitude is
+//! given as Z-Y-X Euler angles (yaw psi, then pitch theta, then roll phi), radians.
+
+use serde::{Deserialize, Serialize};
+
+/// What the sensors report at a control step (possibly faulty; the controller never sees the
+/// true faults).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Measurement {
+    /// World-frame position, m.
+    pub position_m: [f64; 3],
+    /// World-frame velocity, m/s.
+    pub velocity_m_s: [f64; 3],
+    /// Roll, pitch, yaw (Z-Y-X Euler angles), rad.
+    pub euler_rad: [f64; 3],
+    /// Gyroscope: body angular rates p, q, r, rad/s. On the paper plant, whose equation (1) is
+    /// written in Euler-angle rates, these are the Euler rates (the paper identifies the two).
+    pub gyro_rad_s: [f64; 3],
+}
+
+/// The setpoint of the outer loop: position and heading.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Reference {
+    /// Desired world-frame position, m.
+    pub position_m: [f64; 3],
+    /// Desired yaw, rad.
+    pub yaw_rad: f64,
+}
+
+/// Limits of the virtual inputs U1..U4 (the paper's input saturation).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputLimits {
+    /// Minimum total thrust U1, N.
+    pub u1_min_n: f64,
+    /// Maximum total thrust U1, N.
+    pub u1_max_n: f64,
+    /// Symmetric limit of the roll torque U2, N m.
+    pub u2_max_nm: f64,
+    /// Symmetric limit of the pitch torque U3, N m.
+    pub u3_max_nm: f64,
+    /// Symmetric limit of the yaw torque U4, N m.
+    pub u4_max_nm: f64,
+}
+
+impl InputLimits {
+    /// Clamps a wrench [U1 (N), U2, U3, U4 (N m)] into the limits.
+    pub fn saturate(&self, u: [f64; 4]) -> [f64; 4] {
+        [
+            u[0].clamp(self.u1_min_n, self.u1_max_n),
+            u[1].clamp(-self.u2_max_nm, self.u2_max_nm),
+            u[2].clamp(-self.u3_max_nm, self.u3_max_nm),
+            u[3].clamp(-self.u4_max_nm, self.u4_max_nm),
+        ]
+    }
+
+    /// True when the wrench lies within the limits (inclusive).
+    pub fn contains(&self, u: [f64; 4]) -> bool {
+        self.saturate(u) == u
+    }
+}
+
+/// Constants of the airframe that a model-based controller may use.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AirframeInfo {
+    /// Total mass, kg.
+    pub mass_kg: f64,
+    /// Principal moments of inertia about the body x, y, z axes (I1, I2, I3), kg m^2.
+    pub inertia_kg_m2: [f64; 3],
+    /// Distance from the centre of mass to each rotor (the paper's L), m.
+    pub arm_length_m: f64,
+    /// Rotor thrust coefficient b: F = b Omega^2, N s^2.
+    pub thrust_coeff_n_s2: f64,
+    /// Rotor drag-torque coefficient c: tau = c Omega^2, N m s^2.
+    pub drag_coeff_nm_s2: f64,
+    /// Rotor inertia I_Omega, kg m^2.
+    pub rotor_inertia_kg_m2: f64,
+    /// Gravitational acceleration, m/s^2.
+    pub gravity_m_s2: f64,
+    /// Input saturation.
+    pub limits: InputLimits,
+}
+
+impl AirframeInfo {
+    /// The paper's Table 2 with the corrections of `paper-notes.md`: b = 2.9842e-5 N s^2,
+    /// c = 3.2320e-7 N m s^2, I_Omega = 6e-5 kg m^2, 0 <= U1 <= 14.5 N, |U2|, |U3| <= 0.35 N m,
+    /// |U4| <= 78.6 N m.
+    pub fn paper() -> Self {
+        Self {
+            mass_kg: 0.74,
+            inertia_kg_m2: [0.004, 0.004, 0.0084],
+            arm_length_m: 0.1,
+            thrust_coeff_n_s2: 2.9842e-5,
+            drag_coeff_nm_s2: 3.2320e-7,
+            rotor_inertia_kg_m2: 6e-5,
+            gravity_m_s2: 9.81,
+            limits: InputLimits {
+                u1_min_n: 0.0,
+                u1_max_n: 14.5,
+                u2_max_nm: 0.35,
+                u3_max_nm: 0.35,
+                u4_max_nm: 78.6,
+            },
+        }
+    }
+
+    /// Weight m g, N.
+    pub fn weight_n(&self) -> f64 {
+        self.mass_kg * self.gravity_m_s2
+    }
+}
+
+impl Default for AirframeInfo {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+/// Everything a controller sees at one control step.
+#[derive(Debug, Clone, Copy)]
+pub struct ControlInput<'a> {
+    /// Simulation time, s.
+    pub time_s: f64,
+    /// Control step index (0, 1, 2, ...).
+    pub step: u64,
+    /// Control period, s.
+    pub dt_s: f64,
+    /// Sensor readings.
+    pub measurement: &'a Measurement,
+    /// Position and yaw setpoint.
+    pub reference: &'a Reference,
+    /// Airframe constants.
+    pub airframe: &'a AirframeInfo,
+}
+
+/// What a controller asks of the vehicle.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Command {
+    /// Body wrench [U1 thrust (N), U2 roll, U3 pitch, U4 yaw torque (N m)].
+    Wrench([f64; 4]),
+    /// Per-rotor angular speeds, rad/s, in the airframe's rotor order.
+    RotorSpeeds(Vec<f64>),
+}
+
+impl Command {
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        match self {
+            Command::Wrench(u) => u.iter().all(|v| v.is_finite()),
+            Command::RotorSpeeds(w) => w.iter().all(|v| v.is_finite()),
+        }
+    }
+}
