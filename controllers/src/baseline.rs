@@ -54,7 +54,13 @@ impl Controller for BaselineItsmc {
         let e: [f64; 4] = std::array::from_fn(|i| r.value[i] - x1[i]);
         let e_dot: [f64; 4] = std::array::from_fn(|i| r.rate[i] - rates[i]);
         let sv = self.surface.evaluate(e, e_dot);
-        let g = model::coupling([x1[1], x1[2]], rates, last[0], model::residual_rotor_speed(last, af), af);
+        let g = model::coupling(
+            [x1[1], x1[2]],
+            rates,
+            last[0],
+            model::residual_rotor_speed(last, af),
+            af,
+        );
         let b = model::input_gains(af);
         let (k1, k2) = (self.surface.k1(), self.surface.k2());
         let u: [f64; 4] = std::array::from_fn(|i| {

@@ -350,10 +350,16 @@ impl ControllerConfig {
         check_positive("surface.k1", &s.k1)?;
         check_positive("surface.k2", &s.k2)?;
         if s.q % 2 == 0 || s.p % 2 == 0 {
-            return Err(invalid("surface.q", format!("q = {} and p = {} must both be odd", s.q, s.p)));
+            return Err(invalid(
+                "surface.q",
+                format!("q = {} and p = {} must both be odd", s.q, s.p),
+            ));
         }
         if s.q == 0 || s.q >= s.p {
-            return Err(invalid("surface.q", format!("need 0 < q < p, got q = {}, p = {}", s.q, s.p)));
+            return Err(invalid(
+                "surface.q",
+                format!("need 0 < q < p, got q = {}, p = {}", s.q, s.p),
+            ));
         }
         let c = &self.proposed;
         check_positive("proposed.lambda", &c.lambda)?;

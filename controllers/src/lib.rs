@@ -4,7 +4,7 @@
 //! crate: a [`Controller`] sees a [`ControlInput`] (time, step, measurement, reference and the
 //! airframe's constants) and returns a [`Command`] (a body wrench U1..U4 or per-rotor speeds).
 //!
-//! The fault-tolerant stack of Nguyen et al., "Integral terminal sliding mode fault tolerant
+//! The fault-tolerant stack of "Integral terminal sliding mode fault tolerant
 //! control of quadcopter UAV systems" (the paper), is implemented piece by piece:
 //!
 //! | module | paper | what |

@@ -58,7 +58,12 @@ pub fn input_gains(af: &AirframeInfo) -> [f64; 4] {
 
 /// The paper's virtual inputs u = [tau_z, U2, U3, U4] from a wrench: tau_z = U1/m - g.
 pub fn virtual_inputs(wrench: [f64; 4], af: &AirframeInfo) -> [f64; 4] {
-    [wrench[0] / af.mass_kg - af.gravity_m_s2, wrench[1], wrench[2], wrench[3]]
+    [
+        wrench[0] / af.mass_kg - af.gravity_m_s2,
+        wrench[1],
+        wrench[2],
+        wrench[3],
+    ]
 }
 
 /// The wrench from the virtual inputs: U1 = m (tau_z + g).
@@ -85,7 +90,10 @@ mod tests {
             -tau[0] + tau[1] - tau[2] + tau[3],
         ];
         for k in 0..4 {
-            assert!((back[k] - u[k]).abs() < 1e-12 * (1.0 + u[k].abs()), "{k}: {back:?} vs {u:?}");
+            assert!(
+                (back[k] - u[k]).abs() < 1e-12 * (1.0 + u[k].abs()),
+                "{k}: {back:?} vs {u:?}"
+            );
         }
     }
 

@@ -138,7 +138,10 @@ mod tests {
         let obs = run_hover(ua, [0.0; 4], 30.0);
         let est = obs.actuator_fault();
         for j in 0..4 {
-            assert!((est[j] - ua[j]).abs() < 0.01 * ua[j].abs(), "channel {j}: {est:?} vs {ua:?}");
+            assert!(
+                (est[j] - ua[j]).abs() < 0.01 * ua[j].abs(),
+                "channel {j}: {est:?} vs {ua:?}"
+            );
         }
     }
 
@@ -148,7 +151,10 @@ mod tests {
         let obs = run_hover([0.0; 4], fs, 30.0);
         let est = obs.sensor_fault();
         for j in 1..4 {
-            assert!((est[j] - fs[j]).abs() < 0.01 * fs[j].abs(), "channel {j}: {est:?} vs {fs:?}");
+            assert!(
+                (est[j] - fs[j]).abs() < 0.01 * fs[j].abs(),
+                "channel {j}: {est:?} vs {fs:?}"
+            );
         }
         // The fault must not be mistaken for an actuator fault.
         for (j, a) in obs.actuator_fault().iter().enumerate() {

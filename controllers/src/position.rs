@@ -59,8 +59,7 @@ impl OuterLoop {
     fn acceleration(&mut self, meas: &Measurement, reference: &Reference, dt_s: f64) -> [f64; 2] {
         let mut acc = [0.0; 2];
         for (k, a) in acc.iter_mut().enumerate() {
-            let delta = self.cfg.kp_out[k] * (reference.position_m[k] - meas.position_m[k])
-                - meas.velocity_m_s[k];
+            let delta = self.cfg.kp_out[k] * (reference.position_m[k] - meas.position_m[k]) - meas.velocity_m_s[k];
             let d_delta = self.delta_rate[k].update(delta, dt_s);
             let raw = self.cfg.kp_in[k] * delta + self.cfg.ki_in[k] * self.integral[k] + self.cfg.kd_in[k] * d_delta;
             *a = raw.clamp(-self.cfg.max_accel_m_s2, self.cfg.max_accel_m_s2);
@@ -107,7 +106,9 @@ pub fn attitude_reference(ax: f64, ay: f64, yaw_rad: f64, thrust_n: f64, mass_kg
     let (s, c) = yaw_rad.sin_cos();
     let u1 = thrust_n.max(f64::MIN_POSITIVE);
     let roll = (mass_kg * (ax * s - ay * c) / u1).clamp(-1.0, 1.0).asin();
-    let pitch = (mass_kg * (ax * c + ay * s) / (u1 * roll.cos())).clamp(-1.0, 1.0).asin();
+    let pitch = (mass_kg * (ax * c + ay * s) / (u1 * roll.cos()))
+        .clamp(-1.0, 1.0)
+        .asin();
     (roll, pitch)
 }
 
@@ -136,7 +137,10 @@ mod tests {
             velocity_m_s: [0.05, 0.02, 0.0],
             ..Default::default()
         };
-        let reference = Reference { position_m: [1.0, 1.0, 1.0], yaw_rad: 0.0 };
+        let reference = Reference {
+            position_m: [1.0, 1.0, 1.0],
+            yaw_rad: 0.0,
+        };
         let acc = outer.acceleration(&meas, &reference, 0.0025);
         assert!((acc[0] - (2.5 * 0.8 - 7.0 * 0.05)).abs() < 1e-12);
         assert!((acc[1] - (2.5 * 1.1 - 7.0 * 0.02)).abs() < 1e-12);

@@ -113,8 +113,8 @@ impl ProposedFtc {
                 + self.cfg.h1[i] * sig_pow(s, self.cfg.alpha)
                 + self.cfg.h2[i] * sig_pow(s, self.cfg.beta);
             // (32), with k1 (x_dot_d - x_dot_1) + k1 f_s_hat = k1 e_dot.
-            u[i] = (r.accel[i] - self.rbf_out[i] - b[i] * ua[i] + k1[i] * e_dot[i] + k2[i] * sv.e_pow[i] + reach)
-                / b[i];
+            u[i] =
+                (r.accel[i] - self.rbf_out[i] - b[i] * ua[i] + k1[i] * e_dot[i] + k2[i] * sv.e_pow[i] + reach) / b[i];
         }
         self.s = sv.s;
 

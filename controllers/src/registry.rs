@@ -64,10 +64,14 @@ impl Registry {
 
     /// Validates `cfg` and builds the controller it names in `cfg.kind`.
     pub fn build(&self, cfg: &ControllerConfig, af: &AirframeInfo) -> Result<Box<dyn Controller>, ControllerError> {
-        let entry = self.entries.iter().find(|e| e.name == cfg.kind).ok_or_else(|| ControllerError::Unknown {
-            name: cfg.kind.clone(),
-            known: self.entries.iter().map(|e| e.name).collect::<Vec<_>>().join(", "),
-        })?;
+        let entry = self
+            .entries
+            .iter()
+            .find(|e| e.name == cfg.kind)
+            .ok_or_else(|| ControllerError::Unknown {
+                name: cfg.kind.clone(),
+                known: self.entries.iter().map(|e| e.name).collect::<Vec<_>>().join(", "),
+            })?;
         cfg.validate()?;
         (entry.build)(cfg, af)
     }
@@ -90,7 +94,10 @@ mod tests {
         };
         let err = build(&cfg, &AirframeInfo::paper()).err().expect("must fail");
         let msg = err.to_string();
-        assert!(msg.contains("lqr") && msg.contains("proposed") && msg.contains("baseline"), "{msg}");
+        assert!(
+            msg.contains("lqr") && msg.contains("proposed") && msg.contains("baseline"),
+            "{msg}"
+        );
     }
 
     #[test]

@@ -1,1 +1,29 @@
+//! quadsim: a simulator for testing fault-tolerant quadrotor control.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`scenario`] | scenario files (TOML), `--set` overrides, validation |
+//! | [`signal`] | time shapes of faults |
+//! | [`plant`] | the `Plant` trait and the paper's equation (1) plant |
+//! | [`runner`] | the simulation loop |
+//! | [`log`] | in-memory recording and CSV log |
+//! | [`metrics`] | tracking RMSE and fault-estimation errors |
+//! | [`repro`] | `quadsim repro`: the paper's simulations, tables and figures |
+//! | [`plots`] | PNG figures |
+//! | [`summary`] | `summary.json` |
+//!
+//! The controllers live in the `quadsim-controllers` crate, re-exported as [`controllers`].
 
+pub mod error;
+pub mod log;
+pub mod metrics;
+pub mod plant;
+// pub mod plots;
+// pub mod repro;
+pub mod runner;
+pub mod scenario;
+pub mod signal;
+// pub mod summary;
+
+pub use error::{ScenarioError, SimError};
+pub use quadsim_controllers as controllers;

@@ -1,0 +1,92 @@
+//! Errors of the simulator library.
+
+use std::path::PathBuf;
+
+use quadsim_controllers::ControllerError;
+use thiserror::Error;
+
+/// A scenario file (or a command-line override of it) is unusable.
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML.
+    #[error("{path}: not valid TOML: {message}")]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// Parser message, with line and column.
+        message: String,
+    },
+    /// A key has a wrong type, an invalid value, or is unknown.
+    #[error("{path}: key `{key}`: {reason}")]
+    Key {
+        /// The file.
+        path: PathBuf,
+        /// Dotted key.
+        key: String,
+        /// Why the value is rejected.
+        reason: String,
+    },
+    /// A `--set key=value` argument is malformed.
+    #[error("--set {arg}: {reason}")]
+    Override {
+        /// The argument as given.
+        arg: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The name is neither a file nor a built-in scenario.
+    #[error("{name}: no such scenario file, and not a built-in scenario (built-in: {known})")]
+    NotFound {
+        /// What was asked for.
+        name: String,
+        /// Built-in names.
+        known: String,
+    },
+}
+
+/// Anything that can stop the simulator.
+#[derive(Debug, Error)]
+pub enum SimError {
+    /// Bad scenario input.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A controller could not be built.
+    #[error("{path}: {source}")]
+    Controller {
+        /// The scenario file that configured it.
+        path: PathBuf,
+        /// The cause.
+        source: ControllerError,
+    },
+    /// Output could not be written.
+    #[error("{path}: cannot write: {source}")]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A plot could not be drawn.
+    #[error("{path}: cannot draw plot: {reason}")]
+    Plot {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        reason: String,
+    },
+}
+
+impl SimError {
+    /// True when the error is the user's input (exit code 2), not a failure while running.
+    pub fn is_input_error(&self) -> bool {
+        matches!(self, SimError::Scenario(_) | SimError::Controller { .. })
+    }
+}

@@ -1,0 +1,127 @@
+//! Run logs: an in-memory table of every logged row, and a CSV file written as the run goes,
+//! so that a run that fails midway leaves a readable log up to that point.
+//!
+//! Column names carry their unit in brackets: `x[m]`, `p[rad/s]`, `U2[N m]`. Look columns up
+//! with or without the unit ([`Recording::index`]).
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use crate::error::SimError;
+
+/// Column name without its `[unit]` suffix.
+pub fn base_name(column: &str) -> &str {
+    column.split_once('[').map_or(column, |(n, _)| n)
+}
+
+/// Logged rows, row-major.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Recording {
+    columns: Vec<String>,
+    data: Vec<f64>,
+}
+
+impl Recording {
+    /// An empty recording with these columns.
+    pub fn new(columns: Vec<String>) -> Self {
+        Self {
+            columns,
+            data: Vec::new(),
+        }
+    }
+
+    /// Column names, with units.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// Appends a row (must have one value per column).
+    pub fn push(&mut self, row: &[f64]) {
+        debug_assert_eq!(row.len(), self.columns.len());
+        self.data.extend_from_slice(row);
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.data.len().checked_div(self.columns.len()).unwrap_or(0)
+    }
+
+    /// True when no row was logged.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// Index of a column, by full name (`x[m]`) or by name without unit (`x`).
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name || base_name(c) == name)
+    }
+
+    /// The values of a column.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.index(name)?;
+        let w = self.columns.len();
+        Some(self.data.iter().skip(i).step_by(w).copied().collect())
+    }
+
+    /// Row `k`.
+    pub fn row(&self, k: usize) -> &[f64] {
+        let w = self.columns.len();
+        &self.data[k * w..(k + 1) * w]
+    }
+}
+
+/// A CSV log written row by row.
+pub struct CsvLog {
+    path: PathBuf,
+    out: BufWriter<File>,
+    buf: ryu::Buffer,
+}
+
+impl CsvLog {
+    /// Creates the file (and its folder) and writes the header.
+    pub fn create(path: &Path, columns: &[String]) -> Result<Self, SimError> {
+        let err = |source| SimError::Output {
+            path: path.to_path_buf(),
+            source,
+        };
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(err)?;
+        }
+        let mut out = BufWriter::new(File::create(path).map_err(err)?);
+        writeln!(out, "{}", columns.join(",")).map_err(err)?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            out,
+            buf: ryu::Buffer::new(),
+        })
+    }
+
+    /// Appends one row.
+    pub fn write_row(&mut self, row: &[f64]) -> Result<(), SimError> {
+        let mut line = String::with_capacity(row.len() * 12);
+        for (i, v) in row.iter().enumerate() {
+            if i > 0 {
+                line.push(',');
+            }
+            if v.is_finite() {
+                line.push_str(self.buf.format_finite(*v));
+            } else {
+                line.push_str(&v.to_string());
+            }
+        }
+        line.push('\n');
+        self.out.write_all(line.as_bytes()).map_err(|source| SimError::Output {
+            path: self.path.clone(),
+            source,
+        })
+    }
+
+    /// Flushes the file.
+    pub fn finish(mut self) -> Result<(), SimError> {
+        self.out.flush().map_err(|source| SimError::Output {
+            path: self.path,
+            source,
+        })
+    }
+}

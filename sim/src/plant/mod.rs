@@ -1,0 +1,57 @@
+//! Plants: what the controller flies. The paper's equation (1) now; the rigid-body world is a
+//! second implementation of the same trait.
+
+mod paper;
+
+pub use paper::PaperPlant;
+
+/// The true state of the vehicle (world frame Z-up; Z-Y-X Euler angles).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct VehicleState {
+    /// Position, m.
+    pub position_m: [f64; 3],
+    /// Velocity, m/s.
+    pub velocity_m_s: [f64; 3],
+    /// Roll, pitch, yaw, rad.
+    pub euler_rad: [f64; 3],
+    /// Euler-angle rates, rad/s.
+    pub euler_rate_rad_s: [f64; 3],
+    /// Body angular rates p, q, r, rad/s.
+    pub body_rate_rad_s: [f64; 3],
+    /// Attitude quaternion (w, x, y, z), body to world.
+    pub quaternion: [f64; 4],
+}
+
+/// What acts on the plant during one step (held constant over it).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PlantInput {
+    /// Commanded wrench [U1 (N), U2, U3, U4 (N m)], before the plant's own saturation.
+    pub wrench: [f64; 4],
+    /// Additive actuator faults on (tau_z m/s^2, U2, U3, U4 N m), applied after saturation.
+    pub actuator_fault: [f64; 4],
+    /// Angular-acceleration disturbance (roll, pitch, yaw), rad/s^2.
+    pub disturbance_rad_s2: [f64; 3],
+}
+
+/// What the plant actually applied in the last step.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Applied {
+    /// Saturated wrench, without faults.
+    pub wrench: [f64; 4],
+    /// Rotor speeds, rad/s.
+    pub rotor_speeds_rad_s: Vec<f64>,
+}
+
+/// A vehicle model stepped by the runner.
+pub trait Plant {
+    /// Short name (`paper`, `rigid`).
+    fn name(&self) -> &str;
+    /// Current true state.
+    fn state(&self) -> VehicleState;
+    /// Number of rotors (columns `w1..wN` of the log).
+    fn rotor_count(&self) -> usize;
+    /// Advances by `dt_s` under `input`.
+    fn step(&mut self, input: &PlantInput, dt_s: f64);
+    /// What was applied in the last step.
+    fn applied(&self) -> &Applied;
+}

@@ -1,0 +1,193 @@
+//! The paper's plant: equation (1), RK4 with zero-order-hold inputs.
+
+use quadsim_controllers::AirframeInfo;
+use quadsim_controllers::model::rotor_speeds_plus;
+
+use super::{Applied, Plant, PlantInput, VehicleState};
+use crate::scenario::InitialState;
+
+/// State order: x, y, z, phi, theta, psi, x_dot, y_dot, z_dot, phi_dot, theta_dot, psi_dot.
+type State = [f64; 12];
+
+/// Equation (1) of the paper, with the input saturation of its Simulations section and the
+/// additive actuator faults after saturation (the thrust fault changes U1 by m u_a1 in every
+/// translational row, as a physical thrust fault would). No ground (paper-notes).
+///
+/// The model is written in Euler-angle rates; the gyro of this plant reads those rates (the
+/// paper identifies them with p, q, r).
+#[derive(Debug, Clone)]
+pub struct PaperPlant {
+    af: AirframeInfo,
+    x: State,
+    applied: Applied,
+}
+
+/// Inputs held over one RK4 step.
+struct Held {
+    u: [f64; 4],
+    omega_m: f64,
+    d: [f64; 3],
+}
+
+impl PaperPlant {
+    /// A plant at the initial state.
+    pub fn new(af: &AirframeInfo, init: &InitialState) -> Self {
+        let mut x = [0.0; 12];
+        x[0..3].copy_from_slice(&init.position_m);
+        x[3..6].copy_from_slice(&init.euler_rad);
+        x[6..9].copy_from_slice(&init.velocity_m_s);
+        x[9..12].copy_from_slice(&init.euler_rate_rad_s);
+        Self {
+            af: af.clone(),
+            x,
+            applied: Applied {
+                wrench: [af.weight_n(), 0.0, 0.0, 0.0],
+                rotor_speeds_rad_s: vec![0.0; 4],
+            },
+        }
+    }
+
+    fn derivative(&self, x: &State, h: &Held) -> State {
+        let af = &self.af;
+        let [i1, i2, i3] = af.inertia_kg_m2;
+        let ir = af.rotor_inertia_kg_m2;
+        let (sphi, cphi) = x[3].sin_cos();
+        let (sth, cth) = x[4].sin_cos();
+        let (spsi, cpsi) = x[5].sin_cos();
+        let [dphi, dth, dpsi] = [x[9], x[10], x[11]];
+        let u1m = h.u[0] / af.mass_kg;
+        [
+            x[6],
+            x[7],
+            x[8],
+            dphi,
+            dth,
+            dpsi,
+            u1m * (cphi * sth * cpsi + sphi * spsi),
+            u1m * (cphi * sth * spsi - sphi * cpsi),
+            -af.gravity_m_s2 + u1m * cphi * cth,
+            (i2 - i3) / i1 * dth * dpsi + dth * ir / i1 * h.omega_m + h.u[1] / i1 + h.d[0],
+            (i3 - i1) / i2 * dphi * dpsi - dphi * ir / i2 * h.omega_m + h.u[2] / i2 + h.d[1],
+            (i1 - i2) / i3 * dphi * dth + h.u[3] / i3 + h.d[2],
+        ]
+    }
+}
+
+fn axpy(x: &State, k: &State, a: f64) -> State {
+    std::array::from_fn(|i| x[i] + a * k[i])
+}
+
+/// Quaternion (w, x, y, z) of Z-Y-X Euler angles.
+pub fn quaternion_from_euler(roll: f64, pitch: f64, yaw: f64) -> [f64; 4] {
+    let (sr, cr) = (0.5 * roll).sin_cos();
+    let (sp, cp) = (0.5 * pitch).sin_cos();
+    let (sy, cy) = (0.5 * yaw).sin_cos();
+    [
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    ]
+}
+
+/// Body rates (p, q, r) from Euler angles and their rates (Z-Y-X).
+pub fn body_rates(euler: [f64; 3], euler_rate: [f64; 3]) -> [f64; 3] {
+    let (sphi, cphi) = euler[0].sin_cos();
+    let (sth, cth) = euler[1].sin_cos();
+    let [dphi, dth, dpsi] = euler_rate;
+    [
+        dphi - sth * dpsi,
+        cphi * dth + sphi * cth * dpsi,
+        -sphi * dth + cphi * cth * dpsi,
+    ]
+}
+
+impl Plant for PaperPlant {
+    fn name(&self) -> &str {
+        "paper"
+    }
+
+    fn state(&self) -> VehicleState {
+        let x = &self.x;
+        let euler = [x[3], x[4], x[5]];
+        let rate = [x[9], x[10], x[11]];
+        VehicleState {
+            position_m: [x[0], x[1], x[2]],
+            velocity_m_s: [x[6], x[7], x[8]],
+            euler_rad: euler,
+            euler_rate_rad_s: rate,
+            body_rate_rad_s: body_rates(euler, rate),
+            quaternion: quaternion_from_euler(euler[0], euler[1], euler[2]),
+        }
+    }
+
+    fn rotor_count(&self) -> usize {
+        4
+    }
+
+    fn step(&mut self, input: &PlantInput, dt_s: f64) {
+        let sat = self.af.limits.saturate(input.wrench);
+        let w = rotor_speeds_plus(sat, &self.af);
+        let f = input.actuator_fault;
+        let held = Held {
+            u: [
+                sat[0] + self.af.mass_kg * f[0],
+                sat[1] + f[1],
+                sat[2] + f[2],
+                sat[3] + f[3],
+            ],
+            omega_m: -w[0] + w[1] - w[2] + w[3],
+            d: input.disturbance_rad_s2,
+        };
+        let x = self.x;
+        let k1 = self.derivative(&x, &held);
+        let k2 = self.derivative(&axpy(&x, &k1, 0.5 * dt_s), &held);
+        let k3 = self.derivative(&axpy(&x, &k2, 0.5 * dt_s), &held);
+        let k4 = self.derivative(&axpy(&x, &k3, dt_s), &held);
+        self.x = std::array::from_fn(|i| x[i] + dt_s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        self.applied.wrench = sat;
+        self.applied.rotor_speeds_rad_s.copy_from_slice(&w);
+    }
+
+    fn applied(&self) -> &Applied {
+        &self.applied
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn free_fall_follows_g_t_squared_over_two() {
+        let af = AirframeInfo::paper();
+        let mut p = PaperPlant::new(&af, &InitialState::default());
+        let input = PlantInput::default(); // U1 = 0
+        for _ in 0..400 {
+            p.step(&input, 0.0025);
+        }
+        let z = p.state().position_m[2];
+        assert!((z + 0.5 * 9.81).abs() < 1e-9, "{z}");
+    }
+
+    #[test]
+    fn hover_thrust_holds_altitude() {
+        let af = AirframeInfo::paper();
+        let mut p = PaperPlant::new(&af, &InitialState::default());
+        let input = PlantInput {
+            wrench: [af.weight_n(), 0.0, 0.0, 0.0],
+            ..Default::default()
+        };
+        for _ in 0..4000 {
+            p.step(&input, 0.0025);
+        }
+        assert!(p.state().position_m[2].abs() < 1e-9);
+    }
+
+    #[test]
+    fn quaternion_matches_rotation_order() {
+        // A pure yaw of 90 degrees: (cos 45, 0, 0, sin 45).
+        let q = quaternion_from_euler(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+        assert!((q[0] - q[3]).abs() < 1e-12 && q[1].abs() < 1e-12 && q[2].abs() < 1e-12);
+    }
+}

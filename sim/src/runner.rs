@@ -1,0 +1,350 @@
+//! The simulation loop: sensors -> controller -> plant, one control step at a time, with a row
+//! of the log per step. Time is counted in integer steps (t = k / rate), never accumulated.
+
+use std::io::IsTerminal;
+use std::path::Path;
+use std::time::Instant;
+
+use quadsim_controllers::{Command, ControlInput, Controller, Measurement};
+use serde::{Deserialize, Serialize};
+
+use crate::error::SimError;
+use crate::log::{CsvLog, Recording};
+use crate::metrics::{self, Metrics};
+use crate::plant::{PaperPlant, Plant, PlantInput, VehicleState};
+use crate::scenario::{FaultValues, PlantKind, Scenario};
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Ran to the end.
+    Completed,
+    /// The vehicle crashed (reserved for the rigid-body world).
+    Crashed,
+    /// The controller failed or produced a non-finite command, or the state diverged.
+    Error,
+}
+
+/// How progress is shown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress {
+    /// Nothing.
+    Quiet,
+    /// A bar on a terminal, plain lines every 10 % otherwise.
+    Auto,
+}
+
+/// Options of one run.
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions<'a> {
+    /// Write the log here as the run goes.
+    pub csv: Option<&'a Path>,
+    /// Progress display.
+    pub progress: Progress,
+}
+
+/// The outcome of one run.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// How it ended.
+    pub status: Status,
+    /// Why, when it did not complete.
+    pub reason: Option<String>,
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller name.
+    pub controller: String,
+    /// Plant name.
+    pub plant: String,
+    /// Simulated time, s.
+    pub simulated_s: f64,
+    /// Wall-clock time of the loop, s.
+    pub wall_s: f64,
+    /// Control steps taken.
+    pub steps: u64,
+    /// Every logged row.
+    pub recording: Recording,
+    /// Tracking and estimation metrics.
+    pub metrics: Metrics,
+}
+
+/// Names of the fixed log columns (the controller's telemetry follows them).
+pub fn base_columns(rotors: usize) -> Vec<String> {
+    let mut c: Vec<String> = [
+        "t[s]",
+        "x[m]",
+        "y[m]",
+        "z[m]",
+        "qw",
+        "qx",
+        "qy",
+        "qz",
+        "roll[rad]",
+        "pitch[rad]",
+        "yaw[rad]",
+        "vx[m/s]",
+        "vy[m/s]",
+        "vz[m/s]",
+        "p[rad/s]",
+        "q[rad/s]",
+        "r[rad/s]",
+        "roll_rate[rad/s]",
+        "pitch_rate[rad/s]",
+        "yaw_rate[rad/s]",
+        "meas_vz[m/s]",
+        "meas_p[rad/s]",
+        "meas_q[rad/s]",
+        "meas_r[rad/s]",
+        "ref_x[m]",
+        "ref_y[m]",
+        "ref_z[m]",
+        "ref_roll[rad]",
+        "ref_pitch[rad]",
+        "ref_yaw[rad]",
+        "cmd_U1[N]",
+        "cmd_U2[N m]",
+        "cmd_U3[N m]",
+        "cmd_U4[N m]",
+        "U1[N]",
+        "U2[N m]",
+        "U3[N m]",
+        "U4[N m]",
+        "fault_f_s_zdot[m/s]",
+        "fault_f_s_p[rad/s]",
+        "fault_f_s_q[rad/s]",
+        "fault_f_s_r[rad/s]",
+        "fault_u_a_z[m/s^2]",
+        "fault_u_a_roll[N m]",
+        "fault_u_a_pitch[N m]",
+        "fault_u_a_yaw[N m]",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    c.extend((1..=rotors).map(|i| format!("w{i}[rad/s]")));
+    c
+}
+
+/// The sensors of the paper scenarios: perfect, plus additive faults on the rate outputs.
+fn measure(state: &VehicleState, faults: &FaultValues, gyro_is_euler_rate: bool) -> Measurement {
+    let mut m = Measurement {
+        position_m: state.position_m,
+        velocity_m_s: state.velocity_m_s,
+        euler_rad: state.euler_rad,
+        gyro_rad_s: if gyro_is_euler_rate {
+            state.euler_rate_rad_s
+        } else {
+            state.body_rate_rad_s
+        },
+    };
+    m.velocity_m_s[2] += faults.sensor[0];
+    for j in 0..3 {
+        m.gyro_rad_s[j] += faults.sensor[1 + j];
+    }
+    m
+}
+
+/// Builds the plant a scenario asks for.
+pub fn build_plant(scenario: &Scenario) -> Box<dyn Plant> {
+    match scenario.plant.kind {
+        PlantKind::Paper => Box::new(PaperPlant::new(&scenario.vehicle, &scenario.initial)),
+    }
+}
+
+struct Ticker {
+    bar: Option<indicatif::ProgressBar>,
+    lines: bool,
+    total: u64,
+    next_line: u64,
+}
+
+impl Ticker {
+    fn new(progress: Progress, total: u64, label: &str) -> Self {
+        let on = progress == Progress::Auto;
+        let terminal = std::io::stderr().is_terminal();
+        let bar = (on && terminal).then(|| {
+            let b = indicatif::ProgressBar::new(total);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent:>3}% {elapsed_precise}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b.set_message(label.to_string());
+            b
+        });
+        if on && !terminal {
+            eprintln!("{label}: started ({total} steps)");
+        }
+        Self {
+            bar,
+            lines: on && !terminal,
+            total,
+            next_line: total / 10,
+        }
+    }
+
+    fn tick(&mut self, k: u64, label: &str) {
+        if let Some(b) = &self.bar {
+            if k % 256 == 0 {
+                b.set_position(k);
+            }
+        } else if self.lines && k >= self.next_line && self.total > 0 {
+            eprintln!("{label}: {}%", 100 * k / self.total);
+            self.next_line += self.total / 10;
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// Runs `scenario` with `controller`. A failing controller ends the run with status `error`
+/// (the log so far is kept); I/O failures are errors.
+pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOptions<'_>) -> Result<RunReport, SimError> {
+    let mut plant = build_plant(scenario);
+    let rotors = plant.rotor_count();
+    let telemetry = controller.telemetry_names();
+    let mut columns = base_columns(rotors);
+    let n_base = columns.len();
+    columns.extend(telemetry.iter().cloned());
+    let mut recording = Recording::new(columns);
+    let mut csv = match opts.csv {
+        Some(p) => Some(CsvLog::create(p, recording.columns())?),
+        None => None,
+    };
+    let rate = scenario.rates.control_hz;
+    let dt = 1.0 / rate;
+    let steps = (scenario.duration * rate).round() as u64;
+    let label = format!("{} / {}", scenario.name, controller.name());
+    let mut ticker = Ticker::new(opts.progress, steps, &label);
+    let gyro_is_euler_rate = scenario.plant.kind == PlantKind::Paper;
+    let mut row = vec![0.0; recording.columns().len()];
+    let (mut status, mut reason) = (Status::Completed, None);
+    let start = Instant::now();
+    let mut k = 0;
+    while k < steps {
+        let t = k as f64 / rate;
+        let state = plant.state();
+        let faults = scenario.faults.at(t);
+        let meas = measure(&state, &faults, gyro_is_euler_rate);
+        let reference = scenario.reference.at(t);
+        let input = ControlInput {
+            time_s: t,
+            step: k,
+            dt_s: dt,
+            measurement: &meas,
+            reference: &reference,
+            airframe: &scenario.vehicle,
+        };
+        let wrench = match controller.update(&input) {
+            Ok(cmd) if !cmd.is_finite() => {
+                (status, reason) = (
+                    Status::Error,
+                    Some(format!(
+                        "controller returned a non-finite command at t = {t} s: {cmd:?}"
+                    )),
+                );
+                break;
+            }
+            Ok(Command::Wrench(u)) => u,
+            Ok(Command::RotorSpeeds(_)) => {
+                (status, reason) = (
+                    Status::Error,
+                    Some("the paper plant takes a wrench, not rotor speeds".to_string()),
+                );
+                break;
+            }
+            Err(e) => {
+                (status, reason) = (Status::Error, Some(e.to_string()));
+                break;
+            }
+        };
+        let d = scenario.disturbance.at(t);
+        plant.step(
+            &PlantInput {
+                wrench,
+                actuator_fault: faults.actuator,
+                disturbance_rad_s2: d,
+            },
+            dt,
+        );
+        let applied = plant.applied();
+        let att = controller.attitude_reference().unwrap_or([0.0, 0.0, reference.yaw_rad]);
+        let head = [
+            t,
+            state.position_m[0],
+            state.position_m[1],
+            state.position_m[2],
+            state.quaternion[0],
+            state.quaternion[1],
+            state.quaternion[2],
+            state.quaternion[3],
+            state.euler_rad[0],
+            state.euler_rad[1],
+            state.euler_rad[2],
+            state.velocity_m_s[0],
+            state.velocity_m_s[1],
+            state.velocity_m_s[2],
+            state.body_rate_rad_s[0],
+            state.body_rate_rad_s[1],
+            state.body_rate_rad_s[2],
+            state.euler_rate_rad_s[0],
+            state.euler_rate_rad_s[1],
+            state.euler_rate_rad_s[2],
+            meas.velocity_m_s[2],
+            meas.gyro_rad_s[0],
+            meas.gyro_rad_s[1],
+            meas.gyro_rad_s[2],
+            reference.position_m[0],
+            reference.position_m[1],
+            reference.position_m[2],
+            att[0],
+            att[1],
+            reference.yaw_rad,
+        ];
+        row[..head.len()].copy_from_slice(&head);
+        let mut i = head.len();
+        for v in wrench
+            .iter()
+            .chain(&applied.wrench)
+            .chain(&faults.sensor)
+            .chain(&faults.actuator)
+        {
+            row[i] = *v;
+            i += 1;
+        }
+        row[i..n_base].copy_from_slice(&applied.rotor_speeds_rad_s);
+        controller.write_telemetry(&mut row[n_base..]);
+        recording.push(&row);
+        if let Some(c) = csv.as_mut() {
+            c.write_row(&row)?;
+        }
+        k += 1;
+        ticker.tick(k, &label);
+        if !plant.state().position_m.iter().all(|v| v.is_finite()) {
+            (status, reason) = (Status::Error, Some(format!("the state diverged at t = {t} s")));
+            break;
+        }
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    ticker.finish();
+    if let Some(c) = csv {
+        c.finish()?;
+    }
+    let metrics = metrics::compute(&recording, scenario);
+    Ok(RunReport {
+        status,
+        reason,
+        scenario: scenario.name.clone(),
+        controller: controller.name().to_string(),
+        plant: plant.name().to_string(),
+        simulated_s: k as f64 / rate,
+        wall_s,
+        steps: k,
+        recording,
+        metrics,
+    })
+}

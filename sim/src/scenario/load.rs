@@ -1,0 +1,147 @@
+//! Reading a scenario: TOML text -> `--set` overrides -> finiteness check -> typed `Scenario`
+//! (errors name the file and the dotted key) -> range checks.
+
+use std::path::{Path, PathBuf};
+
+use toml::{Table, Value};
+
+use super::{Scenario, builtin, validate};
+use crate::error::ScenarioError;
+
+/// One `--set dotted.key=value` override. The value is read as a TOML value (`1.5`, `true`,
+/// `[1, 2]`, `"text"`); anything that is not valid TOML is taken as a string.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// The argument as given.
+    pub arg: String,
+    /// Dotted key path.
+    pub key: Vec<String>,
+    /// The value.
+    pub value: Value,
+}
+
+impl std::str::FromStr for Override {
+    type Err = ScenarioError;
+
+    fn from_str(arg: &str) -> Result<Self, Self::Err> {
+        let bad = |reason: &str| ScenarioError::Override {
+            arg: arg.to_string(),
+            reason: reason.to_string(),
+        };
+        let (key, raw) = arg.split_once('=').ok_or_else(|| bad("expected dotted.key=value"))?;
+        let key: Vec<String> = key.trim().split('.').map(|s| s.trim().to_string()).collect();
+        if key.iter().any(|k| k.is_empty()) {
+            return Err(bad("empty key segment"));
+        }
+        let raw = raw.trim();
+        let value = toml::from_str::<Table>(&format!("v = {raw}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| Value::String(raw.to_string()));
+        Ok(Self {
+            arg: arg.to_string(),
+            key,
+            value,
+        })
+    }
+}
+
+fn apply(table: &mut Table, o: &Override) -> Result<(), ScenarioError> {
+    let (last, parents) = o.key.split_last().expect("non-empty key");
+    let mut cur = table;
+    for (depth, seg) in parents.iter().enumerate() {
+        let entry = cur.entry(seg.clone()).or_insert_with(|| Value::Table(Table::new()));
+        cur = entry.as_table_mut().ok_or_else(|| ScenarioError::Override {
+            arg: o.arg.clone(),
+            reason: format!("`{}` is not a table", o.key[..=depth].join(".")),
+        })?;
+    }
+    cur.insert(last.clone(), o.value.clone());
+    Ok(())
+}
+
+/// Finds the first NaN or infinite float, returning its dotted key.
+fn non_finite(value: &Value, key: &str) -> Option<(String, f64)> {
+    match value {
+        Value::Float(f) if !f.is_finite() => Some((key.to_string(), *f)),
+        Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .find_map(|(i, v)| non_finite(v, &format!("{key}[{i}]"))),
+        Value::Table(t) => t.iter().find_map(|(k, v)| {
+            let sub = if key.is_empty() {
+                k.clone()
+            } else {
+                format!("{key}.{k}")
+            };
+            non_finite(v, &sub)
+        }),
+        _ => None,
+    }
+}
+
+/// Parses and validates scenario text. `path` names the source in errors and supplies the
+/// default scenario name (its file stem).
+pub fn load_str(text: &str, path: &Path, overrides: &[Override]) -> Result<Scenario, ScenarioError> {
+    let mut table: Table = toml::from_str(text).map_err(|e| ScenarioError::Syntax {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+    for o in overrides {
+        apply(&mut table, o)?;
+    }
+    let value = Value::Table(table);
+    if let Some((key, v)) = non_finite(&value, "") {
+        return Err(ScenarioError::Key {
+            path: path.to_path_buf(),
+            key,
+            reason: format!("must be a finite number, got {v}"),
+        });
+    }
+    let mut scenario: Scenario = serde_path_to_error::deserialize(value).map_err(|e| {
+        let key = e.path().to_string();
+        ScenarioError::Key {
+            path: path.to_path_buf(),
+            key: if key == "." { "(top level)".to_string() } else { key },
+            reason: e.into_inner().to_string(),
+        }
+    })?;
+    if scenario.name.is_empty() {
+        scenario.name = path
+            .file_stem()
+            .map_or_else(|| "scenario".to_string(), |s| s.to_string_lossy().into_owned());
+    }
+    validate::validate(&scenario).map_err(|(key, reason)| ScenarioError::Key {
+        path: path.to_path_buf(),
+        key,
+        reason,
+    })?;
+    Ok(scenario)
+}
+
+/// Loads a scenario from a file, or from the built-in scenarios when `name` is not a file
+/// (`paper_sensor_fault`). Returns the scenario and the path it was read from.
+pub fn load(name: &str, overrides: &[Override]) -> Result<(Scenario, PathBuf), ScenarioError> {
+    let path = PathBuf::from(name);
+    if path.is_file() {
+        let text = std::fs::read_to_string(&path).map_err(|source| ScenarioError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        return Ok((load_str(&text, &path, overrides)?, path));
+    }
+    if let Some((file, text)) = builtin(name) {
+        let path = PathBuf::from("assets/scenarios").join(file);
+        return Ok((load_str(text, &path, overrides)?, path));
+    }
+    if path.extension().is_some() || name.contains('/') {
+        return Err(ScenarioError::Io {
+            path,
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+        });
+    }
+    Err(ScenarioError::NotFound {
+        name: name.to_string(),
+        known: super::BUILTIN.iter().map(|(n, _, _)| *n).collect::<Vec<_>>().join(", "),
+    })
+}

@@ -1,0 +1,357 @@
+//! Scenario files: what to fly, for how long, against which faults, with which controller.
+//!
+//! A scenario is TOML (unknown keys rejected). Every section has defaults; the paper scenarios
+//! in `assets/scenarios/` spell out what they rely on. See `load` for reading a file with
+//! `--set` overrides and `validate` for the range checks.
+
+mod builtin;
+mod load;
+mod validate;
+
+use quadsim_controllers::{AirframeInfo, ControllerConfig, Reference};
+use serde::{Deserialize, Serialize};
+
+use crate::signal::{Signal, Window};
+
+pub use builtin::{BUILTIN, builtin};
+pub use load::{Override, load, load_str};
+
+/// A complete scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name (default: the file stem); used for output folders.
+    #[serde(default)]
+    pub name: String,
+    /// One line on what the scenario shows.
+    #[serde(default)]
+    pub description: String,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Seed of every random process of the run.
+    #[serde(default)]
+    pub seed: u64,
+    /// Which plant to fly.
+    #[serde(default)]
+    pub plant: PlantConfig,
+    /// Airframe constants (the paper plant's parameters and the controller's model).
+    #[serde(default)]
+    pub vehicle: AirframeInfo,
+    /// Control and physics rates.
+    #[serde(default)]
+    pub rates: Rates,
+    /// Initial state of the vehicle.
+    #[serde(default)]
+    pub initial: InitialState,
+    /// Position and yaw references.
+    #[serde(default)]
+    pub reference: ReferenceConfig,
+    /// Unmodelled angular-acceleration disturbance d of eq. (1).
+    #[serde(default)]
+    pub disturbance: DisturbanceConfig,
+    /// Scheduled faults.
+    #[serde(default)]
+    pub faults: FaultsConfig,
+    /// Controller choice and gains.
+    #[serde(default)]
+    pub controller: ControllerConfig,
+    /// Metric windows.
+    #[serde(default)]
+    pub metrics: MetricsConfig,
+    /// Output options.
+    #[serde(default)]
+    pub log: LogConfig,
+}
+
+/// The plant kinds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantKind {
+    /// The paper's equation (1), integrated with RK4 at the control step.
+    #[default]
+    Paper,
+}
+
+/// `[plant]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlantConfig {
+    /// Plant kind.
+    pub kind: PlantKind,
+}
+
+/// `[rates]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Rates {
+    /// Control rate, Hz (the paper: Ts = 0.0025 s, 400 Hz). The paper plant integrates at this
+    /// rate too.
+    pub control_hz: f64,
+}
+
+impl Default for Rates {
+    fn default() -> Self {
+        Self { control_hz: 400.0 }
+    }
+}
+
+/// `[initial]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InitialState {
+    /// World position, m.
+    pub position_m: [f64; 3],
+    /// World velocity, m/s.
+    pub velocity_m_s: [f64; 3],
+    /// Roll, pitch, yaw, rad.
+    pub euler_rad: [f64; 3],
+    /// Euler-angle rates, rad/s.
+    pub euler_rate_rad_s: [f64; 3],
+}
+
+/// A reference axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Axis {
+    /// x, m.
+    X,
+    /// y, m.
+    Y,
+    /// z, m.
+    Z,
+    /// yaw, rad.
+    Yaw,
+}
+
+/// A step of one reference axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceStep {
+    /// When the step happens, s (the new value holds from this time on).
+    pub time_s: f64,
+    /// Which axis.
+    pub axis: Axis,
+    /// New value (m, or rad for yaw).
+    pub value: f64,
+}
+
+/// `[reference]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReferenceConfig {
+    /// Reference before the first step.
+    pub initial: Reference,
+    /// Steps, in any order.
+    pub steps: Vec<ReferenceStep>,
+}
+
+impl ReferenceConfig {
+    /// The reference at time `t_s`.
+    pub fn at(&self, t_s: f64) -> Reference {
+        let mut r = self.initial;
+        let mut steps: Vec<&ReferenceStep> = self.steps.iter().filter(|s| s.time_s <= t_s).collect();
+        steps.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+        for s in steps {
+            match s.axis {
+                Axis::X => r.position_m[0] = s.value,
+                Axis::Y => r.position_m[1] = s.value,
+                Axis::Z => r.position_m[2] = s.value,
+                Axis::Yaw => r.yaw_rad = s.value,
+            }
+        }
+        r
+    }
+}
+
+/// `[disturbance]`: d_phi, d_theta, d_psi of eq. (1), constant over a window.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DisturbanceConfig {
+    /// Angular accelerations (roll, pitch, yaw), rad/s^2.
+    pub angular_accel_rad_s2: [f64; 3],
+    /// Onset, s (active for t >= start).
+    pub start_s: f64,
+}
+
+impl Default for DisturbanceConfig {
+    fn default() -> Self {
+        Self {
+            angular_accel_rad_s2: [0.0; 3],
+            start_s: 0.0,
+        }
+    }
+}
+
+impl DisturbanceConfig {
+    /// The disturbance at `t_s`, rad/s^2.
+    pub fn at(&self, t_s: f64) -> [f64; 3] {
+        if t_s >= self.start_s {
+            self.angular_accel_rad_s2
+        } else {
+            [0.0; 3]
+        }
+    }
+}
+
+/// A faulty sensor channel (additive fault on the measured rate).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorChannel {
+    /// Vertical velocity z_dot, m/s.
+    ZDot,
+    /// Roll-rate gyro p, rad/s.
+    GyroP,
+    /// Pitch-rate gyro q, rad/s.
+    GyroQ,
+    /// Yaw-rate gyro r, rad/s.
+    GyroR,
+}
+
+impl SensorChannel {
+    /// Index in the rate-output vector (z_dot, p, q, r).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A virtual input of the paper (additive actuator faults act there, after saturation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InputChannel {
+    /// tau_z, m/s^2 (the thrust U1 changes by m times the fault).
+    Thrust,
+    /// U2, N m.
+    Roll,
+    /// U3, N m.
+    Pitch,
+    /// U4, N m.
+    Yaw,
+}
+
+impl InputChannel {
+    /// Index in u = (tau_z, U2, U3, U4).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// An additive sensor fault.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorFault {
+    /// The faulty channel.
+    pub channel: SensorChannel,
+    /// Onset, s: the fault is zero up to and including it.
+    pub start_s: f64,
+    /// End, s (none: to the end of the run).
+    #[serde(default)]
+    pub end_s: Option<f64>,
+    /// Its shape.
+    pub signal: Signal,
+}
+
+/// An additive actuator fault on a virtual input.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorFault {
+    /// The faulty input.
+    pub channel: InputChannel,
+    /// Onset, s: the fault is zero up to and including it.
+    pub start_s: f64,
+    /// End, s (none: to the end of the run).
+    #[serde(default)]
+    pub end_s: Option<f64>,
+    /// Its shape.
+    pub signal: Signal,
+}
+
+/// `[faults]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FaultsConfig {
+    /// Additive faults on the measured rates.
+    pub sensor: Vec<SensorFault>,
+    /// Additive faults on the virtual inputs.
+    pub actuator: Vec<ActuatorFault>,
+}
+
+macro_rules! window_of {
+    ($t:ty) => {
+        impl $t {
+            /// The active window `(start_s, end_s]`.
+            pub fn window(&self) -> Window {
+                Window {
+                    start_s: self.start_s,
+                    end_s: self.end_s,
+                }
+            }
+        }
+    };
+}
+window_of!(SensorFault);
+window_of!(ActuatorFault);
+
+/// True fault values at one instant.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FaultValues {
+    /// Sensor faults on (z_dot m/s, p, q, r rad/s).
+    pub sensor: [f64; 4],
+    /// Actuator faults on (tau_z m/s^2, U2, U3, U4 N m).
+    pub actuator: [f64; 4],
+}
+
+impl FaultsConfig {
+    /// The sum of the active faults at `t_s`.
+    pub fn at(&self, t_s: f64) -> FaultValues {
+        let mut v = FaultValues::default();
+        for f in self.sensor.iter().filter(|f| f.window().contains(t_s)) {
+            v.sensor[f.channel.index()] += f.signal.value(t_s, f.start_s);
+        }
+        for f in self.actuator.iter().filter(|f| f.window().contains(t_s)) {
+            v.actuator[f.channel.index()] += f.signal.value(t_s, f.start_s);
+        }
+        v
+    }
+
+    /// Earliest onset of a sensor fault on `channel`, s.
+    pub fn sensor_onset(&self, channel: SensorChannel) -> Option<f64> {
+        self.sensor
+            .iter()
+            .filter(|f| f.channel == channel)
+            .map(|f| f.start_s)
+            .reduce(f64::min)
+    }
+
+    /// Earliest onset of an actuator fault on `channel`, s.
+    pub fn actuator_onset(&self, channel: InputChannel) -> Option<f64> {
+        self.actuator
+            .iter()
+            .filter(|f| f.channel == channel)
+            .map(|f| f.start_s)
+            .reduce(f64::min)
+    }
+}
+
+/// `[metrics]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MetricsConfig {
+    /// Window of the tracking RMSE, s (paper-notes: [40, 100]).
+    pub window_s: [f64; 2],
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        Self {
+            window_s: [40.0, 100.0],
+        }
+    }
+}
+
+/// `[log]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LogConfig {
+    /// Log every physics tick instead of every control step (same on the paper plant).
+    pub every_tick: bool,
+}

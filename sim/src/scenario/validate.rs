@@ -1,0 +1,95 @@
+//! Range checks of a parsed scenario. Errors are (dotted key, reason).
+
+use super::Scenario;
+
+type Check = Result<(), (String, String)>;
+
+fn positive(key: &str, v: f64) -> Check {
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err((key.to_string(), format!("must be positive, got {v}")))
+    }
+}
+
+fn non_negative(key: &str, v: f64) -> Check {
+    if v >= 0.0 {
+        Ok(())
+    } else {
+        Err((key.to_string(), format!("must not be negative, got {v}")))
+    }
+}
+
+/// Checks what serde cannot: signs, orderings, and the controller's gain conditions.
+pub fn validate(s: &Scenario) -> Check {
+    positive("duration", s.duration)?;
+    positive("rates.control_hz", s.rates.control_hz)?;
+    let v = &s.vehicle;
+    positive("vehicle.mass_kg", v.mass_kg)?;
+    for (i, x) in v.inertia_kg_m2.iter().enumerate() {
+        positive(&format!("vehicle.inertia_kg_m2[{i}]"), *x)?;
+    }
+    positive("vehicle.arm_length_m", v.arm_length_m)?;
+    positive("vehicle.thrust_coeff_n_s2", v.thrust_coeff_n_s2)?;
+    positive("vehicle.drag_coeff_nm_s2", v.drag_coeff_nm_s2)?;
+    non_negative("vehicle.rotor_inertia_kg_m2", v.rotor_inertia_kg_m2)?;
+    positive("vehicle.gravity_m_s2", v.gravity_m_s2)?;
+    let l = &v.limits;
+    if l.u1_min_n > l.u1_max_n || l.u1_min_n < 0.0 {
+        return Err((
+            "vehicle.limits.u1_min_n".into(),
+            format!("need 0 <= u1_min_n <= u1_max_n, got {} and {}", l.u1_min_n, l.u1_max_n),
+        ));
+    }
+    positive("vehicle.limits.u2_max_nm", l.u2_max_nm)?;
+    positive("vehicle.limits.u3_max_nm", l.u3_max_nm)?;
+    positive("vehicle.limits.u4_max_nm", l.u4_max_nm)?;
+    for (i, st) in s.reference.steps.iter().enumerate() {
+        non_negative(&format!("reference.steps[{i}].time_s"), st.time_s)?;
+    }
+    let windows = s
+        .faults
+        .sensor
+        .iter()
+        .map(|f| ("sensor", f.start_s, f.end_s))
+        .chain(s.faults.actuator.iter().map(|f| ("actuator", f.start_s, f.end_s)));
+    let mut counts = [0usize; 2];
+    for (kind, start, end) in windows {
+        let idx = usize::from(kind == "actuator");
+        let key = format!("faults.{kind}[{}]", counts[idx]);
+        counts[idx] += 1;
+        non_negative(&format!("{key}.start_s"), start)?;
+        if let Some(e) = end
+            && e <= start
+        {
+            return Err((
+                format!("{key}.end_s"),
+                format!("must be after start_s = {start}, got {e}"),
+            ));
+        }
+    }
+    non_negative("disturbance.start_s", s.disturbance.start_s)?;
+    let [w0, w1] = s.metrics.window_s;
+    if !(0.0..w1).contains(&w0) {
+        return Err((
+            "metrics.window_s".into(),
+            format!("need 0 <= start < end, got [{w0}, {w1}]"),
+        ));
+    }
+    let known = quadsim_controllers::registry::BUILTIN;
+    if !known.iter().any(|e| e.name == s.controller.kind) {
+        let names: Vec<&str> = known.iter().map(|e| e.name).collect();
+        return Err((
+            "controller.kind".into(),
+            format!(
+                "unknown controller `{}` (known: {})",
+                s.controller.kind,
+                names.join(", ")
+            ),
+        ));
+    }
+    s.controller.validate().map_err(|e| match e {
+        quadsim_controllers::ControllerError::InvalidConfig { key, reason } => (format!("controller.{key}"), reason),
+        other => ("controller".to_string(), other.to_string()),
+    })
+}
