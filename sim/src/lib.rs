@@ -18,12 +18,13 @@ pub mod error;
 pub mod log;
 pub mod metrics;
 pub mod plant;
-// pub mod plots;
-// pub mod repro;
+pub mod plots;
+pub mod repro;
 pub mod runner;
 pub mod scenario;
 pub mod signal;
-// pub mod summary;
+pub mod summary;
+pub mod tables;
 
 pub use error::{ScenarioError, SimError};
 pub use quadsim_controllers as controllers;

@@ -95,10 +95,20 @@ fn axis_errors(rec: &Recording, t0: f64, t1: f64) -> AxisErrors {
     }
 }
 
+/// The metric window clipped to a run of `duration_s`; the whole run when the window starts
+/// after its end (a scenario shortened with `--set duration=...`).
+pub fn effective_window(window_s: [f64; 2], duration_s: f64) -> [f64; 2] {
+    if window_s[0] >= duration_s {
+        [0.0, duration_s]
+    } else {
+        [window_s[0], window_s[1].min(duration_s)]
+    }
+}
+
 /// Computes the metrics of a recorded run of `scenario`.
 pub fn compute(rec: &Recording, scenario: &Scenario) -> Metrics {
-    let [w0, w1] = scenario.metrics.window_s;
     let end = scenario.duration;
+    let [w0, w1] = effective_window(scenario.metrics.window_s, end);
     let faults = &scenario.faults;
     let est = |truth: &str, estimate: &str, onset: Option<f64>| {
         let (t0, t1) = onset.map_or((w0, w1), |o| (o, end));

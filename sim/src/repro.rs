@@ -1,0 +1,220 @@
+//! `quadsim repro`: the paper's three simulations with the proposed and the baseline
+//! controller, from the built-in scenario files, with `rmse.json`, `tables.md` and the
+//! figures equivalent to the paper's Figs. 4 to 12.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::error::SimError;
+use crate::metrics::Metrics;
+use crate::plots::{self, Series};
+use crate::runner::{self, Progress, RunOptions, RunReport, Status};
+use crate::scenario::{self, Override, Scenario};
+use crate::summary::write_json;
+use crate::tables;
+
+/// The paper's simulations: (key in `rmse.json`, built-in scenario, first figure number).
+pub const PAPER_SCENARIOS: [(&str, &str, u32); 3] = [
+    ("fault_free", "paper_fault_free", 4),
+    ("sensor_fault", "paper_sensor_fault", 6),
+    ("actuator_sensor_fault", "paper_actuator_sensor_fault", 9),
+];
+
+/// The controllers compared, in table order.
+pub const CONTROLLERS: [&str; 2] = ["proposed", "baseline"];
+
+/// Options of `quadsim repro`.
+#[derive(Debug, Clone)]
+pub struct ReproOptions {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Scenario keys to run (empty: all three).
+    pub scenarios: Vec<String>,
+    /// Draw the PNG figures.
+    pub plots: bool,
+    /// Extra `--set` overrides applied to every scenario.
+    pub overrides: Vec<Override>,
+}
+
+/// One run of the reproduction.
+#[derive(Debug)]
+pub struct ReproRun {
+    /// Scenario key (`sensor_fault`).
+    pub scenario: String,
+    /// The scenario as run.
+    pub config: Scenario,
+    /// Controller name.
+    pub controller: String,
+    /// The run.
+    pub report: RunReport,
+    /// Its CSV log.
+    pub csv: PathBuf,
+}
+
+/// What `repro` produced.
+#[derive(Debug)]
+pub struct ReproOutput {
+    /// Every run, scenario-major.
+    pub runs: Vec<ReproRun>,
+    /// The Markdown tables (also in `tables.md`).
+    pub tables: String,
+    /// Every file written.
+    pub files: Vec<PathBuf>,
+}
+
+#[derive(Serialize)]
+struct RunEntry<'a> {
+    status: Status,
+    #[serde(flatten)]
+    metrics: &'a Metrics,
+}
+
+#[derive(Serialize)]
+struct RmseFile<'a> {
+    window_s: [f64; 2],
+    scenarios: BTreeMap<&'a str, BTreeMap<&'a str, RunEntry<'a>>>,
+}
+
+/// Resolves the scenario keys to run; unknown keys are an input error.
+fn selected(keys: &[String]) -> Result<Vec<(&'static str, &'static str, u32)>, SimError> {
+    if keys.is_empty() {
+        return Ok(PAPER_SCENARIOS.to_vec());
+    }
+    keys.iter()
+        .map(|k| {
+            PAPER_SCENARIOS
+                .iter()
+                .find(|(key, file, _)| key == k || file == k)
+                .copied()
+                .ok_or_else(|| {
+                    SimError::Scenario(crate::ScenarioError::NotFound {
+                        name: k.clone(),
+                        known: PAPER_SCENARIOS.map(|p| p.0).join(", "),
+                    })
+                })
+        })
+        .collect()
+}
+
+fn run_one(key: &str, builtin: &str, controller: &str, opts: &ReproOptions) -> Result<ReproRun, SimError> {
+    let mut overrides = opts.overrides.clone();
+    overrides.push(format!("controller.kind={controller}").parse()?);
+    let (config, path) = scenario::load(builtin, &overrides)?;
+    let mut ctrl = quadsim_controllers::registry::build(&config.controller, &config.vehicle)
+        .map_err(|source| SimError::Controller { path, source })?;
+    let csv = opts.out.join(format!("{key}_{controller}.csv"));
+    let report = runner::run(
+        &config,
+        ctrl.as_mut(),
+        RunOptions {
+            csv: Some(&csv),
+            progress: Progress::Quiet,
+        },
+    )?;
+    Ok(ReproRun {
+        scenario: key.to_string(),
+        config,
+        controller: controller.to_string(),
+        report,
+        csv,
+    })
+}
+
+fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec<PathBuf>, SimError> {
+    let series: Vec<Series<'_>> = runs
+        .iter()
+        .map(|r| Series {
+            label: &r.controller,
+            recording: &r.report.recording,
+        })
+        .collect();
+    let title = key.replace('_', " ");
+    let mut files = Vec::new();
+    let mut fig = first_fig;
+    let mut next = |name: &str| {
+        let p = out.join(format!("fig{fig:02}_{name}_{key}.png"));
+        fig += 1;
+        p
+    };
+    let p = next("tracking");
+    plots::tracking(&p, &format!("Tracking, {title}"), &series)?;
+    files.push(p);
+    let p = next("inputs");
+    plots::inputs(&p, &format!("Applied inputs, {title}"), &series)?;
+    files.push(p);
+    let proposed = runs.iter().find(|r| r.controller == "proposed");
+    if let Some(r) = proposed.filter(|r| !r.config.faults.sensor.is_empty()) {
+        let p = next("sensor_fault_estimation");
+        plots::sensor_faults(&p, &format!("Sensor-fault estimation, {title}"), &r.report.recording)?;
+        files.push(p);
+    }
+    if let Some(r) = proposed.filter(|r| !r.config.faults.actuator.is_empty()) {
+        let p = next("actuator_fault_estimation");
+        plots::actuator_faults(&p, &format!("Actuator-fault estimation, {title}"), &r.report.recording)?;
+        files.push(p);
+    }
+    Ok(files)
+}
+
+/// Runs the reproduction: every selected scenario with both controllers (in parallel
+/// threads), then writes the CSVs, `rmse.json`, `tables.md` and the figures into `opts.out`.
+pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
+    let chosen = selected(&opts.scenarios)?;
+    std::fs::create_dir_all(&opts.out).map_err(|source| SimError::Output {
+        path: opts.out.clone(),
+        source,
+    })?;
+    let jobs: Vec<(&str, &str, &str)> = chosen
+        .iter()
+        .flat_map(|(k, b, _)| CONTROLLERS.iter().map(move |c| (*k, *b, *c)))
+        .collect();
+    let results: Vec<Result<ReproRun, SimError>> = std::thread::scope(|s| {
+        let handles: Vec<_> = jobs.iter().map(|(k, b, c)| s.spawn(move || run_one(k, b, c, opts))).collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(SimError::Output {
+                        path: opts.out.clone(),
+                        source: std::io::Error::other("a simulation thread panicked"),
+                    })
+                })
+            })
+            .collect()
+    });
+    let runs = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let mut files: Vec<PathBuf> = runs.iter().map(|r| r.csv.clone()).collect();
+
+    let window_s = runs.first().map_or([40.0, 100.0], |r| r.report.metrics.window_s);
+    let mut scenarios: BTreeMap<&str, BTreeMap<&str, RunEntry<'_>>> = BTreeMap::new();
+    for r in &runs {
+        scenarios.entry(&r.scenario).or_default().insert(
+            &r.controller,
+            RunEntry {
+                status: r.report.status,
+                metrics: &r.report.metrics,
+            },
+        );
+    }
+    let rmse_path = opts.out.join("rmse.json");
+    write_json(&rmse_path, &RmseFile { window_s, scenarios })?;
+    files.push(rmse_path);
+
+    let tables = tables::render(&runs);
+    let tables_path = opts.out.join("tables.md");
+    std::fs::write(&tables_path, &tables).map_err(|source| SimError::Output {
+        path: tables_path.clone(),
+        source,
+    })?;
+    files.push(tables_path);
+
+    if opts.plots {
+        for (key, _, fig) in &chosen {
+            let these: Vec<&ReproRun> = runs.iter().filter(|r| r.scenario == *key).collect();
+            files.extend(draw(&these, *fig, key, &opts.out)?);
+        }
+    }
+    Ok(ReproOutput { runs, tables, files })
+}

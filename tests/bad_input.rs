@@ -1,0 +1,119 @@
+//! Bad input gets a message naming the file, the key and the reason, and exit code 2.
+
+use std::path::Path;
+use std::process::Command;
+
+use crate::common::temp_dir;
+
+/// Writes `text` to a scenario file and runs `quadsim check` on it.
+fn check(dir: &Path, name: &str, text: &str) -> (i32, String) {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args(["check", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    (out.status.code().unwrap_or(-1), stderr)
+}
+
+const GOOD: &str = "duration = 10.0\n[controller]\nkind = \"proposed\"\n";
+
+#[test]
+fn a_good_file_checks() {
+    let dir = temp_dir("good");
+    let (code, err) = check(&dir, "good.toml", GOOD);
+    assert_eq!(code, 0, "{err}");
+}
+
+fn assert_rejected(file: &str, text: &str, key: &str, reason: &str) {
+    let dir = temp_dir(file);
+    let (code, err) = check(&dir, file, text);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains(file), "no file name in: {err}");
+    assert!(err.contains(key), "no key `{key}` in: {err}");
+    assert!(err.contains(reason), "no reason `{reason}` in: {err}");
+}
+
+#[test]
+fn unknown_key() {
+    assert_rejected(
+        "unknown.toml",
+        "duration = 10.0\n[controller.surface]\nk3 = 1.0\n",
+        "controller.surface",
+        "unknown field `k3`",
+    );
+}
+
+#[test]
+fn wrong_type() {
+    assert_rejected(
+        "type.toml",
+        "duration = 10.0\n[controller.proposed]\nalpha = \"big\"\n",
+        "controller.proposed.alpha",
+        "invalid type",
+    );
+}
+
+#[test]
+fn nan_value() {
+    assert_rejected(
+        "nan.toml",
+        "duration = 10.0\n[disturbance]\nangular_accel_rad_s2 = [0.2, nan, 0.2]\n",
+        "disturbance.angular_accel_rad_s2[1]",
+        "finite",
+    );
+}
+
+#[test]
+fn negative_duration() {
+    assert_rejected("negative.toml", "duration = -5.0\n", "duration", "must be positive");
+}
+
+#[test]
+fn gain_out_of_range() {
+    assert_rejected(
+        "beta.toml",
+        "duration = 10.0\n[controller.proposed]\nbeta = 1.5\n",
+        "controller.proposed.beta",
+        "(0, 1)",
+    );
+}
+
+#[test]
+fn unknown_controller() {
+    assert_rejected(
+        "ctrl.toml",
+        "duration = 10.0\n[controller]\nkind = \"lqr\"\n",
+        "controller.kind",
+        "unknown controller `lqr`",
+    );
+}
+
+#[test]
+fn syntax_error() {
+    assert_rejected("syntax.toml", "duration = = 3\n", "syntax.toml", "not valid TOML");
+}
+
+#[test]
+fn bad_override_names_the_key() {
+    let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args(["check", "paper_fault_free", "--set", "duration=inf"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("paper_fault_free.toml") && err.contains("duration") && err.contains("finite"), "{err}");
+}
+
+#[test]
+fn missing_file() {
+    let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args(["run", "no/such/file.toml"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("no/such/file.toml"), "{err}");
+}
