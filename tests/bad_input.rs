@@ -104,7 +104,10 @@ fn bad_override_names_the_key() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("paper_fault_free.toml") && err.contains("duration") && err.contains("finite"), "{err}");
+    assert!(
+        err.contains("paper_fault_free.toml") && err.contains("duration") && err.contains("finite"),
+        "{err}"
+    );
 }
 
 #[test]

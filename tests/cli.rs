@@ -8,18 +8,35 @@ use crate::common::temp_dir;
 fn run_writes_log_and_summary() {
     let dir = temp_dir("cli-run");
     let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
-        .args(["run", "paper_sensor_fault", "--no-plots", "--set", "duration=50", "--out"])
+        .args([
+            "run",
+            "paper_sensor_fault",
+            "--no-plots",
+            "--set",
+            "duration=50",
+            "--out",
+        ])
         .arg(&dir)
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
     let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
-    for col in ["t[s]", "x[m]", "qw", "roll[rad]", "p[rad/s]", "U1[N]", "w4[rad/s]", "f_s_hat_p[rad/s]"] {
+    for col in [
+        "t[s]",
+        "x[m]",
+        "qw",
+        "roll[rad]",
+        "p[rad/s]",
+        "U1[N]",
+        "w4[rad/s]",
+        "f_s_hat_p[rad/s]",
+    ] {
         assert!(header.contains(&col), "missing {col} in {header:?}");
     }
     assert_eq!(log.lines().count(), 1 + 50 * 400);
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "completed");
     assert_eq!(summary["simulated_s"], 50.0);
     assert!(summary["metrics"]["rmse"]["roll"].as_f64().unwrap() > 0.0);
@@ -49,7 +66,11 @@ fn repro_writes_rmse_json_in_the_documented_layout() {
     assert!(v["scenarios"]["sensor_fault"]["proposed"]["fault_estimation_rmse"]["f_s_roll_rate"].is_number());
     let tables = std::fs::read_to_string(dir.join("tables.md")).unwrap();
     assert!(tables.contains("Table 3") && tables.contains("| roll |"), "{tables}");
-    for f in ["fig06_tracking_sensor_fault.png", "fig07_inputs_sensor_fault.png", "fig08_sensor_fault_estimation_sensor_fault.png"] {
+    for f in [
+        "fig06_tracking_sensor_fault.png",
+        "fig07_inputs_sensor_fault.png",
+        "fig08_sensor_fault_estimation_sensor_fault.png",
+    ] {
         let len = std::fs::metadata(dir.join(f)).map(|m| m.len()).unwrap_or(0);
         assert!(len > 10_000, "{f}: {len} bytes");
     }

@@ -22,6 +22,7 @@ pub fn simulate(sc: &Scenario, csv: Option<&std::path::Path>) -> RunReport {
         RunOptions {
             csv,
             progress: Progress::Quiet,
+            record: true,
         },
     )
     .expect("run")

@@ -39,7 +39,11 @@ fn every_paper_run_completes() {
 /// Max |estimate - truth| over `[t0, t1]`.
 fn max_error(r: &quadsim::runner::RunReport, est: &str, truth: &str, t0: f64, t1: f64) -> f64 {
     let rec = &r.recording;
-    let (t, e, f) = (rec.column("t").unwrap(), rec.column(est).unwrap(), rec.column(truth).unwrap());
+    let (t, e, f) = (
+        rec.column("t").unwrap(),
+        rec.column(est).unwrap(),
+        rec.column(truth).unwrap(),
+    );
     t.iter()
         .zip(e.iter().zip(&f))
         .filter(|(t, _)| **t >= t0 && **t <= t1)
@@ -71,15 +75,21 @@ fn applied_inputs_never_leave_the_saturation_limits() {
     let lim = AirframeInfo::paper().limits;
     for (s, c, r) in crate::common::paper_runs() {
         let rec = &r.recording;
-        let cols: Vec<Vec<f64>> = ["U1", "U2", "U3", "U4"].iter().map(|n| rec.column(n).unwrap()).collect();
-        let mut touched = [false; 4];
-        for k in 0..rec.len() {
-            let u = [cols[0][k], cols[1][k], cols[2][k], cols[3][k]];
+        let cols: Vec<Vec<f64>> = ["U1", "U2", "U3", "U4"]
+            .iter()
+            .map(|n| rec.column(n).unwrap())
+            .collect();
+        let mut u2_saturated = false;
+        let rows = (0..rec.len()).map(|k| [cols[0][k], cols[1][k], cols[2][k], cols[3][k]]);
+        for (k, u) in rows.enumerate() {
             assert!(lim.contains(u), "{s}/{c} row {k}: {u:?}");
-            touched[1] |= u[1].abs() == lim.u2_max_nm;
+            u2_saturated |= u[1].abs() == lim.u2_max_nm;
         }
         // The limits are really exercised: the roll torque saturates during the steps.
-        assert!(touched[1], "{s}/{c}: U2 never reached its limit, the test would prove nothing");
+        assert!(
+            u2_saturated,
+            "{s}/{c}: U2 never reached its limit, the test would prove nothing"
+        );
     }
 }
 
@@ -133,6 +143,10 @@ fn steady_thrust_balances_weight_under_disturbance() {
     let weight = AirframeInfo::paper().weight_n();
     for k in (0..t.len()).filter(|&k| t[k] > 90.0) {
         let lift = u1[k] * phi[k].cos() * th[k].cos();
-        assert!((lift - weight).abs() < 0.005 * weight, "t = {}: lift {lift} vs {weight}", t[k]);
+        assert!(
+            (lift - weight).abs() < 0.005 * weight,
+            "t = {}: lift {lift} vs {weight}",
+            t[k]
+        );
     }
 }

@@ -349,7 +349,7 @@ impl ControllerConfig {
         let s = &self.surface;
         check_positive("surface.k1", &s.k1)?;
         check_positive("surface.k2", &s.k2)?;
-        if s.q % 2 == 0 || s.p % 2 == 0 {
+        if s.q.is_multiple_of(2) || s.p.is_multiple_of(2) {
             return Err(invalid(
                 "surface.q",
                 format!("q = {} and p = {} must both be odd", s.q, s.p),

@@ -7,7 +7,7 @@ use crate::model;
 use crate::observer::FaultObserver;
 use crate::position::OuterLoop;
 use crate::rbf::RbfNetwork;
-use crate::surface::{TerminalSurface, sig_pow};
+use crate::surface::{TerminalSurface, sig_pow_pair};
 use crate::types::{AirframeInfo, Command, ControlInput, Measurement};
 
 /// Telemetry of the proposed controller, with units.
@@ -109,9 +109,8 @@ impl ProposedFtc {
         for i in 0..4 {
             let s = sv.s[i];
             self.rbf_out[i] = self.rbf.evaluate(i, e[i], e_dot[i]);
-            let reach = self.cfg.lambda[i] * s
-                + self.cfg.h1[i] * sig_pow(s, self.cfg.alpha)
-                + self.cfg.h2[i] * sig_pow(s, self.cfg.beta);
+            let (s_alpha, s_beta) = sig_pow_pair(s, self.cfg.alpha, self.cfg.beta);
+            let reach = self.cfg.lambda[i] * s + self.cfg.h1[i] * s_alpha + self.cfg.h2[i] * s_beta;
             // (32), with k1 (x_dot_d - x_dot_1) + k1 f_s_hat = k1 e_dot.
             u[i] =
                 (r.accel[i] - self.rbf_out[i] - b[i] * ua[i] + k1[i] * e_dot[i] + k2[i] * sv.e_pow[i] + reach) / b[i];

@@ -11,13 +11,34 @@ pub struct RbfNetwork {
     gamma: [f64; 4],
     weights: [Vec<f64>; 4],
     basis: [Vec<f64>; 4],
+    /// For equally spaced centres c_j = c_0 + j h: (h, q_j = exp(-2h(2c_0 + (2j+1)h)/sigma^2)),
+    /// so that X_{j+1} = X_j exp(2 h (e + e_dot) / sigma^2) q_j (two exponentials per channel
+    /// instead of one per node).
+    uniform: Option<(f64, Vec<f64>)>,
+}
+
+/// Spacing of the centres when they are equally spaced (relative tolerance 1e-12).
+fn uniform_spacing(c: &[f64]) -> Option<f64> {
+    let h = (c.len() >= 2).then(|| c[1] - c[0])?;
+    let scale = c.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+    c.windows(2)
+        .all(|w| ((w[1] - w[0]) - h).abs() <= 1e-12 * scale)
+        .then_some(h)
 }
 
 impl RbfNetwork {
     /// A network with zero weights.
     pub fn new(cfg: &RbfConfig) -> Self {
         let n = cfg.centers.len();
+        let uniform = uniform_spacing(&cfg.centers).map(|h| {
+            let c0 = cfg.centers[0];
+            let q = (0..n.saturating_sub(1))
+                .map(|j| (-2.0 * h * (2.0 * c0 + (2 * j + 1) as f64 * h) / cfg.sigma_sq).exp())
+                .collect();
+            (h, q)
+        });
         Self {
+            uniform,
             centers: cfg.centers.clone(),
             inv_sigma_sq: 1.0 / cfg.sigma_sq,
             gamma: cfg.gamma,
@@ -28,14 +49,28 @@ impl RbfNetwork {
 
     /// Evaluates the basis of channel `i` at (e, e_dot) and returns the output W_i^T X_i.
     pub fn evaluate(&mut self, i: usize, e: f64, e_dot: f64) -> f64 {
-        let mut y = 0.0;
-        for (j, c) in self.centers.iter().enumerate() {
-            let d2 = (e - c) * (e - c) + (e_dot - c) * (e_dot - c);
-            let x = (-d2 * self.inv_sigma_sq).exp();
-            self.basis[i][j] = x;
-            y += self.weights[i][j] * x;
+        let c0 = self.centers[0];
+        let d2_0 = (e - c0) * (e - c0) + (e_dot - c0) * (e_dot - c0);
+        let fast = self.uniform.as_ref().and_then(|(h, q)| {
+            let step = 2.0 * h * (e + e_dot) * self.inv_sigma_sq;
+            // Far from the centres the recurrence would underflow or overflow: use the direct form.
+            (d2_0 * self.inv_sigma_sq < 600.0 && step.abs() < 600.0).then(|| (step.exp(), q))
+        });
+        if let Some((r, q)) = fast {
+            let mut x = (-d2_0 * self.inv_sigma_sq).exp();
+            for j in 0..self.centers.len() {
+                if j > 0 {
+                    x *= r * q[j - 1];
+                }
+                self.basis[i][j] = x;
+            }
+        } else {
+            for (j, c) in self.centers.iter().enumerate() {
+                let d2 = (e - c) * (e - c) + (e_dot - c) * (e_dot - c);
+                self.basis[i][j] = (-d2 * self.inv_sigma_sq).exp();
+            }
         }
-        y
+        self.weights[i].iter().zip(&self.basis[i]).map(|(w, x)| w * x).sum()
     }
 
     /// Applies (33) for channel `i` over `dt_s` with the basis of the last evaluation.
@@ -74,5 +109,24 @@ mod tests {
         assert!((net.weights(0)[3] + 0.002).abs() < 1e-15);
         // node 0 at (-1,-1): distance^2 = 4.5 -> exp(-0.6)
         assert!((net.weights(0)[0] + 0.002 * (-0.6f64).exp()).abs() < 1e-15);
+    }
+
+    /// The two-exponential recurrence equals the direct Gaussian, near and far from the centres.
+    #[test]
+    fn recurrence_matches_the_direct_basis() {
+        let cfg = RbfConfig::default();
+        let mut net = RbfNetwork::new(&cfg);
+        assert!(net.uniform.is_some());
+        for (e, ed) in [(0.0, 0.0), (0.3, -2.0), (-1.7, 4.0), (40.0, 45.0), (1e4, -3.0)] {
+            net.evaluate(0, e, ed);
+            for (j, c) in cfg.centers.iter().enumerate() {
+                let direct = (-((e - c) * (e - c) + (ed - c) * (ed - c)) / cfg.sigma_sq).exp();
+                let got = net.basis[0][j];
+                assert!(
+                    (got - direct).abs() <= 1e-13 * direct.max(1e-300),
+                    "({e}, {ed}) node {j}: {got} vs {direct}"
+                );
+            }
+        }
     }
 }

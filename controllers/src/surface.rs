@@ -8,6 +8,16 @@ pub fn sig_pow(x: f64, a: f64) -> f64 {
     if x == 0.0 { 0.0 } else { x.abs().powf(a).copysign(x) }
 }
 
+/// `(|x|^a sgn(x), |x|^b sgn(x))` with one logarithm (the double reaching law of (32)).
+#[inline]
+pub fn sig_pow_pair(x: f64, a: f64, b: f64) -> (f64, f64) {
+    if x == 0.0 {
+        return (0.0, 0.0);
+    }
+    let l = x.abs().ln();
+    ((a * l).exp().copysign(x), (b * l).exp().copysign(x))
+}
+
 /// Value of the surface at one step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct SurfaceValue {
@@ -80,6 +90,9 @@ mod tests {
         assert_eq!(sig_pow(0.0, 0.2), 0.0);
         assert!((sig_pow(0.5, 0.2) - 0.5f64.powf(0.2)).abs() < 1e-15);
         assert_eq!(sig_pow(-0.5, 0.2), -sig_pow(0.5, 0.2));
+        let (a, b) = sig_pow_pair(-0.3, 1.2, 0.6);
+        assert!((a + 0.3f64.powf(1.2)).abs() < 1e-15 && (b + 0.3f64.powf(0.6)).abs() < 1e-15);
+        assert_eq!(sig_pow_pair(0.0, 1.2, 0.6), (0.0, 0.0));
     }
 
     #[test]

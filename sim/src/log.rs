@@ -36,6 +36,11 @@ impl Recording {
         &self.columns
     }
 
+    /// Reserves room for `rows` more rows.
+    pub fn reserve(&mut self, rows: usize) {
+        self.data.reserve(rows * self.columns.len());
+    }
+
     /// Appends a row (must have one value per column).
     pub fn push(&mut self, row: &[f64]) {
         debug_assert_eq!(row.len(), self.columns.len());

@@ -64,7 +64,9 @@ enum Command {
 }
 
 fn overrides(set: &[String]) -> Result<Vec<Override>, SimError> {
-    set.iter().map(|s| s.parse::<Override>().map_err(SimError::from)).collect()
+    set.iter()
+        .map(|s| s.parse::<Override>().map_err(SimError::from))
+        .collect()
 }
 
 /// Failure of a command: an input error (exit 2) or anything else (exit 1).
@@ -95,6 +97,7 @@ fn run_scenario(name: &str, out: Option<PathBuf>, set: &[String], no_plots: bool
         RunOptions {
             csv: Some(&csv),
             progress: Progress::Auto,
+            record: !no_plots,
         },
     )?;
     let summary_path = out.join("summary.json");
@@ -155,12 +158,22 @@ fn run_repro(out: PathBuf, scenarios: Vec<String>, set: &[String], no_plots: boo
         .runs
         .iter()
         .filter(|r| r.report.status != Status::Completed)
-        .map(|r| format!("{}/{}: {}", r.scenario, r.controller, r.report.reason.clone().unwrap_or_default()))
+        .map(|r| {
+            format!(
+                "{}/{}: {}",
+                r.scenario,
+                r.controller,
+                r.report.reason.clone().unwrap_or_default()
+            )
+        })
         .collect();
     if failed.is_empty() {
         Ok(())
     } else {
-        Err(Failure::Run(anyhow::anyhow!("runs did not complete: {}", failed.join("; "))))
+        Err(Failure::Run(anyhow::anyhow!(
+            "runs did not complete: {}",
+            failed.join("; ")
+        )))
     }
 }
 
@@ -175,9 +188,17 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
         }) => run_scenario(&scenario, out, &set, no_plots),
         Some(Command::Check { scenario, set }) => {
             let (sc, path) = scenario::load(&scenario, &overrides(&set)?).map_err(SimError::from)?;
-            controllers::registry::build(&sc.controller, &sc.vehicle)
-                .map_err(|source| SimError::Controller { path: path.clone(), source })?;
-            println!("{}: ok ({}, {} s, controller {})", path.display(), sc.name, sc.duration, sc.controller.kind);
+            controllers::registry::build(&sc.controller, &sc.vehicle).map_err(|source| SimError::Controller {
+                path: path.clone(),
+                source,
+            })?;
+            println!(
+                "{}: ok ({}, {} s, controller {})",
+                path.display(),
+                sc.name,
+                sc.duration,
+                sc.controller.kind
+            );
             Ok(())
         }
         Some(Command::Repro {
@@ -214,4 +235,3 @@ fn main() -> ExitCode {
         }
     }
 }
-

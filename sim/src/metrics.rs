@@ -68,30 +68,140 @@ pub struct Metrics {
     pub fault_estimation_rmse: FaultEstimationErrors,
 }
 
-/// RMSE of `a - b` over the rows whose time lies in `[t0, t1]`; None if a column is missing.
-fn rmse(rec: &Recording, a: &str, b: &str, t0: f64, t1: f64) -> Option<f64> {
-    let (t, ia, ib) = (rec.index("t")?, rec.index(a)?, rec.index(b)?);
-    let (mut sum, mut n) = (0.0, 0usize);
-    for k in 0..rec.len() {
-        let row = rec.row(k);
-        if row[t] >= t0 && row[t] <= t1 {
-            let e = row[ia] - row[ib];
-            sum += e * e;
-            n += 1;
-        }
-    }
-    (n > 0).then(|| (sum / n as f64).sqrt())
+/// Accumulates sum of squares of `a - b` over a time window, for many column pairs in one
+/// pass over the rows (the recording is row-major and large: one pass, not one per metric).
+struct Accumulator {
+    a: usize,
+    b: usize,
+    t0: f64,
+    t1: f64,
+    sum: f64,
+    n: usize,
 }
 
-fn axis_errors(rec: &Recording, t0: f64, t1: f64) -> AxisErrors {
-    let f = |r: &str, s: &str| rmse(rec, r, s, t0, t1).unwrap_or(f64::NAN);
+impl Accumulator {
+    fn value(&self) -> Option<f64> {
+        (self.n > 0).then(|| (self.sum / self.n as f64).sqrt())
+    }
+}
+
+/// Metrics computed on the fly, one logged row at a time (no second pass over the log).
+pub struct MetricsAccumulator {
+    time: Option<usize>,
+    acc: Vec<Option<Accumulator>>,
+    window_s: [f64; 2],
+}
+
+impl MetricsAccumulator {
+    /// An accumulator for rows with these `columns` of a run of `scenario`.
+    pub fn new(columns: &[String], scenario: &Scenario) -> Self {
+        let index = |name: &str| {
+            columns
+                .iter()
+                .position(|c| c == name || crate::log::base_name(c) == name)
+        };
+        let end = scenario.duration;
+        let [w0, w1] = effective_window(scenario.metrics.window_s, end);
+        let faults = &scenario.faults;
+        let window = |onset: Option<f64>| onset.map_or((w0, w1), |o| (o, end));
+        let estimates = [
+            (
+                "f_s_hat_p",
+                "fault_f_s_p",
+                window(faults.sensor_onset(SensorChannel::GyroP)),
+            ),
+            (
+                "f_s_hat_r",
+                "fault_f_s_r",
+                window(faults.sensor_onset(SensorChannel::GyroR)),
+            ),
+            (
+                "u_a_hat_z",
+                "fault_u_a_z",
+                window(faults.actuator_onset(InputChannel::Thrust)),
+            ),
+            (
+                "u_a_hat_pitch",
+                "fault_u_a_pitch",
+                window(faults.actuator_onset(InputChannel::Pitch)),
+            ),
+        ];
+        let acc = AXES
+            .iter()
+            .map(|(r, s)| (*r, *s, w0, w1))
+            .chain(AXES.iter().map(|(r, s)| (*r, *s, 0.0, end)))
+            .chain(estimates.iter().map(|(e, t, (t0, t1))| (*e, *t, *t0, *t1)))
+            .map(|(a, b, t0, t1)| {
+                Some(Accumulator {
+                    a: index(a)?,
+                    b: index(b)?,
+                    t0,
+                    t1,
+                    sum: 0.0,
+                    n: 0,
+                })
+            })
+            .collect();
+        Self {
+            time: index("t"),
+            acc,
+            window_s: [w0, w1],
+        }
+    }
+
+    /// Adds one logged row.
+    pub fn push(&mut self, row: &[f64]) {
+        let Some(t) = self.time else { return };
+        let time = row[t];
+        for m in self.acc.iter_mut().flatten() {
+            if time >= m.t0 && time <= m.t1 {
+                let e = row[m.a] - row[m.b];
+                m.sum += e * e;
+                m.n += 1;
+            }
+        }
+    }
+
+    /// The metrics of the rows pushed so far.
+    pub fn finish(&self) -> Metrics {
+        let v: Vec<Option<f64>> = self
+            .acc
+            .iter()
+            .map(|m| m.as_ref().and_then(Accumulator::value))
+            .collect();
+        Metrics {
+            window_s: self.window_s,
+            rmse: axis_errors(&v[0..6]),
+            rmse_full: axis_errors(&v[6..12]),
+            fault_estimation_rmse: FaultEstimationErrors {
+                f_s_roll_rate: v[12],
+                f_s_yaw_rate: v[13],
+                u_a_z: v[14],
+                u_a_pitch: v[15],
+            },
+        }
+    }
+}
+
+/// (reference, state) column pairs of the tracked axes, in [`AxisErrors`] order.
+const AXES: [(&str, &str); 6] = [
+    ("ref_x", "x"),
+    ("ref_y", "y"),
+    ("ref_z", "z"),
+    ("ref_roll", "roll"),
+    ("ref_pitch", "pitch"),
+    ("ref_yaw", "yaw"),
+];
+
+fn axis_errors(v: &[Option<f64>]) -> AxisErrors {
+    let f = |i: usize| v[i].unwrap_or(f64::NAN);
     AxisErrors {
-        x: f("ref_x", "x"),
-        y: f("ref_y", "y"),
-        z: f("ref_z", "z"),
-        roll: f("ref_roll", "roll"),
-        pitch: f("ref_pitch", "pitch"),
-        yaw: f("ref_yaw", "yaw"),
+        x: f(0),
+        y: f(1),
+        z: f(2),
+        roll: f(3),
+        pitch: f(4),
+        yaw: f(5),
     }
 }
 
@@ -107,26 +217,9 @@ pub fn effective_window(window_s: [f64; 2], duration_s: f64) -> [f64; 2] {
 
 /// Computes the metrics of a recorded run of `scenario`.
 pub fn compute(rec: &Recording, scenario: &Scenario) -> Metrics {
-    let end = scenario.duration;
-    let [w0, w1] = effective_window(scenario.metrics.window_s, end);
-    let faults = &scenario.faults;
-    let est = |truth: &str, estimate: &str, onset: Option<f64>| {
-        let (t0, t1) = onset.map_or((w0, w1), |o| (o, end));
-        rmse(rec, estimate, truth, t0, t1)
-    };
-    Metrics {
-        window_s: [w0, w1],
-        rmse: axis_errors(rec, w0, w1),
-        rmse_full: axis_errors(rec, 0.0, end),
-        fault_estimation_rmse: FaultEstimationErrors {
-            f_s_roll_rate: est("fault_f_s_p", "f_s_hat_p", faults.sensor_onset(SensorChannel::GyroP)),
-            f_s_yaw_rate: est("fault_f_s_r", "f_s_hat_r", faults.sensor_onset(SensorChannel::GyroR)),
-            u_a_z: est("fault_u_a_z", "u_a_hat_z", faults.actuator_onset(InputChannel::Thrust)),
-            u_a_pitch: est(
-                "fault_u_a_pitch",
-                "u_a_hat_pitch",
-                faults.actuator_onset(InputChannel::Pitch),
-            ),
-        },
+    let mut acc = MetricsAccumulator::new(rec.columns(), scenario);
+    for k in 0..rec.len() {
+        acc.push(rec.row(k));
     }
+    acc.finish()
 }

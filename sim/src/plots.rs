@@ -214,6 +214,15 @@ fn range(values: impl Iterator<Item = f64>, margin: f64) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// A tick label with this many decimals, without the sign of a rounded zero ("-0.0").
+fn tick(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(abs) if abs.bytes().all(|b| b == b'0' || b == b'.') => abs.to_string(),
+        _ => s,
+    }
+}
+
 /// Registers the embedded font, once.
 fn register_fonts(path: &Path) -> Result<(), SimError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
@@ -253,6 +262,7 @@ fn panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel<'_>, path: &Pat
     let points = || p.lines.iter().flat_map(|l| l.points.iter());
     let (x0, x1) = range(points().map(|q| q.0), 0.0);
     let (y0, y1) = range(points().map(|q| q.1), 0.05);
+    let decimals = (-((y1 - y0) / 10.0).log10().floor()).clamp(0.0, 9.0) as usize;
     let mut chart = ChartBuilder::on(area)
         .margin(12)
         .x_label_area_size(45)
@@ -263,6 +273,7 @@ fn panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel<'_>, path: &Pat
         .configure_mesh()
         .x_desc("t [s]")
         .y_desc(p.ylabel)
+        .y_label_formatter(&|v| tick(*v, decimals))
         .label_style((FONT, 14))
         .axis_desc_style((FONT, 16))
         .light_line_style(RGBColor(235, 235, 235))
@@ -270,16 +281,17 @@ fn panel(area: &DrawingArea<BitMapBackend<'_>, Shift>, p: &Panel<'_>, path: &Pat
         .map_err(fail(path))?;
     for l in &p.lines {
         let style = l.style;
-        let points = l.points.iter().copied();
         if l.dashed {
             chart
-                .draw_series(DashedLineSeries::new(points, 8, 5, style))
+                .draw_series(DashedLineSeries::new(l.points.iter().copied(), 8, 5, style))
                 .map_err(fail(path))?
                 .label(l.label.as_str())
                 .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 24, y)], 8, 5, style));
         } else {
             chart
-                .draw_series(LineSeries::new(points, style))
+                // One path per segment: plotters fills a wide path as one polygon whose joins
+                // spike out of the chart where a noisy line turns back on itself.
+                .draw_series(l.points.windows(2).map(|w| PathElement::new(vec![w[0], w[1]], style)))
                 .map_err(fail(path))?
                 .label(l.label.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
@@ -396,8 +408,7 @@ mod tests {
             let len = std::fs::metadata(f).map(|m| m.len()).unwrap_or(0);
             assert!(len > 10_000, "{}: {len} bytes", f.display());
         }
-        // KEEP std::fs::remove_dir_all(&dir).unwrap();
-        eprintln!("DIR {}", dir.display());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

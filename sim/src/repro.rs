@@ -111,6 +111,7 @@ fn run_one(key: &str, builtin: &str, controller: &str, opts: &ReproOptions) -> R
         RunOptions {
             csv: Some(&csv),
             progress: Progress::Quiet,
+            record: true,
         },
     )?;
     Ok(ReproRun {
@@ -171,7 +172,10 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
         .flat_map(|(k, b, _)| CONTROLLERS.iter().map(move |c| (*k, *b, *c)))
         .collect();
     let results: Vec<Result<ReproRun, SimError>> = std::thread::scope(|s| {
-        let handles: Vec<_> = jobs.iter().map(|(k, b, c)| s.spawn(move || run_one(k, b, c, opts))).collect();
+        let handles: Vec<_> = jobs
+            .iter()
+            .map(|(k, b, c)| s.spawn(move || run_one(k, b, c, opts)))
+            .collect();
         handles
             .into_iter()
             .map(|h| {

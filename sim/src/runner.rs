@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
 use crate::log::{CsvLog, Recording};
-use crate::metrics::{self, Metrics};
+use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::plant::{PaperPlant, Plant, PlantInput, VehicleState};
 use crate::scenario::{FaultValues, PlantKind, Scenario};
 
@@ -42,6 +42,9 @@ pub struct RunOptions<'a> {
     pub csv: Option<&'a Path>,
     /// Progress display.
     pub progress: Progress,
+    /// Keep every row in memory (`RunReport::recording`), for plots and tests. Metrics are
+    /// computed on the fly either way.
+    pub record: bool,
 }
 
 /// The outcome of one run.
@@ -63,7 +66,7 @@ pub struct RunReport {
     pub wall_s: f64,
     /// Control steps taken.
     pub steps: u64,
-    /// Every logged row.
+    /// Every logged row (empty unless `RunOptions::record`; the columns are always set).
     pub recording: Recording,
     /// Tracking and estimation metrics.
     pub metrics: Metrics,
@@ -185,7 +188,7 @@ impl Ticker {
 
     fn tick(&mut self, k: u64, label: &str) {
         if let Some(b) = &self.bar {
-            if k % 256 == 0 {
+            if k.is_multiple_of(256) {
                 b.set_position(k);
             }
         } else if self.lines && k >= self.next_line && self.total > 0 {
@@ -222,15 +225,20 @@ pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOption
     let mut ticker = Ticker::new(opts.progress, steps, &label);
     let gyro_is_euler_rate = scenario.plant.kind == PlantKind::Paper;
     let mut row = vec![0.0; recording.columns().len()];
+    if opts.record {
+        recording.reserve(steps as usize);
+    }
+    let mut metrics = MetricsAccumulator::new(recording.columns(), scenario);
+    let mut references = scenario.reference.schedule();
+    let mut state = plant.state();
     let (mut status, mut reason) = (Status::Completed, None);
     let start = Instant::now();
     let mut k = 0;
     while k < steps {
         let t = k as f64 / rate;
-        let state = plant.state();
         let faults = scenario.faults.at(t);
         let meas = measure(&state, &faults, gyro_is_euler_rate);
-        let reference = scenario.reference.at(t);
+        let reference = references.advance(t);
         let input = ControlInput {
             time_s: t,
             step: k,
@@ -318,13 +326,17 @@ pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOption
         }
         row[i..n_base].copy_from_slice(&applied.rotor_speeds_rad_s);
         controller.write_telemetry(&mut row[n_base..]);
-        recording.push(&row);
+        metrics.push(&row);
+        if opts.record {
+            recording.push(&row);
+        }
         if let Some(c) = csv.as_mut() {
             c.write_row(&row)?;
         }
         k += 1;
         ticker.tick(k, &label);
-        if !plant.state().position_m.iter().all(|v| v.is_finite()) {
+        state = plant.state();
+        if !state.position_m.iter().all(|v| v.is_finite()) {
             (status, reason) = (Status::Error, Some(format!("the state diverged at t = {t} s")));
             break;
         }
@@ -334,7 +346,7 @@ pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOption
     if let Some(c) = csv {
         c.finish()?;
     }
-    let metrics = metrics::compute(&recording, scenario);
+    let metrics = metrics.finish();
     Ok(RunReport {
         status,
         reason,

@@ -35,7 +35,11 @@ fn winner(proposed: f64, baseline: f64) -> &'static str {
 }
 
 fn sci(v: f64) -> String {
-    if v.is_finite() { format!("{v:.3e}") } else { "n/a".to_string() }
+    if v.is_finite() {
+        format!("{v:.3e}")
+    } else {
+        "n/a".to_string()
+    }
 }
 
 fn opt(v: Option<f64>) -> String {

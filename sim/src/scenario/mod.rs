@@ -146,20 +146,44 @@ pub struct ReferenceConfig {
 }
 
 impl ReferenceConfig {
+    /// The steps in time order (stable for equal times: file order wins last).
+    pub fn schedule(&self) -> ReferenceSchedule {
+        let mut steps = self.steps.clone();
+        steps.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+        ReferenceSchedule {
+            current: self.initial,
+            steps,
+            next: 0,
+        }
+    }
+
     /// The reference at time `t_s`.
     pub fn at(&self, t_s: f64) -> Reference {
-        let mut r = self.initial;
-        let mut steps: Vec<&ReferenceStep> = self.steps.iter().filter(|s| s.time_s <= t_s).collect();
-        steps.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
-        for s in steps {
+        self.schedule().advance(t_s)
+    }
+}
+
+/// A reference schedule read forward in time (no allocation per step).
+#[derive(Debug, Clone)]
+pub struct ReferenceSchedule {
+    current: Reference,
+    steps: Vec<ReferenceStep>,
+    next: usize,
+}
+
+impl ReferenceSchedule {
+    /// The reference at `t_s`; times must not decrease between calls.
+    pub fn advance(&mut self, t_s: f64) -> Reference {
+        while let Some(s) = self.steps.get(self.next).filter(|s| s.time_s <= t_s) {
             match s.axis {
-                Axis::X => r.position_m[0] = s.value,
-                Axis::Y => r.position_m[1] = s.value,
-                Axis::Z => r.position_m[2] = s.value,
-                Axis::Yaw => r.yaw_rad = s.value,
+                Axis::X => self.current.position_m[0] = s.value,
+                Axis::Y => self.current.position_m[1] = s.value,
+                Axis::Z => self.current.position_m[2] = s.value,
+                Axis::Yaw => self.current.yaw_rad = s.value,
             }
+            self.next += 1;
         }
-        r
+        self.current
     }
 }
 
