@@ -1,0 +1,83 @@
+//! A controller that fails or emits NaN ends the run with status `error`, and the log written so
+//! far stays readable.
+
+use quadsim::controllers::{Command, ControlInput, Controller, ControllerError};
+use quadsim::runner::{Progress, RunOptions, Status, run};
+use quadsim::summary::Summary;
+
+use crate::common::{scenario, temp_dir};
+
+/// Hovers with U1 = m g until `fail_at_s`, then misbehaves.
+struct Faulty {
+    fail_at_s: f64,
+    nan: bool,
+}
+
+impl Controller for Faulty {
+    fn name(&self) -> &str {
+        "faulty"
+    }
+
+    fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControllerError> {
+        if input.time_s >= self.fail_at_s {
+            if self.nan {
+                return Ok(Command::Wrench([f64::NAN, 0.0, 0.0, 0.0]));
+            }
+            return Err(ControllerError::Failed {
+                name: "faulty".into(),
+                reason: "lost its mind".into(),
+            });
+        }
+        Ok(Command::Wrench([input.airframe.weight_n(), 0.0, 0.0, 0.0]))
+    }
+}
+
+fn run_faulty(nan: bool) -> (quadsim::runner::RunReport, String, serde_json::Value) {
+    let dir = temp_dir(if nan { "nan-controller" } else { "failing-controller" });
+    let sc = scenario(
+        "paper_fault_free",
+        &["disturbance.angular_accel_rad_s2=[0.0, 0.0, 0.0]"],
+    );
+    let csv = dir.join("log.csv");
+    let mut c = Faulty { fail_at_s: 1.0, nan };
+    let report = run(
+        &sc,
+        &mut c,
+        RunOptions {
+            csv: Some(&csv),
+            progress: Progress::Quiet,
+            record: false,
+        },
+    )
+    .expect("the run itself returns a report");
+    let summary = dir.join("summary.json");
+    Summary::of(&report, sc.seed).write(&summary).unwrap();
+    let json = serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
+    (report, std::fs::read_to_string(csv).unwrap(), json)
+}
+
+#[test]
+fn nan_command_ends_the_run_with_a_readable_log() {
+    let (report, log, summary) = run_faulty(true);
+    assert_eq!(report.status, Status::Error);
+    let reason = report.reason.clone().unwrap();
+    assert!(reason.contains("non-finite") && reason.contains("t = 1 s"), "{reason}");
+    // 400 complete rows (t = 0 .. 0.9975 s) plus the header; every row has every column.
+    let lines: Vec<&str> = log.lines().collect();
+    assert_eq!(lines.len(), 401);
+    let width = lines[0].split(',').count();
+    for l in &lines[1..] {
+        assert_eq!(l.split(',').count(), width);
+        assert!(l.split(',').all(|v| v.parse::<f64>().is_ok_and(f64::is_finite)), "{l}");
+    }
+    assert_eq!(summary["status"], "error");
+    assert!(summary["reason"].as_str().unwrap().contains("non-finite"));
+    assert_eq!(summary["simulated_s"], 1.0);
+}
+
+#[test]
+fn failing_controller_reports_its_reason() {
+    let (report, _, summary) = run_faulty(false);
+    assert_eq!(report.status, Status::Error);
+    assert!(summary["reason"].as_str().unwrap().contains("lost its mind"));
+}
