@@ -21,12 +21,11 @@ pub struct ChannelReference {
 #[derive(Debug, Clone)]
 pub struct OuterLoop {
     cfg: PositionLoopConfig,
-    feedforward_accel: bool,
+    filter: ReferenceFilterConfig,
     integral: [f64; 2],
     delta_rate: [DirtyDerivative; 2],
     angle_rate: [DirtyDerivative; 2],
     angle_accel: [DirtyDerivative; 2],
-    ref_filter_tau_s: f64,
 }
 
 impl OuterLoop {
@@ -35,24 +34,25 @@ impl OuterLoop {
         let dd = |tau| [DirtyDerivative::new(tau), DirtyDerivative::new(tau)];
         Self {
             cfg: cfg.clone(),
-            feedforward_accel: filter.feedforward_accel,
+            filter: filter.clone(),
             integral: [0.0; 2],
             delta_rate: dd(cfg.derivative_tau_s),
             angle_rate: dd(filter.tau_s),
             angle_accel: dd(filter.tau_s),
-            ref_filter_tau_s: filter.tau_s,
         }
     }
 
     /// Forgets integrals and filter states.
     pub fn reset(&mut self) {
-        *self = Self::new(
-            &self.cfg.clone(),
-            &ReferenceFilterConfig {
-                tau_s: self.ref_filter_tau_s,
-                feedforward_accel: self.feedforward_accel,
-            },
-        );
+        self.integral = [0.0; 2];
+        for f in self
+            .delta_rate
+            .iter_mut()
+            .chain(&mut self.angle_rate)
+            .chain(&mut self.angle_accel)
+        {
+            f.reset();
+        }
     }
 
     /// Commanded horizontal acceleration (x, y), m/s^2, from eq. (38).
@@ -92,7 +92,7 @@ impl OuterLoop {
             let rate = self.angle_rate[k].update(out.value[k + 1], dt_s);
             out.rate[k + 1] = rate;
             let accel = self.angle_accel[k].update(rate, dt_s);
-            if self.feedforward_accel {
+            if self.filter.feedforward_accel {
                 out.accel[k + 1] = accel;
             }
         }

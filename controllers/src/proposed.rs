@@ -8,7 +8,7 @@ use crate::observer::FaultObserver;
 use crate::position::OuterLoop;
 use crate::rbf::RbfNetwork;
 use crate::surface::{TerminalSurface, sig_pow_pair};
-use crate::types::{AirframeInfo, Command, ControlInput, Measurement};
+use crate::types::{Command, ControlInput, Measurement};
 
 /// Telemetry of the proposed controller, with units.
 const TELEMETRY: [&str; 16] = [
@@ -78,7 +78,8 @@ impl ProposedFtc {
         &self.observer
     }
 
-    fn law(&mut self, input: &ControlInput<'_>, af: &AirframeInfo) -> [f64; 4] {
+    fn law(&mut self, input: &ControlInput<'_>) -> [f64; 4] {
+        let af = input.airframe;
         let dt = input.dt_s;
         let meas = input.measurement;
         // U1(0) = m g (paper-notes).
@@ -137,8 +138,7 @@ impl Controller for ProposedFtc {
     }
 
     fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControllerError> {
-        let af = input.airframe;
-        Ok(Command::Wrench(self.law(input, af)))
+        Ok(Command::Wrench(self.law(input)))
     }
 
     fn reset(&mut self) {
@@ -165,5 +165,59 @@ impl Controller for ProposedFtc {
 
     fn attitude_reference(&self) -> Option<[f64; 3]> {
         Some(self.attitude_ref)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::{AirframeInfo, Reference};
+
+    fn commands(c: &mut ProposedFtc, steps: u64) -> Vec<Command> {
+        let af = AirframeInfo::paper();
+        let reference = Reference {
+            position_m: [1.0, -0.5, 1.0],
+            yaw_rad: 0.1,
+        };
+        (0..steps)
+            .map(|k| {
+                let t = k as f64 / 400.0;
+                let m = Measurement {
+                    position_m: [0.1 * t, 0.0, 0.2 * t],
+                    gyro_rad_s: [0.01 * (7.0 * t).sin(), 0.0, 0.02],
+                    ..Default::default()
+                };
+                let input = ControlInput {
+                    time_s: t,
+                    step: k,
+                    dt_s: 0.0025,
+                    measurement: &m,
+                    reference: &reference,
+                    airframe: &af,
+                };
+                c.update(&input).expect("command")
+            })
+            .collect()
+    }
+
+    #[test]
+    fn reset_returns_to_the_initial_state() {
+        let cfg = ControllerConfig::default();
+        let fresh = commands(&mut ProposedFtc::new(&cfg), 400);
+        let mut used = ProposedFtc::new(&cfg);
+        commands(&mut used, 1000);
+        used.reset();
+        assert_eq!(commands(&mut used, 400), fresh);
+    }
+
+    #[test]
+    fn commands_stay_within_the_airframe_limits() {
+        let lim = AirframeInfo::paper().limits;
+        for cmd in commands(&mut ProposedFtc::new(&ControllerConfig::default()), 2000) {
+            let Command::Wrench(u) = cmd else {
+                panic!("wrench expected")
+            };
+            assert!(lim.contains(u), "{u:?}");
+        }
     }
 }
