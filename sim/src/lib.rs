@@ -11,9 +11,11 @@
 //! | [`repro`] | `quadsim repro`: the paper's simulations, tables and figures |
 //! | [`plots`] | PNG figures |
 //! | [`summary`] | `summary.json` |
+//! | [`airframe`] | URDF airframes: mass, inertia, rotors, geometry |
 //!
 //! The controllers live in the `quadsim-controllers` crate, re-exported as [`controllers`].
 
+pub mod airframe;
 pub mod error;
 pub mod log;
 pub mod metrics;

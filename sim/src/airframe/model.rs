@@ -1,0 +1,167 @@
+//! The airframe description: rigid body, rotors and geometry, in SI units and body axes
+//! (x forward, y left, z up; origin at the base link frame).
+
+use std::path::PathBuf;
+
+/// A rigid airframe with its rotors, read from a URDF file by [`super::load`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Airframe {
+    /// The `<robot name>`.
+    pub name: String,
+    /// Mass of the base link, kg (links attached to it carry no mass in the supported files:
+    /// only the base link's `<inertial>` is used).
+    pub mass_kg: f64,
+    /// Centre of mass in the base link frame (the base link's `<inertial><origin xyz>`), m.
+    pub com_m: [f64; 3],
+    /// Full inertia tensor about the centre of mass, body axes, kg m^2 (symmetric positive
+    /// definite). The `<inertial><origin rpy>` rotation, if any, is applied.
+    pub inertia_kg_m2: [[f64; 3]; 3],
+    /// The rotors, in the file's order (see `urdf/README.md`).
+    pub rotors: Vec<Rotor>,
+    /// Collision shapes of the base link, in the base link frame.
+    pub collision: Vec<Collision>,
+    /// Visual shapes of the base link, in the base link frame.
+    pub visuals: Vec<Visual>,
+}
+
+impl Airframe {
+    /// Standard gravity used for weight-derived quantities (hover and maximum speeds), m/s^2.
+    /// It is gym-pybullet-drones' value, so that its `thrust2weight` gives its maximum speed.
+    pub const GRAVITY_M_S2: f64 = 9.8;
+
+    /// Rotor speed at which all rotors together carry the weight, rad/s (equal rotors assumed:
+    /// the mean thrust coefficient is used, thrust axes assumed vertical).
+    pub fn hover_speed_rad_s(&self) -> f64 {
+        let n = self.rotors.len().max(1) as f64;
+        let kf = self.rotors.iter().map(|r| r.thrust_coeff_n_s2).sum::<f64>() / n;
+        (self.mass_kg * Self::GRAVITY_M_S2 / (n * kf)).sqrt()
+    }
+}
+
+/// Spin direction of a propeller, seen from above (from +z of its thrust axis, looking down).
+///
+/// Convention: a [`Spin::Ccw`] propeller turns counter-clockwise seen from above, i.e. its angular
+/// velocity is `+w axis`; the air's drag on it makes it exert the opposite (clockwise) reaction
+/// torque on the body: `-torque_coeff w^2 axis`. A [`Spin::Cw`] propeller exerts
+/// `+torque_coeff w^2 axis`. See [`Spin::reaction_sign`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Spin {
+    /// Counter-clockwise seen from above; reaction torque on the body along `-axis`.
+    Ccw,
+    /// Clockwise seen from above; reaction torque on the body along `+axis`.
+    Cw,
+}
+
+impl Spin {
+    /// Sign of the drag (reaction) torque the rotor exerts on the body along its axis:
+    /// -1 for [`Spin::Ccw`], +1 for [`Spin::Cw`].
+    pub fn reaction_sign(self) -> f64 {
+        match self {
+            Spin::Ccw => -1.0,
+            Spin::Cw => 1.0,
+        }
+    }
+
+    /// Sign of the propeller's angular velocity along its axis: +1 for CCW, -1 for CW.
+    pub fn rotation_sign(self) -> f64 {
+        -self.reaction_sign()
+    }
+}
+
+/// One rotor (motor + propeller). Thrust `thrust_coeff_n_s2 w^2` along `axis`, reaction torque
+/// `spin.reaction_sign() torque_coeff_nm_s2 w^2` along `axis`, with `w` in rad/s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rotor {
+    /// Name (the `quadsim_rotor` name, or the gym-pybullet-drones link name `propN_link`).
+    pub name: String,
+    /// Rotor hub position in the body frame, relative to the base link origin, m.
+    pub position_m: [f64; 3],
+    /// Unit thrust axis in the body frame.
+    pub axis: [f64; 3],
+    /// Spin direction.
+    pub spin: Spin,
+    /// Thrust coefficient, N per (rad/s)^2.
+    pub thrust_coeff_n_s2: f64,
+    /// Drag-torque coefficient, N m per (rad/s)^2.
+    pub torque_coeff_nm_s2: f64,
+    /// First-order motor time constant, s.
+    pub time_constant_s: f64,
+    /// Minimum rotor speed, rad/s.
+    pub min_speed_rad_s: f64,
+    /// Maximum rotor speed, rad/s.
+    pub max_speed_rad_s: f64,
+    /// Rotor (motor + propeller) inertia about its axis, kg m^2.
+    pub inertia_kg_m2: f64,
+}
+
+impl Rotor {
+    /// Thrust at the maximum speed, N.
+    pub fn max_thrust_n(&self) -> f64 {
+        self.thrust_coeff_n_s2 * self.max_speed_rad_s * self.max_speed_rad_s
+    }
+}
+
+/// A placement in the link frame: translation, then roll-pitch-yaw (fixed axes x, y, z).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Pose {
+    /// Translation, m.
+    pub xyz_m: [f64; 3],
+    /// Roll, pitch, yaw, rad.
+    pub rpy_rad: [f64; 3],
+}
+
+/// A geometric primitive, centred on its pose (URDF conventions: cylinders along local z).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// Box with full side lengths, m.
+    Box {
+        /// Side lengths along x, y, z, m.
+        size_m: [f64; 3],
+    },
+    /// Cylinder along local z.
+    Cylinder {
+        /// Radius, m.
+        radius_m: f64,
+        /// Length, m.
+        length_m: f64,
+    },
+    /// Capsule along local z (a URDF extension `urdf-rs` accepts).
+    Capsule {
+        /// Radius, m.
+        radius_m: f64,
+        /// Length of the cylindrical part, m.
+        length_m: f64,
+    },
+    /// Sphere.
+    Sphere {
+        /// Radius, m.
+        radius_m: f64,
+    },
+    /// Triangle mesh file.
+    Mesh {
+        /// The mesh file, resolved relative to the URDF file's folder (it exists).
+        path: PathBuf,
+        /// Scale along x, y, z (1 when not given).
+        scale: [f64; 3],
+    },
+}
+
+/// A collision shape placed in the link frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collision {
+    /// The shape.
+    pub shape: Shape,
+    /// Its placement.
+    pub pose: Pose,
+}
+
+/// A visual shape placed in the link frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Visual {
+    /// The shape.
+    pub shape: Shape,
+    /// Its placement.
+    pub pose: Pose,
+    /// Material colour, red green blue alpha in 0..1, when the file gives one.
+    pub rgba: Option<[f64; 4]>,
+}

@@ -1,0 +1,253 @@
+//! Rotor data, read from the raw XML (a second pass: `urdf-rs` drops unknown elements). Two
+//! conventions, described in `urdf/README.md`: the project's `<quadsim_rotor>` elements (SI), and
+//! gym-pybullet-drones' `<properties>` element with links `prop0_link`..`prop3_link`.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use super::error::AirframeError;
+use super::model::{Airframe, Rotor, Spin};
+use super::urdf::finite;
+
+/// Motor time constant used when a gym-pybullet-drones file gives none (ours), s.
+pub const DEFAULT_TIME_CONSTANT_S: f64 = 0.02;
+/// Rotor inertia used when a gym-pybullet-drones file gives none: this fraction of the base
+/// link's Izz (ours; the paper's airframe has 6e-5 / 0.0084 = 0.007).
+pub const DEFAULT_ROTOR_INERTIA_FRACTION_OF_IZZ: f64 = 0.005;
+/// Factor from per-RPM^2 to per-(rad/s)^2 coefficients: (60 / (2 pi))^2.
+pub const PER_RPM2_TO_PER_RAD_S2: f64 = (60.0 / (2.0 * PI)) * (60.0 / (2.0 * PI));
+
+const QUADSIM_ATTRS: [&str; 10] = [
+    "name",
+    "xyz",
+    "axis",
+    "spin",
+    "thrust_coeff",
+    "torque_coeff",
+    "time_constant",
+    "min_speed",
+    "max_speed",
+    "inertia",
+];
+const GYM_ATTRS: [&str; 13] = [
+    "arm",
+    "kf",
+    "km",
+    "thrust2weight",
+    "max_speed_kmh",
+    "gnd_eff_coeff",
+    "prop_radius",
+    "drag_coeff_xy",
+    "drag_coeff_z",
+    "dw_coeff_1",
+    "dw_coeff_2",
+    "dw_coeff_3",
+    "name",
+];
+
+/// The rotors of the file, from whichever convention it uses.
+pub(super) fn read(
+    doc: &roxmltree::Document,
+    robot: &urdf_rs::Robot,
+    path: &Path,
+    mass_kg: f64,
+    base_izz: f64,
+) -> Result<Vec<Rotor>, AirframeError> {
+    let root = doc.root_element();
+    let own: Vec<roxmltree::Node> = root.children().filter(|n| n.has_tag_name("quadsim_rotor")).collect();
+    let gym = root.children().find(|n| n.has_tag_name("properties"));
+    match (own.is_empty(), gym) {
+        (false, Some(_)) => Err(AirframeError::Value {
+            path: path.to_path_buf(),
+            element: "<robot>".to_string(),
+            attribute: "quadsim_rotor / properties".to_string(),
+            reason: "both rotor conventions are present: use one".to_string(),
+        }),
+        (false, None) => own.iter().map(|n| quadsim_rotor(*n, path)).collect(),
+        (true, Some(p)) => gym_rotors(p, robot, path, mass_kg, base_izz),
+        (true, None) => Err(AirframeError::NoRotors {
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
+fn check_attrs(node: roxmltree::Node, el: &str, known: &[&str], path: &Path) -> Result<(), AirframeError> {
+    for a in node.attributes() {
+        if !known.contains(&a.name()) {
+            return Err(AirframeError::UnknownAttribute {
+                path: path.to_path_buf(),
+                element: el.to_string(),
+                attribute: a.name().to_string(),
+                known: known.join(" "),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn missing(path: &Path, el: &str, attr: &str) -> AirframeError {
+    AirframeError::Missing {
+        path: path.to_path_buf(),
+        element: el.to_string(),
+        attribute: attr.to_string(),
+    }
+}
+
+fn bad(path: &Path, el: &str, attr: &str, reason: String) -> AirframeError {
+    AirframeError::Value {
+        path: path.to_path_buf(),
+        element: el.to_string(),
+        attribute: attr.to_string(),
+        reason,
+    }
+}
+
+/// Parses whitespace-separated finite numbers; exactly `N` of them.
+fn numbers<const N: usize>(
+    node: roxmltree::Node,
+    el: &str,
+    attr: &str,
+    path: &Path,
+) -> Result<Option<[f64; N]>, AirframeError> {
+    let Some(text) = node.attribute(attr) else {
+        return Ok(None);
+    };
+    let mut out = [0.0; N];
+    let parts: Vec<&str> = text.split_whitespace().collect();
+    if parts.len() != N {
+        return Err(bad(path, el, attr, format!("expected {N} number(s), got `{text}`")));
+    }
+    for (o, p) in out.iter_mut().zip(parts) {
+        let v: f64 = p
+            .parse()
+            .map_err(|_| bad(path, el, attr, format!("`{p}` is not a number")))?;
+        *o = finite(path, el, attr, v)?;
+    }
+    Ok(Some(out))
+}
+
+fn number(node: roxmltree::Node, el: &str, attr: &str, path: &Path) -> Result<Option<f64>, AirframeError> {
+    Ok(numbers::<1>(node, el, attr, path)?.map(|[v]| v))
+}
+
+fn required(node: roxmltree::Node, el: &str, attr: &str, path: &Path) -> Result<f64, AirframeError> {
+    number(node, el, attr, path)?.ok_or_else(|| missing(path, el, attr))
+}
+
+fn non_negative(v: f64, el: &str, attr: &str, path: &Path) -> Result<f64, AirframeError> {
+    if v < 0.0 {
+        return Err(bad(path, el, attr, format!("must not be negative, got {v}")));
+    }
+    Ok(v)
+}
+
+fn positive(v: f64, el: &str, attr: &str, path: &Path) -> Result<f64, AirframeError> {
+    if v <= 0.0 {
+        return Err(bad(path, el, attr, format!("must be positive, got {v}")));
+    }
+    Ok(v)
+}
+
+/// One `<quadsim_rotor>` element (attributes in SI units).
+fn quadsim_rotor(node: roxmltree::Node, path: &Path) -> Result<Rotor, AirframeError> {
+    let name = node.attribute("name");
+    let el = match name {
+        Some(n) => format!("<quadsim_rotor name=\"{n}\">"),
+        None => "<quadsim_rotor>".to_string(),
+    };
+    check_attrs(node, &el, &QUADSIM_ATTRS, path)?;
+    let name = name.ok_or_else(|| missing(path, &el, "name"))?.to_string();
+    let position_m = numbers::<3>(node, &el, "xyz", path)?.ok_or_else(|| missing(path, &el, "xyz"))?;
+    let axis = numbers::<3>(node, &el, "axis", path)?.unwrap_or([0.0, 0.0, 1.0]);
+    let norm = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
+    if norm < 1e-9 {
+        return Err(bad(path, &el, "axis", "must not be the zero vector".to_string()));
+    }
+    let axis = axis.map(|a| a / norm);
+    let spin = match node.attribute("spin").map(str::to_ascii_lowercase).as_deref() {
+        Some("ccw") => Spin::Ccw,
+        Some("cw") => Spin::Cw,
+        Some(other) => return Err(bad(path, &el, "spin", format!("`{other}`: expected `ccw` or `cw`"))),
+        None => return Err(missing(path, &el, "spin")),
+    };
+    let thrust = positive(required(node, &el, "thrust_coeff", path)?, &el, "thrust_coeff", path)?;
+    let torque = non_negative(required(node, &el, "torque_coeff", path)?, &el, "torque_coeff", path)?;
+    let tc = number(node, &el, "time_constant", path)?.unwrap_or(DEFAULT_TIME_CONSTANT_S);
+    let tc = non_negative(tc, &el, "time_constant", path)?;
+    let min = non_negative(
+        number(node, &el, "min_speed", path)?.unwrap_or(0.0),
+        &el,
+        "min_speed",
+        path,
+    )?;
+    let max = positive(required(node, &el, "max_speed", path)?, &el, "max_speed", path)?;
+    if max <= min {
+        return Err(bad(
+            path,
+            &el,
+            "max_speed",
+            format!("{max} must exceed min_speed {min}"),
+        ));
+    }
+    let inertia = non_negative(required(node, &el, "inertia", path)?, &el, "inertia", path)?;
+    Ok(Rotor {
+        name,
+        position_m,
+        axis,
+        spin,
+        thrust_coeff_n_s2: thrust,
+        torque_coeff_nm_s2: torque,
+        time_constant_s: tc,
+        min_speed_rad_s: min,
+        max_speed_rad_s: max,
+        inertia_kg_m2: inertia,
+    })
+}
+
+/// gym-pybullet-drones: `<properties kf km thrust2weight ...>` (kf, km per RPM^2) and the
+/// zero-mass links `prop0_link`..`prop3_link`, whose `<inertial><origin xyz>` is the rotor position.
+/// Spins: the simulator applies the yaw torque `-t0 + t1 - t2 + t3`, so prop0 and prop2 are
+/// [`Spin::Ccw`] (reaction torque along -z) and prop1 and prop3 [`Spin::Cw`].
+fn gym_rotors(
+    props: roxmltree::Node,
+    robot: &urdf_rs::Robot,
+    path: &Path,
+    mass_kg: f64,
+    base_izz: f64,
+) -> Result<Vec<Rotor>, AirframeError> {
+    let el = "<properties>";
+    check_attrs(props, el, &GYM_ATTRS, path)?;
+    let kf = positive(required(props, el, "kf", path)?, el, "kf", path)? * PER_RPM2_TO_PER_RAD_S2;
+    let km = non_negative(required(props, el, "km", path)?, el, "km", path)? * PER_RPM2_TO_PER_RAD_S2;
+    let t2w = positive(required(props, el, "thrust2weight", path)?, el, "thrust2weight", path)?;
+    let max_speed = (t2w * mass_kg * Airframe::GRAVITY_M_S2 / (4.0 * kf)).sqrt();
+    (0..4)
+        .map(|i| {
+            let link_name = format!("prop{i}_link");
+            let link = robot.links.iter().find(|l| l.name == link_name).ok_or_else(|| {
+                missing(
+                    path,
+                    "<robot> (gym-pybullet-drones <properties>)",
+                    &format!("<link name=\"{link_name}\">"),
+                )
+            })?;
+            let lel = format!("link `{link_name}`");
+            let mut position_m = link.inertial.origin.xyz.0;
+            for x in &mut position_m {
+                *x = finite(path, &lel, "<inertial><origin xyz>", *x)?;
+            }
+            Ok(Rotor {
+                name: link_name,
+                position_m,
+                axis: [0.0, 0.0, 1.0],
+                spin: if i % 2 == 0 { Spin::Ccw } else { Spin::Cw },
+                thrust_coeff_n_s2: kf,
+                torque_coeff_nm_s2: km,
+                time_constant_s: DEFAULT_TIME_CONSTANT_S,
+                min_speed_rad_s: 0.0,
+                max_speed_rad_s: max_speed,
+                inertia_kg_m2: DEFAULT_ROTOR_INERTIA_FRACTION_OF_IZZ * base_izz,
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,151 @@
+//! Tests of the airframe loader on the gym-pybullet-drones anchors, the shipped URDFs and bad input.
+
+use std::path::{Path, PathBuf};
+
+use super::*;
+
+fn anchor(name: &str) -> PathBuf {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/anchors/urdf")).join(name)
+}
+
+fn shipped(name: &str) -> PathBuf {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf")).join(name)
+}
+
+fn yaw_balance(a: &Airframe) -> f64 {
+    a.rotors
+        .iter()
+        .map(|r| r.spin.reaction_sign() * r.torque_coeff_nm_s2)
+        .sum()
+}
+
+#[test]
+fn anchors_load() {
+    for (file, mass) in [
+        ("cf2x.urdf", 0.027),
+        ("cf2p.urdf", 0.027),
+        ("racer.urdf", 0.830),
+        ("hb.urdf", 0.5),
+    ] {
+        let a = load(&anchor(file)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(a.rotors.len(), 4, "{file}");
+        assert_eq!(a.mass_kg, mass, "{file}");
+        assert!(a.hover_speed_rad_s() < a.rotors[0].max_speed_rad_s, "{file}");
+        assert!(yaw_balance(&a).abs() < 1e-18, "{file}");
+        assert_eq!(a.rotors[0].spin, Spin::Ccw);
+        assert_eq!(a.rotors[1].spin, Spin::Cw);
+        assert!(
+            a.visuals.iter().any(|v| matches!(v.shape, Shape::Mesh { .. })),
+            "{file}"
+        );
+    }
+}
+
+#[test]
+fn cf2x_values() {
+    let a = load(&anchor("cf2x.urdf")).unwrap();
+    // kf = 3.16e-10 N/RPM^2 * (60 / (2 pi))^2 = 3.16e-10 * 91.189 = 2.88157e-8 N/(rad/s)^2.
+    assert!((a.rotors[0].thrust_coeff_n_s2 - 2.881_574_462_788_086_6e-8).abs() < 1e-20);
+    assert_eq!(a.rotors[0].position_m, [0.028, -0.028, 0.0]);
+    assert_eq!(a.inertia_kg_m2[2][2], 2.17e-5);
+    // w_max = sqrt(2.25 * 0.027 * 9.8 / (4 kf)), thrust-to-weight 2.25 at full speed.
+    let t2w: f64 = a.rotors.iter().map(Rotor::max_thrust_n).sum::<f64>() / (0.027 * 9.8);
+    assert!((t2w - 2.25).abs() < 1e-12);
+}
+
+#[test]
+fn shipped_load() {
+    let p = load(&shipped("paper_quad.urdf")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(p.mass_kg, 0.74);
+    assert_eq!(p.rotors.len(), 4);
+    for r in &p.rotors {
+        assert!((r.max_thrust_n() - 3.625).abs() < 1e-9, "{}", r.max_thrust_n());
+        assert_eq!(r.inertia_kg_m2, 6e-5);
+    }
+    // U2 = (F4 - F2) L about +x and U3 = (F1 - F3) L about +y: torque of rotor i is r_i x F e_z.
+    let lever = |i: usize| {
+        let [x, y, _] = p.rotors[i].position_m;
+        (y, -x) // (roll, pitch) torque per newton of thrust
+    };
+    assert_eq!((lever(3).0, lever(1).0), (0.1, -0.1));
+    assert_eq!((lever(0).1, lever(2).1), (0.1, -0.1));
+    let signs: Vec<f64> = p.rotors.iter().map(|r| r.spin.reaction_sign()).collect();
+    assert_eq!(signs, [-1.0, 1.0, -1.0, 1.0]); // U4 = -tau1 + tau2 - tau3 + tau4
+    assert_eq!(yaw_balance(&p), 0.0);
+
+    let x = load(&shipped("x_quad.urdf")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(x.rotors.len(), 4);
+    assert_eq!(yaw_balance(&x), 0.0);
+    assert!(x.hover_speed_rad_s() < x.rotors[0].max_speed_rad_s);
+}
+
+const GOOD_LINK: &str = r#"<link name="base_link"><inertial><origin xyz="0 0 0" rpy="0 0 0"/>
+<mass value="MASS"/><inertia ixx="IXX" ixy="0" ixz="0" iyy="0.004" iyz="0" izz="0.008"/></inertial></link>"#;
+const ROTOR: &str = r#"<quadsim_rotor name="r1" xyz="0.1 0 0" spin="ccw" thrust_coeff="3e-5" torque_coeff="3e-7" max_speed="300" inertia="6e-5" EXTRA/>"#;
+
+fn urdf(mass: &str, ixx: &str, rotor: bool, extra: &str) -> String {
+    let link = GOOD_LINK.replace("MASS", mass).replace("IXX", ixx);
+    let rotor = if rotor {
+        ROTOR.replace("EXTRA", extra)
+    } else {
+        String::new()
+    };
+    format!(r#"<?xml version="1.0"?><robot name="t">{rotor}{link}</robot>"#)
+}
+
+fn err(text: &str) -> (AirframeError, String) {
+    let e = load_str(text, Path::new("/tmp/bad_case.urdf")).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("bad_case.urdf"), "{msg}");
+    (e, msg)
+}
+
+#[test]
+fn good_string_loads() {
+    let a = load_str(&urdf("1", "0.004", true, ""), Path::new("x.urdf")).unwrap();
+    assert_eq!(a.rotors[0].time_constant_s, DEFAULT_TIME_CONSTANT_S);
+}
+
+#[test]
+fn bad_inputs() {
+    let (e, m) = err(&urdf("0", "0.004", true, ""));
+    assert!(
+        matches!(e, AirframeError::Mass { .. }) && m.contains("base_link") && m.contains("mass"),
+        "{m}"
+    );
+    let (e, m) = err(&urdf("1", "-0.004", true, ""));
+    assert!(
+        matches!(e, AirframeError::Inertia { .. }) && m.contains("<inertia>"),
+        "{m}"
+    );
+    let (e, m) = err(&urdf("1", "0.004", false, ""));
+    assert!(
+        matches!(e, AirframeError::NoRotors { .. }) && m.contains("quadsim_rotor"),
+        "{m}"
+    );
+    let (e, m) = err(&urdf("1", "0.004", true, r#"colour="red""#));
+    assert!(
+        matches!(e, AirframeError::UnknownAttribute { .. }) && m.contains("r1") && m.contains("colour"),
+        "{m}"
+    );
+    let (e, m) = err(&urdf("1", "0.004", true, "").replace("max_speed=\"300\"", "max_speed=\"inf\""));
+    assert!(
+        matches!(e, AirframeError::Value { .. }) && m.contains("max_speed"),
+        "{m}"
+    );
+    let (e, m) = err(&urdf("1", "0.004", true, "").replace("</robot>", "</robo>"));
+    assert!(matches!(e, AirframeError::Xml { .. }) && m.contains("robo"), "{m}");
+    let mesh = urdf("1", "0.004", true, "").replace(
+        "</inertial>",
+        r#"</inertial><visual><geometry><mesh filename="package://q/m.obj"/></geometry></visual>"#,
+    );
+    let (e, m) = err(&mesh);
+    assert!(
+        matches!(e, AirframeError::Mesh { .. }) && m.contains("package://"),
+        "{m}"
+    );
+    let (e, m) = err(&mesh.replace("package://q/m.obj", "nope.obj"));
+    assert!(matches!(e, AirframeError::Mesh { .. }) && m.contains("nope.obj"), "{m}");
+    let missing = load(Path::new("/nonexistent/missing.urdf")).unwrap_err();
+    assert!(matches!(missing, AirframeError::Io { .. }) && missing.to_string().contains("missing.urdf"));
+}

@@ -1,0 +1,224 @@
+//! Loading a URDF file: XML check, `urdf-rs` parse, base link, inertial and geometry. The rotors
+//! come from a second pass over the XML (`super::rotors`), since `urdf-rs` drops unknown elements.
+
+use std::path::Path;
+
+use nalgebra::{Matrix3, Rotation3};
+
+use super::error::AirframeError;
+use super::model::{Airframe, Collision, Pose, Shape, Visual};
+use super::rotors;
+
+/// Loads the airframe described by the URDF file at `path`.
+///
+/// The base link is the root of the link tree (the link that is no joint's child); its
+/// `<inertial>` gives the mass, centre of mass and inertia (other links' inertials are ignored:
+/// the supported files put zero mass in the rotor links). Its collision and visual elements give
+/// the geometry; mesh paths are resolved relative to the file's folder. Rotors come from
+/// `<quadsim_rotor>` elements or gym-pybullet-drones' `<properties>` (see `urdf/README.md`).
+pub fn load(path: &Path) -> Result<Airframe, AirframeError> {
+    let text = std::fs::read_to_string(path).map_err(|source| AirframeError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    load_str(&text, path)
+}
+
+/// Loads an airframe from URDF text; `path` names the file in errors and is the base for
+/// relative mesh paths (its folder).
+pub fn load_str(text: &str, path: &Path) -> Result<Airframe, AirframeError> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| AirframeError::Xml {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let robot = urdf_rs::read_from_string(text).map_err(|e| AirframeError::Urdf {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let base = base_link(&robot, path)?;
+    let link_el = format!("link `{}`", base.name);
+
+    let inertial = &base.inertial;
+    let mass_kg = finite(path, &link_el, "<inertial><mass value>", inertial.mass.value)?;
+    if mass_kg <= 0.0 {
+        return Err(AirframeError::Mass {
+            path: path.to_path_buf(),
+            link: base.name.clone(),
+            value: mass_kg,
+        });
+    }
+    let origin = pose(path, &link_el, "<inertial><origin>", &inertial.origin)?;
+    let inertia_kg_m2 = inertia(path, &base.name, &inertial.inertia, &origin)?;
+
+    let base_dir = path.parent().unwrap_or_else(|| Path::new(""));
+    let mut collision = Vec::new();
+    for c in &base.collision {
+        collision.push(Collision {
+            shape: shape(path, base_dir, &base.name, &c.geometry)?,
+            pose: pose(path, &link_el, "<collision><origin>", &c.origin)?,
+        });
+    }
+    let mut visuals = Vec::new();
+    for v in &base.visual {
+        let rgba = match v.material.as_ref().and_then(|m| m.color.as_ref()) {
+            Some(c) => Some(vec_n(path, &link_el, "<visual><material><color rgba>", c.rgba.0)?),
+            None => None,
+        };
+        visuals.push(Visual {
+            shape: shape(path, base_dir, &base.name, &v.geometry)?,
+            pose: pose(path, &link_el, "<visual><origin>", &v.origin)?,
+            rgba,
+        });
+    }
+
+    let rotors = rotors::read(&doc, &robot, path, mass_kg, inertia_kg_m2[2][2])?;
+    Ok(Airframe {
+        name: robot.name.clone(),
+        mass_kg,
+        com_m: origin.xyz_m,
+        inertia_kg_m2,
+        rotors,
+        collision,
+        visuals,
+    })
+}
+
+/// The root link: the one link that is no joint's child.
+fn base_link<'a>(robot: &'a urdf_rs::Robot, path: &Path) -> Result<&'a urdf_rs::Link, AirframeError> {
+    let roots: Vec<&urdf_rs::Link> = robot
+        .links
+        .iter()
+        .filter(|l| !robot.joints.iter().any(|j| j.child.link == l.name))
+        .collect();
+    match roots.as_slice() {
+        [one] => Ok(one),
+        [] => Err(AirframeError::BaseLink {
+            path: path.to_path_buf(),
+            reason: if robot.links.is_empty() {
+                "the file has no <link>".to_string()
+            } else {
+                "every link is some joint's child (the joints form a cycle)".to_string()
+            },
+        }),
+        many => Err(AirframeError::BaseLink {
+            path: path.to_path_buf(),
+            reason: format!(
+                "several root links (no joint's child): {}",
+                many.iter()
+                    .map(|l| format!("`{}`", l.name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    }
+}
+
+/// The inertia tensor in body axes (rotated by the inertial origin's rpy), checked symmetric
+/// positive definite by a Cholesky factorisation.
+fn inertia(path: &Path, link: &str, i: &urdf_rs::Inertia, origin: &Pose) -> Result<[[f64; 3]; 3], AirframeError> {
+    let el = format!("link `{link}` <inertial><inertia>");
+    for (name, v) in [
+        ("ixx", i.ixx),
+        ("ixy", i.ixy),
+        ("ixz", i.ixz),
+        ("iyy", i.iyy),
+        ("iyz", i.iyz),
+        ("izz", i.izz),
+    ] {
+        finite(path, &el, name, v)?;
+    }
+    let local = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    let [r, p, y] = origin.rpy_rad;
+    let rot = Rotation3::from_euler_angles(r, p, y).into_inner();
+    let body = rot * local * rot.transpose();
+    let body = (body + body.transpose()) * 0.5;
+    if body.cholesky().is_none() {
+        return Err(AirframeError::Inertia {
+            path: path.to_path_buf(),
+            link: link.to_string(),
+            reason: format!(
+                "tensor is not positive definite (ixx={} ixy={} ixz={} iyy={} iyz={} izz={} kg m^2)",
+                i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz
+            ),
+        });
+    }
+    let mut out = [[0.0; 3]; 3];
+    for (r, row) in out.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = body[(r, c)];
+        }
+    }
+    Ok(out)
+}
+
+fn shape(path: &Path, base_dir: &Path, link: &str, g: &urdf_rs::Geometry) -> Result<Shape, AirframeError> {
+    let el = format!("link `{link}` <geometry>");
+    Ok(match g {
+        urdf_rs::Geometry::Box { size } => Shape::Box {
+            size_m: vec_n(path, &el, "<box size>", size.0)?,
+        },
+        urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
+            radius_m: finite(path, &el, "<cylinder radius>", *radius)?,
+            length_m: finite(path, &el, "<cylinder length>", *length)?,
+        },
+        urdf_rs::Geometry::Capsule { radius, length } => Shape::Capsule {
+            radius_m: finite(path, &el, "<capsule radius>", *radius)?,
+            length_m: finite(path, &el, "<capsule length>", *length)?,
+        },
+        urdf_rs::Geometry::Sphere { radius } => Shape::Sphere {
+            radius_m: finite(path, &el, "<sphere radius>", *radius)?,
+        },
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let mesh_err = |reason: String| AirframeError::Mesh {
+                path: path.to_path_buf(),
+                link: link.to_string(),
+                filename: filename.clone(),
+                reason,
+            };
+            if filename.contains("://") {
+                return Err(mesh_err(
+                    "URLs (package://, file://, ...) are not supported: give a path relative to \
+                     the URDF file"
+                        .to_string(),
+                ));
+            }
+            let resolved = base_dir.join(filename);
+            if !resolved.is_file() {
+                return Err(mesh_err(format!("no such file {}", resolved.display())));
+            }
+            let scale = match scale {
+                Some(s) => vec_n(path, &el, "<mesh scale>", s.0)?,
+                None => [1.0; 3],
+            };
+            Shape::Mesh { path: resolved, scale }
+        }
+    })
+}
+
+fn pose(path: &Path, el: &str, what: &str, p: &urdf_rs::Pose) -> Result<Pose, AirframeError> {
+    Ok(Pose {
+        xyz_m: vec_n(path, el, &format!("{what} xyz"), p.xyz.0)?,
+        rpy_rad: vec_n(path, el, &format!("{what} rpy"), p.rpy.0)?,
+    })
+}
+
+fn vec_n<const N: usize>(path: &Path, el: &str, attr: &str, v: [f64; N]) -> Result<[f64; N], AirframeError> {
+    for x in v {
+        finite(path, el, attr, x)?;
+    }
+    Ok(v)
+}
+
+/// `v` if finite, else a [`AirframeError::Value`] naming the element and attribute.
+pub(super) fn finite(path: &Path, el: &str, attr: &str, v: f64) -> Result<f64, AirframeError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(AirframeError::Value {
+            path: path.to_path_buf(),
+            element: el.to_string(),
+            attribute: attr.to_string(),
+            reason: format!("not a finite number ({v})"),
+        })
+    }
+}
