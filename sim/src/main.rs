@@ -87,8 +87,7 @@ impl From<SimError> for Failure {
 
 fn run_scenario(name: &str, out: Option<PathBuf>, set: &[String], no_plots: bool) -> Result<(), Failure> {
     let (sc, path) = scenario::load(name, &overrides(set)?).map_err(SimError::from)?;
-    let mut ctrl = controllers::registry::build(&sc.controller, &sc.vehicle)
-        .map_err(|source| SimError::Controller { path, source })?;
+    let mut ctrl = runner::build_controller(&sc, &path)?;
     let out = out.unwrap_or_else(|| PathBuf::from("renders").join(&sc.name));
     let csv = out.join("log.csv");
     let report = runner::run(
@@ -188,10 +187,7 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
         }) => run_scenario(&scenario, out, &set, no_plots),
         Some(Command::Check { scenario, set }) => {
             let (sc, path) = scenario::load(&scenario, &overrides(&set)?).map_err(SimError::from)?;
-            controllers::registry::build(&sc.controller, &sc.vehicle).map_err(|source| SimError::Controller {
-                path: path.clone(),
-                source,
-            })?;
+            runner::build_controller(&sc, &path)?;
             println!(
                 "{}: ok ({}, {} s, controller {})",
                 path.display(),

@@ -8,7 +8,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::log::Recording;
 use crate::scenario::{InputChannel, Scenario, SensorChannel};
 
 /// One value per tracked axis (m for x, y, z; rad for roll, pitch, yaw).
@@ -213,13 +212,4 @@ pub fn effective_window(window_s: [f64; 2], duration_s: f64) -> [f64; 2] {
     } else {
         [window_s[0], window_s[1].min(duration_s)]
     }
-}
-
-/// Computes the metrics of a recorded run of `scenario`.
-pub fn compute(rec: &Recording, scenario: &Scenario) -> Metrics {
-    let mut acc = MetricsAccumulator::new(rec.columns(), scenario);
-    for k in 0..rec.len() {
-        acc.push(rec.row(k));
-    }
-    acc.finish()
 }

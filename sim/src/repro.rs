@@ -102,8 +102,7 @@ fn run_one(key: &str, builtin: &str, controller: &str, opts: &ReproOptions) -> R
     let mut overrides = opts.overrides.clone();
     overrides.push(format!("controller.kind={controller}").parse()?);
     let (config, path) = scenario::load(builtin, &overrides)?;
-    let mut ctrl = quadsim_controllers::registry::build(&config.controller, &config.vehicle)
-        .map_err(|source| SimError::Controller { path, source })?;
+    let mut ctrl = runner::build_controller(&config, &path)?;
     let csv = opts.out.join(format!("{key}_{controller}.csv"));
     let report = runner::run(
         &config,

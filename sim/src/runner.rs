@@ -148,6 +148,16 @@ fn measure(state: &VehicleState, faults: &FaultValues, gyro_is_euler_rate: bool)
     m
 }
 
+/// Builds the controller a scenario names (`controller.kind`); errors name the scenario file.
+pub fn build_controller(scenario: &Scenario, path: &Path) -> Result<Box<dyn Controller>, SimError> {
+    quadsim_controllers::registry::build(&scenario.controller, &scenario.vehicle).map_err(|source| {
+        SimError::Controller {
+            path: path.to_path_buf(),
+            source,
+        }
+    })
+}
+
 /// Builds the plant a scenario asks for.
 pub fn build_plant(scenario: &Scenario) -> Box<dyn Plant> {
     match scenario.plant.kind {

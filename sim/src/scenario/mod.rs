@@ -156,11 +156,6 @@ impl ReferenceConfig {
             next: 0,
         }
     }
-
-    /// The reference at time `t_s`.
-    pub fn at(&self, t_s: f64) -> Reference {
-        self.schedule().advance(t_s)
-    }
 }
 
 /// A reference schedule read forward in time (no allocation per step).
