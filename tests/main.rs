@@ -6,3 +6,4 @@ mod common;
 mod determinism;
 mod failures;
 mod paper;
+mod rigid;

@@ -16,6 +16,7 @@
 //! | [`baseline`] | ref. 33 | the baseline ITSMC without fault estimation |
 //! | [`position`] | eqs. (38), (39) | cascade position loop and attitude reference |
 //! | [`model`] | eqs. (2), (3) | the model terms that the observer and the baseline use |
+//! | [`pid`] | eqs. (38), (39) | cascade PID (`pid`): position, attitude, body rate, gains scaled by mass and inertia |
 //!
 //! Controllers are built by name from a typed configuration with [`registry::build`].
 
@@ -26,6 +27,7 @@ pub mod error;
 pub mod filter;
 pub mod model;
 pub mod observer;
+pub mod pid;
 pub mod position;
 pub mod proposed;
 pub mod rbf;

@@ -4,6 +4,7 @@ use crate::baseline::BaselineItsmc;
 use crate::config::ControllerConfig;
 use crate::controller::Controller;
 use crate::error::ControllerError;
+use crate::pid::{CascadePid, check_airframe};
 use crate::proposed::ProposedFtc;
 use crate::types::AirframeInfo;
 
@@ -32,6 +33,14 @@ pub const BUILTIN: &[Entry] = &[
         name: "baseline",
         description: "ITSMC without fault estimation (the paper's compared method)",
         build: |cfg, _| Ok(Box::new(BaselineItsmc::new(cfg))),
+    },
+    Entry {
+        name: "pid",
+        description: "cascade PID (position, attitude, body rate) with gains scaled by the airframe's mass and inertia",
+        build: |cfg, af| {
+            check_airframe(af)?;
+            Ok(Box::new(CascadePid::new(cfg)))
+        },
     },
 ];
 

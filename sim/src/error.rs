@@ -66,6 +66,17 @@ pub enum SimError {
         /// The cause.
         source: ControllerError,
     },
+    /// The airframe file is unusable (the message names the file and element).
+    #[error(transparent)]
+    Airframe(#[from] crate::airframe::AirframeError),
+    /// The plant could not be built from the airframe.
+    #[error("{path}: {reason}")]
+    Plant {
+        /// The airframe file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
     /// Output could not be written.
     #[error("{path}: cannot write: {source}")]
     Output {
@@ -87,6 +98,9 @@ pub enum SimError {
 impl SimError {
     /// True when the error is the user's input (exit code 2), not a failure while running.
     pub fn is_input_error(&self) -> bool {
-        matches!(self, SimError::Scenario(_) | SimError::Controller { .. })
+        matches!(
+            self,
+            SimError::Scenario(_) | SimError::Controller { .. } | SimError::Airframe(_) | SimError::Plant { .. }
+        )
     }
 }

@@ -188,6 +188,7 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
         Some(Command::Check { scenario, set }) => {
             let (sc, path) = scenario::load(&scenario, &overrides(&set)?).map_err(SimError::from)?;
             runner::build_controller(&sc, &path)?;
+            runner::build_plant(&sc)?;
             println!(
                 "{}: ok ({}, {} s, controller {})",
                 path.display(),

@@ -5,13 +5,13 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
 
-use quadsim_controllers::{Command, ControlInput, Controller, Measurement};
+use quadsim_controllers::{AirframeInfo, Command, ControlInput, Controller, Measurement, Reference};
 use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
 use crate::log::{CsvLog, Recording};
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::plant::{PaperPlant, Plant, PlantInput, VehicleState};
+use crate::plant::{Applied, PaperPlant, Plant, PlantInput, RigidPlant, VehicleState};
 use crate::scenario::{FaultValues, PlantKind, Scenario};
 
 /// How a run ended.
@@ -148,7 +148,8 @@ fn measure(state: &VehicleState, faults: &FaultValues, gyro_is_euler_rate: bool)
     m
 }
 
-/// Builds the controller a scenario names (`controller.kind`); errors name the scenario file.
+/// Builds the controller a scenario names (`controller.kind`) for the airframe constants of
+/// its plant; errors name the scenario file.
 pub fn build_controller(scenario: &Scenario, path: &Path) -> Result<Box<dyn Controller>, SimError> {
     quadsim_controllers::registry::build(&scenario.controller, &scenario.vehicle).map_err(|source| {
         SimError::Controller {
@@ -158,10 +159,54 @@ pub fn build_controller(scenario: &Scenario, path: &Path) -> Result<Box<dyn Cont
     })
 }
 
-/// Builds the plant a scenario asks for.
-pub fn build_plant(scenario: &Scenario) -> Box<dyn Plant> {
+/// A plant ready to fly, with the constants its controller gets and its integration rate.
+pub struct BuiltPlant {
+    /// The plant.
+    pub plant: Box<dyn Plant>,
+    /// Airframe constants for the controller (`[vehicle]` on the paper plant, from the URDF
+    /// on the rigid plant).
+    pub info: AirframeInfo,
+    /// Ticks per second of `Plant::step` (the control rate on the paper plant).
+    pub physics_hz: f64,
+}
+
+/// Builds the plant a scenario asks for (loading its airframe for the rigid plant).
+pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
     match scenario.plant.kind {
-        PlantKind::Paper => Box::new(PaperPlant::new(&scenario.vehicle, &scenario.initial)),
+        PlantKind::Paper => Ok(BuiltPlant {
+            plant: Box::new(PaperPlant::new(&scenario.vehicle, &scenario.initial)),
+            info: scenario.vehicle.clone(),
+            physics_hz: scenario.rates.control_hz,
+        }),
+        PlantKind::Rigid => {
+            let path = scenario.airframe.clone().unwrap_or_default();
+            let af = crate::airframe::load(&path)?;
+            let physics_hz = scenario.rates.physics_hz;
+            let mut plant = RigidPlant::new(
+                &af,
+                &scenario.plant.rigid,
+                &scenario.initial,
+                scenario.vehicle.gravity_m_s2,
+                1.0 / physics_hz,
+            )
+            .map_err(|e| SimError::Plant {
+                path: path.clone(),
+                reason: e.to_string(),
+            })?;
+            if scenario.plant.rigid.start_at_hover_speed {
+                let mut w = vec![0.0; af.rotors.len()];
+                plant
+                    .mixer()
+                    .mix([af.mass_kg * scenario.vehicle.gravity_m_s2, 0.0, 0.0, 0.0], &mut w);
+                plant.set_rotor_speeds(&w);
+            }
+            let info = plant.controller_info().clone();
+            Ok(BuiltPlant {
+                plant: Box::new(plant),
+                info,
+                physics_hz,
+            })
+        }
     }
 }
 
@@ -214,10 +259,34 @@ impl Ticker {
     }
 }
 
-/// Runs `scenario` with `controller`. A failing controller ends the run with status `error`
-/// (the log so far is kept); I/O failures are errors.
+/// Runs `scenario` with `controller` on the scenario's plant (see [`run_on`]).
 pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOptions<'_>) -> Result<RunReport, SimError> {
-    let mut plant = build_plant(scenario);
+    run_on(scenario, build_plant(scenario)?, controller, opts)
+}
+
+/// The values of one log row that change only at control instants.
+struct ControlSample {
+    meas: Measurement,
+    reference: Reference,
+    attitude: [f64; 3],
+    command: [f64; 4],
+}
+
+/// Runs `scenario` with `controller` on an already built plant. The plant steps at its physics
+/// rate; the controller runs at the first physics tick at or after each control instant k /
+/// control_hz and its command is held in between. A failing controller ends the run with
+/// status `error` (the log so far is kept); I/O failures are errors.
+pub fn run_on(
+    scenario: &Scenario,
+    built: BuiltPlant,
+    controller: &mut dyn Controller,
+    opts: RunOptions<'_>,
+) -> Result<RunReport, SimError> {
+    let BuiltPlant {
+        mut plant,
+        info,
+        physics_hz,
+    } = built;
     let rotors = plant.rotor_count();
     let telemetry = controller.telemetry_names();
     let mut columns = base_columns(rotors);
@@ -228,125 +297,103 @@ pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOption
         Some(p) => Some(CsvLog::create(p, recording.columns())?),
         None => None,
     };
-    let rate = scenario.rates.control_hz;
-    let dt = 1.0 / rate;
-    let steps = (scenario.duration * rate).round() as u64;
+    let control_hz = scenario.rates.control_hz;
+    let dt_control = 1.0 / control_hz;
+    let dt_physics = 1.0 / physics_hz;
+    let ticks = (scenario.duration * physics_hz).round() as u64;
     let label = format!("{} / {}", scenario.name, controller.name());
-    let mut ticker = Ticker::new(opts.progress, steps, &label);
+    let mut ticker = Ticker::new(opts.progress, ticks, &label);
     let gyro_is_euler_rate = scenario.plant.kind == PlantKind::Paper;
     let mut row = vec![0.0; recording.columns().len()];
+    let log_rate = if scenario.log.every_tick {
+        physics_hz
+    } else {
+        control_hz
+    };
     if opts.record {
-        recording.reserve(steps as usize);
+        recording.reserve((scenario.duration * log_rate).round() as usize + 1);
     }
     let mut metrics = MetricsAccumulator::new(recording.columns(), scenario);
     let mut references = scenario.reference.schedule();
     let mut state = plant.state();
+    let mut held = Command::Wrench([0.0; 4]);
+    let mut sample = ControlSample {
+        meas: Measurement::default(),
+        reference: Reference::default(),
+        attitude: [0.0; 3],
+        command: [0.0; 4],
+    };
     let (mut status, mut reason) = (Status::Completed, None);
     let start = Instant::now();
-    let mut k = 0;
-    while k < steps {
-        let t = k as f64 / rate;
+    let (mut n, mut k) = (0u64, 0u64);
+    while n < ticks {
+        let t = n as f64 / physics_hz;
         let faults = scenario.faults.at(t);
-        let meas = measure(&state, &faults, gyro_is_euler_rate);
-        let reference = references.advance(t);
-        let input = ControlInput {
-            time_s: t,
-            step: k,
-            dt_s: dt,
-            measurement: &meas,
-            reference: &reference,
-            airframe: &scenario.vehicle,
+        let control_now = n as f64 * control_hz >= k as f64 * physics_hz;
+        if control_now {
+            let meas = measure(&state, &faults, gyro_is_euler_rate);
+            let reference = references.advance(t);
+            let input = ControlInput {
+                time_s: t,
+                step: k,
+                dt_s: dt_control,
+                measurement: &meas,
+                reference: &reference,
+                airframe: &info,
+            };
+            match controller.update(&input) {
+                Ok(cmd) if !cmd.is_finite() => {
+                    (status, reason) = (
+                        Status::Error,
+                        Some(format!(
+                            "controller returned a non-finite command at t = {t} s: {cmd:?}"
+                        )),
+                    );
+                    break;
+                }
+                Ok(cmd) => held = cmd,
+                Err(e) => {
+                    (status, reason) = (Status::Error, Some(e.to_string()));
+                    break;
+                }
+            }
+            sample = ControlSample {
+                meas,
+                reference,
+                attitude: controller.attitude_reference().unwrap_or([0.0, 0.0, reference.yaw_rad]),
+                command: match &held {
+                    Command::Wrench(u) => *u,
+                    Command::RotorSpeeds(_) => [f64::NAN; 4],
+                },
+            };
+            k += 1;
+        }
+        let input = PlantInput {
+            command: held.clone(),
+            actuator_fault: faults.actuator,
+            disturbance_rad_s2: scenario.disturbance.at(t),
         };
-        let wrench = match controller.update(&input) {
-            Ok(cmd) if !cmd.is_finite() => {
-                (status, reason) = (
-                    Status::Error,
-                    Some(format!(
-                        "controller returned a non-finite command at t = {t} s: {cmd:?}"
-                    )),
-                );
-                break;
+        plant.step(&input, dt_physics);
+        if control_now || scenario.log.every_tick {
+            fill_row(&mut row, t, &state, &sample, &faults, plant.applied());
+            controller.write_telemetry(&mut row[n_base..]);
+            metrics.push(&row);
+            if opts.record {
+                recording.push(&row);
             }
-            Ok(Command::Wrench(u)) => u,
-            Ok(Command::RotorSpeeds(_)) => {
-                (status, reason) = (
-                    Status::Error,
-                    Some("the paper plant takes a wrench, not rotor speeds".to_string()),
-                );
-                break;
+            if let Some(c) = csv.as_mut() {
+                c.write_row(&row)?;
             }
-            Err(e) => {
-                (status, reason) = (Status::Error, Some(e.to_string()));
-                break;
-            }
-        };
-        let d = scenario.disturbance.at(t);
-        plant.step(
-            &PlantInput {
-                wrench,
-                actuator_fault: faults.actuator,
-                disturbance_rad_s2: d,
-            },
-            dt,
-        );
-        let applied = plant.applied();
-        let att = controller.attitude_reference().unwrap_or([0.0, 0.0, reference.yaw_rad]);
-        let head = [
-            t,
-            state.position_m[0],
-            state.position_m[1],
-            state.position_m[2],
-            state.quaternion[0],
-            state.quaternion[1],
-            state.quaternion[2],
-            state.quaternion[3],
-            state.euler_rad[0],
-            state.euler_rad[1],
-            state.euler_rad[2],
-            state.velocity_m_s[0],
-            state.velocity_m_s[1],
-            state.velocity_m_s[2],
-            state.body_rate_rad_s[0],
-            state.body_rate_rad_s[1],
-            state.body_rate_rad_s[2],
-            state.euler_rate_rad_s[0],
-            state.euler_rate_rad_s[1],
-            state.euler_rate_rad_s[2],
-            meas.velocity_m_s[2],
-            meas.gyro_rad_s[0],
-            meas.gyro_rad_s[1],
-            meas.gyro_rad_s[2],
-            reference.position_m[0],
-            reference.position_m[1],
-            reference.position_m[2],
-            att[0],
-            att[1],
-            reference.yaw_rad,
-        ];
-        row[..head.len()].copy_from_slice(&head);
-        let mut i = head.len();
-        for v in wrench
-            .iter()
-            .chain(&applied.wrench)
-            .chain(&faults.sensor)
-            .chain(&faults.actuator)
-        {
-            row[i] = *v;
-            i += 1;
         }
-        row[i..n_base].copy_from_slice(&applied.rotor_speeds_rad_s);
-        controller.write_telemetry(&mut row[n_base..]);
-        metrics.push(&row);
-        if opts.record {
-            recording.push(&row);
-        }
-        if let Some(c) = csv.as_mut() {
-            c.write_row(&row)?;
-        }
-        k += 1;
-        ticker.tick(k, &label);
+        n += 1;
+        ticker.tick(n, &label);
         state = plant.state();
-        if !state.position_m.iter().all(|v| v.is_finite()) {
+        if !state
+            .position_m
+            .iter()
+            .chain(&state.velocity_m_s)
+            .all(|v| v.is_finite())
+        {
             (status, reason) = (Status::Error, Some(format!("the state diverged at t = {t} s")));
             break;
         }
@@ -356,17 +403,65 @@ pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOption
     if let Some(c) = csv {
         c.finish()?;
     }
-    let metrics = metrics.finish();
     Ok(RunReport {
         status,
         reason,
         scenario: scenario.name.clone(),
         controller: controller.name().to_string(),
         plant: plant.name().to_string(),
-        simulated_s: k as f64 / rate,
+        simulated_s: n as f64 / physics_hz,
         wall_s,
         steps: k,
         recording,
-        metrics,
+        metrics: metrics.finish(),
     })
+}
+
+/// Writes the fixed columns of one log row (see [`base_columns`]).
+fn fill_row(row: &mut [f64], t: f64, state: &VehicleState, c: &ControlSample, faults: &FaultValues, applied: &Applied) {
+    let head = [
+        t,
+        state.position_m[0],
+        state.position_m[1],
+        state.position_m[2],
+        state.quaternion[0],
+        state.quaternion[1],
+        state.quaternion[2],
+        state.quaternion[3],
+        state.euler_rad[0],
+        state.euler_rad[1],
+        state.euler_rad[2],
+        state.velocity_m_s[0],
+        state.velocity_m_s[1],
+        state.velocity_m_s[2],
+        state.body_rate_rad_s[0],
+        state.body_rate_rad_s[1],
+        state.body_rate_rad_s[2],
+        state.euler_rate_rad_s[0],
+        state.euler_rate_rad_s[1],
+        state.euler_rate_rad_s[2],
+        c.meas.velocity_m_s[2],
+        c.meas.gyro_rad_s[0],
+        c.meas.gyro_rad_s[1],
+        c.meas.gyro_rad_s[2],
+        c.reference.position_m[0],
+        c.reference.position_m[1],
+        c.reference.position_m[2],
+        c.attitude[0],
+        c.attitude[1],
+        c.reference.yaw_rad,
+    ];
+    row[..head.len()].copy_from_slice(&head);
+    let mut i = head.len();
+    for v in c
+        .command
+        .iter()
+        .chain(&applied.wrench)
+        .chain(&faults.sensor)
+        .chain(&faults.actuator)
+    {
+        row[i] = *v;
+        i += 1;
+    }
+    row[i..i + applied.rotor_speeds_rad_s.len()].copy_from_slice(&applied.rotor_speeds_rad_s);
 }

@@ -1,9 +1,12 @@
 //! Plants: what the controller flies. The paper's equation (1) now; the rigid-body world is a
 //! second implementation of the same trait.
 
-mod paper;
+pub mod mixer;
+pub(crate) mod paper;
+mod rigid;
 
 pub use paper::PaperPlant;
+pub use rigid::{RigidPlant, RigidPlantError};
 
 /// The true state of the vehicle (world frame Z-up; Z-Y-X Euler angles).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -23,10 +26,11 @@ pub struct VehicleState {
 }
 
 /// What acts on the plant during one step (held constant over it).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PlantInput {
-    /// Commanded wrench [U1 (N), U2, U3, U4 (N m)], before the plant's own saturation.
-    pub wrench: [f64; 4],
+    /// The controller's command (a wrench [U1 (N), U2, U3, U4 (N m)] before the plant's own
+    /// saturation, or rotor speeds), held over the step.
+    pub command: quadsim_controllers::Command,
     /// Additive actuator faults on (tau_z m/s^2, U2, U3, U4 N m), applied after saturation.
     pub actuator_fault: [f64; 4],
     /// Angular-acceleration disturbance (roll, pitch, yaw), rad/s^2.

@@ -1,7 +1,7 @@
 //! The paper's plant: equation (1), RK4 with zero-order-hold inputs.
 
-use quadsim_controllers::AirframeInfo;
 use quadsim_controllers::model::rotor_speeds_plus;
+use quadsim_controllers::{AirframeInfo, Command};
 
 use super::{Applied, Plant, PlantInput, VehicleState};
 use crate::scenario::InitialState;
@@ -73,6 +73,20 @@ impl PaperPlant {
     }
 }
 
+/// Eq. (2): the wrench of rotor speeds (rad/s) on the '+' airframe (missing rotors count as 0).
+fn wrench_plus(w: &[f64], af: &AirframeInfo) -> [f64; 4] {
+    let w2: [f64; 4] = std::array::from_fn(|i| w.get(i).map_or(0.0, |x| x * x));
+    let f = w2.map(|x| af.thrust_coeff_n_s2 * x);
+    let tau = w2.map(|x| af.drag_coeff_nm_s2 * x);
+    let l = af.arm_length_m;
+    [
+        f.iter().sum(),
+        (f[3] - f[1]) * l,
+        (f[0] - f[2]) * l,
+        -tau[0] + tau[1] - tau[2] + tau[3],
+    ]
+}
+
 fn axpy(x: &State, k: &State, a: f64) -> State {
     std::array::from_fn(|i| x[i] + a * k[i])
 }
@@ -126,7 +140,11 @@ impl Plant for PaperPlant {
     }
 
     fn step(&mut self, input: &PlantInput, dt_s: f64) {
-        let sat = self.af.limits.saturate(input.wrench);
+        let wrench = match &input.command {
+            Command::Wrench(u) => *u,
+            Command::RotorSpeeds(w) => wrench_plus(w, &self.af),
+        };
+        let sat = self.af.limits.saturate(wrench);
         let w = rotor_speeds_plus(sat, &self.af);
         let f = input.actuator_fault;
         let held = Held {
@@ -162,7 +180,11 @@ mod tests {
     fn free_fall_follows_g_t_squared_over_two() {
         let af = AirframeInfo::paper();
         let mut p = PaperPlant::new(&af, &InitialState::default());
-        let input = PlantInput::default(); // U1 = 0
+        let input = PlantInput {
+            command: Command::Wrench([0.0; 4]),
+            actuator_fault: [0.0; 4],
+            disturbance_rad_s2: [0.0; 3],
+        };
         for _ in 0..400 {
             p.step(&input, 0.0025);
         }
@@ -174,9 +196,12 @@ mod tests {
     fn hover_thrust_holds_altitude() {
         let af = AirframeInfo::paper();
         let mut p = PaperPlant::new(&af, &InitialState::default());
+        let w = (af.weight_n() / 4.0 / af.thrust_coeff_n_s2).sqrt();
+        // Rotor speeds through eq. (2) give the same hover as the wrench.
         let input = PlantInput {
-            wrench: [af.weight_n(), 0.0, 0.0, 0.0],
-            ..Default::default()
+            command: Command::RotorSpeeds(vec![w; 4]),
+            actuator_fault: [0.0; 4],
+            disturbance_rad_s2: [0.0; 3],
         };
         for _ in 0..4000 {
             p.step(&input, 0.0025);

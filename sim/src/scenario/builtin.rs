@@ -17,6 +17,16 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "paper_actuator_sensor_fault.toml",
         include_str!("../../../assets/scenarios/paper_actuator_sensor_fault.toml"),
     ),
+    (
+        "hover",
+        "hover.toml",
+        include_str!("../../../assets/scenarios/hover.toml"),
+    ),
+    (
+        "step_response",
+        "step_response.toml",
+        include_str!("../../../assets/scenarios/step_response.toml"),
+    ),
 ];
 
 /// The TOML text and file name of a built-in scenario, by name (`paper_sensor_fault`) or file

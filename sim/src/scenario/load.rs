@@ -106,6 +106,18 @@ pub fn load_str(text: &str, path: &Path, overrides: &[Override]) -> Result<Scena
             reason: e.into_inner().to_string(),
         }
     })?;
+    // A `--set airframe=PATH` is relative to the working folder; the file's own key to the file.
+    let from_override = overrides.iter().any(|o| o.key == ["airframe"]);
+    if let Some(a) = scenario.airframe.take().filter(|_| !from_override) {
+        let base = path.parent().unwrap_or(Path::new(""));
+        scenario.airframe = Some(if a.is_absolute() { a } else { base.join(a) });
+    } else if from_override {
+        scenario.airframe = overrides
+            .iter()
+            .rev()
+            .find(|o| o.key == ["airframe"])
+            .and_then(|o| o.value.as_str().map(Into::into));
+    }
     if scenario.name.is_empty() {
         scenario.name = path
             .file_stem()
@@ -131,7 +143,10 @@ pub fn load(name: &str, overrides: &[Override]) -> Result<(Scenario, PathBuf), S
         return Ok((load_str(&text, &path, overrides)?, path));
     }
     if let Some((file, text)) = builtin(name) {
-        let path = PathBuf::from("assets/scenarios").join(file);
+        // Relative paths in a built-in scenario (its airframe) resolve against the source tree.
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/scenarios")
+            .join(file);
         return Ok((load_str(text, &path, overrides)?, path));
     }
     if path.extension().is_some() || name.contains('/') {

@@ -31,10 +31,15 @@ pub struct Scenario {
     /// Seed of every random process of the run.
     #[serde(default)]
     pub seed: u64,
+    /// Airframe URDF of the rigid plant (relative to the scenario file, or absolute; resolved to
+    /// a usable path when the scenario is loaded).
+    #[serde(default)]
+    pub airframe: Option<std::path::PathBuf>,
     /// Which plant to fly.
     #[serde(default)]
     pub plant: PlantConfig,
-    /// Airframe constants (the paper plant's parameters and the controller's model).
+    /// Airframe constants of the paper plant (and the controller's model there; on the rigid
+    /// plant the controller's constants come from the URDF).
     #[serde(default)]
     pub vehicle: AirframeInfo,
     /// Control and physics rates.
@@ -70,6 +75,8 @@ pub enum PlantKind {
     /// The paper's equation (1), integrated with RK4 at the control step.
     #[default]
     Paper,
+    /// A URDF airframe flying as a rapier rigid body, per-rotor forces (`airframe` key).
+    Rigid,
 }
 
 /// `[plant]`.
@@ -78,6 +85,42 @@ pub enum PlantKind {
 pub struct PlantConfig {
     /// Plant kind.
     pub kind: PlantKind,
+    /// Options of the rigid plant.
+    pub rigid: RigidPlantConfig,
+}
+
+/// `[plant.rigid]`: the rigid-body world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RigidPlantConfig {
+    /// A ground plane at z = 0.
+    pub ground: bool,
+    /// Friction coefficient of the ground.
+    pub ground_friction: f64,
+    /// Restitution of the ground.
+    pub ground_restitution: f64,
+    /// Body drag coefficient Cd (quadratic drag `0.5 rho Cd A |v| v` per body axis).
+    pub drag_coefficient: f64,
+    /// Air density, kg/m^3.
+    pub air_density_kg_m3: f64,
+    /// Frontal areas along body x, y, z, m^2 (default: from the collision bounding box).
+    pub drag_area_m2: Option<[f64; 3]>,
+    /// Start with every rotor at the speed that carries the weight (instead of at rest).
+    pub start_at_hover_speed: bool,
+}
+
+impl Default for RigidPlantConfig {
+    fn default() -> Self {
+        Self {
+            ground: true,
+            ground_friction: 0.8,
+            ground_restitution: 0.1,
+            drag_coefficient: 1.0,
+            air_density_kg_m3: 1.225,
+            drag_area_m2: None,
+            start_at_hover_speed: false,
+        }
+    }
 }
 
 /// `[rates]`.
@@ -87,11 +130,17 @@ pub struct Rates {
     /// Control rate, Hz (the paper: Ts = 0.0025 s, 400 Hz). The paper plant integrates at this
     /// rate too.
     pub control_hz: f64,
+    /// Physics rate of the rigid plant, Hz (ignored by the paper plant). Control instants are
+    /// aligned to the physics ticks: at 1 kHz / 400 Hz the intervals alternate 3 ms and 2 ms.
+    pub physics_hz: f64,
 }
 
 impl Default for Rates {
     fn default() -> Self {
-        Self { control_hz: 400.0 }
+        Self {
+            control_hz: 400.0,
+            physics_hz: 1000.0,
+        }
     }
 }
 
@@ -135,20 +184,48 @@ pub struct ReferenceStep {
     pub value: f64,
 }
 
+/// A waypoint: from `time_s` on, the reference is this position and yaw.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint {
+    /// When the waypoint becomes the reference, s.
+    pub time_s: f64,
+    /// Position, m.
+    pub position_m: [f64; 3],
+    /// Yaw, rad.
+    #[serde(default)]
+    pub yaw_rad: f64,
+}
+
 /// `[reference]`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReferenceConfig {
     /// Reference before the first step.
     pub initial: Reference,
-    /// Steps, in any order.
+    /// Steps of single axes, in any order.
     pub steps: Vec<ReferenceStep>,
+    /// Waypoints (every axis at once), in any order; they combine with `steps` by time.
+    pub waypoints: Vec<Waypoint>,
 }
 
 impl ReferenceConfig {
     /// The steps in time order (stable for equal times: file order wins last).
     pub fn schedule(&self) -> ReferenceSchedule {
         let mut steps = self.steps.clone();
+        for w in &self.waypoints {
+            let axes = [
+                (Axis::X, w.position_m[0]),
+                (Axis::Y, w.position_m[1]),
+                (Axis::Z, w.position_m[2]),
+                (Axis::Yaw, w.yaw_rad),
+            ];
+            steps.extend(axes.map(|(axis, value)| ReferenceStep {
+                time_s: w.time_s,
+                axis,
+                value,
+            }));
+        }
         steps.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         ReferenceSchedule {
             current: self.initial,

@@ -24,6 +24,34 @@ fn non_negative(key: &str, v: f64) -> Check {
 pub fn validate(s: &Scenario) -> Check {
     positive("duration", s.duration)?;
     positive("rates.control_hz", s.rates.control_hz)?;
+    positive("rates.physics_hz", s.rates.physics_hz)?;
+    if s.plant.kind == super::PlantKind::Rigid {
+        if s.airframe.is_none() {
+            return Err((
+                "airframe".into(),
+                "required when plant.kind = \"rigid\" (a URDF file)".into(),
+            ));
+        }
+        if s.rates.physics_hz < s.rates.control_hz {
+            return Err((
+                "rates.physics_hz".into(),
+                format!(
+                    "must be at least rates.control_hz = {}, got {}",
+                    s.rates.control_hz, s.rates.physics_hz
+                ),
+            ));
+        }
+        let r = &s.plant.rigid;
+        non_negative("plant.rigid.ground_friction", r.ground_friction)?;
+        non_negative("plant.rigid.ground_restitution", r.ground_restitution)?;
+        non_negative("plant.rigid.drag_coefficient", r.drag_coefficient)?;
+        non_negative("plant.rigid.air_density_kg_m3", r.air_density_kg_m3)?;
+        if let Some(a) = r.drag_area_m2 {
+            for (i, v) in a.iter().enumerate() {
+                non_negative(&format!("plant.rigid.drag_area_m2[{i}]"), *v)?;
+            }
+        }
+    }
     let v = &s.vehicle;
     positive("vehicle.mass_kg", v.mass_kg)?;
     for (i, x) in v.inertia_kg_m2.iter().enumerate() {
@@ -46,6 +74,9 @@ pub fn validate(s: &Scenario) -> Check {
     positive("vehicle.limits.u4_max_nm", l.u4_max_nm)?;
     for (i, st) in s.reference.steps.iter().enumerate() {
         non_negative(&format!("reference.steps[{i}].time_s"), st.time_s)?;
+    }
+    for (i, w) in s.reference.waypoints.iter().enumerate() {
+        non_negative(&format!("reference.waypoints[{i}].time_s"), w.time_s)?;
     }
     let windows = s
         .faults

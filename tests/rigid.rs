@@ -1,0 +1,202 @@
+//! The rigid-body plant: physical claims with tolerances.
+
+use quadsim::controllers::{Command, ControlInput, Controller, ControllerError};
+use quadsim::runner::{Progress, RunOptions, RunReport, Status, run};
+
+use crate::common::{scenario, simulate, temp_dir};
+
+const ANCHORS: [&str; 4] = ["cf2x", "cf2p", "racer", "hb"];
+
+fn anchor(name: &str) -> String {
+    format!("{}/../shared/anchors/urdf/{name}.urdf", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn urdf(name: &str) -> String {
+    format!("{}/urdf/{name}.urdf", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Mean and max |deviation| of a column over `t >= t0`.
+fn settled(r: &RunReport, col: &str, t0: f64) -> Vec<f64> {
+    let t = r.recording.column("t").unwrap();
+    let c = r.recording.column(col).unwrap();
+    t.iter().zip(c).filter(|(t, _)| **t >= t0).map(|(_, v)| v).collect()
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Holds fixed rotor speeds (rad/s).
+struct FixedSpeeds(Vec<f64>);
+
+impl Controller for FixedSpeeds {
+    fn name(&self) -> &str {
+        "fixed_speeds"
+    }
+    fn update(&mut self, _: &ControlInput<'_>) -> Result<Command, ControllerError> {
+        Ok(Command::RotorSpeeds(self.0.clone()))
+    }
+}
+
+fn run_with(sc: &quadsim::scenario::Scenario, c: &mut dyn Controller) -> RunReport {
+    run(
+        sc,
+        c,
+        RunOptions {
+            csv: None,
+            progress: Progress::Quiet,
+            record: true,
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn steady_hover_thrust_equals_weight() {
+    let sc = scenario("hover", &[]);
+    let r = simulate(&sc, None);
+    assert_eq!(r.status, Status::Completed, "{:?}", r.reason);
+    let weight = 1.0 * 9.81; // x_quad.urdf: 1 kg
+    let u1 = settled(&r, "U1", 8.0);
+    assert!(
+        (mean(&u1) - weight).abs() < 0.005 * weight,
+        "hover thrust {} vs {weight}",
+        mean(&u1)
+    );
+    let z = settled(&r, "z", 8.0);
+    assert!(z.iter().all(|z| (z - 1.0).abs() < 0.01), "z not held at 1 m");
+}
+
+#[test]
+fn rotors_off_fall_as_g_t_squared_over_two() {
+    let sc = scenario(
+        "hover",
+        &[
+            "plant.rigid.ground=false",
+            "plant.rigid.drag_coefficient=0.0",
+            "initial.position_m=[0.0, 0.0, 10.0]",
+            "duration=1.0",
+        ],
+    );
+    let r = run_with(&sc, &mut FixedSpeeds(vec![0.0; 4]));
+    let (t, z) = (r.recording.column("t").unwrap(), r.recording.column("z").unwrap());
+    let dt = 1e-3;
+    for (t, z) in t.iter().zip(&z) {
+        let expect = 10.0 - 0.5 * 9.81 * t * t;
+        // rapier's symplectic Euler departs from the exact parabola by at most g dt t / 2.
+        let tol = 0.5 * 9.81 * dt * t + 1e-9;
+        assert!(
+            (z - expect).abs() <= tol,
+            "t = {t}: z = {z}, expected {expect} +- {tol}"
+        );
+    }
+    let last = *z.last().unwrap();
+    assert!(10.0 - last > 4.8, "fell only {} m in 1 s", 10.0 - last);
+}
+
+#[test]
+fn a_stronger_drag_torque_on_one_rotor_yaws_against_its_spin() {
+    // x_quad rotor 1 (front_right) spins counter-clockwise seen from above, so its reaction
+    // torque points along -z. Doubling its torque coefficient at equal speeds leaves a net
+    // torque -km w^2 on z: the vehicle yaws clockwise (negative yaw rate) at km w^2 / Izz.
+    let dir = temp_dir("yaw-torque");
+    let text = std::fs::read_to_string(urdf("x_quad")).unwrap();
+    let changed = text.replacen("torque_coeff=\"1.36e-7\"", "torque_coeff=\"2.72e-7\"", 1);
+    assert_ne!(text, changed);
+    let path = dir.join("x_quad_km.urdf");
+    std::fs::write(&path, changed).unwrap();
+    let set_airframe = format!("airframe={}", path.display());
+    let sc = scenario(
+        "hover",
+        &[
+            &set_airframe,
+            "plant.rigid.ground=false",
+            "initial.position_m=[0.0, 0.0, 10.0]",
+            "duration=0.2",
+        ],
+    );
+    let w = (9.81 / 4.0 / 8.5e-6f64).sqrt();
+    let r = run_with(&sc, &mut FixedSpeeds(vec![w; 4]));
+    let (t, yaw_rate) = (r.recording.column("t").unwrap(), r.recording.column("r").unwrap());
+    let izz = 0.018; // x_quad.urdf
+    let alpha = -1.36e-7 * w * w / izz;
+    let (tl, rl) = (*t.last().unwrap(), *yaw_rate.last().unwrap());
+    assert!(rl < 0.0, "yaw rate {rl} should be negative");
+    // The command is held from t = 0 and the motors start at rest (tau = 0.03 s): allow 20 %
+    // for the spin-up and the rotor-momentum reaction.
+    let expect = alpha * tl;
+    assert!((rl - expect).abs() < 0.2 * expect.abs(), "yaw rate {rl} vs {expect}");
+}
+
+#[test]
+fn every_anchor_urdf_hovers_under_the_pid_defaults() {
+    for name in ANCHORS {
+        let set = format!("airframe={}", anchor(name));
+        let sc = scenario("hover", &[&set]);
+        let r = simulate(&sc, None);
+        assert_eq!(r.status, Status::Completed, "{name}: {:?}", r.reason);
+        let z = settled(&r, "z", 8.0);
+        let worst = z.iter().fold(0.0f64, |a, z| a.max((z - 1.0).abs()));
+        assert!(worst < 0.02, "{name}: |z - 1| up to {worst} m after 8 s");
+        for angle in ["roll", "pitch"] {
+            let a = settled(&r, angle, 8.0).iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(a < 0.02, "{name}: {angle} {a} rad");
+        }
+    }
+}
+
+#[test]
+fn rigid_and_paper_plants_agree_for_small_angle_manoeuvres() {
+    // The same PID and the paper's steps on both plants (paper airframe, no ground, no
+    // disturbance). They differ by the motor lag (tau = 0.02 s: about v tau = 1 cm at the
+    // 0.5 m/s of these steps), by body drag and by body rates vs Euler rates (second order in
+    // the angles, below 5 degrees here): 3 cm and 1 degree bound the difference.
+    let common = [
+        "controller.kind=pid",
+        "disturbance.angular_accel_rad_s2=[0.0, 0.0, 0.0]",
+        "duration=40.0",
+    ];
+    let paper = simulate(&scenario("paper_fault_free", &common), None);
+    let mut rigid_set = common.to_vec();
+    let airframe = format!("airframe={}", urdf("paper_quad"));
+    // Both start with the hover thrust applied (the paper plant's U1(0) = m g).
+    rigid_set.extend([
+        "plant.kind=rigid",
+        &airframe,
+        "plant.rigid.ground=false",
+        "plant.rigid.start_at_hover_speed=true",
+    ]);
+    let rigid = simulate(&scenario("paper_fault_free", &rigid_set), None);
+    assert_eq!(rigid.status, Status::Completed, "{:?}", rigid.reason);
+    for (col, tol) in [
+        ("x", 0.03),
+        ("y", 0.03),
+        ("z", 0.03),
+        ("roll", 0.0175),
+        ("pitch", 0.0175),
+        ("yaw", 0.0175),
+    ] {
+        let (a, b) = (
+            paper.recording.column(col).unwrap(),
+            rigid.recording.column(col).unwrap(),
+        );
+        assert_eq!(a.len(), b.len());
+        let worst = a.iter().zip(&b).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(worst < tol, "{col}: plants differ by {worst}");
+        let moved = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            col.len() > 1 || moved > 0.9,
+            "{col} did not move: the comparison would be empty"
+        );
+    }
+}
+
+#[test]
+fn rigid_runs_are_deterministic() {
+    let dir = temp_dir("rigid-determinism");
+    let sc = scenario("step_response", &["duration=30.0"]);
+    let (a, b) = (dir.join("a.csv"), dir.join("b.csv"));
+    simulate(&sc, Some(&a));
+    simulate(&sc, Some(&b));
+    assert!(std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap());
+}
