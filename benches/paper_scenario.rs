@@ -1,21 +1,25 @@
-//! Benchmark: one 100 s paper scenario (40,000 control steps at 400 Hz) with the proposed
-//! controller on the paper plant. `cargo bench --bench paper_scenario`.
+//! Benchmarks of whole scenarios, one core (the loop is single-threaded). Run with
+//! `cargo bench --bench paper_scenario`.
 //!
-//! Reports the median and the fastest of several runs, on one core (the loop is
-//! single-threaded), for the loop with in-memory recording and with the CSV log as well.
+//! 1. One 100 s paper scenario (40,000 control steps at 400 Hz) with the proposed controller on
+//!    the paper plant: the loop alone, with in-memory recording, and with the CSV log.
+//! 2. `step_response.toml` on the rigid plant (rapier), 100 s at 1 kHz physics and 400 Hz
+//!    control with the CSV log.
+//!
+//! Reports the median and the fastest of several runs.
 
+use std::path::Path;
 use std::time::Instant;
 
-use quadsim::controllers::registry;
-use quadsim::runner::{Progress, RunOptions, run};
+use quadsim::runner::{Progress, RunOptions, build_controller, run};
 use quadsim::scenario::load;
 
-fn measure(label: &str, iterations: usize, csv: Option<&std::path::Path>, record: bool) {
-    let (sc, _) = load("paper_actuator_sensor_fault", &[]).expect("built-in scenario");
+fn measure(label: &str, scenario: &str, iterations: usize, csv: Option<&Path>, record: bool) {
+    let (sc, path) = load(scenario, &[]).expect("built-in scenario");
     let mut times = Vec::with_capacity(iterations);
     let mut steps = 0;
     for _ in 0..iterations {
-        let mut c = registry::build(&sc.controller, &sc.vehicle).expect("controller");
+        let mut c = build_controller(&sc, &path).expect("controller");
         let t0 = Instant::now();
         let r = run(
             &sc,
@@ -34,26 +38,29 @@ fn measure(label: &str, iterations: usize, csv: Option<&std::path::Path>, record
     times.sort_by(f64::total_cmp);
     let median = times[times.len() / 2];
     println!(
-        "{label:<44} {steps} steps: median {:>7.2} ms, min {:>7.2} ms, {:>6.0} ns/step, {:>6.0}x real time",
+        "{label:<52} {steps} control steps: median {:>8.2} ms, min {:>8.2} ms, {:>6.0}x real time",
         median * 1e3,
         times[0] * 1e3,
-        median / steps as f64 * 1e9,
-        100.0 / median
+        sc.duration / median
     );
 }
 
 fn main() {
-    // `cargo test --benches` runs this with `--bench` absent: keep that quick.
+    // `cargo test --benches` runs this without `--bench`: keep that quick.
     let quick = !std::env::args().any(|a| a == "--bench");
     let n = if quick { 1 } else { 21 };
-    println!("paper_actuator_sensor_fault, proposed controller, paper plant, 100 s simulated");
-    measure("simulation loop (metrics on the fly)", n, None, false);
-    measure("simulation loop + in-memory recording", n, None, true);
+    let dir = std::env::temp_dir().join(format!("quadsim-bench-{}", std::process::id()));
+    let csv = dir.join("log.csv");
+    let paper = "paper_actuator_sensor_fault";
+    println!("{paper}: proposed controller, paper plant, 100 s");
+    measure("  loop (metrics on the fly)", paper, n, None, false);
     if std::env::var_os("QUADSIM_BENCH_MEMORY_ONLY").is_some() {
         return;
     }
-    let dir = std::env::temp_dir().join(format!("quadsim-bench-{}", std::process::id()));
-    let csv = dir.join("log.csv");
-    measure("simulation loop + CSV log", n, Some(&csv), false);
+    measure("  loop + in-memory recording", paper, n, None, true);
+    measure("  loop + CSV log", paper, n, Some(&csv), false);
+    println!("step_response: PID, rigid plant (rapier), paper airframe, 1 kHz physics, 400 Hz control, 100 s");
+    measure("  loop (metrics on the fly)", "step_response", n.min(5), None, false);
+    measure("  loop + CSV log", "step_response", n.min(5), Some(&csv), false);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -47,7 +47,10 @@ impl Controller for BaselineItsmc {
         let af = input.airframe;
         let dt = input.dt_s;
         let meas = input.measurement;
-        let last = self.last_wrench.unwrap_or([af.weight_n(), 0.0, 0.0, 0.0]);
+        let last = input
+            .applied_wrench
+            .or(self.last_wrench)
+            .unwrap_or([af.weight_n(), 0.0, 0.0, 0.0]);
         let r = self.outer.update(meas, input.reference, last[0], af, dt);
         self.attitude_ref = [r.value[1], r.value[2], r.value[3]];
         let (x1, rates) = channels(meas);

@@ -425,6 +425,7 @@ mod tests {
                 measurement: &m,
                 reference: &reference,
                 airframe: af,
+                applied_wrench: None,
             };
             let Command::Wrench(u) = c.update(&input).expect("command") else {
                 panic!("wrench expected")
@@ -575,6 +576,7 @@ mod tests {
                 measurement: &m,
                 reference: &reference,
                 airframe: af,
+                applied_wrench: None,
             };
             let Ok(Command::Wrench(u)) = CascadePid::new(&ControllerConfig::default()).update(&input) else {
                 panic!("wrench expected")
@@ -607,6 +609,7 @@ mod tests {
                 measurement: &m,
                 reference: &reference,
                 airframe: &af,
+                applied_wrench: None,
             };
             c.update(&input).expect("command");
             let [roll, pitch, _] = c.attitude_reference().expect("cascade");
@@ -646,6 +649,7 @@ mod tests {
                     measurement: &m,
                     reference: &reference,
                     airframe: &af,
+                    applied_wrench: None,
                 };
                 c.update(&input).expect("command")
             })

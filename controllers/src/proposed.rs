@@ -52,6 +52,8 @@ pub struct ProposedFtc {
     rbf: RbfNetwork,
     observer: FaultObserver,
     last_wrench: Option<[f64; 4]>,
+    /// The outputs measured at the previous step, for the observer update of that interval.
+    last_outputs: Option<[f64; 8]>,
     s: [f64; 4],
     rbf_out: [f64; 4],
     attitude_ref: [f64; 3],
@@ -67,6 +69,7 @@ impl ProposedFtc {
             rbf: RbfNetwork::new(&cfg.proposed.rbf),
             observer: FaultObserver::new(&cfg.proposed.observer),
             last_wrench: None,
+            last_outputs: None,
             s: [0.0; 4],
             rbf_out: [0.0; 4],
             attitude_ref: [0.0; 3],
@@ -82,8 +85,18 @@ impl ProposedFtc {
         let af = input.airframe;
         let dt = input.dt_s;
         let meas = input.measurement;
+        // The wrench applied over the last interval: the plant's when it reports one, else the
+        // saturated command (identical on the paper plant).
+        let applied = input.applied_wrench.or(self.last_wrench);
+        // Observer step (8), (14) over the last interval, with its measurement and applied
+        // input: the estimates below are those "of the previous step" (paper-notes' order).
+        if let (Some(y), Some(u)) = (self.last_outputs, applied) {
+            let omega_m = model::residual_rotor_speed(u, af);
+            self.observer
+                .update(&y, model::virtual_inputs(u, af), u[0], omega_m, af, dt);
+        }
         // U1(0) = m g (paper-notes).
-        let last_thrust = self.last_wrench.map_or(af.weight_n(), |w| w[0]);
+        let last_thrust = applied.map_or(af.weight_n(), |w| w[0]);
         let r = self.outer.update(meas, input.reference, last_thrust, af, dt);
         self.attitude_ref = [r.value[1], r.value[2], r.value[3]];
 
@@ -119,10 +132,7 @@ impl ProposedFtc {
         self.s = sv.s;
 
         let wrench = af.limits.saturate(model::wrench_from_virtual(u, af));
-        let applied = model::virtual_inputs(wrench, af);
-        let y = [x1[0], x1[1], x1[2], x1[3], rates[0], rates[1], rates[2], rates[3]];
-        let omega_m = model::residual_rotor_speed(wrench, af);
-        self.observer.update(&y, applied, wrench[0], omega_m, af, dt);
+        self.last_outputs = Some([x1[0], x1[1], x1[2], x1[3], rates[0], rates[1], rates[2], rates[3]]);
         for i in 0..4 {
             self.rbf.adapt(i, sv.s[i], dt);
         }
@@ -147,6 +157,7 @@ impl Controller for ProposedFtc {
         self.rbf.reset();
         self.observer.reset();
         self.last_wrench = None;
+        self.last_outputs = None;
         self.s = [0.0; 4];
         self.rbf_out = [0.0; 4];
         self.attitude_ref = [0.0; 3];
@@ -194,6 +205,7 @@ mod tests {
                     measurement: &m,
                     reference: &reference,
                     airframe: &af,
+                    applied_wrench: None,
                 };
                 c.update(&input).expect("command")
             })

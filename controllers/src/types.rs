@@ -134,6 +134,10 @@ pub struct ControlInput<'a> {
     pub reference: &'a Reference,
     /// Airframe constants.
     pub airframe: &'a AirframeInfo,
+    /// The wrench [U1 (N), U2, U3, U4 (N m)] the plant applied over the last control interval
+    /// (the mean over its physics ticks, without faults), as a flight controller reads it
+    /// from rotor-speed telemetry. None at the first step.
+    pub applied_wrench: Option<[f64; 4]>,
 }
 
 /// What a controller asks of the vehicle.

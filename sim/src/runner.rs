@@ -326,6 +326,8 @@ pub fn run_on(
     let (mut status, mut reason) = (Status::Completed, None);
     let start = Instant::now();
     let (mut n, mut k) = (0u64, 0u64);
+    // Sum of the applied wrench over the ticks since the last control step.
+    let (mut applied_sum, mut applied_ticks) = ([0.0f64; 4], 0u32);
     while n < ticks {
         let t = n as f64 / physics_hz;
         let faults = scenario.faults.at(t);
@@ -340,7 +342,9 @@ pub fn run_on(
                 measurement: &meas,
                 reference: &reference,
                 airframe: &info,
+                applied_wrench: (applied_ticks > 0).then(|| applied_sum.map(|v| v / applied_ticks as f64)),
             };
+            (applied_sum, applied_ticks) = ([0.0; 4], 0);
             match controller.update(&input) {
                 Ok(cmd) if !cmd.is_finite() => {
                     (status, reason) = (
@@ -369,11 +373,15 @@ pub fn run_on(
             k += 1;
         }
         let input = PlantInput {
-            command: held.clone(),
+            command: &held,
             actuator_fault: faults.actuator,
             disturbance_rad_s2: scenario.disturbance.at(t),
         };
         plant.step(&input, dt_physics);
+        for (s, a) in applied_sum.iter_mut().zip(plant.applied().wrench) {
+            *s += a;
+        }
+        applied_ticks += 1;
         if control_now || scenario.log.every_tick {
             fill_row(&mut row, t, &state, &sample, &faults, plant.applied());
             controller.write_telemetry(&mut row[n_base..]);

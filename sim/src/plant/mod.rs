@@ -26,11 +26,11 @@ pub struct VehicleState {
 }
 
 /// What acts on the plant during one step (held constant over it).
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlantInput {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantInput<'a> {
     /// The controller's command (a wrench [U1 (N), U2, U3, U4 (N m)] before the plant's own
     /// saturation, or rotor speeds), held over the step.
-    pub command: quadsim_controllers::Command,
+    pub command: &'a quadsim_controllers::Command,
     /// Additive actuator faults on (tau_z m/s^2, U2, U3, U4 N m), applied after saturation.
     pub actuator_fault: [f64; 4],
     /// Angular-acceleration disturbance (roll, pitch, yaw), rad/s^2.
@@ -55,7 +55,7 @@ pub trait Plant {
     /// Number of rotors (columns `w1..wN` of the log).
     fn rotor_count(&self) -> usize;
     /// Advances by `dt_s` under `input`.
-    fn step(&mut self, input: &PlantInput, dt_s: f64);
+    fn step(&mut self, input: &PlantInput<'_>, dt_s: f64);
     /// What was applied in the last step.
     fn applied(&self) -> &Applied;
 }

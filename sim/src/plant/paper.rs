@@ -139,8 +139,8 @@ impl Plant for PaperPlant {
         4
     }
 
-    fn step(&mut self, input: &PlantInput, dt_s: f64) {
-        let wrench = match &input.command {
+    fn step(&mut self, input: &PlantInput<'_>, dt_s: f64) {
+        let wrench = match input.command {
             Command::Wrench(u) => *u,
             Command::RotorSpeeds(w) => wrench_plus(w, &self.af),
         };
@@ -181,7 +181,7 @@ mod tests {
         let af = AirframeInfo::paper();
         let mut p = PaperPlant::new(&af, &InitialState::default());
         let input = PlantInput {
-            command: Command::Wrench([0.0; 4]),
+            command: &Command::Wrench([0.0; 4]),
             actuator_fault: [0.0; 4],
             disturbance_rad_s2: [0.0; 3],
         };
@@ -199,7 +199,7 @@ mod tests {
         let w = (af.weight_n() / 4.0 / af.thrust_coeff_n_s2).sqrt();
         // Rotor speeds through eq. (2) give the same hover as the wrench.
         let input = PlantInput {
-            command: Command::RotorSpeeds(vec![w; 4]),
+            command: &Command::RotorSpeeds(vec![w; 4]),
             actuator_fault: [0.0; 4],
             disturbance_rad_s2: [0.0; 3],
         };

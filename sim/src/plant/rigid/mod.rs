@@ -223,8 +223,8 @@ impl Plant for RigidPlant {
         self.rotors.len()
     }
 
-    fn step(&mut self, input: &PlantInput, dt_s: f64) {
-        match &input.command {
+    fn step(&mut self, input: &PlantInput<'_>, dt_s: f64) {
+        match input.command {
             Command::Wrench(u) => {
                 self.mixer.mix(*u, &mut self.commanded);
             }
