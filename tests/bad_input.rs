@@ -120,3 +120,49 @@ fn missing_file() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("no/such/file.toml"), "{err}");
 }
+
+/// A rigid-plant scenario pointing at `urdf` (a file written next to it).
+fn check_airframe(name: &str, urdf: Option<&str>) -> (i32, String) {
+    let dir = temp_dir(name);
+    if let Some(text) = urdf {
+        std::fs::write(dir.join(format!("{name}.urdf")), text).unwrap();
+    }
+    let scenario = format!(
+        "duration = 1.0\nairframe = \"{name}.urdf\"\n[plant]\nkind = \"rigid\"\n[controller]\nkind = \"pid\"\n"
+    );
+    check(&dir, &format!("{name}.toml"), &scenario)
+}
+
+#[test]
+fn missing_urdf_names_the_file() {
+    let (code, err) = check_airframe("nowhere", None);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("nowhere.urdf"), "{err}");
+}
+
+#[test]
+fn zero_mass_urdf_names_the_file_and_element() {
+    let urdf = r#"<robot name="bad"><link name="base"><inertial><mass value="0"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<quadsim_rotor name="r1" xyz="0.1 0 0" axis="0 0 1" spin="ccw" thrust_coeff="1e-5" torque_coeff="1e-7" time_constant="0.02" min_speed="0" max_speed="500" inertia="1e-6"/></robot>"#;
+    let (code, err) = check_airframe("zeromass", Some(urdf));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("zeromass.urdf") && err.contains("mass"), "{err}");
+}
+
+#[test]
+fn malformed_urdf_names_the_file() {
+    let (code, err) = check_airframe("broken", Some("<robot name=\"x\"><link name=\"base\">"));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("broken.urdf"), "{err}");
+}
+
+#[test]
+fn rigid_plant_without_airframe() {
+    let dir = temp_dir("no-airframe");
+    let (code, err) = check(&dir, "noair.toml", "duration = 1.0\n[plant]\nkind = \"rigid\"\n");
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("noair.toml") && err.contains("airframe") && err.contains("required"),
+        "{err}"
+    );
+}

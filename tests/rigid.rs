@@ -200,3 +200,50 @@ fn rigid_runs_are_deterministic() {
     simulate(&sc, Some(&b));
     assert!(std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap());
 }
+
+#[test]
+fn every_tick_logging_writes_one_row_per_physics_tick() {
+    let dir = temp_dir("every-tick");
+    let sc = scenario("hover", &["duration=2.0", "log.every_tick=true"]);
+    let csv = dir.join("log.csv");
+    simulate(&sc, Some(&csv));
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
+    assert_eq!(rows, 2000);
+    let sc = scenario("hover", &["duration=2.0"]);
+    simulate(&sc, Some(&csv));
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count() - 1, 800);
+}
+
+#[test]
+fn repro_on_the_rigid_plant_keeps_the_papers_winners() {
+    let dir = temp_dir("repro-rigid");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args([
+            "repro",
+            "--plant",
+            "rigid",
+            "--scenario",
+            "actuator_sensor_fault",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("rmse.json")).unwrap()).unwrap();
+    let run = |c: &str| &v["rigid_plant"]["actuator_sensor_fault"][c];
+    for c in ["proposed", "baseline"] {
+        assert_eq!(run(c)["status"], "completed", "{c}");
+    }
+    // Measured: 57x to 190x. Yaw is not claimed on this plant (the baseline wins there).
+    for axis in ["roll", "pitch", "x", "y"] {
+        let (p, b) = (
+            run("proposed")["rmse"][axis].as_f64().unwrap(),
+            run("baseline")["rmse"][axis].as_f64().unwrap(),
+        );
+        assert!(b > 3.0 * p, "rigid {axis}: baseline {b} vs proposed {p}");
+    }
+    let tables = std::fs::read_to_string(dir.join("tables.md")).unwrap();
+    assert!(tables.contains("rigid proposed"), "{tables}");
+}

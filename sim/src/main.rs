@@ -56,11 +56,21 @@ enum Command {
         /// Skip the PNG figures.
         #[arg(long)]
         no_plots: bool,
+        /// `rigid`: also fly every scenario in the rigid-body world (paper airframe URDF) and
+        /// show both plants side by side.
+        #[arg(long, value_enum, default_value = "paper")]
+        plant: ReproPlant,
     },
     /// List the registered controllers.
     Controllers,
     /// List the built-in scenarios.
     Scenarios,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ReproPlant {
+    Paper,
+    Rigid,
 }
 
 fn overrides(set: &[String]) -> Result<Vec<Override>, SimError> {
@@ -133,21 +143,23 @@ fn run_scenario(name: &str, out: Option<PathBuf>, set: &[String], no_plots: bool
     }
 }
 
-fn run_repro(out: PathBuf, scenarios: Vec<String>, set: &[String], no_plots: bool) -> Result<(), Failure> {
+fn run_repro(out: PathBuf, scenarios: Vec<String>, set: &[String], no_plots: bool, rigid: bool) -> Result<(), Failure> {
     let opts = ReproOptions {
         out,
         scenarios,
         plots: !no_plots,
         overrides: overrides(set)?,
+        rigid,
     };
     eprintln!("quadsim repro: running the paper's scenarios with the proposed and the baseline controller ...");
     let res = repro::repro(&opts)?;
     println!("{}", res.tables);
     for r in &res.runs {
         println!(
-            "{:<22} {:<9} {:?}, {:.0}x real time",
+            "{:<22} {:<9} {:<6} {:?}, {:.0}x real time",
             r.scenario,
             r.controller,
+            r.plant,
             r.report.status,
             r.report.simulated_s / r.report.wall_s.max(1e-12)
         );
@@ -178,7 +190,7 @@ fn run_repro(out: PathBuf, scenarios: Vec<String>, set: &[String], no_plots: boo
 
 fn dispatch(cli: Cli) -> Result<(), Failure> {
     match cli.command {
-        None => run_repro(PathBuf::from("renders/repro"), Vec::new(), &[], false),
+        None => run_repro(PathBuf::from("renders/repro"), Vec::new(), &[], false, false),
         Some(Command::Run {
             scenario,
             out,
@@ -203,7 +215,8 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             scenario,
             set,
             no_plots,
-        }) => run_repro(out, scenario, &set, no_plots),
+            plant,
+        }) => run_repro(out, scenario, &set, no_plots, plant == ReproPlant::Rigid),
         Some(Command::Controllers) => {
             for e in controllers::registry::BUILTIN {
                 println!("{:<10} {}", e.name, e.description);

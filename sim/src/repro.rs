@@ -36,6 +36,23 @@ pub struct ReproOptions {
     pub plots: bool,
     /// Extra `--set` overrides applied to every scenario.
     pub overrides: Vec<Override>,
+    /// Also fly every scenario in the rigid-body world ([`RIGID_OVERRIDES`]).
+    pub rigid: bool,
+}
+
+/// What turns a paper scenario into its rigid-body twin: the paper's airframe URDF
+/// (`urdf/paper_quad.urdf`), no ground (the paper's model has none), rotors already at the
+/// hover speed (the paper's U1(0) = m g). The paper's additive actuator faults act there as a
+/// body wrench, its disturbance d as the torque I d.
+pub const RIGID_OVERRIDES: [&str; 3] = [
+    "plant.kind=rigid",
+    "plant.rigid.ground=false",
+    "plant.rigid.start_at_hover_speed=true",
+];
+
+/// The paper's airframe, for the rigid runs.
+pub fn paper_airframe() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/paper_quad.urdf")
 }
 
 /// One run of the reproduction.
@@ -47,6 +64,8 @@ pub struct ReproRun {
     pub config: Scenario,
     /// Controller name.
     pub controller: String,
+    /// Plant name (`paper` or `rigid`).
+    pub plant: String,
     /// The run.
     pub report: RunReport,
     /// Its CSV log.
@@ -75,6 +94,9 @@ struct RunEntry<'a> {
 struct RmseFile<'a> {
     window_s: [f64; 2],
     scenarios: BTreeMap<&'a str, BTreeMap<&'a str, RunEntry<'a>>>,
+    /// The same layout for the rigid-body runs (`--plant rigid`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rigid_plant: Option<BTreeMap<&'a str, BTreeMap<&'a str, RunEntry<'a>>>>,
 }
 
 /// Resolves the scenario keys to run; unknown keys are an input error.
@@ -98,12 +120,19 @@ fn selected(keys: &[String]) -> Result<Vec<(&'static str, &'static str, u32)>, S
         .collect()
 }
 
-fn run_one(key: &str, builtin: &str, controller: &str, opts: &ReproOptions) -> Result<ReproRun, SimError> {
+fn run_one(key: &str, builtin: &str, controller: &str, rigid: bool, opts: &ReproOptions) -> Result<ReproRun, SimError> {
     let mut overrides = opts.overrides.clone();
     overrides.push(format!("controller.kind={controller}").parse()?);
+    if rigid {
+        for o in RIGID_OVERRIDES {
+            overrides.push(o.parse()?);
+        }
+        overrides.push(format!("airframe={}", paper_airframe().display()).parse()?);
+    }
     let (config, path) = scenario::load(builtin, &overrides)?;
     let mut ctrl = runner::build_controller(&config, &path)?;
-    let csv = opts.out.join(format!("{key}_{controller}.csv"));
+    let suffix = if rigid { "_rigid" } else { "" };
+    let csv = opts.out.join(format!("{key}_{controller}{suffix}.csv"));
     let report = runner::run(
         &config,
         ctrl.as_mut(),
@@ -117,6 +146,7 @@ fn run_one(key: &str, builtin: &str, controller: &str, opts: &ReproOptions) -> R
         scenario: key.to_string(),
         config,
         controller: controller.to_string(),
+        plant: report.plant.clone(),
         report,
         csv,
     })
@@ -166,14 +196,19 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
         path: opts.out.clone(),
         source,
     })?;
-    let jobs: Vec<(&str, &str, &str)> = chosen
+    let plants: &[bool] = if opts.rigid { &[false, true] } else { &[false] };
+    let jobs: Vec<(&str, &str, &str, bool)> = chosen
         .iter()
-        .flat_map(|(k, b, _)| CONTROLLERS.iter().map(move |c| (*k, *b, *c)))
+        .flat_map(|(k, b, _)| {
+            plants
+                .iter()
+                .flat_map(move |r| CONTROLLERS.iter().map(move |c| (*k, *b, *c, *r)))
+        })
         .collect();
     let results: Vec<Result<ReproRun, SimError>> = std::thread::scope(|s| {
         let handles: Vec<_> = jobs
             .iter()
-            .map(|(k, b, c)| s.spawn(move || run_one(k, b, c, opts)))
+            .map(|(k, b, c, r)| s.spawn(move || run_one(k, b, c, *r, opts)))
             .collect();
         handles
             .into_iter()
@@ -192,8 +227,14 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
 
     let window_s = runs.first().map_or([40.0, 100.0], |r| r.report.metrics.window_s);
     let mut scenarios: BTreeMap<&str, BTreeMap<&str, RunEntry<'_>>> = BTreeMap::new();
+    let mut rigid_plant: BTreeMap<&str, BTreeMap<&str, RunEntry<'_>>> = BTreeMap::new();
     for r in &runs {
-        scenarios.entry(&r.scenario).or_default().insert(
+        let table = if r.plant == "rigid" {
+            &mut rigid_plant
+        } else {
+            &mut scenarios
+        };
+        table.entry(&r.scenario).or_default().insert(
             &r.controller,
             RunEntry {
                 status: r.report.status,
@@ -202,7 +243,14 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
         );
     }
     let rmse_path = opts.out.join("rmse.json");
-    write_json(&rmse_path, &RmseFile { window_s, scenarios })?;
+    write_json(
+        &rmse_path,
+        &RmseFile {
+            window_s,
+            scenarios,
+            rigid_plant: opts.rigid.then_some(rigid_plant),
+        },
+    )?;
     files.push(rmse_path);
 
     let tables = tables::render(&runs);
@@ -215,8 +263,28 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
 
     if opts.plots {
         for (key, _, fig) in &chosen {
-            let these: Vec<&ReproRun> = runs.iter().filter(|r| r.scenario == *key).collect();
+            let these: Vec<&ReproRun> = runs
+                .iter()
+                .filter(|r| r.scenario == *key && r.plant == "paper")
+                .collect();
             files.extend(draw(&these, *fig, key, &opts.out)?);
+            let rigid: Vec<Series<'_>> = runs
+                .iter()
+                .filter(|r| r.scenario == *key && r.plant == "rigid")
+                .map(|r| Series {
+                    label: &r.controller,
+                    recording: &r.report.recording,
+                })
+                .collect();
+            if !rigid.is_empty() {
+                let p = opts.out.join(format!("rigid_tracking_{key}.png"));
+                plots::tracking(
+                    &p,
+                    &format!("Tracking, {}, rigid-body plant", key.replace('_', " ")),
+                    &rigid,
+                )?;
+                files.push(p);
+            }
         }
     }
     Ok(ReproOutput { runs, tables, files })

@@ -62,10 +62,14 @@ pub fn render(runs: &[ReproRun]) -> String {
     let mut keys: Vec<&str> = runs.iter().map(|r| r.scenario.as_str()).collect();
     keys.dedup();
     for key in keys {
-        let find = |c: &str| runs.iter().find(|r| r.scenario == key && r.controller == c);
-        let (Some(p), Some(b)) = (find("proposed"), find("baseline")) else {
+        let find = |c: &str, plant: &str| {
+            runs.iter()
+                .find(|r| r.scenario == key && r.controller == c && r.plant == plant)
+        };
+        let (Some(p), Some(b)) = (find("proposed", "paper"), find("baseline", "paper")) else {
             continue;
         };
+        let rigid = find("proposed", "rigid").zip(find("baseline", "rigid"));
         let pt = paper.get(key);
         let _ = writeln!(out, "## {key}\n");
         if let Some(t) = pt {
@@ -73,7 +77,18 @@ pub fn render(runs: &[ReproRun]) -> String {
         }
         let _ = writeln!(
             out,
-            "| axis | proposed | baseline | baseline/proposed | winner | paper proposed | paper baseline | paper ratio | paper winner |\n|---|---|---|---|---|---|---|---|---|"
+            "Paper plant (eq. (1)){}:\n\n| axis | proposed | baseline | baseline/proposed | winner | paper proposed | paper baseline | paper ratio | paper winner |{}\n|---|---|---|---|---|---|---|---|---|{}",
+            if rigid.is_some() {
+                ", beside the rigid-body plant (urdf/paper_quad.urdf)"
+            } else {
+                ""
+            },
+            if rigid.is_some() {
+                " rigid proposed | rigid baseline | rigid ratio | rigid winner |"
+            } else {
+                ""
+            },
+            if rigid.is_some() { "---|---|---|---|" } else { "" },
         );
         let (pr, br) = (p.report.metrics.rmse.entries(), b.report.metrics.rmse.entries());
         for i in 0..6 {
@@ -86,9 +101,16 @@ pub fn render(runs: &[ReproRun]) -> String {
                     format!("{} | {} | {:.3} | {}", sci(pp), sci(pb), pb / pp, winner(pp, pb))
                 },
             );
+            let rigid_cols = rigid.map_or_else(String::new, |(rp, rb)| {
+                let (vp, vb) = (
+                    rp.report.metrics.rmse.entries()[i].1,
+                    rb.report.metrics.rmse.entries()[i].1,
+                );
+                format!(" {} | {} | {:.3} | {} |", sci(vp), sci(vb), vb / vp, winner(vp, vb))
+            });
             let _ = writeln!(
                 out,
-                "| {axis} | {} | {} | {:.3} | {} | {paper_cols} |",
+                "| {axis} | {} | {} | {:.3} | {} | {paper_cols} |{rigid_cols}",
                 sci(vp),
                 sci(vb),
                 vb / vp,
@@ -107,9 +129,25 @@ pub fn render(runs: &[ReproRun]) -> String {
             opt(fe.u_a_z),
             opt(fe.u_a_pitch)
         );
-        for r in [p, b] {
+        if let Some((rp, _)) = rigid {
+            let fe = &rp.report.metrics.fault_estimation_rmse;
+            let _ = writeln!(
+                out,
+                "Fault estimation on the rigid plant: | {} | {} | {} | {} |\n",
+                opt(fe.f_s_roll_rate),
+                opt(fe.f_s_yaw_rate),
+                opt(fe.u_a_z),
+                opt(fe.u_a_pitch)
+            );
+        }
+        let all = [Some(p), Some(b), rigid.map(|r| r.0), rigid.map(|r| r.1)];
+        for r in all.into_iter().flatten() {
             if let Some(reason) = &r.report.reason {
-                let _ = writeln!(out, "Note: the {} run ended early: {reason}\n", r.controller);
+                let _ = writeln!(
+                    out,
+                    "Note: the {} run on the {} plant ended early: {reason}\n",
+                    r.controller, r.plant
+                );
             }
         }
     }
