@@ -247,3 +247,37 @@ fn repro_on_the_rigid_plant_keeps_the_papers_winners() {
     let tables = std::fs::read_to_string(dir.join("tables.md")).unwrap();
     assert!(tables.contains("rigid proposed"), "{tables}");
 }
+
+#[test]
+fn a_drop_onto_the_ground_is_logged_with_its_impact_speed() {
+    // x_quad.urdf: collision box centred 0.01 m above the base link, 0.06 m tall, so its
+    // bottom sits 0.02 m below the base link. Dropped with the base link at 1.25 m, it falls
+    // h = 1.23 m: impact at sqrt(2 g h) = 4.913 m/s (no drag here).
+    let sc = scenario(
+        "hover",
+        &[
+            "plant.rigid.drag_coefficient=0.0",
+            "initial.position_m=[0.0, 0.0, 1.25]",
+            "duration=2.0",
+        ],
+    );
+    let r = run_with(&sc, &mut FixedSpeeds(vec![0.0; 4]));
+    let first = r.contacts.first().expect("a contact with the ground");
+    assert_eq!(first.other, "ground");
+    let (h, g) = (1.23f64, 9.81f64);
+    let expect_v = (2.0 * g * h).sqrt();
+    let expect_t = (2.0 * h / g).sqrt();
+    // Contacts are seen at tick resolution: 1 ms, i.e. g dt = 0.01 m/s, plus rapier's contact
+    // prediction distance; 2 % covers both.
+    assert!(
+        (first.impact_speed_m_s - expect_v).abs() < 0.02 * expect_v,
+        "{first:?} vs {expect_v} m/s"
+    );
+    assert!(
+        (first.time_s - expect_t).abs() < 0.02 * expect_t,
+        "{first:?} vs {expect_t} s"
+    );
+    // It comes to rest on the ground, not through it.
+    let z = settled(&r, "z", 1.8);
+    assert!(z.iter().all(|z| (z - 0.02).abs() < 0.005), "rest height {:?}", z.last());
+}

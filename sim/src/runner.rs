@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::SimError;
 use crate::log::{CsvLog, Recording};
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::plant::{Applied, PaperPlant, Plant, PlantInput, RigidPlant, VehicleState};
+use crate::plant::{Applied, Contact, PaperPlant, Plant, PlantInput, RigidPlant, VehicleState};
 use crate::scenario::{FaultValues, PlantKind, Scenario};
 
 /// How a run ended.
@@ -70,6 +70,8 @@ pub struct RunReport {
     pub recording: Recording,
     /// Tracking and estimation metrics.
     pub metrics: Metrics,
+    /// Contacts of the vehicle with other bodies, in time order.
+    pub contacts: Vec<Contact>,
 }
 
 /// Names of the fixed log columns (the controller's telemetry follows them).
@@ -326,6 +328,7 @@ pub fn run_on(
     let (mut status, mut reason) = (Status::Completed, None);
     let start = Instant::now();
     let (mut n, mut k) = (0u64, 0u64);
+    let mut contacts = Vec::new();
     // Sum of the applied wrench over the ticks since the last control step.
     let (mut applied_sum, mut applied_ticks) = ([0.0f64; 4], 0u32);
     while n < ticks {
@@ -378,6 +381,10 @@ pub fn run_on(
             disturbance_rad_s2: scenario.disturbance.at(t),
         };
         plant.step(&input, dt_physics);
+        for mut c in plant.new_contacts() {
+            c.time_s = t + dt_physics;
+            contacts.push(c);
+        }
         for (s, a) in applied_sum.iter_mut().zip(plant.applied().wrench) {
             *s += a;
         }
@@ -422,6 +429,7 @@ pub fn run_on(
         steps: k,
         recording,
         metrics: metrics.finish(),
+        contacts,
     })
 }
 

@@ -33,6 +33,8 @@ pub struct Summary<'a> {
     pub real_time_factor: f64,
     /// Tracking and estimation metrics.
     pub metrics: &'a Metrics,
+    /// Contacts of the vehicle with other bodies (time, other body, impact speed).
+    pub collisions: &'a [crate::plant::Contact],
 }
 
 impl<'a> Summary<'a> {
@@ -54,6 +56,7 @@ impl<'a> Summary<'a> {
                 f64::INFINITY
             },
             metrics: &report.metrics,
+            collisions: &report.contacts,
         }
     }
 

@@ -46,6 +46,17 @@ pub struct Applied {
     pub rotor_speeds_rad_s: Vec<f64>,
 }
 
+/// The vehicle touched another body.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Contact {
+    /// When the contact began, s (stamped by the runner).
+    pub time_s: f64,
+    /// What was hit (`ground`, or an obstacle's name).
+    pub other: String,
+    /// The vehicle's speed just before the contact began, m/s.
+    pub impact_speed_m_s: f64,
+}
+
 /// A vehicle model stepped by the runner.
 pub trait Plant {
     /// Short name (`paper`, `rigid`).
@@ -58,4 +69,8 @@ pub trait Plant {
     fn step(&mut self, input: &PlantInput<'_>, dt_s: f64);
     /// What was applied in the last step.
     fn applied(&self) -> &Applied;
+    /// Contacts that began during the last step (time left at 0 for the runner to stamp).
+    fn new_contacts(&mut self) -> Vec<Contact> {
+        Vec::new()
+    }
 }

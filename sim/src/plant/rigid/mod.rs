@@ -14,7 +14,7 @@ use quadsim_controllers::{AirframeInfo, Command, InputLimits};
 use rapier3d_f64::prelude::*;
 
 use super::mixer::{Mixer, RotorSpec};
-use super::{Applied, Plant, PlantInput, VehicleState};
+use super::{Applied, Contact, Plant, PlantInput, VehicleState};
 use crate::airframe::{Airframe, Rotor};
 use crate::scenario::{InitialState, RigidPlantConfig};
 use convert::{arr3, euler_rates, euler_zyx, rotation_zyx, vec3};
@@ -47,6 +47,11 @@ pub struct RigidPlant {
     drag_k: [f64; 3],
     info: AirframeInfo,
     applied: Applied,
+    /// The vehicle's colliders, and the names of the others.
+    own_colliders: Vec<ColliderHandle>,
+    names: Vec<(ColliderHandle, String)>,
+    touching: Vec<ColliderHandle>,
+    contacts: Vec<Contact>,
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
@@ -97,13 +102,16 @@ impl RigidPlant {
         let colliders = shapes::colliders(af).map_err(RigidPlantError::Shape)?;
         let mut extent = [0.0f64; 3];
         let mut lowest_m = f64::INFINITY;
+        let mut own_colliders = Vec::new();
         for (collider, half) in colliders {
             for k in 0..3 {
                 extent[k] = extent[k].max(half[k]);
             }
             let h = world.colliders.insert_with_parent(collider, body, &mut world.bodies);
             lowest_m = lowest_m.min(world.colliders[h].compute_aabb().mins.z);
+            own_colliders.push(h);
         }
+        let mut names = Vec::new();
         if cfg.ground {
             // A vehicle placed below the ground is lifted to rest on it.
             if lowest_m < 0.0 {
@@ -116,7 +124,7 @@ impl RigidPlant {
                 .friction(cfg.ground_friction)
                 .restitution(cfg.ground_restitution)
                 .build();
-            world.colliders.insert(ground);
+            names.push((world.colliders.insert(ground), "ground".to_string()));
         }
         // Frontal areas of the collision bounding box (full sides 2 x half extents).
         let area = cfg.drag_area_m2.unwrap_or([
@@ -145,7 +153,7 @@ impl RigidPlant {
             },
         };
         let n = af.rotors.len();
-        Ok(Self {
+        let mut plant = Self {
             world,
             body,
             rotors: af.rotors.clone(),
@@ -162,7 +170,16 @@ impl RigidPlant {
                 wrench: [0.0; 4],
                 rotor_speeds_rad_s: vec![0.0; n],
             },
-        })
+            own_colliders,
+            names,
+            touching: Vec::new(),
+            contacts: Vec::new(),
+        };
+        // A vehicle that starts resting on the ground is touching it, not colliding with it.
+        plant.world.detect_collisions(&(), &());
+        plant.detect_contacts(0.0);
+        plant.contacts.clear();
+        Ok(plant)
     }
 
     /// The constants a model-based controller gets for this airframe: mass, the diagonal of
@@ -182,6 +199,41 @@ impl RigidPlant {
     /// The mixer of this airframe.
     pub fn mixer(&self) -> &Mixer {
         &self.mixer
+    }
+
+    /// Records the colliders that began touching the vehicle in the last step.
+    fn detect_contacts(&mut self, speed_before_m_s: f64) {
+        let mut now = Vec::new();
+        for own in &self.own_colliders {
+            for pair in self.world.narrow_phase.contact_pairs_with(*own) {
+                if !pair.has_any_active_contact() {
+                    continue;
+                }
+                let other = if pair.collider1 == *own {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                if !self.own_colliders.contains(&other) && !now.contains(&other) {
+                    now.push(other);
+                }
+            }
+        }
+        for other in &now {
+            if !self.touching.contains(other) {
+                let name = self
+                    .names
+                    .iter()
+                    .find(|(h, _)| h == other)
+                    .map_or("body", |(_, n)| n.as_str());
+                self.contacts.push(Contact {
+                    time_s: 0.0,
+                    other: name.to_string(),
+                    impact_speed_m_s: speed_before_m_s,
+                });
+            }
+        }
+        self.touching = now;
     }
 
     fn body_inertia_times(&self, v: [f64; 3]) -> [f64; 3] {
@@ -283,7 +335,9 @@ impl Plant for RigidPlant {
         rb.reset_torques(false);
         rb.add_force_at_point(q * vec3(force_body), com_world, false);
         rb.add_torque(q * vec3(torque_body), false);
+        let speed_before = rb.linvel().length();
         self.world.step();
+        self.detect_contacts(speed_before);
 
         self.applied.wrench = self.mixer.wrench(&self.speeds);
         self.applied.rotor_speeds_rad_s.copy_from_slice(&self.speeds);
@@ -291,5 +345,9 @@ impl Plant for RigidPlant {
 
     fn applied(&self) -> &Applied {
         &self.applied
+    }
+
+    fn new_contacts(&mut self) -> Vec<Contact> {
+        std::mem::take(&mut self.contacts)
     }
 }
