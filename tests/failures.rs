@@ -81,3 +81,40 @@ fn failing_controller_reports_its_reason() {
     assert_eq!(report.status, Status::Error);
     assert!(summary["reason"].as_str().unwrap().contains("lost its mind"));
 }
+
+/// Panics on its third call.
+struct Panicky(u32);
+
+impl Controller for Panicky {
+    fn name(&self) -> &str {
+        "panicky"
+    }
+
+    fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControllerError> {
+        self.0 += 1;
+        assert!(self.0 < 3, "controller bug");
+        Ok(Command::Wrench([input.airframe.weight_n(), 0.0, 0.0, 0.0]))
+    }
+}
+
+#[test]
+fn a_panicking_controller_ends_the_run_with_status_error() {
+    let sc = scenario("paper_fault_free", &[]);
+    let report = run(
+        &sc,
+        &mut Panicky(0),
+        RunOptions {
+            csv: None,
+            progress: Progress::Quiet,
+            record: true,
+        },
+    )
+    .expect("a report, not a panic");
+    assert_eq!(report.status, Status::Error);
+    assert!(
+        report.reason.as_deref().unwrap_or("").contains("controller bug"),
+        "{:?}",
+        report.reason
+    );
+    assert_eq!(report.recording.len(), 2);
+}

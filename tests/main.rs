@@ -4,6 +4,8 @@ mod bad_input;
 mod cli;
 mod common;
 mod determinism;
+mod environment;
 mod failures;
+mod faults;
 mod paper;
 mod rigid;

@@ -281,3 +281,64 @@ fn a_drop_onto_the_ground_is_logged_with_its_impact_speed() {
     let z = settled(&r, "z", 1.8);
     assert!(z.iter().all(|z| (z - 0.02).abs() < 0.005), "rest height {:?}", z.last());
 }
+
+#[test]
+fn a_vehicle_flying_into_a_thin_wall_at_10_m_s_stops_at_it() {
+    // x_quad (collision box half length 0.25 m) at 10 m/s towards a 5 mm wall whose face is at
+    // x = 2.9975 m: thinner than the 10 mm it flies per 1 ms tick, so only continuous collision
+    // detection stops it. Hover thrust balances gravity, no drag: the impact is at 10 m/s when
+    // the base link reaches x = 2.7475 m, at t = 0.27475 s.
+    let sc = scenario(
+        "hover",
+        &[
+            "plant.rigid.ground=false",
+            "plant.rigid.drag_coefficient=0.0",
+            "plant.rigid.start_at_hover_speed=true",
+            "initial.position_m=[0.0, 0.0, 1.0]",
+            "initial.velocity_m_s=[10.0, 0.0, 0.0]",
+            "duration=1.0",
+            "world.obstacles=[{ name = \"wall\", shape = { kind = \"box\", size_m = [0.005, 4.0, 4.0] }, position_m = [3.0, 0.0, 1.0] }]",
+        ],
+    );
+    let w = (9.81 / 4.0 / 8.5e-6f64).sqrt();
+    let r = run_with(&sc, &mut FixedSpeeds(vec![w; 4]));
+    let hit = r.contacts.first().expect("the wall is hit");
+    assert_eq!(hit.other, "wall");
+    assert!((hit.impact_speed_m_s - 10.0).abs() < 0.05, "{hit:?}");
+    assert!((hit.time_s - 0.27475).abs() < 0.002, "{hit:?}");
+    // 10 m/s is above the 3 m/s crash limit: the run ends as a crash that names the wall.
+    assert_eq!(r.status, Status::Crashed);
+    assert!(r.reason.as_deref().unwrap_or("").contains("wall"), "{:?}", r.reason);
+    let x = r.recording.column("x").unwrap();
+    let reached = x.iter().fold(f64::MIN, |a, v| a.max(*v));
+    assert!(reached < 2.7475 + 0.01, "went through the wall: x = {reached}");
+}
+
+#[test]
+fn a_dynamic_obstacle_is_knocked_away() {
+    // Same flight, low over the ground and with the crash criteria off, into a free 2 kg box
+    // standing on the ground in the way (0.5 m cube of density 16 kg/m^3).
+    let sc = scenario(
+        "hover",
+        &[
+            "plant.rigid.drag_coefficient=0.0",
+            "plant.rigid.start_at_hover_speed=true",
+            "initial.position_m=[0.0, 0.0, 0.3]",
+            "initial.velocity_m_s=[10.0, 0.0, 0.0]",
+            "duration=0.6",
+            "world.crash.enabled=false",
+            "world.obstacles=[{ name = \"crate\", shape = { kind = \"box\", size_m = [0.5, 0.5, 0.5] }, position_m = [3.0, 0.0, 0.25], dynamic = true, density_kg_m3 = 16.0 }]",
+        ],
+    );
+    let w = (9.81 / 4.0 / 8.5e-6f64).sqrt();
+    let r = run_with(&sc, &mut FixedSpeeds(vec![w; 4]));
+    assert_eq!(r.status, Status::Completed, "{:?}", r.reason);
+    assert_eq!(r.contacts.first().map(|c| c.other.as_str()), Some("crate"));
+    // After the hit the vehicle (1 kg) keeps flying forward more slowly than before: momentum
+    // went into the 2 kg crate (elastic limit 10 * (1 - 2) / 3 = -3.3 m/s, perfectly
+    // inelastic 3.3 m/s).
+    let vx = *r.recording.column("vx").unwrap().last().unwrap();
+    assert!(vx < 5.0 && vx > -4.0, "vehicle vx after the hit {vx}");
+    // The crate did move: nothing else could have slowed the vehicle down (no drag).
+    assert!(vx < 9.5);
+}

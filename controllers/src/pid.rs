@@ -381,6 +381,7 @@ mod tests {
                 velocity_m_s: self.v.into(),
                 euler_rad: [roll, pitch, yaw],
                 gyro_rad_s: self.w.into(),
+                accel_m_s2: [0.0; 3],
             }
         }
 
@@ -566,6 +567,7 @@ mod tests {
             velocity_m_s: [0.05, 0.02, -0.1],
             euler_rad: [0.01, -0.02, 0.1],
             gyro_rad_s: [0.0; 3],
+            accel_m_s2: [0.0; 3],
         };
         let reference = hover_at([0.0, 0.0, 1.0]);
         let per_unit = |af: &AirframeInfo| {
@@ -641,6 +643,7 @@ mod tests {
                     velocity_m_s: [0.1, 0.0, 0.02],
                     euler_rad: [0.02 * (3.0 * t).sin(), -0.01, 0.1],
                     gyro_rad_s: [0.1 * (7.0 * t).sin(), 0.05, 0.02],
+                    accel_m_s2: [0.0; 3],
                 };
                 let input = ControlInput {
                     time_s: t,

@@ -18,6 +18,9 @@ pub struct Measurement {
     /// Gyroscope: body angular rates p, q, r, rad/s. On the paper plant, whose equation (1) is
     /// written in Euler-angle rates, these are the Euler rates (the paper identifies the two).
     pub gyro_rad_s: [f64; 3],
+    /// Accelerometer: specific force (acceleration minus gravity) in the body frame, m/s^2
+    /// (about (0, 0, 9.81) in hover).
+    pub accel_m_s2: [f64; 3],
 }
 
 /// The setpoint of the outer loop: position and heading.

@@ -4,6 +4,7 @@
 //! |---|---|
 //! | [`scenario`] | scenario files (TOML), `--set` overrides, validation |
 //! | [`signal`] | time shapes of faults |
+//! | [`faults`] | fault schedules: sensor channels, virtual inputs, rotors |
 //! | [`plant`] | the `Plant` trait and the paper's equation (1) plant |
 //! | [`runner`] | the simulation loop |
 //! | [`log`] | in-memory recording and CSV log |
@@ -12,11 +13,15 @@
 //! | [`plots`] | PNG figures |
 //! | [`summary`] | `summary.json` |
 //! | [`airframe`] | URDF airframes: mass, inertia, rotors, geometry |
+//! | [`wind`] | wind layers: constant, "1 - cosine" gusts, Dryden turbulence |
+//! | [`world`] | obstacles, crash criteria and bounds of a scenario; OBJ/STL mesh loading |
+//! | [`sensors`] | sensor models: noise, biases, bias walk, sample-and-hold |
 //!
 //! The controllers live in the `quadsim-controllers` crate, re-exported as [`controllers`].
 
 pub mod airframe;
 pub mod error;
+pub mod faults;
 pub mod log;
 pub mod metrics;
 pub mod plant;
@@ -24,9 +29,12 @@ pub mod plots;
 pub mod repro;
 pub mod runner;
 pub mod scenario;
+pub mod sensors;
 pub mod signal;
 pub mod summary;
 pub mod tables;
+pub mod wind;
+pub mod world;
 
 pub use error::{ScenarioError, SimError};
 pub use quadsim_controllers as controllers;

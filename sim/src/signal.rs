@@ -1,23 +1,27 @@
-//! Time signals that shape faults and disturbances.
+//! Time shapes of faults.
 
 use serde::{Deserialize, Serialize};
 
-/// The shape of a scheduled signal. Time arguments are simulation time t (s), as in the paper's
-/// eq. (40) (`0.5 sin(pi t / 2)` for t > 40 s), except for `ramp`, which starts at the onset.
+/// The shape of a scheduled fault. Time arguments of `sine` are simulation time t (s), as in
+/// the paper's eq. (40) (`0.5 sin(pi t / 2)` for t > 40 s); `ramp` and `drift` start at the
+/// onset. `stuck` and `scale` transform the channel instead of adding to it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Signal {
-    /// A constant value from the onset.
+    /// Adds a constant from the onset.
     Step {
         /// Value (unit of the channel).
         value: f64,
     },
-    /// `slope (t - onset)`.
+    /// Adds a value growing linearly from 0 at the onset to `value` after `duration_s`, then
+    /// holding.
     Ramp {
-        /// Slope (unit of the channel per second).
-        slope_per_s: f64,
+        /// Final value (unit of the channel).
+        value: f64,
+        /// Time to reach it, s.
+        duration_s: f64,
     },
-    /// `offset + amplitude sin(2 pi frequency t + phase)`.
+    /// Adds `offset + amplitude sin(2 pi frequency t + phase)`.
     Sine {
         /// Constant part.
         #[serde(default)]
@@ -30,20 +34,66 @@ pub enum Signal {
         #[serde(default)]
         phase_rad: f64,
     },
+    /// Adds `rate (t - onset)`, without bound (a drifting sensor).
+    Drift {
+        /// Rate, unit of the channel per second.
+        rate_per_s: f64,
+    },
+    /// The channel freezes: at `value`, or at its reading at the onset when no value is given.
+    Stuck {
+        /// Frozen value (unit of the channel).
+        #[serde(default)]
+        value: Option<f64>,
+    },
+    /// The channel is multiplied by `factor` (a scale-factor error).
+    Scale {
+        /// Factor.
+        factor: f64,
+    },
 }
 
 impl Signal {
-    /// Value at time `t_s` for a signal whose onset is `onset_s`.
+    /// True for the shapes that add to the channel (step, ramp, sine, drift).
+    pub fn is_additive(&self) -> bool {
+        !matches!(self, Signal::Stuck { .. } | Signal::Scale { .. })
+    }
+
+    /// The additive value at `t_s` of a signal whose onset is `onset_s` (0 for stuck, scale).
     pub fn value(&self, t_s: f64, onset_s: f64) -> f64 {
         match *self {
             Signal::Step { value } => value,
-            Signal::Ramp { slope_per_s } => slope_per_s * (t_s - onset_s),
+            Signal::Ramp { value, duration_s } => value * ((t_s - onset_s) / duration_s).clamp(0.0, 1.0),
             Signal::Sine {
                 offset,
                 amplitude,
                 frequency_hz,
                 phase_rad,
             } => offset + amplitude * (std::f64::consts::TAU * frequency_hz * t_s + phase_rad).sin(),
+            Signal::Drift { rate_per_s } => rate_per_s * (t_s - onset_s),
+            Signal::Stuck { .. } | Signal::Scale { .. } => 0.0,
+        }
+    }
+
+    /// Applies the fault to a reading `x`; `held` keeps a stuck channel's frozen value.
+    pub fn apply(&self, x: f64, t_s: f64, onset_s: f64, held: &mut Option<f64>) -> f64 {
+        match *self {
+            Signal::Stuck { value } => *held.get_or_insert(value.unwrap_or(x)),
+            Signal::Scale { factor } => x * factor,
+            _ => x + self.value(t_s, onset_s),
+        }
+    }
+
+    /// Checks the shape's parameters: Err((key below the signal, reason)).
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        match *self {
+            Signal::Ramp { duration_s, .. } if duration_s <= 0.0 => {
+                Err(("duration_s".into(), format!("must be positive, got {duration_s}")))
+            }
+            Signal::Sine { frequency_hz, .. } if frequency_hz < 0.0 => Err((
+                "frequency_hz".into(),
+                format!("must not be negative, got {frequency_hz}"),
+            )),
+            _ => Ok(()),
         }
     }
 }
@@ -85,5 +135,32 @@ mod tests {
             end_s: None,
         };
         assert!(!w.contains(40.0) && w.contains(40.0025));
+    }
+
+    #[test]
+    fn ramp_drift_stuck_scale() {
+        let ramp = Signal::Ramp {
+            value: 2.0,
+            duration_s: 4.0,
+        };
+        assert_eq!(ramp.value(11.0, 10.0), 0.5);
+        assert_eq!(ramp.value(20.0, 10.0), 2.0);
+        let drift = Signal::Drift { rate_per_s: 0.1 };
+        assert!((drift.value(30.0, 10.0) - 2.0).abs() < 1e-12);
+        let mut held = None;
+        let stuck = Signal::Stuck { value: None };
+        assert_eq!(stuck.apply(3.0, 10.1, 10.0, &mut held), 3.0);
+        assert_eq!(stuck.apply(7.0, 10.2, 10.0, &mut held), 3.0);
+        let scale = Signal::Scale { factor: 0.5 };
+        assert_eq!(scale.apply(3.0, 1.0, 0.0, &mut None), 1.5);
+        assert!(!scale.is_additive() && drift.is_additive());
+        assert!(
+            Signal::Ramp {
+                value: 1.0,
+                duration_s: 0.0
+            }
+            .validate()
+            .is_err()
+        );
     }
 }

@@ -23,6 +23,9 @@ pub struct VehicleState {
     pub body_rate_rad_s: [f64; 3],
     /// Attitude quaternion (w, x, y, z), body to world.
     pub quaternion: [f64; 4],
+    /// Specific force (acceleration minus gravity) in the body frame over the last step, m/s^2:
+    /// what an ideal accelerometer reads.
+    pub specific_force_m_s2: [f64; 3],
 }
 
 /// What acts on the plant during one step (held constant over it).
@@ -35,6 +38,11 @@ pub struct PlantInput<'a> {
     pub actuator_fault: [f64; 4],
     /// Angular-acceleration disturbance (roll, pitch, yaw), rad/s^2.
     pub disturbance_rad_s2: [f64; 3],
+    /// Wind velocity at the vehicle, world frame, m/s (rigid plant: drag acts on the
+    /// air-relative velocity).
+    pub wind_m_s: [f64; 3],
+    /// Rotor faults, one per rotor (empty: all healthy). Rigid plant only.
+    pub rotors: &'a [crate::faults::RotorCondition],
 }
 
 /// What the plant actually applied in the last step.

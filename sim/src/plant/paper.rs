@@ -20,6 +20,8 @@ pub struct PaperPlant {
     af: AirframeInfo,
     x: State,
     applied: Applied,
+    /// Specific force of the last step (body z: the faulty thrust over the mass), m/s^2.
+    specific_force_m_s2: [f64; 3],
 }
 
 /// Inputs held over one RK4 step.
@@ -44,6 +46,7 @@ impl PaperPlant {
                 wrench: [af.weight_n(), 0.0, 0.0, 0.0],
                 rotor_speeds_rad_s: vec![0.0; 4],
             },
+            specific_force_m_s2: [0.0, 0.0, af.gravity_m_s2],
         }
     }
 
@@ -132,6 +135,7 @@ impl Plant for PaperPlant {
             euler_rate_rad_s: rate,
             body_rate_rad_s: body_rates(euler, rate),
             quaternion: quaternion_from_euler(euler[0], euler[1], euler[2]),
+            specific_force_m_s2: self.specific_force_m_s2,
         }
     }
 
@@ -164,6 +168,7 @@ impl Plant for PaperPlant {
         let k4 = self.derivative(&axpy(&x, &k3, dt_s), &held);
         self.x = std::array::from_fn(|i| x[i] + dt_s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
         self.applied.wrench = sat;
+        self.specific_force_m_s2 = [0.0, 0.0, held.u[0] / self.af.mass_kg];
         self.applied.rotor_speeds_rad_s.copy_from_slice(&w);
     }
 
@@ -184,6 +189,8 @@ mod tests {
             command: &Command::Wrench([0.0; 4]),
             actuator_fault: [0.0; 4],
             disturbance_rad_s2: [0.0; 3],
+            wind_m_s: [0.0; 3],
+            rotors: &[],
         };
         for _ in 0..400 {
             p.step(&input, 0.0025);
@@ -202,6 +209,8 @@ mod tests {
             command: &Command::RotorSpeeds(vec![w; 4]),
             actuator_fault: [0.0; 4],
             disturbance_rad_s2: [0.0; 3],
+            wind_m_s: [0.0; 3],
+            rotors: &[],
         };
         for _ in 0..4000 {
             p.step(&input, 0.0025);

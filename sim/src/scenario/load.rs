@@ -118,6 +118,8 @@ pub fn load_str(text: &str, path: &Path, overrides: &[Override]) -> Result<Scena
             .find(|o| o.key == ["airframe"])
             .and_then(|o| o.value.as_str().map(Into::into));
     }
+    scenario.source = path.to_path_buf();
+    scenario.world.resolve_paths(path.parent().unwrap_or(Path::new("")));
     if scenario.name.is_empty() {
         scenario.name = path
             .file_stem()

@@ -11,7 +11,9 @@ mod validate;
 use quadsim_controllers::{AirframeInfo, ControllerConfig, Reference};
 use serde::{Deserialize, Serialize};
 
-use crate::signal::{Signal, Window};
+pub use crate::faults::{
+    ActuatorFault, FaultValues, FaultsConfig, InputChannel, RotorEffect, RotorFault, SensorChannel, SensorFault,
+};
 
 pub use builtin::{BUILTIN, builtin};
 pub use load::{Override, load, load_str};
@@ -20,6 +22,9 @@ pub use load::{Override, load, load_str};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// The file the scenario was read from (set by [`load`]; names it in errors).
+    #[serde(skip)]
+    pub source: std::path::PathBuf,
     /// Short name (default: the file stem); used for output folders.
     #[serde(default)]
     pub name: String,
@@ -57,6 +62,15 @@ pub struct Scenario {
     /// Scheduled faults.
     #[serde(default)]
     pub faults: FaultsConfig,
+    /// Wind layers (rigid plant).
+    #[serde(default)]
+    pub wind: crate::wind::WindConfig,
+    /// Sensor models (default: perfect).
+    #[serde(default)]
+    pub sensors: crate::sensors::SensorsConfig,
+    /// Obstacles, world bounds and crash criteria (rigid plant).
+    #[serde(default)]
+    pub world: crate::world::WorldConfig,
     /// Controller choice and gains.
     #[serde(default)]
     pub controller: ControllerConfig,
@@ -286,145 +300,6 @@ impl DisturbanceConfig {
         } else {
             [0.0; 3]
         }
-    }
-}
-
-/// A faulty sensor channel (additive fault on the measured rate).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SensorChannel {
-    /// Vertical velocity z_dot, m/s.
-    ZDot,
-    /// Roll-rate gyro p, rad/s.
-    GyroP,
-    /// Pitch-rate gyro q, rad/s.
-    GyroQ,
-    /// Yaw-rate gyro r, rad/s.
-    GyroR,
-}
-
-impl SensorChannel {
-    /// Index in the rate-output vector (z_dot, p, q, r).
-    pub fn index(self) -> usize {
-        self as usize
-    }
-}
-
-/// A virtual input of the paper (additive actuator faults act there, after saturation).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum InputChannel {
-    /// tau_z, m/s^2 (the thrust U1 changes by m times the fault).
-    Thrust,
-    /// U2, N m.
-    Roll,
-    /// U3, N m.
-    Pitch,
-    /// U4, N m.
-    Yaw,
-}
-
-impl InputChannel {
-    /// Index in u = (tau_z, U2, U3, U4).
-    pub fn index(self) -> usize {
-        self as usize
-    }
-}
-
-/// An additive sensor fault.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SensorFault {
-    /// The faulty channel.
-    pub channel: SensorChannel,
-    /// Onset, s: the fault is zero up to and including it.
-    pub start_s: f64,
-    /// End, s (none: to the end of the run).
-    #[serde(default)]
-    pub end_s: Option<f64>,
-    /// Its shape.
-    pub signal: Signal,
-}
-
-/// An additive actuator fault on a virtual input.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ActuatorFault {
-    /// The faulty input.
-    pub channel: InputChannel,
-    /// Onset, s: the fault is zero up to and including it.
-    pub start_s: f64,
-    /// End, s (none: to the end of the run).
-    #[serde(default)]
-    pub end_s: Option<f64>,
-    /// Its shape.
-    pub signal: Signal,
-}
-
-/// `[faults]`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct FaultsConfig {
-    /// Additive faults on the measured rates.
-    pub sensor: Vec<SensorFault>,
-    /// Additive faults on the virtual inputs.
-    pub actuator: Vec<ActuatorFault>,
-}
-
-macro_rules! window_of {
-    ($t:ty) => {
-        impl $t {
-            /// The active window `(start_s, end_s]`.
-            pub fn window(&self) -> Window {
-                Window {
-                    start_s: self.start_s,
-                    end_s: self.end_s,
-                }
-            }
-        }
-    };
-}
-window_of!(SensorFault);
-window_of!(ActuatorFault);
-
-/// True fault values at one instant.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct FaultValues {
-    /// Sensor faults on (z_dot m/s, p, q, r rad/s).
-    pub sensor: [f64; 4],
-    /// Actuator faults on (tau_z m/s^2, U2, U3, U4 N m).
-    pub actuator: [f64; 4],
-}
-
-impl FaultsConfig {
-    /// The sum of the active faults at `t_s`.
-    pub fn at(&self, t_s: f64) -> FaultValues {
-        let mut v = FaultValues::default();
-        for f in self.sensor.iter().filter(|f| f.window().contains(t_s)) {
-            v.sensor[f.channel.index()] += f.signal.value(t_s, f.start_s);
-        }
-        for f in self.actuator.iter().filter(|f| f.window().contains(t_s)) {
-            v.actuator[f.channel.index()] += f.signal.value(t_s, f.start_s);
-        }
-        v
-    }
-
-    /// Earliest onset of a sensor fault on `channel`, s.
-    pub fn sensor_onset(&self, channel: SensorChannel) -> Option<f64> {
-        self.sensor
-            .iter()
-            .filter(|f| f.channel == channel)
-            .map(|f| f.start_s)
-            .reduce(f64::min)
-    }
-
-    /// Earliest onset of an actuator fault on `channel`, s.
-    pub fn actuator_onset(&self, channel: InputChannel) -> Option<f64> {
-        self.actuator
-            .iter()
-            .filter(|f| f.channel == channel)
-            .map(|f| f.start_s)
-            .reduce(f64::min)
     }
 }
 

@@ -78,26 +78,23 @@ pub fn validate(s: &Scenario) -> Check {
     for (i, w) in s.reference.waypoints.iter().enumerate() {
         non_negative(&format!("reference.waypoints[{i}].time_s"), w.time_s)?;
     }
-    let windows = s
-        .faults
-        .sensor
-        .iter()
-        .map(|f| ("sensor", f.start_s, f.end_s))
-        .chain(s.faults.actuator.iter().map(|f| ("actuator", f.start_s, f.end_s)));
-    let mut counts = [0usize; 2];
-    for (kind, start, end) in windows {
-        let idx = usize::from(kind == "actuator");
-        let key = format!("faults.{kind}[{}]", counts[idx]);
-        counts[idx] += 1;
-        non_negative(&format!("{key}.start_s"), start)?;
-        if let Some(e) = end
-            && e <= start
-        {
-            return Err((
-                format!("{key}.end_s"),
-                format!("must be after start_s = {start}, got {e}"),
-            ));
-        }
+    // The rigid plant's rotor count is known once its airframe is loaded (checked again then).
+    let rotors = (s.plant.kind == super::PlantKind::Rigid).then_some(usize::MAX);
+    s.faults.validate(rotors)?;
+    crate::wind::validate(&s.wind)?;
+    if s.plant.kind == super::PlantKind::Paper && !s.wind.layers.is_empty() {
+        return Err((
+            "wind".into(),
+            "wind acts through body drag: it needs the rigid plant (plant.kind = \"rigid\")".into(),
+        ));
+    }
+    crate::sensors::validate(&s.sensors)?;
+    crate::world::validate(&s.world)?;
+    if s.plant.kind == super::PlantKind::Paper && !s.world.obstacles.is_empty() {
+        return Err((
+            "world.obstacles".into(),
+            "obstacles need the rigid plant (plant.kind = \"rigid\")".into(),
+        ));
     }
     non_negative("disturbance.start_s", s.disturbance.start_s)?;
     let [w0, w1] = s.metrics.window_s;

@@ -8,6 +8,7 @@
 //! (world Z up). rapier stays inside this module; the rest of the simulator sees arrays.
 
 mod convert;
+mod obstacles;
 mod shapes;
 
 use quadsim_controllers::{AirframeInfo, Command, InputLimits};
@@ -17,6 +18,7 @@ use super::mixer::{Mixer, RotorSpec};
 use super::{Applied, Contact, Plant, PlantInput, VehicleState};
 use crate::airframe::{Airframe, Rotor};
 use crate::scenario::{InitialState, RigidPlantConfig};
+use crate::world::WorldConfig;
 use convert::{arr3, euler_rates, euler_zyx, rotation_zyx, vec3};
 
 /// The plant could not be built from the airframe.
@@ -28,6 +30,9 @@ pub enum RigidPlantError {
     /// A collision shape is unusable.
     #[error("collision shape: {0}")]
     Shape(String),
+    /// An obstacle is unusable.
+    #[error("{0}")]
+    Obstacle(String),
 }
 
 /// One quadrotor in a rapier world.
@@ -52,6 +57,12 @@ pub struct RigidPlant {
     names: Vec<(ColliderHandle, String)>,
     touching: Vec<ColliderHandle>,
     contacts: Vec<Contact>,
+    /// No step taken yet: contacts found in the first step were there from the start (a
+    /// vehicle resting on the ground touches it, it does not collide with it).
+    first_step: bool,
+    /// Speeds held by stuck rotors (captured at the onset).
+    stuck_hold: Vec<Option<f64>>,
+    specific_force_m_s2: [f64; 3],
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
@@ -60,11 +71,12 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 impl RigidPlant {
-    /// Builds the world: the vehicle at its initial state, and the ground plane z = 0 when
-    /// `cfg.ground`.
+    /// Builds the world: the vehicle at its initial state, the ground plane z = 0 when
+    /// `cfg.ground`, and the obstacles.
     pub fn new(
         af: &Airframe,
         cfg: &RigidPlantConfig,
+        obstacles: &WorldConfig,
         init: &InitialState,
         gravity_m_s2: f64,
         physics_dt_s: f64,
@@ -126,6 +138,7 @@ impl RigidPlant {
                 .build();
             names.push((world.colliders.insert(ground), "ground".to_string()));
         }
+        names.extend(obstacles::insert(&mut world, &obstacles.obstacles).map_err(RigidPlantError::Obstacle)?);
         // Frontal areas of the collision bounding box (full sides 2 x half extents).
         let area = cfg.drag_area_m2.unwrap_or([
             4.0 * extent[1] * extent[2],
@@ -153,7 +166,7 @@ impl RigidPlant {
             },
         };
         let n = af.rotors.len();
-        let mut plant = Self {
+        let plant = Self {
             world,
             body,
             rotors: af.rotors.clone(),
@@ -174,11 +187,10 @@ impl RigidPlant {
             names,
             touching: Vec::new(),
             contacts: Vec::new(),
+            first_step: true,
+            stuck_hold: vec![None; n],
+            specific_force_m_s2: [0.0, 0.0, gravity_m_s2],
         };
-        // A vehicle that starts resting on the ground is touching it, not colliding with it.
-        plant.world.detect_collisions(&(), &());
-        plant.detect_contacts(0.0);
-        plant.contacts.clear();
         Ok(plant)
     }
 
@@ -220,7 +232,7 @@ impl RigidPlant {
             }
         }
         for other in &now {
-            if !self.touching.contains(other) {
+            if !self.first_step && !self.touching.contains(other) {
                 let name = self
                     .names
                     .iter()
@@ -234,6 +246,7 @@ impl RigidPlant {
             }
         }
         self.touching = now;
+        self.first_step = false;
     }
 
     fn body_inertia_times(&self, v: [f64; 3]) -> [f64; 3] {
@@ -268,6 +281,7 @@ impl Plant for RigidPlant {
             euler_rate_rad_s: euler_rates(euler, omega_body),
             body_rate_rad_s: omega_body,
             quaternion: [q.w, q.x, q.y, q.z],
+            specific_force_m_s2: self.specific_force_m_s2,
         }
     }
 
@@ -290,26 +304,33 @@ impl Plant for RigidPlant {
         let q = *rb.rotation();
         let origin = rb.translation();
         let omega_body = arr3(q.inverse() * rb.angvel());
-        let v_body = arr3(q.inverse() * rb.linvel());
+        let v_before = rb.linvel();
+        let v_body = arr3(q.inverse() * (v_before - vec3(input.wind_m_s)));
 
         let mut force_body = [0.0; 3];
         let mut torque_body = [0.0; 3];
         let mut momentum = [0.0; 3];
         for (k, r) in self.rotors.iter().enumerate() {
-            // First-order motor lag, exact for a held command over the tick.
-            let alpha = if r.time_constant_s > 0.0 {
-                1.0 - (-dt_s / r.time_constant_s).exp()
-            } else {
-                1.0
+            let cond = input.rotors.get(k).copied().unwrap_or_default();
+            let target = match cond.stuck {
+                Some(Some(w)) => w,
+                Some(None) => *self.stuck_hold[k].get_or_insert(self.speeds[k]),
+                None => {
+                    self.stuck_hold[k] = None;
+                    self.commanded[k]
+                }
             };
+            // First-order motor lag, exact for a held command over the tick.
+            let tau = cond.time_constant_s.unwrap_or(r.time_constant_s);
+            let alpha = if tau > 0.0 { 1.0 - (-dt_s / tau).exp() } else { 1.0 };
             let w_old = self.speeds[k];
-            let w = (w_old + alpha * (self.commanded[k] - w_old)).clamp(r.min_speed_rad_s, r.max_speed_rad_s);
+            let w = (w_old + alpha * (target - w_old)).clamp(r.min_speed_rad_s, r.max_speed_rad_s);
             self.speeds[k] = w;
-            let thrust = r.thrust_coeff_n_s2 * w * w;
+            let thrust = cond.effectiveness * r.thrust_coeff_n_s2 * w * w;
             let f = r.axis.map(|a| thrust * a);
             let arm = self.arms_m[k];
             let t = cross(arm, f);
-            let drag = r.spin.reaction_sign() * r.torque_coeff_nm_s2 * w * w;
+            let drag = cond.effectiveness * r.spin.reaction_sign() * r.torque_coeff_nm_s2 * w * w;
             // Reaction to the rotor's angular acceleration, and its angular momentum.
             let spin = r.spin.rotation_sign();
             let accel_reaction = -r.inertia_kg_m2 * spin * (w - w_old) / dt_s;
@@ -324,7 +345,7 @@ impl Plant for RigidPlant {
         let disturbance = self.body_inertia_times(input.disturbance_rad_s2);
         for j in 0..3 {
             torque_body[j] += gyro[j] + fault[1 + j] + disturbance[j];
-            // Quadratic body drag from the air-relative velocity (no wind yet).
+            // Quadratic body drag from the air-relative velocity.
             force_body[j] -= self.drag_k[j] * v_body[j].abs() * v_body[j];
         }
         force_body[2] += self.mass_kg * fault[0];
@@ -335,9 +356,11 @@ impl Plant for RigidPlant {
         rb.reset_torques(false);
         rb.add_force_at_point(q * vec3(force_body), com_world, false);
         rb.add_torque(q * vec3(torque_body), false);
-        let speed_before = rb.linvel().length();
         self.world.step();
-        self.detect_contacts(speed_before);
+        self.detect_contacts(v_before.length());
+        let rb = &self.world.bodies[self.body];
+        let accel = (rb.linvel() - v_before) / dt_s - self.world.gravity;
+        self.specific_force_m_s2 = arr3(rb.rotation().inverse() * accel);
 
         self.applied.wrench = self.mixer.wrench(&self.speeds);
         self.applied.rotor_speeds_rad_s.copy_from_slice(&self.speeds);

@@ -8,11 +8,19 @@ use std::time::Instant;
 use quadsim_controllers::{AirframeInfo, Command, ControlInput, Controller, Measurement, Reference};
 use serde::{Deserialize, Serialize};
 
+mod measure;
+mod row;
+
+pub use measure::Measurer;
+pub use row::{ControlSample, RowInput, RowLayout};
+
 use crate::error::SimError;
+use crate::faults::{CHANNELS, RotorCondition};
 use crate::log::{CsvLog, Recording};
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::plant::{Applied, Contact, PaperPlant, Plant, PlantInput, RigidPlant, VehicleState};
-use crate::scenario::{FaultValues, PlantKind, Scenario};
+use crate::plant::{Contact, PaperPlant, Plant, PlantInput, RigidPlant, VehicleState};
+use crate::scenario::{PlantKind, Scenario};
+use crate::wind::Wind;
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -74,82 +82,6 @@ pub struct RunReport {
     pub contacts: Vec<Contact>,
 }
 
-/// Names of the fixed log columns (the controller's telemetry follows them).
-pub fn base_columns(rotors: usize) -> Vec<String> {
-    let mut c: Vec<String> = [
-        "t[s]",
-        "x[m]",
-        "y[m]",
-        "z[m]",
-        "qw",
-        "qx",
-        "qy",
-        "qz",
-        "roll[rad]",
-        "pitch[rad]",
-        "yaw[rad]",
-        "vx[m/s]",
-        "vy[m/s]",
-        "vz[m/s]",
-        "p[rad/s]",
-        "q[rad/s]",
-        "r[rad/s]",
-        "roll_rate[rad/s]",
-        "pitch_rate[rad/s]",
-        "yaw_rate[rad/s]",
-        "meas_vz[m/s]",
-        "meas_p[rad/s]",
-        "meas_q[rad/s]",
-        "meas_r[rad/s]",
-        "ref_x[m]",
-        "ref_y[m]",
-        "ref_z[m]",
-        "ref_roll[rad]",
-        "ref_pitch[rad]",
-        "ref_yaw[rad]",
-        "cmd_U1[N]",
-        "cmd_U2[N m]",
-        "cmd_U3[N m]",
-        "cmd_U4[N m]",
-        "U1[N]",
-        "U2[N m]",
-        "U3[N m]",
-        "U4[N m]",
-        "fault_f_s_zdot[m/s]",
-        "fault_f_s_p[rad/s]",
-        "fault_f_s_q[rad/s]",
-        "fault_f_s_r[rad/s]",
-        "fault_u_a_z[m/s^2]",
-        "fault_u_a_roll[N m]",
-        "fault_u_a_pitch[N m]",
-        "fault_u_a_yaw[N m]",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    c.extend((1..=rotors).map(|i| format!("w{i}[rad/s]")));
-    c
-}
-
-/// The sensors of the paper scenarios: perfect, plus additive faults on the rate outputs.
-fn measure(state: &VehicleState, faults: &FaultValues, gyro_is_euler_rate: bool) -> Measurement {
-    let mut m = Measurement {
-        position_m: state.position_m,
-        velocity_m_s: state.velocity_m_s,
-        euler_rad: state.euler_rad,
-        gyro_rad_s: if gyro_is_euler_rate {
-            state.euler_rate_rad_s
-        } else {
-            state.body_rate_rad_s
-        },
-    };
-    m.velocity_m_s[2] += faults.sensor[0];
-    for j in 0..3 {
-        m.gyro_rad_s[j] += faults.sensor[1 + j];
-    }
-    m
-}
-
 /// Builds the controller a scenario names (`controller.kind`) for the airframe constants of
 /// its plant; errors name the scenario file.
 pub fn build_controller(scenario: &Scenario, path: &Path) -> Result<Box<dyn Controller>, SimError> {
@@ -183,10 +115,21 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
         PlantKind::Rigid => {
             let path = scenario.airframe.clone().unwrap_or_default();
             let af = crate::airframe::load(&path)?;
+            scenario
+                .faults
+                .validate(Some(af.rotors.len()))
+                .map_err(|(key, reason)| {
+                    SimError::Scenario(crate::ScenarioError::Key {
+                        path: scenario.source.clone(),
+                        key,
+                        reason,
+                    })
+                })?;
             let physics_hz = scenario.rates.physics_hz;
             let mut plant = RigidPlant::new(
                 &af,
                 &scenario.plant.rigid,
+                &scenario.world,
                 &scenario.initial,
                 scenario.vehicle.gravity_m_s2,
                 1.0 / physics_hz,
@@ -261,17 +204,33 @@ impl Ticker {
     }
 }
 
+/// The message of a caught panic.
+fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_string())
+}
+
+/// Why the vehicle counts as crashed at `t_s` (tilt or world bounds), if it does.
+fn crash_reason(state: &VehicleState, world: &crate::world::WorldConfig, t_s: f64) -> Option<String> {
+    let [_, x, y, _] = state.quaternion;
+    // Body z in world: its z component is 1 - 2 (x^2 + y^2).
+    let tilt_deg = (1.0 - 2.0 * (x * x + y * y)).clamp(-1.0, 1.0).acos().to_degrees();
+    if tilt_deg > world.crash.max_tilt_deg {
+        return Some(format!(
+            "tilted {tilt_deg:.1} deg (limit {} deg) at t = {t_s:.3} s",
+            world.crash.max_tilt_deg
+        ));
+    }
+    let p = state.position_m;
+    let outside = (0..3).any(|k| p[k] < world.bounds_min_m[k] || p[k] > world.bounds_max_m[k]);
+    outside.then(|| format!("left the world bounds at {p:?} m at t = {t_s:.3} s"))
+}
+
 /// Runs `scenario` with `controller` on the scenario's plant (see [`run_on`]).
 pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOptions<'_>) -> Result<RunReport, SimError> {
     run_on(scenario, build_plant(scenario)?, controller, opts)
-}
-
-/// The values of one log row that change only at control instants.
-struct ControlSample {
-    meas: Measurement,
-    reference: Reference,
-    attitude: [f64; 3],
-    command: [f64; 4],
 }
 
 /// Runs `scenario` with `controller` on an already built plant. The plant steps at its physics
@@ -290,10 +249,10 @@ pub fn run_on(
         physics_hz,
     } = built;
     let rotors = plant.rotor_count();
-    let telemetry = controller.telemetry_names();
-    let mut columns = base_columns(rotors);
-    let n_base = columns.len();
-    columns.extend(telemetry.iter().cloned());
+    let layout = RowLayout::new(rotors, scenario.faults.sensor.iter().map(|f| f.channel));
+    let n_base = layout.columns().len();
+    let mut columns = layout.columns().to_vec();
+    columns.extend(controller.telemetry_names());
     let mut recording = Recording::new(columns);
     let mut csv = match opts.csv {
         Some(p) => Some(CsvLog::create(p, recording.columns())?),
@@ -305,7 +264,14 @@ pub fn run_on(
     let ticks = (scenario.duration * physics_hz).round() as u64;
     let label = format!("{} / {}", scenario.name, controller.name());
     let mut ticker = Ticker::new(opts.progress, ticks, &label);
-    let gyro_is_euler_rate = scenario.plant.kind == PlantKind::Paper;
+    let mut measurer = Measurer::new(
+        &scenario.sensors,
+        scenario.seed,
+        dt_control,
+        &scenario.faults.sensor,
+        scenario.plant.kind == PlantKind::Paper,
+    );
+    let mut wind = Wind::new(&scenario.wind, scenario.seed, dt_physics);
     let mut row = vec![0.0; recording.columns().len()];
     let log_rate = if scenario.log.every_tick {
         physics_hz
@@ -317,6 +283,8 @@ pub fn run_on(
     }
     let mut metrics = MetricsAccumulator::new(recording.columns(), scenario);
     let mut references = scenario.reference.schedule();
+    let mut rotor_conditions =
+        vec![RotorCondition::default(); if scenario.faults.rotor.is_empty() { 0 } else { rotors }];
     let mut state = plant.state();
     let mut held = Command::Wrench([0.0; 4]);
     let mut sample = ControlSample {
@@ -324,6 +292,7 @@ pub fn run_on(
         reference: Reference::default(),
         attitude: [0.0; 3],
         command: [0.0; 4],
+        sensor_faults: [0.0; CHANNELS],
     };
     let (mut status, mut reason) = (Status::Completed, None);
     let start = Instant::now();
@@ -333,10 +302,9 @@ pub fn run_on(
     let (mut applied_sum, mut applied_ticks) = ([0.0f64; 4], 0u32);
     while n < ticks {
         let t = n as f64 / physics_hz;
-        let faults = scenario.faults.at(t);
         let control_now = n as f64 * control_hz >= k as f64 * physics_hz;
         if control_now {
-            let meas = measure(&state, &faults, gyro_is_euler_rate);
+            let (meas, sensor_faults) = measurer.measure(t, &state);
             let reference = references.advance(t);
             let input = ControlInput {
                 time_s: t,
@@ -348,7 +316,14 @@ pub fn run_on(
                 applied_wrench: (applied_ticks > 0).then(|| applied_sum.map(|v| v / applied_ticks as f64)),
             };
             (applied_sum, applied_ticks) = ([0.0; 4], 0);
-            match controller.update(&input) {
+            let update = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| controller.update(&input)));
+            let update = update.unwrap_or_else(|p| {
+                Err(quadsim_controllers::ControllerError::Failed {
+                    name: controller.name().to_string(),
+                    reason: format!("panicked: {}", panic_message(&p)),
+                })
+            });
+            match update {
                 Ok(cmd) if !cmd.is_finite() => {
                     (status, reason) = (
                         Status::Error,
@@ -372,25 +347,65 @@ pub fn run_on(
                     Command::Wrench(u) => *u,
                     Command::RotorSpeeds(_) => [f64::NAN; 4],
                 },
+                sensor_faults,
             };
             k += 1;
         }
+        let actuator_fault = scenario.faults.actuator_at(t);
+        if !rotor_conditions.is_empty() {
+            scenario.faults.rotors_at(t, &mut rotor_conditions);
+        }
+        let wind_m_s = if wind.is_calm() { [0.0; 3] } else { wind.step(t) };
         let input = PlantInput {
             command: &held,
-            actuator_fault: faults.actuator,
+            actuator_fault,
             disturbance_rad_s2: scenario.disturbance.at(t),
+            wind_m_s,
+            rotors: &rotor_conditions,
         };
-        plant.step(&input, dt_physics);
-        for mut c in plant.new_contacts() {
-            c.time_s = t + dt_physics;
-            contacts.push(c);
+        if let Err(p) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| plant.step(&input, dt_physics))) {
+            (status, reason) = (
+                Status::Error,
+                Some(format!(
+                    "the {} plant failed at t = {t} s: {}",
+                    plant.name(),
+                    panic_message(&p)
+                )),
+            );
+            break;
         }
         for (s, a) in applied_sum.iter_mut().zip(plant.applied().wrench) {
             *s += a;
         }
         applied_ticks += 1;
+        let crash = &scenario.world.crash;
+        let judge = crash.enabled && scenario.plant.kind == PlantKind::Rigid;
+        for mut c in plant.new_contacts() {
+            c.time_s = t + dt_physics;
+            if judge && c.impact_speed_m_s > crash.max_impact_speed_m_s && reason.is_none() {
+                (status, reason) = (
+                    Status::Crashed,
+                    Some(format!(
+                        "impact with {} at {:.2} m/s (limit {} m/s) at t = {:.3} s",
+                        c.other, c.impact_speed_m_s, crash.max_impact_speed_m_s, c.time_s
+                    )),
+                );
+            }
+            contacts.push(c);
+        }
         if control_now || scenario.log.every_tick {
-            fill_row(&mut row, t, &state, &sample, &faults, plant.applied());
+            layout.fill(
+                &mut row,
+                &RowInput {
+                    t,
+                    state: &state,
+                    sample: &sample,
+                    applied: plant.applied(),
+                    wind_m_s,
+                    rotors: &rotor_conditions,
+                    actuator_fault,
+                },
+            );
             controller.write_telemetry(&mut row[n_base..]);
             metrics.push(&row);
             if opts.record {
@@ -412,6 +427,15 @@ pub fn run_on(
             (status, reason) = (Status::Error, Some(format!("the state diverged at t = {t} s")));
             break;
         }
+        if judge && status == Status::Completed {
+            reason = crash_reason(&state, &scenario.world, n as f64 / physics_hz);
+            if reason.is_some() {
+                status = Status::Crashed;
+            }
+        }
+        if status == Status::Crashed {
+            break;
+        }
     }
     let wall_s = start.elapsed().as_secs_f64();
     ticker.finish();
@@ -431,53 +455,4 @@ pub fn run_on(
         metrics: metrics.finish(),
         contacts,
     })
-}
-
-/// Writes the fixed columns of one log row (see [`base_columns`]).
-fn fill_row(row: &mut [f64], t: f64, state: &VehicleState, c: &ControlSample, faults: &FaultValues, applied: &Applied) {
-    let head = [
-        t,
-        state.position_m[0],
-        state.position_m[1],
-        state.position_m[2],
-        state.quaternion[0],
-        state.quaternion[1],
-        state.quaternion[2],
-        state.quaternion[3],
-        state.euler_rad[0],
-        state.euler_rad[1],
-        state.euler_rad[2],
-        state.velocity_m_s[0],
-        state.velocity_m_s[1],
-        state.velocity_m_s[2],
-        state.body_rate_rad_s[0],
-        state.body_rate_rad_s[1],
-        state.body_rate_rad_s[2],
-        state.euler_rate_rad_s[0],
-        state.euler_rate_rad_s[1],
-        state.euler_rate_rad_s[2],
-        c.meas.velocity_m_s[2],
-        c.meas.gyro_rad_s[0],
-        c.meas.gyro_rad_s[1],
-        c.meas.gyro_rad_s[2],
-        c.reference.position_m[0],
-        c.reference.position_m[1],
-        c.reference.position_m[2],
-        c.attitude[0],
-        c.attitude[1],
-        c.reference.yaw_rad,
-    ];
-    row[..head.len()].copy_from_slice(&head);
-    let mut i = head.len();
-    for v in c
-        .command
-        .iter()
-        .chain(&applied.wrench)
-        .chain(&faults.sensor)
-        .chain(&faults.actuator)
-    {
-        row[i] = *v;
-        i += 1;
-    }
-    row[i..i + applied.rotor_speeds_rad_s.len()].copy_from_slice(&applied.rotor_speeds_rad_s);
 }

@@ -1,0 +1,449 @@
+//! Fault schedules: what breaks, when, and how. The controller never sees these; the log has
+//! the true faults beside the controller's estimates.
+//!
+//! - sensor faults on any measured channel (gyroscope, accelerometer, attitude, position,
+//!   velocity): additive shapes, `stuck` or `scale` (see [`Signal`]);
+//! - the paper's additive faults on the virtual inputs u = (tau_z, U2, U3, U4), after
+//!   saturation;
+//! - rotor faults (rigid plant): loss of effectiveness, stuck at a speed, complete failure, a
+//!   motor time-constant change.
+
+use serde::{Deserialize, Serialize};
+
+use crate::signal::{Signal, Window};
+
+/// Number of measured channels (see [`SensorChannel`]).
+pub const CHANNELS: usize = 15;
+
+/// A measured channel. Order of the measurement vector: position x, y, z (m), velocity x, y, z
+/// (m/s), roll, pitch, yaw (rad), gyro p, q, r (rad/s), accelerometer x, y, z (m/s^2, body).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorChannel {
+    /// Position x, m.
+    PositionX,
+    /// Position y, m.
+    PositionY,
+    /// Position z, m.
+    PositionZ,
+    /// Velocity x, m/s.
+    VelocityX,
+    /// Velocity y, m/s.
+    VelocityY,
+    /// Vertical velocity z_dot, m/s (the paper's fourth rate output).
+    #[serde(alias = "velocity_z")]
+    ZDot,
+    /// Roll angle, rad.
+    Roll,
+    /// Pitch angle, rad.
+    Pitch,
+    /// Yaw angle, rad.
+    Yaw,
+    /// Roll-rate gyro p, rad/s.
+    GyroP,
+    /// Pitch-rate gyro q, rad/s.
+    GyroQ,
+    /// Yaw-rate gyro r, rad/s.
+    GyroR,
+    /// Accelerometer x, m/s^2.
+    AccelX,
+    /// Accelerometer y, m/s^2.
+    AccelY,
+    /// Accelerometer z, m/s^2.
+    AccelZ,
+}
+
+impl SensorChannel {
+    /// Index in the measurement vector.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A virtual input of the paper (additive actuator faults act there, after saturation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InputChannel {
+    /// tau_z, m/s^2 (the thrust U1 changes by m times the fault).
+    Thrust,
+    /// U2, N m.
+    Roll,
+    /// U3, N m.
+    Pitch,
+    /// U4, N m.
+    Yaw,
+}
+
+impl InputChannel {
+    /// Index in u = (tau_z, U2, U3, U4).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A fault on a measured channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorFault {
+    /// The faulty channel.
+    pub channel: SensorChannel,
+    /// Onset, s: the fault is absent up to and including it.
+    pub start_s: f64,
+    /// End, s (none: to the end of the run).
+    #[serde(default)]
+    pub end_s: Option<f64>,
+    /// Its shape.
+    pub signal: Signal,
+}
+
+/// An additive actuator fault on a virtual input (the paper's).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorFault {
+    /// The faulty input.
+    pub channel: InputChannel,
+    /// Onset, s.
+    pub start_s: f64,
+    /// End, s (none: to the end of the run).
+    #[serde(default)]
+    pub end_s: Option<f64>,
+    /// Its shape (additive shapes only).
+    pub signal: Signal,
+}
+
+/// What happens to a faulty rotor.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RotorEffect {
+    /// Thrust and drag torque scaled by `1 - fraction` (0 < fraction <= 1).
+    LossOfEffectiveness {
+        /// Lost fraction.
+        fraction: f64,
+    },
+    /// The motor holds a speed: `speed_rad_s`, or its speed at the onset.
+    Stuck {
+        /// Held speed, rad/s.
+        #[serde(default)]
+        speed_rad_s: Option<f64>,
+    },
+    /// Complete failure (a lost propeller): no thrust, no torque, speed command 0.
+    Failure,
+    /// The motor's first-order time constant changes (a weak or overheating motor).
+    TimeConstant {
+        /// New time constant, s.
+        time_constant_s: f64,
+    },
+}
+
+/// A fault of one rotor (rigid plant).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotorFault {
+    /// Rotor number, 1-based, as in the log's `w1..wN` (the airframe's rotor order).
+    pub rotor: usize,
+    /// Onset, s.
+    pub start_s: f64,
+    /// End, s (none: to the end of the run).
+    #[serde(default)]
+    pub end_s: Option<f64>,
+    /// What happens.
+    pub effect: RotorEffect,
+}
+
+macro_rules! window_of {
+    ($t:ty) => {
+        impl $t {
+            /// The active window `(start_s, end_s]`.
+            pub fn window(&self) -> Window {
+                Window {
+                    start_s: self.start_s,
+                    end_s: self.end_s,
+                }
+            }
+        }
+    };
+}
+window_of!(SensorFault);
+window_of!(ActuatorFault);
+window_of!(RotorFault);
+
+/// `[faults]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FaultsConfig {
+    /// Faults on measured channels.
+    pub sensor: Vec<SensorFault>,
+    /// Additive faults on the virtual inputs.
+    pub actuator: Vec<ActuatorFault>,
+    /// Rotor faults (rigid plant).
+    pub rotor: Vec<RotorFault>,
+}
+
+/// True fault values at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultValues {
+    /// Effective error of each measured channel (faulty reading - clean reading; exactly the
+    /// additive value for additive shapes).
+    pub sensor: [f64; CHANNELS],
+    /// Actuator faults on (tau_z m/s^2, U2, U3, U4 N m).
+    pub actuator: [f64; 4],
+}
+
+impl Default for FaultValues {
+    fn default() -> Self {
+        Self {
+            sensor: [0.0; CHANNELS],
+            actuator: [0.0; 4],
+        }
+    }
+}
+
+/// The state of a rotor for one physics tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotorCondition {
+    /// Fraction of thrust and torque produced (1 healthy, 0 failed).
+    pub effectiveness: f64,
+    /// Held speed: `Some(None)` holds the speed at the onset, `Some(Some(w))` holds `w`.
+    pub stuck: Option<Option<f64>>,
+    /// Motor time constant override, s.
+    pub time_constant_s: Option<f64>,
+}
+
+impl Default for RotorCondition {
+    fn default() -> Self {
+        Self {
+            effectiveness: 1.0,
+            stuck: None,
+            time_constant_s: None,
+        }
+    }
+}
+
+impl FaultsConfig {
+    /// The additive actuator faults active at `t_s`.
+    pub fn actuator_at(&self, t_s: f64) -> [f64; 4] {
+        let mut v = [0.0; 4];
+        for f in self.actuator.iter().filter(|f| f.window().contains(t_s)) {
+            v[f.channel.index()] += f.signal.value(t_s, f.start_s);
+        }
+        v
+    }
+
+    /// Rotor conditions at `t_s` into `out` (one per rotor; rotors out of range are ignored,
+    /// validation rejects them).
+    pub fn rotors_at(&self, t_s: f64, out: &mut [RotorCondition]) {
+        out.iter_mut().for_each(|c| *c = RotorCondition::default());
+        for f in self.rotor.iter().filter(|f| f.window().contains(t_s)) {
+            let Some(c) = f.rotor.checked_sub(1).and_then(|i| out.get_mut(i)) else {
+                continue;
+            };
+            match f.effect {
+                RotorEffect::LossOfEffectiveness { fraction } => c.effectiveness *= 1.0 - fraction,
+                RotorEffect::Stuck { speed_rad_s } => c.stuck = Some(speed_rad_s),
+                RotorEffect::Failure => {
+                    c.effectiveness = 0.0;
+                    c.stuck = Some(Some(0.0));
+                }
+                RotorEffect::TimeConstant { time_constant_s } => c.time_constant_s = Some(time_constant_s),
+            }
+        }
+    }
+
+    /// Earliest onset of a sensor fault on `channel`, s.
+    pub fn sensor_onset(&self, channel: SensorChannel) -> Option<f64> {
+        self.sensor
+            .iter()
+            .filter(|f| f.channel == channel)
+            .map(|f| f.start_s)
+            .reduce(f64::min)
+    }
+
+    /// Earliest onset of an actuator fault on `channel`, s.
+    pub fn actuator_onset(&self, channel: InputChannel) -> Option<f64> {
+        self.actuator
+            .iter()
+            .filter(|f| f.channel == channel)
+            .map(|f| f.start_s)
+            .reduce(f64::min)
+    }
+
+    /// Checks windows, shapes and kinds; `rotors` is the airframe's rotor count (None on the
+    /// paper plant, which has no rotor faults). Err((dotted key, reason)).
+    pub fn validate(&self, rotors: Option<usize>) -> Result<(), (String, String)> {
+        let check_window = |key: &str, start: f64, end: Option<f64>| -> Result<(), (String, String)> {
+            if start < 0.0 {
+                return Err((format!("{key}.start_s"), format!("must not be negative, got {start}")));
+            }
+            match end {
+                Some(e) if e <= start => Err((
+                    format!("{key}.end_s"),
+                    format!("must be after start_s = {start}, got {e}"),
+                )),
+                _ => Ok(()),
+            }
+        };
+        for (i, f) in self.sensor.iter().enumerate() {
+            let key = format!("faults.sensor[{i}]");
+            check_window(&key, f.start_s, f.end_s)?;
+            f.signal.validate().map_err(|(k, r)| (format!("{key}.signal.{k}"), r))?;
+        }
+        for (i, f) in self.actuator.iter().enumerate() {
+            let key = format!("faults.actuator[{i}]");
+            check_window(&key, f.start_s, f.end_s)?;
+            f.signal.validate().map_err(|(k, r)| (format!("{key}.signal.{k}"), r))?;
+            if !f.signal.is_additive() {
+                return Err((
+                    format!("{key}.signal.shape"),
+                    "virtual-input faults are additive (step, ramp, sine, drift); use faults.rotor for stuck rotors"
+                        .into(),
+                ));
+            }
+        }
+        for (i, f) in self.rotor.iter().enumerate() {
+            let key = format!("faults.rotor[{i}]");
+            check_window(&key, f.start_s, f.end_s)?;
+            match rotors {
+                None => return Err((key, "rotor faults need the rigid plant (plant.kind = \"rigid\")".into())),
+                Some(n) if f.rotor == 0 || f.rotor > n => {
+                    return Err((
+                        format!("{key}.rotor"),
+                        format!("no rotor {} (the airframe has rotors 1 to {n})", f.rotor),
+                    ));
+                }
+                _ => {}
+            }
+            match f.effect {
+                RotorEffect::LossOfEffectiveness { fraction } if !(fraction > 0.0 && fraction <= 1.0) => {
+                    return Err((
+                        format!("{key}.effect.fraction"),
+                        format!("must be in (0, 1], got {fraction}"),
+                    ));
+                }
+                RotorEffect::Stuck { speed_rad_s: Some(w) } if w < 0.0 => {
+                    return Err((
+                        format!("{key}.effect.speed_rad_s"),
+                        format!("must not be negative, got {w}"),
+                    ));
+                }
+                RotorEffect::TimeConstant { time_constant_s } if time_constant_s <= 0.0 => {
+                    return Err((
+                        format!("{key}.effect.time_constant_s"),
+                        format!("must be positive, got {time_constant_s}"),
+                    ));
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Applies the sensor faults of a schedule to readings, keeping the frozen values of stuck
+/// channels.
+#[derive(Debug, Clone)]
+pub struct SensorFaults<'a> {
+    faults: &'a [SensorFault],
+    held: Vec<Option<f64>>,
+}
+
+impl<'a> SensorFaults<'a> {
+    /// A fresh state for these faults.
+    pub fn new(faults: &'a [SensorFault]) -> Self {
+        Self {
+            faults,
+            held: vec![None; faults.len()],
+        }
+    }
+
+    /// Applies the faults active at `t_s` to `reading` (in place, in file order) and returns
+    /// the effective error per channel.
+    pub fn apply(&mut self, t_s: f64, reading: &mut [f64; CHANNELS]) -> [f64; CHANNELS] {
+        let mut error = [0.0; CHANNELS];
+        for (f, held) in self.faults.iter().zip(self.held.iter_mut()) {
+            if !f.window().contains(t_s) {
+                *held = None;
+                continue;
+            }
+            let c = f.channel.index();
+            if f.signal.is_additive() {
+                let v = f.signal.value(t_s, f.start_s);
+                reading[c] += v;
+                error[c] += v;
+            } else {
+                let before = reading[c];
+                reading[c] = f.signal.apply(before, t_s, f.start_s, held);
+                error[c] += reading[c] - before;
+            }
+        }
+        error
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sensor(channel: SensorChannel, start_s: f64, signal: Signal) -> SensorFault {
+        SensorFault {
+            channel,
+            start_s,
+            end_s: None,
+            signal,
+        }
+    }
+
+    #[test]
+    fn stuck_and_scale_transform_the_reading_and_report_the_error() {
+        let faults = [
+            sensor(SensorChannel::Roll, 1.0, Signal::Stuck { value: None }),
+            sensor(SensorChannel::AccelZ, 1.0, Signal::Scale { factor: 0.5 }),
+        ];
+        let mut state = SensorFaults::new(&faults);
+        let mut r = [0.0; CHANNELS];
+        r[6] = 0.1;
+        r[14] = 9.81;
+        state.apply(1.5, &mut r);
+        assert_eq!(r[6], 0.1);
+        let mut r2 = [0.0; CHANNELS];
+        r2[6] = 0.3;
+        r2[14] = 9.81;
+        let e = state.apply(2.0, &mut r2);
+        assert_eq!(r2[6], 0.1, "stuck at the onset value");
+        assert!((e[6] + 0.2).abs() < 1e-15);
+        assert_eq!(r2[14], 4.905);
+        assert_eq!(e[14], -4.905);
+    }
+
+    #[test]
+    fn rotor_conditions_and_validation() {
+        let cfg = FaultsConfig {
+            rotor: vec![
+                RotorFault {
+                    rotor: 2,
+                    start_s: 1.0,
+                    end_s: None,
+                    effect: RotorEffect::LossOfEffectiveness { fraction: 0.3 },
+                },
+                RotorFault {
+                    rotor: 4,
+                    start_s: 1.0,
+                    end_s: Some(2.0),
+                    effect: RotorEffect::Failure,
+                },
+            ],
+            ..Default::default()
+        };
+        let mut c = [RotorCondition::default(); 4];
+        cfg.rotors_at(1.5, &mut c);
+        assert!((c[1].effectiveness - 0.7).abs() < 1e-15);
+        assert_eq!(c[3].effectiveness, 0.0);
+        assert_eq!(c[3].stuck, Some(Some(0.0)));
+        cfg.rotors_at(2.5, &mut c);
+        assert_eq!(c[3], RotorCondition::default());
+        assert!(cfg.validate(Some(4)).is_ok());
+        let (key, reason) = cfg.validate(Some(3)).unwrap_err();
+        assert_eq!(key, "faults.rotor[1].rotor");
+        assert!(reason.contains("1 to 3"), "{reason}");
+        assert!(cfg.validate(None).is_err());
+    }
+}

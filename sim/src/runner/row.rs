@@ -1,0 +1,190 @@
+//! The layout of a log row: column names (with units) and the values of one row, in one place.
+
+use quadsim_controllers::{Measurement, Reference};
+
+use crate::faults::{CHANNELS, RotorCondition, SensorChannel};
+use crate::plant::{Applied, VehicleState};
+
+/// Names of the measured channels in log columns (order of [`SensorChannel`]).
+const CHANNEL_NAMES: [(&str, &str); CHANNELS] = [
+    ("x", "m"),
+    ("y", "m"),
+    ("z", "m"),
+    ("vx", "m/s"),
+    ("vy", "m/s"),
+    ("vz", "m/s"),
+    ("roll", "rad"),
+    ("pitch", "rad"),
+    ("yaw", "rad"),
+    ("p", "rad/s"),
+    ("q", "rad/s"),
+    ("r", "rad/s"),
+    ("ax", "m/s^2"),
+    ("ay", "m/s^2"),
+    ("az", "m/s^2"),
+];
+
+/// The paper's sensor-fault columns: (channel, column).
+const PAPER_FAULT_COLUMNS: [(SensorChannel, &str); 4] = [
+    (SensorChannel::ZDot, "fault_f_s_zdot[m/s]"),
+    (SensorChannel::GyroP, "fault_f_s_p[rad/s]"),
+    (SensorChannel::GyroQ, "fault_f_s_q[rad/s]"),
+    (SensorChannel::GyroR, "fault_f_s_r[rad/s]"),
+];
+
+/// The values of a row that change only at control instants.
+#[derive(Debug, Clone, Copy)]
+pub struct ControlSample {
+    /// What the controller saw.
+    pub meas: Measurement,
+    /// Position and yaw reference.
+    pub reference: Reference,
+    /// The controller's attitude reference (roll, pitch, yaw), rad.
+    pub attitude: [f64; 3],
+    /// Commanded wrench (NaN for a rotor-speed command).
+    pub command: [f64; 4],
+    /// True sensor faults at the control instant (effective error per channel).
+    pub sensor_faults: [f64; CHANNELS],
+}
+
+/// Which columns a run logs.
+#[derive(Debug, Clone)]
+pub struct RowLayout {
+    columns: Vec<String>,
+    /// Faulted channels beyond the paper's four, logged as `fault_<name>`.
+    extra_faults: Vec<usize>,
+    rotors: usize,
+}
+
+/// Everything a physics-tick row is made of.
+pub struct RowInput<'a> {
+    /// Time, s.
+    pub t: f64,
+    /// True state at `t`.
+    pub state: &'a VehicleState,
+    /// The last control sample.
+    pub sample: &'a ControlSample,
+    /// What the plant applied over the tick.
+    pub applied: &'a Applied,
+    /// Wind at the vehicle, m/s.
+    pub wind_m_s: [f64; 3],
+    /// Rotor conditions (empty: healthy).
+    pub rotors: &'a [RotorCondition],
+    /// Additive virtual-input faults acting over the tick.
+    pub actuator_fault: [f64; 4],
+}
+
+impl RowLayout {
+    /// The layout for a plant with `rotors` rotors and faults on `faulted` channels.
+    pub fn new(rotors: usize, faulted: impl IntoIterator<Item = SensorChannel>) -> Self {
+        let mut extra_faults: Vec<usize> = faulted
+            .into_iter()
+            .filter(|c| !PAPER_FAULT_COLUMNS.iter().any(|(p, _)| p == c))
+            .map(SensorChannel::index)
+            .collect();
+        extra_faults.sort_unstable();
+        extra_faults.dedup();
+        let mut c: Vec<String> = vec!["t[s]".into()];
+        let unit = |(n, u): (&str, &str)| format!("{n}[{u}]");
+        c.extend(CHANNEL_NAMES[0..3].iter().map(|x| unit(*x)));
+        c.extend(["qw", "qx", "qy", "qz"].map(String::from));
+        c.extend(
+            CHANNEL_NAMES[6..9]
+                .iter()
+                .chain(&CHANNEL_NAMES[3..6])
+                .chain(&CHANNEL_NAMES[9..])
+                .map(|x| unit(*x)),
+        );
+        c.extend(["roll_rate[rad/s]", "pitch_rate[rad/s]", "yaw_rate[rad/s]"].map(String::from));
+        c.extend(CHANNEL_NAMES.iter().map(|(n, u)| format!("meas_{n}[{u}]")));
+        c.extend(
+            [
+                "ref_x[m]",
+                "ref_y[m]",
+                "ref_z[m]",
+                "ref_roll[rad]",
+                "ref_pitch[rad]",
+                "ref_yaw[rad]",
+                "cmd_U1[N]",
+                "cmd_U2[N m]",
+                "cmd_U3[N m]",
+                "cmd_U4[N m]",
+                "U1[N]",
+                "U2[N m]",
+                "U3[N m]",
+                "U4[N m]",
+                "wind_x[m/s]",
+                "wind_y[m/s]",
+                "wind_z[m/s]",
+            ]
+            .map(String::from),
+        );
+        c.extend(PAPER_FAULT_COLUMNS.iter().map(|(_, n)| n.to_string()));
+        c.extend(
+            [
+                "fault_u_a_z[m/s^2]",
+                "fault_u_a_roll[N m]",
+                "fault_u_a_pitch[N m]",
+                "fault_u_a_yaw[N m]",
+            ]
+            .map(String::from),
+        );
+        c.extend(extra_faults.iter().map(|&i| {
+            let (n, u) = CHANNEL_NAMES[i];
+            format!("fault_{n}[{u}]")
+        }));
+        c.extend((1..=rotors).map(|i| format!("w{i}[rad/s]")));
+        c.extend((1..=rotors).map(|i| format!("health_w{i}")));
+        Self {
+            columns: c,
+            extra_faults,
+            rotors,
+        }
+    }
+
+    /// Column names (the controller's telemetry follows them).
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// Writes the fixed columns of one row into `row[..columns().len()]`.
+    pub fn fill(&self, row: &mut [f64], r: &RowInput<'_>) {
+        let (s, c) = (r.state, r.sample);
+        let m = &c.meas;
+        let mut i = 0;
+        let mut put = |vals: &[f64]| {
+            row[i..i + vals.len()].copy_from_slice(vals);
+            i += vals.len();
+        };
+        put(&[r.t]);
+        put(&s.position_m);
+        put(&s.quaternion);
+        put(&s.euler_rad);
+        put(&s.velocity_m_s);
+        put(&s.body_rate_rad_s);
+        put(&s.specific_force_m_s2);
+        put(&s.euler_rate_rad_s);
+        put(&m.position_m);
+        put(&m.velocity_m_s);
+        put(&m.euler_rad);
+        put(&m.gyro_rad_s);
+        put(&m.accel_m_s2);
+        put(&c.reference.position_m);
+        put(&[c.attitude[0], c.attitude[1], c.reference.yaw_rad]);
+        put(&c.command);
+        put(&r.applied.wrench);
+        put(&r.wind_m_s);
+        for (ch, _) in PAPER_FAULT_COLUMNS {
+            put(&[c.sensor_faults[ch.index()]]);
+        }
+        put(&r.actuator_fault);
+        for &e in &self.extra_faults {
+            put(&[c.sensor_faults[e]]);
+        }
+        put(&r.applied.rotor_speeds_rad_s);
+        for k in 0..self.rotors {
+            put(&[r.rotors.get(k).map_or(1.0, |c| c.effectiveness)]);
+        }
+        debug_assert_eq!(i, self.columns.len());
+    }
+}
