@@ -166,3 +166,58 @@ fn rigid_plant_without_airframe() {
         "{err}"
     );
 }
+
+/// A rigid-plant scenario (x_quad) with extra TOML appended.
+fn rigid_with(extra: &str) -> String {
+    format!(
+        "duration = 1.0\nairframe = \"{}/urdf/x_quad.urdf\"\n[plant]\nkind = \"rigid\"\n[controller]\nkind = \"pid\"\n{extra}",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+#[test]
+fn missing_mesh_file_names_the_file_and_key() {
+    let extra = "[world]\nobstacles = [{ shape = { kind = \"mesh\", path = \"nowhere.obj\" }, position_m = [1.0, 0.0, 0.0] }]\n";
+    assert_rejected(
+        "mesh.toml",
+        &rigid_with(extra),
+        "world.obstacles[0].shape.path",
+        "nowhere.obj",
+    );
+}
+
+#[test]
+fn malformed_mesh_file_names_the_file() {
+    let dir = temp_dir("badmesh");
+    std::fs::write(dir.join("junk.stl"), [0xde, 0xad, 0xbe, 0xef, 1, 2, 3]).unwrap();
+    let extra =
+        "[world]\nobstacles = [{ shape = { kind = \"mesh\", path = \"junk.stl\" }, position_m = [1.0, 0.0, 0.0] }]\n";
+    let (code, err) = check(&dir, "junkmesh.toml", &rigid_with(extra));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("junkmesh.toml") && err.contains("junk.stl"), "{err}");
+}
+
+#[test]
+fn obstacle_with_a_non_positive_size() {
+    let extra = "[world]\nobstacles = [{ shape = { kind = \"box\", size_m = [1.0, 0.0, 1.0] }, position_m = [1.0, 0.0, 0.0] }]\n";
+    assert_rejected("box.toml", &rigid_with(extra), "world.obstacles[0].shape.size_m", "");
+}
+
+#[test]
+fn fault_on_a_rotor_that_does_not_exist() {
+    let extra = "[[faults.rotor]]\nrotor = 7\nstart_s = 0.5\neffect = { kind = \"failure\" }\n";
+    assert_rejected("rotor7.toml", &rigid_with(extra), "faults.rotor[0].rotor", "1 to 4");
+}
+
+#[test]
+fn fault_on_a_sensor_that_does_not_exist() {
+    let extra =
+        "[[faults.sensor]]\nchannel = \"magnetometer\"\nstart_s = 0.5\nsignal = { shape = \"step\", value = 1.0 }\n";
+    assert_rejected("sensor.toml", &rigid_with(extra), "faults.sensor", "magnetometer");
+}
+
+#[test]
+fn gust_with_a_negative_duration() {
+    let extra = "[[wind.layers]]\nkind = \"gust\"\nstart_s = 0.5\nduration_s = -1.0\npeak_m_s = [1.0, 0.0, 0.0]\n";
+    assert_rejected("gust.toml", &rigid_with(extra), "wind.layers[0].duration_s", "positive");
+}

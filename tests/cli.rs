@@ -76,3 +76,47 @@ fn repro_writes_rmse_json_in_the_documented_layout() {
     }
     assert!(String::from_utf8_lossy(&out.stdout).contains("baseline/proposed"));
 }
+
+#[test]
+fn every_built_in_scenario_checks() {
+    for (name, _, _) in quadsim::scenario::BUILTIN {
+        let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+            .args(["check", name])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+}
+
+#[test]
+fn the_flagship_flies_its_obstacle_field_without_touching_anything() {
+    let sc = crate::common::scenario("obstacle_gusts", &[]);
+    assert!(sc.world.obstacles.len() >= 20);
+    let r = crate::common::simulate(&sc, None);
+    assert_eq!(r.status, quadsim::runner::Status::Completed, "{:?}", r.reason);
+    assert!(r.contacts.is_empty(), "{:?}", r.contacts);
+    // It followed its waypoints: at the end it is within 0.3 m of the last one.
+    let (x, y, z) = (
+        *r.recording.column("x").unwrap().last().unwrap(),
+        *r.recording.column("y").unwrap().last().unwrap(),
+        *r.recording.column("z").unwrap().last().unwrap(),
+    );
+    let d = ((x - 24.0).powi(2) + y.powi(2) + (z - 1.5).powi(2)).sqrt();
+    assert!(d < 0.3, "ended {d} m from the last waypoint");
+}
+
+#[test]
+fn a_crash_exits_with_code_3_and_a_complete_summary() {
+    let dir = temp_dir("cli-crash");
+    let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args(["run", "collision", "--no-plots", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "crashed");
+    assert!(summary["reason"].as_str().unwrap().contains("wall"));
+    assert_eq!(summary["collisions"][0]["other"], "wall");
+}

@@ -1,5 +1,6 @@
-//! The `quadsim` command line. Exit codes: 0 success, 1 a run failed or output could not be
-//! written, 2 bad input (scenario, override, controller configuration, command line).
+//! The `quadsim` command line. Exit codes: 0 success, 1 a run failed (status `error`) or output
+//! could not be written, 2 bad input (scenario, override, airframe, controller configuration,
+//! command line), 3 the vehicle crashed (status `crashed`; log and summary complete).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -79,10 +80,12 @@ fn overrides(set: &[String]) -> Result<Vec<Override>, SimError> {
         .collect()
 }
 
-/// Failure of a command: an input error (exit 2) or anything else (exit 1).
+/// Failure of a command: an input error (exit 2), a crashed vehicle (exit 3: the run itself
+/// went as it should, its log and summary are complete) or anything else (exit 1).
 enum Failure {
     Input(anyhow::Error),
     Run(anyhow::Error),
+    Crashed(String),
 }
 
 impl From<SimError> for Failure {
@@ -135,7 +138,8 @@ fn run_scenario(name: &str, out: Option<PathBuf>, set: &[String], no_plots: bool
     println!("log: {}\nsummary: {}", csv.display(), summary_path.display());
     match report.status {
         Status::Completed => Ok(()),
-        _ => Err(Failure::Run(anyhow::anyhow!(
+        Status::Crashed => Err(Failure::Crashed(report.reason.unwrap_or_default())),
+        Status::Error => Err(Failure::Run(anyhow::anyhow!(
             "run {:?}: {}",
             report.status,
             report.reason.unwrap_or_default()
@@ -237,6 +241,7 @@ fn main() -> ExitCode {
     match dispatch(cli).map_err(|f| match f {
         Failure::Input(e) => (2, e),
         Failure::Run(e) => (1, e.context("quadsim failed")),
+        Failure::Crashed(reason) => (3, anyhow::anyhow!("the vehicle crashed: {reason}")),
     }) {
         Ok(()) => ExitCode::SUCCESS,
         Err((code, e)) => {

@@ -27,6 +27,26 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "step_response.toml",
         include_str!("../../../assets/scenarios/step_response.toml"),
     ),
+    (
+        "obstacle_gusts",
+        "obstacle_gusts.toml",
+        include_str!("../../../assets/scenarios/obstacle_gusts.toml"),
+    ),
+    (
+        "gust_rejection",
+        "gust_rejection.toml",
+        include_str!("../../../assets/scenarios/gust_rejection.toml"),
+    ),
+    (
+        "collision",
+        "collision.toml",
+        include_str!("../../../assets/scenarios/collision.toml"),
+    ),
+    (
+        "rotor_failure",
+        "rotor_failure.toml",
+        include_str!("../../../assets/scenarios/rotor_failure.toml"),
+    ),
 ];
 
 /// The TOML text and file name of a built-in scenario, by name (`paper_sensor_fault`) or file

@@ -198,7 +198,8 @@ pub struct ReferenceStep {
     pub value: f64,
 }
 
-/// A waypoint: from `time_s` on, the reference is this position and yaw.
+/// A waypoint: the reference reaches this position and yaw at `time_s`, moving linearly from
+/// the previous waypoint (or the initial reference at t = 0).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
@@ -219,7 +220,8 @@ pub struct ReferenceConfig {
     pub initial: Reference,
     /// Steps of single axes, in any order.
     pub steps: Vec<ReferenceStep>,
-    /// Waypoints (every axis at once), in any order; they combine with `steps` by time.
+    /// Waypoints (every axis at once), in any order, joined linearly in time; `steps` override
+    /// their axis from their time on.
     pub waypoints: Vec<Waypoint>,
 }
 
@@ -227,37 +229,62 @@ impl ReferenceConfig {
     /// The steps in time order (stable for equal times: file order wins last).
     pub fn schedule(&self) -> ReferenceSchedule {
         let mut steps = self.steps.clone();
-        for w in &self.waypoints {
-            let axes = [
-                (Axis::X, w.position_m[0]),
-                (Axis::Y, w.position_m[1]),
-                (Axis::Z, w.position_m[2]),
-                (Axis::Yaw, w.yaw_rad),
-            ];
-            steps.extend(axes.map(|(axis, value)| ReferenceStep {
-                time_s: w.time_s,
-                axis,
-                value,
-            }));
-        }
         steps.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+        let mut waypoints = self.waypoints.clone();
+        waypoints.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         ReferenceSchedule {
+            initial: self.initial,
             current: self.initial,
             steps,
             next: 0,
+            waypoints,
+            segment: 0,
         }
     }
 }
 
-/// A reference schedule read forward in time (no allocation per step).
+/// A reference schedule read forward in time (no allocation per step). Waypoints are reached
+/// at their times, moving linearly in between (from the initial reference at t = 0 to the
+/// first waypoint); steps then set their axis from their time on.
 #[derive(Debug, Clone)]
 pub struct ReferenceSchedule {
+    initial: Reference,
     current: Reference,
     steps: Vec<ReferenceStep>,
     next: usize,
+    waypoints: Vec<Waypoint>,
+    segment: usize,
 }
 
 impl ReferenceSchedule {
+    /// The waypoint trajectory at `t_s` (None without waypoints).
+    fn waypoint_reference(&mut self, t_s: f64) -> Option<Reference> {
+        let last = self.waypoints.last()?;
+        if t_s >= last.time_s {
+            return Some(Reference {
+                position_m: last.position_m,
+                yaw_rad: last.yaw_rad,
+            });
+        }
+        while self.waypoints[self.segment].time_s <= t_s {
+            self.segment += 1;
+        }
+        let b = &self.waypoints[self.segment];
+        let (t0, p0, y0) = match self.segment.checked_sub(1).map(|i| &self.waypoints[i]) {
+            Some(a) => (a.time_s, a.position_m, a.yaw_rad),
+            None => (0.0, self.initial.position_m, self.initial.yaw_rad),
+        };
+        let f = if b.time_s > t0 {
+            ((t_s - t0) / (b.time_s - t0)).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        Some(Reference {
+            position_m: std::array::from_fn(|k| p0[k] + f * (b.position_m[k] - p0[k])),
+            yaw_rad: y0 + f * (b.yaw_rad - y0),
+        })
+    }
+
     /// The reference at `t_s`; times must not decrease between calls.
     pub fn advance(&mut self, t_s: f64) -> Reference {
         while let Some(s) = self.steps.get(self.next).filter(|s| s.time_s <= t_s) {
@@ -269,7 +296,59 @@ impl ReferenceSchedule {
             }
             self.next += 1;
         }
-        self.current
+        let Some(mut r) = self.waypoint_reference(t_s) else {
+            return self.current;
+        };
+        for s in &self.steps[..self.next] {
+            match s.axis {
+                Axis::X => r.position_m[0] = s.value,
+                Axis::Y => r.position_m[1] = s.value,
+                Axis::Z => r.position_m[2] = s.value,
+                Axis::Yaw => r.yaw_rad = s.value,
+            }
+        }
+        r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn waypoints_are_reached_at_their_times_linearly() {
+        let cfg = ReferenceConfig {
+            initial: Reference {
+                position_m: [0.0, 0.0, 1.0],
+                yaw_rad: 0.0,
+            },
+            steps: vec![ReferenceStep {
+                time_s: 5.0,
+                axis: Axis::Z,
+                value: 2.0,
+            }],
+            waypoints: vec![
+                Waypoint {
+                    time_s: 2.0,
+                    position_m: [2.0, 0.0, 1.0],
+                    yaw_rad: 0.0,
+                },
+                Waypoint {
+                    time_s: 4.0,
+                    position_m: [2.0, 4.0, 1.0],
+                    yaw_rad: 1.0,
+                },
+            ],
+        };
+        let mut s = cfg.schedule();
+        assert_eq!(s.advance(1.0).position_m, [1.0, 0.0, 1.0]);
+        assert_eq!(s.advance(2.0).position_m, [2.0, 0.0, 1.0]);
+        let r = s.advance(3.0);
+        assert_eq!(r.position_m, [2.0, 2.0, 1.0]);
+        assert_eq!(r.yaw_rad, 0.5);
+        assert_eq!(s.advance(4.5).position_m, [2.0, 4.0, 1.0]);
+        // The step on z overrides the waypoints' z from 5 s on.
+        assert_eq!(s.advance(6.0).position_m, [2.0, 4.0, 2.0]);
     }
 }
 
