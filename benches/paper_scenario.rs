@@ -5,6 +5,7 @@
 //!    the paper plant: the loop alone, with in-memory recording, and with the CSV log.
 //! 2. `step_response.toml` on the rigid plant (rapier), 100 s at 1 kHz physics and 400 Hz
 //!    control with the CSV log.
+//! 3. `obstacle_gusts.toml`: the same rates with 22 obstacles, turbulence, faults and the log.
 //!
 //! Reports the median and the fastest of several runs.
 
@@ -62,5 +63,8 @@ fn main() {
     println!("step_response: PID, rigid plant (rapier), paper airframe, 1 kHz physics, 400 Hz control, 100 s");
     measure("  loop (metrics on the fly)", "step_response", n.min(5), None, false);
     measure("  loop + CSV log", "step_response", n.min(5), Some(&csv), false);
+    println!("obstacle_gusts: proposed, rigid plant, 22 obstacles, gusts, Dryden, faults, 45 s");
+    measure("  loop (metrics on the fly)", "obstacle_gusts", n.min(5), None, false);
+    measure("  loop + CSV log", "obstacle_gusts", n.min(5), Some(&csv), false);
     let _ = std::fs::remove_dir_all(&dir);
 }
