@@ -9,3 +9,5 @@ mod failures;
 mod faults;
 mod paper;
 mod rigid;
+#[cfg(feature = "render")]
+mod video;

@@ -85,6 +85,14 @@ pub enum SimError {
         /// The cause.
         source: std::io::Error,
     },
+    /// A frame or video could not be rendered or written.
+    #[error("{path}: cannot render: {reason}")]
+    Render {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        reason: String,
+    },
     /// A plot could not be drawn.
     #[error("{path}: cannot draw plot: {reason}")]
     Plot {

@@ -9,30 +9,43 @@
 //! | [`runner`] | the simulation loop |
 //! | [`log`] | in-memory recording and CSV log |
 //! | [`metrics`] | tracking RMSE and fault-estimation errors |
+//! | [`flagship`] | the main job: `obstacle_gusts` with both controllers, plots, table, video |
 //! | [`repro`] | `quadsim repro`: the paper's simulations, tables and figures |
 //! | [`plots`] | PNG figures |
 //! | [`summary`] | `summary.json` |
+//! | `replay` | (feature `render`) videos of runs from `scene.json` and `log.csv`, side by side |
+//! | [`scene`] | `scene.json`: the static scene of a run, for re-rendering |
 //! | [`airframe`] | URDF airframes: mass, inertia, rotors, geometry |
 //! | [`wind`] | wind layers: constant, "1 - cosine" gusts, Dryden turbulence |
 //! | [`world`] | obstacles, crash criteria and bounds of a scenario; OBJ/STL mesh loading |
 //! | [`sensors`] | sensor models: noise, biases, bias walk, sample-and-hold |
+//! | `render` | offscreen wgpu renderer of scene snapshots to RGBA images (feature `render`) |
+//! | `video` | (feature `render`) H.264/MP4 and GIF writers for rendered frames, MP4 probe |
 //!
 //! The controllers live in the `quadsim-controllers` crate, re-exported as [`controllers`].
 
 pub mod airframe;
 pub mod error;
 pub mod faults;
+pub mod flagship;
 pub mod log;
 pub mod metrics;
 pub mod plant;
 pub mod plots;
+#[cfg(feature = "render")]
+pub mod render;
+#[cfg(feature = "render")]
+pub mod replay;
 pub mod repro;
 pub mod runner;
 pub mod scenario;
+pub mod scene;
 pub mod sensors;
 pub mod signal;
 pub mod summary;
 pub mod tables;
+#[cfg(feature = "render")]
+pub mod video;
 pub mod wind;
 pub mod world;
 

@@ -76,6 +76,41 @@ impl Recording {
     }
 }
 
+/// Reads a log written by [`CsvLog`] (a header row, then numbers).
+pub fn read_csv(path: &Path) -> Result<Recording, SimError> {
+    let bad = |reason: String| {
+        SimError::Scenario(crate::ScenarioError::Syntax {
+            path: path.to_path_buf(),
+            message: reason,
+        })
+    };
+    let text = std::fs::read_to_string(path).map_err(|source| {
+        SimError::Scenario(crate::ScenarioError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    })?;
+    let mut lines = text.lines();
+    let header = lines.next().ok_or_else(|| bad("empty log".into()))?;
+    let mut rec = Recording::new(header.split(',').map(String::from).collect());
+    let width = rec.columns().len();
+    let mut row = Vec::with_capacity(width);
+    for (i, line) in lines.enumerate() {
+        row.clear();
+        for v in line.split(',') {
+            row.push(
+                v.parse::<f64>()
+                    .map_err(|e| bad(format!("line {}: `{v}`: {e}", i + 2)))?,
+            );
+        }
+        if row.len() != width {
+            return Err(bad(format!("line {}: {} values for {width} columns", i + 2, row.len())));
+        }
+        rec.push(&row);
+    }
+    Ok(rec)
+}
+
 /// A CSV log written row by row.
 pub struct CsvLog {
     path: PathBuf,

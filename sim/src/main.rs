@@ -34,6 +34,21 @@ enum Command {
         /// Skip the PNG figures.
         #[arg(long)]
         no_plots: bool,
+        /// Render a video of the run (renders/<name>/video.mp4) after it.
+        #[arg(long)]
+        render: bool,
+        #[command(flatten)]
+        video: VideoArgs,
+    },
+    /// Render a finished run (its scene.json and log.csv) as a video, without simulating.
+    Render {
+        /// The run's folder.
+        run_dir: PathBuf,
+        /// A second run's folder, shown side by side on the same clock.
+        #[arg(long)]
+        beside: Option<PathBuf>,
+        #[command(flatten)]
+        video: VideoArgs,
     },
     /// Validate a scenario without running it.
     Check {
@@ -61,11 +76,115 @@ enum Command {
         /// show both plants side by side.
         #[arg(long, value_enum, default_value = "paper")]
         plant: ReproPlant,
+        /// Render each scenario's proposed and baseline runs side by side (video_<scenario>.mp4).
+        #[arg(long)]
+        render: bool,
+        #[command(flatten)]
+        video: VideoArgs,
     },
     /// List the registered controllers.
     Controllers,
     /// List the built-in scenarios.
     Scenarios,
+}
+
+/// Video options shared by `run --render`, `render` and the main job.
+#[derive(clap::Args, Clone)]
+struct VideoArgs {
+    /// Camera: chase, fixed or top-down.
+    #[arg(long, default_value = "chase")]
+    camera: String,
+    /// Frame width, px.
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    /// Frame height, px.
+    #[arg(long, default_value_t = 720)]
+    height: u32,
+    /// Frames per second.
+    #[arg(long, default_value_t = 30)]
+    fps: u32,
+    /// Allow a hardware GPU adapter (default: a software adapter only).
+    #[arg(long)]
+    gpu: bool,
+    /// Also write every frame as PNG (into frames/ beside the video).
+    #[arg(long)]
+    png_frames: bool,
+    /// Also write a short GIF beside the video.
+    #[arg(long)]
+    gif: bool,
+}
+
+#[cfg(feature = "render")]
+fn video_options(v: &VideoArgs, mp4: &std::path::Path) -> Result<quadsim::replay::VideoOptions, Failure> {
+    let camera = v
+        .camera
+        .parse()
+        .map_err(|e: String| Failure::Input(anyhow::anyhow!("--camera: {e}")))?;
+    if v.width < 2 || v.height < 2 || v.fps == 0 {
+        return Err(Failure::Input(anyhow::anyhow!(
+            "--width, --height must be at least 2 and --fps positive"
+        )));
+    }
+    let dir = mp4.parent().unwrap_or(std::path::Path::new("."));
+    Ok(quadsim::replay::VideoOptions {
+        width: v.width,
+        height: v.height,
+        fps: v.fps,
+        camera,
+        allow_gpu: v.gpu,
+        png_frames: v.png_frames.then(|| dir.join("frames")),
+        gif: v.gif.then(|| mp4.with_extension("gif")),
+    })
+}
+
+/// Renders runs (folders with scene.json and log.csv) side by side into `mp4`.
+#[cfg(feature = "render")]
+fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result<(), Failure> {
+    let opts = video_options(v, mp4)?;
+    let mut loaded = Vec::new();
+    for d in dirs {
+        let scene = quadsim::scene::SceneDescription::read(&d.join("scene.json"))?;
+        let log = quadsim::log::read_csv(&d.join("log.csv"))?;
+        let status = std::fs::read_to_string(d.join("summary.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .map_or_else(
+                || "unknown".to_string(),
+                |v| v["status"].as_str().unwrap_or("unknown").to_string(),
+            );
+        loaded.push((scene, log, status));
+    }
+    let views: Vec<quadsim::replay::RunView<'_>> = loaded
+        .iter()
+        .map(|(scene, log, status)| quadsim::replay::RunView {
+            scene,
+            log,
+            status: status.clone(),
+        })
+        .collect();
+    eprintln!("rendering {} ...", mp4.display());
+    let r = quadsim::replay::render_video(&views, &opts, mp4)?;
+    println!(
+        "video: {} ({} frames of {}x{} at {} frames/s, {:.1} s on {})",
+        mp4.display(),
+        r.frames,
+        opts.width,
+        opts.height,
+        opts.fps,
+        r.wall_s,
+        r.adapter
+    );
+    if let Some(g) = &opts.gif {
+        println!("gif: {}", g.display());
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "render"))]
+fn render_dirs(_: &[PathBuf], _: &VideoArgs, _: &std::path::Path) -> Result<(), Failure> {
+    Err(Failure::Input(anyhow::anyhow!(
+        "this quadsim was built without the `render` feature (cargo build --features render)"
+    )))
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -98,7 +217,13 @@ impl From<SimError> for Failure {
     }
 }
 
-fn run_scenario(name: &str, out: Option<PathBuf>, set: &[String], no_plots: bool) -> Result<(), Failure> {
+fn run_scenario(
+    name: &str,
+    out: Option<PathBuf>,
+    set: &[String],
+    no_plots: bool,
+    render: Option<&VideoArgs>,
+) -> Result<(), Failure> {
     let (sc, path) = scenario::load(name, &overrides(set)?).map_err(SimError::from)?;
     let mut ctrl = runner::build_controller(&sc, &path)?;
     let out = out.unwrap_or_else(|| PathBuf::from("renders").join(&sc.name));
@@ -114,6 +239,7 @@ fn run_scenario(name: &str, out: Option<PathBuf>, set: &[String], no_plots: bool
     )?;
     let summary_path = out.join("summary.json");
     Summary::of(&report, sc.seed).write(&summary_path)?;
+    quadsim::scene::SceneDescription::of(&sc, &report.controller, &report.plant)?.write(&out.join("scene.json"))?;
     if !no_plots && !report.recording.is_empty() {
         let series = [plots::Series {
             label: &report.controller,
@@ -136,6 +262,9 @@ fn run_scenario(name: &str, out: Option<PathBuf>, set: &[String], no_plots: bool
         m.window_s[0], m.window_s[1], m.rmse.x, m.rmse.y, m.rmse.z, m.rmse.roll, m.rmse.pitch, m.rmse.yaw
     );
     println!("log: {}\nsummary: {}", csv.display(), summary_path.display());
+    if let Some(v) = render {
+        render_dirs(std::slice::from_ref(&out), v, &out.join("video.mp4"))?;
+    }
     match report.status {
         Status::Completed => Ok(()),
         Status::Crashed => Err(Failure::Crashed(report.reason.unwrap_or_default())),
@@ -147,7 +276,52 @@ fn run_scenario(name: &str, out: Option<PathBuf>, set: &[String], no_plots: bool
     }
 }
 
-fn run_repro(out: PathBuf, scenarios: Vec<String>, set: &[String], no_plots: bool, rigid: bool) -> Result<(), Failure> {
+/// Renders the paper plant's proposed and baseline runs of each scenario side by side.
+#[cfg(feature = "render")]
+fn render_repro(res: &repro::ReproOutput, out: &std::path::Path, v: &VideoArgs) -> Result<(), Failure> {
+    let mut keys: Vec<&str> = res.runs.iter().map(|r| r.scenario.as_str()).collect();
+    keys.dedup();
+    for key in keys {
+        let runs: Vec<&repro::ReproRun> = res
+            .runs
+            .iter()
+            .filter(|r| r.scenario == key && r.plant == "paper")
+            .collect();
+        let scenes = runs
+            .iter()
+            .map(|r| quadsim::scene::SceneDescription::of(&r.config, &r.controller, &r.plant))
+            .collect::<Result<Vec<_>, _>>()?;
+        let views: Vec<quadsim::replay::RunView<'_>> = runs
+            .iter()
+            .zip(&scenes)
+            .map(|(r, scene)| quadsim::replay::RunView {
+                scene,
+                log: &r.report.recording,
+                status: format!("{:?}", r.report.status).to_lowercase(),
+            })
+            .collect();
+        let mp4 = out.join(format!("video_{key}.mp4"));
+        let opts = video_options(v, &mp4)?;
+        eprintln!("rendering {} ...", mp4.display());
+        let rep = quadsim::replay::render_video(&views, &opts, &mp4)?;
+        println!("video: {} ({} frames, {:.1} s)", mp4.display(), rep.frames, rep.wall_s);
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "render"))]
+fn render_repro(_: &repro::ReproOutput, _: &std::path::Path, v: &VideoArgs) -> Result<(), Failure> {
+    render_dirs(&[], v, std::path::Path::new(""))
+}
+
+fn run_repro(
+    out: PathBuf,
+    scenarios: Vec<String>,
+    set: &[String],
+    no_plots: bool,
+    rigid: bool,
+    render: Option<&VideoArgs>,
+) -> Result<(), Failure> {
     let opts = ReproOptions {
         out,
         scenarios,
@@ -169,6 +343,9 @@ fn run_repro(out: PathBuf, scenarios: Vec<String>, set: &[String], no_plots: boo
         );
     }
     println!("wrote {} files to {}", res.files.len(), opts.out.display());
+    if let Some(v) = render {
+        render_repro(&res, &opts.out, v)?;
+    }
     let failed: Vec<String> = res
         .runs
         .iter()
@@ -192,15 +369,47 @@ fn run_repro(out: PathBuf, scenarios: Vec<String>, set: &[String], no_plots: boo
     }
 }
 
+/// The main job: the flagship scenario with both controllers, plots, table and video.
+fn main_job() -> Result<(), Failure> {
+    let out = PathBuf::from("renders/main");
+    eprintln!(
+        "quadsim: flying {} with the proposed and the baseline controller ...",
+        quadsim::flagship::SCENARIO
+    );
+    let res = quadsim::flagship::fly_both(&out, &[])?;
+    println!("{}", res.table);
+    for f in &res.files {
+        println!("wrote {}", f.display());
+    }
+    let dirs: Vec<PathBuf> = res.flights.iter().map(|f| f.dir.clone()).collect();
+    let video = VideoArgs {
+        camera: "chase".into(),
+        width: 1280,
+        height: 720,
+        fps: 30,
+        gpu: false,
+        png_frames: false,
+        gif: true,
+    };
+    render_dirs(&dirs, &video, &out.join("obstacle_gusts.mp4"))
+}
+
 fn dispatch(cli: Cli) -> Result<(), Failure> {
     match cli.command {
-        None => run_repro(PathBuf::from("renders/repro"), Vec::new(), &[], false, false),
+        None => main_job(),
         Some(Command::Run {
             scenario,
             out,
             set,
             no_plots,
-        }) => run_scenario(&scenario, out, &set, no_plots),
+            render,
+            video,
+        }) => run_scenario(&scenario, out, &set, no_plots, render.then_some(&video)),
+        Some(Command::Render { run_dir, beside, video }) => {
+            let mut dirs = vec![run_dir.clone()];
+            dirs.extend(beside);
+            render_dirs(&dirs, &video, &run_dir.join("video.mp4"))
+        }
         Some(Command::Check { scenario, set }) => {
             let (sc, path) = scenario::load(&scenario, &overrides(&set)?).map_err(SimError::from)?;
             runner::build_controller(&sc, &path)?;
@@ -220,7 +429,16 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             set,
             no_plots,
             plant,
-        }) => run_repro(out, scenario, &set, no_plots, plant == ReproPlant::Rigid),
+            render,
+            video,
+        }) => run_repro(
+            out,
+            scenario,
+            &set,
+            no_plots,
+            plant == ReproPlant::Rigid,
+            render.then_some(&video),
+        ),
         Some(Command::Controllers) => {
             for e in controllers::registry::BUILTIN {
                 println!("{:<10} {}", e.name, e.description);
@@ -245,7 +463,17 @@ fn main() -> ExitCode {
     }) {
         Ok(()) => ExitCode::SUCCESS,
         Err((code, e)) => {
-            eprintln!("error: {e:#}");
+            // The chain of causes, without repeating what a message already says.
+            let mut text = String::new();
+            for cause in e.chain().map(|c| c.to_string()) {
+                if !text.ends_with(&cause) {
+                    if !text.is_empty() {
+                        text.push_str(": ");
+                    }
+                    text.push_str(&cause);
+                }
+            }
+            eprintln!("error: {text}");
             ExitCode::from(code)
         }
     }

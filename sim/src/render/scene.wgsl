@@ -1,0 +1,161 @@
+// quadsim offscreen renderer: sky, ground grid, lit meshes, screen-space lines.
+// World frame: Z up, metres. Colours are display values (no sRGB conversion).
+
+struct Frame {
+    view_proj: mat4x4<f32>,
+    inv_view_proj: mat4x4<f32>,
+    eye: vec4<f32>,
+    // Unit vector towards the light.
+    light_dir: vec4<f32>,
+    sky: vec4<f32>,
+    // x: half extent of the ground (m), y: ambient term.
+    params: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+
+fn horizon_colour() -> vec3<f32> {
+    return mix(frame.sky.rgb, vec3<f32>(1.0, 1.0, 1.0), 0.55);
+}
+
+// ---- sky: a full-screen triangle behind everything ------------------------------------------
+
+struct SkyOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) ndc: vec2<f32>,
+};
+
+@vertex
+fn vs_sky(@builtin(vertex_index) i: u32) -> SkyOut {
+    let xy = vec2<f32>(f32((i << 1u) & 2u) * 2.0 - 1.0, f32(i & 2u) * 2.0 - 1.0);
+    var out: SkyOut;
+    out.clip = vec4<f32>(xy, 1.0, 1.0);
+    out.ndc = xy;
+    return out;
+}
+
+@fragment
+fn fs_sky(in: SkyOut) -> @location(0) vec4<f32> {
+    let far = frame.inv_view_proj * vec4<f32>(in.ndc, 1.0, 1.0);
+    let near = frame.inv_view_proj * vec4<f32>(in.ndc, 0.0, 1.0);
+    let dir = normalize(far.xyz / far.w - near.xyz / near.w);
+    let up = smoothstep(0.0, 0.45, dir.z);
+    let down = smoothstep(0.0, -0.3, dir.z);
+    var c = mix(horizon_colour(), frame.sky.rgb, up);
+    c = mix(c, horizon_colour() * 0.8, down);
+    return vec4<f32>(c, 1.0);
+}
+
+// ---- ground: a square at z = 0 with a 1 m grid ----------------------------------------------
+
+struct GroundOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec2<f32>,
+};
+
+@vertex
+fn vs_ground(@builtin(vertex_index) i: u32) -> GroundOut {
+    let h = frame.params.x;
+    var corners = array<vec2<f32>, 6>(
+        vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
+        vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
+    );
+    let p = corners[i] * h;
+    var out: GroundOut;
+    out.clip = frame.view_proj * vec4<f32>(p, 0.0, 1.0);
+    out.world = p;
+    return out;
+}
+
+fn grid_line(p: vec2<f32>, spacing: f32) -> f32 {
+    let q = p / spacing;
+    let w = max(fwidth(q), vec2<f32>(1e-6, 1e-6));
+    let d = abs(fract(q - 0.5) - 0.5) / w;
+    return 1.0 - min(min(d.x, d.y), 1.0);
+}
+
+@fragment
+fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
+    let base = vec3<f32>(0.42, 0.46, 0.40);
+    let minor = grid_line(in.world, 1.0);
+    let major = grid_line(in.world, 10.0);
+    var c = mix(base, vec3<f32>(0.30, 0.33, 0.29), minor * 0.8);
+    c = mix(c, vec3<f32>(0.18, 0.20, 0.17), major);
+    // Fade into the horizon colour towards the edge of the ground.
+    let r = length(in.world) / frame.params.x;
+    c = mix(c, horizon_colour() * 0.8, smoothstep(0.6, 1.0, r));
+    return vec4<f32>(c, 1.0);
+}
+
+// ---- meshes: instanced, Lambert + ambient -------------------------------------------------
+
+struct MeshIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) m0: vec4<f32>,
+    @location(3) m1: vec4<f32>,
+    @location(4) m2: vec4<f32>,
+    @location(5) m3: vec4<f32>,
+    @location(6) n0: vec4<f32>,
+    @location(7) n1: vec4<f32>,
+    @location(8) n2: vec4<f32>,
+    @location(9) colour: vec4<f32>,
+};
+
+struct MeshOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) normal: vec3<f32>,
+    @location(1) world: vec3<f32>,
+    @location(2) colour: vec4<f32>,
+};
+
+@vertex
+fn vs_mesh(in: MeshIn) -> MeshOut {
+    let model = mat4x4<f32>(in.m0, in.m1, in.m2, in.m3);
+    let normal_matrix = mat3x3<f32>(in.n0.xyz, in.n1.xyz, in.n2.xyz);
+    let world = model * vec4<f32>(in.position, 1.0);
+    var out: MeshOut;
+    out.clip = frame.view_proj * world;
+    out.world = world.xyz;
+    out.normal = normal_matrix * in.normal;
+    out.colour = in.colour;
+    return out;
+}
+
+@fragment
+fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
+    var n = normalize(in.normal);
+    // Two-sided lighting: light the side that faces the camera.
+    if (dot(n, frame.eye.xyz - in.world) < 0.0) {
+        n = -n;
+    }
+    let lambert = max(dot(n, frame.light_dir.xyz), 0.0);
+    let ambient = frame.params.y;
+    let c = in.colour.rgb * (ambient + (1.0 - ambient) * lambert);
+    return vec4<f32>(c, in.colour.a);
+}
+
+// ---- lines: quads already expanded to screen-space width on the CPU ----------------------
+
+struct LineIn {
+    @location(0) clip: vec4<f32>,
+    @location(1) colour: vec4<f32>,
+};
+
+struct LineOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) colour: vec4<f32>,
+};
+
+@vertex
+fn vs_line(in: LineIn) -> LineOut {
+    var out: LineOut;
+    out.clip = in.clip;
+    out.colour = in.colour;
+    return out;
+}
+
+@fragment
+fn fs_line(in: LineOut) -> @location(0) vec4<f32> {
+    return in.colour;
+}

@@ -1,0 +1,298 @@
+//! Renderer tests. They need a software adapter (lavapipe or llvmpipe); without one they print
+//! why and pass, any other failure fails them. `QUADSIM_BLESS=1` rewrites the golden image.
+
+use std::path::PathBuf;
+
+use image::RgbaImage;
+
+use super::*;
+
+/// A software renderer, or `None` (with a message) when this machine has no software adapter.
+fn renderer(width: u32, height: u32) -> Option<Renderer> {
+    match Renderer::new(width, height, false) {
+        Ok(r) => {
+            eprintln!("render test on {}", r.adapter_info());
+            Some(r)
+        }
+        Err(e @ RenderError::NoAdapter { .. }) => {
+            eprintln!("SKIPPED: {e}");
+            None
+        }
+        Err(e) => panic!("renderer failed: {e}"),
+    }
+}
+
+fn golden_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("sim/src/render/golden")
+        .join(name)
+}
+
+const RED: [f32; 4] = [0.9, 0.1, 0.1, 1.0];
+const BOX_CENTRE: [f64; 3] = [0.0, 0.0, 0.5];
+
+/// Ground, a red box and a blue sphere.
+fn golden_scene(r: &mut Renderer) -> Scene {
+    let cube = r.add_mesh(MeshSource::UnitBox);
+    let sphere = r.add_mesh(MeshSource::UnitSphere);
+    let mut ball = Object::new(sphere, [1.5, 1.0, 0.6], [0.1, 0.2, 0.9, 1.0]);
+    ball.scale = [0.6; 3];
+    let mut block = Object::new(cube, BOX_CENTRE, RED);
+    // 20 degrees about z.
+    let a = 20f64.to_radians() / 2.0;
+    block.rotation_wxyz = [a.cos(), 0.0, 0.0, a.sin()];
+    Scene {
+        camera: Camera::looking_at([4.0, -5.0, 3.0], [0.5, 0.3, 0.5]),
+        objects: vec![block, ball],
+        lines: vec![],
+        overlay: vec![],
+        sky_rgb: [0.45, 0.65, 0.9],
+    }
+}
+
+fn pixel_f(image: &RgbaImage, x: u32, y: u32) -> [f64; 3] {
+    let p = image.get_pixel(x, y).0;
+    [p[0], p[1], p[2]].map(|c| f64::from(c) / 255.0)
+}
+
+#[test]
+fn golden_image_matches_and_the_box_is_red() {
+    let Some(mut r) = renderer(160, 90) else { return };
+    let scene = golden_scene(&mut r);
+    let image = r.render(&scene).expect("render");
+    assert_eq!(image.dimensions(), (160, 90));
+
+    // Not blank: the box is red where its centre projects, the sky is the sky.
+    let [px, py] = r.project(&scene.camera, BOX_CENTRE).expect("box in front");
+    let (cx, cy) = (px as u32, py as u32);
+    for y in cy - 1..=cy + 1 {
+        for x in cx - 1..=cx + 1 {
+            let [red, green, blue] = pixel_f(&image, x, y);
+            assert!(
+                red > 0.3 && red > 2.5 * green && red > 2.5 * blue,
+                "pixel ({x}, {y}) is not red: {:?}",
+                image.get_pixel(x, y)
+            );
+        }
+    }
+    let [red, green, blue] = pixel_f(&image, 80, 1);
+    assert!(
+        blue > red && blue > 0.6 && green > red,
+        "top of the image is not sky: {red} {green} {blue}"
+    );
+
+    let path = golden_path("scene_160x90.png");
+    if std::env::var_os("QUADSIM_BLESS").is_some() {
+        image.save(&path).expect("write golden");
+        eprintln!("blessed {}", path.display());
+        return;
+    }
+    let golden = image::open(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (QUADSIM_BLESS=1 writes it)", path.display()))
+        .to_rgba8();
+    assert_eq!(golden.dimensions(), image.dimensions());
+    let mut sum = 0u64;
+    let mut far_off = 0usize;
+    for (a, b) in image.pixels().zip(golden.pixels()) {
+        let mut worst = 0;
+        for c in 0..3 {
+            let d = a[c].abs_diff(b[c]);
+            sum += u64::from(d);
+            worst = worst.max(d);
+        }
+        far_off += usize::from(worst > 16);
+    }
+    let n = (160 * 90) as f64;
+    let mean = sum as f64 / (3.0 * n);
+    let share = far_off as f64 / n;
+    if mean >= 2.0 || share >= 0.01 {
+        let out = std::env::temp_dir().join("quadsim_render_scene_160x90.png");
+        let _ = image.save(&out);
+        panic!(
+            "differs from the golden image: mean |diff| {mean:.2}/255, {:.2} % pixels > 16/255 (this render: {})",
+            100.0 * share,
+            out.display()
+        );
+    }
+}
+
+/// A small white sphere at an arbitrary point on a dark background appears where `project`
+/// says.
+#[test]
+fn project_agrees_with_the_rendered_sphere() {
+    let Some(mut r) = renderer(200, 150) else { return };
+    let sphere = r.add_mesh(MeshSource::UnitSphere);
+    let camera = Camera {
+        eye_m: [3.0, -7.0, 4.5],
+        target_m: [0.0, 0.5, 20.0],
+        up: [0.1, 0.0, 1.0],
+        fov_y_rad: 50f64.to_radians(),
+        near_m: 0.1,
+        far_m: 100.0,
+    };
+    for point in [[1.3, 4.0, 16.7], [-2.0, 6.0, 17.5], [4.0, 2.5, 14.0]] {
+        let mut ball = Object::new(sphere, point, [1.0, 1.0, 1.0, 1.0]);
+        ball.scale = [0.25; 3];
+        let scene = Scene {
+            camera,
+            objects: vec![ball],
+            lines: vec![],
+            overlay: vec![],
+            sky_rgb: [0.0, 0.0, 0.02],
+        };
+        let image = r.render(&scene).expect("render");
+        let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+        for (x, y, p) in image.enumerate_pixels() {
+            // The horizon is far below: the background is all dark sky.
+            if p[0] > 60 {
+                sx += f64::from(x) + 0.5;
+                sy += f64::from(y) + 0.5;
+                n += 1.0;
+            }
+        }
+        assert!(n > 10.0, "sphere at {point:?} not visible ({n} bright pixels)");
+        let centroid = [sx / n, sy / n];
+        let projected = r.project(&camera, point).expect("in front");
+        let d = ((centroid[0] - projected[0]).powi(2) + (centroid[1] - projected[1]).powi(2)).sqrt();
+        assert!(
+            d < 1.5,
+            "sphere at {point:?}: centroid {centroid:?}, project {projected:?}, {d:.2} px apart"
+        );
+    }
+    assert!(
+        r.project(&camera, [3.0, -9.0, 4.5]).is_none(),
+        "point behind the camera projected"
+    );
+}
+
+/// 100 px rows (400 bytes) are not a multiple of 256: the padding must be stripped.
+#[test]
+fn readback_strips_row_padding() {
+    let Some(mut r) = renderer(100, 60) else { return };
+    let cube = r.add_mesh(MeshSource::UnitBox);
+    // High above the ground, looking horizontally: a black sky with a grey horizon band.
+    let camera = Camera::looking_at([0.0, -6.0, 50.0], [0.0, 0.0, 50.0]);
+    // A tall thin green box: one vertical stripe. With a wrong row stride it would shear.
+    let mut pole = Object::new(cube, [0.0, 0.0, 50.0], [0.0, 1.0, 0.0, 1.0]);
+    pole.scale = [0.3, 0.3, 20.0];
+    let scene = Scene {
+        camera,
+        objects: vec![pole],
+        lines: vec![],
+        overlay: vec![],
+        sky_rgb: [0.0, 0.0, 0.0],
+    };
+    let image = r.render(&scene).expect("render");
+    assert_eq!(image.dimensions(), (100, 60));
+    let centre = r.project(&camera, [0.0, 0.0, 50.0]).unwrap()[0];
+    let green = |p: &image::Rgba<u8>| p[1] > 50 && p[0] < 30 && p[2] < 30;
+    let mut spans = Vec::new();
+    for y in 0..60 {
+        let on: Vec<u32> = (0..100).filter(|&x| green(image.get_pixel(x, y))).collect();
+        assert!(!on.is_empty(), "row {y} has no pole");
+        let mid = (f64::from(on[0]) + f64::from(*on.last().unwrap()) + 1.0) / 2.0;
+        assert!((mid - centre).abs() < 1.0, "row {y}: pole at {mid}, expected {centre}");
+        spans.push(on.len());
+    }
+    assert!(spans.iter().all(|&s| (2..10).contains(&s)), "pole widths {spans:?}");
+    // Every pixel opaque: no leftover padding bytes.
+    assert!(image.pixels().all(|p| p[3] == 255));
+}
+
+/// The overlay changes pixels in the top-left corner only.
+#[test]
+fn overlay_changes_only_the_top_left_corner() {
+    let Some(mut r) = renderer(320, 180) else { return };
+    let mut scene = golden_scene(&mut r);
+    let plain = r.render(&scene).expect("render");
+    scene.overlay = vec!["t = 12.50 s".into(), "wind 3.0 m/s".into()];
+    let text = r.render(&scene).expect("render");
+    let mut changed = 0;
+    for (x, y, p) in text.enumerate_pixels() {
+        if p != plain.get_pixel(x, y) {
+            changed += 1;
+            assert!(x < 100 && y < 40, "pixel ({x}, {y}) changed outside the corner");
+        }
+    }
+    assert!(changed > 200, "overlay changed only {changed} pixels");
+}
+
+/// Lines are drawn with their width and occluded by objects; blended discs and unknown meshes
+/// behave.
+#[test]
+fn lines_and_errors() {
+    let Some(mut r) = renderer(160, 120) else { return };
+    let camera = Camera::looking_at([0.0, -10.0, 2.0], [0.0, 0.0, 2.0]);
+    let line = Polyline {
+        points_m: vec![[-3.0, 0.0, 2.0], [3.0, 0.0, 2.0]],
+        rgba: [0.0, 1.0, 0.0, 1.0],
+        width_px: 5.0,
+    };
+    let scene = Scene {
+        camera,
+        objects: vec![],
+        lines: vec![line],
+        overlay: vec![],
+        sky_rgb: [0.0, 0.0, 0.0],
+    };
+    let image = r.render(&scene).expect("render");
+    let [x, y] = r.project(&camera, [0.0, 0.0, 2.0]).unwrap();
+    let column: Vec<u32> = (0..120).filter(|&yy| image.get_pixel(x as u32, yy)[1] > 200).collect();
+    assert!(
+        (4..=6).contains(&column.len()),
+        "line is {} px wide: {column:?}",
+        column.len()
+    );
+    assert!(column.iter().all(|&yy| (f64::from(yy) + 0.5 - y).abs() < 3.5));
+
+    let bad = Scene {
+        objects: vec![Object::new(MeshId(7), [0.0; 3], [1.0; 4])],
+        ..scene.clone()
+    };
+    assert!(matches!(r.render(&bad), Err(RenderError::UnknownMesh { index: 0, .. })));
+    let degenerate = Scene {
+        camera: Camera::looking_at([1.0, 1.0, 1.0], [1.0, 1.0, 1.0]),
+        ..scene
+    };
+    assert!(matches!(r.render(&degenerate), Err(RenderError::InvalidCamera(_))));
+}
+
+#[test]
+fn no_adapter_message_names_the_packages() {
+    let e = RenderError::NoAdapter {
+        wanted: "software (CPU)",
+        found: "none".into(),
+    };
+    let m = e.to_string();
+    assert!(
+        m.contains("mesa-vulkan-drivers") && m.contains("libgl1-mesa-dri") && m.contains("none"),
+        "{m}"
+    );
+}
+
+/// Frame rates at three sizes (`cargo test --features render --lib render -- --ignored
+/// --nocapture bench`).
+#[test]
+#[ignore]
+fn bench_render_sizes() {
+    for (w, h) in [(640, 360), (1280, 720), (1920, 1080)] {
+        match bench_frames(w, h, 30, false) {
+            Ok(b) => eprintln!(
+                "{}x{}: {:.1} fps ({} frames) on {}",
+                b.width, b.height, b.fps, b.frames, b.adapter
+            ),
+            Err(e) => eprintln!("SKIPPED {w}x{h}: {e}"),
+        }
+    }
+}
+
+/// Writes the bench scene at 1280x720 to the temporary folder, for looking at.
+#[test]
+#[ignore]
+fn snapshot_bench_scene() {
+    let Some(mut r) = renderer(1280, 720) else { return };
+    let scene = bench_scene(&mut r);
+    let path = std::env::temp_dir().join("quadsim_bench_scene.png");
+    r.render(&scene).expect("render").save(&path).expect("save");
+    eprintln!("wrote {}", path.display());
+}

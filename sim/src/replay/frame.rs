@@ -1,0 +1,335 @@
+//! One run's scene at a given time: the vehicle from its logged pose, rotor discs turning at
+//! the logged speeds and coloured by health, obstacles, trail, reference, wind arrow, overlay.
+
+use crate::error::SimError;
+use crate::log::Recording;
+use crate::render::{Camera, MeshId, MeshSource, Object, Polyline, Renderer, Scene};
+use crate::scene::{SceneDescription, VisualShape};
+use crate::world::ObstacleShape;
+
+/// Where the camera is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CameraMode {
+    /// Behind and above the vehicle, along its heading.
+    Chase,
+    /// A fixed eye looking at the vehicle.
+    Fixed {
+        /// Eye position, m.
+        eye_m: [f64; 3],
+    },
+    /// Straight down onto the vehicle.
+    TopDown {
+        /// Height above the vehicle, m.
+        height_m: f64,
+    },
+}
+
+impl std::str::FromStr for CameraMode {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "chase" => Ok(Self::Chase),
+            "fixed" => Ok(Self::Fixed {
+                eye_m: [-6.0, -8.0, 5.0],
+            }),
+            "top" | "top-down" | "top_down" => Ok(Self::TopDown { height_m: 12.0 }),
+            other => Err(format!("unknown camera `{other}` (chase, fixed, top-down)")),
+        }
+    }
+}
+
+/// Unit quaternion product a * b, (w, x, y, z).
+fn qmul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+    [
+        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+    ]
+}
+
+/// Rotates `v` by the unit quaternion `q`.
+fn qrot(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
+    let p = qmul(qmul(q, [0.0, v[0], v[1], v[2]]), [q[0], -q[1], -q[2], -q[3]]);
+    [p[1], p[2], p[3]]
+}
+
+/// Quaternion of fixed-axis roll, pitch, yaw (URDF rpy = Z-Y-X Euler).
+fn q_rpy(rpy: [f64; 3]) -> [f64; 4] {
+    crate::plant::paper::quaternion_from_euler(rpy[0], rpy[1], rpy[2])
+}
+
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// A mesh and how to place it in its owner's frame.
+struct Part {
+    mesh: MeshId,
+    xyz_m: [f64; 3],
+    q: [f64; 4],
+    scale: [f64; 3],
+    rgba: [f32; 4],
+}
+
+/// Column indices of the log the frames read.
+struct Cols {
+    t: usize,
+    pos: [usize; 3],
+    quat: [usize; 4],
+    yaw: usize,
+    reference: [usize; 3],
+    wind: Option<[usize; 3]>,
+    speeds: Vec<usize>,
+    health: Vec<Option<usize>>,
+}
+
+fn col(log: &Recording, name: &str) -> Result<usize, SimError> {
+    log.index(name).ok_or_else(|| SimError::Render {
+        path: "log.csv".into(),
+        reason: format!("the log has no column `{name}`"),
+    })
+}
+
+/// Builds the scene of one run at successive times (times must not decrease).
+pub struct FrameBuilder<'a> {
+    scene: &'a SceneDescription,
+    log: &'a Recording,
+    status: &'a str,
+    camera: CameraMode,
+    cols: Cols,
+    statics: Vec<Object>,
+    body: Vec<Part>,
+    disc: MeshId,
+    blade: MeshId,
+    marker: MeshId,
+    row: usize,
+    last_t: f64,
+    blade_angle: Vec<f64>,
+}
+
+impl<'a> FrameBuilder<'a> {
+    /// Uploads the run's meshes to `renderer` and checks the log's columns.
+    pub fn new(
+        renderer: &mut Renderer,
+        scene: &'a SceneDescription,
+        log: &'a Recording,
+        status: &'a str,
+        camera: CameraMode,
+    ) -> Result<Self, SimError> {
+        let (cube, cyl, ball) = (
+            renderer.add_mesh(MeshSource::UnitBox),
+            renderer.add_mesh(MeshSource::UnitCylinder),
+            renderer.add_mesh(MeshSource::UnitSphere),
+        );
+        let mesh_of = |shape: &VisualShape, renderer: &mut Renderer| -> Result<(MeshId, [f64; 3]), SimError> {
+            Ok(match shape {
+                VisualShape::Box { size_m } => (cube, *size_m),
+                VisualShape::Cylinder { radius_m, length_m } => (cyl, [*radius_m, *radius_m, *length_m]),
+                VisualShape::Sphere { radius_m } => (ball, [*radius_m; 3]),
+                VisualShape::Mesh { path, scale } => {
+                    let m = crate::world::load_mesh(path).map_err(|e| SimError::Render {
+                        path: path.clone(),
+                        reason: e.to_string(),
+                    })?;
+                    let id = renderer.add_mesh(MeshSource::Triangles {
+                        vertices: m.vertices.iter().map(|v| v.map(|x| x as f32)).collect(),
+                        triangles: m.triangles,
+                    });
+                    (id, *scale)
+                }
+            })
+        };
+        let mut body = Vec::new();
+        for v in &scene.visuals {
+            let (mesh, scale) = mesh_of(&v.shape, renderer)?;
+            body.push(Part {
+                mesh,
+                xyz_m: v.xyz_m,
+                q: q_rpy(v.rpy_rad),
+                scale,
+                rgba: v.rgba,
+            });
+        }
+        let mut statics = Vec::new();
+        for o in &scene.obstacles {
+            let rgba = o
+                .color_rgb
+                .map_or([0.6, 0.6, 0.62, 1.0], |c| [c[0] as f32, c[1] as f32, c[2] as f32, 1.0]);
+            let (mesh, scale) = match &o.shape {
+                ObstacleShape::Box { size_m } => (cube, *size_m),
+                ObstacleShape::Cylinder { radius_m, length_m } => (cyl, [*radius_m, *radius_m, *length_m]),
+                ObstacleShape::Sphere { radius_m } => (ball, [*radius_m; 3]),
+                ObstacleShape::Mesh { path, scale } => mesh_of(
+                    &VisualShape::Mesh {
+                        path: path.clone(),
+                        scale: *scale,
+                    },
+                    renderer,
+                )?,
+            };
+            statics.push(Object {
+                mesh,
+                position_m: o.position_m,
+                rotation_wxyz: q_rpy(o.rpy_rad),
+                scale,
+                rgba,
+            });
+        }
+        let rotors = scene.rotors.len();
+        let cols = Cols {
+            t: col(log, "t")?,
+            pos: [col(log, "x")?, col(log, "y")?, col(log, "z")?],
+            quat: [col(log, "qw")?, col(log, "qx")?, col(log, "qy")?, col(log, "qz")?],
+            yaw: col(log, "yaw")?,
+            reference: [col(log, "ref_x")?, col(log, "ref_y")?, col(log, "ref_z")?],
+            wind: match (log.index("wind_x"), log.index("wind_y"), log.index("wind_z")) {
+                (Some(a), Some(b), Some(c)) => Some([a, b, c]),
+                _ => None,
+            },
+            speeds: (1..=rotors)
+                .map(|i| col(log, &format!("w{i}")))
+                .collect::<Result<_, _>>()?,
+            health: (1..=rotors).map(|i| log.index(&format!("health_w{i}"))).collect(),
+        };
+        Ok(Self {
+            scene,
+            log,
+            status,
+            camera,
+            cols,
+            statics,
+            body,
+            disc: renderer.add_mesh(MeshSource::Disc),
+            blade: cube,
+            marker: ball,
+            row: 0,
+            last_t: 0.0,
+            blade_angle: vec![0.0; rotors],
+        })
+    }
+
+    /// The scene at time `t_s` (the last logged row at or before it).
+    pub fn scene_at(&mut self, t_s: f64) -> Scene {
+        let rows = self.log.len();
+        while self.row + 1 < rows && self.log.row(self.row + 1)[self.cols.t] <= t_s {
+            self.row += 1;
+        }
+        let row = self.log.row(self.row.min(rows.saturating_sub(1)));
+        let c = &self.cols;
+        let p = c.pos.map(|i| row[i]);
+        let q = c.quat.map(|i| row[i]);
+        let dt = (t_s - self.last_t).max(0.0);
+        self.last_t = t_s;
+        let mut objects = self.statics.clone();
+        for part in &self.body {
+            objects.push(Object {
+                mesh: part.mesh,
+                position_m: add(p, qrot(q, part.xyz_m)),
+                rotation_wxyz: qmul(q, part.q),
+                scale: part.scale,
+                rgba: part.rgba,
+            });
+        }
+        for (k, r) in self.scene.rotors.iter().enumerate() {
+            let w = row[c.speeds[k]];
+            let health = c.health[k].map_or(1.0, |i| row[i]).clamp(0.0, 1.0) as f32;
+            // Healthy green to failed red.
+            let rgba = [0.15 + 0.8 * (1.0 - health), 0.2 + 0.6 * health, 0.2, 0.55];
+            let hub = add(p, qrot(q, add(r.position_m, [0.0, 0.0, 0.01])));
+            objects.push(Object {
+                mesh: self.disc,
+                position_m: hub,
+                rotation_wxyz: q,
+                scale: [r.radius_m, r.radius_m, 1.0],
+                rgba,
+            });
+            // A blade turning at the logged speed (seen through the frame rate, it aliases).
+            self.blade_angle[k] = (self.blade_angle[k] + r.spin * w * dt) % std::f64::consts::TAU;
+            let a = self.blade_angle[k];
+            let qb = qmul(q, [(0.5 * a).cos(), 0.0, 0.0, (0.5 * a).sin()]);
+            objects.push(Object {
+                mesh: self.blade,
+                position_m: add(hub, qrot(q, [0.0, 0.0, 0.005])),
+                rotation_wxyz: qb,
+                scale: [2.0 * r.radius_m, 0.12 * r.radius_m, 0.004],
+                rgba: [0.1, 0.1, 0.1, 1.0],
+            });
+        }
+        let reference = c.reference.map(|i| row[i]);
+        objects.push(Object {
+            mesh: self.marker,
+            position_m: reference,
+            rotation_wxyz: [1.0, 0.0, 0.0, 0.0],
+            scale: [0.06; 3],
+            rgba: [1.0, 0.85, 0.1, 0.9],
+        });
+        // The last 10 s of the path, every 0.1 s.
+        let t_now = row[c.t];
+        let mut trail = Vec::new();
+        let mut k = self.row;
+        let log_rate_hz = if t_now > 0.0 { self.row as f64 / t_now } else { 1.0 };
+        let stride = ((0.1 * log_rate_hz).round() as usize).max(1);
+        loop {
+            let r = self.log.row(k);
+            if t_now - r[c.t] > 10.0 {
+                break;
+            }
+            trail.push(c.pos.map(|i| r[i]));
+            if k < stride {
+                break;
+            }
+            k -= stride;
+        }
+        let mut lines = vec![Polyline {
+            points_m: trail,
+            rgba: [0.95, 0.5, 0.1, 0.9],
+            width_px: 2.0,
+        }];
+        if let Some(wc) = c.wind {
+            let wind = wc.map(|i| row[i]);
+            let speed = (wind[0] * wind[0] + wind[1] * wind[1] + wind[2] * wind[2]).sqrt();
+            if speed > 0.05 {
+                let base = add(p, [0.0, 0.0, 0.6]);
+                lines.push(Polyline {
+                    points_m: vec![base, add(base, wind.map(|v| 0.25 * v))],
+                    rgba: [0.2, 0.8, 1.0, 1.0],
+                    width_px: 3.0,
+                });
+            }
+        }
+        let mut overlay = vec![
+            format!("t = {:6.2} s   {}", t_now, self.scene.controller),
+            format!("{}, {} plant", self.scene.scenario, self.scene.plant),
+            format!("pos ({:.2}, {:.2}, {:.2}) m", p[0], p[1], p[2]),
+        ];
+        for f in &self.scene.faults {
+            if t_now > f.onset_s && f.end_s.is_none_or(|e| t_now <= e) {
+                overlay.push(format!("{:.1} s: {}", f.onset_s, f.label));
+            }
+        }
+        if self.row + 1 >= rows {
+            overlay.push(format!("status: {}", self.status));
+        }
+        let yaw = row[c.yaw];
+        let camera = match self.camera {
+            CameraMode::Chase => Camera::looking_at(
+                [p[0] - 1.8 * yaw.cos(), p[1] - 1.8 * yaw.sin(), p[2] + 0.8],
+                [p[0] + 0.5 * yaw.cos(), p[1] + 0.5 * yaw.sin(), p[2]],
+            ),
+            CameraMode::Fixed { eye_m } => Camera::looking_at(eye_m, p),
+            CameraMode::TopDown { height_m } => Camera {
+                up: [1.0, 0.0, 0.0],
+                ..Camera::looking_at([p[0], p[1], p[2] + height_m], p)
+            },
+        };
+        Scene {
+            camera,
+            objects,
+            lines,
+            overlay,
+            sky_rgb: [0.45, 0.62, 0.85],
+        }
+    }
+}

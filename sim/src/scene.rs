@@ -1,0 +1,256 @@
+//! `scene.json`: the static part of a run's scene (airframe visuals, rotors, obstacles, fault
+//! marks), written beside `log.csv` so that a finished run can be rendered again without
+//! simulating (`quadsim render RUN_DIR`).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::airframe::{Airframe, Shape};
+use crate::error::SimError;
+use crate::faults::RotorEffect;
+use crate::scenario::Scenario;
+use crate::world::Obstacle;
+
+/// A visual primitive of the airframe, in the body frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum VisualShape {
+    /// Box with full side lengths, m.
+    Box {
+        /// Side lengths, m.
+        size_m: [f64; 3],
+    },
+    /// Cylinder along local z.
+    Cylinder {
+        /// Radius, m.
+        radius_m: f64,
+        /// Length, m.
+        length_m: f64,
+    },
+    /// Sphere.
+    Sphere {
+        /// Radius, m.
+        radius_m: f64,
+    },
+    /// Triangle mesh file (OBJ or STL), scaled.
+    Mesh {
+        /// File.
+        path: PathBuf,
+        /// Scale.
+        scale: [f64; 3],
+    },
+}
+
+/// One visual of the airframe.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VisualItem {
+    /// Shape.
+    pub shape: VisualShape,
+    /// Position in the body frame, m.
+    pub xyz_m: [f64; 3],
+    /// Roll, pitch, yaw in the body frame, rad.
+    pub rpy_rad: [f64; 3],
+    /// Colour.
+    pub rgba: [f32; 4],
+}
+
+/// A rotor as drawn: a disc at its hub.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RotorVisual {
+    /// Hub position in the body frame, m.
+    pub position_m: [f64; 3],
+    /// Disc radius, m.
+    pub radius_m: f64,
+    /// +1 counter-clockwise seen from above, -1 clockwise.
+    pub spin: f64,
+}
+
+/// A fault to show in the overlay from its onset.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FaultMark {
+    /// Short text, e.g. `rotor 1: loss of effectiveness 15 %`.
+    pub label: String,
+    /// Onset, s.
+    pub onset_s: f64,
+    /// End, s.
+    pub end_s: Option<f64>,
+}
+
+/// The content of `scene.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SceneDescription {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller name.
+    pub controller: String,
+    /// Plant name.
+    pub plant: String,
+    /// Airframe visuals (meshes that cannot be loaded are replaced by a box).
+    pub visuals: Vec<VisualItem>,
+    /// Rotors.
+    pub rotors: Vec<RotorVisual>,
+    /// Obstacles (dynamic ones at their initial pose).
+    pub obstacles: Vec<Obstacle>,
+    /// Faults for the overlay.
+    pub faults: Vec<FaultMark>,
+    /// Whether the ground plane exists.
+    pub ground: bool,
+}
+
+fn visuals_of(af: &Airframe) -> Vec<VisualItem> {
+    let mut out: Vec<VisualItem> = af
+        .visuals
+        .iter()
+        .map(|v| {
+            let rgba = v.rgba.map_or([0.25, 0.25, 0.3, 1.0], |c| c.map(|x| x as f32));
+            let shape = match &v.shape {
+                Shape::Box { size_m } => VisualShape::Box { size_m: *size_m },
+                Shape::Cylinder { radius_m, length_m } => VisualShape::Cylinder {
+                    radius_m: *radius_m,
+                    length_m: *length_m,
+                },
+                Shape::Capsule { radius_m, length_m } => VisualShape::Cylinder {
+                    radius_m: *radius_m,
+                    length_m: length_m + 2.0 * radius_m,
+                },
+                Shape::Sphere { radius_m } => VisualShape::Sphere { radius_m: *radius_m },
+                Shape::Mesh { path, scale } => {
+                    if crate::world::load_mesh(path).is_ok() {
+                        VisualShape::Mesh {
+                            path: path.clone(),
+                            scale: *scale,
+                        }
+                    } else {
+                        // COLLADA and other formats: a box the size of the rotor layout.
+                        let r = af
+                            .rotors
+                            .iter()
+                            .map(|r| r.position_m[0].hypot(r.position_m[1]))
+                            .fold(0.02, f64::max);
+                        VisualShape::Box {
+                            size_m: [0.6 * r, 0.6 * r, 0.25 * r],
+                        }
+                    }
+                }
+            };
+            VisualItem {
+                shape,
+                xyz_m: v.pose.xyz_m,
+                rpy_rad: v.pose.rpy_rad,
+                rgba,
+            }
+        })
+        .collect();
+    // Arms from the centre to each rotor, so every airframe reads as a multirotor.
+    for r in &af.rotors {
+        let [x, y, z] = r.position_m;
+        let len = x.hypot(y);
+        out.push(VisualItem {
+            shape: VisualShape::Box {
+                size_m: [len, 0.08 * len.max(0.05), 0.04 * len.max(0.05)],
+            },
+            xyz_m: [x / 2.0, y / 2.0, z],
+            rpy_rad: [0.0, 0.0, y.atan2(x)],
+            rgba: [0.15, 0.15, 0.18, 1.0],
+        });
+    }
+    out
+}
+
+/// The snake_case name serde gives a value (e.g. `gyro_p`).
+fn serde_name<T: Serialize>(v: &T) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|v| v.as_str().map(String::from))
+        .unwrap_or_default()
+}
+
+fn fault_marks(sc: &Scenario) -> Vec<FaultMark> {
+    let mut marks = Vec::new();
+    for f in &sc.faults.sensor {
+        marks.push(FaultMark {
+            label: format!("{} sensor fault", serde_name(&f.channel)),
+            onset_s: f.start_s,
+            end_s: f.end_s,
+        });
+    }
+    for f in &sc.faults.actuator {
+        marks.push(FaultMark {
+            label: format!("{} input fault", serde_name(&f.channel)),
+            onset_s: f.start_s,
+            end_s: f.end_s,
+        });
+    }
+    for f in &sc.faults.rotor {
+        let what = match f.effect {
+            RotorEffect::LossOfEffectiveness { fraction } => format!("loses {:.0} %", 100.0 * fraction),
+            RotorEffect::Stuck { .. } => "stuck".to_string(),
+            RotorEffect::Failure => "failure".to_string(),
+            RotorEffect::TimeConstant { time_constant_s } => format!("time constant {time_constant_s} s"),
+        };
+        marks.push(FaultMark {
+            label: format!("rotor {} {what}", f.rotor),
+            onset_s: f.start_s,
+            end_s: f.end_s,
+        });
+    }
+    marks.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s));
+    marks
+}
+
+impl SceneDescription {
+    /// The scene of a run of `sc` with `controller`. The paper plant has no URDF: its vehicle
+    /// is drawn as the paper airframe (`urdf/paper_quad.urdf`).
+    pub fn of(sc: &Scenario, controller: &str, plant: &str) -> Result<Self, SimError> {
+        let path = sc
+            .airframe
+            .clone()
+            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/paper_quad.urdf"));
+        let af = crate::airframe::load(&path)?;
+        let reach = af
+            .rotors
+            .iter()
+            .map(|r| r.position_m[0].hypot(r.position_m[1]))
+            .fold(0.0, f64::max);
+        Ok(Self {
+            scenario: sc.name.clone(),
+            controller: controller.to_string(),
+            plant: plant.to_string(),
+            visuals: visuals_of(&af),
+            rotors: af
+                .rotors
+                .iter()
+                .map(|r| RotorVisual {
+                    position_m: r.position_m,
+                    radius_m: 0.45 * reach,
+                    spin: r.spin.rotation_sign(),
+                })
+                .collect(),
+            obstacles: sc.world.obstacles.clone(),
+            faults: fault_marks(sc),
+            ground: sc.plant.kind == crate::scenario::PlantKind::Rigid && sc.plant.rigid.ground,
+        })
+    }
+
+    /// Writes `scene.json`.
+    pub fn write(&self, path: &Path) -> Result<(), SimError> {
+        crate::summary::write_json(path, self)
+    }
+
+    /// Reads `scene.json`.
+    pub fn read(path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|source| {
+            SimError::Scenario(crate::ScenarioError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+        })?;
+        serde_json::from_str(&text).map_err(|e| {
+            SimError::Scenario(crate::ScenarioError::Syntax {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })
+        })
+    }
+}

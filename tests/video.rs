@@ -1,0 +1,135 @@
+//! Rendering runs to video (feature `render`): frame count and size of the MP4, and the vehicle
+//! drawn where its logged pose projects. Skipped, with a message, when the machine has no
+//! software graphics adapter (`.ci/run` installs Mesa's lavapipe).
+
+use quadsim::render::{Camera, RenderError, Renderer};
+use quadsim::replay::{CameraMode, FrameBuilder, RunView, VideoOptions, render_video};
+use quadsim::scene::SceneDescription;
+
+use crate::common::{scenario, simulate, temp_dir};
+
+fn adapter_available() -> bool {
+    match Renderer::new(64, 36, false) {
+        Ok(_) => true,
+        Err(e @ RenderError::NoAdapter { .. }) => {
+            eprintln!("skipping: {e}");
+            false
+        }
+        Err(e) => panic!("renderer failed: {e}"),
+    }
+}
+
+#[test]
+fn a_run_renders_to_an_mp4_of_duration_times_fps_frames() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("video");
+    let sc = scenario("hover", &["duration=2.0"]);
+    let r = simulate(&sc, None);
+    let scene = SceneDescription::of(&sc, &r.controller, &r.plant).unwrap();
+    let views = [
+        RunView {
+            scene: &scene,
+            log: &r.recording,
+            status: "completed".into(),
+        },
+        RunView {
+            scene: &scene,
+            log: &r.recording,
+            status: "completed".into(),
+        },
+    ];
+    let opts = VideoOptions {
+        width: 320,
+        height: 180,
+        fps: 10,
+        gif: Some(dir.join("v.gif")),
+        ..Default::default()
+    };
+    let mp4 = dir.join("v.mp4");
+    let report = render_video(&views, &opts, &mp4).unwrap();
+    // The log ends at 1.9975 s: frames at 0, 0.1, ..., 1.9 s.
+    assert_eq!(report.frames, 20);
+    let info = quadsim::video::probe_mp4(&mp4).unwrap();
+    assert_eq!((info.width, info.height, info.frames), (320, 180, 20));
+    assert!((info.duration_s - 2.0).abs() < 1e-3, "{info:?}");
+    assert!(std::fs::metadata(dir.join("v.gif")).unwrap().len() > 1000);
+    if let Ok(out) = std::process::Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-count_frames",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+            "stream=nb_read_frames",
+            "-of",
+            "csv=p=0",
+        ])
+        .arg(&mp4)
+        .output()
+    {
+        let n = String::from_utf8_lossy(&out.stdout).trim().to_string();
+        assert_eq!(n, "20", "ffprobe: {n} {}", String::from_utf8_lossy(&out.stderr));
+    }
+}
+
+#[test]
+fn the_vehicle_appears_where_its_logged_pose_projects() {
+    if !adapter_available() {
+        return;
+    }
+    let sc = scenario("hover", &["duration=3.0"]);
+    let r = simulate(&sc, None);
+    let scene = SceneDescription::of(&sc, &r.controller, &r.plant).unwrap();
+    let (w, h) = (320u32, 180u32);
+    let mut renderer = Renderer::new(w, h, false).unwrap();
+    let eye = [-2.0, -1.5, 2.0];
+    let mut with = FrameBuilder::new(
+        &mut renderer,
+        &scene,
+        &r.recording,
+        "",
+        CameraMode::Fixed { eye_m: eye },
+    )
+    .unwrap();
+    let t = 2.5;
+    let s = with.scene_at(t);
+    let full = renderer.render(&s).unwrap();
+    // The same scene without the vehicle, its rotors and the reference marker: the difference
+    // is the vehicle.
+    let mut bare = s.clone();
+    bare.objects.clear();
+    bare.lines.clear();
+    bare.overlay.clear();
+    let mut plain = s.clone();
+    plain.overlay.clear();
+    plain.lines.clear();
+    plain.objects.pop(); // the reference marker
+    let (a, b) = (renderer.render(&plain).unwrap(), renderer.render(&bare).unwrap());
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+    for (x, y, p) in a.enumerate_pixels() {
+        let q = b.get_pixel(x, y);
+        let d: i32 = (0..3).map(|c| (i32::from(p[c]) - i32::from(q[c])).abs()).sum();
+        if d > 60 {
+            sx += f64::from(x);
+            sy += f64::from(y);
+            n += 1.0;
+        }
+    }
+    assert!(n > 20.0, "the vehicle covers only {n} pixels");
+    let row = (t * 400.0) as usize;
+    let pos = ["x", "y", "z"].map(|c| r.recording.column(c).unwrap()[row]);
+    let target = Camera::looking_at(eye, pos);
+    let expect = renderer.project(&s.camera, pos).expect("in front of the camera");
+    assert_eq!(s.camera.eye_m, target.eye_m);
+    // The vehicle's pixels centre on its projected position within 3 px (the body is not
+    // symmetric about the base link in the image: arms, discs and perspective).
+    let (cx, cy) = (sx / n, sy / n);
+    assert!(
+        (cx - expect[0]).abs() < 3.0 && (cy - expect[1]).abs() < 3.0,
+        "centroid ({cx}, {cy}) vs projection {expect:?}"
+    );
+    assert_ne!(full, b, "the frame with the vehicle must differ from the empty scene");
+}
