@@ -103,24 +103,7 @@ fn table(flights: &[Flight]) -> String {
 /// Flies both controllers (in parallel threads) and writes everything into `out` except the
 /// video.
 pub fn fly_both(out: &Path, overrides: &[Override]) -> Result<FlagshipOutput, SimError> {
-    let results: Vec<Result<Flight, SimError>> = std::thread::scope(|s| {
-        let handles: Vec<_> = CONTROLLERS
-            .iter()
-            .map(|c| s.spawn(move || fly(c, out, overrides)))
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join().unwrap_or_else(|_| {
-                    Err(SimError::Output {
-                        path: out.to_path_buf(),
-                        source: std::io::Error::other("a simulation thread panicked"),
-                    })
-                })
-            })
-            .collect()
-    });
-    let flights = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let flights = runner::in_threads(&CONTROLLERS, out, |c| fly(c, out, overrides))?;
     let mut files: Vec<PathBuf> = flights
         .iter()
         .flat_map(|f| ["log.csv", "summary.json", "scene.json"].map(|n| f.dir.join(n)))

@@ -205,24 +205,7 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
                 .flat_map(move |r| CONTROLLERS.iter().map(move |c| (*k, *b, *c, *r)))
         })
         .collect();
-    let results: Vec<Result<ReproRun, SimError>> = std::thread::scope(|s| {
-        let handles: Vec<_> = jobs
-            .iter()
-            .map(|(k, b, c, r)| s.spawn(move || run_one(k, b, c, *r, opts)))
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join().unwrap_or_else(|_| {
-                    Err(SimError::Output {
-                        path: opts.out.clone(),
-                        source: std::io::Error::other("a simulation thread panicked"),
-                    })
-                })
-            })
-            .collect()
-    });
-    let runs = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let runs = runner::in_threads(&jobs, &opts.out, |(k, b, c, r)| run_one(k, b, c, *r, opts))?;
     let mut files: Vec<PathBuf> = runs.iter().map(|r| r.csv.clone()).collect();
 
     let window_s = runs.first().map_or([40.0, 100.0], |r| r.report.metrics.window_s);

@@ -2,7 +2,7 @@
 //! marks), written beside `log.csv` so that a finished run can be rendered again without
 //! simulating (`quadsim render RUN_DIR`).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
@@ -12,35 +12,9 @@ use crate::faults::RotorEffect;
 use crate::scenario::Scenario;
 use crate::world::Obstacle;
 
-/// A visual primitive of the airframe, in the body frame.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum VisualShape {
-    /// Box with full side lengths, m.
-    Box {
-        /// Side lengths, m.
-        size_m: [f64; 3],
-    },
-    /// Cylinder along local z.
-    Cylinder {
-        /// Radius, m.
-        radius_m: f64,
-        /// Length, m.
-        length_m: f64,
-    },
-    /// Sphere.
-    Sphere {
-        /// Radius, m.
-        radius_m: f64,
-    },
-    /// Triangle mesh file (OBJ or STL), scaled.
-    Mesh {
-        /// File.
-        path: PathBuf,
-        /// Scale.
-        scale: [f64; 3],
-    },
-}
+/// A visual primitive of the airframe (the obstacles' shape type: box, cylinder along local z,
+/// sphere, OBJ/STL mesh), in the body frame.
+pub use crate::world::ObstacleShape as VisualShape;
 
 /// One visual of the airframe.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

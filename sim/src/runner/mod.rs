@@ -204,6 +204,30 @@ impl Ticker {
     }
 }
 
+/// Runs `f` on every job, one thread each, and returns the results in job order (the first
+/// error wins; a panicking job is an error naming `out`).
+pub fn in_threads<J: Sync, T: Send>(
+    jobs: &[J],
+    out: &Path,
+    f: impl Fn(&J) -> Result<T, SimError> + Sync,
+) -> Result<Vec<T>, SimError> {
+    let f = &f;
+    std::thread::scope(|s| {
+        let handles: Vec<_> = jobs.iter().map(|j| s.spawn(move || f(j))).collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(SimError::Output {
+                        path: out.to_path_buf(),
+                        source: std::io::Error::other("a simulation thread panicked"),
+                    })
+                })
+            })
+            .collect()
+    })
+}
+
 /// The message of a caught panic.
 fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
     p.downcast_ref::<&str>()
