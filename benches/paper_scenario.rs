@@ -29,6 +29,7 @@ fn measure(label: &str, scenario: &str, iterations: usize, csv: Option<&Path>, r
                 csv,
                 progress: Progress::Quiet,
                 record,
+                sink: None,
             },
         )
         .expect("run");

@@ -23,6 +23,7 @@ pub fn simulate(sc: &Scenario, csv: Option<&std::path::Path>) -> RunReport {
             csv,
             progress: Progress::Quiet,
             record: true,
+            sink: None,
         },
     )
     .expect("run")

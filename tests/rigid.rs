@@ -46,6 +46,7 @@ fn run_with(sc: &quadsim::scenario::Scenario, c: &mut dyn Controller) -> RunRepo
             csv: None,
             progress: Progress::Quiet,
             record: true,
+            sink: None,
         },
     )
     .unwrap()

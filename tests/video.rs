@@ -95,7 +95,7 @@ fn the_vehicle_appears_where_its_logged_pose_projects() {
     )
     .unwrap();
     let t = 2.5;
-    let s = with.scene_at(t);
+    let s = with.scene_at(&r.recording, t);
     let full = renderer.render(&s).unwrap();
     // The same scene without the vehicle, its rotors and the reference marker: the difference
     // is the vehicle.
@@ -132,4 +132,63 @@ fn the_vehicle_appears_where_its_logged_pose_projects() {
         "centroid ({cx}, {cy}) vs projection {expect:?}"
     );
     assert_ne!(full, b, "the frame with the vehicle must differ from the empty scene");
+}
+
+#[test]
+fn live_rendering_alongside_the_run_gives_the_same_frames_as_rendering_after_it() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("live-video");
+    let sc = scenario("hover", &["duration=1.5"]);
+    let scene = SceneDescription::of(&sc, "pid", "rigid").unwrap();
+    let opts = VideoOptions {
+        width: 160,
+        height: 90,
+        fps: 20,
+        png_frames: Some(dir.join("live")),
+        ..Default::default()
+    };
+    let (tx, rx) = std::sync::mpsc::channel();
+    let live = dir.join("live.mp4");
+    let report = std::thread::scope(|s| {
+        let h = s.spawn(|| quadsim::replay::render_live(&scene, rx, &opts, &live));
+        let sink = quadsim::replay::LiveSink(tx);
+        let mut c = quadsim::runner::build_controller(&sc, std::path::Path::new("hover.toml")).unwrap();
+        let r = quadsim::runner::run(
+            &sc,
+            c.as_mut(),
+            quadsim::runner::RunOptions {
+                csv: None,
+                progress: quadsim::runner::Progress::Quiet,
+                record: true,
+                sink: Some(&sink),
+            },
+        )
+        .unwrap();
+        drop(sink);
+        (r, h.join().unwrap().unwrap())
+    });
+    let (run, video) = report;
+    assert_eq!(video.frames, 30);
+    assert_eq!(quadsim::video::probe_mp4(&live).unwrap().frames, 30);
+    // The same frames from the finished log (no overlay status line, as live).
+    let views = [RunView {
+        scene: &scene,
+        log: &run.recording,
+        status: String::new(),
+    }];
+    let after = VideoOptions {
+        png_frames: Some(dir.join("after")),
+        ..opts.clone()
+    };
+    render_video(&views, &after, &dir.join("after.mp4")).unwrap();
+    for k in [0, 15, 29] {
+        let f = format!("frame_{k:05}.png");
+        let (a, b) = (
+            image::open(dir.join("live").join(&f)).unwrap(),
+            image::open(dir.join("after").join(&f)).unwrap(),
+        );
+        assert!(a == b, "frame {k} differs between live and offline rendering");
+    }
 }

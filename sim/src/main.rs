@@ -137,6 +137,67 @@ fn video_options(v: &VideoArgs, mp4: &std::path::Path) -> Result<quadsim::replay
     })
 }
 
+/// Runs the scenario while a second thread renders it from the rows the run sends (the
+/// simulation never waits for the rasterizer).
+#[cfg(feature = "render")]
+fn run_and_render(
+    sc: &scenario::Scenario,
+    ctrl: &mut dyn controllers::Controller,
+    opts: RunOptions<'_>,
+    scene: &quadsim::scene::SceneDescription,
+    v: &VideoArgs,
+    mp4: &std::path::Path,
+) -> Result<runner::RunReport, Failure> {
+    let vopts = video_options(v, mp4)?;
+    let (tx, rx) = std::sync::mpsc::channel();
+    let (report, video) = std::thread::scope(|s| {
+        let renderer = s.spawn(|| quadsim::replay::render_live(scene, rx, &vopts, mp4));
+        let report = {
+            let sink = quadsim::replay::LiveSink(tx);
+            runner::run(
+                sc,
+                ctrl,
+                RunOptions {
+                    sink: Some(&sink),
+                    ..opts
+                },
+            )
+        };
+        let video = renderer.join().unwrap_or_else(|_| {
+            Err(SimError::Render {
+                path: mp4.to_path_buf(),
+                reason: "the render thread panicked".into(),
+            })
+        });
+        (report, video)
+    });
+    let report = report?;
+    let r = video?;
+    println!(
+        "video: {} ({} frames of {}x{} at {} frames/s, rendered alongside the run in {:.1} s on {})",
+        mp4.display(),
+        r.frames,
+        vopts.width,
+        vopts.height,
+        vopts.fps,
+        r.wall_s,
+        r.adapter
+    );
+    Ok(report)
+}
+
+#[cfg(not(feature = "render"))]
+fn run_and_render(
+    _: &scenario::Scenario,
+    _: &mut dyn controllers::Controller,
+    _: RunOptions<'_>,
+    _: &quadsim::scene::SceneDescription,
+    _: &VideoArgs,
+    _: &std::path::Path,
+) -> Result<runner::RunReport, Failure> {
+    Err(no_render())
+}
+
 /// Renders runs (folders with scene.json and log.csv) side by side into `mp4`.
 #[cfg(feature = "render")]
 fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result<(), Failure> {
@@ -181,10 +242,15 @@ fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result
 }
 
 #[cfg(not(feature = "render"))]
-fn render_dirs(_: &[PathBuf], _: &VideoArgs, _: &std::path::Path) -> Result<(), Failure> {
-    Err(Failure::Input(anyhow::anyhow!(
+fn no_render() -> Failure {
+    Failure::Input(anyhow::anyhow!(
         "this quadsim was built without the `render` feature (cargo build --features render)"
-    )))
+    ))
+}
+
+#[cfg(not(feature = "render"))]
+fn render_dirs(_: &[PathBuf], _: &VideoArgs, _: &std::path::Path) -> Result<(), Failure> {
+    Err(no_render())
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -228,18 +294,24 @@ fn run_scenario(
     let mut ctrl = runner::build_controller(&sc, &path)?;
     let out = out.unwrap_or_else(|| PathBuf::from("renders").join(&sc.name));
     let csv = out.join("log.csv");
-    let report = runner::run(
-        &sc,
-        ctrl.as_mut(),
-        RunOptions {
-            csv: Some(&csv),
-            progress: Progress::Auto,
-            record: !no_plots,
-        },
-    )?;
+    let plant = match sc.plant.kind {
+        scenario::PlantKind::Paper => "paper",
+        scenario::PlantKind::Rigid => "rigid",
+    };
+    let scene = quadsim::scene::SceneDescription::of(&sc, ctrl.name(), plant)?;
+    let opts = RunOptions {
+        csv: Some(&csv),
+        progress: Progress::Auto,
+        record: !no_plots,
+        sink: None,
+    };
+    let report = match render {
+        None => runner::run(&sc, ctrl.as_mut(), opts)?,
+        Some(v) => run_and_render(&sc, ctrl.as_mut(), opts, &scene, v, &out.join("video.mp4"))?,
+    };
     let summary_path = out.join("summary.json");
     Summary::of(&report, sc.seed).write(&summary_path)?;
-    quadsim::scene::SceneDescription::of(&sc, &report.controller, &report.plant)?.write(&out.join("scene.json"))?;
+    scene.write(&out.join("scene.json"))?;
     if !no_plots && !report.recording.is_empty() {
         let series = [plots::Series {
             label: &report.controller,
@@ -262,9 +334,6 @@ fn run_scenario(
         m.window_s[0], m.window_s[1], m.rmse.x, m.rmse.y, m.rmse.z, m.rmse.roll, m.rmse.pitch, m.rmse.yaw
     );
     println!("log: {}\nsummary: {}", csv.display(), summary_path.display());
-    if let Some(v) = render {
-        render_dirs(std::slice::from_ref(&out), v, &out.join("video.mp4"))?;
-    }
     match report.status {
         Status::Completed => Ok(()),
         Status::Crashed => Err(Failure::Crashed(report.reason.unwrap_or_default())),
@@ -310,8 +379,8 @@ fn render_repro(res: &repro::ReproOutput, out: &std::path::Path, v: &VideoArgs) 
 }
 
 #[cfg(not(feature = "render"))]
-fn render_repro(_: &repro::ReproOutput, _: &std::path::Path, v: &VideoArgs) -> Result<(), Failure> {
-    render_dirs(&[], v, std::path::Path::new(""))
+fn render_repro(_: &repro::ReproOutput, _: &std::path::Path, _: &VideoArgs) -> Result<(), Failure> {
+    Err(no_render())
 }
 
 fn run_repro(

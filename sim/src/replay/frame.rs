@@ -95,7 +95,6 @@ fn col(log: &Recording, name: &str) -> Result<usize, SimError> {
 /// Builds the scene of one run at successive times (times must not decrease).
 pub struct FrameBuilder<'a> {
     scene: &'a SceneDescription,
-    log: &'a Recording,
     status: &'a str,
     camera: CameraMode,
     cols: Cols,
@@ -110,11 +109,13 @@ pub struct FrameBuilder<'a> {
 }
 
 impl<'a> FrameBuilder<'a> {
-    /// Uploads the run's meshes to `renderer` and checks the log's columns.
+    /// Uploads the run's meshes to `renderer` and finds the columns it reads in `log` (the
+    /// log may still be growing: [`FrameBuilder::scene_at`] takes it each time). `status` is
+    /// shown on the last row (empty: nothing).
     pub fn new(
         renderer: &mut Renderer,
         scene: &'a SceneDescription,
-        log: &'a Recording,
+        log: &Recording,
         status: &'a str,
         camera: CameraMode,
     ) -> Result<Self, SimError> {
@@ -195,7 +196,6 @@ impl<'a> FrameBuilder<'a> {
         };
         Ok(Self {
             scene,
-            log,
             status,
             camera,
             cols,
@@ -210,13 +210,14 @@ impl<'a> FrameBuilder<'a> {
         })
     }
 
-    /// The scene at time `t_s` (the last logged row at or before it).
-    pub fn scene_at(&mut self, t_s: f64) -> Scene {
-        let rows = self.log.len();
-        while self.row + 1 < rows && self.log.row(self.row + 1)[self.cols.t] <= t_s {
+    /// The scene at time `t_s` (the last row of `log` at or before it; `log` must be the one
+    /// given to [`FrameBuilder::new`], possibly longer now).
+    pub fn scene_at(&mut self, log: &Recording, t_s: f64) -> Scene {
+        let rows = log.len();
+        while self.row + 1 < rows && log.row(self.row + 1)[self.cols.t] <= t_s {
             self.row += 1;
         }
-        let row = self.log.row(self.row.min(rows.saturating_sub(1)));
+        let row = log.row(self.row.min(rows.saturating_sub(1)));
         let c = &self.cols;
         let p = c.pos.map(|i| row[i]);
         let q = c.quat.map(|i| row[i]);
@@ -272,7 +273,7 @@ impl<'a> FrameBuilder<'a> {
         let log_rate_hz = if t_now > 0.0 { self.row as f64 / t_now } else { 1.0 };
         let stride = ((0.1 * log_rate_hz).round() as usize).max(1);
         loop {
-            let r = self.log.row(k);
+            let r = log.row(k);
             if t_now - r[c.t] > 10.0 {
                 break;
             }
@@ -309,7 +310,7 @@ impl<'a> FrameBuilder<'a> {
                 overlay.push(format!("{:.1} s: {}", f.onset_s, f.label));
             }
         }
-        if self.row + 1 >= rows {
+        if self.row + 1 >= rows && !self.status.is_empty() {
             overlay.push(format!("status: {}", self.status));
         }
         let yaw = row[c.yaw];

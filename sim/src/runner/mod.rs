@@ -43,8 +43,16 @@ pub enum Progress {
     Auto,
 }
 
+/// Receives the log as it is written (e.g. a renderer in another thread).
+pub trait RowSink: Sync {
+    /// The column names, once, before the first row.
+    fn columns(&self, _columns: &[String]) {}
+    /// One logged row.
+    fn row(&self, row: &[f64]);
+}
+
 /// Options of one run.
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone, Copy)]
 pub struct RunOptions<'a> {
     /// Write the log here as the run goes.
     pub csv: Option<&'a Path>,
@@ -53,6 +61,8 @@ pub struct RunOptions<'a> {
     /// Keep every row in memory (`RunReport::recording`), for plots and tests. Metrics are
     /// computed on the fly either way.
     pub record: bool,
+    /// Also hand every logged row to this sink.
+    pub sink: Option<&'a dyn RowSink>,
 }
 
 /// The outcome of one run.
@@ -306,6 +316,9 @@ pub fn run_on(
         recording.reserve((scenario.duration * log_rate).round() as usize + 1);
     }
     let mut metrics = MetricsAccumulator::new(recording.columns(), scenario);
+    if let Some(sink) = opts.sink {
+        sink.columns(recording.columns());
+    }
     let mut references = scenario.reference.schedule();
     let mut rotor_conditions =
         vec![RotorCondition::default(); if scenario.faults.rotor.is_empty() { 0 } else { rotors }];
@@ -432,6 +445,9 @@ pub fn run_on(
             );
             controller.write_telemetry(&mut row[n_base..]);
             metrics.push(&row);
+            if let Some(sink) = opts.sink {
+                sink.row(&row);
+            }
             if opts.record {
                 recording.push(&row);
             }
