@@ -131,12 +131,10 @@ fn encode(
                     let p = dir.join(format!("frame_{k:05}.png"));
                     frame.save(&p).map_err(|e| render_error(&p, e))?;
                 }
-                if k < gif.frames && k % gif.every == 0 {
-                    if let Some(g) = gif.writer.as_mut() {
-                        let (w, h) = gif.size;
-                        let small = image::imageops::resize(&frame, w, h, image::imageops::FilterType::Triangle);
-                        g.push(&small).map_err(|e| render_error(mp4, e))?;
-                    }
+                if let Some(g) = gif.writer.as_mut().filter(|_| k < gif.frames && k % gif.every == 0) {
+                    let (w, h) = gif.size;
+                    let small = image::imageops::resize(&frame, w, h, image::imageops::FilterType::Triangle);
+                    g.push(&small).map_err(|e| render_error(mp4, e))?;
                 }
             }
             if let Some(g) = gif.writer {
