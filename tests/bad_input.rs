@@ -221,3 +221,13 @@ fn gust_with_a_negative_duration() {
     let extra = "[[wind.layers]]\nkind = \"gust\"\nstart_s = 0.5\nduration_s = -1.0\npeak_m_s = [1.0, 0.0, 0.0]\n";
     assert_rejected("gust.toml", &rigid_with(extra), "wind.layers[0].duration_s", "positive");
 }
+
+#[test]
+fn odd_video_width() {
+    assert_rejected(
+        "video.toml",
+        "duration = 1.0\n[video]\nwidth = 1281\n",
+        "video.width",
+        "even",
+    );
+}

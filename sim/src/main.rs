@@ -91,18 +91,18 @@ enum Command {
 /// Video options shared by `run --render`, `render` and the main job.
 #[derive(clap::Args, Clone)]
 struct VideoArgs {
-    /// Camera: chase, fixed or top-down.
-    #[arg(long, default_value = "chase")]
-    camera: String,
-    /// Frame width, px.
-    #[arg(long, default_value_t = 1280)]
-    width: u32,
-    /// Frame height, px.
-    #[arg(long, default_value_t = 720)]
-    height: u32,
-    /// Frames per second.
-    #[arg(long, default_value_t = 30)]
-    fps: u32,
+    /// Camera: chase, fixed or top-down (default: the scenario's `video.camera`, chase).
+    #[arg(long)]
+    camera: Option<String>,
+    /// Frame width, px (default: the scenario's `video.width`, 1280).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Frame height, px (default: the scenario's `video.height`, 720).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Frames per second (default: the scenario's `video.fps`, 30).
+    #[arg(long)]
+    fps: Option<u32>,
     /// Allow a hardware GPU adapter (default: a software adapter only).
     #[arg(long)]
     gpu: bool,
@@ -115,21 +115,37 @@ struct VideoArgs {
 }
 
 #[cfg(feature = "render")]
-fn video_options(v: &VideoArgs, mp4: &std::path::Path) -> Result<quadsim::replay::VideoOptions, Failure> {
-    let camera = v
-        .camera
-        .parse()
-        .map_err(|e: String| Failure::Input(anyhow::anyhow!("--camera: {e}")))?;
-    if v.width < 2 || v.height < 2 || v.fps == 0 {
+fn video_options(
+    v: &VideoArgs,
+    base: &scenario::VideoConfig,
+    mp4: &std::path::Path,
+) -> Result<quadsim::replay::VideoOptions, Failure> {
+    use quadsim::replay::CameraMode;
+    let camera = match &v.camera {
+        Some(c) => c
+            .parse()
+            .map_err(|e: String| Failure::Input(anyhow::anyhow!("--camera: {e}")))?,
+        None => match base.camera {
+            scenario::CameraKind::Chase => CameraMode::Chase,
+            scenario::CameraKind::Fixed => CameraMode::Fixed { eye_m: base.eye_m },
+            scenario::CameraKind::TopDown => CameraMode::TopDown { height_m: 12.0 },
+        },
+    };
+    let (width, height, fps) = (
+        v.width.unwrap_or(base.width),
+        v.height.unwrap_or(base.height),
+        v.fps.unwrap_or(base.fps),
+    );
+    if width < 2 || height < 2 || width % 2 == 1 || height % 2 == 1 || fps == 0 {
         return Err(Failure::Input(anyhow::anyhow!(
-            "--width, --height must be at least 2 and --fps positive"
+            "--width and --height must be even and at least 2, --fps positive"
         )));
     }
     let dir = mp4.parent().unwrap_or(std::path::Path::new("."));
     Ok(quadsim::replay::VideoOptions {
-        width: v.width,
-        height: v.height,
-        fps: v.fps,
+        width,
+        height,
+        fps,
         camera,
         allow_gpu: v.gpu,
         png_frames: v.png_frames.then(|| dir.join("frames")),
@@ -148,7 +164,7 @@ fn run_and_render(
     v: &VideoArgs,
     mp4: &std::path::Path,
 ) -> Result<runner::RunReport, Failure> {
-    let vopts = video_options(v, mp4)?;
+    let vopts = video_options(v, &sc.video, mp4)?;
     let (tx, rx) = std::sync::mpsc::channel();
     let (report, video) = std::thread::scope(|s| {
         let renderer = s.spawn(|| quadsim::replay::render_live(scene, rx, &vopts, mp4));
@@ -201,7 +217,6 @@ fn run_and_render(
 /// Renders runs (folders with scene.json and log.csv) side by side into `mp4`.
 #[cfg(feature = "render")]
 fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result<(), Failure> {
-    let opts = video_options(v, mp4)?;
     let mut loaded = Vec::new();
     for d in dirs {
         let scene = quadsim::scene::SceneDescription::read(&d.join("scene.json"))?;
@@ -215,6 +230,8 @@ fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result
             );
         loaded.push((scene, log, status));
     }
+    let base = loaded.first().map(|(s, _, _)| s.video.clone()).unwrap_or_default();
+    let opts = video_options(v, &base, mp4)?;
     let views: Vec<quadsim::replay::RunView<'_>> = loaded
         .iter()
         .map(|(scene, log, status)| quadsim::replay::RunView {
@@ -370,7 +387,8 @@ fn render_repro(res: &repro::ReproOutput, out: &std::path::Path, v: &VideoArgs) 
             })
             .collect();
         let mp4 = out.join(format!("video_{key}.mp4"));
-        let opts = video_options(v, &mp4)?;
+        let base = scenes.first().map(|s| s.video.clone()).unwrap_or_default();
+        let opts = video_options(v, &base, &mp4)?;
         eprintln!("rendering {} ...", mp4.display());
         let rep = quadsim::replay::render_video(&views, &opts, &mp4)?;
         println!("video: {} ({} frames, {:.1} s)", mp4.display(), rep.frames, rep.wall_s);
@@ -452,10 +470,10 @@ fn main_job() -> Result<(), Failure> {
     }
     let dirs: Vec<PathBuf> = res.flights.iter().map(|f| f.dir.clone()).collect();
     let video = VideoArgs {
-        camera: "chase".into(),
-        width: 1280,
-        height: 720,
-        fps: 30,
+        camera: None,
+        width: None,
+        height: None,
+        fps: None,
         gpu: false,
         png_frames: false,
         gif: true,

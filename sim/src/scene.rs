@@ -70,6 +70,9 @@ pub struct SceneDescription {
     pub faults: Vec<FaultMark>,
     /// Whether the ground plane exists.
     pub ground: bool,
+    /// The scenario's video options.
+    #[serde(default)]
+    pub video: crate::scenario::VideoConfig,
 }
 
 fn visuals_of(af: &Airframe) -> Vec<VisualItem> {
@@ -204,6 +207,7 @@ impl SceneDescription {
             obstacles: sc.world.obstacles.clone(),
             faults: fault_marks(sc),
             ground: sc.plant.kind == crate::scenario::PlantKind::Rigid && sc.plant.rigid.ground,
+            video: sc.video.clone(),
         })
     }
 
