@@ -116,6 +116,7 @@ pub struct CsvLog {
     path: PathBuf,
     out: BufWriter<File>,
     buf: ryu::Buffer,
+    line: String,
 }
 
 impl CsvLog {
@@ -134,17 +135,22 @@ impl CsvLog {
             path: path.to_path_buf(),
             out,
             buf: ryu::Buffer::new(),
+            line: String::with_capacity(2048),
         })
     }
 
     /// Appends one row.
     pub fn write_row(&mut self, row: &[f64]) -> Result<(), SimError> {
-        let mut line = String::with_capacity(row.len() * 12);
+        let line = &mut self.line;
+        line.clear();
         for (i, v) in row.iter().enumerate() {
             if i > 0 {
                 line.push(',');
             }
-            if v.is_finite() {
+            if v.to_bits() == 0 {
+                // +0.0, frequent (faults, wind, references): no formatting.
+                line.push('0');
+            } else if v.is_finite() {
                 line.push_str(self.buf.format_finite(*v));
             } else {
                 line.push_str(&v.to_string());

@@ -8,7 +8,12 @@
 //! screen-space quads of the requested width in pixels, and the overlay text top-left (white on
 //! a dark box, a built-in 5x8 bitmap font drawn on the CPU after readback, so it is exact).
 //! Objects with alpha below 1 (rotor discs) are blended, drawn after the opaque ones from far
-//! to near. There are no shadows.
+//! to near. Opaque objects cast shadows from the sun onto the ground and onto each other: a
+//! depth-only pass from the sun renders a shadow map (orthographic, covering a 30 m square
+//! around the point where the camera target's shadow falls), sampled with 3x3 filtered
+//! comparison taps; shadowed surfaces keep the ambient share of the light. Shadows fade out
+//! towards the border of that square. Blended objects (rotor discs) receive shadows but cast
+//! none.
 //!
 //! No GPU is needed: with `allow_gpu = false` only a software adapter is used (Mesa's lavapipe
 //! on Vulkan, or llvmpipe on GL); colours are display values (no sRGB conversion), and 4x
@@ -262,6 +267,15 @@ const GROUND_HALF_EXTENT_M: f32 = 30.0;
 const AMBIENT: f32 = 0.35;
 /// Direction towards the sun (normalised when used).
 const LIGHT_DIR: [f64; 3] = [0.35, 0.25, 1.0];
+/// Side of the square shadow map, texels.
+const SHADOW_MAP_SIZE: u32 = 2048;
+/// Half the side of the square (across the sun's rays) covered by the shadow map, m.
+const SHADOW_HALF_EXTENT_M: f64 = 15.0;
+/// The shadow lookup is offset along the surface normal by this many shadow-map texels
+/// (against acne on surfaces facing the sun at a grazing angle).
+const SHADOW_NORMAL_OFFSET_TEXELS: f64 = 1.5;
+/// Constant depth bias of the shadow comparison, m along the sun's rays.
+const SHADOW_DEPTH_BIAS_M: f64 = 0.01;
 
 /// Uniforms, matching `Frame` in `scene.wgsl`.
 #[repr(C)]
@@ -269,10 +283,12 @@ const LIGHT_DIR: [f64; 3] = [0.35, 0.25, 1.0];
 struct FrameUniform {
     view_proj: [f32; 16],
     inv_view_proj: [f32; 16],
+    light_view_proj: [f32; 16],
     eye: [f32; 4],
     light_dir: [f32; 4],
     sky: [f32; 4],
     params: [f32; 4],
+    shadow: [f32; 4],
 }
 
 /// Per-object instance data, matching locations 2..=9 of `MeshIn` in `scene.wgsl`.
@@ -296,6 +312,8 @@ struct GpuMesh {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
+    /// Largest distance of a vertex from the mesh's origin.
+    radius: f32,
 }
 
 /// A growable GPU buffer.
@@ -358,8 +376,12 @@ pub struct Renderer {
     opaque_pipeline: wgpu::RenderPipeline,
     blend_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
+    shadow_pipeline: wgpu::RenderPipeline,
     frame_buffer: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
+    /// The shadow map (depth from the sun) and the bind group that samples it.
+    shadow_view: wgpu::TextureView,
+    shadow_bind_group: wgpu::BindGroup,
     /// Multisampled colour target (`None` without multisampling).
     msaa_view: Option<wgpu::TextureView>,
     /// Single-sample colour target, read back.
@@ -507,6 +529,46 @@ impl Renderer {
                 resource: frame_buffer.as_entire_binding(),
             }],
         });
+        let shadow_view = device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("shadow map"),
+                size: wgpu::Extent3d {
+                    width: SHADOW_MAP_SIZE,
+                    height: SHADOW_MAP_SIZE,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: DEPTH_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            })
+            .create_view(&Default::default());
+        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow comparison"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        let shadow_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow map"),
+            layout: &pipelines.shadow_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&shadow_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&shadow_sampler),
+                },
+            ],
+        });
         let size = wgpu::Extent3d {
             width,
             height,
@@ -551,8 +613,11 @@ impl Renderer {
             opaque_pipeline: pipelines.opaque,
             blend_pipeline: pipelines.blend,
             line_pipeline: pipelines.line,
+            shadow_pipeline: pipelines.shadow,
             frame_buffer,
             bind_group,
+            shadow_view,
+            shadow_bind_group,
             msaa_view,
             resolve_texture,
             resolve_view,
@@ -600,6 +665,12 @@ impl Renderer {
     /// Uploads a mesh once; objects then refer to it by the returned id.
     pub fn add_mesh(&mut self, source: MeshSource) -> MeshId {
         let data = mesh::build(&source);
+        let radius = data
+            .vertices
+            .iter()
+            .map(|v| Vector3::from(v.position).norm())
+            .filter(|r| r.is_finite())
+            .fold(0.0f32, f32::max);
         let mut vertices: &[mesh::Vertex] = &data.vertices;
         let mut indices: &[u32] = &data.indices;
         // Zero-sized buffers are not allowed as vertex buffers: keep one degenerate vertex.
@@ -631,6 +702,7 @@ impl Renderer {
             vertices,
             indices,
             index_count,
+            radius,
         });
         MeshId(self.meshes.len() - 1)
     }
@@ -674,13 +746,26 @@ impl Renderer {
         let light = Vector3::from(LIGHT_DIR).normalize();
         let eye = camera.eye_m;
         let s = scene.sky_rgb;
+        let bounds = scene.objects.iter().map(|o| {
+            let scale = o.scale.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            (o.position_m, f64::from(self.meshes[o.mesh.0].radius) * scale)
+        });
+        let (light_view_proj, light_depth_m) = light_view_proj(&light, camera.target_m, bounds);
+        let texel_m = 2.0 * SHADOW_HALF_EXTENT_M / f64::from(SHADOW_MAP_SIZE);
         let uniforms = FrameUniform {
             view_proj: to_f32(&view_proj),
             inv_view_proj: to_f32(&inv),
+            light_view_proj: to_f32(&light_view_proj),
             eye: [eye[0] as f32, eye[1] as f32, eye[2] as f32, 1.0],
             light_dir: [light.x as f32, light.y as f32, light.z as f32, 0.0],
             sky: [s[0], s[1], s[2], 1.0],
             params: [GROUND_HALF_EXTENT_M, AMBIENT, 0.0, 0.0],
+            shadow: [
+                1.0 / SHADOW_MAP_SIZE as f32,
+                (SHADOW_NORMAL_OFFSET_TEXELS * texel_m) as f32,
+                (SHADOW_DEPTH_BIAS_M / light_depth_m) as f32,
+                0.0,
+            ],
         };
 
         // Instances: opaque ones grouped by mesh, then blended ones from far to near.
@@ -729,6 +814,36 @@ impl Renderer {
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         {
+            // Depth of the opaque objects seen from the sun.
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadow map"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.shadow_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_pipeline(&self.shadow_pipeline);
+            pass.set_vertex_buffer(1, self.instances.buffer.slice(..));
+            for &(mesh, first, count, blend) in &draws {
+                let m = &self.meshes[mesh];
+                if blend || m.index_count == 0 {
+                    continue;
+                }
+                pass.set_vertex_buffer(0, m.vertices.slice(..));
+                pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..m.index_count, 0, first..first + count);
+            }
+        }
+        {
             let (view, resolve_target) = match &self.msaa_view {
                 Some(msaa) => (msaa, Some(&self.resolve_view)),
                 None => (&self.resolve_view, None),
@@ -762,6 +877,7 @@ impl Renderer {
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_bind_group(1, &self.shadow_bind_group, &[]);
             pass.set_pipeline(&self.sky_pipeline);
             pass.draw(0..3, 0..1);
             pass.set_pipeline(&self.ground_pipeline);
@@ -872,6 +988,62 @@ fn to_f32(m: &Matrix4<f64>) -> [f32; 16] {
     out
 }
 
+/// The sun's view-projection matrix for the shadow map (orthographic, wgpu depth range), and
+/// the depth range it spans along the sun's rays, m.
+///
+/// The map covers a square of 2 [`SHADOW_HALF_EXTENT_M`] across the rays, centred on the point
+/// where the shadow of `target_m` falls on the ground (so both the target and its shadow are
+/// covered), snapped to whole texels so that shadow edges do not shimmer as the camera moves.
+/// Its depth range reaches from above every object (`objects`: centre and bounding radius, m)
+/// to below the ground.
+fn light_view_proj(
+    light: &Vector3<f64>,
+    target_m: [f64; 3],
+    objects: impl Iterator<Item = ([f64; 3], f64)>,
+) -> (Matrix4<f64>, f64) {
+    let target = Vector3::from(target_m).map(|v| if v.is_finite() { v } else { 0.0 });
+    let centre = if target.z > 0.0 {
+        target - light * (target.z / light.z)
+    } else {
+        target
+    };
+    // Orientation of the sun's view (looking along -light); up is any axis not along it.
+    let up = if light.z.abs() < 0.99 {
+        Vector3::z()
+    } else {
+        Vector3::y()
+    };
+    let rotation = Matrix4::look_at_rh(&Point3::origin(), &Point3::from(-light), &up);
+    let r = rotation.fixed_view::<3, 3>(0, 0).into_owned();
+    let texel = 2.0 * SHADOW_HALF_EXTENT_M / f64::from(SHADOW_MAP_SIZE);
+    let mut c = r * centre;
+    c.x = (c.x / texel).round() * texel;
+    c.y = (c.y / texel).round() * texel;
+    let centre = r.transpose() * c;
+    // Depth: from above every object (bounding sphere) to below the ground anywhere in the map.
+    let margin = 1.0;
+    let mut above = SHADOW_HALF_EXTENT_M + margin;
+    for (position, radius) in objects {
+        let p = Vector3::from(position);
+        let d = (p - centre).dot(light) + radius + margin;
+        if d.is_finite() && d > above {
+            above = d;
+        }
+    }
+    let below = 2.0 * SHADOW_HALF_EXTENT_M + margin;
+    let eye = Point3::from(centre + light * above);
+    let view = Matrix4::look_at_rh(&eye, &Point3::from(centre), &up);
+    let (h, depth) = (SHADOW_HALF_EXTENT_M, above + below);
+    #[rustfmt::skip]
+    let proj = Matrix4::new(
+        1.0 / h, 0.0, 0.0, 0.0,
+        0.0, 1.0 / h, 0.0, 0.0,
+        0.0, 0.0, -1.0 / depth, 0.0,
+        0.0, 0.0, 0.0, 1.0,
+    );
+    (proj * view, depth)
+}
+
 /// The instance data of an object.
 fn instance(o: &Object) -> Instance {
     let [w, x, y, z] = o.rotation_wxyz;
@@ -963,6 +1135,8 @@ fn line_vertices(
 
 struct Pipelines {
     layout: wgpu::BindGroupLayout,
+    shadow_layout: wgpu::BindGroupLayout,
+    shadow: wgpu::RenderPipeline,
     sky: wgpu::RenderPipeline,
     ground: wgpu::RenderPipeline,
     opaque: wgpu::RenderPipeline,
@@ -989,8 +1163,36 @@ impl Pipelines {
                 count: None,
             }],
         });
+        // The shadow map is sampled in the scene pass only (group 1); the shadow pass, which
+        // writes it, uses group 0 alone.
+        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow map"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+            ],
+        });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("scene"),
+            bind_group_layouts: &[Some(&layout), Some(&shadow_layout)],
+            immediate_size: 0,
+        });
+        let shadow_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shadow"),
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
@@ -1060,8 +1262,40 @@ impl Pipelines {
                 cache: None,
             })
         };
+        let shadow = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("shadow map"),
+            layout: Some(&shadow_pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_shadow"),
+                compilation_options: Default::default(),
+                buffers: &mesh_buffers,
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: wgpu::DepthBiasState {
+                    constant: 0,
+                    slope_scale: 1.5,
+                    clamp: 0.0,
+                },
+            }),
+            multisample: Default::default(),
+            fragment: None,
+            multiview_mask: None,
+            cache: None,
+        });
         use wgpu::CompareFunction::{Always, Less, LessEqual};
         Self {
+            shadow,
+            shadow_layout,
             sky: make("sky", "vs_sky", "fs_sky", &[], false, Always, false),
             ground: make("ground", "vs_ground", "fs_ground", &[], true, Less, false),
             opaque: make("opaque meshes", "vs_mesh", "fs_mesh", &mesh_buffers, true, Less, false),

@@ -1,18 +1,62 @@
-// quadsim offscreen renderer: sky, ground grid, lit meshes, screen-space lines.
+// quadsim offscreen renderer: sky, ground grid, lit meshes with sun shadows (a shadow map),
+// screen-space lines.
 // World frame: Z up, metres. Colours are display values (no sRGB conversion).
 
 struct Frame {
     view_proj: mat4x4<f32>,
     inv_view_proj: mat4x4<f32>,
+    // World to the sun's clip space (orthographic), for the shadow map.
+    light_view_proj: mat4x4<f32>,
     eye: vec4<f32>,
     // Unit vector towards the light.
     light_dir: vec4<f32>,
     sky: vec4<f32>,
     // x: half extent of the ground (m), y: ambient term.
     params: vec4<f32>,
+    // x: shadow-map texel (uv units), y: normal offset of the lookup (m), z: depth bias.
+    shadow: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
+// The shadow map, bound in the scene pass only (the shadow pass writes it).
+@group(1) @binding(0) var shadow_map: texture_depth_2d;
+@group(1) @binding(1) var shadow_sampler: sampler_comparison;
+
+// Share of the sunlight reaching `world` (1 lit, 0 in shadow); `n` is the unit normal of the
+// surface on its lit side. 3x3 taps of the bilinear comparison (a 4x4 texel footprint); fades
+// to lit towards the border of the map and outside it.
+fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
+    let p = frame.light_view_proj * vec4<f32>(world + n * frame.shadow.y, 1.0);
+    let edge = max(abs(p.x), abs(p.y));
+    if (edge >= 1.0 || p.z <= 0.0 || p.z >= 1.0) {
+        return 1.0;
+    }
+    let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
+    let depth = p.z - frame.shadow.z;
+    let t = frame.shadow.x;
+    var sum = 0.0;
+    for (var j = -1; j <= 1; j++) {
+        for (var i = -1; i <= 1; i++) {
+            let o = vec2<f32>(f32(i), f32(j)) * t;
+            sum += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + o, depth);
+        }
+    }
+    return mix(sum / 9.0, 1.0, smoothstep(0.85, 1.0, edge));
+}
+
+// ---- shadow pass: depth of the opaque meshes seen from the sun ------------------------------
+
+@vertex
+fn vs_shadow(
+    @location(0) position: vec3<f32>,
+    @location(2) m0: vec4<f32>,
+    @location(3) m1: vec4<f32>,
+    @location(4) m2: vec4<f32>,
+    @location(5) m3: vec4<f32>,
+) -> @builtin(position) vec4<f32> {
+    let model = mat4x4<f32>(m0, m1, m2, m3);
+    return frame.light_view_proj * (model * vec4<f32>(position, 1.0));
+}
 
 fn horizon_colour() -> vec3<f32> {
     return mix(frame.sky.rgb, vec3<f32>(1.0, 1.0, 1.0), 0.55);
@@ -81,13 +125,18 @@ fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
     let major = grid_line(in.world, 10.0);
     var c = mix(base, vec3<f32>(0.30, 0.33, 0.29), minor * 0.8);
     c = mix(c, vec3<f32>(0.18, 0.20, 0.17), major);
+    // The ground colour is its sunlit look; in shadow only the ambient share remains.
+    let ambient = frame.params.y;
+    let lambert = max(frame.light_dir.z, 0.0);
+    let vis = sun_visibility(vec3<f32>(in.world, 0.0), vec3<f32>(0.0, 0.0, 1.0));
+    c *= (ambient + (1.0 - ambient) * lambert * vis) / (ambient + (1.0 - ambient) * lambert);
     // Fade into the horizon colour towards the edge of the ground.
     let r = length(in.world) / frame.params.x;
     c = mix(c, horizon_colour() * 0.8, smoothstep(0.6, 1.0, r));
     return vec4<f32>(c, 1.0);
 }
 
-// ---- meshes: instanced, Lambert + ambient -------------------------------------------------
+// ---- meshes: instanced, Lambert (shadowed) + ambient --------------------------------------
 
 struct MeshIn {
     @location(0) position: vec3<f32>,
@@ -129,7 +178,10 @@ fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
     if (dot(n, frame.eye.xyz - in.world) < 0.0) {
         n = -n;
     }
-    let lambert = max(dot(n, frame.light_dir.xyz), 0.0);
+    var lambert = max(dot(n, frame.light_dir.xyz), 0.0);
+    if (lambert > 0.0) {
+        lambert *= sun_visibility(in.world, n);
+    }
     let ambient = frame.params.y;
     let c = in.colour.rgb * (ambient + (1.0 - ambient) * lambert);
     return vec4<f32>(c, in.colour.a);
