@@ -8,10 +8,11 @@
 //! screen-space quads of the requested width in pixels, and the overlay text top-left (white on
 //! a dark box, a built-in 5x8 bitmap font drawn on the CPU after readback, so it is exact).
 //! Objects with alpha below 1 (rotor discs) are blended, drawn after the opaque ones from far
-//! to near. Opaque objects cast shadows from the sun onto the ground and onto each other: a
+//! to near. With [`Renderer::set_shadows`] (off by default), opaque objects cast shadows from
+//! the sun onto the ground and onto each other: a
 //! depth-only pass from the sun renders a shadow map (orthographic, covering a 30 m square
-//! around the point where the camera target's shadow falls), sampled with 3x3 filtered
-//! comparison taps; shadowed surfaces keep the ambient share of the light. Shadows fade out
+//! around the point where the camera target's shadow falls), sampled with 2x2 bilinear
+//! comparison taps (a 3x3 texel footprint); shadowed surfaces keep the ambient share of the light. Shadows fade out
 //! towards the border of that square. Blended objects (rotor discs) receive shadows but cast
 //! none.
 //!
@@ -268,7 +269,7 @@ const AMBIENT: f32 = 0.35;
 /// Direction towards the sun (normalised when used).
 const LIGHT_DIR: [f64; 3] = [0.35, 0.25, 1.0];
 /// Side of the square shadow map, texels.
-const SHADOW_MAP_SIZE: u32 = 2048;
+const SHADOW_MAP_SIZE: u32 = 1024;
 /// Half the side of the square (across the sun's rays) covered by the shadow map, m.
 const SHADOW_HALF_EXTENT_M: f64 = 15.0;
 /// The shadow lookup is offset along the surface normal by this many shadow-map texels
@@ -289,6 +290,8 @@ struct FrameUniform {
     sky: [f32; 4],
     params: [f32; 4],
     shadow: [f32; 4],
+    shadow_rect: [f32; 4],
+    shadow_quad: [[f32; 4]; 4],
 }
 
 /// Per-object instance data, matching locations 2..=9 of `MeshIn` in `scene.wgsl`.
@@ -373,6 +376,8 @@ pub struct Renderer {
     async_error: Arc<Mutex<Option<String>>>,
     sky_pipeline: wgpu::RenderPipeline,
     ground_pipeline: wgpu::RenderPipeline,
+    /// The ground again where shadows can fall, with them.
+    ground_shadow_pipeline: wgpu::RenderPipeline,
     opaque_pipeline: wgpu::RenderPipeline,
     blend_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
@@ -393,6 +398,8 @@ pub struct Renderer {
     instances: DynBuffer,
     line_vertices: DynBuffer,
     meshes: Vec<GpuMesh>,
+    /// Whether opaque objects cast shadows.
+    shadows: bool,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -403,6 +410,7 @@ impl std::fmt::Debug for Renderer {
             .field("adapter", &self.adapter_info())
             .field("samples", &self.samples)
             .field("meshes", &self.meshes.len())
+            .field("shadows", &self.shadows)
             .finish_non_exhaustive()
     }
 }
@@ -610,6 +618,7 @@ impl Renderer {
             async_error,
             sky_pipeline: pipelines.sky,
             ground_pipeline: pipelines.ground,
+            ground_shadow_pipeline: pipelines.ground_shadow,
             opaque_pipeline: pipelines.opaque,
             blend_pipeline: pipelines.blend,
             line_pipeline: pipelines.line,
@@ -627,6 +636,7 @@ impl Renderer {
             instances,
             line_vertices,
             meshes: Vec::new(),
+            shadows: false,
             device,
             queue,
         };
@@ -660,6 +670,18 @@ impl Renderer {
     /// Image size in pixels (width, height).
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)
+    }
+
+    /// Turns the sun's shadows on or off (off after [`Renderer::new`]): when on, opaque objects
+    /// cast shadows onto the ground and onto objects (a shadow map covering a 30 m square
+    /// around the camera target's shadow, fading out at its border).
+    pub fn set_shadows(&mut self, on: bool) {
+        self.shadows = on;
+    }
+
+    /// Whether shadows are on ([`Renderer::set_shadows`]).
+    pub fn shadows(&self) -> bool {
+        self.shadows
     }
 
     /// Uploads a mesh once; objects then refer to it by the returned id.
@@ -751,7 +773,44 @@ impl Renderer {
             (o.position_m, f64::from(self.meshes[o.mesh.0].radius) * scale)
         });
         let (light_view_proj, light_depth_m) = light_view_proj(&light, camera.target_m, bounds);
+        // Where the opaque objects (the casters) are in the shadow map, in the sun's clip x and
+        // y (the orthographic view maps a sphere to a disc of the same radius): elsewhere
+        // nothing is shadowed and the shaders skip the lookup.
+        let mut rect = [f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY];
+        for o in scene.objects.iter().filter(|o| self.shadows && o.rgba[3] >= 1.0) {
+            let scale = o.scale.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let radius = f64::from(self.meshes[o.mesh.0].radius) * scale;
+            let p = o.position_m;
+            let c = light_view_proj * Vector4::new(p[0], p[1], p[2], 1.0);
+            // Plus the filter's reach and a margin, in clip units.
+            let r = radius / SHADOW_HALF_EXTENT_M + 8.0 / f64::from(SHADOW_MAP_SIZE);
+            if !(c.x.is_finite() && c.y.is_finite() && r.is_finite()) {
+                continue;
+            }
+            rect[0] = rect[0].min((c.x - r) as f32);
+            rect[1] = rect[1].min((c.y - r) as f32);
+            rect[2] = rect[2].max((c.x + r) as f32);
+            rect[3] = rect[3].max((c.y + r) as f32);
+        }
         let texel_m = 2.0 * SHADOW_HALF_EXTENT_M / f64::from(SHADOW_MAP_SIZE);
+        // The ground under the casters' rectangle (clamped to the map): a parallelogram at
+        // z = 0, where the ground is drawn again with shadows.
+        let clamped = rect.map(|v| v.clamp(-1.0, 1.0));
+        let has_casters = clamped[0] < clamped[2] && clamped[1] < clamped[3];
+        let mut shadow_quad = [[0.0f32; 4]; 4];
+        if let Some(inv_light) = light_view_proj.try_inverse().filter(|_| has_casters) {
+            let corners = [
+                (clamped[0], clamped[1]),
+                (clamped[2], clamped[1]),
+                (clamped[2], clamped[3]),
+                (clamped[0], clamped[3]),
+            ];
+            for (q, (x, y)) in shadow_quad.iter_mut().zip(corners) {
+                let w = inv_light * Vector4::new(f64::from(x), f64::from(y), 0.5, 1.0);
+                let g = w.xyz() / w.w - light * (w.z / w.w / light.z);
+                *q = [g.x as f32, g.y as f32, 0.0, 1.0];
+            }
+        }
         let uniforms = FrameUniform {
             view_proj: to_f32(&view_proj),
             inv_view_proj: to_f32(&inv),
@@ -766,6 +825,8 @@ impl Renderer {
                 (SHADOW_DEPTH_BIAS_M / light_depth_m) as f32,
                 0.0,
             ],
+            shadow_rect: rect,
+            shadow_quad,
         };
 
         // Instances: opaque ones grouped by mesh, then blended ones from far to near.
@@ -813,7 +874,7 @@ impl Renderer {
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        {
+        if has_casters {
             // Depth of the opaque objects seen from the sun.
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("shadow map"),
@@ -882,6 +943,10 @@ impl Renderer {
             pass.draw(0..3, 0..1);
             pass.set_pipeline(&self.ground_pipeline);
             pass.draw(0..6, 0..1);
+            if has_casters {
+                pass.set_pipeline(&self.ground_shadow_pipeline);
+                pass.draw(0..6, 0..1);
+            }
             let mut current_blend = None;
             for &(mesh, first, count, blend) in &draws {
                 let m = &self.meshes[mesh];
@@ -1139,6 +1204,7 @@ struct Pipelines {
     shadow: wgpu::RenderPipeline,
     sky: wgpu::RenderPipeline,
     ground: wgpu::RenderPipeline,
+    ground_shadow: wgpu::RenderPipeline,
     opaque: wgpu::RenderPipeline,
     blend: wgpu::RenderPipeline,
     line: wgpu::RenderPipeline,
@@ -1298,6 +1364,15 @@ impl Pipelines {
             shadow_layout,
             sky: make("sky", "vs_sky", "fs_sky", &[], false, Always, false),
             ground: make("ground", "vs_ground", "fs_ground", &[], true, Less, false),
+            ground_shadow: make(
+                "ground shadows",
+                "vs_ground_shadow",
+                "fs_ground_shadow",
+                &[],
+                false,
+                Always,
+                false,
+            ),
             opaque: make("opaque meshes", "vs_mesh", "fs_mesh", &mesh_buffers, true, Less, false),
             blend: make("blended meshes", "vs_mesh", "fs_mesh", &mesh_buffers, false, Less, true),
             line: make("lines", "vs_line", "fs_line", &line_buffers, false, LessEqual, true),
@@ -1325,8 +1400,21 @@ pub struct BenchResult {
 /// Renders `frames` frames (after one untimed warm-up frame) of a scene of 25 objects (four
 /// quadrotors of five parts each, five obstacles), a trail and an overlay, at `width` x
 /// `height`, and reports the frame rate of render + readback.
+/// Shadows are on ([`Renderer::set_shadows`]).
 pub fn bench_frames(width: u32, height: u32, frames: u32, allow_gpu: bool) -> Result<BenchResult, RenderError> {
+    bench_frames_with(width, height, frames, allow_gpu, true)
+}
+
+/// [`bench_frames`] with shadows on or off.
+fn bench_frames_with(
+    width: u32,
+    height: u32,
+    frames: u32,
+    allow_gpu: bool,
+    shadows: bool,
+) -> Result<BenchResult, RenderError> {
     let mut renderer = Renderer::new(width, height, allow_gpu)?;
+    renderer.set_shadows(shadows);
     let mut scene = bench_scene(&mut renderer);
     renderer.render(&scene)?;
     let start = Instant::now();

@@ -15,6 +15,11 @@ struct Frame {
     params: vec4<f32>,
     // x: shadow-map texel (uv units), y: normal offset of the lookup (m), z: depth bias.
     shadow: vec4<f32>,
+    // Where shadow casters are in the sun's clip x, y: (min x, min y, max x, max y); empty
+    // (min > max) without casters. Nothing outside is shadowed.
+    shadow_rect: vec4<f32>,
+    // The ground under `shadow_rect` (where shadows can fall), a parallelogram at z = 0.
+    shadow_quad: array<vec4<f32>, 4>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -23,25 +28,24 @@ struct Frame {
 @group(1) @binding(1) var shadow_sampler: sampler_comparison;
 
 // Share of the sunlight reaching `world` (1 lit, 0 in shadow); `n` is the unit normal of the
-// surface on its lit side. 3x3 taps of the bilinear comparison (a 4x4 texel footprint); fades
-// to lit towards the border of the map and outside it.
+// surface on its lit side. 2x2 taps of the bilinear comparison, half a texel off the centre
+// (a 3x3 texel footprint); fades to lit towards the border of the map and outside it.
 fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     let p = frame.light_view_proj * vec4<f32>(world + n * frame.shadow.y, 1.0);
+    let r = frame.shadow_rect;
     let edge = max(abs(p.x), abs(p.y));
-    if (edge >= 1.0 || p.z <= 0.0 || p.z >= 1.0) {
+    if (p.x < r.x || p.y < r.y || p.x > r.z || p.y > r.w || edge >= 1.0 || p.z <= 0.0
+        || p.z >= 1.0) {
         return 1.0;
     }
     let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
     let depth = p.z - frame.shadow.z;
-    let t = frame.shadow.x;
-    var sum = 0.0;
-    for (var j = -1; j <= 1; j++) {
-        for (var i = -1; i <= 1; i++) {
-            let o = vec2<f32>(f32(i), f32(j)) * t;
-            sum += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + o, depth);
-        }
-    }
-    return mix(sum / 9.0, 1.0, smoothstep(0.85, 1.0, edge));
+    let t = 0.5 * frame.shadow.x;
+    let sum = textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-t, -t), depth)
+        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(t, -t), depth)
+        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-t, t), depth)
+        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(t, t), depth);
+    return mix(sum * 0.25, 1.0, smoothstep(0.85, 1.0, edge));
 }
 
 // ---- shadow pass: depth of the opaque meshes seen from the sun ------------------------------
@@ -118,22 +122,52 @@ fn grid_line(p: vec2<f32>, spacing: f32) -> f32 {
     return 1.0 - min(min(d.x, d.y), 1.0);
 }
 
+// The sunlit ground colour at `p`; `light` scales it (1 in the sun).
+fn ground_colour(p: vec2<f32>, light: f32) -> vec4<f32> {
+    let base = vec3<f32>(0.42, 0.46, 0.40);
+    let minor = grid_line(p, 1.0);
+    let major = grid_line(p, 10.0);
+    var c = mix(base, vec3<f32>(0.30, 0.33, 0.29), minor * 0.8);
+    c = mix(c, vec3<f32>(0.18, 0.20, 0.17), major) * light;
+    // Fade into the horizon colour towards the edge of the ground.
+    let r = length(p) / frame.params.x;
+    c = mix(c, horizon_colour() * 0.8, smoothstep(0.6, 1.0, r));
+    return vec4<f32>(c, 1.0);
+}
+
+// The whole ground, in the sun: no shadow lookup here, because on a software rasteriser a
+// lookup costs every fragment even when a branch skips it.
 @fragment
 fn fs_ground(in: GroundOut) -> @location(0) vec4<f32> {
-    let base = vec3<f32>(0.42, 0.46, 0.40);
-    let minor = grid_line(in.world, 1.0);
-    let major = grid_line(in.world, 10.0);
-    var c = mix(base, vec3<f32>(0.30, 0.33, 0.29), minor * 0.8);
-    c = mix(c, vec3<f32>(0.18, 0.20, 0.17), major);
+    return ground_colour(in.world, 1.0);
+}
+
+// ---- ground shadows: the ground again, only where shadows can fall --------------------------
+
+@vertex
+fn vs_ground_shadow(@builtin(vertex_index) i: u32) -> GroundOut {
+    var corners = array<u32, 6>(0u, 1u, 2u, 0u, 2u, 3u);
+    let p = frame.shadow_quad[corners[i]].xy;
+    var out: GroundOut;
+    out.clip = frame.view_proj * vec4<f32>(p, 0.0, 1.0);
+    out.world = p;
+    return out;
+}
+
+// Drawn right after the ground with no depth test, over the ground only (the discard keeps it
+// inside the ground square).
+@fragment
+fn fs_ground_shadow(in: GroundOut) -> @location(0) vec4<f32> {
+    let h = frame.params.x;
+    if (abs(in.world.x) > h || abs(in.world.y) > h) {
+        discard;
+    }
     // The ground colour is its sunlit look; in shadow only the ambient share remains.
     let ambient = frame.params.y;
     let lambert = max(frame.light_dir.z, 0.0);
     let vis = sun_visibility(vec3<f32>(in.world, 0.0), vec3<f32>(0.0, 0.0, 1.0));
-    c *= (ambient + (1.0 - ambient) * lambert * vis) / (ambient + (1.0 - ambient) * lambert);
-    // Fade into the horizon colour towards the edge of the ground.
-    let r = length(in.world) / frame.params.x;
-    c = mix(c, horizon_colour() * 0.8, smoothstep(0.6, 1.0, r));
-    return vec4<f32>(c, 1.0);
+    let light = (ambient + (1.0 - ambient) * lambert * vis) / (ambient + (1.0 - ambient) * lambert);
+    return ground_colour(in.world, light);
 }
 
 // ---- meshes: instanced, Lambert (shadowed) + ambient --------------------------------------

@@ -10,8 +10,9 @@ use super::*;
 /// A software renderer, or `None` (with a message) when this machine has no software adapter.
 fn renderer(width: u32, height: u32) -> Option<Renderer> {
     match Renderer::new(width, height, false) {
-        Ok(r) => {
+        Ok(mut r) => {
             eprintln!("render test on {}", r.adapter_info());
+            r.set_shadows(true);
             Some(r)
         }
         Err(e @ RenderError::NoAdapter { .. }) => {
@@ -257,6 +258,108 @@ fn lines_and_errors() {
     assert!(matches!(r.render(&degenerate), Err(RenderError::InvalidCamera(_))));
 }
 
+/// Mean colour of the 3x3 pixels around `point_m` projected with `camera`.
+fn mean_around(r: &Renderer, image: &RgbaImage, camera: &Camera, point_m: [f64; 3]) -> [f64; 3] {
+    let [px, py] = r.project(camera, point_m).expect("in front");
+    let (cx, cy) = (px as u32, py as u32);
+    let mut sum = [0.0; 3];
+    for y in cy - 1..=cy + 1 {
+        for x in cx - 1..=cx + 1 {
+            let p = pixel_f(image, x, y);
+            for c in 0..3 {
+                sum[c] += p[c] / 9.0;
+            }
+        }
+    }
+    sum
+}
+
+fn luminance(c: [f64; 3]) -> f64 {
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+}
+
+/// A box floating above the ground casts a shadow where its centre, moved along the sun's
+/// rays, meets the ground; the ground there is lit without the box or with shadows off, and
+/// the box's sunlit top is not shadowed by the box itself.
+#[test]
+fn floating_box_casts_a_shadow_on_the_ground() {
+    let Some(mut r) = renderer(320, 240) else { return };
+    let cube = r.add_mesh(MeshSource::UnitBox);
+    let camera = Camera::looking_at([0.0, -8.0, 10.0], [0.0, 0.0, 0.0]);
+    let light = Vector3::from(LIGHT_DIR).normalize();
+    // Chosen so that the shadow's centre falls in the middle of a grid cell.
+    let centre = [0.5 + 2.0 * light.x / light.z, 0.5 + 2.0 * light.y / light.z, 2.0];
+    let shadow = [
+        centre[0] - light.x * centre[2] / light.z,
+        centre[1] - light.y * centre[2] / light.z,
+        0.0,
+    ];
+    assert!((shadow[0] - 0.5).abs() < 1e-9 && (shadow[1] - 0.5).abs() < 1e-9);
+    // Far from the box and its shadow, also mid-cell.
+    let far = [3.5, -1.5, 0.0];
+    let grey = [0.8, 0.8, 0.8, 1.0];
+    let with_box = Scene {
+        camera,
+        objects: vec![Object::new(cube, centre, grey)],
+        lines: vec![],
+        overlay: vec![],
+        sky_rgb: [0.45, 0.65, 0.9],
+    };
+    let without_box = Scene {
+        objects: vec![],
+        ..with_box.clone()
+    };
+    let shadowed = r.render(&with_box).expect("render");
+    let plain = r.render(&without_box).expect("render");
+    let save = |name: &str, image: &RgbaImage| {
+        let out = std::env::temp_dir().join(name);
+        let _ = image.save(&out);
+        out.display().to_string()
+    };
+
+    let (in_shadow, away) = (
+        luminance(mean_around(&r, &shadowed, &camera, shadow)),
+        luminance(mean_around(&r, &shadowed, &camera, far)),
+    );
+    assert!(
+        in_shadow < 0.6 * away,
+        "no shadow: ground luminance {in_shadow:.3} under the box's shadow, {away:.3} away \
+         (this render: {})",
+        save("quadsim_render_shadow.png", &shadowed)
+    );
+    let (no_box_there, no_box_away) = (
+        luminance(mean_around(&r, &plain, &camera, shadow)),
+        luminance(mean_around(&r, &plain, &camera, far)),
+    );
+    assert!(
+        (no_box_there - no_box_away).abs() < 0.05 * no_box_away,
+        "without the box the ground differs: {no_box_there:.3} vs {no_box_away:.3} (this render: {})",
+        save("quadsim_render_no_shadow.png", &plain)
+    );
+
+    // Shadows off: the ground under the box is lit.
+    r.set_shadows(false);
+    let unshadowed = r.render(&with_box).expect("render");
+    r.set_shadows(true);
+    let (off_there, off_away) = (
+        luminance(mean_around(&r, &unshadowed, &camera, shadow)),
+        luminance(mean_around(&r, &unshadowed, &camera, far)),
+    );
+    assert!(
+        (off_there - off_away).abs() < 0.05 * off_away,
+        "shadows off, yet the ground differs: {off_there:.3} vs {off_away:.3}"
+    );
+
+    // The top faces the sun: fully lit, no self-shadowing (acne).
+    let top = mean_around(&r, &shadowed, &camera, [centre[0], centre[1], centre[2] + 0.5]);
+    let lit = 0.8 * (f64::from(AMBIENT) + (1.0 - f64::from(AMBIENT)) * light.z);
+    assert!(
+        top.iter().all(|c| (c - lit).abs() < 0.03),
+        "box top {top:?}, expected {lit:.3} (this render: {})",
+        save("quadsim_render_shadow.png", &shadowed)
+    );
+}
+
 #[test]
 fn no_adapter_message_names_the_packages() {
     let e = RenderError::NoAdapter {
@@ -276,23 +379,35 @@ fn no_adapter_message_names_the_packages() {
 #[ignore]
 fn bench_render_sizes() {
     for (w, h) in [(640, 360), (1280, 720), (1920, 1080)] {
-        match bench_frames(w, h, 30, false) {
-            Ok(b) => eprintln!(
-                "{}x{}: {:.1} fps ({} frames) on {}",
-                b.width, b.height, b.fps, b.frames, b.adapter
-            ),
-            Err(e) => eprintln!("SKIPPED {w}x{h}: {e}"),
+        for shadows in [false, true] {
+            match bench_frames_with(w, h, 30, false, shadows) {
+                Ok(b) => eprintln!(
+                    "{}x{} shadows {}: {:.1} fps ({} frames) on {}",
+                    b.width,
+                    b.height,
+                    if shadows { "on " } else { "off" },
+                    b.fps,
+                    b.frames,
+                    b.adapter
+                ),
+                Err(e) => eprintln!("SKIPPED {w}x{h}: {e}"),
+            }
         }
     }
 }
 
-/// Writes the bench scene at 1280x720 to the temporary folder, for looking at.
+/// Writes the bench scene and the golden scene at 1280x720 to the temporary folder, for
+/// looking at.
 #[test]
 #[ignore]
 fn snapshot_bench_scene() {
     let Some(mut r) = renderer(1280, 720) else { return };
     let scene = bench_scene(&mut r);
     let path = std::env::temp_dir().join("quadsim_bench_scene.png");
+    r.render(&scene).expect("render").save(&path).expect("save");
+    eprintln!("wrote {}", path.display());
+    let scene = golden_scene(&mut r);
+    let path = std::env::temp_dir().join("quadsim_golden_scene.png");
     r.render(&scene).expect("render").save(&path).expect("save");
     eprintln!("wrote {}", path.display());
 }

@@ -160,6 +160,7 @@ pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> R
     let panel_w = (opts.width / n) & !1;
     let width = panel_w * n;
     let mut renderer = Renderer::new(panel_w, opts.height, opts.allow_gpu).map_err(|e| render_error(mp4, e))?;
+    renderer.set_shadows(true);
     let adapter = renderer.adapter_info();
     let mut builders: Vec<FrameBuilder<'_>> = views
         .iter()
@@ -231,6 +232,7 @@ pub fn render_live(
     let mut log = Recording::new(columns);
     let width = opts.width & !1;
     let mut renderer = Renderer::new(width, opts.height, opts.allow_gpu).map_err(|e| render_error(mp4, e))?;
+    renderer.set_shadows(true);
     let adapter = renderer.adapter_info();
     let mut builder = FrameBuilder::new(&mut renderer, scene, &log, "", opts.camera)?;
     let t_col = log.index("t").unwrap_or(0);
