@@ -129,7 +129,8 @@ impl CsvLog {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(err)?;
         }
-        let mut out = BufWriter::new(File::create(path).map_err(err)?);
+        // A large buffer: few write calls (a log is tens of MB).
+        let mut out = BufWriter::with_capacity(1 << 20, File::create(path).map_err(err)?);
         writeln!(out, "{}", columns.join(",")).map_err(err)?;
         Ok(Self {
             path: path.to_path_buf(),
@@ -148,8 +149,10 @@ impl CsvLog {
                 line.push(',');
             }
             if v.to_bits() == 0 {
-                // +0.0, frequent (faults, wind, references): no formatting.
+                // +0.0 and 1.0 are frequent (faults, references, rotor health): no formatting.
                 line.push('0');
+            } else if *v == 1.0 {
+                line.push('1');
             } else if v.is_finite() {
                 line.push_str(self.buf.format_finite(*v));
             } else {

@@ -12,7 +12,7 @@ mod measure;
 mod row;
 
 pub use measure::Measurer;
-pub use row::{ControlSample, RowInput, RowLayout};
+pub use row::{ControlSample, Extras, RowInput, RowLayout};
 
 use crate::error::SimError;
 use crate::faults::{CHANNELS, RotorCondition};
@@ -283,7 +283,14 @@ pub fn run_on(
         physics_hz,
     } = built;
     let rotors = plant.rotor_count();
-    let layout = RowLayout::new(rotors, scenario.faults.sensor.iter().map(|f| f.channel));
+    let layout = RowLayout::new(
+        rotors,
+        scenario.faults.sensor.iter().map(|f| f.channel),
+        Extras {
+            wind: !scenario.wind.layers.is_empty(),
+            rotor_health: !scenario.faults.rotor.is_empty(),
+        },
+    );
     let n_base = layout.columns().len();
     let mut columns = layout.columns().to_vec();
     columns.extend(controller.telemetry_names());

@@ -54,6 +54,19 @@ pub struct RowLayout {
     /// Faulted channels beyond the paper's four, logged as `fault_<name>`.
     extra_faults: Vec<usize>,
     rotors: usize,
+    /// Log `wind_*` (the scenario has wind).
+    wind: bool,
+    /// Log `health_w*` (the scenario has rotor faults).
+    health: bool,
+}
+
+/// What a run logs beyond the fixed columns.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Extras {
+    /// The scenario has wind layers: log `wind_x, wind_y, wind_z`.
+    pub wind: bool,
+    /// The scenario has rotor faults: log `health_w1..N`.
+    pub rotor_health: bool,
 }
 
 /// Everything a physics-tick row is made of.
@@ -76,7 +89,7 @@ pub struct RowInput<'a> {
 
 impl RowLayout {
     /// The layout for a plant with `rotors` rotors and faults on `faulted` channels.
-    pub fn new(rotors: usize, faulted: impl IntoIterator<Item = SensorChannel>) -> Self {
+    pub fn new(rotors: usize, faulted: impl IntoIterator<Item = SensorChannel>, extras: Extras) -> Self {
         let mut extra_faults: Vec<usize> = faulted
             .into_iter()
             .filter(|c| !PAPER_FAULT_COLUMNS.iter().any(|(p, _)| p == c))
@@ -113,12 +126,12 @@ impl RowLayout {
                 "U2[N m]",
                 "U3[N m]",
                 "U4[N m]",
-                "wind_x[m/s]",
-                "wind_y[m/s]",
-                "wind_z[m/s]",
             ]
             .map(String::from),
         );
+        if extras.wind {
+            c.extend(["wind_x[m/s]", "wind_y[m/s]", "wind_z[m/s]"].map(String::from));
+        }
         c.extend(PAPER_FAULT_COLUMNS.iter().map(|(_, n)| n.to_string()));
         c.extend(
             [
@@ -134,11 +147,15 @@ impl RowLayout {
             format!("fault_{n}[{u}]")
         }));
         c.extend((1..=rotors).map(|i| format!("w{i}[rad/s]")));
-        c.extend((1..=rotors).map(|i| format!("health_w{i}")));
+        if extras.rotor_health {
+            c.extend((1..=rotors).map(|i| format!("health_w{i}")));
+        }
         Self {
             columns: c,
             extra_faults,
             rotors,
+            wind: extras.wind,
+            health: extras.rotor_health,
         }
     }
 
@@ -173,7 +190,9 @@ impl RowLayout {
         put(&[c.attitude[0], c.attitude[1], c.reference.yaw_rad]);
         put(&c.command);
         put(&r.applied.wrench);
-        put(&r.wind_m_s);
+        if self.wind {
+            put(&r.wind_m_s);
+        }
         for (ch, _) in PAPER_FAULT_COLUMNS {
             put(&[c.sensor_faults[ch.index()]]);
         }
@@ -182,8 +201,10 @@ impl RowLayout {
             put(&[c.sensor_faults[e]]);
         }
         put(&r.applied.rotor_speeds_rad_s);
-        for k in 0..self.rotors {
-            put(&[r.rotors.get(k).map_or(1.0, |c| c.effectiveness)]);
+        if self.health {
+            for k in 0..self.rotors {
+                put(&[r.rotors.get(k).map_or(1.0, |c| c.effectiveness)]);
+            }
         }
         debug_assert_eq!(i, self.columns.len());
     }
