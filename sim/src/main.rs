@@ -106,6 +106,12 @@ struct VideoArgs {
     /// Allow a hardware GPU adapter (default: a software adapter only).
     #[arg(long)]
     gpu: bool,
+    /// Draw without shadows (faster on a software adapter).
+    #[arg(long)]
+    no_shadows: bool,
+    /// MSAA samples per pixel: 1 (default) or 4 (smoother edges, about 1.6 times slower).
+    #[arg(long, default_value_t = 1)]
+    msaa: u32,
     /// Also write every frame as PNG (into frames/ beside the video).
     #[arg(long)]
     png_frames: bool,
@@ -148,6 +154,8 @@ fn video_options(
         fps,
         camera,
         allow_gpu: v.gpu,
+        shadows: !v.no_shadows,
+        msaa: v.msaa,
         png_frames: v.png_frames.then(|| dir.join("frames")),
         gif: v.gif.then(|| mp4.with_extension("gif")),
     })
@@ -475,6 +483,8 @@ fn main_job() -> Result<(), Failure> {
         height: None,
         fps: None,
         gpu: false,
+        no_shadows: false,
+        msaa: 1,
         png_frames: false,
         gif: true,
     };

@@ -443,6 +443,12 @@ impl Renderer {
     /// used, so that images are the same on every machine; `true`: any adapter, preferring a
     /// discrete then an integrated GPU. Among equals, Vulkan is preferred over GL.
     pub fn new(width: u32, height: u32, allow_gpu: bool) -> Result<Self, RenderError> {
+        Self::with_samples(width, height, allow_gpu, WANTED_SAMPLES)
+    }
+
+    /// Like [`Renderer::new`] with `samples` MSAA samples per pixel (1 or 4; falls back to 1
+    /// when the adapter cannot).
+    pub fn with_samples(width: u32, height: u32, allow_gpu: bool, wanted_samples: u32) -> Result<Self, RenderError> {
         // The primary backends (Vulkan here) first; GL only when they have nothing suitable,
         // because probing EGL prints warnings on headless machines.
         let primary = wgpu::Backends::all() - wgpu::Backends::GL;
@@ -512,13 +518,14 @@ impl Renderer {
         let samples = if adapter
             .get_texture_format_features(COLOR_FORMAT)
             .flags
-            .sample_count_supported(WANTED_SAMPLES)
+            .sample_count_supported(wanted_samples)
             && adapter
                 .get_texture_format_features(DEPTH_FORMAT)
                 .flags
-                .sample_count_supported(WANTED_SAMPLES)
+                .sample_count_supported(wanted_samples)
+            && wanted_samples > 1
         {
-            WANTED_SAMPLES
+            wanted_samples
         } else {
             1
         };

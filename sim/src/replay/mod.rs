@@ -37,6 +37,10 @@ pub struct VideoOptions {
     pub camera: CameraMode,
     /// Allow a hardware adapter (default: software only).
     pub allow_gpu: bool,
+    /// Directional-light shadows (on by default; costly on a software rasterizer).
+    pub shadows: bool,
+    /// MSAA samples per pixel (1 by default; 4 smooths edges at about 1.6 times the cost).
+    pub msaa: u32,
     /// Also write every frame as PNG into this folder.
     pub png_frames: Option<PathBuf>,
     /// Also write a short GIF (10 frames/s, 480 px wide, at most 20 s).
@@ -51,6 +55,8 @@ impl Default for VideoOptions {
             fps: 30,
             camera: CameraMode::Chase,
             allow_gpu: false,
+            shadows: true,
+            msaa: 1,
             png_frames: None,
             gif: None,
         }
@@ -159,8 +165,9 @@ pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> R
     // Each panel's width, even; the frame is n panels wide.
     let panel_w = (opts.width / n) & !1;
     let width = panel_w * n;
-    let mut renderer = Renderer::new(panel_w, opts.height, opts.allow_gpu).map_err(|e| render_error(mp4, e))?;
-    renderer.set_shadows(true);
+    let mut renderer =
+        Renderer::with_samples(panel_w, opts.height, opts.allow_gpu, opts.msaa).map_err(|e| render_error(mp4, e))?;
+    renderer.set_shadows(opts.shadows);
     let adapter = renderer.adapter_info();
     let mut builders: Vec<FrameBuilder<'_>> = views
         .iter()
@@ -231,8 +238,9 @@ pub fn render_live(
     };
     let mut log = Recording::new(columns);
     let width = opts.width & !1;
-    let mut renderer = Renderer::new(width, opts.height, opts.allow_gpu).map_err(|e| render_error(mp4, e))?;
-    renderer.set_shadows(true);
+    let mut renderer =
+        Renderer::with_samples(width, opts.height, opts.allow_gpu, opts.msaa).map_err(|e| render_error(mp4, e))?;
+    renderer.set_shadows(opts.shadows);
     let adapter = renderer.adapter_info();
     let mut builder = FrameBuilder::new(&mut renderer, scene, &log, "", opts.camera)?;
     let t_col = log.index("t").unwrap_or(0);
