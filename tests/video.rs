@@ -192,3 +192,35 @@ fn live_rendering_alongside_the_run_gives_the_same_frames_as_rendering_after_it(
         assert!(a == b, "frame {k} differs between live and offline rendering");
     }
 }
+
+#[test]
+fn quadsim_render_re_renders_a_finished_run_from_its_folder() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("cli-render");
+    let bin = env!("CARGO_BIN_EXE_quadsim");
+    let run = std::process::Command::new(bin)
+        .args(["run", "hover", "--no-plots", "--set", "duration=1.0", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(dir.join("scene.json").is_file());
+    let out = std::process::Command::new(bin)
+        .arg("render")
+        .arg(&dir)
+        .args(["--width", "160", "--height", "90", "--fps", "5"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The log ends at 0.9975 s: frames at 0, 0.2, ..., 0.8 s.
+    let info = quadsim::video::probe_mp4(&dir.join("video.mp4")).unwrap();
+    assert_eq!((info.width, info.height, info.frames), (160, 90, 5));
+    let bad = std::process::Command::new(bin)
+        .args(["render", "--camera", "sideways"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));
+}
