@@ -38,4 +38,4 @@ pub mod types;
 pub use config::ControllerConfig;
 pub use controller::Controller;
 pub use error::ControllerError;
-pub use types::{AirframeInfo, Command, ControlInput, InputLimits, Measurement, Reference};
+pub use types::{AirframeInfo, Command, ControlInput, InputLimits, Measurement, Reference, RotorInfo};

@@ -319,7 +319,9 @@ mod tests {
                 u3_max_nm: 0.0022,
                 u4_max_nm: 2e-4,
             },
+            rotors: Vec::new(),
         }
+        .with_plus_rotors()
     }
 
     fn kilo_quad() -> AirframeInfo {
@@ -338,7 +340,9 @@ mod tests {
                 u3_max_nm: 1.5,
                 u4_max_nm: 0.2,
             },
+            rotors: Vec::new(),
         }
+        .with_plus_rotors()
     }
 
     /// Test-only 6-DOF rigid body: world-frame position and velocity (Z-up), attitude as a

@@ -85,6 +85,59 @@ pub struct AirframeInfo {
     pub gravity_m_s2: f64,
     /// Input saturation.
     pub limits: InputLimits,
+    /// The rotors, in the order of [`Command::RotorSpeeds`]. Not part of a scenario's
+    /// `[vehicle]` table: the paper plant fills the '+' layout of eq. (2)
+    /// ([`AirframeInfo::with_plus_rotors`]), the rigid plant the URDF's rotors.
+    #[serde(skip)]
+    pub rotors: Vec<RotorInfo>,
+}
+
+/// One rotor as a controller sees it (body frame, positions relative to the centre of mass).
+///
+/// Thrust `thrust_coeff_n_s2 w^2` along `axis`; reaction (drag) torque
+/// `spin_sign torque_coeff_nm_s2 w^2` along `axis`, with `w` in rad/s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RotorInfo {
+    /// Hub position relative to the centre of mass, body frame, m.
+    pub position_m: [f64; 3],
+    /// Unit thrust axis, body frame.
+    pub axis: [f64; 3],
+    /// Sign of the reaction torque along the axis: -1 for a counter-clockwise propeller (seen
+    /// from above), +1 for a clockwise one.
+    pub spin_sign: f64,
+    /// Thrust coefficient, N per (rad/s)^2.
+    pub thrust_coeff_n_s2: f64,
+    /// Drag-torque coefficient, N m per (rad/s)^2.
+    pub torque_coeff_nm_s2: f64,
+    /// Minimum rotor speed, rad/s.
+    pub min_speed_rad_s: f64,
+    /// Maximum rotor speed, rad/s.
+    pub max_speed_rad_s: f64,
+    /// First-order motor time constant, s (0: ideal motor, as on the paper plant).
+    pub time_constant_s: f64,
+    /// Rotor (motor + propeller) inertia about its axis, kg m^2.
+    pub inertia_kg_m2: f64,
+}
+
+impl RotorInfo {
+    /// The wrench [thrust along body z (N), torque about x, y, z (N m)] per unit `w^2` of this
+    /// rotor: its column of the allocation matrix.
+    pub fn allocation_column(&self) -> [f64; 4] {
+        let f = self.axis.map(|a| a * self.thrust_coeff_n_s2);
+        let p = self.position_m;
+        let moment = [
+            p[1] * f[2] - p[2] * f[1],
+            p[2] * f[0] - p[0] * f[2],
+            p[0] * f[1] - p[1] * f[0],
+        ];
+        let drag = self.axis.map(|a| a * self.spin_sign * self.torque_coeff_nm_s2);
+        [f[2], moment[0] + drag[0], moment[1] + drag[1], moment[2] + drag[2]]
+    }
+
+    /// Thrust at the maximum speed, N.
+    pub fn max_thrust_n(&self) -> f64 {
+        self.thrust_coeff_n_s2 * self.max_speed_rad_s * self.max_speed_rad_s
+    }
 }
 
 impl AirframeInfo {
@@ -107,7 +160,45 @@ impl AirframeInfo {
                 u3_max_nm: 0.35,
                 u4_max_nm: 78.6,
             },
+            rotors: Vec::new(),
         }
+        .with_plus_rotors()
+    }
+
+    /// The same constants with [`AirframeInfo::rotors`] set to the paper's '+' layout of
+    /// eq. (2): rotor 1 at -x, 2 at -y, 3 at +x, 4 at +y at `arm_length_m`, thrust along +z,
+    /// rotors 1 and 3 counter-clockwise, 2 and 4 clockwise, so that U2 = (F4 - F2) L,
+    /// U3 = (F1 - F3) L and U4 = (c/b)(-F1 + F2 - F3 + F4). The maximum speed is the one at
+    /// which the four rotors give `limits.u1_max_n`; motors are ideal (time constant 0).
+    pub fn with_plus_rotors(mut self) -> Self {
+        let l = self.arm_length_m;
+        let b = self.thrust_coeff_n_s2;
+        let max_speed = (self.limits.u1_max_n.max(0.0) / (4.0 * b)).sqrt();
+        self.rotors = [([-l, 0.0], -1.0), ([0.0, -l], 1.0), ([l, 0.0], -1.0), ([0.0, l], 1.0)]
+            .into_iter()
+            .map(|([x, y], spin_sign)| RotorInfo {
+                position_m: [x, y, 0.0],
+                axis: [0.0, 0.0, 1.0],
+                spin_sign,
+                thrust_coeff_n_s2: b,
+                torque_coeff_nm_s2: self.drag_coeff_nm_s2,
+                min_speed_rad_s: 0.0,
+                max_speed_rad_s: max_speed,
+                time_constant_s: 0.0,
+                inertia_kg_m2: self.rotor_inertia_kg_m2,
+            })
+            .collect();
+        self
+    }
+
+    /// Number of rotors.
+    pub fn rotor_count(&self) -> usize {
+        self.rotors.len()
+    }
+
+    /// The largest motor time constant of the rotors, s (0 for ideal motors or no rotors).
+    pub fn motor_time_constant_s(&self) -> f64 {
+        self.rotors.iter().map(|r| r.time_constant_s).fold(0.0, f64::max)
     }
 
     /// Weight m g, N.

@@ -119,7 +119,7 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
     match scenario.plant.kind {
         PlantKind::Paper => Ok(BuiltPlant {
             plant: Box::new(PaperPlant::new(&scenario.vehicle, &scenario.initial)),
-            info: scenario.vehicle.clone(),
+            info: scenario.vehicle.clone().with_plus_rotors(),
             physics_hz: scenario.rates.control_hz,
         }),
         PlantKind::Rigid => {

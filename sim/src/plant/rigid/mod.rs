@@ -164,6 +164,22 @@ impl RigidPlant {
                 u3_max_nm: torque[1],
                 u4_max_nm: torque[2],
             },
+            rotors: af
+                .rotors
+                .iter()
+                .zip(&specs)
+                .map(|(r, s)| quadsim_controllers::RotorInfo {
+                    position_m: s.position_m,
+                    axis: normalised(s.axis),
+                    spin_sign: s.spin_sign,
+                    thrust_coeff_n_s2: r.thrust_coeff_n_s2,
+                    torque_coeff_nm_s2: r.torque_coeff_nm_s2,
+                    min_speed_rad_s: r.min_speed_rad_s,
+                    max_speed_rad_s: r.max_speed_rad_s,
+                    time_constant_s: r.time_constant_s,
+                    inertia_kg_m2: r.inertia_kg_m2,
+                })
+                .collect(),
         };
         let n = af.rotors.len();
         let plant = Self {
@@ -373,4 +389,10 @@ impl Plant for RigidPlant {
     fn new_contacts(&mut self) -> Vec<Contact> {
         std::mem::take(&mut self.contacts)
     }
+}
+
+/// `v` scaled to unit length (unchanged when zero).
+fn normalised(v: [f64; 3]) -> [f64; 3] {
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if n > 0.0 { v.map(|x| x / n) } else { v }
 }
