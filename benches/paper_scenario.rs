@@ -29,7 +29,7 @@ fn measure(label: &str, scenario: &str, iterations: usize, csv: Option<&Path>, r
                 csv,
                 progress: Progress::Quiet,
                 record,
-                sink: None,
+                cancel: None,
             },
         )
         .expect("run");

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use quadsim::controllers::registry;
-use quadsim::runner::{Progress, RunOptions, RunReport, run};
+use quadsim::controllers::registry::Registry;
+use quadsim::runner::{Progress, RunOptions, RunReport, build_controller_for, build_plant, run_on};
 use quadsim::scenario::{Override, Scenario, load};
 
 /// Loads a built-in scenario with `key=value` overrides.
@@ -15,16 +15,19 @@ pub fn scenario(name: &str, set: &[&str]) -> Scenario {
 
 /// Runs a scenario in memory (optionally writing a CSV).
 pub fn simulate(sc: &Scenario, csv: Option<&std::path::Path>) -> RunReport {
-    let mut c = registry::build(&sc.controller, &sc.vehicle).expect("controller builds");
-    run(
+    let built = build_plant(sc).expect("plant builds");
+    let mut c = build_controller_for(sc, &built.info, &Registry::default()).expect("controller builds");
+    run_on(
         sc,
+        built,
         c.as_mut(),
         RunOptions {
             csv,
             progress: Progress::Quiet,
             record: true,
-            sink: None,
+            cancel: None,
         },
+        &mut [],
     )
     .expect("run")
 }

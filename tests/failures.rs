@@ -47,7 +47,7 @@ fn run_faulty(nan: bool) -> (quadsim::runner::RunReport, String, serde_json::Val
             csv: Some(&csv),
             progress: Progress::Quiet,
             record: false,
-            sink: None,
+            cancel: None,
         },
     )
     .expect("the run itself returns a report");
@@ -108,7 +108,7 @@ fn a_panicking_controller_ends_the_run_with_status_error() {
             csv: None,
             progress: Progress::Quiet,
             record: true,
-            sink: None,
+            cancel: None,
         },
     )
     .expect("a report, not a panic");

@@ -9,5 +9,6 @@ mod failures;
 mod faults;
 mod paper;
 mod rigid;
+mod simulation;
 #[cfg(feature = "render")]
 mod video;

@@ -46,7 +46,7 @@ fn run_with(sc: &quadsim::scenario::Scenario, c: &mut dyn Controller) -> RunRepo
             csv: None,
             progress: Progress::Quiet,
             record: true,
-            sink: None,
+            cancel: None,
         },
     )
     .unwrap()
@@ -209,7 +209,7 @@ fn every_tick_logging_writes_one_row_per_physics_tick() {
     let csv = dir.join("log.csv");
     simulate(&sc, Some(&csv));
     let rows = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
-    assert_eq!(rows, 2000);
+    assert_eq!(rows, 1600); // 2 s at the 800 Hz physics rate
     let sc = scenario("hover", &["duration=2.0"]);
     simulate(&sc, Some(&csv));
     assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count() - 1, 800);

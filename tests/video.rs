@@ -153,17 +153,19 @@ fn live_rendering_alongside_the_run_gives_the_same_frames_as_rendering_after_it(
     let live = dir.join("live.mp4");
     let report = std::thread::scope(|s| {
         let h = s.spawn(|| quadsim::replay::render_live(&scene, rx, &opts, &live));
-        let sink = quadsim::replay::LiveSink(tx);
+        let mut sink = quadsim::replay::LiveSink(tx);
         let mut c = quadsim::runner::build_controller(&sc, std::path::Path::new("hover.toml")).unwrap();
-        let r = quadsim::runner::run(
+        let r = quadsim::runner::run_on(
             &sc,
+            quadsim::runner::build_plant(&sc).unwrap(),
             c.as_mut(),
             quadsim::runner::RunOptions {
                 csv: None,
                 progress: quadsim::runner::Progress::Quiet,
                 record: true,
-                sink: Some(&sink),
+                cancel: None,
             },
+            &mut [&mut sink],
         )
         .unwrap();
         drop(sink);

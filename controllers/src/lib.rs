@@ -18,7 +18,8 @@
 //! | [`model`] | eqs. (2), (3) | the model terms that the observer and the baseline use |
 //! | [`pid`] | eqs. (38), (39) | cascade PID (`pid`): position, attitude, body rate, gains scaled by mass and inertia |
 //!
-//! Controllers are built by name from a typed configuration with [`registry::build`].
+//! Controllers are built by name through a [`registry::Registry`]: each entry parses its own
+//! parameters and builds for the airframe it flies.
 
 pub mod baseline;
 pub mod config;

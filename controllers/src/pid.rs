@@ -689,28 +689,36 @@ mod tests {
 
     #[test]
     fn built_by_name_and_validated() {
-        let mut cfg = ControllerConfig {
-            kind: "pid".into(),
-            ..Default::default()
+        use crate::registry::{BuildContext, Params, Registry};
+        let build = |p: serde_json::Value, af: &AirframeInfo| {
+            let ctx = BuildContext {
+                airframe: af,
+                control_dt_s: CONTROL_DT,
+                base_dir: std::path::Path::new("."),
+            };
+            Registry::default().build("pid", &Params::from_json(p).unwrap(), &ctx)
         };
-        let c = crate::registry::build(&cfg, &crazyflie()).expect("pid builds");
+        let c = build(serde_json::json!({}), &crazyflie()).expect("pid builds");
         assert_eq!(c.name(), "pid");
         assert_eq!(c.telemetry_names().len(), TELEMETRY.len());
-        cfg.pid.rate.kp[2] = -1.0;
-        let err = crate::registry::build(&cfg, &crazyflie()).err().expect("must fail");
+        let err = build(
+            serde_json::json!({"pid": {"rate": {"kp": [20.0, 20.0, -1.0]}}}),
+            &crazyflie(),
+        )
+        .err()
+        .expect("must fail");
         assert!(err.to_string().contains("pid.rate.kp[2]"), "{err}");
-        cfg.pid.rate.kp[2] = 20.0;
-        cfg.pid.altitude.ki = f64::NAN;
-        let err = crate::registry::build(&cfg, &crazyflie()).err().expect("must fail");
-        assert!(err.to_string().contains("`pid.altitude.ki`"), "{err}");
-        cfg.pid.altitude.ki = 1.0;
-        cfg.pid.max_tilt_deg = 75.0;
-        let err = crate::registry::build(&cfg, &crazyflie()).err().expect("must fail");
+        let err = build(serde_json::json!({"pid": {"max_tilt_deg": 75.0}}), &crazyflie())
+            .err()
+            .expect("must fail");
         assert!(err.to_string().contains("pid.max_tilt_deg"), "{err}");
-        cfg.pid.max_tilt_deg = 30.0;
         let mut af = crazyflie();
         af.inertia_kg_m2[1] = 0.0;
-        assert!(crate::registry::build(&cfg, &af).is_err());
+        assert!(build(serde_json::json!({}), &af).is_err());
+        let mut cfg = PidConfig::default();
+        cfg.altitude.ki = f64::NAN;
+        let err = cfg.validate().expect_err("must fail");
+        assert!(err.to_string().contains("`pid.altitude.ki`"), "{err}");
     }
 
     /// A partial `[controller.pid.position]` table keeps the `pid` defaults for the missing

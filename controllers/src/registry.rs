@@ -1,4 +1,54 @@
-//! Controllers by name.
+//! Controllers by name: the plugin point.
+//!
+//! A [`Registry`] maps the `controller.kind` of a scenario to an [`Entry`], whose builder
+//! parses and validates its own parameters (the rest of the scenario's `[controller]` table, as
+//! [`Params`]) and builds the controller for the airframe it will fly ([`BuildContext`]). The
+//! simulator, scenario checks and the command line all take a `Registry`, so a downstream crate
+//! adds a controller with [`Registry::with`] and runs the whole command line with it.
+//!
+//! ```
+//! use quadsim_controllers::registry::{BuildContext, Entry, Params, Registry};
+//! use quadsim_controllers::{Command, ControlInput, Controller, ControllerError};
+//!
+//! /// Holds the thrust that carries the weight (and falls if anything disturbs it).
+//! struct HoldThrust { thrust_n: f64 }
+//!
+//! impl Controller for HoldThrust {
+//!     fn name(&self) -> &str { "hold_thrust" }
+//!     fn update(&mut self, _: &ControlInput<'_>) -> Result<Command, ControllerError> {
+//!         Ok(Command::Wrench([self.thrust_n, 0.0, 0.0, 0.0]))
+//!     }
+//! }
+//!
+//! #[derive(serde::Serialize, serde::Deserialize)]
+//! #[serde(deny_unknown_fields)]
+//! struct HoldParams { scale: f64 }
+//!
+//! fn build(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
+//!     let hp: HoldParams = p.section("hold_thrust", &HoldParams { scale: 1.0 })?;
+//!     Ok(Box::new(HoldThrust { thrust_n: hp.scale * ctx.airframe.weight_n() }))
+//! }
+//!
+//! let registry = Registry::default().with(Entry {
+//!     name: "hold_thrust",
+//!     description: "constant thrust equal to the weight",
+//!     build,
+//! });
+//! let params = Params::from_json(serde_json::json!({ "hold_thrust": { "scale": 1.0 } })).unwrap();
+//! let af = quadsim_controllers::AirframeInfo::paper();
+//! let ctx = BuildContext { airframe: &af, control_dt_s: 0.0025, base_dir: std::path::Path::new(".") };
+//! assert!(registry.build("hold_thrust", &params, &ctx).is_ok());
+//! // An unknown key names itself:
+//! let bad = Params::from_json(serde_json::json!({ "hold_thrust": { "scal": 1.0 } })).unwrap();
+//! let err = registry.build("hold_thrust", &bad, &ctx).err().unwrap().to_string();
+//! assert!(err.contains("hold_thrust") && err.contains("scal"), "{err}");
+//! ```
+
+use std::path::Path;
+
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use serde_json::{Map, Value};
 
 use crate::baseline::BaselineItsmc;
 use crate::config::ControllerConfig;
@@ -8,8 +58,20 @@ use crate::pid::{CascadePid, check_airframe};
 use crate::proposed::ProposedFtc;
 use crate::types::AirframeInfo;
 
-/// Builds a controller from its configuration and the airframe it will fly.
-pub type Builder = fn(&ControllerConfig, &AirframeInfo) -> Result<Box<dyn Controller>, ControllerError>;
+/// What a builder knows about the run it builds for.
+#[derive(Debug, Clone, Copy)]
+pub struct BuildContext<'a> {
+    /// The airframe the controller flies, as the plant reports it (on the rigid plant: from
+    /// the URDF and the mixer's real authority).
+    pub airframe: &'a AirframeInfo,
+    /// The control period, s (the `dt_s` of every [`crate::ControlInput`]).
+    pub control_dt_s: f64,
+    /// Folder that relative paths in the parameters are relative to (the scenario file's).
+    pub base_dir: &'a Path,
+}
+
+/// Builds a controller from its parameters for a run.
+pub type Builder = fn(&Params, &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError>;
 
 /// One registered controller.
 #[derive(Debug, Clone, Copy)]
@@ -18,8 +80,166 @@ pub struct Entry {
     pub name: &'static str,
     /// One line for `quadsim controllers` and error messages.
     pub description: &'static str,
-    /// Constructor.
+    /// Constructor; it parses and validates its own parameters.
     pub build: Builder,
+}
+
+/// The parameters of a controller: the scenario's `[controller]` table without `kind`, in a
+/// format-neutral form. Errors from [`Params::parse`] name the dotted key below `controller.`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Params {
+    table: Map<String, Value>,
+}
+
+impl Params {
+    /// Parameters from a JSON object (`null` counts as empty).
+    pub fn from_json(value: Value) -> Result<Self, ControllerError> {
+        match value {
+            Value::Object(table) => Ok(Self { table }),
+            Value::Null => Ok(Self::default()),
+            other => Err(invalid("", format!("must be a table, got {other}"))),
+        }
+    }
+
+    /// Parameters from any serialisable table (e.g. a `toml::Table`).
+    pub fn from_serialize<T: Serialize>(table: &T) -> Result<Self, ControllerError> {
+        let value = serde_json::to_value(table).map_err(|e| invalid("", e.to_string()))?;
+        Self::from_json(value)
+    }
+
+    /// The raw table.
+    pub fn table(&self) -> &Map<String, Value> {
+        &self.table
+    }
+
+    /// Top-level keys.
+    pub fn keys(&self) -> impl Iterator<Item = &str> {
+        self.table.keys().map(String::as_str)
+    }
+
+    /// Parses the whole table as `T` (unknown keys are rejected if `T` denies them).
+    pub fn parse<T: DeserializeOwned>(&self) -> Result<T, ControllerError> {
+        from_value(Value::Object(self.table.clone()), "")
+    }
+
+    /// Parses the whole table as `T`, with every key it leaves out taken from `defaults`
+    /// (tables merge key by key; arrays and values replace).
+    pub fn parse_over<T: Serialize + DeserializeOwned>(&self, defaults: &T) -> Result<T, ControllerError> {
+        let mut base = serde_json::to_value(defaults).map_err(|e| invalid("", e.to_string()))?;
+        merge(&mut base, &Value::Object(self.table.clone()));
+        from_value(base, "")
+    }
+
+    /// Parses the sub-table `key` over `defaults` (see [`Params::parse_over`]); errors name
+    /// `key.<field>`. A missing sub-table gives `defaults`.
+    pub fn section<T: Serialize + DeserializeOwned>(&self, key: &str, defaults: &T) -> Result<T, ControllerError> {
+        let mut base = serde_json::to_value(defaults).map_err(|e| invalid(key, e.to_string()))?;
+        if let Some(v) = self.table.get(key) {
+            if !v.is_object() {
+                return Err(invalid(key, format!("must be a table, got {v}")));
+            }
+            merge(&mut base, v);
+        }
+        from_value(base, key)
+    }
+
+    /// Rejects any top-level key not in `allowed`, saying which controller does not use it.
+    pub fn only(&self, controller: &str, allowed: &[&str]) -> Result<(), ControllerError> {
+        match self.table.keys().find(|k| !allowed.contains(&k.as_str())) {
+            None => Ok(()),
+            Some(k) => Err(invalid(
+                k,
+                format!(
+                    "not a setting of controller `{controller}` (it reads {})",
+                    if allowed.is_empty() {
+                        "no settings".to_string()
+                    } else {
+                        allowed.iter().map(|a| format!("`{a}`")).collect::<Vec<_>>().join(", ")
+                    }
+                ),
+            )),
+        }
+    }
+}
+
+fn invalid(key: &str, reason: impl Into<String>) -> ControllerError {
+    ControllerError::InvalidConfig {
+        key: key.to_string(),
+        reason: reason.into(),
+    }
+}
+
+/// Overlays `top` on `base`: objects merge recursively, everything else replaces.
+fn merge(base: &mut Value, top: &Value) {
+    match (base, top) {
+        (Value::Object(b), Value::Object(t)) => {
+            for (k, v) in t {
+                match b.get_mut(k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k.clone(), v.clone());
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v.clone(),
+    }
+}
+
+/// Deserialises `value`, naming the failing key as `prefix.path`.
+fn from_value<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, ControllerError> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let key = match (prefix.is_empty(), path == ".") {
+            (true, _) => path,
+            (false, true) => prefix.to_string(),
+            (false, false) => format!("{prefix}.{path}"),
+        };
+        invalid(&key, e.into_inner().to_string())
+    })
+}
+
+/// Sections of `[controller]` that the two ITSMC controllers share.
+const ITSMC_SHARED: [&str; 3] = ["position", "reference", "surface"];
+
+/// The full configuration of an ITSMC controller: its own section and the shared ones, over the
+/// defaults, validated.
+fn itsmc_config(p: &Params, kind: &str) -> Result<ControllerConfig, ControllerError> {
+    let mut allowed = ITSMC_SHARED.to_vec();
+    allowed.push(kind);
+    p.only(kind, &allowed)?;
+    let d = ControllerConfig::default();
+    let cfg = ControllerConfig {
+        kind: kind.to_string(),
+        position: p.section("position", &d.position)?,
+        reference: p.section("reference", &d.reference)?,
+        surface: p.section("surface", &d.surface)?,
+        proposed: p.section("proposed", &d.proposed)?,
+        baseline: p.section("baseline", &d.baseline)?,
+        pid: d.pid,
+    };
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+fn build_proposed(p: &Params, _: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
+    Ok(Box::new(ProposedFtc::new(&itsmc_config(p, "proposed")?)))
+}
+
+fn build_baseline(p: &Params, _: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
+    Ok(Box::new(BaselineItsmc::new(&itsmc_config(p, "baseline")?)))
+}
+
+fn build_pid(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
+    p.only("pid", &["pid"])?;
+    let cfg = ControllerConfig {
+        kind: "pid".into(),
+        pid: p.section("pid", &crate::config::PidConfig::default())?,
+        ..ControllerConfig::default()
+    };
+    cfg.pid.validate()?;
+    check_airframe(ctx.airframe)?;
+    Ok(Box::new(CascadePid::new(&cfg)))
 }
 
 /// The built-in controllers.
@@ -27,25 +247,22 @@ pub const BUILTIN: &[Entry] = &[
     Entry {
         name: "proposed",
         description: "the paper's observer-based ITSMC fault-tolerant controller, eq. (32)",
-        build: |cfg, _| Ok(Box::new(ProposedFtc::new(cfg))),
+        build: build_proposed,
     },
     Entry {
         name: "baseline",
         description: "ITSMC without fault estimation (the paper's compared method)",
-        build: |cfg, _| Ok(Box::new(BaselineItsmc::new(cfg))),
+        build: build_baseline,
     },
     Entry {
         name: "pid",
         description: "cascade PID (position, attitude, body rate) with gains scaled by the airframe's mass and inertia",
-        build: |cfg, af| {
-            check_airframe(af)?;
-            Ok(Box::new(CascadePid::new(cfg)))
-        },
+        build: build_pid,
     },
 ];
 
 /// A set of named controllers; [`Registry::default`] holds the built-ins, and
-/// [`Registry::register`] adds one, so alternative controllers can be flown side by side.
+/// [`Registry::with`] adds one, so alternative controllers can be flown side by side.
 #[derive(Debug, Clone)]
 pub struct Registry {
     entries: Vec<Entry>,
@@ -60,49 +277,75 @@ impl Default for Registry {
 }
 
 impl Registry {
+    /// A registry with no entries.
+    pub fn empty() -> Self {
+        Self { entries: Vec::new() }
+    }
+
     /// Adds (or replaces) a controller.
     pub fn register(&mut self, entry: Entry) {
         self.entries.retain(|e| e.name != entry.name);
         self.entries.push(entry);
     }
 
-    /// Registered entries.
+    /// Adds (or replaces) a controller, builder style.
+    pub fn with(mut self, entry: Entry) -> Self {
+        self.register(entry);
+        self
+    }
+
+    /// Registered entries, in registration order.
     pub fn entries(&self) -> &[Entry] {
         &self.entries
     }
 
-    /// Validates `cfg` and builds the controller it names in `cfg.kind`.
-    pub fn build(&self, cfg: &ControllerConfig, af: &AirframeInfo) -> Result<Box<dyn Controller>, ControllerError> {
-        let entry = self
-            .entries
+    /// The entry named `kind`.
+    pub fn get(&self, kind: &str) -> Result<&Entry, ControllerError> {
+        self.entries
             .iter()
-            .find(|e| e.name == cfg.kind)
+            .find(|e| e.name == kind)
             .ok_or_else(|| ControllerError::Unknown {
-                name: cfg.kind.clone(),
+                name: kind.to_string(),
                 known: self.entries.iter().map(|e| e.name).collect::<Vec<_>>().join(", "),
-            })?;
-        cfg.validate()?;
-        (entry.build)(cfg, af)
+            })
     }
-}
 
-/// Builds a built-in controller (see [`Registry::build`]).
-pub fn build(cfg: &ControllerConfig, af: &AirframeInfo) -> Result<Box<dyn Controller>, ControllerError> {
-    Registry::default().build(cfg, af)
+    /// Builds the controller `kind` from its parameters for a run.
+    pub fn build(
+        &self,
+        kind: &str,
+        params: &Params,
+        ctx: &BuildContext<'_>,
+    ) -> Result<Box<dyn Controller>, ControllerError> {
+        (self.get(kind)?.build)(params, ctx)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::json;
+
+    fn ctx(af: &AirframeInfo) -> BuildContext<'_> {
+        BuildContext {
+            airframe: af,
+            control_dt_s: 0.0025,
+            base_dir: Path::new("."),
+        }
+    }
+
+    fn build(kind: &str, p: Value) -> Result<Box<dyn Controller>, ControllerError> {
+        let af = AirframeInfo::paper();
+        Registry::default().build(kind, &Params::from_json(p)?, &ctx(&af))
+    }
+
+    fn err(kind: &str, p: Value) -> String {
+        build(kind, p).err().expect("must fail").to_string()
+    }
 
     #[test]
     fn unknown_controller_is_an_error_listing_the_known_ones() {
-        let cfg = ControllerConfig {
-            kind: "lqr".into(),
-            ..Default::default()
-        };
-        let err = build(&cfg, &AirframeInfo::paper()).err().expect("must fail");
-        let msg = err.to_string();
+        let msg = err("lqr", json!({}));
         assert!(
             msg.contains("lqr") && msg.contains("proposed") && msg.contains("baseline"),
             "{msg}"
@@ -111,9 +354,63 @@ mod tests {
 
     #[test]
     fn even_exponent_is_rejected() {
-        let mut cfg = ControllerConfig::default();
-        cfg.surface.q = 4;
-        let err = build(&cfg, &AirframeInfo::paper()).err().expect("must fail");
-        assert!(err.to_string().contains("surface.q"), "{err}");
+        let msg = err("proposed", json!({ "surface": { "q": 4 } }));
+        assert!(msg.contains("surface.q"), "{msg}");
+    }
+
+    #[test]
+    fn each_entry_reads_only_its_own_sections() {
+        // A section of another controller is an error naming the key and the controller.
+        let msg = err("proposed", json!({ "baseline": { "beta": 0.5 } }));
+        assert!(
+            msg.contains("`baseline`") && msg.contains("controller `proposed`"),
+            "{msg}"
+        );
+        let msg = err("pid", json!({ "surface": {} }));
+        assert!(msg.contains("surface") && msg.contains("`pid`"), "{msg}");
+        // A bad value of an unused controller's section no longer fails another kind: the
+        // pid entry never sees `proposed.alpha`.
+        assert!(build("pid", json!({ "pid": { "max_tilt_deg": 20.0 } })).is_ok());
+    }
+
+    #[test]
+    fn unknown_and_mistyped_keys_name_the_dotted_path() {
+        let msg = err("proposed", json!({ "proposed": { "h3": [1.0, 1.0, 1.0, 1.0] } }));
+        assert!(msg.contains("proposed") && msg.contains("h3"), "{msg}");
+        let msg = err("pid", json!({ "pid": { "rate": { "kp": [1.0, "x", 1.0] } } }));
+        assert!(msg.contains("pid.rate.kp[1]"), "{msg}");
+        let msg = err("proposed", json!({ "position": 3 }));
+        assert!(msg.contains("position") && msg.contains("table"), "{msg}");
+    }
+
+    #[test]
+    fn explicit_keys_override_defaults_and_the_rest_stay() {
+        let p = Params::from_json(json!({ "proposed": { "h2": [5.0, 5.0, 5.0, 5.0] } })).unwrap();
+        let c: crate::config::ProposedConfig = p.section("proposed", &Default::default()).unwrap();
+        assert_eq!(c.h2, [5.0; 4]);
+        assert_eq!(c.h1, crate::config::ProposedConfig::default().h1);
+        // Integers are accepted for floats, as TOML writes them.
+        let p = Params::from_json(json!({ "pid": { "max_tilt_deg": 20 } })).unwrap();
+        let c: crate::config::PidConfig = p.section("pid", &Default::default()).unwrap();
+        assert_eq!(c.max_tilt_deg, 20.0);
+    }
+
+    #[test]
+    fn a_registered_entry_is_built_by_name() {
+        fn hold(_: &Params, c: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
+            let af = c.airframe.clone();
+            let mut cfg = ControllerConfig::default();
+            cfg.pid.max_tilt_deg = 10.0;
+            check_airframe(&af)?;
+            Ok(Box::new(CascadePid::new(&cfg)))
+        }
+        let r = Registry::empty().with(Entry {
+            name: "mine",
+            description: "test",
+            build: hold,
+        });
+        let af = AirframeInfo::paper();
+        assert!(r.build("mine", &Params::default(), &ctx(&af)).is_ok());
+        assert!(r.build("proposed", &Params::default(), &ctx(&af)).is_err());
     }
 }

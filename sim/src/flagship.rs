@@ -53,7 +53,7 @@ fn fly(controller: &str, out: &Path, overrides: &[Override]) -> Result<Flight, S
             csv: Some(&dir.join("log.csv")),
             progress: Progress::Quiet,
             record: true,
-            sink: None,
+            cancel: None,
         },
     )?;
     Summary::of(&report, sc.seed).write(&dir.join("summary.json"))?;

@@ -6,7 +6,10 @@
 //! | [`signal`] | time shapes of faults |
 //! | [`faults`] | fault schedules: sensor channels, virtual inputs, rotors |
 //! | [`plant`] | the `Plant` trait and the paper's equation (1) plant |
-//! | [`runner`] | the simulation loop |
+//! | [`runner`] | the steppable `Simulation`, row sinks, and the run loop |
+//! | [`execute`] | one run into its output folder (resolved scenario, `running` summary, log, scene) |
+//! | [`output`] | safe output folders: plain names, atomic files, no writes through symlinks |
+//! | [`cli`] | the command line (`quadsim::cli::main_with(registry)` for downstream binaries) |
 //! | [`log`] | in-memory recording and CSV log |
 //! | [`metrics`] | tracking RMSE and fault-estimation errors |
 //! | [`flagship`] | the main job: `obstacle_gusts` with both controllers, plots, table, video |
@@ -25,11 +28,14 @@
 //! The controllers live in the `quadsim-controllers` crate, re-exported as [`controllers`].
 
 pub mod airframe;
+pub mod cli;
 pub mod error;
+pub mod execute;
 pub mod faults;
 pub mod flagship;
 pub mod log;
 pub mod metrics;
+pub mod output;
 pub mod plant;
 pub mod plots;
 #[cfg(feature = "render")]

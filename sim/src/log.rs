@@ -126,11 +126,13 @@ impl CsvLog {
             path: path.to_path_buf(),
             source,
         };
-        if let Some(dir) = path.parent() {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(err)?;
         }
-        // A large buffer: few write calls (a log is tens of MB).
-        let mut out = BufWriter::with_capacity(1 << 20, File::create(path).map_err(err)?);
+        // A large buffer: few write calls (a log is tens of MB). A file or symlink already at
+        // `path` is replaced, never written through.
+        let file: File = crate::output::create_fresh(path)?;
+        let mut out = BufWriter::with_capacity(1 << 20, file);
         writeln!(out, "{}", columns.join(",")).map_err(err)?;
         Ok(Self {
             path: path.to_path_buf(),
@@ -167,10 +169,15 @@ impl CsvLog {
     }
 
     /// Flushes the file.
-    pub fn finish(mut self) -> Result<(), SimError> {
+    pub fn flush(&mut self) -> Result<(), SimError> {
         self.out.flush().map_err(|source| SimError::Output {
-            path: self.path,
+            path: self.path.clone(),
             source,
         })
+    }
+
+    /// Flushes and closes the file.
+    pub fn finish(mut self) -> Result<(), SimError> {
+        self.flush()
     }
 }

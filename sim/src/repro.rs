@@ -140,7 +140,7 @@ fn run_one(key: &str, builtin: &str, controller: &str, rigid: bool, opts: &Repro
             csv: Some(&csv),
             progress: Progress::Quiet,
             record: true,
-            sink: None,
+            cancel: None,
         },
     )?;
     Ok(ReproRun {

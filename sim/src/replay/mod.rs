@@ -214,12 +214,14 @@ pub enum LiveMessage {
 pub struct LiveSink(pub std::sync::mpsc::Sender<LiveMessage>);
 
 impl crate::runner::RowSink for LiveSink {
-    fn columns(&self, columns: &[String]) {
+    fn columns(&mut self, columns: &[String]) -> Result<(), SimError> {
         let _ = self.0.send(LiveMessage::Columns(columns.to_vec()));
+        Ok(())
     }
 
-    fn row(&self, row: &[f64]) {
+    fn row(&mut self, row: &[f64]) -> Result<(), SimError> {
         let _ = self.0.send(LiveMessage::Row(row.to_vec()));
+        Ok(())
     }
 }
 

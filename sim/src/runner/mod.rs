@@ -1,37 +1,66 @@
-//! The simulation loop: sensors -> controller -> plant, one control step at a time, with a row
-//! of the log per step. Time is counted in integer steps (t = k / rate), never accumulated.
+//! Running a scenario: the steppable [`Simulation`] (sensors -> controller -> plant, one
+//! control step at a time, rows to [`RowSink`]s) and [`run`], the loop that drives it with a
+//! [`Controller`]. Time is counted in integer physics ticks (t = n / physics_hz), never
+//! accumulated; a control step is a whole number of ticks.
 
-use std::io::IsTerminal;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use quadsim_controllers::{AirframeInfo, Command, ControlInput, Controller, Measurement, Reference};
+use quadsim_controllers::registry::{BuildContext, Params, Registry};
+use quadsim_controllers::{AirframeInfo, Controller};
 use serde::{Deserialize, Serialize};
 
+mod judge;
 mod measure;
+mod progress;
 mod row;
+mod simulation;
+mod sink;
 
+pub use judge::{MAX_BODY_RATE_RAD_S, MAX_DISTANCE_M, MAX_EULER_PITCH_RAD, MAX_SPEED_M_S, crash_reason, divergence};
 pub use measure::Measurer;
+pub use progress::Ticker;
 pub use row::{ControlSample, Extras, RowInput, RowLayout};
+pub use simulation::{Outcome, Simulation};
+pub use sink::RowSink;
 
 use crate::error::SimError;
-use crate::faults::{CHANNELS, RotorCondition};
 use crate::log::{CsvLog, Recording};
-use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::plant::{Contact, PaperPlant, Plant, PlantInput, RigidPlant, VehicleState};
+use crate::metrics::Metrics;
+use crate::plant::{Contact, PaperPlant, Plant, RigidPlant};
 use crate::scenario::{PlantKind, Scenario};
-use crate::wind::Wind;
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
+    /// Still running (what `summary.json` says until the run ends; a killed run keeps it).
+    Running,
     /// Ran to the end.
     Completed,
-    /// The vehicle crashed (reserved for the rigid-body world).
+    /// The vehicle crashed (impact, tilt or world bounds; rigid-body world).
     Crashed,
-    /// The controller failed or produced a non-finite command, or the state diverged.
+    /// The state left the bounds of [`divergence`] (any plant).
+    Diverged,
+    /// Stopped early by a signal (SIGINT, SIGTERM) or by the caller.
+    Interrupted,
+    /// The controller failed or produced an unusable command, or the plant failed.
     Error,
+}
+
+impl Status {
+    /// The snake-case name used in `summary.json` and tables.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Running => "running",
+            Status::Completed => "completed",
+            Status::Crashed => "crashed",
+            Status::Diverged => "diverged",
+            Status::Interrupted => "interrupted",
+            Status::Error => "error",
+        }
+    }
 }
 
 /// How progress is shown.
@@ -43,26 +72,29 @@ pub enum Progress {
     Auto,
 }
 
-/// Receives the log as it is written (e.g. a renderer in another thread).
-pub trait RowSink: Sync {
-    /// The column names, once, before the first row.
-    fn columns(&self, _columns: &[String]) {}
-    /// One logged row.
-    fn row(&self, row: &[f64]);
-}
-
-/// Options of one run.
+/// Options of one [`run`].
 #[derive(Clone, Copy)]
 pub struct RunOptions<'a> {
     /// Write the log here as the run goes.
     pub csv: Option<&'a Path>,
     /// Progress display.
     pub progress: Progress,
-    /// Keep every row in memory (`RunReport::recording`), for plots and tests. Metrics are
-    /// computed on the fly either way.
+    /// Keep every logged row in memory (`RunReport::recording`), for plots and tests. Metrics
+    /// are computed on the fly either way.
     pub record: bool,
-    /// Also hand every logged row to this sink.
-    pub sink: Option<&'a dyn RowSink>,
+    /// Stop the run (status `interrupted`) once this flag is set, e.g. by a signal handler.
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+impl Default for RunOptions<'_> {
+    fn default() -> Self {
+        Self {
+            csv: None,
+            progress: Progress::Quiet,
+            record: false,
+            cancel: None,
+        }
+    }
 }
 
 /// The outcome of one run.
@@ -92,23 +124,73 @@ pub struct RunReport {
     pub contacts: Vec<Contact>,
 }
 
-/// Builds the controller a scenario names (`controller.kind`) for the airframe constants of
-/// its plant; errors name the scenario file.
-pub fn build_controller(scenario: &Scenario, path: &Path) -> Result<Box<dyn Controller>, SimError> {
-    quadsim_controllers::registry::build(&scenario.controller, &scenario.vehicle).map_err(|source| {
-        SimError::Controller {
-            path: path.to_path_buf(),
+/// The controller parameters of a scenario (its `[controller]` table without `kind`).
+pub fn controller_params(scenario: &Scenario) -> Result<Params, SimError> {
+    Params::from_serialize(&scenario.controller.params).map_err(|source| controller_error(scenario, source))
+}
+
+/// Builds the controller a scenario names (`controller.kind`) from `registry`, for the airframe
+/// `info` the plant reports ([`BuiltPlant::info`]); errors name the scenario file and the key.
+pub fn build_controller_for(
+    scenario: &Scenario,
+    info: &AirframeInfo,
+    registry: &Registry,
+) -> Result<Box<dyn Controller>, SimError> {
+    let base_dir = scenario.source.parent().unwrap_or(Path::new(""));
+    let ctx = BuildContext {
+        airframe: info,
+        control_dt_s: 1.0 / scenario.rates.control_hz,
+        base_dir,
+    };
+    registry
+        .build(&scenario.controller.kind, &controller_params(scenario)?, &ctx)
+        .map_err(|source| controller_error(scenario, source))
+}
+
+/// A controller build error as the scenario key it is about, where it names one.
+fn controller_error(scenario: &Scenario, source: quadsim_controllers::ControllerError) -> SimError {
+    use quadsim_controllers::ControllerError as E;
+    let key = |key: String, reason: String| {
+        SimError::Scenario(crate::ScenarioError::Key {
+            path: scenario.source.clone(),
+            key,
+            reason,
+        })
+    };
+    match source {
+        E::Unknown { name, known } => key(
+            "controller.kind".into(),
+            format!("unknown controller `{name}` (registered: {known})"),
+        ),
+        E::InvalidConfig { key: k, reason } => key(
+            if k.is_empty() {
+                "controller".into()
+            } else {
+                format!("controller.{k}")
+            },
+            reason,
+        ),
+        source => SimError::Controller {
+            path: scenario.source.clone(),
             source,
-        }
-    })
+        },
+    }
+}
+
+/// Builds the built-in controller a scenario names, for its plant's airframe (builds the plant
+/// to learn it: prefer [`build_controller_for`] with the plant you fly). `path` is unused
+/// (the scenario's `source` names it in errors) and kept for older callers.
+pub fn build_controller(scenario: &Scenario, _path: &Path) -> Result<Box<dyn Controller>, SimError> {
+    let built = build_plant(scenario)?;
+    build_controller_for(scenario, &built.info, &Registry::default())
 }
 
 /// A plant ready to fly, with the constants its controller gets and its integration rate.
 pub struct BuiltPlant {
     /// The plant.
     pub plant: Box<dyn Plant>,
-    /// Airframe constants for the controller (`[vehicle]` on the paper plant, from the URDF
-    /// on the rigid plant).
+    /// Airframe constants for the controller (`[vehicle]` with the '+' rotors of eq. (2) on the
+    /// paper plant, from the URDF and the mixer on the rigid plant).
     pub info: AirframeInfo,
     /// Ticks per second of `Plant::step` (the control rate on the paper plant).
     pub physics_hz: f64,
@@ -135,7 +217,7 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
                         reason,
                     })
                 })?;
-            let physics_hz = scenario.rates.physics_hz;
+            let physics_hz = scenario.rates.rigid_physics_hz();
             let mut plant = RigidPlant::new(
                 &af,
                 &scenario.plant.rigid,
@@ -165,55 +247,6 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
     }
 }
 
-struct Ticker {
-    bar: Option<indicatif::ProgressBar>,
-    lines: bool,
-    total: u64,
-    next_line: u64,
-}
-
-impl Ticker {
-    fn new(progress: Progress, total: u64, label: &str) -> Self {
-        let on = progress == Progress::Auto;
-        let terminal = std::io::stderr().is_terminal();
-        let bar = (on && terminal).then(|| {
-            let b = indicatif::ProgressBar::new(total);
-            b.set_style(
-                indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent:>3}% {elapsed_precise}")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            b.set_message(label.to_string());
-            b
-        });
-        if on && !terminal {
-            eprintln!("{label}: started ({total} steps)");
-        }
-        Self {
-            bar,
-            lines: on && !terminal,
-            total,
-            next_line: total / 10,
-        }
-    }
-
-    fn tick(&mut self, k: u64, label: &str) {
-        if let Some(b) = &self.bar {
-            if k.is_multiple_of(256) {
-                b.set_position(k);
-            }
-        } else if self.lines && k >= self.next_line && self.total > 0 {
-            eprintln!("{label}: {}%", 100 * k / self.total);
-            self.next_line += self.total / 10;
-        }
-    }
-
-    fn finish(&self) {
-        if let Some(b) = &self.bar {
-            b.finish_and_clear();
-        }
-    }
-}
-
 /// Runs `f` on every job, one thread each, and returns the results in job order (the first
 /// error wins; a panicking job is an error naming `out`).
 pub fn in_threads<J: Sync, T: Send>(
@@ -238,268 +271,89 @@ pub fn in_threads<J: Sync, T: Send>(
     })
 }
 
-/// The message of a caught panic.
-fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
-    p.downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| p.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".to_string())
-}
-
-/// Why the vehicle counts as crashed at `t_s` (tilt or world bounds), if it does.
-fn crash_reason(state: &VehicleState, world: &crate::world::WorldConfig, t_s: f64) -> Option<String> {
-    let [_, x, y, _] = state.quaternion;
-    // Body z in world: its z component is 1 - 2 (x^2 + y^2).
-    let tilt_deg = (1.0 - 2.0 * (x * x + y * y)).clamp(-1.0, 1.0).acos().to_degrees();
-    if tilt_deg > world.crash.max_tilt_deg {
-        return Some(format!(
-            "tilted {tilt_deg:.1} deg (limit {} deg) at t = {t_s:.3} s",
-            world.crash.max_tilt_deg
-        ));
-    }
-    let p = state.position_m;
-    let outside = (0..3).any(|k| p[k] < world.bounds_min_m[k] || p[k] > world.bounds_max_m[k]);
-    outside.then(|| format!("left the world bounds at {p:?} m at t = {t_s:.3} s"))
-}
-
 /// Runs `scenario` with `controller` on the scenario's plant (see [`run_on`]).
 pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOptions<'_>) -> Result<RunReport, SimError> {
-    run_on(scenario, build_plant(scenario)?, controller, opts)
+    run_on(scenario, build_plant(scenario)?, controller, opts, &mut [])
 }
 
-/// Runs `scenario` with `controller` on an already built plant. The plant steps at its physics
-/// rate; the controller runs at the first physics tick at or after each control instant k /
-/// control_hz and its command is held in between. A failing controller ends the run with
-/// status `error` (the log so far is kept); I/O failures are errors.
+/// Runs `scenario` with `controller` on an already built plant, writing the log to the CSV
+/// file and recording of `opts` and to `sinks`. A failing controller (an error, a panic, a
+/// non-finite or malformed command) ends the run with status `error` and the log so far is
+/// kept; only I/O failures are errors.
 pub fn run_on(
     scenario: &Scenario,
     built: BuiltPlant,
     controller: &mut dyn Controller,
     opts: RunOptions<'_>,
+    sinks: &mut [&mut dyn RowSink],
 ) -> Result<RunReport, SimError> {
-    let BuiltPlant {
-        mut plant,
-        info,
-        physics_hz,
-    } = built;
-    let rotors = plant.rotor_count();
-    let layout = RowLayout::new(
-        rotors,
-        scenario.faults.sensor.iter().map(|f| f.channel),
-        Extras {
-            wind: !scenario.wind.layers.is_empty(),
-            rotor_health: !scenario.faults.rotor.is_empty(),
-        },
-    );
-    let n_base = layout.columns().len();
-    let mut columns = layout.columns().to_vec();
-    columns.extend(controller.telemetry_names());
-    let mut recording = Recording::new(columns);
+    let names = controller.telemetry_names();
+    let mut sim = Simulation::new(scenario, built, names)?;
     let mut csv = match opts.csv {
-        Some(p) => Some(CsvLog::create(p, recording.columns())?),
+        Some(p) => Some(CsvLog::create(p, sim.columns())?),
         None => None,
     };
-    let control_hz = scenario.rates.control_hz;
-    let dt_control = 1.0 / control_hz;
-    let dt_physics = 1.0 / physics_hz;
-    let ticks = (scenario.duration * physics_hz).round() as u64;
+    let mut recording = Recording::new(sim.columns().to_vec());
     let label = format!("{} / {}", scenario.name, controller.name());
-    let mut ticker = Ticker::new(opts.progress, ticks, &label);
-    let mut measurer = Measurer::new(
-        &scenario.sensors,
-        scenario.seed,
-        dt_control,
-        &scenario.faults.sensor,
-        scenario.plant.kind == PlantKind::Paper,
-    );
-    let mut wind = Wind::new(&scenario.wind, scenario.seed, dt_physics);
-    let mut row = vec![0.0; recording.columns().len()];
-    let log_rate = if scenario.log.every_tick {
-        physics_hz
-    } else {
-        control_hz
-    };
+    let mut ticker = (opts.progress == Progress::Auto).then(|| Ticker::new(&label, sim.steps().1));
+    let mut all: Vec<&mut dyn RowSink> = Vec::with_capacity(sinks.len() + 3);
+    if let Some(c) = csv.as_mut() {
+        all.push(c);
+    }
     if opts.record {
-        recording.reserve((scenario.duration * log_rate).round() as usize + 1);
+        all.push(&mut recording);
     }
-    let mut metrics = MetricsAccumulator::new(recording.columns(), scenario);
-    if let Some(sink) = opts.sink {
-        sink.columns(recording.columns());
+    if let Some(t) = ticker.as_mut() {
+        all.push(t);
     }
-    let mut references = scenario.reference.schedule();
-    let mut rotor_conditions =
-        vec![RotorCondition::default(); if scenario.faults.rotor.is_empty() { 0 } else { rotors }];
-    let mut state = plant.state();
-    let mut held = Command::Wrench([0.0; 4]);
-    let mut sample = ControlSample {
-        meas: Measurement::default(),
-        reference: Reference::default(),
-        attitude: [0.0; 3],
-        command: [0.0; 4],
-        sensor_faults: [0.0; CHANNELS],
-    };
-    let (mut status, mut reason) = (Status::Completed, None);
+    for s in sinks.iter_mut() {
+        all.push(&mut **s);
+    }
     let start = Instant::now();
-    let (mut n, mut k) = (0u64, 0u64);
-    let mut contacts = Vec::new();
-    // Sum of the applied wrench over the ticks since the last control step.
-    let (mut applied_sum, mut applied_ticks) = ([0.0f64; 4], 0u32);
-    while n < ticks {
-        let t = n as f64 / physics_hz;
-        let control_now = n as f64 * control_hz >= k as f64 * physics_hz;
-        if control_now {
-            let (meas, sensor_faults) = measurer.measure(t, &state);
-            let reference = references.advance(t);
-            let input = ControlInput {
-                time_s: t,
-                step: k,
-                dt_s: dt_control,
-                measurement: &meas,
-                reference: &reference,
-                airframe: &info,
-                applied_wrench: (applied_ticks > 0).then(|| applied_sum.map(|v| v / applied_ticks as f64)),
-            };
-            (applied_sum, applied_ticks) = ([0.0; 4], 0);
-            let update = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| controller.update(&input)));
-            let update = update.unwrap_or_else(|p| {
-                Err(quadsim_controllers::ControllerError::Failed {
-                    name: controller.name().to_string(),
-                    reason: format!("panicked: {}", panic_message(&p)),
-                })
-            });
-            match update {
-                Ok(cmd) if !cmd.is_finite() => {
-                    (status, reason) = (
-                        Status::Error,
-                        Some(format!(
-                            "controller returned a non-finite command at t = {t} s: {cmd:?}"
-                        )),
-                    );
-                    break;
-                }
-                Ok(cmd) => held = cmd,
-                Err(e) => {
-                    (status, reason) = (Status::Error, Some(e.to_string()));
-                    break;
-                }
-            }
-            sample = ControlSample {
-                meas,
-                reference,
-                attitude: controller.attitude_reference().unwrap_or([0.0, 0.0, reference.yaw_rad]),
-                command: match &held {
-                    Command::Wrench(u) => *u,
-                    Command::RotorSpeeds(_) => [f64::NAN; 4],
-                },
-                sensor_faults,
-            };
-            k += 1;
+    let mut telemetry = vec![0.0; sim.telemetry_len()];
+    loop {
+        if opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            sim.end(Status::Interrupted, format!("interrupted at t = {:.3} s", sim.time_s()));
         }
-        let actuator_fault = scenario.faults.actuator_at(t);
-        if !rotor_conditions.is_empty() {
-            scenario.faults.rotors_at(t, &mut rotor_conditions);
-        }
-        let wind_m_s = if wind.is_calm() { [0.0; 3] } else { wind.step(t) };
-        let input = PlantInput {
-            command: &held,
-            actuator_fault,
-            disturbance_rad_s2: scenario.disturbance.at(t),
-            wind_m_s,
-            rotors: &rotor_conditions,
-        };
-        if let Err(p) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| plant.step(&input, dt_physics))) {
-            (status, reason) = (
+        let Some(input) = sim.observe() else { break };
+        let step = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let cmd = controller.update(&input)?;
+            controller.write_telemetry(&mut telemetry);
+            Ok::<_, quadsim_controllers::ControllerError>((cmd, controller.attitude_reference()))
+        }));
+        match step {
+            Ok(Ok((cmd, attitude))) => sim.apply(cmd, attitude, &telemetry, &mut all)?,
+            Ok(Err(e)) => sim.end(Status::Error, e.to_string()),
+            Err(p) => sim.end(
                 Status::Error,
-                Some(format!(
-                    "the {} plant failed at t = {t} s: {}",
-                    plant.name(),
-                    panic_message(&p)
-                )),
-            );
-            break;
-        }
-        for (s, a) in applied_sum.iter_mut().zip(plant.applied().wrench) {
-            *s += a;
-        }
-        applied_ticks += 1;
-        let crash = &scenario.world.crash;
-        let judge = crash.enabled && scenario.plant.kind == PlantKind::Rigid;
-        for mut c in plant.new_contacts() {
-            c.time_s = t + dt_physics;
-            if judge && c.impact_speed_m_s > crash.max_impact_speed_m_s && reason.is_none() {
-                (status, reason) = (
-                    Status::Crashed,
-                    Some(format!(
-                        "impact with {} at {:.2} m/s (limit {} m/s) at t = {:.3} s",
-                        c.other, c.impact_speed_m_s, crash.max_impact_speed_m_s, c.time_s
-                    )),
-                );
-            }
-            contacts.push(c);
-        }
-        if control_now || scenario.log.every_tick {
-            layout.fill(
-                &mut row,
-                &RowInput {
-                    t,
-                    state: &state,
-                    sample: &sample,
-                    applied: plant.applied(),
-                    wind_m_s,
-                    rotors: &rotor_conditions,
-                    actuator_fault,
-                },
-            );
-            controller.write_telemetry(&mut row[n_base..]);
-            metrics.push(&row);
-            if let Some(sink) = opts.sink {
-                sink.row(&row);
-            }
-            if opts.record {
-                recording.push(&row);
-            }
-            if let Some(c) = csv.as_mut() {
-                c.write_row(&row)?;
-            }
-        }
-        n += 1;
-        ticker.tick(n, &label);
-        state = plant.state();
-        if !state
-            .position_m
-            .iter()
-            .chain(&state.velocity_m_s)
-            .all(|v| v.is_finite())
-        {
-            (status, reason) = (Status::Error, Some(format!("the state diverged at t = {t} s")));
-            break;
-        }
-        if judge && status == Status::Completed {
-            reason = crash_reason(&state, &scenario.world, n as f64 / physics_hz);
-            if reason.is_some() {
-                status = Status::Crashed;
-            }
-        }
-        if status == Status::Crashed {
-            break;
+                format!("controller `{}` panicked: {}", controller.name(), panic_message(&p)),
+            ),
         }
     }
-    let wall_s = start.elapsed().as_secs_f64();
-    ticker.finish();
-    if let Some(c) = csv {
-        c.finish()?;
+    let outcome = sim.finish(&mut all)?;
+    drop(all);
+    if let Some(t) = ticker {
+        t.done();
     }
     Ok(RunReport {
-        status,
-        reason,
+        status: outcome.status,
+        reason: outcome.reason,
         scenario: scenario.name.clone(),
         controller: controller.name().to_string(),
-        plant: plant.name().to_string(),
-        simulated_s: n as f64 / physics_hz,
-        wall_s,
-        steps: k,
+        plant: outcome.plant,
+        simulated_s: outcome.simulated_s,
+        wall_s: start.elapsed().as_secs_f64(),
+        steps: outcome.steps,
         recording,
-        metrics: metrics.finish(),
-        contacts,
+        metrics: outcome.metrics,
+        contacts: outcome.contacts,
     })
+}
+
+/// The message of a caught panic.
+pub(crate) fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_string())
 }

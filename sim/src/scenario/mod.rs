@@ -4,11 +4,12 @@
 //! in `assets/scenarios/` spell out what they rely on. See `load` for reading a file with
 //! `--set` overrides and `validate` for the range checks.
 
+mod acts;
 mod builtin;
 mod load;
 mod validate;
 
-use quadsim_controllers::{AirframeInfo, ControllerConfig, Reference};
+use quadsim_controllers::{AirframeInfo, Reference};
 use serde::{Deserialize, Serialize};
 
 pub use crate::faults::{
@@ -71,9 +72,9 @@ pub struct Scenario {
     /// Obstacles, world bounds and crash criteria (rigid plant).
     #[serde(default)]
     pub world: crate::world::WorldConfig,
-    /// Controller choice and gains.
+    /// Controller choice and its parameters (parsed by the registry entry `kind` names).
     #[serde(default)]
-    pub controller: ControllerConfig,
+    pub controller: ControllerSection,
     /// Metric windows.
     #[serde(default)]
     pub metrics: MetricsConfig,
@@ -83,6 +84,32 @@ pub struct Scenario {
     /// Video options (`quadsim run --render`, `quadsim render`); the command line overrides them.
     #[serde(default)]
     pub video: VideoConfig,
+}
+
+/// `[controller]`: `kind` names a registry entry; every other key of the table belongs to that
+/// entry, which parses and validates it when the controller is built (unknown keys are errors
+/// naming the dotted key).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControllerSection {
+    /// Registry name of the controller (`quadsim controllers` lists them).
+    #[serde(default = "default_controller_kind")]
+    pub kind: String,
+    /// The entry's parameters, e.g. `[controller.proposed]`, `[controller.pid]`.
+    #[serde(flatten)]
+    pub params: toml::Table,
+}
+
+fn default_controller_kind() -> String {
+    "proposed".to_string()
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self {
+            kind: default_controller_kind(),
+            params: toml::Table::new(),
+        }
+    }
 }
 
 /// `[video]`.
@@ -188,16 +215,31 @@ pub struct Rates {
     /// Control rate, Hz (the paper: Ts = 0.0025 s, 400 Hz). The paper plant integrates at this
     /// rate too.
     pub control_hz: f64,
-    /// Physics rate of the rigid plant, Hz (ignored by the paper plant). Control instants are
-    /// aligned to the physics ticks: at 1 kHz / 400 Hz the intervals alternate 3 ms and 2 ms.
-    pub physics_hz: f64,
+    /// Physics rate of the rigid plant, Hz: an integer multiple of `control_hz`, so that every
+    /// control step lasts the same whole number of physics ticks. Default: the smallest multiple
+    /// of `control_hz` that is at least [`Rates::MIN_DEFAULT_PHYSICS_HZ`] (800 Hz at 400 Hz).
+    /// The paper plant integrates at the control rate: setting it there is an error.
+    pub physics_hz: Option<f64>,
+}
+
+impl Rates {
+    /// The default physics rate is the smallest multiple of the control rate at or above this, Hz.
+    pub const MIN_DEFAULT_PHYSICS_HZ: f64 = 800.0;
+
+    /// The physics rate of the rigid plant, Hz (see [`Rates::physics_hz`]).
+    pub fn rigid_physics_hz(&self) -> f64 {
+        self.physics_hz.unwrap_or_else(|| {
+            let m = (Self::MIN_DEFAULT_PHYSICS_HZ / self.control_hz).ceil().max(1.0);
+            m * self.control_hz
+        })
+    }
 }
 
 impl Default for Rates {
     fn default() -> Self {
         Self {
             control_hz: 400.0,
-            physics_hz: 1000.0,
+            physics_hz: None,
         }
     }
 }
@@ -443,9 +485,39 @@ impl Default for MetricsConfig {
 }
 
 /// `[log]`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LogConfig {
-    /// Log every physics tick instead of every control step (same on the paper plant).
+    /// What the run keeps as a time series: every control step (`full`), one row every
+    /// `every_s` (`decimated`), or none (`summary`: only `summary.json` and the metrics, which are
+    /// always computed over every control step).
+    pub mode: LogMode,
+    /// Interval between logged rows in `decimated` mode, s (rounded to whole control steps).
+    pub every_s: f64,
+    /// With `full`: log every physics tick instead of every control step (same on the paper
+    /// plant).
     pub every_tick: bool,
+}
+
+impl Default for LogConfig {
+    fn default() -> Self {
+        Self {
+            mode: LogMode::Full,
+            every_s: 0.1,
+            every_tick: false,
+        }
+    }
+}
+
+/// `log.mode`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LogMode {
+    /// A row per control step (or per physics tick with `every_tick`).
+    #[default]
+    Full,
+    /// A row every `log.every_s`.
+    Decimated,
+    /// No time series.
+    Summary,
 }

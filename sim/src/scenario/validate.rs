@@ -24,21 +24,12 @@ fn non_negative(key: &str, v: f64) -> Check {
 pub fn validate(s: &Scenario) -> Check {
     positive("duration", s.duration)?;
     positive("rates.control_hz", s.rates.control_hz)?;
-    positive("rates.physics_hz", s.rates.physics_hz)?;
+    super::acts::check(s)?;
     if s.plant.kind == super::PlantKind::Rigid {
         if s.airframe.is_none() {
             return Err((
                 "airframe".into(),
                 "required when plant.kind = \"rigid\" (a URDF file)".into(),
-            ));
-        }
-        if s.rates.physics_hz < s.rates.control_hz {
-            return Err((
-                "rates.physics_hz".into(),
-                format!(
-                    "must be at least rates.control_hz = {}, got {}",
-                    s.rates.control_hz, s.rates.physics_hz
-                ),
             ));
         }
         let r = &s.plant.rigid;
@@ -113,20 +104,8 @@ pub fn validate(s: &Scenario) -> Check {
             format!("need 0 <= start < end, got [{w0}, {w1}]"),
         ));
     }
-    let known = quadsim_controllers::registry::BUILTIN;
-    if !known.iter().any(|e| e.name == s.controller.kind) {
-        let names: Vec<&str> = known.iter().map(|e| e.name).collect();
-        return Err((
-            "controller.kind".into(),
-            format!(
-                "unknown controller `{}` (known: {})",
-                s.controller.kind,
-                names.join(", ")
-            ),
-        ));
+    if s.controller.kind.trim().is_empty() {
+        return Err(("controller.kind".into(), "must name a controller".into()));
     }
-    s.controller.validate().map_err(|e| match e {
-        quadsim_controllers::ControllerError::InvalidConfig { key, reason } => (format!("controller.{key}"), reason),
-        other => ("controller".to_string(), other.to_string()),
-    })
+    Ok(())
 }

@@ -1,0 +1,260 @@
+//! Output folders that cannot be tricked: plain names, no writes through planted symlinks,
+//! atomic files, and an earlier run kept aside until a new one completes.
+//!
+//! A run folder holds one run. When a new run starts in a folder that holds an earlier run's
+//! files ([`RUN_FILES`]), those files move into `previous/` inside it (replacing an older
+//! `previous/`); the new run writes `summary.json` with status `running` first and replaces it
+//! when it ends. Only a run that completes removes `previous/`, so a failed, interrupted or
+//! killed run never destroys an earlier result, and an earlier `summary.json` never sits beside
+//! a new log.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::error::SimError;
+
+/// The files a run writes into its folder (moved to `previous/` by the next run there).
+pub const RUN_FILES: &[&str] = &[
+    "log.csv",
+    "columns.json",
+    "summary.json",
+    "scenario.toml",
+    "scene.json",
+    "tracking.png",
+    "inputs.png",
+    "video.mp4",
+    "video.gif",
+    "frames",
+];
+
+/// Longest scenario name accepted as a folder name, bytes.
+pub const MAX_NAME_LEN: usize = 128;
+
+fn io_err(path: &Path, source: std::io::Error) -> SimError {
+    SimError::Output {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Checks that `name` (a scenario `name`) is a plain file name: 1 to [`MAX_NAME_LEN`] bytes
+/// of ASCII letters, digits, `_`, `-` and `.`, not starting with `.`. Anything else (a path,
+/// `..`, an absolute path, spaces, control characters) is rejected, so `renders/<name>` stays
+/// inside `renders/`.
+pub fn check_name(name: &str) -> Result<(), String> {
+    if name.is_empty() || name.len() > MAX_NAME_LEN {
+        return Err(format!(
+            "must be 1 to {MAX_NAME_LEN} characters long, got {}",
+            name.len()
+        ));
+    }
+    if name.starts_with('.') {
+        return Err(format!("`{name}` must not start with `.`"));
+    }
+    match name
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')))
+    {
+        Some(c) => Err(format!(
+            "`{}` is not a plain folder name: {c:?} is not allowed (letters, digits, `_`, `-`, `.`)",
+            name.escape_debug()
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Removes whatever sits at `path` if it is a file or a symlink (never follows the link);
+/// a directory is an error unless `allow_dir`.
+fn remove_entry(path: &Path, allow_dir: bool) -> Result<(), SimError> {
+    match fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(io_err(path, e)),
+        Ok(m) if m.is_dir() && !m.file_type().is_symlink() => {
+            if allow_dir {
+                fs::remove_dir_all(path).map_err(|e| io_err(path, e))
+            } else {
+                Err(io_err(path, std::io::Error::other("is a folder, expected a file")))
+            }
+        }
+        Ok(_) => fs::remove_file(path).map_err(|e| io_err(path, e)),
+    }
+}
+
+/// Creates `path` as a new, empty file: a file or a symlink already there is removed first
+/// (the link itself, not its target), so nothing is written through a planted link.
+pub fn create_fresh(path: &Path) -> Result<File, SimError> {
+    remove_entry(path, false)?;
+    OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| io_err(path, e))
+}
+
+/// Writes `bytes` to `path` atomically: into a new temporary file in the same folder, then
+/// renamed over `path` (a rename replaces a symlink, it does not follow it). Readers see the
+/// old content or the new, never a part.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    let name = path
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let mut f = create_fresh(&tmp)?;
+        f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
+        f.sync_all().map_err(|e| io_err(&tmp, e))?;
+        fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// A run's output folder, prepared for a new run (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct RunDir {
+    path: PathBuf,
+}
+
+impl RunDir {
+    /// Creates `path` if needed (refusing a symlink or a file there) and moves an earlier run's
+    /// files into `previous/`.
+    pub fn prepare(path: &Path) -> Result<Self, SimError> {
+        match fs::symlink_metadata(path) {
+            Ok(m) if m.file_type().is_symlink() => {
+                return Err(io_err(
+                    path,
+                    std::io::Error::other("is a symbolic link; give a real folder as the output"),
+                ));
+            }
+            Ok(m) if !m.is_dir() => {
+                return Err(io_err(path, std::io::Error::other("exists and is not a folder")));
+            }
+            Ok(_) => {}
+            Err(_) => fs::create_dir_all(path).map_err(|e| io_err(path, e))?,
+        }
+        let dir = Self {
+            path: path.to_path_buf(),
+        };
+        let earlier: Vec<&str> = RUN_FILES
+            .iter()
+            .copied()
+            .filter(|f| fs::symlink_metadata(path.join(f)).is_ok())
+            .collect();
+        if !earlier.is_empty() {
+            let prev = dir.previous();
+            remove_entry(&prev, true)?;
+            fs::create_dir(&prev).map_err(|e| io_err(&prev, e))?;
+            for f in earlier {
+                fs::rename(path.join(f), prev.join(f)).map_err(|e| io_err(&path.join(f), e))?;
+            }
+        }
+        Ok(dir)
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// A file in the folder.
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.path.join(name)
+    }
+
+    /// Where an earlier run's files were moved.
+    pub fn previous(&self) -> PathBuf {
+        self.path.join("previous")
+    }
+
+    /// After a run that completed: the earlier run in `previous/` is no longer needed.
+    pub fn completed(&self) -> Result<(), SimError> {
+        remove_entry(&self.previous(), true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("quadsim-output-{name}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn names_that_are_not_plain_file_names_are_rejected() {
+        for bad in [
+            "",
+            "/abs/elsewhere",
+            "../../x",
+            "a/b",
+            "..",
+            ".hidden",
+            "a b",
+            "x\u{0}y",
+            "é",
+        ] {
+            assert!(check_name(bad).is_err(), "{bad:?} accepted");
+        }
+        assert!(check_name(&"a".repeat(MAX_NAME_LEN + 1)).is_err());
+        for good in ["hover", "paper_sensor_fault", "run-2.v1"] {
+            assert!(check_name(good).is_ok(), "{good:?} rejected");
+        }
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_planted_symlink_is_replaced_not_followed() {
+        let d = tmp("symlink");
+        let target = d.join("target.txt");
+        fs::write(&target, "keep").unwrap();
+        std::os::unix::fs::symlink(&target, d.join("summary.json")).unwrap();
+        write_atomic(&d.join("summary.json"), b"new").unwrap();
+        assert_eq!(fs::read_to_string(&target).unwrap(), "keep");
+        assert!(
+            !fs::symlink_metadata(d.join("summary.json"))
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        std::os::unix::fs::symlink(&target, d.join("log.csv")).unwrap();
+        create_fresh(&d.join("log.csv")).unwrap().write_all(b"x").unwrap();
+        assert_eq!(fs::read_to_string(&target).unwrap(), "keep");
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn an_earlier_run_moves_aside_and_goes_only_when_a_new_run_completes() {
+        let d = tmp("previous");
+        fs::write(d.join("summary.json"), "old").unwrap();
+        fs::write(d.join("log.csv"), "old log").unwrap();
+        fs::write(d.join("notes.txt"), "mine").unwrap();
+        let run = RunDir::prepare(&d).unwrap();
+        assert!(!d.join("summary.json").exists());
+        assert_eq!(fs::read_to_string(d.join("previous/summary.json")).unwrap(), "old");
+        assert_eq!(fs::read_to_string(d.join("notes.txt")).unwrap(), "mine");
+        run.completed().unwrap();
+        assert!(!d.join("previous").exists());
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_symlinked_output_folder_is_refused() {
+        let d = tmp("linkdir");
+        std::os::unix::fs::symlink(std::env::temp_dir(), d.join("out")).unwrap();
+        let err = RunDir::prepare(&d.join("out")).unwrap_err().to_string();
+        assert!(err.contains("symbolic link"), "{err}");
+        let _ = fs::remove_dir_all(&d);
+    }
+}

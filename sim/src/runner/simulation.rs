@@ -1,0 +1,468 @@
+//! A steppable simulation: observation out, command in, one control step at a time.
+//!
+//! ```no_run
+//! # use quadsim::runner::{Simulation, build_plant};
+//! # use quadsim::controllers::Command;
+//! # fn main() -> Result<(), quadsim::SimError> {
+//! let (sc, _) = quadsim::scenario::load("hover", &[])?;
+//! let mut sim = Simulation::new(&sc, build_plant(&sc)?, Vec::new())?;
+//! let mut recording = quadsim::log::Recording::default();
+//! while let Some(input) = sim.observe() {
+//!     let hover_n = input.airframe.weight_n();
+//!     sim.apply(Command::Wrench([hover_n, 0.0, 0.0, 0.0]), None, &[], &mut [&mut recording])?;
+//! }
+//! let outcome = sim.finish(&mut [&mut recording])?;
+//! println!("{:?} after {} control steps", outcome.status, outcome.steps);
+//! # Ok(()) }
+//! ```
+//!
+//! Time is counted in integer physics ticks; a control step is exactly
+//! `physics_hz / control_hz` ticks (scenario validation rejects rates that are not an integer
+//! multiple), so every controller sees the `dt_s` that really elapses.
+
+use quadsim_controllers::{AirframeInfo, Command, ControlInput, Measurement, Reference};
+
+use super::judge;
+use super::row::{ControlSample, Extras, RowInput, RowLayout};
+use super::sink::RowSink;
+use super::{BuiltPlant, Measurer, Status};
+use crate::error::SimError;
+use crate::faults::{CHANNELS, RotorCondition};
+use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::plant::{Contact, Plant, PlantInput, VehicleState};
+use crate::scenario::ReferenceSchedule;
+use crate::scenario::{LogMode, PlantKind, Scenario};
+use crate::wind::Wind;
+
+/// How a run ended, without its log.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// How it ended.
+    pub status: Status,
+    /// Why, when it did not complete.
+    pub reason: Option<String>,
+    /// Plant name.
+    pub plant: String,
+    /// Simulated time, s.
+    pub simulated_s: f64,
+    /// Control steps taken.
+    pub steps: u64,
+    /// Tracking and estimation metrics (over every control step, whatever the log keeps).
+    pub metrics: Metrics,
+    /// Contacts of the vehicle with other bodies, in time order.
+    pub contacts: Vec<Contact>,
+}
+
+/// What the controller was shown at the current control instant.
+struct Pending {
+    t_s: f64,
+    meas: Measurement,
+    reference: Reference,
+    sensor_faults: [f64; CHANNELS],
+    applied_wrench: Option<[f64; 4]>,
+}
+
+/// One run of a scenario, stepped by the caller.
+pub struct Simulation<'s> {
+    sc: &'s Scenario,
+    plant: Box<dyn Plant>,
+    info: AirframeInfo,
+    physics_hz: f64,
+    dt_physics_s: f64,
+    dt_control_s: f64,
+    ticks_per_control: u64,
+    total_ticks: u64,
+    total_steps: u64,
+    log_every_steps: Option<u64>,
+    layout: RowLayout,
+    columns: Vec<String>,
+    telemetry: Vec<f64>,
+    measurer: Measurer<'s>,
+    wind: Wind,
+    references: ReferenceSchedule,
+    rotor_conditions: Vec<RotorCondition>,
+    state: VehicleState,
+    held: Command,
+    sample: ControlSample,
+    pending: Option<Pending>,
+    /// Physics ticks done.
+    n: u64,
+    /// Control steps done.
+    k: u64,
+    applied_sum: [f64; 4],
+    applied_ticks: u32,
+    contacts: Vec<Contact>,
+    metrics: MetricsAccumulator,
+    row: Vec<f64>,
+    judge_crashes: bool,
+    ended: Option<(Status, String)>,
+    columns_sent: bool,
+}
+
+impl<'s> Simulation<'s> {
+    /// A run of `sc` on `built`, logging the controller telemetry `telemetry_names` after the
+    /// simulator's own columns.
+    pub fn new(sc: &'s Scenario, built: BuiltPlant, telemetry_names: Vec<String>) -> Result<Self, SimError> {
+        let BuiltPlant {
+            plant,
+            info,
+            physics_hz,
+        } = built;
+        let control_hz = sc.rates.control_hz;
+        let ratio = physics_hz / control_hz;
+        let ticks_per_control = ratio.round() as u64;
+        if ticks_per_control == 0 || (ratio - ticks_per_control as f64).abs() > 1e-9 * ratio {
+            return Err(crate::ScenarioError::Key {
+                path: sc.source.clone(),
+                key: "rates.physics_hz".into(),
+                reason: format!("{physics_hz} Hz is not an integer multiple of the control rate {control_hz} Hz"),
+            }
+            .into());
+        }
+        let rotors = plant.rotor_count();
+        let layout = RowLayout::new(
+            rotors,
+            sc.faults.sensor.iter().map(|f| f.channel),
+            Extras {
+                wind: !sc.wind.layers.is_empty(),
+                rotor_health: !sc.faults.rotor.is_empty(),
+            },
+        );
+        let mut columns = layout.columns().to_vec();
+        let n_telemetry = telemetry_names.len();
+        columns.extend(telemetry_names);
+        let dt_control_s = 1.0 / control_hz;
+        let dt_physics_s = 1.0 / physics_hz;
+        let total_steps = (sc.duration * control_hz).round() as u64;
+        let log_every_steps = match sc.log.mode {
+            LogMode::Full => Some(1),
+            LogMode::Decimated => Some(((sc.log.every_s * control_hz).round() as u64).max(1)),
+            LogMode::Summary => None,
+        };
+        let state = plant.state();
+        let metrics = MetricsAccumulator::new(&columns, sc);
+        Ok(Self {
+            sc,
+            measurer: Measurer::new(
+                &sc.sensors,
+                sc.seed,
+                dt_control_s,
+                &sc.faults.sensor,
+                sc.plant.kind == PlantKind::Paper,
+            ),
+            wind: Wind::new(&sc.wind, sc.seed, dt_physics_s),
+            references: sc.reference.schedule(),
+            rotor_conditions: vec![RotorCondition::default(); if sc.faults.rotor.is_empty() { 0 } else { rotors }],
+            held: Command::Wrench([0.0; 4]),
+            sample: ControlSample {
+                meas: Measurement::default(),
+                reference: Reference::default(),
+                attitude: [0.0; 3],
+                command: [0.0; 4],
+                sensor_faults: [0.0; CHANNELS],
+            },
+            pending: None,
+            n: 0,
+            k: 0,
+            applied_sum: [0.0; 4],
+            applied_ticks: 0,
+            contacts: Vec::new(),
+            row: vec![0.0; columns.len()],
+            telemetry: vec![0.0; n_telemetry],
+            judge_crashes: sc.world.crash.enabled && sc.plant.kind == PlantKind::Rigid,
+            ended: None,
+            columns_sent: false,
+            plant,
+            info,
+            physics_hz,
+            dt_physics_s,
+            dt_control_s,
+            ticks_per_control,
+            total_ticks: total_steps * ticks_per_control,
+            total_steps,
+            log_every_steps,
+            layout,
+            columns,
+            state,
+            metrics,
+        })
+    }
+
+    /// The log's column names (the simulator's, then the controller telemetry).
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// Number of controller telemetry columns (the length [`Simulation::apply`] expects).
+    pub fn telemetry_len(&self) -> usize {
+        self.telemetry.len()
+    }
+
+    /// The airframe constants the controller gets.
+    pub fn airframe(&self) -> &AirframeInfo {
+        &self.info
+    }
+
+    /// Control steps done and in all.
+    pub fn steps(&self) -> (u64, u64) {
+        (self.k, self.total_steps)
+    }
+
+    /// Simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.n as f64 / self.physics_hz
+    }
+
+    /// The true state now.
+    pub fn state(&self) -> &VehicleState {
+        &self.state
+    }
+
+    /// True once the run has ended (its time is up, or it crashed, diverged or was stopped).
+    pub fn is_finished(&self) -> bool {
+        self.ended.is_some() || self.n >= self.total_ticks
+    }
+
+    /// Ends the run now with `status` (e.g. [`Status::Error`] when the controller failed, or
+    /// [`Status::Interrupted`]); later calls keep the first reason.
+    pub fn end(&mut self, status: Status, reason: impl Into<String>) {
+        if self.ended.is_none() {
+            self.ended = Some((status, reason.into()));
+        }
+    }
+
+    /// Measures and returns what the controller sees at this control instant, or `None` once
+    /// the run has ended. Calling it again before [`Simulation::apply`] shows the same input.
+    pub fn observe(&mut self) -> Option<ControlInput<'_>> {
+        if self.is_finished() {
+            return None;
+        }
+        if self.pending.is_none() {
+            let t_s = self.time_s();
+            let (meas, sensor_faults) = self.measurer.measure(t_s, &self.state);
+            let reference = self.references.advance(t_s);
+            let n = self.applied_ticks;
+            let applied_wrench = (n > 0).then(|| self.applied_sum.map(|v| v / n as f64));
+            (self.applied_sum, self.applied_ticks) = ([0.0; 4], 0);
+            self.pending = Some(Pending {
+                t_s,
+                meas,
+                reference,
+                sensor_faults,
+                applied_wrench,
+            });
+        }
+        let p = self.pending.as_ref()?;
+        Some(ControlInput {
+            time_s: p.t_s,
+            step: self.k,
+            dt_s: self.dt_control_s,
+            measurement: &p.meas,
+            reference: &p.reference,
+            airframe: &self.info,
+            applied_wrench: p.applied_wrench,
+        })
+    }
+
+    /// Applies the controller's answer to the last [`Simulation::observe`] and advances one
+    /// control interval, handing the logged rows to `sinks`. `attitude` is the roll, pitch, yaw
+    /// the inner loop tracked (rad; metrics use it as the attitude reference) and `telemetry`
+    /// the controller's signals, one per telemetry column. A non-finite command, or a rotor-speed
+    /// command of the wrong length, ends the run with status `error`. Only sink I/O fails here.
+    pub fn apply(
+        &mut self,
+        command: Command,
+        attitude: Option<[f64; 3]>,
+        telemetry: &[f64],
+        sinks: &mut [&mut dyn RowSink],
+    ) -> Result<(), SimError> {
+        self.send_columns(sinks)?;
+        if self.is_finished() {
+            return Ok(());
+        }
+        let Some(p) = self.pending.take() else {
+            self.end(
+                Status::Error,
+                "a command was applied without an observation (call observe first)",
+            );
+            return Ok(());
+        };
+        let t = p.t_s;
+        if let Some(reason) = self.reject(&command, telemetry, t) {
+            self.end(Status::Error, reason);
+            return Ok(());
+        }
+        self.telemetry.copy_from_slice(telemetry);
+        self.sample = ControlSample {
+            meas: p.meas,
+            reference: p.reference,
+            attitude: attitude.unwrap_or([0.0, 0.0, p.reference.yaw_rad]),
+            command: match &command {
+                Command::Wrench(u) => *u,
+                Command::RotorSpeeds(_) => [f64::NAN; 4],
+            },
+            sensor_faults: p.sensor_faults,
+        };
+        self.held = command;
+        let logged = self.log_every_steps.is_some_and(|e| self.k.is_multiple_of(e));
+        self.k += 1;
+        for j in 0..self.ticks_per_control {
+            let every_tick = self.sc.log.every_tick && self.log_every_steps == Some(1);
+            self.physics_tick(j == 0, (j == 0 && logged) || (j > 0 && every_tick), sinks)?;
+            if self.ended.is_some() {
+                break;
+            }
+        }
+        for s in sinks.iter_mut() {
+            s.progress(self.k, self.total_steps);
+        }
+        Ok(())
+    }
+
+    /// Why a command cannot be applied, if it cannot.
+    fn reject(&self, command: &Command, telemetry: &[f64], t: f64) -> Option<String> {
+        if !command.is_finite() {
+            return Some(format!(
+                "controller returned a non-finite command at t = {t} s: {command:?}"
+            ));
+        }
+        if let Command::RotorSpeeds(w) = command
+            && w.len() != self.plant.rotor_count()
+        {
+            return Some(format!(
+                "controller returned {} rotor speeds at t = {t} s; the airframe has {} rotors",
+                w.len(),
+                self.plant.rotor_count()
+            ));
+        }
+        (telemetry.len() != self.telemetry.len()).then(|| {
+            format!(
+                "controller wrote {} telemetry values for {} telemetry names at t = {t} s",
+                telemetry.len(),
+                self.telemetry.len()
+            )
+        })
+    }
+
+    fn send_columns(&mut self, sinks: &mut [&mut dyn RowSink]) -> Result<(), SimError> {
+        if !self.columns_sent {
+            self.columns_sent = true;
+            for s in sinks.iter_mut() {
+                s.columns(&self.columns)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// One physics tick; `control_row` marks the first tick of a control interval (its row
+    /// feeds the metrics), `log` whether the row goes to the sinks.
+    fn physics_tick(&mut self, control_row: bool, log: bool, sinks: &mut [&mut dyn RowSink]) -> Result<(), SimError> {
+        let sc = self.sc;
+        let t = self.time_s();
+        let actuator_fault = sc.faults.actuator_at(t);
+        if !self.rotor_conditions.is_empty() {
+            sc.faults.rotors_at(t, &mut self.rotor_conditions);
+        }
+        let wind_m_s = if self.wind.is_calm() {
+            [0.0; 3]
+        } else {
+            self.wind.step(t)
+        };
+        let input = PlantInput {
+            command: &self.held,
+            actuator_fault,
+            disturbance_rad_s2: sc.disturbance.at(t),
+            wind_m_s,
+            rotors: &self.rotor_conditions,
+        };
+        let plant = &mut self.plant;
+        let dt = self.dt_physics_s;
+        if let Err(p) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| plant.step(&input, dt))) {
+            let reason = format!(
+                "the {} plant failed at t = {t} s: {}",
+                self.plant.name(),
+                super::panic_message(&p)
+            );
+            self.end(Status::Error, reason);
+            return Ok(());
+        }
+        for (s, a) in self.applied_sum.iter_mut().zip(self.plant.applied().wrench) {
+            *s += a;
+        }
+        self.applied_ticks += 1;
+        let crash = &sc.world.crash;
+        for mut c in self.plant.new_contacts() {
+            c.time_s = t + dt;
+            if self.judge_crashes && c.impact_speed_m_s > crash.max_impact_speed_m_s {
+                self.end(
+                    Status::Crashed,
+                    format!(
+                        "impact with {} at {:.2} m/s (limit {} m/s) at t = {:.3} s",
+                        c.other, c.impact_speed_m_s, crash.max_impact_speed_m_s, c.time_s
+                    ),
+                );
+            }
+            self.contacts.push(c);
+        }
+        if control_row || log {
+            self.layout.fill(
+                &mut self.row,
+                &RowInput {
+                    t,
+                    state: &self.state,
+                    sample: &self.sample,
+                    applied: self.plant.applied(),
+                    wind_m_s,
+                    rotors: &self.rotor_conditions,
+                    actuator_fault,
+                },
+            );
+            let n_base = self.layout.columns().len();
+            self.row[n_base..].copy_from_slice(&self.telemetry);
+            if control_row {
+                self.metrics.push(&self.row);
+            }
+            if log {
+                for s in sinks.iter_mut() {
+                    s.row(&self.row)?;
+                }
+            }
+        }
+        self.n += 1;
+        self.state = self.plant.state();
+        let t_next = self.time_s();
+        if let Some(reason) = judge::divergence(&self.state, sc.plant.kind == PlantKind::Paper, t_next) {
+            self.end(Status::Diverged, reason);
+        } else if self.judge_crashes
+            && let Some(reason) = judge::crash_reason(&self.state, &sc.world, t_next)
+        {
+            self.end(Status::Crashed, reason);
+        }
+        Ok(())
+    }
+
+    /// Ends the run (if its time is not up: as it stands) and flushes the sinks.
+    pub fn finish(mut self, sinks: &mut [&mut dyn RowSink]) -> Result<Outcome, SimError> {
+        self.send_columns(sinks)?;
+        for s in sinks.iter_mut() {
+            s.finish()?;
+        }
+        let (status, reason) = match self.ended.take() {
+            Some((s, r)) => (s, Some(r)),
+            None if self.n >= self.total_ticks => (Status::Completed, None),
+            None => (
+                Status::Interrupted,
+                Some(format!("stopped by the caller at t = {} s", self.time_s())),
+            ),
+        };
+        Ok(Outcome {
+            status,
+            reason,
+            plant: self.plant.name().to_string(),
+            simulated_s: self.time_s(),
+            steps: self.k,
+            metrics: self.metrics.finish(),
+            contacts: self.contacts,
+        })
+    }
+}
