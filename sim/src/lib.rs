@@ -9,6 +9,7 @@
 //! | [`runner`] | the steppable `Simulation`, row sinks, and the run loop |
 //! | [`execute`] | one run into its output folder (resolved scenario, `running` summary, log, scene) |
 //! | [`output`] | safe output folders: plain names, atomic files, no writes through symlinks |
+//! | [`compare`] | `quadsim compare`: one scenario flown by several controllers, ranked |
 //! | [`cli`] | the command line (`quadsim::cli::main_with(registry)` for downstream binaries) |
 //! | [`log`] | in-memory recording and CSV log |
 //! | [`metrics`] | tracking RMSE and fault-estimation errors |
@@ -29,6 +30,7 @@
 
 pub mod airframe;
 pub mod cli;
+pub mod compare;
 pub mod error;
 pub mod execute;
 pub mod faults;

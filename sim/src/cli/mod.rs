@@ -107,6 +107,28 @@ enum Command {
         #[command(flatten)]
         video: VideoArgs,
     },
+    /// Fly one scenario with several controllers (same seed, wind and faults) and rank them.
+    Compare {
+        /// Scenario file or built-in name.
+        scenario: String,
+        /// Comma-separated controller names (1 to 6), e.g. `proposed,baseline,pid`.
+        #[arg(long, value_delimiter = ',', required = true)]
+        controllers: Vec<String>,
+        /// Output folder (default: renders/compare_<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scenario key for every run.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Position error that counts as recovered after a fault onset, m.
+        #[arg(long, default_value_t = 0.1)]
+        tolerance_m: f64,
+        /// Render every run side by side on one clock (video.mp4 in the output folder).
+        #[arg(long)]
+        render: bool,
+        #[command(flatten)]
+        video: VideoArgs,
+    },
     /// List the registered controllers.
     Controllers,
     /// List the built-in scenarios with their descriptions.
@@ -554,6 +576,43 @@ fn main_job() -> Result<(), Failure> {
     render_dirs(&dirs, &video, &out.join("obstacle_gusts.mp4"))
 }
 
+fn run_compare(
+    registry: &Registry,
+    name: &str,
+    controllers: &[String],
+    out: Option<PathBuf>,
+    set: &[String],
+    tolerance_m: f64,
+    render: Option<&VideoArgs>,
+) -> Result<(), Failure> {
+    let overrides = overrides(set)?;
+    let (sc, _) = scenario::load(name, &overrides).map_err(SimError::from)?;
+    let out = match out {
+        Some(o) => o,
+        None => run_folder(&sc, None)?.with_file_name(format!("compare_{}", sc.name)),
+    };
+    install_signal_handler();
+    let flown = crate::compare::compare(&crate::compare::CompareOptions {
+        scenario: name,
+        overrides: &overrides,
+        controllers,
+        registry,
+        out: &out,
+        tolerance_m,
+        cancel: Some(&INTERRUPTED),
+    })?;
+    println!("{}", crate::compare::markdown(&flown.comparison));
+    println!("wrote {}/compare.md, compare.json, tracking.png, inputs.png", out.display());
+    if let Some(v) = render {
+        let dirs: Vec<PathBuf> = flown.runs.iter().map(|d| d.dir.path().to_path_buf()).collect();
+        render_dirs(&dirs, v, &out.join("video.mp4"))?;
+    }
+    if INTERRUPTED.load(Ordering::Relaxed) {
+        return Err(Failure::Interrupted("interrupted".into()));
+    }
+    Ok(())
+}
+
 fn check(registry: &Registry, name: &str, set: &[String], print: bool) -> Result<(), Failure> {
     let (sc, path) = scenario::load(name, &overrides(set)?).map_err(SimError::from)?;
     let built = runner::build_plant(&sc)?;
@@ -603,6 +662,23 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             &set,
             no_plots,
             plant == ReproPlant::Rigid,
+            render.then_some(&video),
+        ),
+        Some(Command::Compare {
+            scenario,
+            controllers,
+            out,
+            set,
+            tolerance_m,
+            render,
+            video,
+        }) => run_compare(
+            registry,
+            &scenario,
+            &controllers,
+            out,
+            &set,
+            tolerance_m,
             render.then_some(&video),
         ),
         Some(Command::Controllers) => {

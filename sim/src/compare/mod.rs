@@ -1,0 +1,274 @@
+//! `quadsim compare`: one scenario (same seed, wind, faults) flown by several controllers in
+//! parallel, ranked in a table (markdown and JSON) with overlay figures.
+//!
+//! Each controller's run goes to `<out>/<controller>/` as a normal run folder; `<out>` gets
+//! `compare.md`, `compare.json`, `tracking.png` and `inputs.png`.
+
+mod score;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use quadsim_controllers::registry::Registry;
+use serde::Serialize;
+
+pub use score::{Recovery, Scores, score};
+
+use crate::error::SimError;
+use crate::execute::{self, Job};
+use crate::metrics::AxisErrors;
+use crate::plots::{self, Series};
+use crate::runner::{self, Progress, Status};
+use crate::scenario::{self, Override};
+
+/// What to compare.
+pub struct CompareOptions<'a> {
+    /// Scenario file or built-in name.
+    pub scenario: &'a str,
+    /// Overrides applied to every run.
+    pub overrides: &'a [Override],
+    /// Registry names of the controllers, 1 to [`MAX_CONTROLLERS`].
+    pub controllers: &'a [String],
+    /// The controllers available.
+    pub registry: &'a Registry,
+    /// Output folder.
+    pub out: &'a Path,
+    /// Position error that counts as recovered after a fault onset, m.
+    pub tolerance_m: f64,
+    /// Stop early when set.
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+/// The most controllers one comparison flies.
+pub const MAX_CONTROLLERS: usize = 6;
+
+/// One controller's row of the comparison.
+#[derive(Debug, Clone, Serialize)]
+pub struct Entry {
+    /// Rank by position RMSE among the runs that completed (1 = best); runs that did not
+    /// complete rank after them, in the order given.
+    pub rank: usize,
+    /// Controller name.
+    pub controller: String,
+    /// How the run ended.
+    pub status: Status,
+    /// Why, when it did not complete.
+    pub reason: Option<String>,
+    /// Per-axis RMSE over the window (m, rad).
+    pub rmse: AxisErrors,
+    /// Deviation, recovery, effort and saturation.
+    pub scores: Scores,
+    /// Number of contacts with other bodies.
+    pub collisions: usize,
+    /// Simulated time, s.
+    pub simulated_s: f64,
+    /// The run's folder.
+    pub dir: PathBuf,
+}
+
+/// The comparison.
+#[derive(Debug, Clone, Serialize)]
+pub struct Comparison {
+    /// Scenario name.
+    pub scenario: String,
+    /// Metric window, s.
+    pub window_s: [f64; 2],
+    /// Recovery tolerance, m.
+    pub tolerance_m: f64,
+    /// One row per controller, best first.
+    pub entries: Vec<Entry>,
+}
+
+/// The runs of a comparison, for rendering them side by side.
+pub struct Flown {
+    /// The comparison table.
+    pub comparison: Comparison,
+    /// Each run, in the order of `comparison.entries`.
+    pub runs: Vec<execute::Done>,
+}
+
+fn check(opts: &CompareOptions<'_>, path: &Path) -> Result<(), SimError> {
+    let bad = |reason: String| {
+        SimError::Scenario(crate::ScenarioError::Key {
+            path: path.to_path_buf(),
+            key: "--controllers".into(),
+            reason,
+        })
+    };
+    let n = opts.controllers.len();
+    if n == 0 || n > MAX_CONTROLLERS {
+        return Err(bad(format!("give 1 to {MAX_CONTROLLERS} controllers, got {n}")));
+    }
+    for (i, c) in opts.controllers.iter().enumerate() {
+        opts.registry.get(c).map_err(|e| bad(e.to_string()))?;
+        if opts.controllers[..i].contains(c) {
+            return Err(bad(format!("`{c}` is listed twice")));
+        }
+    }
+    if !(opts.tolerance_m.is_finite() && opts.tolerance_m > 0.0) {
+        return Err(bad(format!("the recovery tolerance must be positive, got {}", opts.tolerance_m)));
+    }
+    Ok(())
+}
+
+/// Flies every controller (one thread each) and writes the comparison into `opts.out`.
+pub fn compare(opts: &CompareOptions<'_>) -> Result<Flown, SimError> {
+    let (base, path) = scenario::load(opts.scenario, opts.overrides)?;
+    check(opts, &path)?;
+    // Load (and so validate) every controller's scenario before flying any.
+    let scenarios = opts
+        .controllers
+        .iter()
+        .map(|c| {
+            let mut o = opts.overrides.to_vec();
+            o.push(format!("controller.kind={c}").parse()?);
+            let sc = scenario::load(opts.scenario, &o)?.0;
+            let built = runner::build_plant(&sc)?;
+            runner::build_controller_for(&sc, &built.info, opts.registry)?;
+            Ok((c.clone(), o, sc))
+        })
+        .collect::<Result<Vec<_>, SimError>>()?;
+    let runs = runner::in_threads(&scenarios, opts.out, |(c, o, sc)| {
+        let dir = opts.out.join(c);
+        let job = Job {
+            scenario: sc,
+            source: opts.scenario,
+            overrides: o,
+            registry: opts.registry,
+            dir: &dir,
+            record: true,
+            progress: Progress::Quiet,
+            cancel: opts.cancel,
+        };
+        execute::run_job(&job, &mut [])
+    })?;
+    let window_s = runs.first().map_or(base.metrics.window_s, |r| r.report.metrics.window_s);
+    let mut entries: Vec<Entry> = runs
+        .iter()
+        .map(|d| {
+            let onsets: Vec<(String, f64)> = d.scene.faults.iter().map(|f| (f.label.clone(), f.onset_s)).collect();
+            Entry {
+                rank: 0,
+                controller: d.report.controller.clone(),
+                status: d.report.status,
+                reason: d.report.reason.clone(),
+                rmse: d.report.metrics.rmse,
+                scores: score(&d.report.recording, window_s, &onsets, opts.tolerance_m),
+                collisions: d.report.contacts.len(),
+                simulated_s: d.report.simulated_s,
+                dir: d.dir.path().to_path_buf(),
+            }
+        })
+        .collect();
+    let key = |e: &Entry| {
+        let ok = e.status == Status::Completed && e.scores.position_rmse_m.is_finite();
+        (!ok, if ok { e.scores.position_rmse_m } else { 0.0 })
+    };
+    let mut order: Vec<usize> = (0..entries.len()).collect();
+    order.sort_by(|&a, &b| key(&entries[a]).partial_cmp(&key(&entries[b])).unwrap_or(std::cmp::Ordering::Equal));
+    let mut runs: Vec<Option<execute::Done>> = runs.into_iter().map(Some).collect();
+    let mut sorted_runs = Vec::new();
+    let mut sorted = Vec::new();
+    for (rank, i) in order.into_iter().enumerate() {
+        let mut e = entries[i].clone();
+        e.rank = rank + 1;
+        sorted.push(e);
+        sorted_runs.extend(runs[i].take());
+    }
+    entries = sorted;
+    let comparison = Comparison {
+        scenario: base.name.clone(),
+        window_s,
+        tolerance_m: opts.tolerance_m,
+        entries,
+    };
+    write(&comparison, &sorted_runs, opts.out)?;
+    Ok(Flown {
+        comparison,
+        runs: sorted_runs,
+    })
+}
+
+fn fmt_opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "n/a".to_string(), |x| format!("{x:.digits$}"))
+}
+
+/// The comparison as a markdown table.
+pub fn markdown(c: &Comparison) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "# {}: controllers compared\n\nSame scenario, seed, wind and faults for every controller. RMSE and deviations over \
+         [{}, {}] s (error = reference - true state; m, rad). Recovery: time after a fault onset until the position error \
+         stays within {} m.\n",
+        c.scenario, c.window_s[0], c.window_s[1], c.tolerance_m
+    );
+    let _ = writeln!(
+        t,
+        "| rank | controller | outcome | position RMSE [m] | max deviation [m] | x | y | z | roll | pitch | yaw | torque RMS [N m] | saturated | collisions |"
+    );
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for e in &c.entries {
+        let r = e.rmse;
+        let s = &e.scores;
+        let _ = writeln!(
+            t,
+            "| {} | {} | {} | {:.3e} | {:.3e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {} | {} |",
+            e.rank,
+            e.controller,
+            e.status.as_str(),
+            s.position_rmse_m,
+            s.max_deviation_m,
+            r.x,
+            r.y,
+            r.z,
+            r.roll,
+            r.pitch,
+            r.yaw,
+            s.torque_rms_nm,
+            s.saturated_fraction
+                .map_or_else(|| "n/a".to_string(), |f| format!("{:.1} %", 100.0 * f)),
+            e.collisions
+        );
+    }
+    let faults: Vec<&Recovery> = c.entries.first().map_or(Vec::new(), |e| e.scores.recoveries.iter().collect());
+    if !faults.is_empty() {
+        let _ = writeln!(t, "\n## Fault recovery\n\n| controller | fault | onset [s] | peak deviation [m] | recovery [s] |\n|---|---|---|---|---|");
+        for e in &c.entries {
+            for r in &e.scores.recoveries {
+                let _ = writeln!(
+                    t,
+                    "| {} | {} | {:.2} | {:.3} | {} |",
+                    e.controller,
+                    r.fault,
+                    r.onset_s,
+                    r.peak_deviation_m,
+                    r.recovery_s.map_or_else(|| "not recovered".into(), |v| fmt_opt(Some(v), 2))
+                );
+            }
+        }
+    }
+    for e in c.entries.iter().filter(|e| e.reason.is_some()) {
+        let _ = writeln!(t, "\n{} ({}): {}", e.controller, e.status.as_str(), e.reason.as_deref().unwrap_or(""));
+    }
+    t
+}
+
+fn write(c: &Comparison, runs: &[execute::Done], out: &Path) -> Result<(), SimError> {
+    crate::output::write_atomic(&out.join("compare.md"), markdown(c).as_bytes())?;
+    crate::summary::write_json(&out.join("compare.json"), c)?;
+    let series: Vec<Series<'_>> = runs
+        .iter()
+        .filter(|d| !d.report.recording.is_empty())
+        .map(|d| Series {
+            label: &d.report.controller,
+            recording: &d.report.recording,
+        })
+        .collect();
+    if !series.is_empty() {
+        plots::tracking(&out.join("tracking.png"), &format!("{}: controllers compared", c.scenario), &series)?;
+        plots::inputs(&out.join("inputs.png"), &format!("{}: applied inputs", c.scenario), &series)?;
+    }
+    Ok(())
+}
