@@ -602,7 +602,10 @@ fn run_compare(
         cancel: Some(&INTERRUPTED),
     })?;
     println!("{}", crate::compare::markdown(&flown.comparison));
-    println!("wrote {}/compare.md, compare.json, tracking.png, inputs.png", out.display());
+    println!(
+        "wrote {}/compare.md, compare.json, tracking.png, inputs.png",
+        out.display()
+    );
     if let Some(v) = render {
         let dirs: Vec<PathBuf> = flown.runs.iter().map(|d| d.dir.path().to_path_buf()).collect();
         render_dirs(&dirs, v, &out.join("video.mp4"))?;

@@ -107,7 +107,10 @@ fn check(opts: &CompareOptions<'_>, path: &Path) -> Result<(), SimError> {
         }
     }
     if !(opts.tolerance_m.is_finite() && opts.tolerance_m > 0.0) {
-        return Err(bad(format!("the recovery tolerance must be positive, got {}", opts.tolerance_m)));
+        return Err(bad(format!(
+            "the recovery tolerance must be positive, got {}",
+            opts.tolerance_m
+        )));
     }
     Ok(())
 }
@@ -143,7 +146,9 @@ pub fn compare(opts: &CompareOptions<'_>) -> Result<Flown, SimError> {
         };
         execute::run_job(&job, &mut [])
     })?;
-    let window_s = runs.first().map_or(base.metrics.window_s, |r| r.report.metrics.window_s);
+    let window_s = runs
+        .first()
+        .map_or(base.metrics.window_s, |r| r.report.metrics.window_s);
     let mut entries: Vec<Entry> = runs
         .iter()
         .map(|d| {
@@ -166,7 +171,11 @@ pub fn compare(opts: &CompareOptions<'_>) -> Result<Flown, SimError> {
         (!ok, if ok { e.scores.position_rmse_m } else { 0.0 })
     };
     let mut order: Vec<usize> = (0..entries.len()).collect();
-    order.sort_by(|&a, &b| key(&entries[a]).partial_cmp(&key(&entries[b])).unwrap_or(std::cmp::Ordering::Equal));
+    order.sort_by(|&a, &b| {
+        key(&entries[a])
+            .partial_cmp(&key(&entries[b]))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
     let mut runs: Vec<Option<execute::Done>> = runs.into_iter().map(Some).collect();
     let mut sorted_runs = Vec::new();
     let mut sorted = Vec::new();
@@ -232,9 +241,15 @@ pub fn markdown(c: &Comparison) -> String {
             e.collisions
         );
     }
-    let faults: Vec<&Recovery> = c.entries.first().map_or(Vec::new(), |e| e.scores.recoveries.iter().collect());
+    let faults: Vec<&Recovery> = c
+        .entries
+        .first()
+        .map_or(Vec::new(), |e| e.scores.recoveries.iter().collect());
     if !faults.is_empty() {
-        let _ = writeln!(t, "\n## Fault recovery\n\n| controller | fault | onset [s] | peak deviation [m] | recovery [s] |\n|---|---|---|---|---|");
+        let _ = writeln!(
+            t,
+            "\n## Fault recovery\n\n| controller | fault | onset [s] | peak deviation [m] | recovery [s] |\n|---|---|---|---|---|"
+        );
         for e in &c.entries {
             for r in &e.scores.recoveries {
                 let _ = writeln!(
@@ -244,13 +259,20 @@ pub fn markdown(c: &Comparison) -> String {
                     r.fault,
                     r.onset_s,
                     r.peak_deviation_m,
-                    r.recovery_s.map_or_else(|| "not recovered".into(), |v| fmt_opt(Some(v), 2))
+                    r.recovery_s
+                        .map_or_else(|| "not recovered".into(), |v| fmt_opt(Some(v), 2))
                 );
             }
         }
     }
     for e in c.entries.iter().filter(|e| e.reason.is_some()) {
-        let _ = writeln!(t, "\n{} ({}): {}", e.controller, e.status.as_str(), e.reason.as_deref().unwrap_or(""));
+        let _ = writeln!(
+            t,
+            "\n{} ({}): {}",
+            e.controller,
+            e.status.as_str(),
+            e.reason.as_deref().unwrap_or("")
+        );
     }
     t
 }
@@ -267,8 +289,16 @@ fn write(c: &Comparison, runs: &[execute::Done], out: &Path) -> Result<(), SimEr
         })
         .collect();
     if !series.is_empty() {
-        plots::tracking(&out.join("tracking.png"), &format!("{}: controllers compared", c.scenario), &series)?;
-        plots::inputs(&out.join("inputs.png"), &format!("{}: applied inputs", c.scenario), &series)?;
+        plots::tracking(
+            &out.join("tracking.png"),
+            &format!("{}: controllers compared", c.scenario),
+            &series,
+        )?;
+        plots::inputs(
+            &out.join("inputs.png"),
+            &format!("{}: applied inputs", c.scenario),
+            &series,
+        )?;
     }
     Ok(())
 }

@@ -46,7 +46,12 @@ fn errors(log: &Recording) -> Option<(Vec<f64>, Vec<f64>)> {
         .map(|c| log.column(c))
         .collect::<Option<_>>()?;
     let e = (0..t.len())
-        .map(|k| (0..3).map(|i| (cols[i + 3][k] - cols[i][k]).powi(2)).sum::<f64>().sqrt())
+        .map(|k| {
+            (0..3)
+                .map(|i| (cols[i + 3][k] - cols[i][k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
         .collect();
     Some((t, e))
 }
@@ -75,10 +80,15 @@ pub fn score(log: &Recording, window_s: [f64; 2], onsets: &[(String, f64)], tole
             recoveries: Vec::new(),
         };
     };
-    let inside: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= window_s[0] && t[k] <= window_s[1]).collect();
+    let inside: Vec<usize> = (0..t.len())
+        .filter(|&k| t[k] >= window_s[0] && t[k] <= window_s[1])
+        .collect();
     let col = |n: &str| log.column(n).unwrap_or_else(|| vec![f64::NAN; t.len()]);
     let (u1, u2, u3, u4) = (col("U1"), col("U2"), col("U3"), col("U4"));
-    let cmd: Vec<Vec<f64>> = ["cmd_U1", "cmd_U2", "cmd_U3", "cmd_U4"].iter().map(|n| col(n)).collect();
+    let cmd: Vec<Vec<f64>> = ["cmd_U1", "cmd_U2", "cmd_U3", "cmd_U4"]
+        .iter()
+        .map(|n| col(n))
+        .collect();
     let applied = [&u1, &u2, &u3, &u4];
     let mean_u1 = inside.iter().map(|&k| u1[k]).sum::<f64>() / inside.len().max(1) as f64;
     let wrench_cmd = inside.iter().all(|&k| cmd[0][k].is_finite());
@@ -93,7 +103,11 @@ pub fn score(log: &Recording, window_s: [f64; 2], onsets: &[(String, f64)], tole
         .enumerate()
         .map(|(i, (label, onset))| {
             // Until the next fault that starts later (simultaneous onsets share a span).
-            let end = sorted[i + 1..].iter().map(|n| n.1).find(|&o| o > *onset).unwrap_or(f64::INFINITY);
+            let end = sorted[i + 1..]
+                .iter()
+                .map(|n| n.1)
+                .find(|&o| o > *onset)
+                .unwrap_or(f64::INFINITY);
             let span: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= *onset && t[k] < end).collect();
             let peak = span.iter().map(|&k| e[k]).fold(0.0, f64::max);
             let last_out = span.iter().rev().find(|&&k| e[k] > tolerance_m);
@@ -113,7 +127,9 @@ pub fn score(log: &Recording, window_s: [f64; 2], onsets: &[(String, f64)], tole
     Scores {
         position_rmse_m: rms(inside.iter().map(|&k| e[k])),
         max_deviation_m: inside.iter().map(|&k| e[k]).fold(0.0, f64::max),
-        torque_rms_nm: rms(inside.iter().map(|&k| (u2[k] * u2[k] + u3[k] * u3[k] + u4[k] * u4[k]).sqrt())),
+        torque_rms_nm: rms(inside
+            .iter()
+            .map(|&k| (u2[k] * u2[k] + u3[k] * u3[k] + u4[k] * u4[k]).sqrt())),
         thrust_std_n: rms(inside.iter().map(|&k| u1[k] - mean_u1)),
         saturated_fraction: wrench_cmd.then(|| saturated as f64 / inside.len().max(1) as f64),
         recoveries,
@@ -126,7 +142,10 @@ mod tests {
 
     /// A log where the position error is `e(t)` along x, the reference at 0.
     fn log(samples: &[(f64, f64)], cmd_u1: f64, u1: f64) -> Recording {
-        let cols = ["t", "x", "y", "z", "ref_x", "ref_y", "ref_z", "cmd_U1", "cmd_U2", "cmd_U3", "cmd_U4", "U1", "U2", "U3", "U4"];
+        let cols = [
+            "t", "x", "y", "z", "ref_x", "ref_y", "ref_z", "cmd_U1", "cmd_U2", "cmd_U3", "cmd_U4", "U1", "U2", "U3",
+            "U4",
+        ];
         let mut r = Recording::new(cols.iter().map(|c| c.to_string()).collect());
         for &(t, e) in samples {
             r.push(&[t, -e, 0.0, 0.0, 0.0, 0.0, 0.0, cmd_u1, 0.0, 0.0, 0.1, u1, 0.0, 0.0, 0.1]);
@@ -140,7 +159,16 @@ mod tests {
         let samples: Vec<(f64, f64)> = (0..400)
             .map(|k| {
                 let t = k as f64 * 0.01;
-                (t, if (1.0..2.0).contains(&t) { 0.5 } else if t >= 2.0 { 0.05 } else { 0.0 })
+                (
+                    t,
+                    if (1.0..2.0).contains(&t) {
+                        0.5
+                    } else if t >= 2.0 {
+                        0.05
+                    } else {
+                        0.0
+                    },
+                )
             })
             .collect();
         let s = score(&log(&samples, 10.0, 10.0), [0.0, 4.0], &[("f".into(), 1.0)], 0.1);

@@ -1,0 +1,75 @@
+//! `quadsim compare` end to end.
+
+use std::process::Command;
+
+use crate::common::temp_dir;
+
+#[test]
+fn compare_ranks_the_proposed_controller_above_the_baseline_on_the_papers_fault_scenario() {
+    let dir = temp_dir("compare-paper");
+    let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args([
+            "compare",
+            "paper_actuator_sensor_fault",
+            "--controllers",
+            "baseline,proposed,pid",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
+    let entries = c["entries"].as_array().unwrap();
+    assert_eq!(entries.len(), 3);
+    let rank = |name: &str| {
+        entries.iter().find(|e| e["controller"] == name).unwrap()["rank"]
+            .as_u64()
+            .unwrap()
+    };
+    assert!(rank("proposed") < rank("baseline"));
+    // Ranks follow the position RMSE.
+    let rmse: Vec<f64> = entries
+        .iter()
+        .map(|e| e["scores"]["position_rmse_m"].as_f64().unwrap())
+        .collect();
+    assert!(rmse.windows(2).all(|w| w[0] <= w[1]), "{rmse:?}");
+    // The pitch fault at 60 s: the proposed controller stays within 1 cm, the baseline drifts
+    // (its x RMSE is about 0.9 m) and never comes back within 10 cm.
+    let rec = |name: &str| {
+        let e = entries.iter().find(|e| e["controller"] == name).unwrap();
+        e["scores"]["recoveries"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["onset_s"] == 60.0)
+            .unwrap()
+            .clone()
+    };
+    assert!(rec("proposed")["peak_deviation_m"].as_f64().unwrap() < 0.01);
+    assert!(rec("baseline")["peak_deviation_m"].as_f64().unwrap() > 0.5);
+    assert!(rec("baseline")["recovery_s"].is_null());
+    for f in [
+        "compare.md",
+        "tracking.png",
+        "inputs.png",
+        "proposed/log.csv",
+        "baseline/summary.json",
+    ] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+}
+
+#[test]
+fn compare_rejects_unknown_and_repeated_controllers() {
+    for list in ["proposed,nope", "pid,pid", "a,b,c,d,e,f,g"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+            .args(["compare", "hover", "--controllers", list, "--out"])
+            .arg(temp_dir("compare-bad"))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{list}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("--controllers"), "{list}");
+    }
+}
