@@ -23,17 +23,43 @@ fn run_writes_log_and_summary() {
     let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
     let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
     for col in [
-        "t[s]",
-        "x[m]",
+        "t",
+        "x",
         "qw",
-        "roll[rad]",
-        "p[rad/s]",
-        "U1[N]",
-        "w4[rad/s]",
-        "f_s_hat_p[rad/s]",
+        "roll",
+        "vx",
+        "p",
+        "meas_p",
+        "cmd_U2",
+        "U1",
+        "w4",
+        "f_s_hat_p",
     ] {
         assert!(header.contains(&col), "missing {col} in {header:?}");
     }
+    // The header is what numpy's genfromtxt(names=True) keeps unchanged: it deletes
+    // ~!@#$%^&*()-=+~\|]}[{';: /?.>,< from names and suffixes duplicates, so every name must
+    // be [A-Za-z_][A-Za-z0-9_]* and unique.
+    let mut seen = std::collections::HashSet::new();
+    for h in &header {
+        let mut chars = h.chars();
+        let first_ok = chars.next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_');
+        assert!(first_ok && chars.all(|c| c.is_ascii_alphanumeric() || c == '_'), "{h}");
+        assert!(seen.insert(*h), "duplicate column {h}");
+    }
+    // Units and meanings beside the log, one per column, in order.
+    let cols: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("log.columns.json")).unwrap()).unwrap();
+    let cols = cols["columns"].as_array().unwrap();
+    assert_eq!(cols.len(), header.len());
+    for (c, h) in cols.iter().zip(&header) {
+        assert_eq!(c["name"], *h);
+    }
+    let find = |n: &str| cols.iter().find(|c| c["name"] == n).unwrap();
+    assert_eq!(find("vx")["unit"], "m/s");
+    assert_eq!(find("cmd_U2")["unit"], "N m");
+    assert_eq!(find("f_s_hat_p")["unit"], "rad/s");
+    assert!(find("meas_p")["description"].as_str().unwrap().contains("measured"));
     assert_eq!(log.lines().count(), 1 + 50 * 400);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();

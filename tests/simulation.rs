@@ -280,7 +280,7 @@ fn sigint_ends_a_run_as_interrupted_with_a_readable_log() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["status"], "interrupted");
     let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
-    let t = column(&log, "t[s]");
+    let t = column(&log, "t");
     assert!(!t.is_empty() && *t.last().unwrap() < 3000.0);
     assert!((s["simulated_s"].as_f64().unwrap() - t.last().unwrap()).abs() < 0.01);
 }

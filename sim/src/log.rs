@@ -1,8 +1,11 @@
 //! Run logs: an in-memory table of every logged row, and a CSV file written as the run goes,
 //! so that a run that fails midway leaves a readable log up to that point.
 //!
-//! Column names carry their unit in brackets: `x[m]`, `p[rad/s]`, `U2[N m]`. Look columns up
-//! with or without the unit ([`Recording::index`]).
+//! Inside the program, column names carry their unit in brackets: `x[m]`, `p[rad/s]`, `U2[N m]`;
+//! look columns up with or without the unit ([`Recording::index`]). The CSV header has the plain
+//! names (`x`, `p`, `U2`: letters, digits and `_`, which numpy's `genfromtxt(names=True)`,
+//! pandas and MATLAB keep as they are), and `<log>.columns.json` beside it gives each column's
+//! unit and meaning.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -111,6 +114,12 @@ pub fn read_csv(path: &Path) -> Result<Recording, SimError> {
     Ok(rec)
 }
 
+/// The sidecar that documents the columns of the CSV log at `csv` (`log.csv` ->
+/// `log.columns.json`).
+pub fn columns_path(csv: &Path) -> PathBuf {
+    csv.with_extension("columns.json")
+}
+
 /// A CSV log written row by row.
 pub struct CsvLog {
     path: PathBuf,
@@ -133,7 +142,17 @@ impl CsvLog {
         // `path` is replaced, never written through.
         let file: File = crate::output::create_fresh(path)?;
         let mut out = BufWriter::with_capacity(1 << 20, file);
-        writeln!(out, "{}", columns.join(",")).map_err(err)?;
+        let header: Vec<&str> = columns.iter().map(|c| base_name(c)).collect();
+        writeln!(out, "{}", header.join(",")).map_err(err)?;
+        let described: Vec<crate::runner::ColumnInfo> = columns.iter().map(|c| crate::runner::describe(c)).collect();
+        crate::summary::write_json(
+            &columns_path(path),
+            &serde_json::json!({
+                "log": path.file_name().map(|n| n.to_string_lossy().into_owned()),
+                "quadsim_version": env!("CARGO_PKG_VERSION"),
+                "columns": described,
+            }),
+        )?;
         Ok(Self {
             path: path.to_path_buf(),
             out,

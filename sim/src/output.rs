@@ -17,7 +17,7 @@ use crate::error::SimError;
 /// The files a run writes into its folder (moved to `previous/` by the next run there).
 pub const RUN_FILES: &[&str] = &[
     "log.csv",
-    "columns.json",
+    "log.columns.json",
     "summary.json",
     "scenario.toml",
     "scene.json",

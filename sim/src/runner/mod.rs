@@ -21,7 +21,7 @@ mod sink;
 pub use judge::{MAX_BODY_RATE_RAD_S, MAX_DISTANCE_M, MAX_EULER_PITCH_RAD, MAX_SPEED_M_S, crash_reason, divergence};
 pub use measure::Measurer;
 pub use progress::Ticker;
-pub use row::{ControlSample, Extras, RowInput, RowLayout};
+pub use row::{ColumnInfo, ControlSample, Extras, RowInput, RowLayout, describe};
 pub use simulation::{Outcome, Simulation};
 pub use sink::RowSink;
 
