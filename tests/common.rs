@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use quadsim::controllers::registry;
+use quadsim::controllers::{Command, ControlInput, Controller, ControllerError, registry};
 use quadsim::runner::{Progress, RunOptions, RunReport, run};
 use quadsim::scenario::{Override, Scenario, load};
 
@@ -59,4 +59,51 @@ pub fn temp_dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("temp dir");
     d
+}
+
+/// Every airframe a user flies: the project's `urdf/` files and the public anchors.
+pub const AIRFRAMES: [&str; 6] = [
+    "urdf/x_quad.urdf",
+    "urdf/paper_quad.urdf",
+    "../shared/anchors/urdf/cf2x.urdf",
+    "../shared/anchors/urdf/cf2p.urdf",
+    "../shared/anchors/urdf/racer.urdf",
+    "../shared/anchors/urdf/hb.urdf",
+];
+
+/// An airframe path of [`AIRFRAMES`] made absolute.
+pub fn airframe_path(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// Holds fixed rotor speeds (rad/s).
+pub struct FixedSpeeds(pub Vec<f64>);
+
+impl Controller for FixedSpeeds {
+    fn name(&self) -> &str {
+        "fixed_speeds"
+    }
+    fn update(&mut self, _: &ControlInput<'_>) -> Result<Command, ControllerError> {
+        Ok(Command::RotorSpeeds(self.0.clone()))
+    }
+}
+
+/// Runs a scenario with a given controller in memory.
+pub fn run_with(sc: &Scenario, c: &mut dyn Controller) -> RunReport {
+    run(
+        sc,
+        c,
+        RunOptions {
+            csv: None,
+            progress: Progress::Quiet,
+            record: true,
+            sink: None,
+        },
+    )
+    .expect("run")
+}
+
+/// x_quad.urdf's hover speed at g = 9.81 m/s^2 (1 kg, four rotors of kf = 8.5e-6 N s^2), rad/s.
+pub fn x_quad_hover_speed() -> f64 {
+    (9.81 / 4.0 / 8.5e-6f64).sqrt()
 }

@@ -3,11 +3,14 @@
 mod bad_input;
 mod cli;
 mod common;
+mod contacts;
 mod determinism;
 mod environment;
 mod failures;
 mod faults;
+mod metrics;
 mod paper;
+mod plant_physics;
 mod rigid;
 #[cfg(feature = "render")]
 mod video;

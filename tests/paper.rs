@@ -1,7 +1,7 @@
 //! The paper's claims, on the paper plant, with margins.
 
 use crate::common::{paper_run, scenario, simulate};
-use quadsim::controllers::AirframeInfo;
+use quadsim::controllers::{AirframeInfo, Command, ControlInput, Controller, ControllerError};
 
 /// The baseline's RMSE must exceed the proposed controller's by at least this factor on the
 /// axes the paper says the proposed method wins. (Measured here: 17x to 2000x.)
@@ -70,26 +70,78 @@ fn observer_follows_the_injected_faults() {
     assert!(e < 0.125, "thrust actuator estimate error {e}");
 }
 
+/// Commands a wrench swinging to twice each limit (U1 from -1x to 2x its maximum) at 20 Hz.
+struct Overdrive(AirframeInfo);
+
+impl Controller for Overdrive {
+    fn name(&self) -> &str {
+        "overdrive"
+    }
+    fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControllerError> {
+        let l = self.0.limits;
+        let s = (2.0 * std::f64::consts::PI * 20.0 * input.time_s).sin();
+        let c = (2.0 * std::f64::consts::PI * 20.0 * input.time_s).cos();
+        Ok(Command::Wrench([
+            l.u1_max_n * (0.5 + 1.5 * s),
+            2.0 * l.u2_max_nm * c,
+            -2.0 * l.u3_max_nm * s,
+            1.2 * l.u4_max_nm * c,
+        ]))
+    }
+}
+
+fn rows(rec: &quadsim::log::Recording, names: [&str; 4]) -> Vec<[f64; 4]> {
+    let cols: Vec<Vec<f64>> = names.iter().map(|n| rec.column(n).unwrap()).collect();
+    (0..rec.len()).map(|k| std::array::from_fn(|i| cols[i][k])).collect()
+}
+
 #[test]
-fn applied_inputs_never_leave_the_saturation_limits() {
+fn the_paper_plant_applies_the_clamp_of_the_command() {
+    // A command beyond every limit on both sides: the applied wrench is its clamp, row by row,
+    // and equals it where it is inside the limits.
+    let sc = scenario(
+        "paper_fault_free",
+        &["disturbance.angular_accel_rad_s2=[0.0, 0.0, 0.0]", "duration=0.25"],
+    );
+    let lim = sc.vehicle.limits;
+    let r = crate::common::run_with(&sc, &mut Overdrive(AirframeInfo::paper()));
+    let (cmd, applied) = (
+        rows(&r.recording, ["cmd_U1", "cmd_U2", "cmd_U3", "cmd_U4"]),
+        rows(&r.recording, ["U1", "U2", "U3", "U4"]),
+    );
+    let (mut below, mut above, mut inside) = ([false; 4], [false; 4], [false; 4]);
+    let low = [lim.u1_min_n, -lim.u2_max_nm, -lim.u3_max_nm, -lim.u4_max_nm];
+    let high = [lim.u1_max_n, lim.u2_max_nm, lim.u3_max_nm, lim.u4_max_nm];
+    for (k, (c, u)) in cmd.iter().zip(&applied).enumerate() {
+        assert_eq!(*u, lim.saturate(*c), "row {k}: applied vs the clamp of {c:?}");
+        for i in 0..4 {
+            below[i] |= c[i] < low[i];
+            above[i] |= c[i] > high[i];
+            inside[i] |= c[i] > low[i] && c[i] < high[i];
+        }
+    }
+    assert!(
+        [below, above, inside].iter().all(|v| v.iter().all(|b| *b)),
+        "not every side of every limit exercised: {below:?} {above:?} {inside:?}"
+    );
+}
+
+#[test]
+fn the_paper_runs_apply_what_the_controllers_command_and_reach_the_roll_limit() {
+    // The controllers saturate their own commands (their unit tests check that the command
+    // is the clamp of the unsaturated law); here the plant applies them unchanged, and the
+    // roll torque reaches its limit during the steps, so the clamp is exercised in the paper's
+    // own runs.
     let lim = AirframeInfo::paper().limits;
     for (s, c, r) in crate::common::paper_runs() {
-        let rec = &r.recording;
-        let cols: Vec<Vec<f64>> = ["U1", "U2", "U3", "U4"]
-            .iter()
-            .map(|n| rec.column(n).unwrap())
-            .collect();
+        let cmd = rows(&r.recording, ["cmd_U1", "cmd_U2", "cmd_U3", "cmd_U4"]);
+        let applied = rows(&r.recording, ["U1", "U2", "U3", "U4"]);
         let mut u2_saturated = false;
-        let rows = (0..rec.len()).map(|k| [cols[0][k], cols[1][k], cols[2][k], cols[3][k]]);
-        for (k, u) in rows.enumerate() {
-            assert!(lim.contains(u), "{s}/{c} row {k}: {u:?}");
+        for (k, (c_k, u)) in cmd.iter().zip(&applied).enumerate() {
+            assert_eq!(*u, lim.saturate(*c_k), "{s}/{c} row {k}");
             u2_saturated |= u[1].abs() == lim.u2_max_nm;
         }
-        // The limits are really exercised: the roll torque saturates during the steps.
-        assert!(
-            u2_saturated,
-            "{s}/{c}: U2 never reached its limit, the test would prove nothing"
-        );
+        assert!(u2_saturated, "{s}/{c}: U2 never reached its limit");
     }
 }
 
@@ -148,5 +200,61 @@ fn steady_thrust_balances_weight_under_disturbance() {
             "t = {}: lift {lift} vs {weight}",
             t[k]
         );
+    }
+}
+
+/// Value of `col` at the last row before `t_s`.
+fn value_before(r: &quadsim::runner::RunReport, col: &str, t_s: f64) -> f64 {
+    let t = r.recording.column("t").unwrap();
+    let k = t.iter().rposition(|x| *x < t_s).expect("row");
+    r.recording.column(col).unwrap()[k]
+}
+
+#[test]
+fn the_baseline_settles_every_fault_free_step() {
+    // Steps z = 1 m at 5 s, x = 1 m at 10 s, y = 1 m at 20 s, yaw = 5 deg at 30 s: 15 s after
+    // its step each axis is inside the usual 2 % settling band and stays there to the end
+    // (the disturbance d acts all along). Measured: the position loop (38) is slow, 97.5 % at
+    // 10 s after a step, 99.6 % at 15 s.
+    let r = paper_run("fault_free", "baseline");
+    let yaw = 5f64.to_radians();
+    for (col, target, step_s) in [("z", 1.0, 5.0), ("x", 1.0, 10.0), ("y", 1.0, 20.0), ("yaw", yaw, 30.0)] {
+        let before = value_before(r, col, step_s);
+        assert!(before.abs() < 0.02 * target, "baseline {col} = {before} before its step");
+        for t in [step_s + 15.0, 70.0, 100.0] {
+            let v = value_before(r, col, t);
+            assert!(
+                (v - target).abs() < 0.02 * target,
+                "baseline {col} = {v} at {t} s, step to {target}"
+            );
+        }
+    }
+}
+
+#[test]
+fn both_controllers_track_the_fault_free_steps_about_equally() {
+    // README: "in the fault-free case both controllers are about equal". Stated band: from
+    // 15 s on (after the z step's transient) their positions differ by less than 0.5 % of the
+    // 1 m steps and their yaw by less than 10 % of the 5 deg step (measured 5.6 %: the yaw laws
+    // differ during the yaw step's transient); over [40, 100] s their RMSEs
+    // agree within 10 % on x and y (the largest errors, 2e-6 and 8e-5 m) and both are below
+    // 1e-4 of the step size on every axis.
+    let (p, b) = (paper_run("fault_free", "proposed"), paper_run("fault_free", "baseline"));
+    let t = p.recording.column("t").unwrap();
+    for (col, band) in [("x", 5e-3), ("y", 5e-3), ("z", 5e-3), ("yaw", 0.1 * 5f64.to_radians())] {
+        let (a, c) = (p.recording.column(col).unwrap(), b.recording.column(col).unwrap());
+        let worst = (0..t.len())
+            .filter(|&k| t[k] >= 15.0)
+            .map(|k| (a[k] - c[k]).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < band, "{col}: the controllers differ by {worst} after 15 s");
+    }
+    let (rp, rb) = (p.metrics.rmse, b.metrics.rmse);
+    for (vp, vb, axis) in [(rp.x, rb.x, "x"), (rp.y, rb.y, "y")] {
+        assert!((vb / vp - 1.0).abs() < 0.1, "{axis}: baseline {vb:.3e} vs proposed {vp:.3e}");
+    }
+    let steps = [1.0, 1.0, 1.0, 5f64.to_radians(), 5f64.to_radians(), 5f64.to_radians()];
+    for (((axis, vp), (_, vb)), step) in rp.entries().into_iter().zip(rb.entries()).zip(steps) {
+        assert!(vp < 1e-4 * step && vb < 1e-4 * step, "{axis}: proposed {vp:.3e}, baseline {vb:.3e}");
     }
 }

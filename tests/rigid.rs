@@ -1,9 +1,8 @@
 //! The rigid-body plant: physical claims with tolerances.
 
-use quadsim::controllers::{Command, ControlInput, Controller, ControllerError};
-use quadsim::runner::{Progress, RunOptions, RunReport, Status, run};
+use quadsim::runner::{RunReport, Status};
 
-use crate::common::{scenario, simulate, temp_dir};
+use crate::common::{FixedSpeeds, run_with, scenario, simulate, temp_dir};
 
 const ANCHORS: [&str; 4] = ["cf2x", "cf2p", "racer", "hb"];
 
@@ -24,32 +23,6 @@ fn settled(r: &RunReport, col: &str, t0: f64) -> Vec<f64> {
 
 fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
-}
-
-/// Holds fixed rotor speeds (rad/s).
-struct FixedSpeeds(Vec<f64>);
-
-impl Controller for FixedSpeeds {
-    fn name(&self) -> &str {
-        "fixed_speeds"
-    }
-    fn update(&mut self, _: &ControlInput<'_>) -> Result<Command, ControllerError> {
-        Ok(Command::RotorSpeeds(self.0.clone()))
-    }
-}
-
-fn run_with(sc: &quadsim::scenario::Scenario, c: &mut dyn Controller) -> RunReport {
-    run(
-        sc,
-        c,
-        RunOptions {
-            csv: None,
-            progress: Progress::Quiet,
-            record: true,
-            sink: None,
-        },
-    )
-    .unwrap()
 }
 
 #[test]
@@ -93,40 +66,6 @@ fn rotors_off_fall_as_g_t_squared_over_two() {
     }
     let last = *z.last().unwrap();
     assert!(10.0 - last > 4.8, "fell only {} m in 1 s", 10.0 - last);
-}
-
-#[test]
-fn a_stronger_drag_torque_on_one_rotor_yaws_against_its_spin() {
-    // x_quad rotor 1 (front_right) spins counter-clockwise seen from above, so its reaction
-    // torque points along -z. Doubling its torque coefficient at equal speeds leaves a net
-    // torque -km w^2 on z: the vehicle yaws clockwise (negative yaw rate) at km w^2 / Izz.
-    let dir = temp_dir("yaw-torque");
-    let text = std::fs::read_to_string(urdf("x_quad")).unwrap();
-    let changed = text.replacen("torque_coeff=\"1.36e-7\"", "torque_coeff=\"2.72e-7\"", 1);
-    assert_ne!(text, changed);
-    let path = dir.join("x_quad_km.urdf");
-    std::fs::write(&path, changed).unwrap();
-    let set_airframe = format!("airframe={}", path.display());
-    let sc = scenario(
-        "hover",
-        &[
-            &set_airframe,
-            "plant.rigid.ground=false",
-            "initial.position_m=[0.0, 0.0, 10.0]",
-            "duration=0.2",
-        ],
-    );
-    let w = (9.81 / 4.0 / 8.5e-6f64).sqrt();
-    let r = run_with(&sc, &mut FixedSpeeds(vec![w; 4]));
-    let (t, yaw_rate) = (r.recording.column("t").unwrap(), r.recording.column("r").unwrap());
-    let izz = 0.018; // x_quad.urdf
-    let alpha = -1.36e-7 * w * w / izz;
-    let (tl, rl) = (*t.last().unwrap(), *yaw_rate.last().unwrap());
-    assert!(rl < 0.0, "yaw rate {rl} should be negative");
-    // The command is held from t = 0 and the motors start at rest (tau = 0.03 s): allow 20 %
-    // for the spin-up and the rotor-momentum reaction.
-    let expect = alpha * tl;
-    assert!((rl - expect).abs() < 0.2 * expect.abs(), "yaw rate {rl} vs {expect}");
 }
 
 #[test]
@@ -313,33 +252,4 @@ fn a_vehicle_flying_into_a_thin_wall_at_10_m_s_stops_at_it() {
     let x = r.recording.column("x").unwrap();
     let reached = x.iter().fold(f64::MIN, |a, v| a.max(*v));
     assert!(reached < 2.7475 + 0.01, "went through the wall: x = {reached}");
-}
-
-#[test]
-fn a_dynamic_obstacle_is_knocked_away() {
-    // Same flight, low over the ground and with the crash criteria off, into a free 2 kg box
-    // standing on the ground in the way (0.5 m cube of density 16 kg/m^3).
-    let sc = scenario(
-        "hover",
-        &[
-            "plant.rigid.drag_coefficient=0.0",
-            "plant.rigid.start_at_hover_speed=true",
-            "initial.position_m=[0.0, 0.0, 0.3]",
-            "initial.velocity_m_s=[10.0, 0.0, 0.0]",
-            "duration=0.6",
-            "world.crash.enabled=false",
-            "world.obstacles=[{ name = \"crate\", shape = { kind = \"box\", size_m = [0.5, 0.5, 0.5] }, position_m = [3.0, 0.0, 0.25], dynamic = true, density_kg_m3 = 16.0 }]",
-        ],
-    );
-    let w = (9.81 / 4.0 / 8.5e-6f64).sqrt();
-    let r = run_with(&sc, &mut FixedSpeeds(vec![w; 4]));
-    assert_eq!(r.status, Status::Completed, "{:?}", r.reason);
-    assert_eq!(r.contacts.first().map(|c| c.other.as_str()), Some("crate"));
-    // After the hit the vehicle (1 kg) keeps flying forward more slowly than before: momentum
-    // went into the 2 kg crate (elastic limit 10 * (1 - 2) / 3 = -3.3 m/s, perfectly
-    // inelastic 3.3 m/s).
-    let vx = *r.recording.column("vx").unwrap().last().unwrap();
-    assert!(vx < 5.0 && vx > -4.0, "vehicle vx after the hit {vx}");
-    // The crate did move: nothing else could have slowed the vehicle down (no drag).
-    assert!(vx < 9.5);
 }

@@ -400,6 +400,35 @@ mod tests {
         t: f64,
         body: RigidBody,
         u: [f64; 4],
+        /// The command before saturation.
+        raw: [f64; 4],
+    }
+
+    fn wrench_of(c: &mut CascadePid, input: &ControlInput<'_>) -> [f64; 4] {
+        let Command::Wrench(u) = c.update(input).expect("command") else {
+            panic!("wrench expected")
+        };
+        u
+    }
+
+    /// `af` with limits no command reaches.
+    fn unbounded(af: &AirframeInfo) -> AirframeInfo {
+        let big = 1e12;
+        AirframeInfo {
+            limits: InputLimits {
+                u1_min_n: -big,
+                u1_max_n: big,
+                u2_max_nm: big,
+                u3_max_nm: big,
+                u4_max_nm: big,
+            },
+            ..af.clone()
+        }
+    }
+
+    /// Whether the command of some step exceeded the limits on input `i` (so the clamp acted).
+    fn clamped(run: &[Sample], i: usize) -> bool {
+        run.iter().any(|s| s.raw[i] != s.u[i])
     }
 
     /// Flies the default `pid` controller on `af` from `start` towards `reference` for
@@ -432,17 +461,23 @@ mod tests {
                 airframe: af,
                 applied_wrench: None,
             };
-            let Command::Wrench(u) = c.update(&input).expect("command") else {
-                panic!("wrench expected")
-            };
+            // The same step of a copy with unbounded limits gives the unsaturated command
+            // (the limits enter the law only through the final clamp and its anti-windup,
+            // which acts on later steps).
+            let raw = wrench_of(&mut c.clone(), &ControlInput {
+                airframe: &unbounded(af),
+                ..input
+            });
+            let u = wrench_of(&mut c, &input);
             assert!(
-                af.limits.contains(u) && u.iter().all(|v| v.is_finite()),
-                "t = {t}: {u:?}"
+                u == af.limits.saturate(raw) && u.iter().all(|v| v.is_finite()),
+                "t = {t}: applied {u:?} is not the clamp of the command {raw:?}"
             );
             out.push(Sample {
                 t,
                 body: body.clone(),
                 u,
+                raw,
             });
             for _ in 0..SUBSTEPS {
                 body.step(u, plant, CONTROL_DT / SUBSTEPS as f64);
@@ -495,6 +530,21 @@ mod tests {
             // The speed-gated altitude integral does not charge during the climb (ungated, the
             // same gains overshoot by 0.24 m and are still 9 mm off after 8 s).
             assert!(overshoot < 0.05, "{name}: z overshoot {overshoot}");
+        }
+    }
+
+    /// Released tumbling (body rates of 20, -15 and 8 rad/s), the torque commands exceed the
+    /// limits: `fly` checks at every step that the applied wrench is their clamp.
+    #[test]
+    fn a_tumble_drives_the_torque_commands_into_their_clamp() {
+        for (name, af) in airframes() {
+            let mut start = RigidBody::at_rest([0.0, 0.0, 1.0], [0.0; 3]);
+            start.w = Vector3::new(20.0, -15.0, 8.0);
+            let run = fly(&af, start, hover_at([0.0, 0.0, 1.0]), 1.0);
+            assert!(
+                clamped(&run, 1) && clamped(&run, 2),
+                "{name}: the roll and pitch torques never reached their limits"
+            );
         }
     }
 

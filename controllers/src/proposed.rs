@@ -182,7 +182,7 @@ impl Controller for ProposedFtc {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::types::{AirframeInfo, Reference};
+    use crate::types::{AirframeInfo, InputLimits, Reference};
 
     fn commands(c: &mut ProposedFtc, steps: u64) -> Vec<Command> {
         let af = AirframeInfo::paper();
@@ -222,14 +222,61 @@ mod tests {
         assert_eq!(commands(&mut used, 400), fresh);
     }
 
+    fn wrench_of(c: &mut ProposedFtc, input: &ControlInput<'_>) -> [f64; 4] {
+        let Command::Wrench(u) = c.update(input).expect("command") else {
+            panic!("wrench expected")
+        };
+        u
+    }
+
     #[test]
-    fn commands_stay_within_the_airframe_limits() {
-        let lim = AirframeInfo::paper().limits;
-        for cmd in commands(&mut ProposedFtc::new(&ControllerConfig::default()), 2000) {
-            let Command::Wrench(u) = cmd else {
-                panic!("wrench expected")
+    fn the_applied_command_is_the_clamp_of_the_unsaturated_one() {
+        // Each step, a copy of the controller with unbounded limits gives the command before
+        // saturation (the limits enter the law only in its final clamp); the controller's own
+        // command must be exactly its clamp, and the clamp must act in some steps.
+        let af = AirframeInfo::paper();
+        let lim = af.limits;
+        let big = 1e12;
+        let open = AirframeInfo {
+            limits: InputLimits {
+                u1_min_n: -big,
+                u1_max_n: big,
+                u2_max_nm: big,
+                u3_max_nm: big,
+                u4_max_nm: big,
+            },
+            ..af.clone()
+        };
+        let reference = Reference {
+            position_m: [1.0, -0.5, 1.0],
+            yaw_rad: 0.1,
+        };
+        let mut c = ProposedFtc::new(&ControllerConfig::default());
+        let mut clamped = [false; 4];
+        for k in 0..2000u64 {
+            let t = k as f64 / 400.0;
+            let m = Measurement {
+                position_m: [0.1 * t, 0.0, 0.2 * t],
+                gyro_rad_s: [0.01 * (7.0 * t).sin(), 0.0, 0.02],
+                ..Default::default()
             };
-            assert!(lim.contains(u), "{u:?}");
+            let input = ControlInput {
+                time_s: t,
+                step: k,
+                dt_s: 0.0025,
+                measurement: &m,
+                reference: &reference,
+                airframe: &af,
+                applied_wrench: None,
+            };
+            let raw = wrench_of(&mut c.clone(), &ControlInput { airframe: &open, ..input });
+            let u = wrench_of(&mut c, &input);
+            assert_eq!(u, lim.saturate(raw), "step {k}: applied vs the clamp of {raw:?}");
+            for (i, hit) in clamped.iter_mut().enumerate() {
+                *hit |= raw[i] != u[i];
+            }
         }
+        // The thrust and the roll/pitch torques are driven into their limits.
+        assert!(clamped[0] && clamped[1] && clamped[2], "clamped inputs: {clamped:?}");
     }
 }

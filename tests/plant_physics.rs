@@ -1,0 +1,359 @@
+//! The rigid plant driven directly (`RigidPlant::new` + `Plant::step`), one physics tick at a
+//! time: rotor gyroscopics, the reaction to rotor acceleration, the drag torque with motor lag,
+//! the motors' first-order response and speed limits, and a vehicle placed below the ground.
+//! Each claim is checked on every airframe of `urdf/` and `../shared/anchors/urdf/`.
+
+use quadsim::airframe::{Airframe, Spin, load};
+use quadsim::controllers::Command;
+use quadsim::plant::{Plant, PlantInput, RigidPlant};
+use quadsim::scenario::{InitialState, RigidPlantConfig};
+use quadsim::world::WorldConfig;
+
+use crate::common::{AIRFRAMES, airframe_path};
+
+/// Physics tick, s (the scenarios' default 1 kHz).
+const DT: f64 = 1e-3;
+
+fn airframe(rel: &str) -> Airframe {
+    load(&airframe_path(rel)).unwrap_or_else(|e| panic!("{rel}: {e}"))
+}
+
+/// No ground, no body drag: only what the rotors do acts on the body (and gravity `g`).
+fn free_plant(af: &Airframe, init: &InitialState, g: f64) -> RigidPlant {
+    let cfg = RigidPlantConfig {
+        ground: false,
+        drag_coefficient: 0.0,
+        ..Default::default()
+    };
+    RigidPlant::new(af, &cfg, &WorldConfig::default(), init, g, DT).expect("plant builds")
+}
+
+fn at_rest() -> InitialState {
+    InitialState {
+        position_m: [0.0, 0.0, 10.0],
+        velocity_m_s: [0.0; 3],
+        euler_rad: [0.0; 3],
+        euler_rate_rad_s: [0.0; 3],
+    }
+}
+
+fn step(plant: &mut RigidPlant, cmd: &Command) {
+    let input = PlantInput {
+        command: cmd,
+        actuator_fault: [0.0; 4],
+        disturbance_rad_s2: [0.0; 3],
+        wind_m_s: [0.0; 3],
+        rotors: &[],
+    };
+    plant.step(&input, DT);
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// `I^-1 v` for the airframe's (symmetric) inertia tensor, kg m^2.
+fn inertia_solve(i: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    let m = nalgebra::Matrix3::from_fn(|r, c| i[r][c]);
+    let x = m.lu().solve(&nalgebra::Vector3::from(v)).expect("invertible inertia");
+    [x[0], x[1], x[2]]
+}
+
+/// Rotor angular momentum `sum I_r spin w axis` in the body frame, N m s.
+fn rotor_momentum(af: &Airframe, speeds: &[f64]) -> [f64; 3] {
+    let mut h = [0.0; 3];
+    for (r, w) in af.rotors.iter().zip(speeds) {
+        for (hj, a) in h.iter_mut().zip(r.axis) {
+            *hj += r.inertia_kg_m2 * r.spin.rotation_sign() * w * a;
+        }
+    }
+    h
+}
+
+/// Body rate after `n` ticks of `cmd`.
+fn body_rate_after(plant: &mut RigidPlant, cmd: &Command, n: usize) -> [f64; 3] {
+    for _ in 0..n {
+        step(plant, cmd);
+    }
+    plant.state().body_rate_rad_s
+}
+
+fn diff(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    a.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Body rate after `t_s` of Euler's equations `I omega_dot = h x omega - omega x I omega`
+/// (constant rotor momentum `h`), by RK4 with 10 us steps: the reference solution.
+fn euler_equations(i: &[[f64; 3]; 3], h: [f64; 3], omega0: [f64; 3], t_s: f64) -> [f64; 3] {
+    let f = |w: [f64; 3]| {
+        let iw: [f64; 3] = std::array::from_fn(|r| (0..3).map(|c| i[r][c] * w[c]).sum());
+        inertia_solve(i, diff(cross(h, w), cross(w, iw)))
+    };
+    let n = (t_s / 1e-5).round() as usize;
+    let dt = t_s / n as f64;
+    let mut w = omega0;
+    let add = |a: [f64; 3], b: [f64; 3], s: f64| -> [f64; 3] { std::array::from_fn(|k| a[k] + s * b[k]) };
+    for _ in 0..n {
+        let k1 = f(w);
+        let k2 = f(add(w, k1, dt / 2.0));
+        let k3 = f(add(w, k2, dt / 2.0));
+        let k4 = f(add(w, k3, dt));
+        w = std::array::from_fn(|k| w[k] + dt / 6.0 * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k]));
+    }
+    w
+}
+
+#[test]
+fn spinning_rotors_under_a_body_rate_give_the_gyroscopic_torque_h_cross_omega() {
+    // With the body (plus rotors) free of external torques, d/dt (I omega + h) = 0 in the
+    // inertial frame, i.e. I omega_dot = h x omega - h_dot - omega x I omega in the body frame.
+    // The rotors turn at constant speed (h_dot = 0) and only the counter-clockwise ones carry
+    // inertia, so h != 0 while their drag torques still balance. A twin plant with massless
+    // rotors feels every other torque (thrust moments, drag, the body's own omega x I omega);
+    // the difference of the two is the rotors' gyroscopic effect, compared with the same
+    // difference of the exact solutions of Euler's equations. h is chosen to precess the body
+    // rate by about 1 rad in 0.25 s (Omega = |h| / I = 4 rad/s): a sign error reverses the
+    // precession, a missing term leaves none. rapier's first-order step errs by about
+    // N (Omega dt)^2 = 0.4 % of the change: 2 % is allowed.
+    for rel in AIRFRAMES {
+        let mut af = airframe(rel);
+        let w = af.hover_speed_rad_s();
+        let inertia = af.inertia_kg_m2;
+        let i_min = (0..3).map(|k| inertia[k][k]).fold(f64::INFINITY, f64::min);
+        let n_ccw = af.rotors.iter().filter(|r| r.spin == Spin::Ccw).count() as f64;
+        let (precession_rad_s, t) = (4.0, 0.25);
+        let i_rotor = precession_rad_s * i_min / (n_ccw * w);
+        let mut massless = af.clone();
+        for (r, m) in af.rotors.iter_mut().zip(massless.rotors.iter_mut()) {
+            r.inertia_kg_m2 = if r.spin == Spin::Ccw { i_rotor } else { 0.0 };
+            m.inertia_kg_m2 = 0.0;
+        }
+        let speeds = vec![w; af.rotors.len()];
+        let h = rotor_momentum(&af, &speeds);
+        // A roll-and-pitch rate (at zero attitude body rates equal Euler rates).
+        let omega0 = [1.0, -0.5, 0.0];
+        let init = InitialState {
+            euler_rate_rad_s: omega0,
+            ..at_rest()
+        };
+        let cmd = Command::RotorSpeeds(speeds.clone());
+        let n = (t / DT).round() as usize;
+        let mut with = free_plant(&af, &init, 0.0);
+        with.set_rotor_speeds(&speeds);
+        let mut without = free_plant(&massless, &init, 0.0);
+        without.set_rotor_speeds(&speeds);
+        let gyro = diff(body_rate_after(&mut with, &cmd, n), body_rate_after(&mut without, &cmd, n));
+        let expect = diff(
+            euler_equations(&inertia, h, omega0, t),
+            euler_equations(&inertia, [0.0; 3], omega0, t),
+        );
+        let err = norm(diff(gyro, expect));
+        assert!(
+            norm(expect) > 0.5 && err < 0.02 * norm(expect),
+            "{rel}: gyroscopic rate change {gyro:?}, expected from h x omega {expect:?}"
+        );
+    }
+}
+
+#[test]
+fn accelerating_rotors_spin_the_body_the_other_way_by_their_momentum() {
+    // Angular momentum is conserved: rotors spun up from rest to w leave the body with
+    // I omega = -h(w). Only the counter-clockwise rotors spin (their drag torque is the same
+    // in a twin plant with massless rotors, which is subtracted); after 10 time constants.
+    for rel in AIRFRAMES {
+        let af = airframe(rel);
+        let mut massless = af.clone();
+        for r in &mut massless.rotors {
+            r.inertia_kg_m2 = 0.0;
+        }
+        let tau = af.rotors.iter().map(|r| r.time_constant_s).fold(0.0, f64::max);
+        let w = 0.8 * af.rotors.iter().map(|r| r.max_speed_rad_s).fold(f64::INFINITY, f64::min);
+        let speeds: Vec<f64> = af
+            .rotors
+            .iter()
+            .map(|r| if r.spin == Spin::Ccw { w } else { 0.0 })
+            .collect();
+        let cmd = Command::RotorSpeeds(speeds);
+        let n = ((10.0 * tau).max(0.01) / DT).round() as usize;
+        let mut with = free_plant(&af, &at_rest(), 0.0);
+        let mut without = free_plant(&massless, &at_rest(), 0.0);
+        let reaction = diff(body_rate_after(&mut with, &cmd, n), body_rate_after(&mut without, &cmd, n));
+        let reached = with.applied().rotor_speeds_rad_s.clone();
+        let h = rotor_momentum(&af, &reached);
+        let expect = inertia_solve(&af.inertia_kg_m2, h).map(|x| -x);
+        let err = norm(diff(reaction, expect));
+        assert!(
+            norm(expect) > 1e-3 && err < 1e-3 * norm(expect),
+            "{rel}: body rate from the rotors' spin-up {reaction:?}, expected -I^-1 h = {expect:?}"
+        );
+    }
+}
+
+#[test]
+fn motors_follow_a_step_with_the_urdf_time_constant_and_stop_at_their_speed_limits() {
+    for rel in AIRFRAMES {
+        let af = airframe(rel);
+        let n_rotors = af.rotors.len();
+        let w_max = af.rotors.iter().map(|r| r.max_speed_rad_s).fold(f64::INFINITY, f64::min);
+        let target = 0.5 * w_max;
+        let mut plant = free_plant(&af, &at_rest(), 9.81);
+        let cmd = Command::RotorSpeeds(vec![target; n_rotors]);
+        let tau_max = af.rotors.iter().map(|r| r.time_constant_s).fold(0.0, f64::max);
+        let ticks = ((5.0 * tau_max) / DT).ceil() as usize;
+        for k in 1..=ticks {
+            step(&mut plant, &cmd);
+            let t = k as f64 * DT;
+            for (r, w) in af.rotors.iter().zip(&plant.applied().rotor_speeds_rad_s) {
+                // w(t) = w_c (1 - exp(-t / tau)), exactly at the ticks for a held command.
+                let expect = target * (1.0 - (-t / r.time_constant_s).exp());
+                assert!(
+                    (w - expect).abs() < 1e-9 * target,
+                    "{rel} {}: w({t}) = {w}, first-order lag with tau = {} s gives {expect}",
+                    r.name,
+                    r.time_constant_s
+                );
+            }
+        }
+        // Above the limit: the motor settles at its maximum and never passes it.
+        let cmd = Command::RotorSpeeds(vec![3.0 * w_max; n_rotors]);
+        for _ in 0..((20.0 * tau_max) / DT).ceil() as usize {
+            step(&mut plant, &cmd);
+            for (r, w) in af.rotors.iter().zip(&plant.applied().rotor_speeds_rad_s) {
+                assert!(*w <= r.max_speed_rad_s, "{rel} {}: {w} above its maximum", r.name);
+            }
+        }
+        for (r, w) in af.rotors.iter().zip(&plant.applied().rotor_speeds_rad_s) {
+            assert!(
+                (w - r.max_speed_rad_s).abs() < 1e-6 * r.max_speed_rad_s,
+                "{rel} {}: settled at {w}, maximum {}",
+                r.name,
+                r.max_speed_rad_s
+            );
+        }
+        // A wrench far beyond the airframe's authority is mixed within the limits.
+        let cmd = Command::Wrench([1e6, 1e3, -1e3, 1e3]);
+        step(&mut plant, &cmd);
+        for (r, w) in af.rotors.iter().zip(&plant.applied().rotor_speeds_rad_s) {
+            assert!(
+                *w >= r.min_speed_rad_s && *w <= r.max_speed_rad_s,
+                "{rel} {}: {w}",
+                r.name
+            );
+        }
+    }
+}
+
+#[test]
+fn x_quad_time_constant_and_minimum_speed_are_those_of_the_file() {
+    // The time constant is read from the URDF (0.03 s): at t = tau the motor is at 1 - 1/e.
+    let af = airframe("urdf/x_quad.urdf");
+    assert!(af.rotors.iter().all(|r| r.time_constant_s == 0.03));
+    let mut plant = free_plant(&af, &at_rest(), 9.81);
+    let cmd = Command::RotorSpeeds(vec![600.0; 4]);
+    for _ in 0..30 {
+        step(&mut plant, &cmd);
+    }
+    let w = plant.applied().rotor_speeds_rad_s[0];
+    assert!((w / 600.0 - (1.0 - (-1.0f64).exp())).abs() < 1e-9, "w(tau) = {w}");
+    // A minimum speed holds the motor up even when commanded to stop.
+    let mut slow = af.clone();
+    for r in &mut slow.rotors {
+        r.min_speed_rad_s = 150.0;
+    }
+    let mut plant = free_plant(&slow, &at_rest(), 9.81);
+    plant.set_rotor_speeds(&[400.0; 4]);
+    let stop = Command::RotorSpeeds(vec![-50.0; 4]);
+    for _ in 0..300 {
+        step(&mut plant, &stop);
+        assert!(plant.applied().rotor_speeds_rad_s.iter().all(|w| *w >= 150.0));
+    }
+    // It relaxes from 400 towards the minimum with the same lag: 150 + 250 exp(-0.3 / 0.03).
+    let w = plant.applied().rotor_speeds_rad_s[0];
+    let expect = 150.0 + 250.0 * (-10.0f64).exp();
+    assert!((w - expect).abs() < 1e-9, "w = {w}, lag towards the minimum gives {expect}");
+}
+
+#[test]
+fn a_stronger_drag_torque_on_one_rotor_yaws_against_its_spin_through_the_motor_lag() {
+    // x_quad rotor 1 (front_right) spins counter-clockwise, so its reaction torque points
+    // along -z. Doubling its torque coefficient, with all four rotors commanded from rest to
+    // the hover speed W, leaves the net torque -km w(t)^2 on z (the rotors' momenta and their
+    // accelerations cancel pairwise). With w_k = W (1 - exp(-k dt / tau)) after tick k, the
+    // yaw rate after n ticks is -(km / Izz) dt sum w_k^2. Without the motor lag it would be
+    // 29 % larger over these 0.2 s; with the wrong Izz 0.018 it would be 17 % smaller.
+    let mut af = airframe("urdf/x_quad.urdf");
+    let izz = af.inertia_kg_m2[2][2];
+    assert_eq!(izz, 0.0149, "x_quad.urdf izz");
+    let km = af.rotors[0].torque_coeff_nm_s2;
+    af.rotors[0].torque_coeff_nm_s2 = 2.0 * km;
+    let tau = af.rotors[0].time_constant_s;
+    let w = (9.81 / 4.0 / af.rotors[0].thrust_coeff_n_s2).sqrt();
+    let mut plant = free_plant(&af, &at_rest(), 9.81);
+    let cmd = Command::RotorSpeeds(vec![w; 4]);
+    let n = 200;
+    let r = body_rate_after(&mut plant, &cmd, n)[2];
+    let sum: f64 = (1..=n)
+        .map(|k| (w * (1.0 - (-(k as f64) * DT / tau).exp())).powi(2))
+        .sum();
+    let expect = -km / izz * DT * sum;
+    assert!(r < 0.0, "yaw rate {r} should be negative");
+    // The rapier step integrates a constant torque about a principal axis exactly.
+    assert!((r - expect).abs() < 1e-3 * expect.abs(), "yaw rate {r} vs {expect}");
+}
+
+#[test]
+fn a_vehicle_placed_below_the_ground_is_lifted_to_rest_on_it() {
+    // Lifted: the lowest point of its collision shapes is at z = 0, and it is then at rest
+    // there (rotors off): it does not sink, fall through or jump. The same vehicle dropped
+    // from 5 cm above comes to rest at the same height.
+    for rel in AIRFRAMES {
+        let af = airframe(rel);
+        let cfg = RigidPlantConfig {
+            drag_coefficient: 0.0,
+            ..Default::default()
+        };
+        let place = |z: f64| {
+            let init = InitialState {
+                position_m: [0.0, 0.0, z],
+                ..at_rest()
+            };
+            RigidPlant::new(&af, &cfg, &WorldConfig::default(), &init, 9.81, DT).unwrap()
+        };
+        let mut buried = place(-1.0);
+        let lifted = buried.state().position_m[2];
+        assert!(lifted > -0.5 && lifted < 0.5, "{rel}: lifted to z = {lifted}");
+        let off = Command::RotorSpeeds(vec![0.0; af.rotors.len()]);
+        for _ in 0..500 {
+            step(&mut buried, &off);
+        }
+        let rest = buried.state().position_m[2];
+        // Contact solvers let bodies settle into each other by about a millimetre.
+        assert!((rest - lifted).abs() < 2e-3, "{rel}: lifted to {lifted}, then moved to {rest}");
+        assert!(buried.new_contacts().is_empty(), "{rel}: resting is not a collision");
+        let mut dropped = place(lifted + 0.05);
+        for _ in 0..1000 {
+            step(&mut dropped, &off);
+        }
+        let dropped_rest = dropped.state().position_m[2];
+        assert!(
+            (dropped_rest - rest).abs() < 2e-3,
+            "{rel}: rest after a drop {dropped_rest}, after lifting {rest}"
+        );
+    }
+    // x_quad: its collision box's bottom is 0.02 m below the base link.
+    let af = airframe("urdf/x_quad.urdf");
+    let init = InitialState {
+        position_m: [0.0, 0.0, -0.3],
+        ..at_rest()
+    };
+    let plant = RigidPlant::new(&af, &RigidPlantConfig::default(), &WorldConfig::default(), &init, 9.81, DT).unwrap();
+    assert!((plant.state().position_m[2] - 0.02).abs() < 1e-9);
+}
