@@ -1,6 +1,7 @@
 //! Rendering runs to video (feature `render`): frame count and size of the MP4, and the vehicle
 //! drawn where its logged pose projects. Skipped, with a message, when the machine has no
-//! software graphics adapter (`.ci/run` installs Mesa's lavapipe).
+//! software graphics adapter, and failed instead when `CI=true` (`.ci/run` installs Mesa's
+//! lavapipe).
 
 use quadsim::render::{Camera, RenderError, Renderer};
 use quadsim::replay::{CameraMode, FrameBuilder, RunView, VideoOptions, render_video};
@@ -8,10 +9,16 @@ use quadsim::scene::SceneDescription;
 
 use crate::common::{scenario, simulate, temp_dir};
 
-fn adapter_available() -> bool {
+/// Whether a software adapter exists; without one the test skips, except in CI (`CI=true`),
+/// where a missing adapter fails it.
+pub fn adapter_available() -> bool {
     match Renderer::new(64, 36, false) {
         Ok(_) => true,
         Err(e @ RenderError::NoAdapter { .. }) => {
+            assert!(
+                std::env::var("CI").as_deref() != Ok("true"),
+                "CI=true and no software adapter: {e}"
+            );
             eprintln!("skipping: {e}");
             false
         }
@@ -223,4 +230,104 @@ fn quadsim_render_re_renders_a_finished_run_from_its_folder() {
         .output()
         .unwrap();
     assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));
+}
+
+/// Frames `frame_*.png` in `dir`, sorted.
+fn frames_in(dir: &std::path::Path) -> Vec<image::RgbImage> {
+    let mut paths: Vec<_> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "png"))
+        .collect();
+    paths.sort();
+    paths.iter().map(|p| image::open(p).unwrap().to_rgb8()).collect()
+}
+
+/// Standard deviation of the luminance over columns `x0..x1`: 0 for a blank (cleared) frame.
+fn luminance_std(img: &image::RgbImage, x0: u32, x1: u32) -> f64 {
+    let lum: Vec<f64> = (x0..x1)
+        .flat_map(|x| (0..img.height()).map(move |y| (x, y)))
+        .map(|(x, y)| {
+            let p = img.get_pixel(x, y);
+            0.299 * f64::from(p[0]) + 0.587 * f64::from(p[1]) + 0.114 * f64::from(p[2])
+        })
+        .collect();
+    let mean = lum.iter().sum::<f64>() / lum.len() as f64;
+    (lum.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / lum.len() as f64).sqrt()
+}
+
+/// The frames are drawn: both panels of each have structure (ground, grid, objects, text),
+/// the panels show different runs, and the picture changes over time.
+fn assert_not_blank(frames: &[image::RgbImage], what: &str) {
+    let w = frames[0].width();
+    for (k, f) in frames.iter().enumerate() {
+        for (x0, x1) in [(0, w / 2), (w / 2, w)] {
+            let s = luminance_std(f, x0, x1);
+            assert!(s > 8.0, "{what}: frame {k}, columns {x0}..{x1}: luminance std {s}, blank");
+        }
+    }
+    assert!(frames.first() != frames.last(), "{what}: first and last frames are identical");
+}
+
+fn quadsim<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> std::process::Output {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args(args)
+        .output()
+        .unwrap();
+    let shown: Vec<_> = args.iter().map(|a| a.as_ref().to_string_lossy()).collect();
+    assert!(
+        out.status.success(),
+        "quadsim {shown:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+#[test]
+fn render_beside_draws_the_main_jobs_two_runs_side_by_side() {
+    // The main job's library part (both controllers in parallel, 2 s), then its video step as
+    // `quadsim render A --beside B` at 128x72 and 10 frames/s, with PNG frames and a GIF.
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("smoke-beside");
+    let set: Vec<quadsim::scenario::Override> = vec!["duration=2.0".parse().unwrap()];
+    let job = quadsim::flagship::fly_both(&dir, &set).expect("main job runs");
+    let (a, b) = (&job.flights[0].dir, &job.flights[1].dir);
+    let mut args: Vec<std::ffi::OsString> = vec!["render".into(), a.into(), "--beside".into(), b.into()];
+    args.extend(["--width", "128", "--height", "72", "--fps", "10", "--png-frames", "--gif"].map(Into::into));
+    quadsim(&args);
+    // The logs end at 1.9975 s: frames at 0, 0.1, ..., 1.9 s.
+    let info = quadsim::video::probe_mp4(&a.join("video.mp4")).unwrap();
+    assert_eq!((info.width, info.height, info.frames), (128, 72, 20), "{info:?}");
+    let frames = frames_in(&a.join("frames"));
+    assert_eq!(frames.len(), 20);
+    assert_eq!((frames[0].width(), frames[0].height()), (128, 72));
+    assert_not_blank(&frames, "render --beside");
+    // The left panel is the first run, the right the second: they differ.
+    let half = |f: &image::RgbImage, x0: u32| image::imageops::crop_imm(f, x0, 0, 64, 72).to_image();
+    assert!(half(&frames[19], 0) != half(&frames[19], 64), "both panels show the same picture");
+    assert!(std::fs::metadata(a.join("video.gif")).unwrap().len() > 1000);
+}
+
+#[test]
+fn repro_render_writes_one_side_by_side_video_per_scenario() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("smoke-repro-render");
+    let mut args: Vec<std::ffi::OsString> = [
+        "repro", "--scenario", "fault_free", "--set", "duration=2.0", "--no-plots", "--render", "--width", "128",
+        "--height", "72", "--fps", "5", "--png-frames", "--out",
+    ]
+    .map(Into::into)
+    .to_vec();
+    args.push(dir.clone().into());
+    quadsim(&args);
+    let info = quadsim::video::probe_mp4(&dir.join("video_fault_free.mp4")).unwrap();
+    assert_eq!((info.width, info.height, info.frames), (128, 72, 10), "{info:?}");
+    let frames = frames_in(&dir.join("frames"));
+    assert_eq!(frames.len(), 10);
+    assert_not_blank(&frames, "repro --render");
+    assert!(dir.join("rmse.json").is_file() && dir.join("tables.md").is_file());
 }

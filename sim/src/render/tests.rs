@@ -1,5 +1,5 @@
 //! Renderer tests. They need a software adapter (lavapipe or llvmpipe); without one they print
-//! why and pass, any other failure fails them. `QUADSIM_BLESS=1` rewrites the golden image.
+//! why and pass, except with `CI=true`, where they fail; any other failure fails them. `QUADSIM_BLESS=1` rewrites the golden image.
 
 use std::path::PathBuf;
 
@@ -16,6 +16,11 @@ fn renderer(width: u32, height: u32) -> Option<Renderer> {
             Some(r)
         }
         Err(e @ RenderError::NoAdapter { .. }) => {
+            // In CI a missing adapter is a failure, not a green skip.
+            assert!(
+                std::env::var("CI").as_deref() != Ok("true"),
+                "CI=true and no software adapter: {e}"
+            );
             eprintln!("SKIPPED: {e}");
             None
         }
