@@ -357,3 +357,44 @@ fn a_vehicle_placed_below_the_ground_is_lifted_to_rest_on_it() {
     let plant = RigidPlant::new(&af, &RigidPlantConfig::default(), &WorldConfig::default(), &init, 9.81, DT).unwrap();
     assert!((plant.state().position_m[2] - 0.02).abs() < 1e-9);
 }
+
+#[test]
+fn the_applied_wrench_is_that_of_the_rotor_speeds_on_a_healthy_airframe() {
+    // Rotor 1 of x_quad at half effectiveness, all four at the hover speed W of the healthy
+    // vehicle: the reported wrench is the healthy one, U1 = 4 kf W^2 = m g (README: rotor
+    // health is not in it, the observer estimates it), while the body feels 3.5 kf W^2 and
+    // the rotor-1 roll/pitch moment it lost.
+    let af = airframe("urdf/x_quad.urdf");
+    let kf = af.rotors[0].thrust_coeff_n_s2;
+    let w = (9.81 / 4.0 / kf).sqrt();
+    let mut plant = free_plant(&af, &at_rest(), 9.81);
+    plant.set_rotor_speeds(&[w; 4]);
+    let cmd = Command::RotorSpeeds(vec![w; 4]);
+    let mut health = vec![quadsim::faults::RotorCondition::default(); 4];
+    health[0].effectiveness = 0.5;
+    let input = PlantInput {
+        command: &cmd,
+        actuator_fault: [0.0; 4],
+        disturbance_rad_s2: [0.0; 3],
+        wind_m_s: [0.0; 3],
+        rotors: &health,
+    };
+    plant.step(&input, DT);
+    let u = plant.applied().wrench;
+    assert!((u[0] - 9.81).abs() < 1e-9, "applied U1 {u:?}");
+    assert!(u[1].abs() < 1e-9 && u[2].abs() < 1e-9, "applied torques {u:?}");
+    let thrust = 3.5 * kf * w * w;
+    let f = plant.state().specific_force_m_s2[2];
+    assert!((f - thrust / af.mass_kg).abs() < 1e-6, "specific force {f}, expected {}", thrust / af.mass_kg);
+    // Rotor 1 at r = (x, y) lost dF = 0.5 kf W^2 of its thrust r x F = (y F, -x F, 0): the body
+    // is left with (-y dF, x dF) about x and y (both positive for the front-right rotor).
+    let rate = plant.state().body_rate_rad_s;
+    let lost = 0.5 * kf * w * w;
+    let arm = af.rotors[0].position_m;
+    let (i_xx, i_yy) = (af.inertia_kg_m2[0][0], af.inertia_kg_m2[1][1]);
+    let expect = [-arm[1] * lost / i_xx * DT, arm[0] * lost / i_yy * DT];
+    assert!(
+        (rate[0] - expect[0]).abs() < 1e-3 * expect[0].abs() && (rate[1] - expect[1]).abs() < 1e-3 * expect[1].abs(),
+        "body rates {rate:?}, expected {expect:?} after one tick"
+    );
+}
