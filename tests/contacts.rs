@@ -34,7 +34,10 @@ fn assert_hit_at(r: &RunReport, base_link_x_m: f64, what: &str) {
     let hit = r.contacts.first().unwrap_or_else(|| panic!("{what}: not hit"));
     assert_eq!(hit.other, "target", "{what}");
     let expect = base_link_x_m / 10.0;
-    assert!((hit.time_s - expect).abs() < 0.002, "{what}: {hit:?}, expected t = {expect} s");
+    assert!(
+        (hit.time_s - expect).abs() < 0.002,
+        "{what}: {hit:?}, expected t = {expect} s"
+    );
     assert!((hit.impact_speed_m_s - 10.0).abs() < 0.05, "{what}: {hit:?}");
 }
 
@@ -99,8 +102,15 @@ fn a_vehicle_sliding_on_the_ground_decelerates_at_mu_g() {
     let at = |time: f64| vx[t.iter().position(|x| *x >= time).unwrap()];
     let decel = (at(0.1) - at(0.4)) / 0.3;
     let mu_g = 0.6 * 9.81;
-    assert!((decel - mu_g).abs() < 0.03 * mu_g, "deceleration {decel} m/s^2, mu g = {mu_g}");
-    assert!(at(0.7).abs() < 0.01, "still sliding at {} m/s after it should stop", at(0.7));
+    assert!(
+        (decel - mu_g).abs() < 0.03 * mu_g,
+        "deceleration {decel} m/s^2, mu g = {mu_g}"
+    );
+    assert!(
+        at(0.7).abs() < 0.01,
+        "still sliding at {} m/s after it should stop",
+        at(0.7)
+    );
 }
 
 #[test]
@@ -163,15 +173,24 @@ fn a_struck_dynamic_crate_takes_the_momentum_a_fixed_one_does_not() {
     // approximately and the contact is off the crate's centre (it tips): 0.5 m/s.
     let (fixed, v_fixed) = into_crate(false);
     assert_eq!(fixed.contacts[0].other, "crate");
-    assert!((v_fixed + 1.5).abs() < 0.5, "fixed crate: vehicle vx after the hit {v_fixed}");
+    assert!(
+        (v_fixed + 1.5).abs() < 0.5,
+        "fixed crate: vehicle vx after the hit {v_fixed}"
+    );
     let (free, v_free) = into_crate(true);
     assert_eq!(free.status, Status::Completed, "{:?}", free.reason);
-    assert!((v_free - 2.33).abs() < 0.5, "dynamic crate: vehicle vx after the hit {v_free}");
+    assert!(
+        (v_free - 2.33).abs() < 0.5,
+        "dynamic crate: vehicle vx after the hit {v_free}"
+    );
 }
 
 fn crash_time(r: &RunReport) -> f64 {
     let reason = r.reason.as_deref().unwrap_or("");
-    let t = reason.rsplit("t = ").next().and_then(|s| s.trim_end_matches(" s").parse().ok());
+    let t = reason
+        .rsplit("t = ")
+        .next()
+        .and_then(|s| s.trim_end_matches(" s").parse().ok());
     t.unwrap_or_else(|| panic!("no time in {reason:?}"))
 }
 
@@ -194,7 +213,11 @@ fn a_tilt_past_the_limit_ends_the_run_as_a_crash_when_it_passes() {
     assert_eq!(r.status, Status::Crashed);
     assert!(r.reason.as_deref().unwrap().contains("tilted"), "{:?}", r.reason);
     let expect = std::f64::consts::FRAC_PI_6 / 2.0;
-    assert!((crash_time(&r) - expect).abs() <= 1.5e-3, "{:?} vs {expect} s", r.reason);
+    assert!(
+        (crash_time(&r) - expect).abs() <= 1.5e-3,
+        "{:?} vs {expect} s",
+        r.reason
+    );
     // Below the limit it flies on.
     let mut sc = sc;
     sc.duration = 0.25;
@@ -219,7 +242,11 @@ fn leaving_the_world_bounds_ends_the_run_as_a_crash_when_it_leaves() {
     assert_eq!(r.status, Status::Crashed);
     assert!(r.reason.as_deref().unwrap().contains("bounds"), "{:?}", r.reason);
     let expect = (2.0 * 5.0 / 9.81f64).sqrt();
-    assert!((crash_time(&r) - expect).abs() <= 1.5e-3, "{:?} vs {expect} s", r.reason);
+    assert!(
+        (crash_time(&r) - expect).abs() <= 1.5e-3,
+        "{:?} vs {expect} s",
+        r.reason
+    );
     // The log stops there.
     let t = r.recording.column("t").unwrap();
     assert!((t.last().unwrap() - expect).abs() < 5e-3, "last row at {:?}", t.last());
@@ -228,4 +255,3 @@ fn leaving_the_world_bounds_ends_the_run_as_a_crash_when_it_leaves() {
     sc.world.crash.enabled = false;
     assert_eq!(run_with(&sc, &mut FixedSpeeds(vec![0.0; 4])).status, Status::Completed);
 }
-

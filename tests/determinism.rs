@@ -35,16 +35,25 @@ fn the_flagship_with_turbulence_and_sensor_noise_is_bit_identical_for_a_seed() {
     let (a, b) = (dir.join("a.csv"), dir.join("b.csv"));
     let run = simulate(&sc, Some(&a));
     simulate(&sc, Some(&b));
-    assert!(std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(), "same seed, different logs");
+    assert!(
+        std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
+        "same seed, different logs"
+    );
     // The randomness is really in the run: the gyro reads noise, and another seed changes it.
-    let (p, meas) = (run.recording.column("p").unwrap(), run.recording.column("meas_p").unwrap());
+    let (p, meas) = (
+        run.recording.column("p").unwrap(),
+        run.recording.column("meas_p").unwrap(),
+    );
     let noisy = p.iter().zip(&meas).filter(|(t, m)| (*t - *m).abs() > 1e-6).count();
     assert!(noisy > p.len() / 2, "gyro noise on {noisy} of {} rows", p.len());
     let mut set = NOISY_FLAGSHIP.to_vec();
     set.push("seed=2");
     let c = dir.join("c.csv");
     simulate(&scenario("obstacle_gusts", &set), Some(&c));
-    assert!(std::fs::read(&a).unwrap() != std::fs::read(&c).unwrap(), "the seed changes nothing");
+    assert!(
+        std::fs::read(&a).unwrap() != std::fs::read(&c).unwrap(),
+        "the seed changes nothing"
+    );
 }
 
 #[test]
@@ -61,9 +70,15 @@ fn the_main_jobs_parallel_runs_are_deterministic_and_match_a_run_alone() {
         assert!(log("1").len() > 100_000, "{c}: log too small");
         assert!(log("1") == log("2"), "{c}: the two main jobs differ");
         let alone = dir.join(format!("{c}_alone.csv"));
-        let sc = scenario(quadsim::flagship::SCENARIO, &["duration=6.0", &format!("controller.kind={c}")]);
+        let sc = scenario(
+            quadsim::flagship::SCENARIO,
+            &["duration=6.0", &format!("controller.kind={c}")],
+        );
         simulate(&sc, Some(&alone));
-        assert!(log("1") == std::fs::read(&alone).unwrap(), "{c}: differs from a run alone");
+        assert!(
+            log("1") == std::fs::read(&alone).unwrap(),
+            "{c}: differs from a run alone"
+        );
     }
     for f in &first.files {
         assert!(f.is_file(), "{} not written", f.display());

@@ -9,8 +9,19 @@ use crate::common::scenario;
 
 /// Columns of the synthetic logs (units in brackets, as the runner writes them).
 const COLUMNS: [&str; 13] = [
-    "t[s]", "x[m]", "y[m]", "z[m]", "roll[rad]", "pitch[rad]", "yaw[rad]", "ref_x[m]", "ref_y[m]",
-    "ref_z[m]", "ref_roll[rad]", "ref_pitch[rad]", "ref_yaw[rad]",
+    "t[s]",
+    "x[m]",
+    "y[m]",
+    "z[m]",
+    "roll[rad]",
+    "pitch[rad]",
+    "yaw[rad]",
+    "ref_x[m]",
+    "ref_y[m]",
+    "ref_z[m]",
+    "ref_roll[rad]",
+    "ref_pitch[rad]",
+    "ref_yaw[rad]",
 ];
 
 fn columns(extra: &[&str]) -> Vec<String> {
@@ -26,7 +37,21 @@ fn ten_seconds(set: &[&str]) -> Scenario {
 
 /// One row: x lags its reference by `ex`, yaw by `eyaw`; the other axes track exactly.
 fn row(t: f64, ex: f64, eyaw: f64) -> Vec<f64> {
-    vec![t, 1.0 - ex, 2.0, 3.0, 0.1, 0.2, 0.3 - eyaw, 1.0, 2.0, 3.0, 0.1, 0.2, 0.3]
+    vec![
+        t,
+        1.0 - ex,
+        2.0,
+        3.0,
+        0.1,
+        0.2,
+        0.3 - eyaw,
+        1.0,
+        2.0,
+        3.0,
+        0.1,
+        0.2,
+        0.3,
+    ]
 }
 
 #[test]
@@ -48,7 +73,11 @@ fn rmse_over_the_window_includes_both_edges_and_nothing_outside() {
         assert!(v.abs() < 1e-15, "{:?}", r.rmse);
     }
     // Whole run t = 0..=10: sum k^2 = 385 over 11 rows.
-    assert!((r.rmse_full.x - (385.0f64 / 11.0).sqrt()).abs() < 1e-12, "{:?}", r.rmse_full);
+    assert!(
+        (r.rmse_full.x - (385.0f64 / 11.0).sqrt()).abs() < 1e-12,
+        "{:?}",
+        r.rmse_full
+    );
     // No estimates logged: no fault-estimation metric.
     assert_eq!(r.fault_estimation_rmse.f_s_roll_rate, None);
     assert_eq!(r.fault_estimation_rmse.u_a_pitch, None);
@@ -79,7 +108,12 @@ fn fault_estimation_rmse_runs_from_the_fault_onset_or_over_the_window() {
     let sc = ten_seconds(&[
         "faults.sensor=[{ channel = \"gyro_p\", start_s = 7.0, signal = { shape = \"step\", value = 0.1 } }]",
     ]);
-    let extra = ["f_s_hat_p[rad/s]", "fault_f_s_p[rad/s]", "f_s_hat_r[rad/s]", "fault_f_s_r[rad/s]"];
+    let extra = [
+        "f_s_hat_p[rad/s]",
+        "fault_f_s_p[rad/s]",
+        "f_s_hat_r[rad/s]",
+        "fault_f_s_r[rad/s]",
+    ];
     let mut m = MetricsAccumulator::new(&columns(&extra), &sc);
     for k in 0..=10 {
         let t = k as f64;
@@ -133,6 +167,9 @@ fn the_runs_rmse_equals_the_rmse_recomputed_from_its_recording() {
             .collect();
         let expect = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
         assert!(e.len() == 4000 || e.len() == 4001, "{axis}: {} rows", e.len());
-        assert!((value - expect).abs() <= 1e-12 * expect.max(1e-300), "{axis}: {value} vs {expect}");
+        assert!(
+            (value - expect).abs() <= 1e-12 * expect.max(1e-300),
+            "{axis}: {value} vs {expect}"
+        );
     }
 }

@@ -220,7 +220,10 @@ fn the_baseline_settles_every_fault_free_step() {
     let yaw = 5f64.to_radians();
     for (col, target, step_s) in [("z", 1.0, 5.0), ("x", 1.0, 10.0), ("y", 1.0, 20.0), ("yaw", yaw, 30.0)] {
         let before = value_before(r, col, step_s);
-        assert!(before.abs() < 0.02 * target, "baseline {col} = {before} before its step");
+        assert!(
+            before.abs() < 0.02 * target,
+            "baseline {col} = {before} before its step"
+        );
         for t in [step_s + 15.0, 70.0, 100.0] {
             let v = value_before(r, col, t);
             assert!(
@@ -251,10 +254,16 @@ fn both_controllers_track_the_fault_free_steps_about_equally() {
     }
     let (rp, rb) = (p.metrics.rmse, b.metrics.rmse);
     for (vp, vb, axis) in [(rp.x, rb.x, "x"), (rp.y, rb.y, "y")] {
-        assert!((vb / vp - 1.0).abs() < 0.1, "{axis}: baseline {vb:.3e} vs proposed {vp:.3e}");
+        assert!(
+            (vb / vp - 1.0).abs() < 0.1,
+            "{axis}: baseline {vb:.3e} vs proposed {vp:.3e}"
+        );
     }
     let steps = [1.0, 1.0, 1.0, 5f64.to_radians(), 5f64.to_radians(), 5f64.to_radians()];
     for (((axis, vp), (_, vb)), step) in rp.entries().into_iter().zip(rb.entries()).zip(steps) {
-        assert!(vp < 1e-4 * step && vb < 1e-4 * step, "{axis}: proposed {vp:.3e}, baseline {vb:.3e}");
+        assert!(
+            vp < 1e-4 * step && vb < 1e-4 * step,
+            "{axis}: proposed {vp:.3e}, baseline {vb:.3e}"
+        );
     }
 }

@@ -150,7 +150,10 @@ fn spinning_rotors_under_a_body_rate_give_the_gyroscopic_torque_h_cross_omega() 
         with.set_rotor_speeds(&speeds);
         let mut without = free_plant(&massless, &init, 0.0);
         without.set_rotor_speeds(&speeds);
-        let gyro = diff(body_rate_after(&mut with, &cmd, n), body_rate_after(&mut without, &cmd, n));
+        let gyro = diff(
+            body_rate_after(&mut with, &cmd, n),
+            body_rate_after(&mut without, &cmd, n),
+        );
         let expect = diff(
             euler_equations(&inertia, h, omega0, t),
             euler_equations(&inertia, [0.0; 3], omega0, t),
@@ -175,7 +178,11 @@ fn accelerating_rotors_spin_the_body_the_other_way_by_their_momentum() {
             r.inertia_kg_m2 = 0.0;
         }
         let tau = af.rotors.iter().map(|r| r.time_constant_s).fold(0.0, f64::max);
-        let w = 0.8 * af.rotors.iter().map(|r| r.max_speed_rad_s).fold(f64::INFINITY, f64::min);
+        let w = 0.8
+            * af.rotors
+                .iter()
+                .map(|r| r.max_speed_rad_s)
+                .fold(f64::INFINITY, f64::min);
         let speeds: Vec<f64> = af
             .rotors
             .iter()
@@ -185,7 +192,10 @@ fn accelerating_rotors_spin_the_body_the_other_way_by_their_momentum() {
         let n = ((10.0 * tau).max(0.01) / DT).round() as usize;
         let mut with = free_plant(&af, &at_rest(), 0.0);
         let mut without = free_plant(&massless, &at_rest(), 0.0);
-        let reaction = diff(body_rate_after(&mut with, &cmd, n), body_rate_after(&mut without, &cmd, n));
+        let reaction = diff(
+            body_rate_after(&mut with, &cmd, n),
+            body_rate_after(&mut without, &cmd, n),
+        );
         let reached = with.applied().rotor_speeds_rad_s.clone();
         let h = rotor_momentum(&af, &reached);
         let expect = inertia_solve(&af.inertia_kg_m2, h).map(|x| -x);
@@ -202,7 +212,11 @@ fn motors_follow_a_step_with_the_urdf_time_constant_and_stop_at_their_speed_limi
     for rel in AIRFRAMES {
         let af = airframe(rel);
         let n_rotors = af.rotors.len();
-        let w_max = af.rotors.iter().map(|r| r.max_speed_rad_s).fold(f64::INFINITY, f64::min);
+        let w_max = af
+            .rotors
+            .iter()
+            .map(|r| r.max_speed_rad_s)
+            .fold(f64::INFINITY, f64::min);
         let target = 0.5 * w_max;
         let mut plant = free_plant(&af, &at_rest(), 9.81);
         let cmd = Command::RotorSpeeds(vec![target; n_rotors]);
@@ -278,7 +292,10 @@ fn x_quad_time_constant_and_minimum_speed_are_those_of_the_file() {
     // It relaxes from 400 towards the minimum with the same lag: 150 + 250 exp(-0.3 / 0.03).
     let w = plant.applied().rotor_speeds_rad_s[0];
     let expect = 150.0 + 250.0 * (-10.0f64).exp();
-    assert!((w - expect).abs() < 1e-9, "w = {w}, lag towards the minimum gives {expect}");
+    assert!(
+        (w - expect).abs() < 1e-9,
+        "w = {w}, lag towards the minimum gives {expect}"
+    );
 }
 
 #[test]
@@ -336,7 +353,10 @@ fn a_vehicle_placed_below_the_ground_is_lifted_to_rest_on_it() {
         }
         let rest = buried.state().position_m[2];
         // Contact solvers let bodies settle into each other by about a millimetre.
-        assert!((rest - lifted).abs() < 2e-3, "{rel}: lifted to {lifted}, then moved to {rest}");
+        assert!(
+            (rest - lifted).abs() < 2e-3,
+            "{rel}: lifted to {lifted}, then moved to {rest}"
+        );
         assert!(buried.new_contacts().is_empty(), "{rel}: resting is not a collision");
         let mut dropped = place(lifted + 0.05);
         for _ in 0..1000 {
@@ -354,7 +374,15 @@ fn a_vehicle_placed_below_the_ground_is_lifted_to_rest_on_it() {
         position_m: [0.0, 0.0, -0.3],
         ..at_rest()
     };
-    let plant = RigidPlant::new(&af, &RigidPlantConfig::default(), &WorldConfig::default(), &init, 9.81, DT).unwrap();
+    let plant = RigidPlant::new(
+        &af,
+        &RigidPlantConfig::default(),
+        &WorldConfig::default(),
+        &init,
+        9.81,
+        DT,
+    )
+    .unwrap();
     assert!((plant.state().position_m[2] - 0.02).abs() < 1e-9);
 }
 
@@ -385,7 +413,11 @@ fn the_applied_wrench_is_that_of_the_rotor_speeds_on_a_healthy_airframe() {
     assert!(u[1].abs() < 1e-9 && u[2].abs() < 1e-9, "applied torques {u:?}");
     let thrust = 3.5 * kf * w * w;
     let f = plant.state().specific_force_m_s2[2];
-    assert!((f - thrust / af.mass_kg).abs() < 1e-6, "specific force {f}, expected {}", thrust / af.mass_kg);
+    assert!(
+        (f - thrust / af.mass_kg).abs() < 1e-6,
+        "specific force {f}, expected {}",
+        thrust / af.mass_kg
+    );
     // Rotor 1 at r = (x, y) lost dF = 0.5 kf W^2 of its thrust r x F = (y F, -x F, 0): the body
     // is left with (-y dF, x dF) about x and y (both positive for the front-right rotor).
     let rate = plant.state().body_rate_rad_s;

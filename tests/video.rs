@@ -263,10 +263,16 @@ fn assert_not_blank(frames: &[image::RgbImage], what: &str) {
     for (k, f) in frames.iter().enumerate() {
         for (x0, x1) in [(0, w / 2), (w / 2, w)] {
             let s = luminance_std(f, x0, x1);
-            assert!(s > 8.0, "{what}: frame {k}, columns {x0}..{x1}: luminance std {s}, blank");
+            assert!(
+                s > 8.0,
+                "{what}: frame {k}, columns {x0}..{x1}: luminance std {s}, blank"
+            );
         }
     }
-    assert!(frames.first() != frames.last(), "{what}: first and last frames are identical");
+    assert!(
+        frames.first() != frames.last(),
+        "{what}: first and last frames are identical"
+    );
 }
 
 fn quadsim<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> std::process::Output {
@@ -295,7 +301,19 @@ fn render_beside_draws_the_main_jobs_two_runs_side_by_side() {
     let job = quadsim::flagship::fly_both(&dir, &set).expect("main job runs");
     let (a, b) = (&job.flights[0].dir, &job.flights[1].dir);
     let mut args: Vec<std::ffi::OsString> = vec!["render".into(), a.into(), "--beside".into(), b.into()];
-    args.extend(["--width", "128", "--height", "72", "--fps", "10", "--png-frames", "--gif"].map(Into::into));
+    args.extend(
+        [
+            "--width",
+            "128",
+            "--height",
+            "72",
+            "--fps",
+            "10",
+            "--png-frames",
+            "--gif",
+        ]
+        .map(Into::into),
+    );
     quadsim(&args);
     // The logs end at 1.9975 s: frames at 0, 0.1, ..., 1.9 s.
     let info = quadsim::video::probe_mp4(&a.join("video.mp4")).unwrap();
@@ -306,7 +324,10 @@ fn render_beside_draws_the_main_jobs_two_runs_side_by_side() {
     assert_not_blank(&frames, "render --beside");
     // The left panel is the first run, the right the second: they differ.
     let half = |f: &image::RgbImage, x0: u32| image::imageops::crop_imm(f, x0, 0, 64, 72).to_image();
-    assert!(half(&frames[19], 0) != half(&frames[19], 64), "both panels show the same picture");
+    assert!(
+        half(&frames[19], 0) != half(&frames[19], 64),
+        "both panels show the same picture"
+    );
     assert!(std::fs::metadata(a.join("video.gif")).unwrap().len() > 1000);
 }
 
@@ -317,8 +338,21 @@ fn repro_render_writes_one_side_by_side_video_per_scenario() {
     }
     let dir = temp_dir("smoke-repro-render");
     let mut args: Vec<std::ffi::OsString> = [
-        "repro", "--scenario", "fault_free", "--set", "duration=2.0", "--no-plots", "--render", "--width", "128",
-        "--height", "72", "--fps", "5", "--png-frames", "--out",
+        "repro",
+        "--scenario",
+        "fault_free",
+        "--set",
+        "duration=2.0",
+        "--no-plots",
+        "--render",
+        "--width",
+        "128",
+        "--height",
+        "72",
+        "--fps",
+        "5",
+        "--png-frames",
+        "--out",
     ]
     .map(Into::into)
     .to_vec();

@@ -464,10 +464,13 @@ mod tests {
             // The same step of a copy with unbounded limits gives the unsaturated command
             // (the limits enter the law only through the final clamp and its anti-windup,
             // which acts on later steps).
-            let raw = wrench_of(&mut c.clone(), &ControlInput {
-                airframe: &unbounded(af),
-                ..input
-            });
+            let raw = wrench_of(
+                &mut c.clone(),
+                &ControlInput {
+                    airframe: &unbounded(af),
+                    ..input
+                },
+            );
             let u = wrench_of(&mut c, &input);
             assert!(
                 u == af.limits.saturate(raw) && u.iter().all(|v| v.is_finite()),

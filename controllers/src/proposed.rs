@@ -269,7 +269,13 @@ mod tests {
                 airframe: &af,
                 applied_wrench: None,
             };
-            let raw = wrench_of(&mut c.clone(), &ControlInput { airframe: &open, ..input });
+            let raw = wrench_of(
+                &mut c.clone(),
+                &ControlInput {
+                    airframe: &open,
+                    ..input
+                },
+            );
             let u = wrench_of(&mut c, &input);
             assert_eq!(u, lim.saturate(raw), "step {k}: applied vs the clamp of {raw:?}");
             for (i, hit) in clamped.iter_mut().enumerate() {
