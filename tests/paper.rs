@@ -124,6 +124,21 @@ fn the_paper_plant_applies_the_clamp_of_the_command() {
         [below, above, inside].iter().all(|v| v.iter().all(|b| *b)),
         "not every side of every limit exercised: {below:?} {above:?} {inside:?}"
     );
+    // The dynamics get the clamped thrust, not only the log: the thrust of row k acts until
+    // row k + 1, so (vz[k+1] - vz[k]) / dt = U1 cos(roll) cos(pitch) / m - g up to the attitude
+    // change within the step (measured 0.02 m/s^2; the unclamped command would differ by up
+    // to U1_max / m = 19.6 m/s^2): 0.1 m/s^2.
+    let col = |n: &str| r.recording.column(n).unwrap();
+    let (vz, roll, pitch) = (col("vz"), col("roll"), col("pitch"));
+    let (m, g, dt) = (sc.vehicle.mass_kg, sc.vehicle.gravity_m_s2, 1.0 / sc.rates.control_hz);
+    for k in 0..vz.len() - 1 {
+        let dv = (vz[k + 1] - vz[k]) / dt;
+        let a = applied[k][0] * roll[k].cos() * pitch[k].cos() / m - g;
+        assert!(
+            (dv - a).abs() < 0.1,
+            "row {k}: vertical acceleration {dv}, clamped thrust gives {a}"
+        );
+    }
 }
 
 #[test]
