@@ -4,11 +4,14 @@ mod bad_input;
 mod cli;
 mod common;
 mod compare;
+mod contacts;
 mod determinism;
 mod environment;
 mod failures;
 mod faults;
+mod metrics;
 mod paper;
+mod plant_physics;
 mod rigid;
 mod simulation;
 #[cfg(feature = "render")]
