@@ -367,3 +367,47 @@ fn repro_render_writes_one_side_by_side_video_per_scenario() {
     assert_not_blank(&frames, "repro --render");
     assert!(dir.join("rmse.json").is_file() && dir.join("tables.md").is_file());
 }
+
+#[test]
+fn the_main_job_runs_end_to_end_at_a_small_size() {
+    // `quadsim` without a subcommand, shortened and small: both runs, the table, the figures
+    // and the side-by-side video with its GIF.
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("smoke-main-job");
+    let mut args: Vec<std::ffi::OsString> = vec!["--out".into(), dir.clone().into()];
+    args.extend(
+        [
+            "--set",
+            "duration=2.0",
+            "--width",
+            "128",
+            "--height",
+            "72",
+            "--fps",
+            "5",
+        ]
+        .map(Into::into),
+    );
+    quadsim(&args);
+    let info = quadsim::video::probe_mp4(&dir.join("obstacle_gusts.mp4")).unwrap();
+    // The logs end at 1.9975 s: frames at 0, 0.2, ..., 1.8 s.
+    assert_eq!((info.width, info.height, info.frames), (128, 72, 10), "{info:?}");
+    for f in [
+        "obstacle_gusts.gif",
+        "metrics.md",
+        "tracking.png",
+        "inputs.png",
+        "proposed/log.csv",
+        "proposed/summary.json",
+        "proposed/scene.json",
+        "baseline/log.csv",
+        "baseline/summary.json",
+        "baseline/scene.json",
+    ] {
+        assert!(dir.join(f).exists(), "missing {f}");
+    }
+    let table = std::fs::read_to_string(dir.join("metrics.md")).unwrap();
+    assert!(table.contains("proposed") && table.contains("baseline"), "{table}");
+}

@@ -35,10 +35,33 @@ fn install_signal_handler() {
 }
 
 #[derive(Parser)]
-#[command(name = "quadsim", version, about = "Fault-tolerant quadrotor control simulator")]
+#[command(
+    name = "quadsim",
+    version,
+    about = "Fault-tolerant quadrotor control simulator",
+    long_about = "Fault-tolerant quadrotor control simulator. Without a subcommand it runs the main job: the \
+                  flagship scenario flown by the proposed and the baseline controller, with logs, plots, a metrics \
+                  table and a side-by-side video in renders/main.",
+    args_conflicts_with_subcommands = true
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    #[command(flatten)]
+    main: MainJobArgs,
+}
+
+/// Options of the main job (`quadsim` without a subcommand).
+#[derive(clap::Args)]
+struct MainJobArgs {
+    /// Output folder of the main job.
+    #[arg(long, default_value = "renders/main")]
+    out: PathBuf,
+    /// Override a key of the flagship scenario (e.g. `duration=10` for a short try).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    #[command(flatten)]
+    video: VideoArgs,
 }
 
 #[derive(Subcommand)]
@@ -550,30 +573,22 @@ fn run_repro(
 }
 
 /// The main job: the flagship scenario with both controllers, plots, table and video.
-fn main_job() -> Result<(), Failure> {
-    let out = PathBuf::from("renders/main");
+fn main_job(args: &MainJobArgs) -> Result<(), Failure> {
     eprintln!(
         "quadsim: flying {} with the proposed and the baseline controller ...",
         crate::flagship::SCENARIO
     );
-    let res = crate::flagship::fly_both(&out, &[])?;
+    let res = crate::flagship::fly_both(&args.out, &overrides(&args.set)?)?;
     println!("{}", res.table);
     for f in &res.files {
         println!("wrote {}", f.display());
     }
     let dirs: Vec<PathBuf> = res.flights.iter().map(|f| f.dir.clone()).collect();
     let video = VideoArgs {
-        camera: None,
-        width: None,
-        height: None,
-        fps: None,
-        gpu: false,
-        no_shadows: false,
-        msaa: 1,
-        png_frames: false,
         gif: true,
+        ..args.video.clone()
     };
-    render_dirs(&dirs, &video, &out.join("obstacle_gusts.mp4"))
+    render_dirs(&dirs, &video, &args.out.join("obstacle_gusts.mp4"))
 }
 
 fn run_compare(
@@ -636,7 +651,7 @@ fn check(registry: &Registry, name: &str, set: &[String], print: bool) -> Result
 
 fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
     match cli.command {
-        None => main_job(),
+        None => main_job(&cli.main),
         Some(Command::Run {
             scenario,
             out,
