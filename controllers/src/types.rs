@@ -25,6 +25,7 @@ pub struct Measurement {
 
 /// The setpoint of the outer loop: position and heading.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Reference {
     /// Desired world-frame position, m.
     pub position_m: [f64; 3],

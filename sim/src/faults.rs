@@ -10,6 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::check::{self, Checked, Invalid};
 use crate::signal::{Signal, Window};
 
 /// Number of measured channels (see [`SensorChannel`]).
@@ -268,74 +269,80 @@ impl FaultsConfig {
     }
 
     /// Checks windows, shapes and kinds; `rotors` is the airframe's rotor count (None on the
-    /// paper plant, which has no rotor faults). Err((dotted key, reason)).
-    pub fn validate(&self, rotors: Option<usize>) -> Result<(), (String, String)> {
-        let check_window = |key: &str, start: f64, end: Option<f64>| -> Result<(), (String, String)> {
-            if start < 0.0 {
-                return Err((format!("{key}.start_s"), format!("must not be negative, got {start}")));
-            }
-            match end {
-                Some(e) if e <= start => Err((
-                    format!("{key}.end_s"),
-                    format!("must be after start_s = {start}, got {e}"),
-                )),
-                _ => Ok(()),
-            }
-        };
+    /// paper plant, which has no rotor faults). See [`FaultsConfig::validate_for`].
+    pub fn validate(&self, rotors: Option<usize>) -> Checked {
+        self.validate_for(rotors.map_or(RotorCount::PaperPlant, RotorCount::Known))
+    }
+
+    /// Checks windows, shapes and kinds against the plant's rotors.
+    pub fn validate_for(&self, rotors: RotorCount) -> Checked {
         for (i, f) in self.sensor.iter().enumerate() {
             let key = format!("faults.sensor[{i}]");
-            check_window(&key, f.start_s, f.end_s)?;
-            f.signal.validate().map_err(|(k, r)| (format!("{key}.signal.{k}"), r))?;
+            check::window(&key, f.start_s, f.end_s)?;
+            f.signal.validate().map_err(|e| e.under(&format!("{key}.signal")))?;
         }
         for (i, f) in self.actuator.iter().enumerate() {
             let key = format!("faults.actuator[{i}]");
-            check_window(&key, f.start_s, f.end_s)?;
-            f.signal.validate().map_err(|(k, r)| (format!("{key}.signal.{k}"), r))?;
+            check::window(&key, f.start_s, f.end_s)?;
+            f.signal.validate().map_err(|e| e.under(&format!("{key}.signal")))?;
             if !f.signal.is_additive() {
-                return Err((
+                return Err(Invalid::new(
                     format!("{key}.signal.shape"),
-                    "virtual-input faults are additive (step, ramp, sine, drift); use faults.rotor for stuck rotors"
-                        .into(),
+                    "virtual-input faults are additive (step, ramp, sine, drift); use faults.rotor for stuck rotors",
                 ));
             }
         }
         for (i, f) in self.rotor.iter().enumerate() {
             let key = format!("faults.rotor[{i}]");
-            check_window(&key, f.start_s, f.end_s)?;
+            check::window(&key, f.start_s, f.end_s)?;
+            let no_rotor = |why: String| Invalid::new(format!("{key}.rotor"), format!("no rotor {}: {why}", f.rotor));
             match rotors {
-                None => return Err((key, "rotor faults need the rigid plant (plant.kind = \"rigid\")".into())),
-                Some(n) if f.rotor == 0 || f.rotor > n => {
-                    return Err((
-                        format!("{key}.rotor"),
-                        format!("no rotor {} (the airframe has rotors 1 to {n})", f.rotor),
+                RotorCount::PaperPlant => {
+                    return Err(Invalid::new(
+                        key,
+                        "rotor faults need the rigid plant (plant.kind = \"rigid\")",
                     ));
+                }
+                _ if f.rotor == 0 => return Err(no_rotor("rotors are numbered from 1".into())),
+                RotorCount::Known(n) if f.rotor > n => {
+                    return Err(no_rotor(format!("the airframe has rotors 1 to {n}")));
+                }
+                RotorCount::Unknown if f.rotor > crate::limits::MAX_ROTORS => {
+                    return Err(no_rotor(format!(
+                        "an airframe has at most {} rotors",
+                        crate::limits::MAX_ROTORS
+                    )));
                 }
                 _ => {}
             }
+            let effect = format!("{key}.effect");
             match f.effect {
                 RotorEffect::LossOfEffectiveness { fraction } if !(fraction > 0.0 && fraction <= 1.0) => {
-                    return Err((
-                        format!("{key}.effect.fraction"),
+                    return Err(Invalid::new(
+                        format!("{effect}.fraction"),
                         format!("must be in (0, 1], got {fraction}"),
                     ));
                 }
-                RotorEffect::Stuck { speed_rad_s: Some(w) } if w < 0.0 => {
-                    return Err((
-                        format!("{key}.effect.speed_rad_s"),
-                        format!("must not be negative, got {w}"),
-                    ));
-                }
-                RotorEffect::TimeConstant { time_constant_s } if time_constant_s <= 0.0 => {
-                    return Err((
-                        format!("{key}.effect.time_constant_s"),
-                        format!("must be positive, got {time_constant_s}"),
-                    ));
+                RotorEffect::Stuck { speed_rad_s: Some(w) } => check::non_negative(format!("{effect}.speed_rad_s"), w)?,
+                RotorEffect::TimeConstant { time_constant_s } => {
+                    check::positive(format!("{effect}.time_constant_s"), time_constant_s)?
                 }
                 _ => {}
             }
         }
         Ok(())
     }
+}
+
+/// How many rotors the plant has, for checking rotor faults.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RotorCount {
+    /// The paper plant: no rotors to fail.
+    PaperPlant,
+    /// The rigid plant before its airframe is loaded (checked again with [`RotorCount::Known`]).
+    Unknown,
+    /// The airframe's rotor count.
+    Known(usize),
 }
 
 /// Applies the sensor faults of a schedule to readings, keeping the frozen values of stuck
@@ -441,9 +448,21 @@ mod tests {
         cfg.rotors_at(2.5, &mut c);
         assert_eq!(c[3], RotorCondition::default());
         assert!(cfg.validate(Some(4)).is_ok());
-        let (key, reason) = cfg.validate(Some(3)).unwrap_err();
-        assert_eq!(key, "faults.rotor[1].rotor");
-        assert!(reason.contains("1 to 3"), "{reason}");
+        let e = cfg.validate(Some(3)).unwrap_err();
+        assert_eq!(e.key, "faults.rotor[1].rotor");
+        assert!(e.reason.contains("1 to 3"), "{e}");
         assert!(cfg.validate(None).is_err());
+        // Before the airframe is loaded: rotor 0 and absurd numbers are still errors, with
+        // no made-up rotor count in the message.
+        assert!(cfg.validate_for(RotorCount::Unknown).is_ok());
+        let mut zero = cfg.clone();
+        zero.rotor[0].rotor = 0;
+        let e = zero.validate_for(RotorCount::Unknown).unwrap_err();
+        assert_eq!(e.key, "faults.rotor[0].rotor");
+        assert!(e.reason.contains("numbered from 1"), "{e}");
+        assert!(!e.reason.contains("18446744073709551615"), "{e}");
+        zero.rotor[0].rotor = 1000;
+        let e = zero.validate_for(RotorCount::Unknown).unwrap_err();
+        assert!(e.reason.contains("at most 64 rotors"), "{e}");
     }
 }

@@ -3,6 +3,9 @@
 //! | module | what |
 //! |---|---|
 //! | [`scenario`] | scenario files (TOML), `--set` overrides, validation |
+//! | [`check`] | the validation vocabulary: `Invalid { key, reason }` and range checks |
+//! | [`limits`] | documented upper bounds on inputs (ticks, rates, magnitudes, file sizes) |
+//! | [`files`] | reading input files: regular files only, with a size cap |
 //! | [`signal`] | time shapes of faults |
 //! | [`faults`] | fault schedules: sensor channels, virtual inputs, rotors |
 //! | [`plant`] | the `Plant` trait and the paper's equation (1) plant |
@@ -25,9 +28,12 @@
 //! The controllers live in the `quadsim-controllers` crate, re-exported as [`controllers`].
 
 pub mod airframe;
+pub mod check;
 pub mod error;
 pub mod faults;
+pub mod files;
 pub mod flagship;
+pub mod limits;
 pub mod log;
 pub mod metrics;
 pub mod plant;

@@ -83,16 +83,11 @@ impl Signal {
         }
     }
 
-    /// Checks the shape's parameters: Err((key below the signal, reason)).
-    pub fn validate(&self) -> Result<(), (String, String)> {
+    /// Checks the shape's parameters (keys below the signal, e.g. `duration_s`).
+    pub fn validate(&self) -> crate::check::Checked {
         match *self {
-            Signal::Ramp { duration_s, .. } if duration_s <= 0.0 => {
-                Err(("duration_s".into(), format!("must be positive, got {duration_s}")))
-            }
-            Signal::Sine { frequency_hz, .. } if frequency_hz < 0.0 => Err((
-                "frequency_hz".into(),
-                format!("must not be negative, got {frequency_hz}"),
-            )),
+            Signal::Ramp { duration_s, .. } => crate::check::positive("duration_s", duration_s),
+            Signal::Sine { frequency_hz, .. } => crate::check::non_negative("frequency_hz", frequency_hz),
             _ => Ok(()),
         }
     }

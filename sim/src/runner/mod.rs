@@ -128,7 +128,7 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
             scenario
                 .faults
                 .validate(Some(af.rotors.len()))
-                .map_err(|(key, reason)| {
+                .map_err(|crate::check::Invalid { key, reason }| {
                     SimError::Scenario(crate::ScenarioError::Key {
                         path: scenario.source.clone(),
                         key,

@@ -6,6 +6,7 @@
 
 mod builtin;
 mod load;
+mod shape;
 mod validate;
 
 use quadsim_controllers::{AirframeInfo, ControllerConfig, Reference};
@@ -17,6 +18,7 @@ pub use crate::faults::{
 
 pub use builtin::{BUILTIN, builtin};
 pub use load::{Override, load, load_str};
+pub use validate::{video_fps, video_size};
 
 /// A complete scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,123 +1,189 @@
-//! Range checks of a parsed scenario. Errors are (dotted key, reason).
+//! Range checks of a parsed scenario, in the vocabulary of [`crate::check`], with the bounds of
+//! [`crate::limits`].
 
-use super::Scenario;
+use super::{PlantKind, Scenario};
+use crate::check::{
+    Checked, Invalid, count_at_most, each, finite, finite3, magnitude_at_most, non_negative,
+    non_negative_at_most, positive, positive_at_most,
+};
+use crate::limits as lim;
 
-type Check = Result<(), (String, String)>;
-
-fn positive(key: &str, v: f64) -> Check {
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err((key.to_string(), format!("must be positive, got {v}")))
+/// The rate at which a run ticks (physics on the rigid plant, control on the paper plant), Hz,
+/// with its key.
+fn tick_rate(s: &Scenario) -> (&'static str, f64) {
+    match s.plant.kind {
+        PlantKind::Rigid => ("rates.physics_hz", s.rates.physics_hz),
+        PlantKind::Paper => ("rates.control_hz", s.rates.control_hz),
     }
 }
 
-fn non_negative(key: &str, v: f64) -> Check {
-    if v >= 0.0 {
-        Ok(())
-    } else {
-        Err((key.to_string(), format!("must not be negative, got {v}")))
-    }
-}
-
-/// Checks what serde cannot: signs, orderings, and the controller's gain conditions.
-pub fn validate(s: &Scenario) -> Check {
+/// Duration and rates: positive, rates at most [`lim::MAX_RATE_HZ`], and at most
+/// [`lim::MAX_TICKS`] ticks.
+fn run_length(s: &Scenario) -> Checked {
     positive("duration", s.duration)?;
-    positive("rates.control_hz", s.rates.control_hz)?;
-    positive("rates.physics_hz", s.rates.physics_hz)?;
-    if s.plant.kind == super::PlantKind::Rigid {
-        if s.airframe.is_none() {
-            return Err((
-                "airframe".into(),
-                "required when plant.kind = \"rigid\" (a URDF file)".into(),
-            ));
-        }
-        if s.rates.physics_hz < s.rates.control_hz {
-            return Err((
-                "rates.physics_hz".into(),
-                format!(
-                    "must be at least rates.control_hz = {}, got {}",
-                    s.rates.control_hz, s.rates.physics_hz
-                ),
-            ));
-        }
-        let r = &s.plant.rigid;
-        non_negative("plant.rigid.ground_friction", r.ground_friction)?;
-        non_negative("plant.rigid.ground_restitution", r.ground_restitution)?;
-        non_negative("plant.rigid.drag_coefficient", r.drag_coefficient)?;
-        non_negative("plant.rigid.air_density_kg_m3", r.air_density_kg_m3)?;
-        if let Some(a) = r.drag_area_m2 {
-            for (i, v) in a.iter().enumerate() {
-                non_negative(&format!("plant.rigid.drag_area_m2[{i}]"), *v)?;
-            }
-        }
+    positive_at_most("rates.control_hz", s.rates.control_hz, lim::MAX_RATE_HZ, "Hz")?;
+    positive_at_most("rates.physics_hz", s.rates.physics_hz, lim::MAX_RATE_HZ, "Hz")?;
+    let (key, hz) = tick_rate(s);
+    count_at_most(
+        "duration",
+        s.duration * hz,
+        lim::MAX_TICKS,
+        "ticks",
+        &format!("duration = {} s x {key} = {hz} Hz", s.duration),
+    )
+}
+
+fn rigid_plant(s: &Scenario) -> Checked {
+    if s.airframe.is_none() {
+        return Err(Invalid::new(
+            "airframe",
+            "required when plant.kind = \"rigid\" (a URDF file)",
+        ));
     }
+    if s.rates.physics_hz < s.rates.control_hz {
+        return Err(Invalid::new(
+            "rates.physics_hz",
+            format!(
+                "must be at least rates.control_hz = {}, got {}",
+                s.rates.control_hz, s.rates.physics_hz
+            ),
+        ));
+    }
+    let r = &s.plant.rigid;
+    non_negative_at_most("plant.rigid.ground_friction", r.ground_friction, lim::MAX_FRICTION, "")?;
+    non_negative_at_most(
+        "plant.rigid.ground_restitution",
+        r.ground_restitution,
+        lim::MAX_RESTITUTION,
+        "",
+    )?;
+    non_negative_at_most(
+        "plant.rigid.drag_coefficient",
+        r.drag_coefficient,
+        lim::MAX_DRAG_COEFFICIENT,
+        "",
+    )?;
+    non_negative_at_most(
+        "plant.rigid.air_density_kg_m3",
+        r.air_density_kg_m3,
+        lim::MAX_AIR_DENSITY_KG_M3,
+        "kg/m^3",
+    )?;
+    if let Some(a) = &r.drag_area_m2 {
+        each("plant.rigid.drag_area_m2", a, |k, v| {
+            non_negative_at_most(k, v, lim::MAX_DRAG_AREA_M2, "m^2")
+        })?;
+    }
+    Ok(())
+}
+
+/// `[vehicle]`: the paper plant's airframe (and the controller's model there).
+fn vehicle(s: &Scenario) -> Checked {
     let v = &s.vehicle;
-    positive("vehicle.mass_kg", v.mass_kg)?;
-    for (i, x) in v.inertia_kg_m2.iter().enumerate() {
-        positive(&format!("vehicle.inertia_kg_m2[{i}]"), *x)?;
-    }
-    positive("vehicle.arm_length_m", v.arm_length_m)?;
+    positive_at_most("vehicle.mass_kg", v.mass_kg, lim::MAX_MASS_KG, "kg")?;
+    each("vehicle.inertia_kg_m2", &v.inertia_kg_m2, |k, x| positive(k, x))?;
+    positive_at_most("vehicle.arm_length_m", v.arm_length_m, lim::MAX_SIZE_M, "m")?;
     positive("vehicle.thrust_coeff_n_s2", v.thrust_coeff_n_s2)?;
     positive("vehicle.drag_coeff_nm_s2", v.drag_coeff_nm_s2)?;
     non_negative("vehicle.rotor_inertia_kg_m2", v.rotor_inertia_kg_m2)?;
-    positive("vehicle.gravity_m_s2", v.gravity_m_s2)?;
+    positive_at_most("vehicle.gravity_m_s2", v.gravity_m_s2, lim::MAX_GRAVITY_M_S2, "m/s^2")?;
     let l = &v.limits;
+    finite("vehicle.limits.u1_min_n", l.u1_min_n)?;
+    finite("vehicle.limits.u1_max_n", l.u1_max_n)?;
     if l.u1_min_n > l.u1_max_n || l.u1_min_n < 0.0 {
-        return Err((
-            "vehicle.limits.u1_min_n".into(),
+        return Err(Invalid::new(
+            "vehicle.limits.u1_min_n",
             format!("need 0 <= u1_min_n <= u1_max_n, got {} and {}", l.u1_min_n, l.u1_max_n),
         ));
     }
     positive("vehicle.limits.u2_max_nm", l.u2_max_nm)?;
     positive("vehicle.limits.u3_max_nm", l.u3_max_nm)?;
-    positive("vehicle.limits.u4_max_nm", l.u4_max_nm)?;
-    for (i, st) in s.reference.steps.iter().enumerate() {
-        non_negative(&format!("reference.steps[{i}].time_s"), st.time_s)?;
+    positive("vehicle.limits.u4_max_nm", l.u4_max_nm)
+}
+
+fn coordinates(key: &str, v: &[f64; 3]) -> Checked {
+    each(key, v, |k, x| magnitude_at_most(k, x, lim::MAX_COORDINATE_M, "m"))
+}
+
+/// `[initial]` and `[reference]`: finite, positions within [`lim::MAX_COORDINATE_M`], times
+/// not negative.
+fn initial_and_reference(s: &Scenario) -> Checked {
+    let i = &s.initial;
+    coordinates("initial.position_m", &i.position_m)?;
+    each("initial.velocity_m_s", &i.velocity_m_s, |k, x| {
+        magnitude_at_most(k, x, lim::MAX_SPEED_M_S, "m/s")
+    })?;
+    finite3("initial.euler_rad", &i.euler_rad)?;
+    finite3("initial.euler_rate_rad_s", &i.euler_rate_rad_s)?;
+    let r = &s.reference;
+    coordinates("reference.initial.position_m", &r.initial.position_m)?;
+    finite("reference.initial.yaw_rad", r.initial.yaw_rad)?;
+    for (i, st) in r.steps.iter().enumerate() {
+        non_negative(format!("reference.steps[{i}].time_s"), st.time_s)?;
+        magnitude_at_most(
+            format!("reference.steps[{i}].value"),
+            st.value,
+            lim::MAX_COORDINATE_M,
+            "(m, or rad for yaw)",
+        )?;
     }
-    for (i, w) in s.reference.waypoints.iter().enumerate() {
-        non_negative(&format!("reference.waypoints[{i}].time_s"), w.time_s)?;
+    for (i, w) in r.waypoints.iter().enumerate() {
+        non_negative(format!("reference.waypoints[{i}].time_s"), w.time_s)?;
+        coordinates(&format!("reference.waypoints[{i}].position_m"), &w.position_m)?;
+        finite(format!("reference.waypoints[{i}].yaw_rad"), w.yaw_rad)?;
     }
-    // The rigid plant's rotor count is known once its airframe is loaded (checked again then).
-    let rotors = (s.plant.kind == super::PlantKind::Rigid).then_some(usize::MAX);
-    s.faults.validate(rotors)?;
-    crate::wind::validate(&s.wind)?;
-    if s.plant.kind == super::PlantKind::Paper && !s.wind.layers.is_empty() {
-        return Err((
-            "wind".into(),
-            "wind acts through body drag: it needs the rigid plant (plant.kind = \"rigid\")".into(),
-        ));
-    }
-    crate::sensors::validate(&s.sensors)?;
-    crate::world::validate(&s.world)?;
+    Ok(())
+}
+
+fn video(s: &Scenario) -> Checked {
     let v = &s.video;
-    for (key, n) in [("video.width", v.width), ("video.height", v.height)] {
-        if n < 2 || n % 2 == 1 || n > 3840 {
-            return Err((key.into(), format!("must be even, from 2 to 3840, got {n}")));
-        }
+    video_size("video.width", v.width)?;
+    video_size("video.height", v.height)?;
+    video_fps("video.fps", v.fps)?;
+    coordinates("video.eye_m", &v.eye_m)
+}
+
+/// A frame width or height, px: even, from 2 to 3840.
+pub fn video_size(key: &str, n: u32) -> Checked {
+    if n < 2 || n % 2 == 1 || n > 3840 {
+        return Err(Invalid::new(key, format!("must be even, from 2 to 3840, got {n}")));
     }
-    if v.fps == 0 || v.fps > 240 {
-        return Err(("video.fps".into(), format!("must be from 1 to 240, got {}", v.fps)));
+    Ok(())
+}
+
+/// Frames per second: from 1 to 240.
+pub fn video_fps(key: &str, fps: u32) -> Checked {
+    if fps == 0 || fps > 240 {
+        return Err(Invalid::new(key, format!("must be from 1 to 240, got {fps}")));
     }
-    if s.plant.kind == super::PlantKind::Paper && !s.world.obstacles.is_empty() {
-        return Err((
-            "world.obstacles".into(),
-            "obstacles need the rigid plant (plant.kind = \"rigid\")".into(),
+    Ok(())
+}
+
+fn needs_rigid(s: &Scenario) -> Checked {
+    if s.plant.kind != PlantKind::Paper {
+        return Ok(());
+    }
+    if !s.wind.layers.is_empty() {
+        return Err(Invalid::new(
+            "wind",
+            "wind acts through body drag: it needs the rigid plant (plant.kind = \"rigid\")",
         ));
     }
-    non_negative("disturbance.start_s", s.disturbance.start_s)?;
-    let [w0, w1] = s.metrics.window_s;
-    if !(0.0..w1).contains(&w0) {
-        return Err((
-            "metrics.window_s".into(),
-            format!("need 0 <= start < end, got [{w0}, {w1}]"),
+    if !s.world.obstacles.is_empty() {
+        return Err(Invalid::new(
+            "world.obstacles",
+            "obstacles need the rigid plant (plant.kind = \"rigid\")",
         ));
     }
+    Ok(())
+}
+
+fn controller(s: &Scenario) -> Checked {
     let known = quadsim_controllers::registry::BUILTIN;
     if !known.iter().any(|e| e.name == s.controller.kind) {
         let names: Vec<&str> = known.iter().map(|e| e.name).collect();
-        return Err((
-            "controller.kind".into(),
+        return Err(Invalid::new(
+            "controller.kind",
             format!(
                 "unknown controller `{}` (known: {})",
                 s.controller.kind,
@@ -126,7 +192,43 @@ pub fn validate(s: &Scenario) -> Check {
         ));
     }
     s.controller.validate().map_err(|e| match e {
-        quadsim_controllers::ControllerError::InvalidConfig { key, reason } => (format!("controller.{key}"), reason),
-        other => ("controller".to_string(), other.to_string()),
+        quadsim_controllers::ControllerError::InvalidConfig { key, reason } => {
+            Invalid::new(format!("controller.{key}"), reason)
+        }
+        other => Invalid::new("controller", other.to_string()),
     })
+}
+
+/// Checks what serde cannot: signs, orderings, the documented bounds of [`crate::limits`]
+/// (ticks, rates, magnitudes), and the controller's gain conditions.
+pub fn validate(s: &Scenario) -> Checked {
+    run_length(s)?;
+    if s.plant.kind == PlantKind::Rigid {
+        rigid_plant(s)?;
+    }
+    vehicle(s)?;
+    initial_and_reference(s)?;
+    // The rigid plant's rotor count is known once its airframe is loaded (checked again then).
+    let rotors = match s.plant.kind {
+        PlantKind::Rigid => crate::faults::RotorCount::Unknown,
+        PlantKind::Paper => crate::faults::RotorCount::PaperPlant,
+    };
+    s.faults.validate_for(rotors)?;
+    crate::wind::validate(&s.wind)?;
+    needs_rigid(s)?;
+    crate::sensors::validate_at(&s.sensors, s.rates.control_hz)?;
+    crate::world::validate(&s.world)?;
+    video(s)?;
+    non_negative("disturbance.start_s", s.disturbance.start_s)?;
+    finite3("disturbance.angular_accel_rad_s2", &s.disturbance.angular_accel_rad_s2)?;
+    let [w0, w1] = s.metrics.window_s;
+    finite("metrics.window_s[0]", w0)?;
+    finite("metrics.window_s[1]", w1)?;
+    if !(0.0..w1).contains(&w0) {
+        return Err(Invalid::new(
+            "metrics.window_s",
+            format!("need 0 <= start < end, got [{w0}, {w1}]"),
+        ));
+    }
+    controller(s)
 }

@@ -50,6 +50,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::check::{self, Checked, Invalid};
+use crate::limits;
+
 /// `[sensors]` of a scenario. Default: every sensor perfect (zero noise, zero bias, sampled at
 /// every control step).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -344,58 +347,44 @@ impl Sensors {
     }
 }
 
-type Check = Result<(), (String, String)>;
-
-fn non_negative(key: &str, v: f64) -> Check {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err((key.to_string(), format!("must be finite and not negative, got {v}")))
-    }
+fn imu(key: &str, c: &ImuConfig) -> Checked {
+    check::non_negative(format!("{key}.noise_density"), c.noise_density)?;
+    check::finite3(&format!("{key}.bias"), &c.bias)?;
+    check::non_negative(format!("{key}.bias_random_walk"), c.bias_random_walk)
 }
 
-fn non_negative3(key: &str, v: [f64; 3]) -> Check {
-    for (i, x) in v.into_iter().enumerate() {
-        if !(x.is_finite() && x >= 0.0) {
-            return Err((
-                key.to_string(),
-                format!("component {i} must be finite and not negative, got {x}"),
+fn held(key: &str, c: &NoiseConfig, read_hz: f64) -> Checked {
+    check::non_negative3(&format!("{key}.std"), &c.std)?;
+    if let Some(r) = c.rate_hz {
+        let k = format!("{key}.rate_hz");
+        check::positive(&k, r)?;
+        if r > read_hz {
+            return Err(Invalid::new(
+                k,
+                format!(
+                    "must be at most {read_hz} Hz, the rate at which the sensors are read (rates.control_hz), \
+                     got {r}"
+                ),
             ));
         }
     }
     Ok(())
 }
 
-fn imu(key: &str, c: &ImuConfig) -> Check {
-    non_negative(&format!("{key}.noise_density"), c.noise_density)?;
-    for (i, b) in c.bias.into_iter().enumerate() {
-        if !b.is_finite() {
-            return Err((format!("{key}.bias"), format!("component {i} must be finite, got {b}")));
-        }
-    }
-    non_negative(&format!("{key}.bias_random_walk"), c.bias_random_walk)
-}
-
-fn held(key: &str, c: &NoiseConfig) -> Check {
-    non_negative3(&format!("{key}.std"), c.std)?;
-    if let Some(r) = c.rate_hz
-        && !(r.is_finite() && r > 0.0)
-    {
-        return Err((
-            format!("{key}.rate_hz"),
-            format!("must be positive and finite, got {r}"),
-        ));
-    }
-    Ok(())
-}
-
 /// Range checks of `[sensors]`: densities, walks and standard deviations finite and not
-/// negative, biases finite, sample rates positive and finite. Errors are (dotted key, e.g.
-/// `"sensors.gyro.noise_density"`, reason).
-pub fn validate(cfg: &SensorsConfig) -> Result<(), (String, String)> {
+/// negative, biases finite, sample rates positive and at most [`limits::MAX_RATE_HZ`]. Keys are
+/// dotted, e.g. `sensors.gyro.noise_density`, `sensors.position.std[1]`.
+pub fn validate(cfg: &SensorsConfig) -> Checked {
+    validate_at(cfg, limits::MAX_RATE_HZ)
+}
+
+/// [`validate`], with sample rates at most `read_hz`, the rate of [`Sensors::read`] (the
+/// control rate): a faster sample-and-hold is the same as none.
+pub fn validate_at(cfg: &SensorsConfig, read_hz: f64) -> Checked {
+    let read_hz = read_hz.min(limits::MAX_RATE_HZ);
     imu("sensors.gyro", &cfg.gyro)?;
     imu("sensors.accel", &cfg.accel)?;
-    held("sensors.attitude", &cfg.attitude)?;
-    held("sensors.position", &cfg.position)?;
-    held("sensors.velocity", &cfg.velocity)
+    held("sensors.attitude", &cfg.attitude, read_hz)?;
+    held("sensors.position", &cfg.position, read_hz)?;
+    held("sensors.velocity", &cfg.velocity, read_hz)
 }

@@ -346,7 +346,7 @@ fn deterministic_per_seed_and_streams_independent() {
 #[test]
 fn validation_names_the_key() {
     assert_eq!(validate(&SensorsConfig::default()), Ok(()));
-    let key = |cfg: SensorsConfig| validate(&cfg).unwrap_err().0;
+    let key = |cfg: SensorsConfig| validate(&cfg).unwrap_err().key;
 
     let mut c = SensorsConfig::default();
     c.gyro.noise_density = -0.01;
@@ -359,16 +359,16 @@ fn validation_names_the_key() {
     assert_eq!(key(c), "sensors.accel.noise_density");
     let mut c = SensorsConfig::default();
     c.gyro.bias = [0.0, f64::INFINITY, 0.0];
-    assert_eq!(key(c), "sensors.gyro.bias");
+    assert_eq!(key(c), "sensors.gyro.bias[1]");
     let mut c = SensorsConfig::default();
     c.position.std = [0.1, -0.1, 0.1];
-    let (k, reason) = validate(&c).unwrap_err();
-    assert_eq!(k, "sensors.position.std");
-    assert!(reason.contains("component 1"), "{reason}");
+    let e = validate(&c).unwrap_err();
+    assert_eq!(e.key, "sensors.position.std[1]");
+    assert!(e.reason.contains("negative"), "{e}");
     let mut c = SensorsConfig::default();
     c.attitude.std[2] = -1e-9;
-    assert_eq!(key(c), "sensors.attitude.std");
-    for bad in [0.0, -10.0, f64::NAN, f64::INFINITY] {
+    assert_eq!(key(c), "sensors.attitude.std[2]");
+    for bad in [0.0, -10.0, f64::NAN, f64::INFINITY, 1e20] {
         let mut c = SensorsConfig::default();
         c.velocity.rate_hz = Some(bad);
         assert_eq!(key(c), "sensors.velocity.rate_hz", "rate {bad}");
@@ -377,6 +377,12 @@ fn validation_names_the_key() {
     c.position.rate_hz = Some(10.0);
     c.gyro.bias = [-0.1; 3]; // negative biases are fine
     assert_eq!(validate(&c), Ok(()));
+    // A sample rate above the reading rate would only spin the sampling loop (1e20 Hz hung it).
+    assert_eq!(validate_at(&c, 400.0), Ok(()));
+    c.position.rate_hz = Some(401.0);
+    let e = validate_at(&c, 400.0).unwrap_err();
+    assert_eq!(e.key, "sensors.position.rate_hz");
+    assert!(e.reason.contains("at most 400 Hz"), "{e}");
 }
 
 #[test]

@@ -32,6 +32,9 @@ use serde::{Deserialize, Serialize};
 
 use dryden::DrydenFilters;
 
+use crate::check::{self, Checked};
+use crate::limits;
+
 /// `[wind]` of a scenario: `[[wind.layers]]` entries.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -195,8 +198,8 @@ impl Wind {
             dt_s > 0.0 && dt_s.is_finite(),
             "wind: dt_s must be positive, got {dt_s}"
         );
-        if let Err((key, reason)) = validate(cfg) {
-            panic!("wind: invalid configuration: {key}: {reason}");
+        if let Err(e) = validate(cfg) {
+            panic!("wind: invalid configuration: {e}");
         }
         let layers = cfg
             .layers
@@ -280,55 +283,10 @@ impl Wind {
     }
 }
 
-type Check = Result<(), (String, String)>;
-
-fn finite(key: &str, v: f64) -> Check {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err((key.to_string(), format!("must be a finite number, got {v}")))
-    }
-}
-
-fn positive(key: &str, v: f64) -> Check {
-    finite(key, v)?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err((key.to_string(), format!("must be positive, got {v}")))
-    }
-}
-
-fn non_negative(key: &str, v: f64) -> Check {
-    finite(key, v)?;
-    if v >= 0.0 {
-        Ok(())
-    } else {
-        Err((key.to_string(), format!("must not be negative, got {v}")))
-    }
-}
-
-fn finite3(key: &str, v: &[f64; 3]) -> Check {
-    v.iter()
-        .enumerate()
-        .try_for_each(|(i, x)| finite(&format!("{key}[{i}]"), *x))
-}
-
-fn window(key: &str, start: f64, end: Option<f64>) -> Check {
-    non_negative(&format!("{key}.start_s"), start)?;
-    if let Some(e) = end {
-        let k = format!("{key}.end_s");
-        finite(&k, e)?;
-        if e <= start {
-            return Err((k, format!("must be after start_s = {start}, got {e}")));
-        }
-    }
-    Ok(())
-}
-
-/// Checks signs and orderings; Err((dotted key relative to the scenario, e.g.
-/// `"wind.layers[1].duration_s"`, reason)).
-pub fn validate(cfg: &WindConfig) -> Result<(), (String, String)> {
+/// Checks signs, orderings and the speed bound [`limits::MAX_WIND_SPEED_M_S`]; keys are
+/// relative to the scenario, e.g. `wind.layers[1].duration_s`.
+pub fn validate(cfg: &WindConfig) -> Checked {
+    const MAX: f64 = limits::MAX_WIND_SPEED_M_S;
     for (i, layer) in cfg.layers.iter().enumerate() {
         let key = format!("wind.layers[{i}]");
         let k = |field: &str| format!("{key}.{field}");
@@ -338,17 +296,17 @@ pub fn validate(cfg: &WindConfig) -> Result<(), (String, String)> {
                 start_s,
                 end_s,
             } => {
-                finite3(&k("velocity_m_s"), velocity_m_s)?;
-                window(&key, *start_s, *end_s)?;
+                check::norm_at_most(&k("velocity_m_s"), velocity_m_s, MAX, "m/s")?;
+                check::window(&key, *start_s, *end_s)?;
             }
             WindLayer::Gust {
                 start_s,
                 duration_s,
                 peak_m_s,
             } => {
-                non_negative(&k("start_s"), *start_s)?;
-                positive(&k("duration_s"), *duration_s)?;
-                finite3(&k("peak_m_s"), peak_m_s)?;
+                check::non_negative(k("start_s"), *start_s)?;
+                check::positive(k("duration_s"), *duration_s)?;
+                check::norm_at_most(&k("peak_m_s"), peak_m_s, MAX, "m/s")?;
             }
             WindLayer::Dryden {
                 intensity_m_s,
@@ -360,46 +318,29 @@ pub fn validate(cfg: &WindConfig) -> Result<(), (String, String)> {
                 end_s,
             } => {
                 match intensity_m_s {
-                    Some(s) => {
-                        for (j, x) in s.iter().enumerate() {
-                            non_negative(&format!("{key}.intensity_m_s[{j}]"), *x)?;
-                        }
-                    }
-                    None => {
-                        let kk = k("wind_at_6m_m_s");
-                        positive(&kk, *wind_at_6m_m_s)
-                            .map_err(|(kk, r)| (kk, format!("{r} (needed when intensity_m_s is not given)")))?;
-                    }
+                    Some(s) => check::each(&k("intensity_m_s"), s, |kk, x| {
+                        check::non_negative_at_most(kk, x, MAX, "m/s")
+                    })?,
+                    None => check::positive_at_most(k("wind_at_6m_m_s"), *wind_at_6m_m_s, MAX, "m/s")
+                        .map_err(|e| e.note("needed when intensity_m_s is not given"))?,
                 }
                 if let Some(l) = scale_length_m {
-                    for (j, x) in l.iter().enumerate() {
-                        positive(&format!("{key}.scale_length_m[{j}]"), *x)?;
-                    }
+                    check::each(&k("scale_length_m"), l, |kk, x| check::positive(kk, x))?;
                 }
                 if intensity_m_s.is_none() || scale_length_m.is_none() {
-                    let kk = k("altitude_m");
-                    positive(&kk, *altitude_m).map_err(|(kk, r)| {
-                        (
-                            kk,
-                            format!("{r} (needed when intensity_m_s or scale_length_m is not given)"),
-                        )
-                    })?;
-                    if *altitude_m > dryden::MAX_ALTITUDE_M {
-                        return Err((
-                            kk,
-                            format!(
-                                "must be at most {} m (1000 ft, the low-altitude model) when intensity_m_s or \
-                                 scale_length_m is not given, got {altitude_m}",
-                                dryden::MAX_ALTITUDE_M
-                            ),
-                        ));
-                    }
+                    check::positive_at_most(k("altitude_m"), *altitude_m, dryden::MAX_ALTITUDE_M, "m")
+                        .map_err(|e| {
+                            e.note(
+                                "1000 ft, the low-altitude model: needed when intensity_m_s or scale_length_m is \
+                                 not given",
+                            )
+                        })?;
                 } else {
-                    finite(&k("altitude_m"), *altitude_m)?;
+                    check::finite(k("altitude_m"), *altitude_m)?;
                 }
-                finite(&k("wind_at_6m_m_s"), *wind_at_6m_m_s)?;
-                positive(&k("airspeed_m_s"), *airspeed_m_s)?;
-                window(&key, *start_s, *end_s)?;
+                check::magnitude_at_most(k("wind_at_6m_m_s"), *wind_at_6m_m_s, MAX, "m/s")?;
+                check::positive_at_most(k("airspeed_m_s"), *airspeed_m_s, MAX, "m/s")?;
+                check::window(&key, *start_s, *end_s)?;
             }
         }
     }

@@ -415,7 +415,10 @@ fn parses_from_toml_and_rejects_unknown_keys() {
 
 #[test]
 fn validation_names_the_key() {
-    let err = |layers: Vec<WindLayer>| validate(&cfg(layers)).unwrap_err();
+    let err = |layers: Vec<WindLayer>| {
+        let e = validate(&cfg(layers)).unwrap_err();
+        (e.key, e.reason)
+    };
     let ok = constant([1.0, 0.0, 0.0], 0.0, None);
     let d = dryden([1.0, 1.0, 1.0], [10.0, 10.0, 10.0], 5.0);
 
@@ -514,6 +517,25 @@ fn validation_names_the_key() {
     ]);
     assert_eq!(k, "wind.layers[0].altitude_m");
     assert!(r.contains("1000 ft"), "{r}");
+
+    // Physical bounds: 1e80 m/s of wind is rejected, not flown.
+    let (k, r) = err(vec![constant([1e80, 0.0, 0.0], 0.0, None)]);
+    assert_eq!(k, "wind.layers[0].velocity_m_s");
+    assert!(r.contains("at most 150 m/s"), "{r}");
+    let (k, _) = err(vec![WindLayer::Gust {
+        start_s: 0.0,
+        duration_s: 1.0,
+        peak_m_s: [0.0, 0.0, -200.0],
+    }]);
+    assert_eq!(k, "wind.layers[0].peak_m_s");
+    let (k, _) = err(vec![
+        Dry {
+            intensity_m_s: Some([1.0, 1e6, 1.0]),
+            ..Dry::base()
+        }
+        .layer(),
+    ]);
+    assert_eq!(k, "wind.layers[0].intensity_m_s[1]");
 
     validate(&cfg(vec![ok, d])).unwrap();
 }

@@ -155,7 +155,7 @@ pub fn load_mesh_scaled(path: &Path, scale: [f64; 3]) -> Result<TriMesh, MeshErr
     if ext != "obj" && ext != "stl" {
         return Err(MeshError::UnsupportedExtension { path: owned(), ext });
     }
-    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+    let bytes = crate::files::read_bytes(path, crate::limits::MAX_MESH_BYTES).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => MeshError::Missing { path: owned() },
         _ => MeshError::Read {
             path: owned(),

@@ -32,6 +32,9 @@ use serde::{Deserialize, Serialize};
 
 pub use mesh::{MeshError, TriMesh, load_mesh, load_mesh_scaled};
 
+use crate::check::{self, Checked, Invalid};
+use crate::limits;
+
 /// `[world]`: the obstacles and world options of a scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -192,66 +195,33 @@ impl ObstacleShape {
     }
 }
 
-type Check = Result<(), (String, String)>;
-
-fn positive(key: &str, v: f64) -> Check {
-    if v > 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        Err((key.to_string(), format!("must be positive and finite, got {v}")))
-    }
+fn size(key: String, v: f64) -> Checked {
+    check::positive_at_most(key, v, limits::MAX_SIZE_M, "m")
 }
 
-fn positive3(key: &str, v: &[f64; 3]) -> Check {
-    if v.iter().all(|x| *x > 0.0 && x.is_finite()) {
-        Ok(())
-    } else {
-        Err((
-            key.to_string(),
-            format!("every component must be positive and finite, got {v:?}"),
-        ))
-    }
+fn coordinates(key: &str, v: &[f64; 3]) -> Checked {
+    check::each(key, v, |k, x| {
+        check::magnitude_at_most(k, x, limits::MAX_COORDINATE_M, "m")
+    })
 }
 
-fn non_negative(key: &str, v: f64) -> Check {
-    if v >= 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        Err((key.to_string(), format!("must be finite and not negative, got {v}")))
-    }
-}
-
-fn finite3(key: &str, v: &[f64; 3]) -> Check {
-    if v.iter().all(|x| x.is_finite()) {
-        Ok(())
-    } else {
-        Err((key.to_string(), format!("must be finite, got {v:?}")))
-    }
-}
-
-/// Checks what serde cannot: sizes, scales and densities positive and finite; friction and
-/// restitution not negative; colours in [0, 1]; positions and angles finite; crash limits
-/// positive (infinity allowed: the criterion is off); bounds finite with min < max on every
-/// axis; mesh files exist and load (relative paths are taken from the current directory, so
-/// call [`WorldConfig::resolve_paths`] first). Errors are (dotted key, reason), keys prefixed
-/// `world.`, e.g. `world.obstacles[3].shape.size_m`.
-pub fn validate(cfg: &WorldConfig) -> Check {
+/// Checks what serde cannot: sizes, scales and densities positive, with the bounds of
+/// [`crate::limits`]; friction and restitution not negative (restitution at most 1); colours in
+/// [0, 1]; positions and angles finite; crash limits positive (infinity allowed: the criterion
+/// is off); bounds finite with min < max on every axis; mesh files are regular files that load
+/// (relative paths are taken from the current directory, so call
+/// [`WorldConfig::resolve_paths`] first). Keys are prefixed `world.`, e.g.
+/// `world.obstacles[3].shape.size_m[0]`.
+pub fn validate(cfg: &WorldConfig) -> Checked {
     let c = &cfg.crash;
-    // Infinity is allowed (that criterion is then off); NaN is not.
-    for (key, v) in [
-        ("world.crash.max_impact_speed_m_s", c.max_impact_speed_m_s),
-        ("world.crash.max_tilt_deg", c.max_tilt_deg),
-    ] {
-        if v.is_nan() || v <= 0.0 {
-            return Err((key.into(), format!("must be positive, got {v}")));
-        }
-    }
-    finite3("world.bounds_min_m", &cfg.bounds_min_m)?;
-    finite3("world.bounds_max_m", &cfg.bounds_max_m)?;
+    check::positive_or_off("world.crash.max_impact_speed_m_s", c.max_impact_speed_m_s)?;
+    check::positive_or_off("world.crash.max_tilt_deg", c.max_tilt_deg)?;
+    coordinates("world.bounds_min_m", &cfg.bounds_min_m)?;
+    coordinates("world.bounds_max_m", &cfg.bounds_max_m)?;
     for k in 0..3 {
         let (lo, hi) = (cfg.bounds_min_m[k], cfg.bounds_max_m[k]);
         if lo >= hi {
-            return Err((
+            return Err(Invalid::new(
                 format!("world.bounds_max_m[{k}]"),
                 format!("must be greater than world.bounds_min_m[{k}] = {lo}, got {hi}"),
             ));
@@ -262,32 +232,34 @@ pub fn validate(cfg: &WorldConfig) -> Check {
         if let Some(n) = &o.name
             && n.trim().is_empty()
         {
-            return Err((key("name"), "must not be empty".into()));
+            return Err(Invalid::new(key("name"), "must not be empty"));
         }
         match &o.shape {
-            ObstacleShape::Box { size_m } => positive3(&key("shape.size_m"), size_m)?,
+            ObstacleShape::Box { size_m } => check::each(&key("shape.size_m"), size_m, size)?,
             ObstacleShape::Cylinder { radius_m, length_m } => {
-                positive(&key("shape.radius_m"), *radius_m)?;
-                positive(&key("shape.length_m"), *length_m)?;
+                size(key("shape.radius_m"), *radius_m)?;
+                size(key("shape.length_m"), *length_m)?;
             }
-            ObstacleShape::Sphere { radius_m } => positive(&key("shape.radius_m"), *radius_m)?,
+            ObstacleShape::Sphere { radius_m } => size(key("shape.radius_m"), *radius_m)?,
             ObstacleShape::Mesh { path, scale } => {
-                positive3(&key("shape.scale"), scale)?;
-                load_mesh_scaled(path, *scale).map_err(|e| (key("shape.path"), e.to_string()))?;
+                check::each(&key("shape.scale"), scale, |k, x| {
+                    check::positive_at_most(k, x, limits::MAX_MESH_SCALE, "")
+                })?;
+                load_mesh_scaled(path, *scale).map_err(|e| Invalid::new(key("shape.path"), e.to_string()))?;
             }
         }
-        finite3(&key("position_m"), &o.position_m)?;
-        finite3(&key("rpy_rad"), &o.rpy_rad)?;
-        positive(&key("density_kg_m3"), o.density_kg_m3)?;
-        non_negative(&key("friction"), o.friction)?;
-        non_negative(&key("restitution"), o.restitution)?;
-        if let Some(rgb) = &o.color_rgb
-            && !rgb.iter().all(|x| (0.0..=1.0).contains(x))
-        {
-            return Err((
-                key("color_rgb"),
-                format!("every component must be in [0, 1], got {rgb:?}"),
-            ));
+        coordinates(&key("position_m"), &o.position_m)?;
+        check::finite3(&key("rpy_rad"), &o.rpy_rad)?;
+        check::positive_at_most(
+            key("density_kg_m3"),
+            o.density_kg_m3,
+            limits::MAX_SOLID_DENSITY_KG_M3,
+            "kg/m^3",
+        )?;
+        check::non_negative_at_most(key("friction"), o.friction, limits::MAX_FRICTION, "")?;
+        check::non_negative_at_most(key("restitution"), o.restitution, limits::MAX_RESTITUTION, "")?;
+        if let Some(rgb) = &o.color_rgb {
+            check::each(&key("color_rgb"), rgb, |k, x| check::in_range(k, x, 0.0, 1.0))?;
         }
     }
     Ok(())
@@ -492,7 +464,7 @@ position_m = [6, 6, 0]
     }
 
     fn key_of(cfg: &WorldConfig) -> String {
-        validate(cfg).unwrap_err().0
+        validate(cfg).unwrap_err().key
     }
 
     #[test]
@@ -504,9 +476,9 @@ position_m = [6, 6, 0]
             [1.0, f64::INFINITY, 1.0],
         ] {
             let cfg = one(ObstacleShape::Box { size_m: size });
-            let (key, reason) = validate(&cfg).unwrap_err();
-            assert_eq!(key, "world.obstacles[0].shape.size_m", "{size:?}");
-            assert!(reason.contains("positive"), "{reason}");
+            let e = validate(&cfg).unwrap_err();
+            assert!(e.key.starts_with("world.obstacles[0].shape.size_m["), "{size:?}: {e}");
+            assert!(e.reason.contains("positive") || e.reason.contains("finite"), "{e}");
         }
         let cfg = one(ObstacleShape::Sphere { radius_m: 0.0 });
         assert_eq!(key_of(&cfg), "world.obstacles[0].shape.radius_m");
@@ -529,10 +501,10 @@ position_m = [6, 6, 0]
         assert_eq!(key_of(&cfg), "world.obstacles[0].restitution");
         let mut cfg = good.clone();
         cfg.obstacles[0].position_m[1] = f64::NAN;
-        assert_eq!(key_of(&cfg), "world.obstacles[0].position_m");
+        assert_eq!(key_of(&cfg), "world.obstacles[0].position_m[1]");
         let mut cfg = good.clone();
         cfg.obstacles[0].color_rgb = Some([0.0, 1.5, 0.0]);
-        assert_eq!(key_of(&cfg), "world.obstacles[0].color_rgb");
+        assert_eq!(key_of(&cfg), "world.obstacles[0].color_rgb[1]");
         let mut cfg = good.clone();
         cfg.crash.max_impact_speed_m_s = 0.0;
         assert_eq!(key_of(&cfg), "world.crash.max_impact_speed_m_s");
@@ -553,16 +525,16 @@ position_m = [6, 6, 0]
             path: missing.clone(),
             scale: [1.0; 3],
         });
-        let (key, reason) = validate(&cfg).unwrap_err();
-        assert_eq!(key, "world.obstacles[0].shape.path");
-        assert!(reason.contains(&missing.display().to_string()), "{reason}");
-        assert!(reason.contains("not found"), "{reason}");
+        let e = validate(&cfg).unwrap_err();
+        assert_eq!(e.key, "world.obstacles[0].shape.path");
+        assert!(e.reason.contains(&missing.display().to_string()), "{e}");
+        assert!(e.reason.contains("not found"), "{e}");
 
         let cfg = one(ObstacleShape::Mesh {
             path: meshes_dir().join("pyramid.obj"),
             scale: [1.0, 0.0, 1.0],
         });
-        assert_eq!(key_of(&cfg), "world.obstacles[0].shape.scale");
+        assert_eq!(key_of(&cfg), "world.obstacles[0].shape.scale[1]");
 
         // Relative paths resolve against the folder given to resolve_paths.
         let mut cfg = one(ObstacleShape::Mesh {
@@ -578,15 +550,15 @@ position_m = [6, 6, 0]
         let mut cfg = WorldConfig::default();
         cfg.bounds_min_m[2] = 5.0;
         cfg.bounds_max_m[2] = 5.0;
-        let (key, reason) = validate(&cfg).unwrap_err();
-        assert_eq!(key, "world.bounds_max_m[2]");
-        assert!(reason.contains("world.bounds_min_m[2]"), "{reason}");
+        let e = validate(&cfg).unwrap_err();
+        assert_eq!(e.key, "world.bounds_max_m[2]");
+        assert!(e.reason.contains("world.bounds_min_m[2]"), "{e}");
         let mut cfg = WorldConfig::default();
         cfg.bounds_min_m[0] = 10.0;
         cfg.bounds_max_m[0] = -10.0;
         assert_eq!(key_of(&cfg), "world.bounds_max_m[0]");
         let mut cfg = WorldConfig::default();
         cfg.bounds_min_m[1] = f64::NEG_INFINITY;
-        assert_eq!(key_of(&cfg), "world.bounds_min_m");
+        assert_eq!(key_of(&cfg), "world.bounds_min_m[1]");
     }
 }

@@ -1,0 +1,70 @@
+//! Documented upper bounds on the inputs, checked by `quadsim check` and `quadsim run` before
+//! anything is simulated (README, "Limits"). They keep a hostile or mistyped file from running
+//! for years, exhausting memory or feeding the physics engine numbers it cannot integrate; each
+//! is far above any vehicle or world the simulator is meant for.
+
+/// Physics ticks of one run (duration x physics rate on the rigid plant, duration x control
+/// rate on the paper plant): 1e8 is 27.8 h of simulated time at 1 kHz.
+pub const MAX_TICKS: f64 = 1e8;
+
+/// Control and physics rates, Hz (a tick of 1 us).
+pub const MAX_RATE_HZ: f64 = 1e6;
+
+/// Wind speed, m/s: constant wind and gust peaks (vector magnitude), Dryden intensities, the
+/// wind at 6 m and the airspeed. The strongest measured surface gust is 113 m/s.
+pub const MAX_WIND_SPEED_M_S: f64 = 150.0;
+
+/// Air density, kg/m^3 (sea level: 1.225; the surface of Venus: about 65).
+pub const MAX_AIR_DENSITY_KG_M3: f64 = 100.0;
+
+/// Density of a dynamic obstacle, kg/m^3 (osmium, the densest element: 22,590).
+pub const MAX_SOLID_DENSITY_KG_M3: f64 = 25_000.0;
+
+/// A size (edge, radius, length) of an obstacle or of an airframe's collision shape, m.
+pub const MAX_SIZE_M: f64 = 1e4;
+
+/// Mesh scale factor (per axis).
+pub const MAX_MESH_SCALE: f64 = 1e4;
+
+/// Magnitude of a coordinate: positions, world bounds, waypoints, m.
+pub const MAX_COORDINATE_M: f64 = 1e6;
+
+/// Initial speed of the vehicle, m/s.
+pub const MAX_SPEED_M_S: f64 = 1e3;
+
+/// Mass of a vehicle (`[vehicle]` or a URDF base link), kg.
+pub const MAX_MASS_KG: f64 = 1e4;
+
+/// Gravity, m/s^2 (Jupiter: 24.8).
+pub const MAX_GRAVITY_M_S2: f64 = 100.0;
+
+/// Friction coefficients (ground, obstacles); real pairs are below about 2.
+pub const MAX_FRICTION: f64 = 100.0;
+
+/// Restitution coefficients: above 1 a bounce would create energy.
+pub const MAX_RESTITUTION: f64 = 1.0;
+
+/// Body drag coefficient Cd (a flat plate: about 2).
+pub const MAX_DRAG_COEFFICIENT: f64 = 100.0;
+
+/// Body drag area, m^2.
+pub const MAX_DRAG_AREA_M2: f64 = 1e4;
+
+/// Rotors of one airframe.
+pub const MAX_ROTORS: usize = 64;
+
+/// Size of a scenario file, bytes (the built-in ones are below 4 KiB).
+pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
+/// Size of a URDF file, bytes.
+pub const MAX_URDF_BYTES: u64 = 16 << 20;
+/// Size of a mesh file (OBJ, STL), bytes.
+pub const MAX_MESH_BYTES: u64 = 256 << 20;
+/// Size of a run folder's `log.csv` read by `quadsim render`, bytes.
+pub const MAX_LOG_BYTES: u64 = 4 << 30;
+/// Size of a run folder's `scene.json`, bytes.
+pub const MAX_SCENE_BYTES: u64 = 64 << 20;
+
+/// Segments of a `--set` key (`a.b.c` has 3), and nesting of arrays and tables in a value.
+pub const MAX_KEY_DEPTH: usize = 32;
+/// Length of a `--set` argument, bytes.
+pub const MAX_OVERRIDE_BYTES: usize = 64 << 10;
