@@ -93,6 +93,19 @@ pub enum SimError {
         /// The cause.
         reason: String,
     },
+    /// A file of a run folder (`log.csv`, `scene.json`) is missing, too large, or malformed.
+    #[error("{path}: unusable {what}: {message}")]
+    RunFile {
+        /// The file.
+        path: PathBuf,
+        /// What the file is (`run log`, `scene description`).
+        what: &'static str,
+        /// What is wrong, with the line where there is one.
+        message: String,
+    },
+    /// A video option (command line or `[video]`) is out of range; the key is the option name.
+    #[error("video option {0}")]
+    VideoOption(crate::check::Invalid),
     /// A plot could not be drawn.
     #[error("{path}: cannot draw plot: {reason}")]
     Plot {
@@ -108,7 +121,33 @@ impl SimError {
     pub fn is_input_error(&self) -> bool {
         matches!(
             self,
-            SimError::Scenario(_) | SimError::Controller { .. } | SimError::Airframe(_) | SimError::Plant { .. }
+            SimError::Scenario(_)
+                | SimError::Controller { .. }
+                | SimError::Airframe(_)
+                | SimError::Plant { .. }
+                | SimError::RunFile { .. }
+                | SimError::VideoOption(_)
         )
+    }
+}
+
+/// The error of building the rigid plant, blamed on the right file: an obstacle on the scenario
+/// (with its dotted key), anything else on the airframe. The call site in
+/// `runner::build_plant` is `RigidPlant::new(..).map_err(|e| plant_error(scenario, &path, e))`.
+pub fn plant_error(
+    scenario: &crate::scenario::Scenario,
+    airframe: &std::path::Path,
+    e: crate::plant::RigidPlantError,
+) -> SimError {
+    match e {
+        crate::plant::RigidPlantError::Obstacle { key, reason } => SimError::Scenario(ScenarioError::Key {
+            path: scenario.source.clone(),
+            key,
+            reason,
+        }),
+        other => SimError::Plant {
+            path: airframe.to_path_buf(),
+            reason: other.to_string(),
+        },
     }
 }

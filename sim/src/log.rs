@@ -76,24 +76,24 @@ impl Recording {
     }
 }
 
-/// Reads a log written by [`CsvLog`] (a header row, then numbers).
+/// Reads a log written by [`CsvLog`] (a header row, then numbers) for re-rendering. The file
+/// must be a regular file of at most [`crate::limits::MAX_LOG_BYTES`]; a log without rows is an
+/// error (the run ended before its first logged step: there is nothing to show), and so is a
+/// `t` column that is not finite and non-decreasing.
 pub fn read_csv(path: &Path) -> Result<Recording, SimError> {
-    let bad = |reason: String| {
-        SimError::Scenario(crate::ScenarioError::Syntax {
-            path: path.to_path_buf(),
-            message: reason,
-        })
+    let bad = |message: String| SimError::RunFile {
+        path: path.to_path_buf(),
+        what: "run log",
+        message,
     };
-    let text = std::fs::read_to_string(path).map_err(|source| {
-        SimError::Scenario(crate::ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    })?;
+    let text = crate::files::read_text(path, crate::limits::MAX_LOG_BYTES)
+        .map_err(|e| bad(format!("cannot read: {e}")))?;
     let mut lines = text.lines();
-    let header = lines.next().ok_or_else(|| bad("empty log".into()))?;
+    let header = lines.next().ok_or_else(|| bad("empty file (no header row)".into()))?;
     let mut rec = Recording::new(header.split(',').map(String::from).collect());
     let width = rec.columns().len();
+    let t_col = rec.index("t");
+    let mut last_t = f64::NEG_INFINITY;
     let mut row = Vec::with_capacity(width);
     for (i, line) in lines.enumerate() {
         row.clear();
@@ -106,7 +106,21 @@ pub fn read_csv(path: &Path) -> Result<Recording, SimError> {
         if row.len() != width {
             return Err(bad(format!("line {}: {} values for {width} columns", i + 2, row.len())));
         }
+        if let Some(t) = t_col.map(|c| row[c]) {
+            if !t.is_finite() || t < last_t {
+                return Err(bad(format!(
+                    "line {}: time t = {t} is not finite or goes backwards (previous {last_t})",
+                    i + 2
+                )));
+            }
+            last_t = t;
+        }
         rec.push(&row);
+    }
+    if rec.is_empty() {
+        return Err(bad(
+            "a header but no rows: the run ended before its first logged step, so there is nothing to render".into(),
+        ));
     }
     Ok(rec)
 }

@@ -18,6 +18,7 @@ pub use crate::world::ObstacleShape as VisualShape;
 
 /// One visual of the airframe.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct VisualItem {
     /// Shape.
     pub shape: VisualShape,
@@ -31,6 +32,7 @@ pub struct VisualItem {
 
 /// A rotor as drawn: a disc at its hub.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RotorVisual {
     /// Hub position in the body frame, m.
     pub position_m: [f64; 3],
@@ -42,6 +44,7 @@ pub struct RotorVisual {
 
 /// A fault to show in the overlay from its onset.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FaultMark {
     /// Short text, e.g. `rotor 1: loss of effectiveness 15 %`.
     pub label: String,
@@ -53,6 +56,7 @@ pub struct FaultMark {
 
 /// The content of `scene.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SceneDescription {
     /// Scenario name.
     pub scenario: String,
@@ -216,19 +220,27 @@ impl SceneDescription {
         crate::summary::write_json(path, self)
     }
 
-    /// Reads `scene.json`.
+    /// Reads `scene.json`: a regular file of at most [`crate::limits::MAX_SCENE_BYTES`], with
+    /// obstacles that pass the scenario's checks (sizes, mesh files).
     pub fn read(path: &Path) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|source| {
-            SimError::Scenario(crate::ScenarioError::Io {
-                path: path.to_path_buf(),
-                source,
-            })
-        })?;
-        serde_json::from_str(&text).map_err(|e| {
-            SimError::Scenario(crate::ScenarioError::Syntax {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })
-        })
+        let bad = |message: String| SimError::RunFile {
+            path: path.to_path_buf(),
+            what: "scene description",
+            message,
+        };
+        let text = crate::files::read_text(path, crate::limits::MAX_SCENE_BYTES)
+            .map_err(|e| bad(format!("cannot read: {e}")))?;
+        let scene: Self = serde_json::from_str(&text).map_err(|e| bad(format!("not valid: {e}")))?;
+        let world = crate::world::WorldConfig {
+            obstacles: scene.obstacles.clone(),
+            ..Default::default()
+        };
+        crate::world::validate(&world).map_err(|e| bad(format!("`{}`: {}", e.key.replacen("world.", "", 1), e.reason)))?;
+        for (i, r) in scene.rotors.iter().enumerate() {
+            crate::check::finite3(&format!("rotors[{i}].position_m"), &r.position_m)
+                .and_then(|()| crate::check::non_negative_at_most(format!("rotors[{i}].radius_m"), r.radius_m, crate::limits::MAX_SIZE_M, "m"))
+                .map_err(|e| bad(e.to_string()))?;
+        }
+        Ok(scene)
     }
 }

@@ -40,8 +40,11 @@ pub enum AirframeError {
         /// Why (no link, several roots, ...).
         reason: String,
     },
-    /// The base link's mass is zero or negative.
-    #[error("{path}: link `{link}` <inertial><mass value>: mass must be positive, got {value} kg")]
+    /// The base link's mass is zero, negative, or above [`crate::limits::MAX_MASS_KG`].
+    #[error(
+        "{path}: link `{link}` <inertial><mass value>: mass must be positive and at most {max} kg, got {value} kg",
+        max = crate::limits::MAX_MASS_KG
+    )]
     Mass {
         /// The file.
         path: PathBuf,

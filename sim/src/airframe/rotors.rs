@@ -63,6 +63,16 @@ pub(super) fn read(
             attribute: "quadsim_rotor / properties".to_string(),
             reason: "both rotor conventions are present: use one".to_string(),
         }),
+        (false, None) if own.len() > crate::limits::MAX_ROTORS => Err(AirframeError::Value {
+            path: path.to_path_buf(),
+            element: "<robot>".to_string(),
+            attribute: "quadsim_rotor".to_string(),
+            reason: format!(
+                "{} rotors; at most {} are supported",
+                own.len(),
+                crate::limits::MAX_ROTORS
+            ),
+        }),
         (false, None) => own.iter().map(|n| quadsim_rotor(*n, path)).collect(),
         (true, Some(p)) => gym_rotors(p, robot, path, mass_kg, base_izz),
         (true, None) => Err(AirframeError::NoRotors {
@@ -135,17 +145,11 @@ fn required(node: roxmltree::Node, el: &str, attr: &str, path: &Path) -> Result<
 }
 
 fn non_negative(v: f64, el: &str, attr: &str, path: &Path) -> Result<f64, AirframeError> {
-    if v < 0.0 {
-        return Err(bad(path, el, attr, format!("must not be negative, got {v}")));
-    }
-    Ok(v)
+    super::urdf::check(path, el, attr, v, |k, v| crate::check::non_negative(k, v))
 }
 
 fn positive(v: f64, el: &str, attr: &str, path: &Path) -> Result<f64, AirframeError> {
-    if v <= 0.0 {
-        return Err(bad(path, el, attr, format!("must be positive, got {v}")));
-    }
-    Ok(v)
+    super::urdf::check(path, el, attr, v, |k, v| crate::check::positive(k, v))
 }
 
 /// One `<quadsim_rotor>` element (attributes in SI units).
@@ -164,6 +168,18 @@ fn quadsim_rotor(node: roxmltree::Node, path: &Path) -> Result<Rotor, AirframeEr
         return Err(bad(path, &el, "axis", "must not be the zero vector".to_string()));
     }
     let axis = axis.map(|a| a / norm);
+    if axis[2] <= 1e-6 {
+        return Err(bad(
+            path,
+            &el,
+            "axis",
+            format!(
+                "the thrust axis must point up (a positive body-z component: rotors lift the \
+                 vehicle), got {}",
+                node.attribute("axis").unwrap_or_default()
+            ),
+        ));
+    }
     let spin = match node.attribute("spin").map(str::to_ascii_lowercase).as_deref() {
         Some("ccw") => Spin::Ccw,
         Some("cw") => Spin::Cw,

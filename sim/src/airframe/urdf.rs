@@ -8,6 +8,7 @@ use nalgebra::{Matrix3, Rotation3};
 use super::error::AirframeError;
 use super::model::{Airframe, Collision, Pose, Shape, Visual};
 use super::rotors;
+use crate::check;
 
 /// Loads the airframe described by the URDF file at `path`.
 ///
@@ -16,8 +17,10 @@ use super::rotors;
 /// the supported files put zero mass in the rotor links). Its collision and visual elements give
 /// the geometry; mesh paths are resolved relative to the file's folder. Rotors come from
 /// `<quadsim_rotor>` elements or gym-pybullet-drones' `<properties>` (see `urdf/README.md`).
+///
+/// The file must be a regular file of at most [`crate::limits::MAX_URDF_BYTES`].
 pub fn load(path: &Path) -> Result<Airframe, AirframeError> {
-    let text = std::fs::read_to_string(path).map_err(|source| AirframeError::Io {
+    let text = crate::files::read_text(path, crate::limits::MAX_URDF_BYTES).map_err(|source| AirframeError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -40,7 +43,7 @@ pub fn load_str(text: &str, path: &Path) -> Result<Airframe, AirframeError> {
 
     let inertial = &base.inertial;
     let mass_kg = finite(path, &link_el, "<inertial><mass value>", inertial.mass.value)?;
-    if mass_kg <= 0.0 {
+    if !(mass_kg > 0.0 && mass_kg <= crate::limits::MAX_MASS_KG) {
         return Err(AirframeError::Mass {
             path: path.to_path_buf(),
             link: base.name.clone(),
@@ -154,19 +157,25 @@ fn inertia(path: &Path, link: &str, i: &urdf_rs::Inertia, origin: &Pose) -> Resu
 fn shape(path: &Path, base_dir: &Path, link: &str, g: &urdf_rs::Geometry) -> Result<Shape, AirframeError> {
     let el = format!("link `{link}` <geometry>");
     Ok(match g {
-        urdf_rs::Geometry::Box { size } => Shape::Box {
-            size_m: vec_n(path, &el, "<box size>", size.0)?,
-        },
+        urdf_rs::Geometry::Box { size } => {
+            let size_m = vec_n(path, &el, "<box size>", size.0)?;
+            for v in size_m {
+                size_value(path, &el, "<box size>", v)?;
+            }
+            Shape::Box { size_m }
+        }
         urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
-            radius_m: finite(path, &el, "<cylinder radius>", *radius)?,
-            length_m: finite(path, &el, "<cylinder length>", *length)?,
+            radius_m: size_value(path, &el, "<cylinder radius>", *radius)?,
+            length_m: size_value(path, &el, "<cylinder length>", *length)?,
         },
         urdf_rs::Geometry::Capsule { radius, length } => Shape::Capsule {
-            radius_m: finite(path, &el, "<capsule radius>", *radius)?,
-            length_m: finite(path, &el, "<capsule length>", *length)?,
+            radius_m: size_value(path, &el, "<capsule radius>", *radius)?,
+            length_m: check(path, &el, "<capsule length>", *length, |k, v| {
+                check::non_negative_at_most(k, v, crate::limits::MAX_SIZE_M, "m")
+            })?,
         },
         urdf_rs::Geometry::Sphere { radius } => Shape::Sphere {
-            radius_m: finite(path, &el, "<sphere radius>", *radius)?,
+            radius_m: size_value(path, &el, "<sphere radius>", *radius)?,
         },
         urdf_rs::Geometry::Mesh { filename, scale } => {
             let mesh_err = |reason: String| AirframeError::Mesh {
@@ -183,13 +192,22 @@ fn shape(path: &Path, base_dir: &Path, link: &str, g: &urdf_rs::Geometry) -> Res
                 ));
             }
             let resolved = base_dir.join(filename);
-            if !resolved.is_file() {
-                return Err(mesh_err(format!("no such file {}", resolved.display())));
+            if let Err(e) = crate::files::check_regular(&resolved, crate::limits::MAX_MESH_BYTES) {
+                return Err(mesh_err(if e.kind() == std::io::ErrorKind::NotFound {
+                    format!("no such file {}", resolved.display())
+                } else {
+                    format!("{}: {e}", resolved.display())
+                }));
             }
             let scale = match scale {
                 Some(s) => vec_n(path, &el, "<mesh scale>", s.0)?,
                 None => [1.0; 3],
             };
+            for v in scale {
+                check(path, &el, "<mesh scale>", v, |k, v| {
+                    check::positive_at_most(k, v, crate::limits::MAX_MESH_SCALE, "")
+                })?;
+            }
             Shape::Mesh { path: resolved, scale }
         }
     })
@@ -207,6 +225,32 @@ fn vec_n<const N: usize>(path: &Path, el: &str, attr: &str, v: [f64; N]) -> Resu
         finite(path, el, attr, x)?;
     }
     Ok(v)
+}
+
+/// `v` if `rule` (a [`crate::check`] function, given the attribute as its key) accepts it, else
+/// a [`AirframeError::Value`] naming the element and attribute.
+pub(super) fn check(
+    path: &Path,
+    el: &str,
+    attr: &str,
+    v: f64,
+    rule: impl Fn(&str, f64) -> check::Checked,
+) -> Result<f64, AirframeError> {
+    rule(attr, v).map_err(|e| AirframeError::Value {
+        path: path.to_path_buf(),
+        element: el.to_string(),
+        attribute: attr.to_string(),
+        reason: e.reason,
+    })?;
+    Ok(v)
+}
+
+/// A size of a collision or visual shape: positive, at most [`crate::limits::MAX_SIZE_M`] (a
+/// negative cylinder radius would trip an assertion in the physics engine).
+fn size_value(path: &Path, el: &str, attr: &str, v: f64) -> Result<f64, AirframeError> {
+    check(path, el, attr, v, |k, v| {
+        check::positive_at_most(k, v, crate::limits::MAX_SIZE_M, "m")
+    })
 }
 
 /// `v` if finite, else a [`AirframeError::Value`] naming the element and attribute.

@@ -86,9 +86,10 @@ struct Cols {
 }
 
 fn col(log: &Recording, name: &str) -> Result<usize, SimError> {
-    log.index(name).ok_or_else(|| SimError::Render {
+    log.index(name).ok_or_else(|| SimError::RunFile {
         path: "log.csv".into(),
-        reason: format!("the log has no column `{name}`"),
+        what: "run log",
+        message: format!("no column `{name}`"),
     })
 }
 
@@ -214,6 +215,16 @@ impl<'a> FrameBuilder<'a> {
     /// given to [`FrameBuilder::new`], possibly longer now).
     pub fn scene_at(&mut self, log: &Recording, t_s: f64) -> Scene {
         let rows = log.len();
+        if rows == 0 {
+            // Nothing logged yet (a live run before its first row): the static scene only.
+            return Scene {
+                camera: Camera::looking_at([-6.0, -8.0, 5.0], [0.0; 3]),
+                objects: self.statics.clone(),
+                lines: Vec::new(),
+                overlay: vec![format!("{}: nothing logged", self.scene.scenario)],
+                sky_rgb: [0.45, 0.62, 0.85],
+            };
+        }
         while self.row + 1 < rows && log.row(self.row + 1)[self.cols.t] <= t_s {
             self.row += 1;
         }

@@ -3,6 +3,7 @@
 //! GIF). The renderer only ever sees plain scene snapshots.
 
 mod frame;
+mod options;
 
 use std::path::{Path, PathBuf};
 
@@ -13,6 +14,7 @@ use crate::scene::SceneDescription;
 use crate::video::{GifWriter, VideoWriter};
 
 pub use frame::{CameraMode, FrameBuilder};
+pub use options::MSAA_SAMPLES;
 
 /// One run to show.
 pub struct RunView<'a> {
@@ -160,6 +162,7 @@ fn encode(
 
 /// Renders `views` side by side on one clock into `mp4`.
 pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> Result<VideoReport, SimError> {
+    opts.validate().map_err(SimError::VideoOption)?;
     let start = std::time::Instant::now();
     let n = views.len().max(1) as u32;
     // Each panel's width, even; the frame is n panels wide.
@@ -232,6 +235,7 @@ pub fn render_live(
     opts: &VideoOptions,
     mp4: &Path,
 ) -> Result<VideoReport, SimError> {
+    opts.validate().map_err(SimError::VideoOption)?;
     let start = std::time::Instant::now();
     let Ok(LiveMessage::Columns(columns)) = rx.recv() else {
         return Err(render_error(mp4, "the run sent no log"));

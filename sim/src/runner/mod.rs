@@ -144,10 +144,7 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
                 scenario.vehicle.gravity_m_s2,
                 1.0 / physics_hz,
             )
-            .map_err(|e| SimError::Plant {
-                path: path.clone(),
-                reason: e.to_string(),
-            })?;
+            .map_err(|e| crate::error::plant_error(scenario, &path, e))?;
             if scenario.plant.rigid.start_at_hover_speed {
                 let mut w = vec![0.0; af.rotors.len()];
                 plant

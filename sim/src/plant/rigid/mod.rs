@@ -30,9 +30,14 @@ pub enum RigidPlantError {
     /// A collision shape is unusable.
     #[error("collision shape: {0}")]
     Shape(String),
-    /// An obstacle is unusable.
-    #[error("{0}")]
-    Obstacle(String),
+    /// An obstacle of the scenario is unusable (`key` is its dotted scenario key).
+    #[error("`{key}`: {reason}")]
+    Obstacle {
+        /// Dotted key in the scenario, e.g. `world.obstacles[2].shape`.
+        key: String,
+        /// Why.
+        reason: String,
+    },
 }
 
 /// One quadrotor in a rapier world.
@@ -138,7 +143,7 @@ impl RigidPlant {
                 .build();
             names.push((world.colliders.insert(ground), "ground".to_string()));
         }
-        names.extend(obstacles::insert(&mut world, &obstacles.obstacles).map_err(RigidPlantError::Obstacle)?);
+        names.extend(obstacles::insert(&mut world, &obstacles.obstacles)?);
         // Frontal areas of the collision bounding box (full sides 2 x half extents).
         let area = cfg.drag_area_m2.unwrap_or([
             4.0 * extent[1] * extent[2],
