@@ -7,6 +7,8 @@ mod determinism;
 mod environment;
 mod failures;
 mod faults;
+mod hardening;
+mod properties;
 mod paper;
 mod rigid;
 #[cfg(feature = "render")]
