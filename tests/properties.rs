@@ -164,7 +164,8 @@ fn scenario_path(file: &str) -> PathBuf {
 #[test]
 fn mutated_scenarios_load_and_fly_or_name_the_file() {
     let strategy = (prop::sample::select(BASES.to_vec()), mutation());
-    runner(96)
+    let (flown, rejected) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
+    runner(256)
         .run(&strategy, |(base, m)| {
             let (file, text) = builtin(base).expect("built-in");
             let mutated = mutate(text, &m);
@@ -175,18 +176,24 @@ fn mutated_scenarios_load_and_fly_or_name_the_file() {
                 Err(e) => {
                     let msg = e.to_string();
                     prop_assert!(msg.contains(file), "no file in `{msg}` for {m:?}");
+                    rejected.set(rejected.get() + 1);
                 }
                 Ok(sc) => {
-                    let flown = catch_unwind(AssertUnwindSafe(|| fly(&sc)));
-                    let flown = flown.map_err(|_| TestCaseError::fail(format!("run panicked on {m:?}\n{mutated}")))?;
-                    if let Err(msg) = flown {
-                        prop_assert!(msg.contains(".urdf") || msg.contains(".toml"), "`{msg}` for {m:?}");
+                    let outcome = catch_unwind(AssertUnwindSafe(|| fly(&sc)));
+                    let outcome = outcome.map_err(|_| TestCaseError::fail(format!("run panicked on {m:?}\n{mutated}")))?;
+                    match outcome {
+                        Err(msg) => prop_assert!(msg.contains(".urdf") || msg.contains(".toml"), "`{msg}` for {m:?}"),
+                        Ok(()) => flown.set(flown.get() + 1),
                     }
                 }
             }
             Ok(())
         })
         .unwrap();
+    // Both outcomes occur: the mutations neither all pass nor all fail (which would mean a
+    // broken loader or a toothless mutator).
+    eprintln!("mutated scenarios: {} flown, {} rejected of 256", flown.get(), rejected.get());
+    assert!(flown.get() >= 25 && rejected.get() >= 25, "{} flown, {} rejected", flown.get(), rejected.get());
 }
 
 /// Attribute values of a URDF text: (start, end) byte ranges inside the quotes.
@@ -234,7 +241,8 @@ fn mutated_urdfs_fly_or_name_the_file() {
     let strategy = (any::<Index>(), any::<Index>(), values);
     let (file, text) = builtin("hover").unwrap();
     let scenario = scenario_path(file);
-    runner(64)
+    let (flown, rejected) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
+    runner(128)
         .run(&strategy, |(which, attr, value)| {
             let original = &files[which.index(files.len())];
             let text_u = std::fs::read_to_string(original).unwrap();
@@ -249,20 +257,26 @@ fn mutated_urdfs_fly_or_name_the_file() {
                 fly(&sc)
             }));
             let outcome = outcome.map_err(|_| TestCaseError::fail(format!("panic: {value:?} at {a} in {original:?}")))?;
-            if let Err(msg) = outcome {
-                let name = urdf.file_name().unwrap().to_str().unwrap();
-                prop_assert!(msg.contains(name) || msg.contains("hover.toml"), "`{msg}`");
+            match outcome {
+                Err(msg) => {
+                    let name = urdf.file_name().unwrap().to_str().unwrap();
+                    prop_assert!(msg.contains(name) || msg.contains("hover.toml"), "`{msg}`");
+                    rejected.set(rejected.get() + 1);
+                }
+                Ok(()) => flown.set(flown.get() + 1),
             }
             Ok(())
         })
         .unwrap();
+    eprintln!("mutated URDFs: {} flown, {} rejected of 128", flown.get(), rejected.get());
+    assert!(flown.get() >= 10 && rejected.get() >= 10, "{} flown, {} rejected", flown.get(), rejected.get());
 }
 
 #[test]
 fn mutated_scenario_files_exit_0_or_2_naming_the_file() {
     let dir = temp_dir("prop-cli");
     let strategy = (prop::sample::select(BASES.to_vec()), mutation());
-    runner(6)
+    runner(12)
         .run(&strategy, |(base, m)| {
             let (file, text) = builtin(base).unwrap();
             // Relative paths of the built-in file resolve from its own folder: make them absolute.
