@@ -1,4 +1,6 @@
-//! URDF airframes for the rigid-body plant (the plant itself is not built yet).
+//! URDF airframes of the rigid-body plant (`plant::RigidPlant` flies them in rapier), and the
+//! vehicle drawn in videos. Sizes, masses, rotor counts and rotor axes are checked against
+//! [`crate::limits`] when the file is read.
 //!
 //! | file | what |
 //! |---|---|
