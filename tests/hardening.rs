@@ -129,6 +129,17 @@ fn negative_cylinder_and_downward_rotor_are_input_errors() {
     assert!(e.contains("must point up"), "{e}");
 }
 
+#[test]
+fn deeply_nested_urdf_is_an_error_not_a_stack_overflow() {
+    let dir = temp_dir("deep-urdf");
+    let n = 20_000;
+    let text = format!("<robot name=\"r\">{}{}</robot>", "<a>".repeat(n), "</a>".repeat(n));
+    let p = dir.join("deep.urdf");
+    std::fs::write(&p, text).unwrap();
+    let e = quadsim::airframe::load(&p).unwrap_err().to_string();
+    assert!(e.contains("deep.urdf") && e.contains("20001 deep; at most 64"), "{e}");
+}
+
 // --- Accepted nonsense: shapes are strict and magnitudes bounded. ---
 
 #[test]

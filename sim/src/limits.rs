@@ -68,3 +68,6 @@ pub const MAX_SCENE_BYTES: u64 = 64 << 20;
 pub const MAX_KEY_DEPTH: usize = 32;
 /// Length of a `--set` argument, bytes.
 pub const MAX_OVERRIDE_BYTES: usize = 64 << 10;
+
+/// Nesting depth of XML elements in a URDF (real files nest about 5 deep).
+pub const MAX_XML_DEPTH: usize = 64;

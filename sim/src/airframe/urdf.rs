@@ -34,6 +34,17 @@ pub fn load_str(text: &str, path: &Path) -> Result<Airframe, AirframeError> {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
+    // urdf-rs parses recursively: a hostile nesting depth would overflow the stack.
+    let depth = xml_depth(&doc);
+    if depth > crate::limits::MAX_XML_DEPTH {
+        return Err(AirframeError::Xml {
+            path: path.to_path_buf(),
+            message: format!(
+                "elements nested {depth} deep; at most {} levels are read",
+                crate::limits::MAX_XML_DEPTH
+            ),
+        });
+    }
     let robot = urdf_rs::read_from_string(text).map_err(|e| AirframeError::Urdf {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -84,6 +95,19 @@ pub fn load_str(text: &str, path: &Path) -> Result<Airframe, AirframeError> {
         collision,
         visuals,
     })
+}
+
+/// The deepest nesting of elements, computed without recursion (roxmltree stores the nodes in
+/// document order, parents first).
+fn xml_depth(doc: &roxmltree::Document) -> usize {
+    let mut depth = vec![0usize; doc.descendants().count() + 1];
+    let mut deepest = 0;
+    for node in doc.descendants() {
+        let d = node.parent().map_or(0, |p| depth[p.id().get_usize()] + 1);
+        depth[node.id().get_usize()] = d;
+        deepest = deepest.max(d);
+    }
+    deepest
 }
 
 /// The root link: the one link that is no joint's child.

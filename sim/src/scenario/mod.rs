@@ -18,7 +18,7 @@ pub use crate::faults::{
 
 pub use builtin::{BUILTIN, builtin};
 pub use load::{Override, load, load_str};
-pub use validate::{video_fps, video_size};
+pub use validate::{validate, video_fps, video_size};
 
 /// A complete scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
