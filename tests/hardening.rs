@@ -39,7 +39,12 @@ fn rejected(name: &str, set: &[&str], key: &str, reason: &str) -> String {
 #[test]
 fn run_length_and_rates_are_bounded() {
     rejected("hover", &["duration=1e300"], "`duration`", "at most 1e8");
-    rejected("hover", &["rates.physics_hz=1e12"], "rates.physics_hz", "at most 1000000 Hz");
+    rejected(
+        "hover",
+        &["rates.physics_hz=1e12"],
+        "rates.physics_hz",
+        "at most 1000000 Hz",
+    );
     // 3e5 s at 400 Hz: 1.2e8 control steps (the 73 GB reservation of the issue).
     rejected("paper_sensor_fault", &["duration=3e5"], "`duration`", "1.200e8 ticks");
     // Just below the bound loads (1e8 ticks is the documented maximum).
@@ -145,13 +150,21 @@ fn deeply_nested_urdf_is_an_error_not_a_stack_overflow() {
 #[test]
 fn tables_given_as_arrays_and_unknown_reference_keys_are_rejected() {
     let p = Path::new("arrays.toml");
-    let e = load_str("duration = 1.0\nrates = [1000, 2000]\n", p, &[]).unwrap_err().to_string();
-    assert!(e.contains("arrays.toml") && e.contains("`rates`") && e.contains("expected a table"), "{e}");
+    let e = load_str("duration = 1.0\nrates = [1000, 2000]\n", p, &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("arrays.toml") && e.contains("`rates`") && e.contains("expected a table"),
+        "{e}"
+    );
     let text = "duration = 1.0\n[[world.obstacles]]\nshape = [\"sphere\", 1.0]\nposition_m = [1, 0, 0]\n";
     assert!(load_str(text, p, &[]).is_err());
     let text = "duration = 1.0\n[reference]\ninitial = { position_m = [0, 0, 1], yaw_rad = 0, speed = 3 }\n";
     let e = load_str(text, p, &[]).unwrap_err().to_string();
-    assert!(e.contains("reference.initial") && e.contains("unknown field `speed`"), "{e}");
+    assert!(
+        e.contains("reference.initial") && e.contains("unknown field `speed`"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -162,7 +175,12 @@ fn wind_of_1e80_is_rejected() {
     assert!(e.contains("windy.toml"), "{e}");
     assert!(e.contains("wind.layers[0].velocity_m_s"), "{e}");
     assert!(e.contains("at most 150 m/s"), "{e}");
-    rejected("obstacle_gusts", &["plant.rigid.air_density_kg_m3=1e6"], "air_density_kg_m3", "at most 100");
+    rejected(
+        "obstacle_gusts",
+        &["plant.rigid.air_density_kg_m3=1e6"],
+        "air_density_kg_m3",
+        "at most 100",
+    );
 }
 
 // --- Misleading messages. ---
@@ -174,7 +192,10 @@ fn rotor_zero_directory_and_relative_airframe_messages() {
         .replacen("rotor = 1\n", "rotor = 0\n", 1);
     let path = root().join("assets/scenarios/rotor_failure.toml");
     let e = load_str(&text, &path, &[]).unwrap_err().to_string();
-    assert!(e.contains("rotor_failure.toml") && e.contains("faults.rotor[0].rotor"), "{e}");
+    assert!(
+        e.contains("rotor_failure.toml") && e.contains("faults.rotor[0].rotor"),
+        "{e}"
+    );
     assert!(e.contains("numbered from 1"), "{e}");
     assert!(!e.contains("18446744073709551615"), "{e}");
 
@@ -217,21 +238,17 @@ fn obstacle_errors_name_the_scenario_not_the_airframe() {
     assert!(e.is_input_error());
     let msg = e.to_string();
     assert!(matches!(e, SimError::Scenario(_)), "{msg}");
-    assert!(msg.contains("flat.toml") && msg.contains("world.obstacles[0].shape"), "{msg}");
+    assert!(
+        msg.contains("flat.toml") && msg.contains("world.obstacles[0].shape"),
+        "{msg}"
+    );
     assert!(!msg.contains("x_quad.urdf"), "{msg}");
 }
 
 /// A finished run folder of a short hover (no video).
 fn run_folder(name: &str) -> PathBuf {
     let dir = temp_dir(name).join("run");
-    let (code, err) = quadsim(&[
-        "run",
-        "hover",
-        "--set",
-        "duration=0.05",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+    let (code, err) = quadsim(&["run", "hover", "--set", "duration=0.05", "--out", dir.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(dir.join("scene.json").is_file() && dir.join("log.csv").is_file());
     dir
@@ -254,7 +271,10 @@ fn run_folder_files_have_their_own_errors() {
     let e = quadsim::log::read_csv(&log).unwrap_err();
     assert!(e.is_input_error());
     let msg = e.to_string();
-    assert!(msg.contains("log.csv") && msg.contains("line 2") && !msg.contains("TOML"), "{msg}");
+    assert!(
+        msg.contains("log.csv") && msg.contains("line 2") && !msg.contains("TOML"),
+        "{msg}"
+    );
 
     std::fs::write(dir.join("scene.json"), "{ not json").unwrap();
     let e = quadsim::scene::SceneDescription::read(&dir.join("scene.json")).unwrap_err();

@@ -8,8 +8,8 @@ mod environment;
 mod failures;
 mod faults;
 mod hardening;
-mod properties;
 mod paper;
+mod properties;
 mod rigid;
 #[cfg(feature = "render")]
 mod video;

@@ -124,10 +124,10 @@ fn mutate(text: &str, m: &Mutation) -> String {
         }
         Mutation::Remove(i) => {
             let p = pick(i);
-            if let Some((PathSeg::Key(k), parent)) = p.split_last() {
-                if let Value::Table(t) = at(&mut v, parent) {
-                    t.remove(k);
-                }
+            if let Some((PathSeg::Key(k), parent)) = p.split_last()
+                && let Value::Table(t) = at(&mut v, parent)
+            {
+                t.remove(k);
             }
         }
     }
@@ -140,8 +140,7 @@ fn fly(sc: &Scenario) -> Result<(), String> {
     let mut sc = sc.clone();
     sc.duration = sc.duration.min(0.2);
     let plant = build_plant(&sc).map_err(|e| e.to_string())?;
-    let mut c =
-        quadsim::controllers::registry::build(&sc.controller, &plant.info).map_err(|e| e.to_string())?;
+    let mut c = quadsim::controllers::registry::build(&sc.controller, &plant.info).map_err(|e| e.to_string())?;
     drop(plant);
     run(
         &sc,
@@ -158,7 +157,9 @@ fn fly(sc: &Scenario) -> Result<(), String> {
 }
 
 fn scenario_path(file: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios").join(file)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/scenarios")
+        .join(file)
 }
 
 #[test]
@@ -180,7 +181,8 @@ fn mutated_scenarios_load_and_fly_or_name_the_file() {
                 }
                 Ok(sc) => {
                     let outcome = catch_unwind(AssertUnwindSafe(|| fly(&sc)));
-                    let outcome = outcome.map_err(|_| TestCaseError::fail(format!("run panicked on {m:?}\n{mutated}")))?;
+                    let outcome =
+                        outcome.map_err(|_| TestCaseError::fail(format!("run panicked on {m:?}\n{mutated}")))?;
                     match outcome {
                         Err(msg) => prop_assert!(msg.contains(".urdf") || msg.contains(".toml"), "`{msg}` for {m:?}"),
                         Ok(()) => flown.set(flown.get() + 1),
@@ -192,8 +194,17 @@ fn mutated_scenarios_load_and_fly_or_name_the_file() {
         .unwrap();
     // Both outcomes occur: the mutations neither all pass nor all fail (which would mean a
     // broken loader or a toothless mutator).
-    eprintln!("mutated scenarios: {} flown, {} rejected of 256", flown.get(), rejected.get());
-    assert!(flown.get() >= 25 && rejected.get() >= 25, "{} flown, {} rejected", flown.get(), rejected.get());
+    eprintln!(
+        "mutated scenarios: {} flown, {} rejected of 256",
+        flown.get(),
+        rejected.get()
+    );
+    assert!(
+        flown.get() >= 25 && rejected.get() >= 25,
+        "{} flown, {} rejected",
+        flown.get(),
+        rejected.get()
+    );
 }
 
 /// Attribute values of a URDF text: (start, end) byte ranges inside the quotes.
@@ -231,12 +242,28 @@ fn mutated_urdfs_fly_or_name_the_file() {
     let dir = temp_dir("prop-urdf");
     // The mesh files the anchors refer to, beside the mutated copy.
     for f in ["cf2.dae", "quad.obj"] {
-        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/anchors/urdf").join(f);
+        let src = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../shared/anchors/urdf")
+            .join(f);
         std::fs::copy(&src, dir.join(f)).unwrap();
     }
     let values = prop::sample::select(vec![
-        "-1", "0", "-0.1", "1e308", "1e-300", "nan", "inf", "", "abc", "1 2", "0 0 -1", "-0.1 0.1 0.1",
-        "1e6 1e6 1e6", "0 0 0", "cw", "2",
+        "-1",
+        "0",
+        "-0.1",
+        "1e308",
+        "1e-300",
+        "nan",
+        "inf",
+        "",
+        "abc",
+        "1 2",
+        "0 0 -1",
+        "-0.1 0.1 0.1",
+        "1e6 1e6 1e6",
+        "0 0 0",
+        "cw",
+        "2",
     ]);
     let strategy = (any::<Index>(), any::<Index>(), values);
     let (file, text) = builtin("hover").unwrap();
@@ -256,7 +283,8 @@ fn mutated_urdfs_fly_or_name_the_file() {
                 let sc = load_str(text, &scenario, &set).map_err(|e| e.to_string())?;
                 fly(&sc)
             }));
-            let outcome = outcome.map_err(|_| TestCaseError::fail(format!("panic: {value:?} at {a} in {original:?}")))?;
+            let outcome =
+                outcome.map_err(|_| TestCaseError::fail(format!("panic: {value:?} at {a} in {original:?}")))?;
             match outcome {
                 Err(msg) => {
                     let name = urdf.file_name().unwrap().to_str().unwrap();
@@ -268,8 +296,17 @@ fn mutated_urdfs_fly_or_name_the_file() {
             Ok(())
         })
         .unwrap();
-    eprintln!("mutated URDFs: {} flown, {} rejected of 128", flown.get(), rejected.get());
-    assert!(flown.get() >= 10 && rejected.get() >= 10, "{} flown, {} rejected", flown.get(), rejected.get());
+    eprintln!(
+        "mutated URDFs: {} flown, {} rejected of 128",
+        flown.get(),
+        rejected.get()
+    );
+    assert!(
+        flown.get() >= 10 && rejected.get() >= 10,
+        "{} flown, {} rejected",
+        flown.get(),
+        rejected.get()
+    );
 }
 
 #[test]
@@ -281,7 +318,10 @@ fn mutated_scenario_files_exit_0_or_2_naming_the_file() {
             let (file, text) = builtin(base).unwrap();
             // Relative paths of the built-in file resolve from its own folder: make them absolute.
             let text = text.replace("\"../../urdf/", &format!("\"{}/urdf/", env!("CARGO_MANIFEST_DIR")));
-            let text = text.replace("\"../meshes/", &format!("\"{}/assets/meshes/", env!("CARGO_MANIFEST_DIR")));
+            let text = text.replace(
+                "\"../meshes/",
+                &format!("\"{}/assets/meshes/", env!("CARGO_MANIFEST_DIR")),
+            );
             let path = dir.join(file);
             std::fs::write(&path, mutate(&text, &m)).unwrap();
             let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))

@@ -137,17 +137,17 @@ pub fn each<const N: usize>(key: &str, v: &[f64; N], check: impl Fn(String, f64)
 
 /// Every component finite.
 pub fn finite3(key: &str, v: &[f64; 3]) -> Checked {
-    each(key, v, |k, x| finite(k, x))
+    each(key, v, finite)
 }
 
 /// Every component positive.
 pub fn positive3(key: &str, v: &[f64; 3]) -> Checked {
-    each(key, v, |k, x| positive(k, x))
+    each(key, v, positive)
 }
 
 /// Every component not negative.
 pub fn non_negative3(key: &str, v: &[f64; 3]) -> Checked {
-    each(key, v, |k, x| non_negative(k, x))
+    each(key, v, non_negative)
 }
 
 /// Every component finite, and the Euclidean norm at most `max` (e.g. a wind speed).

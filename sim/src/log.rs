@@ -86,8 +86,8 @@ pub fn read_csv(path: &Path) -> Result<Recording, SimError> {
         what: "run log",
         message,
     };
-    let text = crate::files::read_text(path, crate::limits::MAX_LOG_BYTES)
-        .map_err(|e| bad(format!("cannot read: {e}")))?;
+    let text =
+        crate::files::read_text(path, crate::limits::MAX_LOG_BYTES).map_err(|e| bad(format!("cannot read: {e}")))?;
     let mut lines = text.lines();
     let header = lines.next().ok_or_else(|| bad("empty file (no header row)".into()))?;
     let mut rec = Recording::new(header.split(',').map(String::from).collect());

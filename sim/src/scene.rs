@@ -235,10 +235,18 @@ impl SceneDescription {
             obstacles: scene.obstacles.clone(),
             ..Default::default()
         };
-        crate::world::validate(&world).map_err(|e| bad(format!("`{}`: {}", e.key.replacen("world.", "", 1), e.reason)))?;
+        crate::world::validate(&world)
+            .map_err(|e| bad(format!("`{}`: {}", e.key.replacen("world.", "", 1), e.reason)))?;
         for (i, r) in scene.rotors.iter().enumerate() {
             crate::check::finite3(&format!("rotors[{i}].position_m"), &r.position_m)
-                .and_then(|()| crate::check::non_negative_at_most(format!("rotors[{i}].radius_m"), r.radius_m, crate::limits::MAX_SIZE_M, "m"))
+                .and_then(|()| {
+                    crate::check::non_negative_at_most(
+                        format!("rotors[{i}].radius_m"),
+                        r.radius_m,
+                        crate::limits::MAX_SIZE_M,
+                        "m",
+                    )
+                })
                 .map_err(|e| bad(e.to_string()))?;
         }
         Ok(scene)

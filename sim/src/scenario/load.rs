@@ -7,8 +7,8 @@ use toml::{Table, Value};
 
 use super::{Scenario, builtin, shape, validate};
 use crate::check::Invalid;
-use crate::files;
 use crate::error::ScenarioError;
+use crate::files;
 use crate::limits;
 
 /// One `--set dotted.key=value` override. The value is read as a TOML value (`1.5`, `true`,
@@ -145,7 +145,10 @@ fn check_airframe(scenario: &Scenario, written: &Path, from_override: bool) -> R
             format!(
                 " (`{}` is relative to the scenario's folder {})",
                 written.display(),
-                scenario.source.parent().map_or_else(|| ".".into(), |p| p.display().to_string())
+                scenario
+                    .source
+                    .parent()
+                    .map_or_else(|| ".".into(), |p| p.display().to_string())
             )
         };
         Invalid::new("airframe", format!("{}: {what}{whence}", resolved.display()))

@@ -3,8 +3,8 @@
 
 use super::{PlantKind, Scenario};
 use crate::check::{
-    Checked, Invalid, count_at_most, each, finite, finite3, magnitude_at_most, non_negative,
-    non_negative_at_most, positive, positive_at_most,
+    Checked, Invalid, count_at_most, each, finite, finite3, magnitude_at_most, non_negative, non_negative_at_most,
+    positive, positive_at_most,
 };
 use crate::limits as lim;
 
@@ -81,7 +81,7 @@ fn rigid_plant(s: &Scenario) -> Checked {
 fn vehicle(s: &Scenario) -> Checked {
     let v = &s.vehicle;
     positive_at_most("vehicle.mass_kg", v.mass_kg, lim::MAX_MASS_KG, "kg")?;
-    each("vehicle.inertia_kg_m2", &v.inertia_kg_m2, |k, x| positive(k, x))?;
+    each("vehicle.inertia_kg_m2", &v.inertia_kg_m2, positive)?;
     positive_at_most("vehicle.arm_length_m", v.arm_length_m, lim::MAX_SIZE_M, "m")?;
     positive("vehicle.thrust_coeff_n_s2", v.thrust_coeff_n_s2)?;
     positive("vehicle.drag_coeff_nm_s2", v.drag_coeff_nm_s2)?;

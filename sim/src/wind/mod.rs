@@ -325,16 +325,17 @@ pub fn validate(cfg: &WindConfig) -> Checked {
                         .map_err(|e| e.note("needed when intensity_m_s is not given"))?,
                 }
                 if let Some(l) = scale_length_m {
-                    check::each(&k("scale_length_m"), l, |kk, x| check::positive(kk, x))?;
+                    check::each(&k("scale_length_m"), l, check::positive)?;
                 }
                 if intensity_m_s.is_none() || scale_length_m.is_none() {
-                    check::positive_at_most(k("altitude_m"), *altitude_m, dryden::MAX_ALTITUDE_M, "m")
-                        .map_err(|e| {
+                    check::positive_at_most(k("altitude_m"), *altitude_m, dryden::MAX_ALTITUDE_M, "m").map_err(
+                        |e| {
                             e.note(
                                 "1000 ft, the low-altitude model: needed when intensity_m_s or scale_length_m is \
                                  not given",
                             )
-                        })?;
+                        },
+                    )?;
                 } else {
                     check::finite(k("altitude_m"), *altitude_m)?;
                 }

@@ -4,8 +4,8 @@
 
 use rapier3d_f64::prelude::*;
 
-use super::convert::{rotation_zyx, vec3};
 use super::RigidPlantError;
+use super::convert::{rotation_zyx, vec3};
 use crate::world::{Obstacle, ObstacleShape};
 
 fn shape_builder(o: &Obstacle) -> Result<ColliderBuilder, String> {
@@ -31,7 +31,10 @@ fn shape_builder(o: &Obstacle) -> Result<ColliderBuilder, String> {
 }
 
 /// Adds the obstacles to the world; returns each collider with its obstacle's name.
-pub fn insert(world: &mut PhysicsWorld, obstacles: &[Obstacle]) -> Result<Vec<(ColliderHandle, String)>, RigidPlantError> {
+pub fn insert(
+    world: &mut PhysicsWorld,
+    obstacles: &[Obstacle],
+) -> Result<Vec<(ColliderHandle, String)>, RigidPlantError> {
     let mut names = Vec::with_capacity(obstacles.len());
     for (i, o) in obstacles.iter().enumerate() {
         let pose = Pose::from_parts(vec3(o.position_m), rotation_zyx(o.rpy_rad));
