@@ -10,6 +10,10 @@ pub const MAX_TICKS: f64 = 1e8;
 /// Control and physics rates, Hz (a tick of 1 us).
 pub const MAX_RATE_HZ: f64 = 1e6;
 
+/// Lowest control and physics rate, Hz (a step of 1 s); with [`MAX_TICKS`] it bounds the
+/// duration of a run, and so the frames of its video.
+pub const MIN_RATE_HZ: f64 = 1.0;
+
 /// Wind speed, m/s: constant wind and gust peaks (vector magnitude), Dryden intensities, the
 /// wind at 6 m and the airspeed. The strongest measured surface gust is 113 m/s.
 pub const MAX_WIND_SPEED_M_S: f64 = 150.0;

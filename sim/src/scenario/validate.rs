@@ -21,8 +21,18 @@ fn tick_rate(s: &Scenario) -> (&'static str, f64) {
 /// [`lim::MAX_TICKS`] ticks.
 fn run_length(s: &Scenario) -> Checked {
     positive("duration", s.duration)?;
-    positive_at_most("rates.control_hz", s.rates.control_hz, lim::MAX_RATE_HZ, "Hz")?;
-    positive_at_most("rates.physics_hz", s.rates.physics_hz, lim::MAX_RATE_HZ, "Hz")?;
+    for (key, hz) in [
+        ("rates.control_hz", s.rates.control_hz),
+        ("rates.physics_hz", s.rates.physics_hz),
+    ] {
+        positive_at_most(key, hz, lim::MAX_RATE_HZ, "Hz")?;
+        if hz < lim::MIN_RATE_HZ {
+            return Err(Invalid::new(
+                key,
+                format!("must be at least {} Hz, got {hz}", lim::MIN_RATE_HZ),
+            ));
+        }
+    }
     let (key, hz) = tick_rate(s);
     count_at_most(
         "duration",
