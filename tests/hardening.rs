@@ -283,6 +283,20 @@ fn run_folder_files_have_their_own_errors() {
     assert!(!msg.contains("TOML"), "{msg}");
     assert!(e.is_input_error());
 
+    // A run killed mid-line: the rows before the partial line still read.
+    let rows: Vec<&str> = text.lines().collect();
+    assert!(rows.len() >= 3, "{}", rows.len());
+    let partial = format!("{}\n{}\n{}", rows[0], rows[1], &rows[2][..rows[2].len() / 2]);
+    std::fs::write(&log, partial).unwrap();
+    assert_eq!(quadsim::log::read_csv(&log).unwrap().len(), 1);
+    // ... but a malformed line that ends with a newline is an error.
+    std::fs::write(
+        &log,
+        format!("{}\n{}\n{}\n", rows[0], rows[1], &rows[2][..rows[2].len() / 2]),
+    )
+    .unwrap();
+    assert!(quadsim::log::read_csv(&log).is_err());
+
     let e = quadsim::log::read_csv(&dir).unwrap_err().to_string();
     assert!(e.contains("is a directory"), "{e}");
 }

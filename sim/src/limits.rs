@@ -67,6 +67,8 @@ pub const MAX_MESH_BYTES: u64 = 256 << 20;
 pub const MAX_LOG_BYTES: u64 = 4 << 30;
 /// Size of a run folder's `scene.json`, bytes.
 pub const MAX_SCENE_BYTES: u64 = 64 << 20;
+/// Size of a run folder's `summary.json` read by `quadsim render` for its status, bytes.
+pub const MAX_SUMMARY_BYTES: u64 = 1 << 20;
 
 /// Segments of a `--set` key (`a.b.c` has 3), and nesting of arrays and tables in a value.
 pub const MAX_KEY_DEPTH: usize = 32;

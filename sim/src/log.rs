@@ -76,10 +76,38 @@ impl Recording {
     }
 }
 
+/// One data line of a log into `row`; returns its time when the log has a `t` column (finite,
+/// not before `last_t`).
+fn parse_row(
+    line: &str,
+    width: usize,
+    t_col: Option<usize>,
+    last_t: f64,
+    row: &mut Vec<f64>,
+) -> Result<Option<f64>, String> {
+    row.clear();
+    for v in line.split(',') {
+        row.push(v.parse::<f64>().map_err(|e| format!("`{v}`: {e}"))?);
+    }
+    if row.len() != width {
+        return Err(format!("{} values for {width} columns", row.len()));
+    }
+    let Some(t) = t_col.map(|c| row[c]) else {
+        return Ok(None);
+    };
+    if !t.is_finite() || t < last_t {
+        return Err(format!(
+            "time t = {t} is not finite or goes backwards (previous {last_t})"
+        ));
+    }
+    Ok(Some(t))
+}
+
 /// Reads a log written by [`CsvLog`] (a header row, then numbers) for re-rendering. The file
 /// must be a regular file of at most [`crate::limits::MAX_LOG_BYTES`]; a log without rows is an
 /// error (the run ended before its first logged step: there is nothing to show), and so is a
-/// `t` column that is not finite and non-decreasing.
+/// `t` column that is not finite and non-decreasing. A malformed last line without a newline
+/// (a run killed while writing) is dropped.
 pub fn read_csv(path: &Path) -> Result<Recording, SimError> {
     let bad = |message: String| SimError::RunFile {
         path: path.to_path_buf(),
@@ -88,34 +116,28 @@ pub fn read_csv(path: &Path) -> Result<Recording, SimError> {
     };
     let text =
         crate::files::read_text(path, crate::limits::MAX_LOG_BYTES).map_err(|e| bad(format!("cannot read: {e}")))?;
-    let mut lines = text.lines();
+    // A run killed while writing leaves a partial last line (no newline): it is dropped if it
+    // does not parse, so that the rows before it can still be rendered.
+    let unterminated = !text.ends_with('\n');
+    let mut lines = text.lines().peekable();
     let header = lines.next().ok_or_else(|| bad("empty file (no header row)".into()))?;
     let mut rec = Recording::new(header.split(',').map(String::from).collect());
     let width = rec.columns().len();
     let t_col = rec.index("t");
     let mut last_t = f64::NEG_INFINITY;
     let mut row = Vec::with_capacity(width);
-    for (i, line) in lines.enumerate() {
-        row.clear();
-        for v in line.split(',') {
-            row.push(
-                v.parse::<f64>()
-                    .map_err(|e| bad(format!("line {}: `{v}`: {e}", i + 2)))?,
-            );
-        }
-        if row.len() != width {
-            return Err(bad(format!("line {}: {} values for {width} columns", i + 2, row.len())));
-        }
-        if let Some(t) = t_col.map(|c| row[c]) {
-            if !t.is_finite() || t < last_t {
-                return Err(bad(format!(
-                    "line {}: time t = {t} is not finite or goes backwards (previous {last_t})",
-                    i + 2
-                )));
+    let mut number = 1;
+    while let Some(line) = lines.next() {
+        number += 1;
+        let last = lines.peek().is_none();
+        match parse_row(line, width, t_col, last_t, &mut row) {
+            Ok(t) => {
+                last_t = t.unwrap_or(last_t);
+                rec.push(&row);
             }
-            last_t = t;
+            Err(_) if last && unterminated => break,
+            Err(reason) => return Err(bad(format!("line {number}: {reason}"))),
         }
-        rec.push(&row);
     }
     if rec.is_empty() {
         return Err(bad(
