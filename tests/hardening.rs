@@ -309,4 +309,20 @@ fn msaa_3_is_an_input_error() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("msaa") && err.contains("1 or 4"), "{err}");
     assert!(!dir.join("video.mp4").exists());
+    // `run --render` checks the option before it simulates: no log is written.
+    let fresh = temp_dir("msaa-run").join("run");
+    let (code, err) = quadsim(&[
+        "run",
+        "hover",
+        "--set",
+        "duration=0.05",
+        "--out",
+        fresh.to_str().unwrap(),
+        "--render",
+        "--msaa",
+        "3",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("msaa"), "{err}");
+    assert!(!fresh.join("log.csv").exists(), "simulated before checking the video options");
 }

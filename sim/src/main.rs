@@ -148,7 +148,7 @@ fn video_options(
         )));
     }
     let dir = mp4.parent().unwrap_or(std::path::Path::new("."));
-    Ok(quadsim::replay::VideoOptions {
+    let opts = quadsim::replay::VideoOptions {
         width,
         height,
         fps,
@@ -158,7 +158,10 @@ fn video_options(
         msaa: v.msaa,
         png_frames: v.png_frames.then(|| dir.join("frames")),
         gif: v.gif.then(|| mp4.with_extension("gif")),
-    })
+    };
+    opts.validate()
+        .map_err(|e| Failure::Input(anyhow::anyhow!("video option {e}")))?;
+    Ok(opts)
 }
 
 /// Runs the scenario while a second thread renders it from the rows the run sends (the
@@ -229,7 +232,7 @@ fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result
     for d in dirs {
         let scene = quadsim::scene::SceneDescription::read(&d.join("scene.json"))?;
         let log = quadsim::log::read_csv(&d.join("log.csv"))?;
-        let status = std::fs::read_to_string(d.join("summary.json"))
+        let status = quadsim::files::read_text(&d.join("summary.json"), quadsim::limits::MAX_SUMMARY_BYTES)
             .ok()
             .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
             .map_or_else(
