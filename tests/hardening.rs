@@ -168,6 +168,16 @@ fn tables_given_as_arrays_and_unknown_reference_keys_are_rejected() {
 }
 
 #[test]
+fn every_built_in_scenario_re_serializes_so_the_shape_check_applies() {
+    // The strict-shape check compares the file with the re-serialized scenario; a scenario that
+    // cannot be serialized would skip it silently.
+    for (name, _, _) in quadsim::scenario::BUILTIN {
+        let (sc, _) = load(name, &[]).unwrap();
+        assert!(toml::Value::try_from(&sc).is_ok(), "{name}");
+    }
+}
+
+#[test]
 fn wind_of_1e80_is_rejected() {
     let text = "duration = 1.0\nairframe = \"x.urdf\"\n[plant]\nkind = \"rigid\"\n[[wind.layers]]\n\
                 kind = \"constant\"\nvelocity_m_s = [1e80, 0, 0]\n";
@@ -324,5 +334,8 @@ fn msaa_3_is_an_input_error() {
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("msaa"), "{err}");
-    assert!(!fresh.join("log.csv").exists(), "simulated before checking the video options");
+    assert!(
+        !fresh.join("log.csv").exists(),
+        "simulated before checking the video options"
+    );
 }
