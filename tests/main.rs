@@ -9,9 +9,11 @@ mod determinism;
 mod environment;
 mod failures;
 mod faults;
+mod hardening;
 mod metrics;
 mod paper;
 mod plant_physics;
+mod properties;
 mod rigid;
 mod simulation;
 #[cfg(feature = "render")]

@@ -218,7 +218,7 @@ fn video_options(
         )));
     }
     let dir = mp4.parent().unwrap_or(std::path::Path::new("."));
-    Ok(crate::replay::VideoOptions {
+    let opts = crate::replay::VideoOptions {
         width,
         height,
         fps,
@@ -228,7 +228,10 @@ fn video_options(
         msaa: v.msaa,
         png_frames: v.png_frames.then(|| dir.join("frames")),
         gif: v.gif.then(|| mp4.with_extension("gif")),
-    })
+    };
+    opts.validate()
+        .map_err(|e| Failure::Input(anyhow::anyhow!("video option {e}")))?;
+    Ok(opts)
 }
 
 /// Runs the prepared job while a second thread renders it from the rows the run sends (the
@@ -277,7 +280,7 @@ fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result
     for d in dirs {
         let scene = crate::scene::SceneDescription::read(&d.join("scene.json"))?;
         let log = crate::log::read_csv(&d.join("log.csv"))?;
-        let status = std::fs::read_to_string(d.join("summary.json"))
+        let status = crate::files::read_text(&d.join("summary.json"), crate::limits::MAX_SUMMARY_BYTES)
             .ok()
             .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
             .map_or_else(

@@ -101,8 +101,14 @@ pub struct Simulation<'s> {
 
 impl<'s> Simulation<'s> {
     /// A run of `sc` on `built`, logging the controller telemetry `telemetry_names` after the
-    /// simulator's own columns.
+    /// simulator's own columns. The scenario is validated first (as `scenario::load` does).
     pub fn new(sc: &'s Scenario, built: BuiltPlant, telemetry_names: Vec<String>) -> Result<Self, SimError> {
+        // A scenario built by hand (not through `scenario::load`) gets the same checks.
+        crate::scenario::validate(sc).map_err(|crate::check::Invalid { key, reason }| crate::ScenarioError::Key {
+            path: sc.source.clone(),
+            key,
+            reason,
+        })?;
         let BuiltPlant {
             plant,
             info,

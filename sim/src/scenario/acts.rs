@@ -5,10 +5,10 @@ use quadsim_controllers::AirframeInfo;
 
 use super::{PlantKind, RigidPlantConfig, Scenario};
 
-type Check = Result<(), (String, String)>;
+use crate::check::{Checked as Check, Invalid};
 
 fn fail(key: &str, reason: impl Into<String>) -> Check {
-    Err((key.to_string(), reason.into()))
+    Err(Invalid::new(key, reason))
 }
 
 /// The largest physics-to-control ratio accepted (ticks per control step).

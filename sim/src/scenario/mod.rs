@@ -7,6 +7,7 @@
 mod acts;
 mod builtin;
 mod load;
+mod shape;
 mod validate;
 
 use quadsim_controllers::{AirframeInfo, Reference};
@@ -18,6 +19,7 @@ pub use crate::faults::{
 
 pub use builtin::{BUILTIN, builtin};
 pub use load::{Override, load, load_str};
+pub use validate::{validate, video_fps, video_size};
 
 /// A complete scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
