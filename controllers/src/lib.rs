@@ -35,6 +35,9 @@ pub mod registry;
 pub mod surface;
 pub mod types;
 
+#[cfg(test)]
+mod testing;
+
 pub use config::ControllerConfig;
 pub use controller::Controller;
 pub use error::ControllerError;

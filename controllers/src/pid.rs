@@ -296,111 +296,9 @@ impl Controller for CascadePid {
 mod tests {
     use super::*;
     use crate::config::ControllerConfig;
-    use crate::types::{InputLimits, Measurement, Reference};
-    use nalgebra::{Rotation3, Vector3};
+    use crate::types::{Measurement, Reference};
 
-    const CONTROL_DT: f64 = 1.0 / 400.0;
-    /// Plant substeps per control step (0.5 ms).
-    const SUBSTEPS: usize = 5;
-
-    fn crazyflie() -> AirframeInfo {
-        AirframeInfo {
-            mass_kg: 0.027,
-            inertia_kg_m2: [1.4e-5, 1.4e-5, 2.17e-5],
-            arm_length_m: 0.046,
-            thrust_coeff_n_s2: 3.16e-10,
-            drag_coeff_nm_s2: 7.94e-12,
-            rotor_inertia_kg_m2: 0.0,
-            gravity_m_s2: 9.81,
-            limits: InputLimits {
-                u1_min_n: 0.0,
-                u1_max_n: 0.6,
-                u2_max_nm: 0.0022,
-                u3_max_nm: 0.0022,
-                u4_max_nm: 2e-4,
-            },
-            rotors: Vec::new(),
-        }
-        .with_plus_rotors()
-    }
-
-    fn kilo_quad() -> AirframeInfo {
-        AirframeInfo {
-            mass_kg: 1.0,
-            inertia_kg_m2: [0.01, 0.01, 0.018],
-            arm_length_m: 0.2,
-            thrust_coeff_n_s2: 1e-5,
-            drag_coeff_nm_s2: 1e-7,
-            rotor_inertia_kg_m2: 0.0,
-            gravity_m_s2: 9.81,
-            limits: InputLimits {
-                u1_min_n: 0.0,
-                u1_max_n: 25.0,
-                u2_max_nm: 1.5,
-                u3_max_nm: 1.5,
-                u4_max_nm: 0.2,
-            },
-            rotors: Vec::new(),
-        }
-        .with_plus_rotors()
-    }
-
-    /// Test-only 6-DOF rigid body: world-frame position and velocity (Z-up), attitude as a
-    /// body-to-world rotation, body rates; Euler's equations with diagonal inertia, thrust along
-    /// body z, the wrench applied exactly, gravity along -z; semi-implicit Euler.
-    #[derive(Debug, Clone)]
-    struct RigidBody {
-        p: Vector3<f64>,
-        v: Vector3<f64>,
-        r: Rotation3<f64>,
-        w: Vector3<f64>,
-    }
-
-    impl RigidBody {
-        fn at_rest(position: [f64; 3], euler: [f64; 3]) -> Self {
-            Self {
-                p: Vector3::from(position),
-                v: Vector3::zeros(),
-                r: Rotation3::from_euler_angles(euler[0], euler[1], euler[2]),
-                w: Vector3::zeros(),
-            }
-        }
-
-        fn step(&mut self, u: [f64; 4], af: &AirframeInfo, h: f64) {
-            let j = Vector3::from(af.inertia_kg_m2);
-            let tau = Vector3::new(u[1], u[2], u[3]);
-            let w_dot = (tau - self.w.cross(&j.component_mul(&self.w))).component_div(&j);
-            self.w += h * w_dot;
-            self.r *= Rotation3::new(self.w * h);
-            self.r.renormalize();
-            let acc = self.r * Vector3::z() * (u[0] / af.mass_kg) - Vector3::z() * af.gravity_m_s2;
-            self.v += h * acc;
-            self.p += h * self.v;
-        }
-
-        fn measure(&self) -> Measurement {
-            let (roll, pitch, yaw) = self.r.euler_angles();
-            Measurement {
-                position_m: self.p.into(),
-                velocity_m_s: self.v.into(),
-                euler_rad: [roll, pitch, yaw],
-                gyro_rad_s: self.w.into(),
-                accel_m_s2: [0.0; 3],
-            }
-        }
-
-        /// Angle between body z and world z, rad.
-        fn tilt(&self) -> f64 {
-            (self.r * Vector3::z()).z.clamp(-1.0, 1.0).acos()
-        }
-    }
-
-    #[derive(Debug, Clone)]
-    struct Sample {
-        t: f64,
-        body: RigidBody,
-        u: [f64; 4],
-    }
+    use crate::testing::{RigidBody, Sample, crazyflie, hover_at, kilo_quad, max_after, CONTROL_DT};
 
     /// Flies the default `pid` controller on `af` from `start` towards `reference` for
     /// `duration_s`; checks every command against the airframe's limits.
@@ -417,57 +315,11 @@ mod tests {
         duration_s: f64,
     ) -> Vec<Sample> {
         let mut c = CascadePid::new(&ControllerConfig::default());
-        let mut body = start;
-        let steps = (duration_s / CONTROL_DT).round() as u64;
-        let mut out = Vec::with_capacity(steps as usize);
-        for k in 0..steps {
-            let t = k as f64 * CONTROL_DT;
-            let m = body.measure();
-            let input = ControlInput {
-                time_s: t,
-                step: k,
-                dt_s: CONTROL_DT,
-                measurement: &m,
-                reference: &reference,
-                airframe: af,
-                applied_wrench: None,
-            };
-            let Command::Wrench(u) = c.update(&input).expect("command") else {
-                panic!("wrench expected")
-            };
-            assert!(
-                af.limits.contains(u) && u.iter().all(|v| v.is_finite()),
-                "t = {t}: {u:?}"
-            );
-            out.push(Sample {
-                t,
-                body: body.clone(),
-                u,
-            });
-            for _ in 0..SUBSTEPS {
-                body.step(u, plant, CONTROL_DT / SUBSTEPS as f64);
-            }
-        }
-        out
-    }
-
-    fn after(run: &[Sample], t0: f64) -> impl Iterator<Item = &Sample> {
-        run.iter().filter(move |s| s.t >= t0)
-    }
-
-    fn max_after(run: &[Sample], t0: f64, f: impl Fn(&Sample) -> f64) -> f64 {
-        after(run, t0).map(f).fold(0.0, f64::max)
+        crate::testing::fly_with(&mut c, af, plant, start, |_| reference, duration_s)
     }
 
     fn airframes() -> [(&'static str, AirframeInfo); 2] {
         [("crazyflie", crazyflie()), ("1 kg quad", kilo_quad())]
-    }
-
-    fn hover_at(p: [f64; 3]) -> Reference {
-        Reference {
-            position_m: p,
-            yaw_rad: 0.0,
-        }
     }
 
     /// Take-off from rest at the origin (tilted 3 deg and yawed 0.2 rad) to a 1 m hover, same
