@@ -29,4 +29,24 @@ pub enum ControllerError {
         /// What went wrong.
         reason: String,
     },
+    /// The airframe lacks what the controller needs (positive mass, thrust margin, ...).
+    #[error("controller `{name}` cannot fly this airframe: `{quantity}` {reason}")]
+    Airframe {
+        /// Controller name.
+        name: String,
+        /// The `AirframeInfo` quantity at fault, e.g. `limits.u1_max_n`.
+        quantity: String,
+        /// Why it is rejected, with the value.
+        reason: String,
+    },
+    /// A data file the controller reads is missing or malformed.
+    #[error("{path}{}: {reason}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    File {
+        /// The file, as configured.
+        path: String,
+        /// 1-based line number, when the fault is on one line.
+        line: Option<usize>,
+        /// What is wrong.
+        reason: String,
+    },
 }

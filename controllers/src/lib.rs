@@ -21,10 +21,12 @@
 //! Controllers are built by name from a typed configuration with [`registry::build`].
 
 pub mod baseline;
+mod checks;
 pub mod config;
 pub mod controller;
 pub mod error;
 pub mod filter;
+pub mod geometric;
 pub mod model;
 pub mod observer;
 pub mod pid;

@@ -1,0 +1,124 @@
+//! Checks shared by the constructors of the alternative controllers (`geometric`, `px4`,
+//! `open_loop`, `external`): what an airframe must offer and what a setting must be.
+
+use crate::error::ControllerError;
+use crate::types::AirframeInfo;
+
+/// Smallest thrust-to-weight ratio `u1_max_n / (m g)` a position controller accepts: below it
+/// there is no margin to climb or tilt.
+pub const MIN_THRUST_TO_WEIGHT: f64 = 1.1;
+
+fn airframe_error(name: &str, quantity: &str, reason: String) -> ControllerError {
+    ControllerError::Airframe {
+        name: name.into(),
+        quantity: quantity.into(),
+        reason,
+    }
+}
+
+/// Checks that `af` can be flown by a wrench-commanding position controller: positive finite
+/// mass, inertia and gravity, non-negative `u1_min_n`, a thrust-to-weight ratio of at least
+/// [`MIN_THRUST_TO_WEIGHT`], and positive torque limits.
+pub fn rigid_airframe(name: &str, af: &AirframeInfo) -> Result<(), ControllerError> {
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !positive(af.mass_kg) {
+        return Err(airframe_error(name, "mass_kg", format!("must be positive and finite, got {}", af.mass_kg)));
+    }
+    for (i, &j) in af.inertia_kg_m2.iter().enumerate() {
+        if !positive(j) {
+            return Err(airframe_error(
+                name,
+                &format!("inertia_kg_m2[{i}]"),
+                format!("must be positive and finite, got {j}"),
+            ));
+        }
+    }
+    if !positive(af.gravity_m_s2) {
+        return Err(airframe_error(
+            name,
+            "gravity_m_s2",
+            format!("must be positive and finite, got {}", af.gravity_m_s2),
+        ));
+    }
+    let l = &af.limits;
+    if !(l.u1_min_n.is_finite() && l.u1_min_n >= 0.0) {
+        return Err(airframe_error(
+            name,
+            "limits.u1_min_n",
+            format!("must be non-negative and finite, got {}", l.u1_min_n),
+        ));
+    }
+    let ratio = l.u1_max_n / af.weight_n();
+    if !(ratio.is_finite() && ratio >= MIN_THRUST_TO_WEIGHT) {
+        return Err(airframe_error(
+            name,
+            "limits.u1_max_n",
+            format!(
+                "gives a thrust-to-weight ratio of {ratio:.3} ({} N for a weight of {:.4} N); at least \
+                 {MIN_THRUST_TO_WEIGHT} is needed to hover with a margin",
+                l.u1_max_n,
+                af.weight_n()
+            ),
+        ));
+    }
+    for (key, v) in [("limits.u2_max_nm", l.u2_max_nm), ("limits.u3_max_nm", l.u3_max_nm), ("limits.u4_max_nm", l.u4_max_nm)] {
+        if !positive(v) {
+            return Err(airframe_error(name, key, format!("must be positive and finite, got {v}")));
+        }
+    }
+    Ok(())
+}
+
+/// Checks the control period handed to a constructor.
+pub fn control_dt(name: &str, control_dt_s: f64) -> Result<(), ControllerError> {
+    if control_dt_s.is_finite() && control_dt_s > 0.0 {
+        Ok(())
+    } else {
+        Err(ControllerError::Failed {
+            name: name.into(),
+            reason: format!("needs a positive finite control period, got {control_dt_s} s"),
+        })
+    }
+}
+
+/// An `InvalidConfig` error for `key` (dotted, below `controller.`).
+pub fn invalid(key: &str, reason: impl Into<String>) -> ControllerError {
+    ControllerError::InvalidConfig {
+        key: key.into(),
+        reason: reason.into(),
+    }
+}
+
+/// Checks that every value of the optional setting `key` is positive and finite.
+pub fn positive_opt<const N: usize>(key: &str, v: Option<[f64; N]>) -> Result<(), ControllerError> {
+    if let Some(v) = v {
+        for (i, x) in v.iter().enumerate() {
+            if !(x.is_finite() && *x > 0.0) {
+                let key = if N == 1 { key.to_string() } else { format!("{key}[{i}]") };
+                return Err(invalid(&key, format!("must be a positive finite number, got {x}")));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks a scalar setting: finite and within `[lo, hi]` (`lo` excluded when `open_lo`).
+pub fn in_range(key: &str, v: f64, lo: f64, hi: f64, open_lo: bool) -> Result<(), ControllerError> {
+    let ok = v.is_finite() && v <= hi && if open_lo { v > lo } else { v >= lo };
+    if ok {
+        Ok(())
+    } else {
+        let bracket = if open_lo { "(" } else { "[" };
+        Err(invalid(key, format!("must lie in {bracket}{lo}, {hi}], got {v}")))
+    }
+}
+
+/// Checks that every value of `v` is finite and non-negative.
+pub fn non_negative(key: &str, v: &[f64]) -> Result<(), ControllerError> {
+    for (i, x) in v.iter().enumerate() {
+        if !(x.is_finite() && *x >= 0.0) {
+            return Err(invalid(&format!("{key}[{i}]"), format!("must be a non-negative finite number, got {x}")));
+        }
+    }
+    Ok(())
+}
