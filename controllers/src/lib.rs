@@ -32,6 +32,7 @@ pub mod observer;
 pub mod pid;
 pub mod position;
 pub mod proposed;
+pub mod px4;
 pub mod rbf;
 pub mod registry;
 pub mod surface;
