@@ -29,6 +29,7 @@ pub mod filter;
 pub mod geometric;
 pub mod model;
 pub mod observer;
+pub mod open_loop;
 pub mod pid;
 pub mod position;
 pub mod proposed;
