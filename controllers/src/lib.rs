@@ -25,6 +25,7 @@ mod checks;
 pub mod config;
 pub mod controller;
 pub mod error;
+pub mod external;
 pub mod filter;
 pub mod geometric;
 pub mod model;

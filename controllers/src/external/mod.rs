@@ -1,0 +1,297 @@
+//! External-process controllers (`external`): a controller in another program, spoken to in
+//! lock step over its stdin and stdout with the protocol of `docs/controller-protocol.md`
+//! ([`protocol`]).
+//!
+//! The child is started by [`ExternalController::new`], which sends the handshake (airframe
+//! constants including the rotors, the control rate, the step fields, the user's `params`) and
+//! waits for the child's `ready` (its command kind and telemetry names). Each
+//! [`Controller::update`] sends one step line and waits for one answer. Malformed data, the wrong
+//! number of values, a NaN, no answer within `timeout_s` or the child exiting is a
+//! [`ControllerError::Failed`] whose message ends with the tail of the child's stderr; after it
+//! every later update fails the same way. Dropping the controller closes the child's stdin, gives
+//! it a moment to exit, then kills it and reaps it (no zombies).
+//!
+//! Unix only (the child's stdin and stdout are one Unix stream socket, so that reads can time
+//! out without a helper thread on the hot path).
+
+pub mod protocol;
+
+#[cfg(unix)]
+mod process;
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
+use crate::checks;
+use crate::controller::Controller;
+use crate::error::ControllerError;
+use crate::types::{AirframeInfo, Command, ControlInput};
+use protocol::{Answer, CommandKind};
+
+/// Registry name.
+pub const NAME: &str = "external";
+
+/// Settings of `external` (`[controller.external]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExternalConfig {
+    /// Program and arguments, e.g. `["python3", "assets/controllers/hover.py"]`.
+    pub command: Vec<String>,
+    /// Working directory of the child (default: the simulator's).
+    pub working_dir: Option<PathBuf>,
+    /// Longest wait for the answer to one step, s.
+    pub timeout_s: f64,
+    /// Longest wait for the answer to the handshake (interpreter start-up included), s.
+    pub startup_timeout_s: f64,
+    /// Free-form parameters handed to the child in the handshake (`params`).
+    pub params: Map<String, Value>,
+}
+
+impl Default for ExternalConfig {
+    fn default() -> Self {
+        Self {
+            command: Vec::new(),
+            working_dir: None,
+            timeout_s: 2.0,
+            startup_timeout_s: 10.0,
+            params: Map::new(),
+        }
+    }
+}
+
+impl ExternalConfig {
+    /// Checks the settings; keys in errors are relative to `controller.`.
+    pub fn validate(&self) -> Result<(), ControllerError> {
+        if self.command.first().is_none_or(|c| c.is_empty()) {
+            return Err(checks::invalid(
+                "external.command",
+                "must name a program, e.g. [\"python3\", \"assets/controllers/hover.py\"]",
+            ));
+        }
+        checks::in_range("external.timeout_s", self.timeout_s, 0.0, 3600.0, true)?;
+        checks::in_range("external.startup_timeout_s", self.startup_timeout_s, 0.0, 3600.0, true)
+    }
+}
+
+/// A controller running in a child process (registry name `external`).
+#[derive(Debug)]
+pub struct ExternalController {
+    #[cfg(unix)]
+    child: process::ChildProcess,
+    /// The command line, for messages.
+    label: String,
+    kind: CommandKind,
+    /// Number of command values per answer.
+    width: usize,
+    telemetry_names: Vec<String>,
+    telemetry: Vec<f64>,
+    out: Vec<u8>,
+    line: Vec<u8>,
+    values: Vec<f64>,
+    /// Set once the child failed: every later update returns it.
+    failed: Option<String>,
+}
+
+#[cfg(unix)]
+impl ExternalController {
+    /// Starts the child of `cfg` for `af` at the control period `control_dt_s` (s) and performs
+    /// the handshake.
+    pub fn new(cfg: &ExternalConfig, af: &AirframeInfo, control_dt_s: f64) -> Result<Self, ControllerError> {
+        cfg.validate()?;
+        checks::control_dt(NAME, control_dt_s)?;
+        let label = label_of(&cfg.command);
+        let startup = Duration::from_secs_f64(cfg.startup_timeout_s);
+        let child = process::ChildProcess::spawn(&cfg.command, cfg.working_dir.as_deref(), startup).map_err(|e| {
+            let dir = cfg.working_dir.as_ref().map(|d| format!(" in {}", d.display())).unwrap_or_default();
+            fail(&label, format!("cannot start `{label}`{dir}: {e}"))
+        })?;
+        let mut c = Self {
+            child,
+            label,
+            kind: CommandKind::Wrench,
+            width: 4,
+            telemetry_names: Vec::new(),
+            telemetry: Vec::new(),
+            out: Vec::with_capacity(1024),
+            line: Vec::with_capacity(1024),
+            values: Vec::with_capacity(64),
+            failed: None,
+        };
+        let hello = protocol::hello(af, control_dt_s, &cfg.params);
+        if let Err(e) = c.child.send(&hello) {
+            let how = c.child.finish().map_or("did not take it".to_string(), |s| format!("exited ({s})"));
+            return Err(c.fail_with(format!("cannot send the handshake ({e}): the child {how}")));
+        }
+        if let Err(e) = c.child.read_line(&mut c.line) {
+            let what = format!("the handshake (within startup_timeout_s = {} s)", cfg.startup_timeout_s);
+            return Err(c.read_failure(e, &what));
+        }
+        let ready = match protocol::parse_ready(&c.line) {
+            Ok(r) => r,
+            Err(reason) => {
+                let line = protocol::excerpt(String::from_utf8_lossy(&c.line).trim());
+                return Err(c.die(format!("{reason}; got: {line}")));
+            }
+        };
+        c.kind = ready.command;
+        c.width = match ready.command {
+            CommandKind::Wrench => 4,
+            CommandKind::RotorSpeeds => af.rotor_count(),
+        };
+        if c.width == 0 {
+            return Err(c.die("answers with rotor speeds, but the airframe has no rotors".into()));
+        }
+        c.telemetry = vec![0.0; ready.telemetry.len()];
+        c.telemetry_names = ready.telemetry;
+        if let Err(e) = c.child.set_timeout(Duration::from_secs_f64(cfg.timeout_s)) {
+            return Err(c.die(format!("cannot set the timeout: {e}")));
+        }
+        Ok(c)
+    }
+
+    /// The child's process id.
+    pub fn child_id(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// Ends the child and returns the error for `reason`, with the stderr tail.
+    fn die(&mut self, reason: String) -> ControllerError {
+        self.child.kill();
+        self.fail_with(reason)
+    }
+
+    fn fail_with(&mut self, reason: String) -> ControllerError {
+        let tail = self.child.stderr_tail();
+        let msg = if tail.is_empty() {
+            format!("{reason} (the child wrote nothing to stderr)")
+        } else {
+            format!("{reason}; the tail of its stderr:\n{tail}")
+        };
+        self.failed = Some(msg.clone());
+        fail(&self.label, msg)
+    }
+
+    /// The error for a failed read while waiting for `what`.
+    fn read_failure(&mut self, e: process::ReadError, what: &str) -> ControllerError {
+        match e {
+            process::ReadError::Timeout => self.die(format!("no answer to {what}")),
+            process::ReadError::Closed => {
+                let status = self.child.finish();
+                let how = status.map_or("closed its stdout".to_string(), |s| format!("exited ({s})"));
+                self.fail_with(format!("the child {how} before answering {what}"))
+            }
+            process::ReadError::Io(e) => self.die(format!("reading the answer to {what}: {e}")),
+        }
+    }
+
+    fn value_name(&self, i: usize) -> String {
+        if i < self.width {
+            match self.kind {
+                CommandKind::Wrench => ["u1_n", "u2_nm", "u3_nm", "u4_nm"][i].to_string(),
+                CommandKind::RotorSpeeds => format!("w{}_rad_s", i + 1),
+            }
+        } else {
+            self.telemetry_names
+                .get(i - self.width)
+                .cloned()
+                .unwrap_or_else(|| "beyond the telemetry".into())
+        }
+    }
+}
+
+#[cfg(not(unix))]
+impl ExternalController {
+    /// External controllers need a Unix system.
+    pub fn new(_cfg: &ExternalConfig, _af: &AirframeInfo, _control_dt_s: f64) -> Result<Self, ControllerError> {
+        Err(fail("external", "external controllers are only supported on Unix systems".into()))
+    }
+}
+
+/// The command line for messages: joined, newlines shown as spaces, at most 80 characters.
+fn label_of(command: &[String]) -> String {
+    let joined = command.join(" ").replace(['\n', '\r'], " ");
+    match joined.char_indices().nth(77) {
+        Some((i, _)) => format!("{}...", &joined[..i]),
+        None => joined,
+    }
+}
+
+fn fail(label: &str, reason: String) -> ControllerError {
+    ControllerError::Failed {
+        name: format!("{NAME} ({label})"),
+        reason,
+    }
+}
+
+#[cfg(unix)]
+impl Controller for ExternalController {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControllerError> {
+        if let Some(msg) = &self.failed {
+            return Err(fail(&self.label, msg.clone()));
+        }
+        protocol::write_step(&mut self.out, input);
+        if let Err(e) = self.child.send(&self.out) {
+            let status = self.child.finish();
+            let how = status.map_or(String::new(), |s| format!(" (the child exited, {s})"));
+            return Err(self.fail_with(format!("cannot send step {}: {e}{how}", input.step)));
+        }
+        let mut line = std::mem::take(&mut self.line);
+        let read = self.child.read_line(&mut line);
+        self.line = line;
+        if let Err(e) = read {
+            return Err(self.read_failure(e, &format!("step {} (t = {} s)", input.step, input.time_s)));
+        }
+        let expected = self.width + self.telemetry.len();
+        let mut values = std::mem::take(&mut self.values);
+        let parsed = protocol::parse_answer(&self.line, expected, &|i| self.value_name(i), &mut values);
+        self.values = values;
+        match parsed {
+            Ok(Answer::Values) => {}
+            Ok(Answer::Error(msg)) => return Err(self.die(format!("the child reported at step {}: {msg}", input.step))),
+            Err(reason) => {
+                let reason = if reason.contains("values; expected") {
+                    format!(
+                        "{reason} ({} command values and {} telemetry values)",
+                        self.width,
+                        self.telemetry.len()
+                    )
+                } else {
+                    reason
+                };
+                return Err(self.die(format!("bad answer to step {}: {reason}", input.step)));
+            }
+        }
+        self.telemetry.copy_from_slice(&self.values[self.width..]);
+        Ok(match self.kind {
+            CommandKind::Wrench => Command::Wrench([self.values[0], self.values[1], self.values[2], self.values[3]]),
+            CommandKind::RotorSpeeds => Command::RotorSpeeds(self.values[..self.width].to_vec()),
+        })
+    }
+
+    fn reset(&mut self) {
+        if self.failed.is_none()
+            && let Err(e) = self.child.send(protocol::RESET)
+        {
+            let _ = self.die(format!("cannot send the reset: {e}"));
+        }
+        self.telemetry.iter_mut().for_each(|v| *v = 0.0);
+    }
+
+    fn telemetry_names(&self) -> Vec<String> {
+        self.telemetry_names.clone()
+    }
+
+    fn write_telemetry(&self, out: &mut [f64]) {
+        out[..self.telemetry.len()].copy_from_slice(&self.telemetry);
+    }
+}
+
+#[cfg(all(test, unix))]
+mod tests;

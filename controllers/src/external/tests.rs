@@ -1,0 +1,275 @@
+//! Tests of the external controller: the Python reference clients fly the test plant, and each
+//! protocol violation gives its error. They spawn `python3`.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use super::*;
+use crate::testing::{CONTROL_DT, RigidBody, Sample, fly, fly_with, hover_at, max_after, x_airframes};
+use crate::types::{Measurement, Reference};
+
+/// `assets/controllers/` of the repository.
+fn assets() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/controllers")
+}
+
+fn client(script: &str) -> ExternalConfig {
+    ExternalConfig {
+        command: vec!["python3".into(), assets().join(script).display().to_string()],
+        ..Default::default()
+    }
+}
+
+/// Settling time of the reference clients' position loop: 10 / wp, wp as in hover.py.
+fn settle_time(af: &AirframeInfo) -> f64 {
+    let l = &af.limits;
+    let tau = af.motor_time_constant_s();
+    let wn = |limit: f64, j: f64| {
+        let w = (limit / j / 0.5).sqrt().min(1.0 / (10.0 * CONTROL_DT));
+        if tau > 0.0 { w.min(1.0 / (4.0 * tau)) } else { w }
+    };
+    let wp = 0.25 * wn(l.u2_max_nm, af.inertia_kg_m2[0]).min(wn(l.u3_max_nm, af.inertia_kg_m2[1]));
+    10.0 / wp
+}
+
+/// hover.py (PD) and pid.py fly a step from (0, 0, 1) to (0.5, -0.5, 1.5) on cf2x and x_quad
+/// through the protocol, and settle within 2 cm after 10 / wp (a critically damped loop is within
+/// 5e-4 of the step by then). pid.py's integral pole at -0.3 wp settles more slowly: its linear
+/// step response is within 7e-4 of the step after 25 / wp, so it gets 2.5 times that.
+#[test]
+fn python_clients_fly_the_test_plant() {
+    let target = [0.5, -0.5, 1.5];
+    for (name, af) in x_airframes() {
+        for (script, factor) in [("hover.py", 1.0), ("pid.py", 2.5)] {
+            let mut c = ExternalController::new(&client(script), &af, CONTROL_DT).expect("starts");
+            assert_eq!(c.telemetry_names()[..2], ["roll_d[rad]", "pitch_d[rad]"]);
+            let t_settle = factor * settle_time(&af);
+            let start = RigidBody::at_rest([0.0, 0.0, 1.0], [0.0; 3]);
+            let run = fly(&mut c, &af, start, hover_at(target), t_settle + 1.0);
+            let err = max_after(&run, t_settle, |s| (s.body.p - nalgebra::Vector3::from(target)).norm());
+            let mut telemetry = vec![0.0; c.telemetry_names().len()];
+            c.write_telemetry(&mut telemetry);
+            eprintln!("{name} {script}: |p - p_d| <= {err:.2e} m after {t_settle:.2} s; telemetry {telemetry:?}");
+            assert!(err < 0.02, "{name} {script}: {err} m after {t_settle} s");
+            // roll_d, pitch_d: level in hover, within the tilt the remaining error asks for.
+            assert!(telemetry[..2].iter().all(|v| v.abs() < 0.05), "{telemetry:?}");
+        }
+    }
+}
+
+/// The body is 10 % heavier than the airframe the client is told: hover.py's PD sags by
+/// about 0.1 g / kp, pid.py's integral removes the offset (below 5 mm).
+#[test]
+fn pid_client_removes_a_mass_error() {
+    let af = crate::testing::x_quad();
+    let mut plant = af.clone();
+    plant.mass_kg *= 1.1;
+    let t = 2.0 * settle_time(&af);
+    let sag = |script: &str| {
+        let mut c = ExternalController::new(&client(script), &af, CONTROL_DT).expect("starts");
+        let start = RigidBody::at_rest([0.0, 0.0, 1.0], [0.0; 3]);
+        let run: Vec<Sample> = fly_with(&mut c, &af, &plant, start, |_| hover_at([0.0, 0.0, 1.0]), t + 0.5);
+        max_after(&run, t, |s| (s.body.p.z - 1.0).abs())
+    };
+    let wp = 10.0 / settle_time(&af);
+    let expected_sag = 0.1 * af.gravity_m_s2 / (wp * wp);
+    let (pd, pid) = (sag("hover.py"), sag("pid.py"));
+    eprintln!("+10 % mass: hover.py sags {pd:.4} m (PD prediction {expected_sag:.4} m), pid.py {pid:.2e} m");
+    assert!((pd - expected_sag).abs() < 0.2 * expected_sag, "{pd} vs {expected_sag}");
+    assert!(pid < 0.005, "{pid}");
+}
+
+/// After a reset, pid.py answers the same steps with the same commands as a fresh one.
+#[test]
+fn reset_reaches_the_child() {
+    let af = crate::testing::cf2x();
+    let commands = |c: &mut ExternalController| -> Vec<Command> {
+        let r = hover_at([0.01, 0.0, 1.0]);
+        (0..50u64)
+            .map(|k| {
+                let m = Measurement {
+                    position_m: [0.0, 0.0, 1.0 + 0.001 * k as f64],
+                    ..Default::default()
+                };
+                c.update(&input(k, &m, &r, &af)).expect("answer")
+            })
+            .collect()
+    };
+    let mut used = ExternalController::new(&client("pid.py"), &af, CONTROL_DT).expect("starts");
+    let fresh = commands(&mut used);
+    assert_ne!(commands(&mut used), fresh, "the integral carries over");
+    used.reset();
+    assert_eq!(commands(&mut used), fresh);
+}
+
+fn input<'a>(k: u64, m: &'a Measurement, r: &'a Reference, af: &'a AirframeInfo) -> ControlInput<'a> {
+    ControlInput {
+        time_s: k as f64 * CONTROL_DT,
+        step: k,
+        dt_s: CONTROL_DT,
+        measurement: m,
+        reference: r,
+        airframe: af,
+        applied_wrench: None,
+    }
+}
+
+/// A fake client: does the handshake (telemetry `t1[1]`), writes `starting fake` to stderr, then
+/// runs `body` for each step line `line` (the step index in `k`).
+fn fake(body: &str) -> ExternalConfig {
+    let script = format!(
+        "import json, sys, time, math\n\
+         h = json.loads(sys.stdin.readline())\n\
+         sys.stderr.write('starting fake\\n'); sys.stderr.flush()\n\
+         print(json.dumps({{'type': 'ready', 'protocol': 'quadsim-controller', 'version': 1, \
+         'command': 'wrench', 'telemetry': ['t1[1]']}}), flush=True)\n\
+         for line in sys.stdin:\n\
+         \x20   k = int(json.loads(line)[0])\n\
+         \x20   u = [h['airframe']['mass_kg'] * 9.81, 0.0, 0.0, 0.0, 0.5]\n\
+         {}\n\
+         \x20   print(json.dumps(u), flush=True)\n",
+        body.lines().map(|l| format!("    {l}")).collect::<Vec<_>>().join("\n")
+    );
+    ExternalConfig {
+        command: vec!["python3".into(), "-c".into(), script],
+        timeout_s: 0.5,
+        ..Default::default()
+    }
+}
+
+/// Runs `cfg` for up to 20 steps; returns the first error, the child's pid and the steps done.
+fn run_until_error(cfg: &ExternalConfig) -> (String, u32, u64) {
+    let af = crate::testing::x_quad();
+    let mut c = ExternalController::new(cfg, &af, CONTROL_DT).expect("handshake succeeds");
+    let pid = c.child_id();
+    let m = Measurement::default();
+    let r = hover_at([0.0; 3]);
+    for k in 0..20 {
+        if let Err(e) = c.update(&input(k, &m, &r, &af)) {
+            // Later steps fail the same way.
+            let again = c.update(&input(k + 1, &m, &r, &af)).expect_err("stays failed");
+            assert_eq!(again.to_string(), e.to_string());
+            return (e.to_string(), pid, k);
+        }
+    }
+    panic!("no error in 20 steps");
+}
+
+/// Linux: a reaped child has no /proc entry (a zombie keeps one).
+fn reaped(pid: u32) -> bool {
+    !Path::new(&format!("/proc/{pid}")).exists()
+}
+
+#[test]
+fn protocol_violations_are_clear_errors() {
+    let cases: [(&str, &str, &[&str]); 6] = [
+        ("if k == 3:\n    print('hello there', flush=True); continue", "malformed", &["bad answer to step 3", "not a JSON array", "hello there"]),
+        ("if k == 2:\n    u = u[:3]", "short", &["bad answer to step 2", "answer has 3 values; expected 5", "(4 command values and 1 telemetry values)"]),
+        ("if k == 4:\n    u[2] = float('nan')", "nan", &["bad answer to step 4", "value 3 (`u3_nm`) is NaN"]),
+        ("if k == 1:\n    u[4] = 'x'", "string", &["value 5 (`t1[1]`)", "is not a number"]),
+        ("if k == 5:\n    sys.stderr.write('Traceback: ValueError: bad gain\\n'); sys.exit(3)", "exit", &["exited (exit status: 3) before answering step 5", "ValueError: bad gain", "starting fake"]),
+        ("if k == 2:\n    u = {'error': 'estimator diverged'}", "error object", &["the child reported at step 2: estimator diverged"]),
+    ];
+    for (body, what, needles) in cases {
+        let (err, pid, _) = run_until_error(&fake(body));
+        eprintln!("{what}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{what}: `{n}` not in: {err}");
+        }
+        assert!(err.contains("tail of its stderr:\nstarting fake"), "{what}: {err}");
+        assert!(reaped(pid), "{what}: child {pid} not reaped");
+    }
+}
+
+/// No answer within `timeout_s`: the error says so within about the timeout, and the child is
+/// killed and reaped.
+#[test]
+fn a_silent_child_times_out() {
+    let start = Instant::now();
+    let (err, pid, k) = run_until_error(&fake("if k == 2:\n    time.sleep(30)"));
+    let elapsed = start.elapsed();
+    eprintln!("timeout after {elapsed:?}: {err}");
+    assert_eq!(k, 2);
+    assert!(err.contains("no answer to step 2"), "{err}");
+    // Start-up (python3) plus one 0.5 s timeout, plus the grace to end the child.
+    assert!(elapsed < Duration::from_secs(5), "{elapsed:?}");
+    assert!(reaped(pid), "child {pid} not reaped");
+}
+
+#[test]
+fn handshake_failures_are_clear_errors() {
+    let af = crate::testing::x_quad();
+    let py = |script: &str| ExternalConfig {
+        command: vec!["python3".into(), "-c".into(), script.into()],
+        startup_timeout_s: 5.0,
+        ..Default::default()
+    };
+    let cases = [
+        (
+            py("import sys, json\nsys.stdin.readline()\nprint(json.dumps({'type': 'ready', 'protocol': 'quadsim-controller', 'version': 7, 'command': 'wrench'}), flush=True)"),
+            "version 7",
+        ),
+        (py("import sys\nsys.stdin.readline()\nprint('ok', flush=True)"), "not a valid `ready` object"),
+        (
+            py("import sys\nsys.stderr.write('ImportError: no module named numpy\\n')\nsys.exit(1)"),
+            "exited (exit status: 1) before answering the handshake",
+        ),
+        (
+            ExternalConfig {
+                command: vec!["/nonexistent/quadsim-controller".into()],
+                ..Default::default()
+            },
+            "cannot start `/nonexistent/quadsim-controller`",
+        ),
+        (ExternalConfig::default(), "external.command"),
+        (
+            ExternalConfig {
+                timeout_s: 0.0,
+                ..client("hover.py")
+            },
+            "external.timeout_s",
+        ),
+    ];
+    for (cfg, needle) in cases {
+        let err = ExternalController::new(&cfg, &af, CONTROL_DT).err().expect("must fail").to_string();
+        eprintln!("{err}");
+        assert!(err.contains(needle), "`{needle}` not in: {err}");
+    }
+    let err = ExternalController::new(
+        &py("import sys\nsys.stderr.write('ImportError: no module named numpy\\n')\nsys.exit(1)"),
+        &af,
+        CONTROL_DT,
+    )
+    .err()
+    .expect("fails")
+    .to_string();
+    assert!(err.contains("ImportError: no module named numpy"), "{err}");
+}
+
+/// Dropping a running controller ends and reaps its child.
+#[test]
+fn drop_reaps_the_child() {
+    let af = crate::testing::x_quad();
+    let c = ExternalController::new(&client("hover.py"), &af, CONTROL_DT).expect("starts");
+    let pid = c.child_id();
+    assert!(!reaped(pid));
+    drop(c);
+    assert!(reaped(pid), "child {pid} not reaped");
+    // A child that ignores the end of its stdin is killed after the grace period.
+    let stubborn = ExternalConfig {
+        command: vec![
+            "python3".into(),
+            "-c".into(),
+            "import sys, json, time\nsys.stdin.readline()\nprint(json.dumps({'type': 'ready', 'protocol': \
+             'quadsim-controller', 'version': 1, 'command': 'wrench'}), flush=True)\ntime.sleep(60)"
+                .into(),
+        ],
+        ..Default::default()
+    };
+    let c = ExternalController::new(&stubborn, &af, CONTROL_DT).expect("starts");
+    let pid = c.child_id();
+    let start = Instant::now();
+    drop(c);
+    assert!(reaped(pid), "child {pid} not reaped");
+    assert!(start.elapsed() < Duration::from_secs(3), "{:?}", start.elapsed());
+}
