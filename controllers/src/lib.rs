@@ -43,6 +43,13 @@ pub mod types;
 #[cfg(test)]
 mod testing;
 
+#[cfg(test)]
+mod readme_examples;
+
+// Lets the README example (compiled into the tests) name this crate as its users do.
+#[cfg(test)]
+extern crate self as quadsim_controllers;
+
 pub use config::ControllerConfig;
 pub use controller::Controller;
 pub use error::ControllerError;

@@ -273,3 +273,79 @@ fn drop_reaps_the_child() {
     assert!(reaped(pid), "child {pid} not reaped");
     assert!(start.elapsed() < Duration::from_secs(3), "{:?}", start.elapsed());
 }
+
+/// The example exchange of `docs/controller-protocol.md` is real: its `hello` line is what the
+/// simulator sends for the paper airframe at 400 Hz, its step lines are what it sends for the
+/// state they describe, and `hover.py` answers them with the lines shown.
+#[test]
+fn the_documented_exchange_is_real() {
+    let doc_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/controller-protocol.md");
+    let doc = std::fs::read_to_string(&doc_path).expect("docs/controller-protocol.md");
+    let block = doc
+        .split("<!-- exchange:begin -->")
+        .nth(1)
+        .and_then(|rest| rest.split("<!-- exchange:end -->").next())
+        .expect("exchange markers");
+    let sent: Vec<&str> = block.lines().filter_map(|l| l.strip_prefix("> ")).collect();
+    let answered: Vec<&str> = block.lines().filter_map(|l| l.strip_prefix("< ")).collect();
+
+    let af = AirframeInfo::paper();
+    let hello = String::from_utf8(protocol::hello(&af, 0.0025, &Map::new())).expect("utf-8");
+    let m0 = Measurement {
+        position_m: [0.0, 0.0, 1.0],
+        accel_m_s2: [0.0, 0.0, 9.81],
+        ..Default::default()
+    };
+    let m1 = Measurement {
+        position_m: [0.0, 0.0, 0.999],
+        velocity_m_s: [0.0, 0.0, -0.02],
+        accel_m_s2: [0.0, 0.0, 9.79],
+        ..Default::default()
+    };
+    let r = Reference {
+        position_m: [0.1, 0.0, 1.0],
+        yaw_rad: 0.0,
+    };
+    let mut step0 = Vec::new();
+    protocol::write_step(&mut step0, &input(0, &m0, &r, &af));
+    let mut step1 = Vec::new();
+    let mut in1 = input(1, &m1, &r, &af);
+    in1.applied_wrench = Some([7.2594, 0.0, 0.0, 0.0]);
+    protocol::write_step(&mut step1, &in1);
+    let expected_sent = [hello, String::from_utf8(step0).expect("utf-8"), String::from_utf8(step1).expect("utf-8")];
+    let expected_sent: Vec<&str> = expected_sent.iter().map(|s| s.trim_end()).collect();
+    assert_eq!(sent, expected_sent, "the simulator's lines in the document are stale");
+
+    let mut child = std::process::Command::new("python3")
+        .arg(assets().join("hover.py"))
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("python3");
+    {
+        use std::io::Write;
+        let mut stdin = child.stdin.take().expect("stdin");
+        for l in &sent {
+            writeln!(stdin, "{l}").expect("write");
+        }
+    }
+    let out = child.wait_with_output().expect("hover.py runs");
+    let got = String::from_utf8(out.stdout).expect("utf-8");
+    let got: Vec<&str> = got.lines().collect();
+    assert_eq!(answered, got, "hover.py's lines in the document are stale");
+}
+
+/// The README's minimal Python client holds altitude: a PD with kp = kd = 4 (a double pole at
+/// -2 rad/s) closes a 0.1 m gap to within 1 mm after 5 s on x_quad (motor lag 0.03 s), and
+/// leaves x and y alone.
+#[test]
+fn readme_python_client_holds_altitude() {
+    let af = crate::testing::x_quad();
+    let mut c = ExternalController::new(&client("minimal.py"), &af, CONTROL_DT).expect("starts");
+    let start = RigidBody::at_rest([0.0, 0.0, 0.9], [0.0; 3]);
+    let run = fly(&mut c, &af, start, hover_at([0.0, 0.0, 1.0]), 6.0);
+    let err = max_after(&run, 5.0, |s| (s.body.p.z - 1.0).abs());
+    let drift = max_after(&run, 0.0, |s| s.body.p.x.hypot(s.body.p.y));
+    assert!(err < 1e-3, "{err}");
+    assert!(drift < 1e-9, "{drift}");
+}
