@@ -88,6 +88,12 @@ fn main() {
         protocol::parse_answer(answer, 6, &|i| format!("v{i}"), &mut values).expect("parses");
     }
     let ns = start.elapsed().as_secs_f64() * 1e9 / n as f64;
-    println!("external_roundtrip: encode + parse without I/O: {ns:.0} ns per step ({} bytes per step line)", out.len());
-    println!("external_roundtrip: {client}: median {:.0} control steps/s over 3 runs of {steps}", rates[1]);
+    println!(
+        "external_roundtrip: encode + parse without I/O: {ns:.0} ns per step ({} bytes per step line)",
+        out.len()
+    );
+    println!(
+        "external_roundtrip: {client}: median {:.0} control steps/s over 3 runs of {steps}",
+        rates[1]
+    );
 }

@@ -22,7 +22,11 @@ fn airframe_error(name: &str, quantity: &str, reason: String) -> ControllerError
 pub fn rigid_airframe(name: &str, af: &AirframeInfo) -> Result<(), ControllerError> {
     let positive = |v: f64| v.is_finite() && v > 0.0;
     if !positive(af.mass_kg) {
-        return Err(airframe_error(name, "mass_kg", format!("must be positive and finite, got {}", af.mass_kg)));
+        return Err(airframe_error(
+            name,
+            "mass_kg",
+            format!("must be positive and finite, got {}", af.mass_kg),
+        ));
     }
     for (i, &j) in af.inertia_kg_m2.iter().enumerate() {
         if !positive(j) {
@@ -61,9 +65,17 @@ pub fn rigid_airframe(name: &str, af: &AirframeInfo) -> Result<(), ControllerErr
             ),
         ));
     }
-    for (key, v) in [("limits.u2_max_nm", l.u2_max_nm), ("limits.u3_max_nm", l.u3_max_nm), ("limits.u4_max_nm", l.u4_max_nm)] {
+    for (key, v) in [
+        ("limits.u2_max_nm", l.u2_max_nm),
+        ("limits.u3_max_nm", l.u3_max_nm),
+        ("limits.u4_max_nm", l.u4_max_nm),
+    ] {
         if !positive(v) {
-            return Err(airframe_error(name, key, format!("must be positive and finite, got {v}")));
+            return Err(airframe_error(
+                name,
+                key,
+                format!("must be positive and finite, got {v}"),
+            ));
         }
     }
     Ok(())
@@ -117,7 +129,10 @@ pub fn in_range(key: &str, v: f64, lo: f64, hi: f64, open_lo: bool) -> Result<()
 pub fn non_negative(key: &str, v: &[f64]) -> Result<(), ControllerError> {
     for (i, x) in v.iter().enumerate() {
         if !(x.is_finite() && *x >= 0.0) {
-            return Err(invalid(&format!("{key}[{i}]"), format!("must be a non-negative finite number, got {x}")));
+            return Err(invalid(
+                &format!("{key}[{i}]"),
+                format!("must be a non-negative finite number, got {x}"),
+            ));
         }
     }
     Ok(())

@@ -109,7 +109,9 @@ impl GeometricGains {
         let tau = af.motor_time_constant_s();
         let wn_att: [f64; 3] = std::array::from_fn(|i| {
             let alpha = authority[i] / af.inertia_kg_m2[i];
-            let mut wn = (alpha / FULL_AUTHORITY_ERROR).sqrt().min(1.0 / (SAMPLING_FACTOR * control_dt_s));
+            let mut wn = (alpha / FULL_AUTHORITY_ERROR)
+                .sqrt()
+                .min(1.0 / (SAMPLING_FACTOR * control_dt_s));
             if tau > 0.0 {
                 wn = wn.min(1.0 / (MOTOR_LAG_FACTOR * tau));
             }
@@ -312,7 +314,9 @@ mod tests {
             let t_settle = 10.0 / wn_p;
             let start = RigidBody::at_rest([0.0, 0.0, 1.0], [0.0; 3]);
             let run = fly(&mut c, &af, start, hover_at([1.0, 0.0, 1.0]), t_settle + 2.0);
-            let err = max_after(&run, t_settle, |s| (s.body.p - nalgebra::Vector3::new(1.0, 0.0, 1.0)).norm());
+            let err = max_after(&run, t_settle, |s| {
+                (s.body.p - nalgebra::Vector3::new(1.0, 0.0, 1.0)).norm()
+            });
             let overshoot = run.iter().map(|s| s.body.p.x).fold(f64::MIN, f64::max) - 1.0;
             let z_dev = max_after(&run, 0.0, |s| (s.body.p.z - 1.0).abs());
             eprintln!(
@@ -344,7 +348,10 @@ mod tests {
         let h = |wf: f64| {
             let (nr, ni) = (-wf * wf, k_v * wf);
             let (dr, di) = (k_x - wf * wf, k_v * wf);
-            ((nr * nr + ni * ni).sqrt() / (dr * dr + di * di).sqrt(), ni.atan2(nr) - di.atan2(dr))
+            (
+                (nr * nr + ni * ni).sqrt() / (dr * dr + di * di).sqrt(),
+                ni.atan2(nr) - di.atan2(dr),
+            )
         };
         let ((gx, px), (gy, py)) = (h(w), h(2.0 * w));
         (0..4000)
@@ -398,18 +405,35 @@ mod tests {
             let jerk_max = (w.powi(3)).hypot(0.5 * (2.0 * w).powi(3));
             let bound_ff = jerk_max * lag / k.k_x[0] + 0.01;
             let mut ff = WithFeedForward(c.clone());
-            let run = fly_with(&mut ff, &af, &af, start_at(), |t| hover_at(figure_eight(t).position_m), 16.0);
+            let run = fly_with(
+                &mut ff,
+                &af,
+                &af,
+                start_at(),
+                |t| hover_at(figure_eight(t).position_m),
+                16.0,
+            );
             let err_ff = tracking_error(&run, 8.0);
 
             let mut plain = c;
-            let run = fly_with(&mut plain, &af, &af, start_at(), |t| hover_at(figure_eight(t).position_m), 24.0);
+            let run = fly_with(
+                &mut plain,
+                &af,
+                &af,
+                start_at(),
+                |t| hover_at(figure_eight(t).position_m),
+                24.0,
+            );
             let err_plain = tracking_error(&run, 16.0);
             let predicted = predicted_lag_error(k.k_x[0], k.k_v[0], w);
             eprintln!(
                 "{name}: figure-eight, feed-forward: max error {err_ff:.3} m (bound {bound_ff:.3}); \
                  position only: {err_plain:.3} m (linear prediction {predicted:.3} m)"
             );
-            assert!(err_ff < bound_ff, "{name}: {err_ff} m with feed-forward, bound {bound_ff} m");
+            assert!(
+                err_ff < bound_ff,
+                "{name}: {err_ff} m with feed-forward, bound {bound_ff} m"
+            );
             assert!(
                 (err_plain - predicted).abs() < 0.15 * predicted,
                 "{name}: {err_plain} m without feed-forward, predicted {predicted} m"
@@ -436,14 +460,14 @@ mod tests {
     fn rejects_what_it_cannot_fly() {
         let mut af = crate::testing::cf2x();
         af.limits.u1_max_n = af.weight_n();
-        let err = GeometricSe3::new(&GeometricConfig::default(), &af, CONTROL_DT).err().expect("rejected");
+        let err = GeometricSe3::new(&GeometricConfig::default(), &af, CONTROL_DT).expect_err("rejected");
         assert!(err.to_string().contains("limits.u1_max_n"), "{err}");
         let af = crate::testing::cf2x();
         let cfg = GeometricConfig {
             k_r_1_s2: Some([1.0, -1.0, 1.0]),
             ..Default::default()
         };
-        let err = GeometricSe3::new(&cfg, &af, CONTROL_DT).err().expect("rejected");
+        let err = GeometricSe3::new(&cfg, &af, CONTROL_DT).expect_err("rejected");
         assert!(err.to_string().contains("geometric.k_r_1_s2[1]"), "{err}");
         assert!(GeometricSe3::new(&GeometricConfig::default(), &af, 0.0).is_err());
     }

@@ -104,7 +104,8 @@ impl OpenLoop {
             });
         }
         let path = cfg.file.display().to_string();
-        let text = std::fs::read_to_string(&cfg.file).map_err(|e| file_error(&path, None, format!("cannot read: {e}")))?;
+        let text =
+            std::fs::read_to_string(&cfg.file).map_err(|e| file_error(&path, None, format!("cannot read: {e}")))?;
         Self::parse(&text, &path, cfg, af)
     }
 
@@ -126,7 +127,9 @@ impl OpenLoop {
             .enumerate()
             .map(|(i, l)| (i + 1, l.trim()))
             .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-        let (header_line, header) = lines.next().ok_or_else(|| file_error(path, None, "has no header line"))?;
+        let (header_line, header) = lines
+            .next()
+            .ok_or_else(|| file_error(path, None, "has no header line"))?;
         let names: Vec<&str> = header.split(',').map(str::trim).collect();
         let picks: Vec<usize> = match &cfg.columns {
             Some(wanted) => {
@@ -139,7 +142,11 @@ impl OpenLoop {
                 let mut picks = Vec::with_capacity(wanted.len());
                 for w in wanted {
                     let i = names.iter().position(|n| n == w).ok_or_else(|| {
-                        file_error(path, Some(header_line), format!("has no column `{w}` (header: {header})"))
+                        file_error(
+                            path,
+                            Some(header_line),
+                            format!("has no column `{w}` (header: {header})"),
+                        )
                     })?;
                     picks.push(i);
                 }
@@ -154,7 +161,11 @@ impl OpenLoop {
                     return Err(file_error(
                         path,
                         Some(header_line),
-                        format!("has {} columns; expected {} (the time and {what})", names.len(), width + 1),
+                        format!(
+                            "has {} columns; expected {} (the time and {what})",
+                            names.len(),
+                            width + 1
+                        ),
                     ));
                 }
                 (0..=width).collect()
@@ -173,7 +184,11 @@ impl OpenLoop {
             }
             for (k, &col) in picks.iter().enumerate() {
                 let v: f64 = fields[col].parse().map_err(|_| {
-                    file_error(path, Some(line_no), format!("`{}` in column `{}` is not a number", fields[col], names[col]))
+                    file_error(
+                        path,
+                        Some(line_no),
+                        format!("`{}` in column `{}` is not a number", fields[col], names[col]),
+                    )
                 })?;
                 if !v.is_finite() {
                     return Err(file_error(
@@ -362,7 +377,7 @@ mod tests {
             columns: Some(["t", "u1", "u2", "u3", "u5"].map(String::from).to_vec()),
             ..c
         };
-        let err = parse(text, &c).err().expect("fails").to_string();
+        let err = parse(text, &c).expect_err("fails").to_string();
         assert!(err.starts_with("test.csv:1:") && err.contains("`u5`"), "{err}");
     }
 
@@ -372,27 +387,44 @@ mod tests {
         let rotors = cfg(PlaybackCommand::RotorSpeeds, Interpolation::Linear);
         let cases = [
             ("time_s,w1,w2,w3\n0,1,2,3\n", "test.csv:1:", "4 rotors"),
-            ("# c\ntime_s,w1,w2,w3,w4\n0,1,2,3,4\n0.1,1,NaN,3,4\n", "test.csv:4:", "not a finite number"),
-            ("time_s,w1,w2,w3,w4\n0,1,2,3,4\n0.1,1,2,3,4\n0.1,1,2,3,4\n", "test.csv:4:", "does not increase"),
-            ("time_s,w1,w2,w3,w4\n0,1,2,3,4\n0.1,1,x,3,4\n", "test.csv:3:", "`x` in column `w2`"),
+            (
+                "# c\ntime_s,w1,w2,w3,w4\n0,1,2,3,4\n0.1,1,NaN,3,4\n",
+                "test.csv:4:",
+                "not a finite number",
+            ),
+            (
+                "time_s,w1,w2,w3,w4\n0,1,2,3,4\n0.1,1,2,3,4\n0.1,1,2,3,4\n",
+                "test.csv:4:",
+                "does not increase",
+            ),
+            (
+                "time_s,w1,w2,w3,w4\n0,1,2,3,4\n0.1,1,x,3,4\n",
+                "test.csv:3:",
+                "`x` in column `w2`",
+            ),
             ("time_s,w1,w2,w3,w4\n0,1,2,3\n", "test.csv:2:", "4 fields"),
             ("time_s,w1,w2,w3,w4\n0,1,2,3,901\n", "test.csv:2:", "outside [0, 900]"),
             ("time_s,w1,w2,w3,w4\n", "test.csv:", "no rows"),
         ];
         for (text, at, what) in cases {
-            let err = parse(text, &rotors).err().expect("must fail").to_string();
+            let err = parse(text, &rotors).expect_err("must fail").to_string();
             assert!(err.starts_with(at) && err.contains(what), "{text:?}: {err}");
         }
         let wrench = cfg(PlaybackCommand::Wrench, Interpolation::Hold);
-        let err = parse("t,u1,u2,u3,u4,u5\n", &wrench).err().expect("fails").to_string();
+        let err = parse("t,u1,u2,u3,u4,u5\n", &wrench).expect_err("fails").to_string();
         assert!(err.contains("has 6 columns; expected 5"), "{err}");
         let missing = OpenLoopConfig {
             file: PathBuf::from("/nonexistent/quadsim/commands.csv"),
             ..wrench
         };
-        let err = OpenLoop::new(&missing, &x_quad(), CONTROL_DT).err().expect("fails").to_string();
-        assert!(err.starts_with("/nonexistent/quadsim/commands.csv: cannot read"), "{err}");
-        let err = OpenLoop::new(&OpenLoopConfig::default(), &x_quad(), CONTROL_DT).err().expect("fails");
+        let err = OpenLoop::new(&missing, &x_quad(), CONTROL_DT)
+            .expect_err("fails")
+            .to_string();
+        assert!(
+            err.starts_with("/nonexistent/quadsim/commands.csv: cannot read"),
+            "{err}"
+        );
+        let err = OpenLoop::new(&OpenLoopConfig::default(), &x_quad(), CONTROL_DT).expect_err("fails");
         assert!(err.to_string().contains("open_loop.file"), "{err}");
     }
 }

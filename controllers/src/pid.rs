@@ -298,7 +298,7 @@ mod tests {
     use crate::config::ControllerConfig;
     use crate::types::{Measurement, Reference};
 
-    use crate::testing::{RigidBody, Sample, crazyflie, hover_at, kilo_quad, max_after, CONTROL_DT};
+    use crate::testing::{CONTROL_DT, RigidBody, Sample, crazyflie, hover_at, kilo_quad, max_after};
 
     /// Flies the default `pid` controller on `af` from `start` towards `reference` for
     /// `duration_s`; checks every command against the airframe's limits.

@@ -323,7 +323,10 @@ impl Px4Cascade {
         });
 
         // Acceleration to thrust (PX4 `_accelerationControl`).
-        let body_z = limit_tilt(Vector3::new(acc[0], acc[1], g).normalize(), c.mpc_tiltmax_air.to_radians());
+        let body_z = limit_tilt(
+            Vector3::new(acc[0], acc[1], g).normalize(),
+            c.mpc_tiltmax_air.to_radians(),
+        );
         let collective = (acc[2] + g) * (self.hover / g) / body_z.z;
         let mut thr = body_z * collective;
 
@@ -362,7 +365,12 @@ impl Px4Cascade {
         let dyaw = canonical((qd_red.inverse() * qd).into_inner());
         let (w, z) = (dyaw.w.clamp(-1.0, 1.0), dyaw.k.clamp(-1.0, 1.0));
         let yaw_w = c.mc_yaw_weight;
-        let partial = UnitQuaternion::from_quaternion(Quaternion::new((yaw_w * w.acos()).cos(), 0.0, 0.0, (yaw_w * z.asin()).sin()));
+        let partial = UnitQuaternion::from_quaternion(Quaternion::new(
+            (yaw_w * w.acos()).cos(),
+            0.0,
+            0.0,
+            (yaw_w * z.asin()).sin(),
+        ));
         let qd_weighted = qd_red * partial;
         let qe = canonical((q.inverse() * qd_weighted).into_inner());
         let eq = 2.0 * qe.imag();
@@ -414,15 +422,15 @@ impl Controller for Px4Cascade {
         let tau = self.rate(rate_sp, m.gyro_rad_s, input.dt_s);
         let l = &af.limits;
         let torque_max = [l.u2_max_nm, l.u3_max_nm, l.u4_max_nm];
-        for i in 0..3 {
-            self.saturated[i] = if tau[i] >= 1.0 {
+        self.saturated = tau.map(|t| {
+            if t >= 1.0 {
                 1.0
-            } else if tau[i] <= -1.0 {
+            } else if t <= -1.0 {
                 -1.0
             } else {
                 0.0
-            };
-        }
+            }
+        });
         let u = [
             thr.norm() * l.u1_max_n,
             tau[0] * torque_max[0],
@@ -550,7 +558,9 @@ mod tests {
             let speed = max_after(&run, 0.0, |s| s.body.v.x.hypot(s.body.v.y));
             let tilt = max_after(&run, 0.0, |s| s.body.tilt().to_degrees());
             let err = max_after(&run, 13.0, |s| (s.body.p.x - 30.0).abs());
-            eprintln!("{name}: 30 m step: speed <= {speed:.2} m/s, tilt <= {tilt:.1} deg, |x - 30| <= {err:.3} m after 13 s");
+            eprintln!(
+                "{name}: 30 m step: speed <= {speed:.2} m/s, tilt <= {tilt:.1} deg, |x - 30| <= {err:.3} m after 13 s"
+            );
             assert!(speed < 12.0 * 1.2, "{name}: speed {speed}");
             assert!(tilt < 50.0, "{name}: tilt {tilt}");
             assert!(err < 0.1, "{name}: {err} m from the target after 13 s");
@@ -585,21 +595,21 @@ mod tests {
     fn rejects_what_it_cannot_fly() {
         let mut af = crate::testing::cf2x();
         af.inertia_kg_m2[2] = 0.0;
-        let err = Px4Cascade::new(&Px4Config::default(), &af, CONTROL_DT).err().expect("rejected");
+        let err = Px4Cascade::new(&Px4Config::default(), &af, CONTROL_DT).expect_err("rejected");
         assert!(err.to_string().contains("inertia_kg_m2[2]"), "{err}");
         let af = crate::testing::cf2x();
         let cfg = Px4Config {
             mpc_thr_hover: Some(1.5),
             ..Default::default()
         };
-        let err = Px4Cascade::new(&cfg, &af, CONTROL_DT).err().expect("rejected");
+        let err = Px4Cascade::new(&cfg, &af, CONTROL_DT).expect_err("rejected");
         assert!(err.to_string().contains("px4.mpc_thr_hover"), "{err}");
         let cfg = Px4Config {
             mpc_thr_min: 0.5,
             ..Default::default()
         };
         // cf2x hovers at 1 / 2.25 = 0.44 of full thrust, below this thrust floor.
-        let err = Px4Cascade::new(&cfg, &af, CONTROL_DT).err().expect("rejected");
+        let err = Px4Cascade::new(&cfg, &af, CONTROL_DT).expect_err("rejected");
         assert!(err.to_string().contains("hover thrust"), "{err}");
     }
 
@@ -608,7 +618,10 @@ mod tests {
         let af = crate::testing::x_quad();
         let run = |c: &mut Px4Cascade| {
             let start = RigidBody::at_rest([0.0, 0.0, 1.0], [0.0; 3]);
-            fly(c, &af, start, hover_at([1.0, 0.5, 1.5]), 1.0).into_iter().map(|s| s.u).collect::<Vec<_>>()
+            fly(c, &af, start, hover_at([1.0, 0.5, 1.5]), 1.0)
+                .into_iter()
+                .map(|s| s.u)
+                .collect::<Vec<_>>()
         };
         let mut c = controller(&af);
         let fresh = run(&mut c);

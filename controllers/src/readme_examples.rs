@@ -19,7 +19,7 @@ fn readme_block(name: &str) -> String {
         .nth(1)
         .and_then(|r| r.split(end.as_str()).next())
         .unwrap_or_else(|| panic!("README has no {begin}"));
-    let body = inner.trim().splitn(2, '\n').nth(1).expect("a fenced block");
+    let (_, body) = inner.trim().split_once('\n').expect("a fenced block");
     body.strip_suffix("```").expect("closing fence").to_string()
 }
 

@@ -64,7 +64,15 @@ pub fn kilo_quad() -> AirframeInfo {
 /// An X quad: four rotors at (+-d, +-d, 0), front-right and back-left counter-clockwise; limits
 /// from the rotors: U1 up to four rotors at full speed, each torque up to what half the
 /// differential thrust (or drag) range gives.
-fn x_quad_from(mass_kg: f64, inertia_kg_m2: [f64; 3], d: f64, kf: f64, km: f64, max_speed: f64, tau_s: f64) -> AirframeInfo {
+fn x_quad_from(
+    mass_kg: f64,
+    inertia_kg_m2: [f64; 3],
+    d: f64,
+    kf: f64,
+    km: f64,
+    max_speed: f64,
+    tau_s: f64,
+) -> AirframeInfo {
     let f_max = kf * max_speed * max_speed;
     let rotors: Vec<RotorInfo> = [([d, -d], -1.0), ([d, d], 1.0), ([-d, d], -1.0), ([-d, -d], 1.0)]
         .into_iter()
@@ -214,8 +222,6 @@ pub struct Sample {
     pub body: RigidBody,
     /// The wrench commanded (rotor speeds converted), N and N m.
     pub u: [f64; 4],
-    /// The command as returned.
-    pub command: Command,
 }
 
 /// Flies `c` on `af` from `start` for `duration_s`, the reference at time t being `reference(t)`;
@@ -258,7 +264,6 @@ pub fn fly_with(
             t,
             body: body.clone(),
             u,
-            command,
         });
         for _ in 0..SUBSTEPS {
             body.step(u, plant, CONTROL_DT / SUBSTEPS as f64);
@@ -268,7 +273,13 @@ pub fn fly_with(
 }
 
 /// [`fly_with`] towards a fixed reference, the body matching the airframe.
-pub fn fly(c: &mut dyn Controller, af: &AirframeInfo, start: RigidBody, reference: Reference, duration_s: f64) -> Vec<Sample> {
+pub fn fly(
+    c: &mut dyn Controller,
+    af: &AirframeInfo,
+    start: RigidBody,
+    reference: Reference,
+    duration_s: f64,
+) -> Vec<Sample> {
     fly_with(c, af, af, start, |_| reference, duration_s)
 }
 

@@ -105,7 +105,11 @@ impl ExternalController {
         let label = label_of(&cfg.command);
         let startup = Duration::from_secs_f64(cfg.startup_timeout_s);
         let child = process::ChildProcess::spawn(&cfg.command, cfg.working_dir.as_deref(), startup).map_err(|e| {
-            let dir = cfg.working_dir.as_ref().map(|d| format!(" in {}", d.display())).unwrap_or_default();
+            let dir = cfg
+                .working_dir
+                .as_ref()
+                .map(|d| format!(" in {}", d.display()))
+                .unwrap_or_default();
             fail(&label, format!("cannot start `{label}`{dir}: {e}"))
         })?;
         let mut c = Self {
@@ -122,7 +126,10 @@ impl ExternalController {
         };
         let hello = protocol::hello(af, control_dt_s, &cfg.params);
         if let Err(e) = c.child.send(&hello) {
-            let how = c.child.finish().map_or("did not take it".to_string(), |s| format!("exited ({s})"));
+            let how = c
+                .child
+                .finish()
+                .map_or("did not take it".to_string(), |s| format!("exited ({s})"));
             return Err(c.fail_with(format!("cannot send the handshake ({e}): the child {how}")));
         }
         if let Err(e) = c.child.read_line(&mut c.line) {
@@ -206,7 +213,10 @@ impl ExternalController {
 impl ExternalController {
     /// External controllers need a Unix system.
     pub fn new(_cfg: &ExternalConfig, _af: &AirframeInfo, _control_dt_s: f64) -> Result<Self, ControllerError> {
-        Err(fail("external", "external controllers are only supported on Unix systems".into()))
+        Err(fail(
+            "external",
+            "external controllers are only supported on Unix systems".into(),
+        ))
     }
 }
 

@@ -44,7 +44,9 @@ pub struct ChildProcess {
 
 impl std::fmt::Debug for ChildProcess {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("ChildProcess").field("pid", &self.child.id()).finish_non_exhaustive()
+        f.debug_struct("ChildProcess")
+            .field("pid", &self.child.id())
+            .finish_non_exhaustive()
     }
 }
 
@@ -142,7 +144,9 @@ impl ChildProcess {
             }
         };
         if shortened {
-            self.writer.set_read_timeout(Some(self.timeout)).map_err(ReadError::Io)?;
+            self.writer
+                .set_read_timeout(Some(self.timeout))
+                .map_err(ReadError::Io)?;
         }
         result
     }

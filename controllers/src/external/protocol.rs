@@ -136,7 +136,8 @@ pub const RESET: &[u8] = b"{\"type\":\"reset\"}\n";
 
 /// Parses the child's handshake answer.
 pub fn parse_ready(line: &[u8]) -> Result<Ready, String> {
-    let wire: ReadyWire = serde_json::from_slice(line).map_err(|e| format!("handshake answer is not a valid `ready` object: {e}"))?;
+    let wire: ReadyWire =
+        serde_json::from_slice(line).map_err(|e| format!("handshake answer is not a valid `ready` object: {e}"))?;
     if wire.kind != "ready" {
         return Err(format!("handshake answer has type `{}`, expected `ready`", wire.kind));
     }
@@ -149,7 +150,11 @@ pub fn parse_ready(line: &[u8]) -> Result<Ready, String> {
     let command = match wire.command.as_str() {
         "wrench" => CommandKind::Wrench,
         "rotor_speeds" => CommandKind::RotorSpeeds,
-        other => return Err(format!("handshake `command` is `{other}`; expected `wrench` or `rotor_speeds`")),
+        other => {
+            return Err(format!(
+                "handshake `command` is `{other}`; expected `wrench` or `rotor_speeds`"
+            ));
+        }
     };
     Ok(Ready {
         command,
@@ -215,15 +220,26 @@ pub enum Answer {
 
 /// Parses a step answer: a flat JSON array of exactly `expected` finite numbers (names from
 /// `names` for messages) into `values` (cleared first), or an `{"error": "..."}` object.
-pub fn parse_answer(line: &[u8], expected: usize, names: &dyn Fn(usize) -> String, values: &mut Vec<f64>) -> Result<Answer, String> {
+pub fn parse_answer(
+    line: &[u8],
+    expected: usize,
+    names: &dyn Fn(usize) -> String,
+    values: &mut Vec<f64>,
+) -> Result<Answer, String> {
     values.clear();
-    let text = std::str::from_utf8(line).map_err(|_| "answer is not UTF-8".to_string())?.trim();
+    let text = std::str::from_utf8(line)
+        .map_err(|_| "answer is not UTF-8".to_string())?
+        .trim();
     if text.starts_with('{') {
-        let v: Value = serde_json::from_str(text).map_err(|e| format!("answer is not valid JSON ({e}): {}", excerpt(text)))?;
+        let v: Value =
+            serde_json::from_str(text).map_err(|e| format!("answer is not valid JSON ({e}): {}", excerpt(text)))?;
         return match v.get("error") {
             Some(Value::String(s)) => Ok(Answer::Error(s.clone())),
             Some(other) => Ok(Answer::Error(other.to_string())),
-            None => Err(format!("answer is an object without `error`; expected an array of numbers: {}", excerpt(text))),
+            None => Err(format!(
+                "answer is an object without `error`; expected an array of numbers: {}",
+                excerpt(text)
+            )),
         };
     }
     let inner = text
@@ -237,7 +253,11 @@ pub fn parse_answer(line: &[u8], expected: usize, names: &dyn Fn(usize) -> Strin
                 .parse()
                 .map_err(|_| format!("value {} (`{}`) is not a number: `{}`", i + 1, names(i), excerpt(tok)))?;
             if !v.is_finite() {
-                return Err(format!("value {} (`{}`) is {tok}, not a finite number", i + 1, names(i)));
+                return Err(format!(
+                    "value {} (`{}`) is {tok}, not a finite number",
+                    i + 1,
+                    names(i)
+                ));
             }
             values.push(v);
         }
@@ -297,8 +317,8 @@ mod tests {
         assert_eq!(
             v,
             [
-                1.0, 0.0025, 0.0025, 1.0, 2.0, 3.0, 0.5, -0.25, 0.0, 0.1, -0.2, 0.3, 1e-7, 0.0, -2.5, 0.0, 0.0, 9.81, 4.0,
-                5.0, 6.0, 0.7, 1.0, 7.0, 0.01, -0.02, 0.0
+                1.0, 0.0025, 0.0025, 1.0, 2.0, 3.0, 0.5, -0.25, 0.0, 0.1, -0.2, 0.3, 1e-7, 0.0, -2.5, 0.0, 0.0, 9.81,
+                4.0, 5.0, 6.0, 0.7, 1.0, 7.0, 0.01, -0.02, 0.0
             ]
         );
         assert_eq!(*out.last().expect("line"), b'\n');
@@ -320,7 +340,10 @@ mod tests {
     fn answers_are_checked() {
         let names = |i: usize| format!("v{i}");
         let mut vals = Vec::new();
-        assert_eq!(parse_answer(b"[1.5, 2, -3e-2, 4]\n", 4, &names, &mut vals), Ok(Answer::Values));
+        assert_eq!(
+            parse_answer(b"[1.5, 2, -3e-2, 4]\n", 4, &names, &mut vals),
+            Ok(Answer::Values)
+        );
         assert_eq!(vals, [1.5, 2.0, -0.03, 4.0]);
         let err = parse_answer(b"[1, 2, 3]", 4, &names, &mut vals).expect_err("short");
         assert!(err.contains("3 values; expected 4"), "{err}");
@@ -341,7 +364,8 @@ mod tests {
 
     #[test]
     fn ready_is_checked() {
-        let ok = br#"{"type":"ready","protocol":"quadsim-controller","version":1,"command":"wrench","telemetry":["a[m]"]}"#;
+        let ok =
+            br#"{"type":"ready","protocol":"quadsim-controller","version":1,"command":"wrench","telemetry":["a[m]"]}"#;
         let r = parse_ready(ok).expect("ready");
         assert_eq!(r.command, CommandKind::Wrench);
         assert_eq!(r.telemetry, ["a[m]"]);

@@ -163,12 +163,44 @@ fn reaped(pid: u32) -> bool {
 #[test]
 fn protocol_violations_are_clear_errors() {
     let cases: [(&str, &str, &[&str]); 6] = [
-        ("if k == 3:\n    print('hello there', flush=True); continue", "malformed", &["bad answer to step 3", "not a JSON array", "hello there"]),
-        ("if k == 2:\n    u = u[:3]", "short", &["bad answer to step 2", "answer has 3 values; expected 5", "(4 command values and 1 telemetry values)"]),
-        ("if k == 4:\n    u[2] = float('nan')", "nan", &["bad answer to step 4", "value 3 (`u3_nm`) is NaN"]),
-        ("if k == 1:\n    u[4] = 'x'", "string", &["value 5 (`t1[1]`)", "is not a number"]),
-        ("if k == 5:\n    sys.stderr.write('Traceback: ValueError: bad gain\\n'); sys.exit(3)", "exit", &["exited (exit status: 3) before answering step 5", "ValueError: bad gain", "starting fake"]),
-        ("if k == 2:\n    u = {'error': 'estimator diverged'}", "error object", &["the child reported at step 2: estimator diverged"]),
+        (
+            "if k == 3:\n    print('hello there', flush=True); continue",
+            "malformed",
+            &["bad answer to step 3", "not a JSON array", "hello there"],
+        ),
+        (
+            "if k == 2:\n    u = u[:3]",
+            "short",
+            &[
+                "bad answer to step 2",
+                "answer has 3 values; expected 5",
+                "(4 command values and 1 telemetry values)",
+            ],
+        ),
+        (
+            "if k == 4:\n    u[2] = float('nan')",
+            "nan",
+            &["bad answer to step 4", "value 3 (`u3_nm`) is NaN"],
+        ),
+        (
+            "if k == 1:\n    u[4] = 'x'",
+            "string",
+            &["value 5 (`t1[1]`)", "is not a number"],
+        ),
+        (
+            "if k == 5:\n    sys.stderr.write('Traceback: ValueError: bad gain\\n'); sys.exit(3)",
+            "exit",
+            &[
+                "exited (exit status: 3) before answering step 5",
+                "ValueError: bad gain",
+                "starting fake",
+            ],
+        ),
+        (
+            "if k == 2:\n    u = {'error': 'estimator diverged'}",
+            "error object",
+            &["the child reported at step 2: estimator diverged"],
+        ),
     ];
     for (body, what, needles) in cases {
         let (err, pid, _) = run_until_error(&fake(body));
@@ -206,10 +238,15 @@ fn handshake_failures_are_clear_errors() {
     };
     let cases = [
         (
-            py("import sys, json\nsys.stdin.readline()\nprint(json.dumps({'type': 'ready', 'protocol': 'quadsim-controller', 'version': 7, 'command': 'wrench'}), flush=True)"),
+            py(
+                "import sys, json\nsys.stdin.readline()\nprint(json.dumps({'type': 'ready', 'protocol': 'quadsim-controller', 'version': 7, 'command': 'wrench'}), flush=True)",
+            ),
             "version 7",
         ),
-        (py("import sys\nsys.stdin.readline()\nprint('ok', flush=True)"), "not a valid `ready` object"),
+        (
+            py("import sys\nsys.stdin.readline()\nprint('ok', flush=True)"),
+            "not a valid `ready` object",
+        ),
         (
             py("import sys\nsys.stderr.write('ImportError: no module named numpy\\n')\nsys.exit(1)"),
             "exited (exit status: 1) before answering the handshake",
@@ -231,7 +268,9 @@ fn handshake_failures_are_clear_errors() {
         ),
     ];
     for (cfg, needle) in cases {
-        let err = ExternalController::new(&cfg, &af, CONTROL_DT).err().expect("must fail").to_string();
+        let err = ExternalController::new(&cfg, &af, CONTROL_DT)
+            .expect_err("must fail")
+            .to_string();
         eprintln!("{err}");
         assert!(err.contains(needle), "`{needle}` not in: {err}");
     }
@@ -240,8 +279,7 @@ fn handshake_failures_are_clear_errors() {
         &af,
         CONTROL_DT,
     )
-    .err()
-    .expect("fails")
+    .expect_err("fails")
     .to_string();
     assert!(err.contains("ImportError: no module named numpy"), "{err}");
 }
@@ -312,7 +350,11 @@ fn the_documented_exchange_is_real() {
     let mut in1 = input(1, &m1, &r, &af);
     in1.applied_wrench = Some([7.2594, 0.0, 0.0, 0.0]);
     protocol::write_step(&mut step1, &in1);
-    let expected_sent = [hello, String::from_utf8(step0).expect("utf-8"), String::from_utf8(step1).expect("utf-8")];
+    let expected_sent = [
+        hello,
+        String::from_utf8(step0).expect("utf-8"),
+        String::from_utf8(step1).expect("utf-8"),
+    ];
     let expected_sent: Vec<&str> = expected_sent.iter().map(|s| s.trim_end()).collect();
     assert_eq!(sent, expected_sent, "the simulator's lines in the document are stale");
 
