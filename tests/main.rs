@@ -8,6 +8,7 @@ mod environment;
 mod failures;
 mod faults;
 mod paper;
+mod plugins;
 mod rigid;
 #[cfg(feature = "render")]
 mod video;

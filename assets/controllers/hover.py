@@ -11,7 +11,8 @@ Control law (all gains derived from the airframe in the handshake, none tuned to
 - thrust direction: roll and pitch that point the thrust along (a_x, a_y, g + a_z), tilt limited
   to min(30 deg, acos(1.1 m g / u1_max)); U1 = m (g + a_z) / (cos(roll) cos(pitch));
 - attitude: critically damped PD per axis, tau_i = J_i (wn_i^2 e_i - 2 wn_i w_i), with
-  wn_i = min(sqrt(alpha_i / 0.5), 1 / (4 tau_motor), 1 / (10 dt)) and alpha_i = limit_i / J_i.
+  wn_i = min(sqrt(alpha_i / 0.5), 1 / (4 tau_motor), 1 / (10 dt)) and alpha_i = limit_i / J_i;
+  for yaw also wn_z <= z0 / 4, z0 = sum(2 km w_hover) / sum(I_rotor) (rotor-reaction limit).
 Answers a wrench [U1 (N), U2, U3, U4 (N m)] and two telemetry values.
 """
 import json
@@ -34,6 +35,14 @@ def natural_frequencies(hello):
         if tau > 0.0:
             w = min(w, 1.0 / (4.0 * tau))
         wn.append(w)
+    # With rotor inertia, yaw torque made from drag first reacts the wrong way: a right-half-plane
+    # zero at z0 = sum(2 km w_hover) / sum(I_rotor). Keep the yaw-rate gain 2 wn_z below z0 / 2.
+    n = len(af["rotors"])
+    d = sum(2.0 * r["torque_coeff_nm_s2"] * math.sqrt(af["mass_kg"] * af["gravity_m_s2"] / (n * r["thrust_coeff_n_s2"]))
+            for r in af["rotors"])
+    inertia = sum(r["inertia_kg_m2"] for r in af["rotors"])
+    if inertia > 0.0:
+        wn[2] = min(wn[2], 0.25 * d / inertia)
     return wn
 
 

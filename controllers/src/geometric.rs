@@ -28,6 +28,7 @@
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::authority;
 use crate::checks;
 use crate::controller::Controller;
 use crate::error::ControllerError;
@@ -91,7 +92,9 @@ impl GeometricGains {
     ///   natural frequency `wn_i = min(sqrt(alpha_i / 0.5), 1 / (4 tau), 1 / (10 dt))` is set by the
     ///   angular-acceleration authority `alpha_i = limit_i / J_i` (a 30 degree error uses it all),
     ///   the motor time constant tau (`AirframeInfo::motor_time_constant_s`, ignored when 0) and the
-    ///   control period dt;
+    ///   control period dt; for yaw also `2 wn_z <= z0 / 2`, half the rotor-reaction limit `z0`
+    ///   of the yaw-rate gain ([`crate::authority::yaw_rate_gain_limit_1_s`]: with rotor
+    ///   inertia, yaw torque made from drag first reacts the wrong way);
     /// - position: critically damped, `k_x = wn_p^2`, `k_v = 2 wn_p`, `wn_p = 0.25 min(wn_roll,
     ///   wn_pitch)`;
     /// - tilt limit `min(45 deg, acos(1.1 m g / u1_max_n))`: full thrust still lifts 1.1 times the
@@ -105,10 +108,10 @@ impl GeometricGains {
             checks::in_range("geometric.max_tilt_deg", t, 0.0, 80.0, true)?;
         }
         let l = &af.limits;
-        let authority = [l.u2_max_nm, l.u3_max_nm, l.u4_max_nm];
+        let torque_limit = [l.u2_max_nm, l.u3_max_nm, l.u4_max_nm];
         let tau = af.motor_time_constant_s();
-        let wn_att: [f64; 3] = std::array::from_fn(|i| {
-            let alpha = authority[i] / af.inertia_kg_m2[i];
+        let mut wn_att: [f64; 3] = std::array::from_fn(|i| {
+            let alpha = torque_limit[i] / af.inertia_kg_m2[i];
             let mut wn = (alpha / FULL_AUTHORITY_ERROR)
                 .sqrt()
                 .min(1.0 / (SAMPLING_FACTOR * control_dt_s));
@@ -117,6 +120,9 @@ impl GeometricGains {
             }
             wn
         });
+        // Yaw: k_Omega_z = 2 wn_z within half the rotor-reaction limit.
+        let yaw_limit = authority::YAW_RATE_GAIN_MARGIN * authority::yaw_rate_gain_limit_1_s(af);
+        wn_att[2] = wn_att[2].min(yaw_limit / 2.0);
         let wn_pos = POSITION_BANDWIDTH_RATIO * wn_att[0].min(wn_att[1]);
         let default_tilt = (MIN_THRUST_MARGIN * af.weight_n() / l.u1_max_n)
             .clamp(-1.0, 1.0)

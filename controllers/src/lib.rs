@@ -20,6 +20,7 @@
 //!
 //! Controllers are built by name from a typed configuration with [`registry::build`].
 
+mod authority;
 pub mod baseline;
 mod checks;
 pub mod config;

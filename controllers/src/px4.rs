@@ -24,6 +24,12 @@
 //!    `max(0, 1 - (e / 400 deg/s)^2)`, the integral limited to `MC_*R_INT_LIM` and stopped in
 //!    the direction of a saturated output; PX4 has no gyroscopic term.
 //!
+//! **Yaw and rotor inertia.** When the rotors have inertia, yaw torque made from drag first
+//! reacts the wrong way (a right-half-plane zero, [`crate::authority::yaw_rate_gain_limit_1_s`]);
+//! if PX4's yaw-rate gain `MC_YAWRATE_K MC_YAWRATE_P u4_max / J_z` exceeds half that limit on an
+//! airframe, the yaw-rate PID is scaled down to it and the yaw attitude gain kept at a quarter of
+//! the resulting rate gain (on the shared anchors this binds for `racer`, not for `cf2x`).
+//!
 //! **Scaling by the airframe.** PX4's thrust and torque setpoints are normalised; here thrust 1
 //! is `limits.u1_max_n` and torque 1 about axis i is the airframe's torque limit
 //! `limits.u{2,3,4}_max_nm`. The hover thrust `MPC_THR_HOVER` defaults to `m g / u1_max_n`
@@ -44,6 +50,7 @@
 use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::authority;
 use crate::checks;
 use crate::controller::Controller;
 use crate::error::ControllerError;
@@ -206,6 +213,10 @@ pub struct Px4Cascade {
     cfg: Px4Config,
     /// Hover thrust, normalised.
     hover: f64,
+    /// Scale of the yaw-rate PID gains (1 unless the rotor-reaction limit binds).
+    yaw_rate_scale: f64,
+    /// Effective yaw attitude gain `MC_YAW_P / MC_YAW_WEIGHT`, capped, (rad/s)/rad.
+    yaw_att_gain: f64,
     /// Velocity integral, m/s^2.
     vel_int: [f64; 3],
     vel_rate: [DirtyDerivative; 3],
@@ -280,11 +291,23 @@ impl Px4Cascade {
                 ),
             });
         }
+        // Yaw: PX4's yaw-rate gain, in 1/s, is MC_YAWRATE_K MC_YAWRATE_P u4_max / J_z; keep it
+        // within half the rotor-reaction limit, and the yaw attitude loop a quarter of it.
+        let yaw_k = cfg.mc_rate_k[2] * cfg.mc_rate_p[2] * af.limits.u4_max_nm / af.inertia_kg_m2[2];
+        let yaw_limit = authority::YAW_RATE_GAIN_MARGIN * authority::yaw_rate_gain_limit_1_s(af);
+        let yaw_rate_scale = (yaw_limit / yaw_k).min(1.0);
+        let yaw_att_gain = if yaw_rate_scale < 1.0 {
+            (cfg.mc_att_p[2] / cfg.mc_yaw_weight).min(0.25 * yaw_k * yaw_rate_scale)
+        } else {
+            cfg.mc_att_p[2] / cfg.mc_yaw_weight
+        };
         let vel_dd = DirtyDerivative::new(1.0 / (std::f64::consts::TAU * VEL_DERIVATIVE_CUTOFF_HZ));
         let gyro_dd = DirtyDerivative::new(1.0 / (std::f64::consts::TAU * GYRO_DERIVATIVE_CUTOFF_HZ));
         Ok(Self {
             cfg: cfg.clone(),
             hover,
+            yaw_rate_scale,
+            yaw_att_gain,
             vel_int: [0.0; 3],
             vel_rate: [vel_dd; 3],
             rate_int: [0.0; 3],
@@ -374,7 +397,7 @@ impl Px4Cascade {
         let qd_weighted = qd_red * partial;
         let qe = canonical((q.inverse() * qd_weighted).into_inner());
         let eq = 2.0 * qe.imag();
-        let gains = [c.mc_att_p[0], c.mc_att_p[1], c.mc_att_p[2] / yaw_w];
+        let gains = [c.mc_att_p[0], c.mc_att_p[1], self.yaw_att_gain];
         std::array::from_fn(|i| {
             let limit = c.mc_rate_max[i].to_radians();
             (gains[i] * eq[i]).clamp(-limit, limit)
@@ -388,7 +411,8 @@ impl Px4Cascade {
         for i in 0..3 {
             let mut e = rate_sp[i] - gyro[i];
             let accel = self.gyro_rate[i].update(gyro[i], dt);
-            out[i] = c.mc_rate_k[i] * (c.mc_rate_p[i] * e + self.rate_int[i] - c.mc_rate_d[i] * accel);
+            let k = c.mc_rate_k[i] * if i == 2 { self.yaw_rate_scale } else { 1.0 };
+            out[i] = k * (c.mc_rate_p[i] * e + self.rate_int[i] - c.mc_rate_d[i] * accel);
             // Integral (PX4 `updateIntegral`), with the last step's saturation.
             if self.saturated[i] > 0.0 {
                 e = e.min(0.0);
@@ -449,6 +473,8 @@ impl Controller for Px4Cascade {
         *self = Self {
             cfg: self.cfg.clone(),
             hover: self.hover,
+            yaw_rate_scale: self.yaw_rate_scale,
+            yaw_att_gain: self.yaw_att_gain,
             vel_int: [0.0; 3],
             vel_rate: self.vel_rate.map(|mut f| {
                 f.reset();
@@ -576,8 +602,11 @@ mod tests {
         let q = UnitQuaternion::identity();
         let qd = UnitQuaternion::from_euler_angles(0.3, 0.0, 0.8);
         let weighted = c.attitude(q, qd);
-        let mut full = c.clone();
-        full.cfg.mc_yaw_weight = 1.0;
+        let cfg = Px4Config {
+            mc_yaw_weight: 1.0,
+            ..Default::default()
+        };
+        let full = Px4Cascade::new(&cfg, &af, CONTROL_DT).expect("builds");
         let unweighted = full.attitude(q, qd);
         eprintln!("rate setpoint, yaw weight 0.4: {weighted:?}; 1.0: {unweighted:?}");
         // The yaw gain is divided by the weight, so pure yaw errors are tracked at MC_YAW_P; here
