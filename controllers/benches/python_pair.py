@@ -21,7 +21,8 @@ hello = {
     "airframe": {"mass_kg": 0.74, "inertia_kg_m2": [0.004, 0.004, 0.0084], "gravity_m_s2": 9.81,
                  "limits": {"u1_min_n": 0.0, "u1_max_n": 14.5, "u2_max_nm": 0.35, "u3_max_nm": 0.35,
                             "u4_max_nm": 78.6},
-                 "rotors": [{"time_constant_s": 0.0}] * 4},
+                 "rotors": [{"time_constant_s": 0.0, "thrust_coeff_n_s2": 2.9842e-5,
+                             "torque_coeff_nm_s2": 3.232e-7, "inertia_kg_m2": 6e-5}] * 4},
 }
 child = subprocess.Popen([sys.executable, CLIENT], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
 child.stdin.write((json.dumps(hello) + "\n").encode())
