@@ -13,6 +13,7 @@ mod hardening;
 mod metrics;
 mod paper;
 mod plant_physics;
+mod plugins;
 mod properties;
 mod rigid;
 mod simulation;

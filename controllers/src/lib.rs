@@ -21,20 +21,36 @@
 //! Controllers are built by name through a [`registry::Registry`]: each entry parses its own
 //! parameters and builds for the airframe it flies.
 
+mod authority;
 pub mod baseline;
+mod checks;
 pub mod config;
 pub mod controller;
 pub mod error;
+pub mod external;
 pub mod filter;
+pub mod geometric;
 pub mod model;
 pub mod observer;
+pub mod open_loop;
 pub mod pid;
 pub mod position;
 pub mod proposed;
+pub mod px4;
 pub mod rbf;
 pub mod registry;
 pub mod surface;
 pub mod types;
+
+#[cfg(test)]
+mod testing;
+
+#[cfg(test)]
+mod readme_examples;
+
+// Lets the README example (compiled into the tests) name this crate as its users do.
+#[cfg(test)]
+extern crate self as quadsim_controllers;
 
 pub use config::ControllerConfig;
 pub use controller::Controller;

@@ -242,6 +242,45 @@ fn build_pid(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, 
     Ok(Box::new(CascadePid::new(&cfg)))
 }
 
+/// Builders of the controllers whose settings are the single section `[controller.<name>]`.
+macro_rules! section_builder {
+    ($fn_name:ident, $name:literal, $cfg:ty, $ctrl:ty) => {
+        fn $fn_name(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
+            p.only($name, &[$name])?;
+            let cfg: $cfg = p.section($name, &<$cfg>::default())?;
+            Ok(Box::new(<$ctrl>::new(&cfg, ctx.airframe, ctx.control_dt_s)?))
+        }
+    };
+}
+
+section_builder!(
+    build_geometric,
+    "geometric",
+    crate::geometric::GeometricConfig,
+    crate::geometric::GeometricSe3
+);
+section_builder!(build_px4, "px4", crate::px4::Px4Config, crate::px4::Px4Cascade);
+section_builder!(
+    build_external,
+    "external",
+    crate::external::ExternalConfig,
+    crate::external::ExternalController
+);
+
+fn build_open_loop(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
+    p.only("open_loop", &["open_loop"])?;
+    let mut cfg: crate::open_loop::OpenLoopConfig = p.section("open_loop", &Default::default())?;
+    // The command file is relative to the scenario's folder.
+    if cfg.file.is_relative() {
+        cfg.file = ctx.base_dir.join(&cfg.file);
+    }
+    Ok(Box::new(crate::open_loop::OpenLoop::new(
+        &cfg,
+        ctx.airframe,
+        ctx.control_dt_s,
+    )?))
+}
+
 /// The built-in controllers.
 pub const BUILTIN: &[Entry] = &[
     Entry {
@@ -258,6 +297,26 @@ pub const BUILTIN: &[Entry] = &[
         name: "pid",
         description: "cascade PID (position, attitude, body rate) with gains scaled by the airframe's mass and inertia",
         build: build_pid,
+    },
+    Entry {
+        name: "geometric",
+        description: "geometric tracking on SE(3) (Lee, Leok and McClamroch 2010), gains from the airframe's authority",
+        build: build_geometric,
+    },
+    Entry {
+        name: "px4",
+        description: "PX4-style multicopter cascade (P position, PID velocity, quaternion P attitude, PID rates), PX4 defaults",
+        build: build_px4,
+    },
+    Entry {
+        name: "open_loop",
+        description: "plays rotor speeds or wrenches from a CSV file (system identification, replaying a log)",
+        build: build_open_loop,
+    },
+    Entry {
+        name: "external",
+        description: "a controller in another process (Python, MATLAB, ...) over the lock-step protocol of docs/controller-protocol.md",
+        build: build_external,
     },
 ];
 
