@@ -296,54 +296,13 @@ impl Controller for CascadePid {
 mod tests {
     use super::*;
     use crate::config::ControllerConfig;
+    use crate::testing::{crazyflie, kilo_quad};
     use crate::types::{InputLimits, Measurement, Reference};
     use nalgebra::{Rotation3, Vector3};
 
     const CONTROL_DT: f64 = 1.0 / 400.0;
     /// Plant substeps per control step (0.5 ms).
     const SUBSTEPS: usize = 5;
-
-    fn crazyflie() -> AirframeInfo {
-        AirframeInfo {
-            mass_kg: 0.027,
-            inertia_kg_m2: [1.4e-5, 1.4e-5, 2.17e-5],
-            arm_length_m: 0.046,
-            thrust_coeff_n_s2: 3.16e-10,
-            drag_coeff_nm_s2: 7.94e-12,
-            rotor_inertia_kg_m2: 0.0,
-            gravity_m_s2: 9.81,
-            limits: InputLimits {
-                u1_min_n: 0.0,
-                u1_max_n: 0.6,
-                u2_max_nm: 0.0022,
-                u3_max_nm: 0.0022,
-                u4_max_nm: 2e-4,
-            },
-            rotors: Vec::new(),
-        }
-        .with_plus_rotors()
-    }
-
-    fn kilo_quad() -> AirframeInfo {
-        AirframeInfo {
-            mass_kg: 1.0,
-            inertia_kg_m2: [0.01, 0.01, 0.018],
-            arm_length_m: 0.2,
-            thrust_coeff_n_s2: 1e-5,
-            drag_coeff_nm_s2: 1e-7,
-            rotor_inertia_kg_m2: 0.0,
-            gravity_m_s2: 9.81,
-            limits: InputLimits {
-                u1_min_n: 0.0,
-                u1_max_n: 25.0,
-                u2_max_nm: 1.5,
-                u3_max_nm: 1.5,
-                u4_max_nm: 0.2,
-            },
-            rotors: Vec::new(),
-        }
-        .with_plus_rotors()
-    }
 
     /// Test-only 6-DOF rigid body: world-frame position and velocity (Z-up), attitude as a
     /// body-to-world rotation, body rates; Euler's equations with diagonal inertia, thrust along
