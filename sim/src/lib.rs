@@ -7,6 +7,7 @@
 //! | [`faults`] | fault schedules: sensor channels, virtual inputs, rotors |
 //! | [`plant`] | the `Plant` trait and the paper's equation (1) plant |
 //! | [`runner`] | the simulation loop |
+//! | [`campaign`] | Monte Carlo campaigns: expansion, sharding, parallel runs, merged tables and reports |
 //! | [`log`] | in-memory recording and CSV log |
 //! | [`metrics`] | tracking RMSE and fault-estimation errors |
 //! | [`flagship`] | the main job: `obstacle_gusts` with both controllers, plots, table, video |
@@ -25,6 +26,7 @@
 //! The controllers live in the `quadsim-controllers` crate, re-exported as [`controllers`].
 
 pub mod airframe;
+pub mod campaign;
 pub mod error;
 pub mod faults;
 pub mod flagship;

@@ -82,6 +82,8 @@ enum Command {
         #[command(flatten)]
         video: VideoArgs,
     },
+    /// Monte Carlo campaign: `campaign FILE` flies it, `campaign merge DIR...` merges shards.
+    Campaign(quadsim::campaign::cli::CampaignCommand),
     /// List the registered controllers.
     Controllers,
     /// List the built-in scenarios.
@@ -536,6 +538,10 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             plant == ReproPlant::Rigid,
             render.then_some(&video),
         ),
+        Some(Command::Campaign(c)) => quadsim::campaign::cli::dispatch(&c).map_err(|e| match e.is_input_error() {
+            true => Failure::Input(e.into()),
+            false => Failure::Run(e.into()),
+        }),
         Some(Command::Controllers) => {
             for e in controllers::registry::BUILTIN {
                 println!("{:<10} {}", e.name, e.description);

@@ -16,7 +16,7 @@ use crate::error::SimError;
 use crate::log::Recording;
 
 /// The only font family used.
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 /// DejaVu Sans, registered as [`FONT`].
 const FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// Most points drawn per line (every k-th row is kept).
@@ -171,7 +171,7 @@ struct Panel<'a> {
 }
 
 /// Colour of the `i`-th series.
-fn colour(i: usize) -> RGBColor {
+pub(crate) fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
@@ -224,7 +224,7 @@ fn tick(v: f64, decimals: usize) -> String {
 }
 
 /// Registers the embedded font, once.
-fn register_fonts(path: &Path) -> Result<(), SimError> {
+pub(crate) fn register_fonts(path: &Path) -> Result<(), SimError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     if *REGISTERED.get_or_init(|| register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok()) {
         Ok(())

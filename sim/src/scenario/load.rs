@@ -46,18 +46,89 @@ impl std::str::FromStr for Override {
     }
 }
 
-fn apply(table: &mut Table, o: &Override) -> Result<(), ScenarioError> {
-    let (last, parents) = o.key.split_last().expect("non-empty key");
-    let mut cur = table;
-    for (depth, seg) in parents.iter().enumerate() {
-        let entry = cur.entry(seg.clone()).or_insert_with(|| Value::Table(Table::new()));
-        cur = entry.as_table_mut().ok_or_else(|| ScenarioError::Override {
-            arg: o.arg.clone(),
-            reason: format!("`{}` is not a table", o.key[..=depth].join(".")),
-        })?;
+/// A key segment: a table key with optional array indices, `rotor[0]` -> ("rotor", [0]).
+fn segment(seg: &str) -> Result<(&str, Vec<usize>), String> {
+    let Some(open) = seg.find('[') else {
+        return Ok((seg, Vec::new()));
+    };
+    let (name, mut rest) = seg.split_at(open);
+    let mut indices = Vec::new();
+    while let Some(inner) = rest.strip_prefix('[') {
+        let close = inner.find(']').ok_or_else(|| format!("`{seg}`: missing `]`"))?;
+        let i = inner[..close]
+            .trim()
+            .parse::<usize>()
+            .map_err(|_| format!("`{seg}`: `{}` is not an array index", &inner[..close]))?;
+        indices.push(i);
+        rest = &inner[close + 1..];
     }
-    cur.insert(last.clone(), o.value.clone());
+    if name.is_empty() || !rest.is_empty() {
+        return Err(format!("`{seg}`: expected `name` or `name[index]`"));
+    }
+    Ok((name, indices))
+}
+
+/// Sets the value at `o.key` in `table`: missing tables are created, array elements
+/// (`faults.rotor[0].start_s`) must exist.
+fn apply(table: &mut Table, o: &Override) -> Result<(), ScenarioError> {
+    let bad = |reason: String| ScenarioError::Override {
+        arg: o.arg.clone(),
+        reason,
+    };
+    let (last, parents) = o.key.split_last().ok_or_else(|| bad("empty key".into()))?;
+    let mut cur = table;
+    let mut path = String::new();
+    for seg in parents {
+        let (name, indices) = segment(seg).map_err(&bad)?;
+        let mut value = if indices.is_empty() {
+            cur.entry(name.to_string()).or_insert_with(|| Value::Table(Table::new()))
+        } else {
+            cur.get_mut(name)
+                .ok_or_else(|| bad(format!("`{}` does not exist, so it has no elements", join(&path, name))))?
+        };
+        path = join(&path, name);
+        for &i in &indices {
+            value = element(value, i, &mut path).map_err(&bad)?;
+        }
+        cur = value
+            .as_table_mut()
+            .ok_or_else(|| bad(format!("`{path}` is not a table")))?;
+    }
+    let (name, indices) = segment(last).map_err(&bad)?;
+    let Some((&final_index, inner)) = indices.split_last() else {
+        cur.insert(name.to_string(), o.value.clone());
+        return Ok(());
+    };
+    let mut value = cur
+        .get_mut(name)
+        .ok_or_else(|| bad(format!("`{}` does not exist, so it has no elements", join(&path, name))))?;
+    path = join(&path, name);
+    for &i in inner {
+        value = element(value, i, &mut path).map_err(&bad)?;
+    }
+    *element(value, final_index, &mut path).map_err(&bad)? = o.value.clone();
     Ok(())
+}
+
+fn join(path: &str, name: &str) -> String {
+    if path.is_empty() {
+        name.to_string()
+    } else {
+        format!("{path}.{name}")
+    }
+}
+
+/// Element `i` of the array at `path` (which becomes `path[i]`).
+fn element<'v>(value: &'v mut Value, i: usize, path: &mut String) -> Result<&'v mut Value, String> {
+    let Value::Array(items) = value else {
+        return Err(format!("`{path}` is not an array (it is a {})", value.type_str()));
+    };
+    let n = items.len();
+    let item = items
+        .get_mut(i)
+        .ok_or_else(|| format!("`{path}[{i}]`: index out of range (`{path}` has {n} elements)"))?;
+    path.push_str(&format!("[{i}]"));
+    Ok(item)
 }
 
 /// Finds the first NaN or infinite float, returning its dotted key.
@@ -161,4 +232,82 @@ pub fn load(name: &str, overrides: &[Override]) -> Result<(Scenario, PathBuf), S
         name: name.to_string(),
         known: super::BUILTIN.iter().map(|(n, _, _)| *n).collect::<Vec<_>>().join(", "),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = r#"
+duration = 5.0
+airframe = "x_quad.urdf"
+[plant]
+kind = "rigid"
+[[faults.rotor]]
+rotor = 1
+start_s = 1.0
+effect = { kind = "failure" }
+[[faults.rotor]]
+rotor = 2
+start_s = 2.0
+effect = { kind = "loss_of_effectiveness", fraction = 0.2 }
+[world]
+obstacles = [
+    { name = "a", shape = { kind = "sphere", radius_m = 0.5 }, position_m = [1.0, 0.0, 1.0] },
+    { name = "b", shape = { kind = "sphere", radius_m = 0.5 }, position_m = [2.0, 0.0, 1.0] },
+    { name = "c", shape = { kind = "sphere", radius_m = 0.5 }, position_m = [3.0, 0.0, 1.0] },
+]
+"#;
+
+    fn load_with(sets: &[&str]) -> Result<Scenario, ScenarioError> {
+        let o: Vec<Override> = sets.iter().map(|s| s.parse().unwrap()).collect();
+        load_str(TEXT, Path::new("urdf/t.toml"), &o)
+    }
+
+    #[test]
+    fn set_on_an_array_element_changes_that_element_only() {
+        let base = load_with(&[]).unwrap();
+        let sc = load_with(&[
+            "faults.rotor[1].start_s=6",
+            "faults.rotor[1].effect.fraction=0.4",
+            "world.obstacles[2].position_m=[1,2,3]",
+        ])
+        .unwrap();
+        assert_eq!(sc.faults.rotor[0], base.faults.rotor[0]);
+        assert_eq!(sc.faults.rotor[1].start_s, 6.0);
+        assert_eq!(
+            sc.faults.rotor[1].effect,
+            crate::faults::RotorEffect::LossOfEffectiveness { fraction: 0.4 }
+        );
+        assert_eq!(sc.world.obstacles[..2], base.world.obstacles[..2]);
+        assert_eq!(sc.world.obstacles[2].position_m, [1.0, 2.0, 3.0]);
+        assert_eq!(sc.world.obstacles[2].name, "c");
+        // A whole element can be replaced too.
+        let sc = load_with(&["faults.rotor[0]={ rotor = 3, start_s = 4.0, effect = { kind = \"failure\" } }"]).unwrap();
+        assert_eq!(sc.faults.rotor[0].rotor, 3);
+        assert_eq!(sc.faults.rotor[1], base.faults.rotor[1]);
+    }
+
+    fn override_error(set: &str) -> String {
+        match load_with(&[set]) {
+            Err(e @ ScenarioError::Override { .. }) => e.to_string(),
+            other => panic!("expected an override error for {set}, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_array_paths_name_the_key() {
+        let e = override_error("faults.rotor[2].start_s=6");
+        assert!(e.contains("`faults.rotor[2]`") && e.contains("out of range") && e.contains("2 elements"), "{e}");
+        let e = override_error("world.obstacles[7]=1");
+        assert!(e.contains("`world.obstacles[7]`") && e.contains("3 elements"), "{e}");
+        let e = override_error("duration[0]=1");
+        assert!(e.contains("`duration` is not an array"), "{e}");
+        let e = override_error("faults.sensor[0].start_s=1");
+        assert!(e.contains("`faults.sensor` does not exist"), "{e}");
+        let e = override_error("faults.rotor[x].start_s=1");
+        assert!(e.contains("not an array index"), "{e}");
+        let e = override_error("faults.rotor[0]x.start_s=1");
+        assert!(e.contains("`rotor[0]x`"), "{e}");
+    }
 }

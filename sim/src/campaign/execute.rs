@@ -1,0 +1,282 @@
+//! Runs a campaign (or one shard of it) on worker threads: one run per job, results written
+//! atomically to `runs/r<id>.json`, so `resume` skips every finished run and a killed campaign
+//! loses only the runs in flight. Progress: a bar with ETA on a terminal, else one status line
+//! every 10 s (for batch logs).
+
+use std::collections::BTreeSet;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use super::expand::Plan;
+use super::flight::{self, ControllerFactory};
+use super::results::{self, CampaignInfo, RunResult};
+use super::{CampaignError, Shard, write_atomic, write_error};
+
+/// How to execute.
+pub struct ExecOptions<'a> {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Worker threads (>= 1).
+    pub jobs: usize,
+    /// The runs of this process.
+    pub shard: Shard,
+    /// Skip runs that already have a result (without it, finished runs of this shard in `out`
+    /// are an error).
+    pub resume: bool,
+    /// Show progress on stderr.
+    pub progress: bool,
+    /// Builds each run's controller.
+    pub factory: &'a ControllerFactory,
+}
+
+/// What an execution did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExecSummary {
+    /// Runs of the whole campaign.
+    pub total: u64,
+    /// Runs of this shard.
+    pub owned: u64,
+    /// Runs of this shard found finished (resume).
+    pub skipped: u64,
+    /// Runs flown now.
+    pub ran: u64,
+    /// Of those, how many ended `crashed` and `error`.
+    pub crashed: u64,
+    /// Runs flown now that ended `error`.
+    pub errors: u64,
+    /// Wall-clock time, s.
+    pub wall_s: f64,
+    /// True when every run of the campaign has a result in `out` (ready to merge).
+    pub complete: bool,
+}
+
+/// The runs of `out/runs` that belong to `fingerprint` (ids).
+pub fn finished(out: &Path, fingerprint: &str) -> Result<BTreeSet<u64>, CampaignError> {
+    Ok(read_results(out)?
+        .into_iter()
+        .filter(|r| r.campaign == fingerprint)
+        .map(|r| r.run)
+        .collect())
+}
+
+/// Every readable result file in `out/runs` (temp files and unreadable files are skipped:
+/// they are runs that were in flight when a process was killed).
+pub fn read_results(out: &Path) -> Result<Vec<RunResult>, CampaignError> {
+    let dir = out.join("runs");
+    let entries = match std::fs::read_dir(&dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(source) => return Err(CampaignError::Io { path: dir, source }),
+    };
+    let mut out = Vec::new();
+    for e in entries {
+        let path = e.map_err(|source| CampaignError::Io {
+            path: dir.clone(),
+            source,
+        })?;
+        let name = path.file_name().to_string_lossy().into_owned();
+        if !(name.starts_with('r') && name.ends_with(".json")) {
+            continue;
+        }
+        let Ok(text) = std::fs::read_to_string(path.path()) else {
+            continue;
+        };
+        if let Ok(r) = serde_json::from_str::<RunResult>(&text) {
+            out.push(r);
+        }
+    }
+    out.sort_by_key(|r| r.run);
+    Ok(out)
+}
+
+/// Writes `campaign.json` into `out`, or checks that the one there is this campaign's.
+fn claim_folder(out: &Path, info: &CampaignInfo) -> Result<(), CampaignError> {
+    std::fs::create_dir_all(out.join("runs")).map_err(write_error(out))?;
+    let path = out.join("campaign.json");
+    if let Ok(text) = std::fs::read_to_string(&path)
+        && let Ok(there) = serde_json::from_str::<CampaignInfo>(&text)
+        && there.fingerprint != info.fingerprint
+    {
+        return Err(CampaignError::Folder {
+            path: out.to_path_buf(),
+            reason: format!(
+                "holds results of another campaign (`{}`, fingerprint {}; this one is {}); choose another --out",
+                there.name, there.fingerprint, info.fingerprint
+            ),
+        });
+    }
+    let json = serde_json::to_string_pretty(info).map_err(|e| CampaignError::Data {
+        path: path.clone(),
+        reason: e.to_string(),
+    })?;
+    write_atomic(&path, json.as_bytes())
+}
+
+/// Executes the runs of `opts.shard` that are not finished yet.
+pub fn execute(plan: &Plan, opts: &ExecOptions<'_>) -> Result<ExecSummary, CampaignError> {
+    if opts.jobs == 0 {
+        return Err(CampaignError::Usage("--jobs must be at least 1".into()));
+    }
+    let start = Instant::now();
+    let info = CampaignInfo::of(plan);
+    claim_folder(&opts.out, &info)?;
+    let done = finished(&opts.out, &info.fingerprint)?;
+    let owned: Vec<u64> = (0..plan.len()).filter(|&id| opts.shard.owns(id)).collect();
+    let already = owned.iter().filter(|id| done.contains(id)).count() as u64;
+    if already > 0 && !opts.resume {
+        return Err(CampaignError::Folder {
+            path: opts.out.clone(),
+            reason: format!(
+                "already holds {already} finished runs of this campaign (shard {}); add --resume to skip them, or choose another --out",
+                opts.shard
+            ),
+        });
+    }
+    let pending: Vec<u64> = owned.iter().copied().filter(|id| !done.contains(id)).collect();
+    let runs_dir = opts.out.join("runs");
+    let next = AtomicUsize::new(0);
+    let (tx, rx) = mpsc::channel::<Result<String, CampaignError>>();
+    let workers = opts.jobs.min(pending.len().max(1));
+    let mut counts = (0u64, 0u64, 0u64);
+    let mut first_error = None;
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            let tx = tx.clone();
+            let (next, pending, runs_dir) = (&next, &pending, &runs_dir);
+            s.spawn(move || {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&id) = pending.get(i) else { break };
+                    let result = flight::fly(plan, &plan.run(id), opts.factory);
+                    let path = runs_dir.join(results::file_name(id));
+                    let written = serde_json::to_vec(&result)
+                        .map_err(|e| CampaignError::Data {
+                            path: path.clone(),
+                            reason: e.to_string(),
+                        })
+                        .and_then(|json| write_atomic(&path, &json))
+                        .map(|()| result.status);
+                    let failed = written.is_err();
+                    if tx.send(written).is_err() || failed {
+                        // Stop taking work: the folder cannot be written.
+                        next.store(pending.len(), Ordering::Relaxed);
+                    }
+                }
+            });
+        }
+        drop(tx);
+        let mut shown = Progress::new(opts.progress, &plan.campaign.name, pending.len() as u64, already);
+        loop {
+            match rx.recv_timeout(Duration::from_millis(250)) {
+                Ok(Ok(status)) => {
+                    counts.0 += 1;
+                    counts.1 += u64::from(status == "crashed");
+                    counts.2 += u64::from(status == "error");
+                    shown.update(counts.0, counts.2);
+                }
+                Ok(Err(e)) => {
+                    first_error.get_or_insert(e);
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => shown.update(counts.0, counts.2),
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+        }
+        shown.finish(counts.0, counts.2);
+    });
+    if let Some(e) = first_error {
+        return Err(e);
+    }
+    let complete = finished(&opts.out, &info.fingerprint)?.len() as u64 == plan.len();
+    Ok(ExecSummary {
+        total: plan.len(),
+        owned: owned.len() as u64,
+        skipped: already,
+        ran: counts.0,
+        crashed: counts.1,
+        errors: counts.2,
+        wall_s: start.elapsed().as_secs_f64(),
+        complete,
+    })
+}
+
+/// The progress display: a bar on a terminal, plain lines every 10 s otherwise.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    lines: bool,
+    label: String,
+    total: u64,
+    start: Instant,
+    last_line: Instant,
+}
+
+impl Progress {
+    fn new(on: bool, label: &str, total: u64, skipped: u64) -> Self {
+        let terminal = std::io::stderr().is_terminal();
+        let bar = (on && terminal).then(|| {
+            let b = indicatif::ProgressBar::new(total);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{msg} [{bar:40}] {pos}/{len} runs, {per_sec}, {elapsed_precise}, ETA {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b.set_message(label.to_string());
+            b
+        });
+        if on {
+            let resumed = if skipped > 0 {
+                format!(" ({skipped} finished runs skipped)")
+            } else {
+                String::new()
+            };
+            eprintln!("campaign {label}: {total} runs to fly{resumed}");
+        }
+        let now = Instant::now();
+        Self {
+            bar,
+            lines: on && !terminal,
+            label: label.to_string(),
+            total,
+            start: now,
+            last_line: now,
+        }
+    }
+
+    fn line(&self, done: u64, errors: u64) {
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let rate = done as f64 / elapsed.max(1e-9);
+        let eta = if done > 0 {
+            format!("{:.0} s", (self.total - done) as f64 / rate)
+        } else {
+            "?".to_string()
+        };
+        eprintln!(
+            "campaign {}: {done}/{} runs ({:.0} %), {errors} errors, {:.1} runs/s, elapsed {elapsed:.0} s, ETA {eta}",
+            self.label,
+            self.total,
+            100.0 * done as f64 / self.total.max(1) as f64,
+            rate * 1.0,
+        );
+    }
+
+    fn update(&mut self, done: u64, errors: u64) {
+        if let Some(b) = &self.bar {
+            b.set_position(done);
+        } else if self.lines && self.last_line.elapsed() >= Duration::from_secs(10) {
+            self.last_line = Instant::now();
+            self.line(done, errors);
+        }
+    }
+
+    fn finish(&self, done: u64, errors: u64) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+        if self.bar.is_some() || self.lines {
+            self.line(done, errors);
+        }
+    }
+}

@@ -1,0 +1,51 @@
+//! The one call into the simulator per campaign run: scenario from the base text and the run's
+//! overrides, controller, then `runner::run` with no log, no recording and no progress (the
+//! campaign keeps the metrics only). Kept in one place: the run loop and the controller
+//! registry are being reworked, and only this file needs to follow.
+
+use std::path::Path;
+use std::time::Instant;
+
+use quadsim_controllers::Controller;
+
+use super::expand::{Plan, RunSpec};
+use super::results::{self, RunResult};
+use crate::error::SimError;
+use crate::runner::{self, Progress, RunOptions};
+use crate::scenario::{self, Scenario};
+
+/// Builds the controller of a run (the scenario's `controller.kind`).
+pub type ControllerFactory = dyn Fn(&Scenario, &Path) -> Result<Box<dyn Controller>, SimError> + Sync;
+
+/// The built-in controllers, by `controller.kind`.
+pub fn builtin_controller(sc: &Scenario, path: &Path) -> Result<Box<dyn Controller>, SimError> {
+    runner::build_controller(sc, path)
+}
+
+/// Flies run `spec` and returns its result. Never fails: a scenario or controller that cannot be
+/// built, a run that ends in `error` and a panic anywhere in the run are all recorded.
+pub fn fly(plan: &Plan, spec: &RunSpec, factory: &ControllerFactory) -> RunResult {
+    let start = Instant::now();
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<_, String> {
+        let base = &plan.campaign.base;
+        let sc = scenario::load_str(&base.text, &base.path, &plan.overrides(spec)).map_err(|e| e.to_string())?;
+        let mut ctrl = factory(&sc, &base.path).map_err(|e| e.to_string())?;
+        let opts = RunOptions {
+            csv: None,
+            progress: Progress::Quiet,
+            record: false,
+            sink: None,
+        };
+        runner::run(&sc, ctrl.as_mut(), opts).map_err(|e| e.to_string())
+    }));
+    let outcome = outcome.unwrap_or_else(|p| Err(format!("panicked: {}", panic_text(&p))));
+    let wall_s = start.elapsed().as_secs_f64();
+    results::record(plan, spec, outcome.as_ref().map_err(Clone::clone), wall_s)
+}
+
+fn panic_text(p: &Box<dyn std::any::Any + Send>) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_string())
+}

@@ -1,0 +1,211 @@
+//! What a campaign keeps of each run: the metric catalog, the per-run result record
+//! (`runs/r<id>.json`) and the campaign description (`campaign.json`) that merge reads.
+
+use serde::{Deserialize, Serialize};
+
+use super::expand::{Plan, RunSpec};
+use crate::runner::{RunReport, Status};
+
+/// A metric column.
+#[derive(Debug, Clone, Copy)]
+pub struct Metric {
+    /// Column name (with its unit).
+    pub name: &'static str,
+    /// What it is.
+    pub doc: &'static str,
+    get: fn(&RunReport) -> Option<f64>,
+}
+
+impl Metric {
+    /// Its value in a run (None: not defined for that run, e.g. a fault estimate of a
+    /// controller that estimates none).
+    pub fn of(&self, r: &RunReport) -> Option<f64> {
+        (self.get)(r)
+    }
+}
+
+fn norm3(a: f64, b: f64, c: f64) -> f64 {
+    (a * a + b * b + c * c).sqrt()
+}
+
+/// Every metric a campaign can keep, in column order.
+pub const METRICS: &[Metric] = &[
+    Metric { name: "rmse_position_m", doc: "norm of the x, y, z tracking RMSE over the metric window, m", get: |r| Some(norm3(r.metrics.rmse.x, r.metrics.rmse.y, r.metrics.rmse.z)) },
+    Metric { name: "rmse_x_m", doc: "x tracking RMSE over the metric window, m", get: |r| Some(r.metrics.rmse.x) },
+    Metric { name: "rmse_y_m", doc: "y tracking RMSE, m", get: |r| Some(r.metrics.rmse.y) },
+    Metric { name: "rmse_z_m", doc: "z tracking RMSE, m", get: |r| Some(r.metrics.rmse.z) },
+    Metric { name: "rmse_roll_rad", doc: "roll tracking RMSE, rad", get: |r| Some(r.metrics.rmse.roll) },
+    Metric { name: "rmse_pitch_rad", doc: "pitch tracking RMSE, rad", get: |r| Some(r.metrics.rmse.pitch) },
+    Metric { name: "rmse_yaw_rad", doc: "yaw tracking RMSE, rad", get: |r| Some(r.metrics.rmse.yaw) },
+    Metric { name: "rmse_full_position_m", doc: "norm of the x, y, z tracking RMSE over the whole run, m", get: |r| Some(norm3(r.metrics.rmse_full.x, r.metrics.rmse_full.y, r.metrics.rmse_full.z)) },
+    Metric { name: "fe_gyro_p_rad_s", doc: "RMSE of the roll-rate gyro fault estimate, rad/s", get: |r| r.metrics.fault_estimation_rmse.f_s_roll_rate },
+    Metric { name: "fe_gyro_r_rad_s", doc: "RMSE of the yaw-rate gyro fault estimate, rad/s", get: |r| r.metrics.fault_estimation_rmse.f_s_yaw_rate },
+    Metric { name: "fe_u_z_m_s2", doc: "RMSE of the thrust-channel actuator fault estimate, m/s^2", get: |r| r.metrics.fault_estimation_rmse.u_a_z },
+    Metric { name: "fe_u_pitch_n_m", doc: "RMSE of the pitch-torque actuator fault estimate, N m", get: |r| r.metrics.fault_estimation_rmse.u_a_pitch },
+    Metric { name: "contacts", doc: "contacts of the vehicle with the ground or obstacles", get: |r| Some(r.contacts.len() as f64) },
+    Metric { name: "max_impact_m_s", doc: "highest impact speed of a contact, m/s (0 without contacts)", get: |r| Some(r.contacts.iter().map(|c| c.impact_speed_m_s).fold(0.0, f64::max)) },
+    Metric { name: "flown_s", doc: "simulated time until the run ended, s", get: |r| Some(r.simulated_s) },
+];
+
+/// The catalog entry named `name`.
+pub fn metric(name: &str) -> Option<&'static Metric> {
+    METRICS.iter().find(|m| m.name == name)
+}
+
+/// How a run ended, as the table spells it.
+pub fn status_name(s: Status) -> &'static str {
+    match s {
+        Status::Completed => "completed",
+        Status::Crashed => "crashed",
+        Status::Error => "error",
+    }
+}
+
+/// One run's result (`runs/r<id>.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// Fingerprint of the campaign (hex).
+    pub campaign: String,
+    /// Run id.
+    pub run: u64,
+    /// Case id.
+    pub case: u64,
+    /// Controller.
+    pub controller: String,
+    /// Scenario seed.
+    pub seed: u64,
+    /// Axis values as TOML literals, in axis order (exactly what `--set` takes).
+    pub values: Vec<String>,
+    /// `completed`, `crashed` or `error`.
+    pub status: String,
+    /// Why, when it did not complete.
+    pub reason: Option<String>,
+    /// Metric values in `CampaignInfo::metrics` order (null: not defined for this run).
+    pub metrics: Vec<Option<f64>>,
+    /// Wall-clock time of the run, s (not part of the results table: it differs between
+    /// machines).
+    pub wall_s: f64,
+}
+
+/// File name of run `id`'s result.
+pub fn file_name(id: u64) -> String {
+    format!("r{id:08}.json")
+}
+
+/// The result of a run, from what the simulator reported (`Err`: the run could not start or
+/// panicked, with the reason). A non-finite metric turns the run into an `error`.
+pub fn record(plan: &Plan, spec: &RunSpec, outcome: Result<&RunReport, String>, wall_s: f64) -> RunResult {
+    let c = &plan.campaign;
+    let (mut status, mut reason, metrics) = match outcome {
+        Ok(r) => (
+            status_name(r.status).to_string(),
+            r.reason.clone(),
+            c.metrics
+                .iter()
+                .map(|m| metric(m).and_then(|m| m.of(r)))
+                .collect::<Vec<_>>(),
+        ),
+        Err(why) => ("error".to_string(), Some(why), vec![None; c.metrics.len()]),
+    };
+    if let Some((name, v)) = c
+        .metrics
+        .iter()
+        .zip(&metrics)
+        .find_map(|(n, v)| v.filter(|v| !v.is_finite()).map(|v| (n, v)))
+        && status != "error"
+    {
+        status = "error".to_string();
+        reason = Some(format!(
+            "metric {name} is {v}{}",
+            reason.map(|r| format!(" (run: {r})")).unwrap_or_default()
+        ));
+    }
+    RunResult {
+        campaign: format!("{:016x}", c.fingerprint),
+        run: spec.id,
+        case: spec.case,
+        controller: c.controllers[spec.controller].clone(),
+        seed: spec.seed,
+        values: spec.values.iter().map(|v| v.to_string()).collect(),
+        status,
+        reason,
+        metrics: metrics.into_iter().map(|v| v.filter(|v| v.is_finite())).collect(),
+        wall_s,
+    }
+}
+
+/// One axis as merge and the report see it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AxisInfo {
+    /// Dotted scenario key (the column name).
+    pub key: String,
+    /// `grid`, `choice`, `uniform`, `log_uniform` or `normal`.
+    pub kind: String,
+    /// Numbers (a float column), else TOML literals (a string column).
+    pub numeric: bool,
+    /// Integers only (an integer column).
+    pub integer: bool,
+}
+
+/// `campaign.json`: what was expanded, for merge and the report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CampaignInfo {
+    /// Name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// Fingerprint (hex).
+    pub fingerprint: String,
+    /// Campaign file as given.
+    pub file: String,
+    /// Base scenario as it is named on a `quadsim run` command line.
+    pub base: String,
+    /// Fixed overrides.
+    pub set: Vec<String>,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Runs of the whole campaign.
+    pub runs: u64,
+    /// Controllers.
+    pub controllers: Vec<String>,
+    /// Axes.
+    pub axes: Vec<AxisInfo>,
+    /// Metric columns.
+    pub metrics: Vec<String>,
+}
+
+impl CampaignInfo {
+    /// The description of a plan.
+    pub fn of(plan: &Plan) -> Self {
+        let c = &plan.campaign;
+        Self {
+            name: c.name.clone(),
+            description: c.description.clone(),
+            fingerprint: format!("{:016x}", c.fingerprint),
+            file: c.path.display().to_string(),
+            base: c.base.arg.clone(),
+            set: c.set.iter().map(|o| o.arg.clone()).collect(),
+            seed: c.seed,
+            runs: plan.len(),
+            controllers: c.controllers.clone(),
+            axes: c
+                .axes
+                .iter()
+                .map(|a| AxisInfo {
+                    key: a.key.clone(),
+                    kind: match a.kind {
+                        super::spec::AxisKind::Grid(_) => "grid",
+                        super::spec::AxisKind::Choice(_) => "choice",
+                        super::spec::AxisKind::Uniform(..) => "uniform",
+                        super::spec::AxisKind::LogUniform(..) => "log_uniform",
+                        super::spec::AxisKind::Normal(..) => "normal",
+                    }
+                    .to_string(),
+                    numeric: a.is_numeric(),
+                    integer: a.is_integer(),
+                })
+                .collect(),
+            metrics: c.metrics.clone(),
+        }
+    }
+}
