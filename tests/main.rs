@@ -1,6 +1,7 @@
 //! Integration tests of quadsim (one test binary; modules by topic).
 
 mod bad_input;
+mod campaign;
 mod cli;
 mod common;
 mod determinism;

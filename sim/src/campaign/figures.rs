@@ -24,12 +24,18 @@ pub struct Bin {
     pub hi: f64,
     /// Per controller (table order): runs in the bin, and how many completed.
     pub counts: Vec<(u64, u64)>,
+    /// Log-spaced (of a log-uniform axis).
+    pub log: bool,
 }
 
 impl Bin {
-    /// Centre of the bin.
+    /// Centre of the bin (geometric for a log-spaced bin).
     pub fn centre(&self) -> f64 {
-        0.5 * (self.lo + self.hi)
+        if self.log {
+            (self.lo * self.hi).sqrt()
+        } else {
+            0.5 * (self.lo + self.hi)
+        }
     }
 }
 
@@ -47,33 +53,47 @@ pub fn success_by_axis(t: &Table, axis: usize) -> Vec<Bin> {
     distinct.sort_by(f64::total_cmp);
     distinct.dedup();
     let n = t.info.controllers.len();
-    let mut bins: Vec<Bin> = if distinct.len() <= MAX_DISTINCT {
+    let info = &t.info.axes[axis];
+    let discrete = info.range.is_none() && distinct.len() <= MAX_DISTINCT;
+    // Continuous axes: 10 bins over the drawn range (log-spaced for log-uniform draws).
+    let (lo, hi) = info.range.map_or_else(
+        || (distinct.first().copied().unwrap_or(0.0), distinct.last().copied().unwrap_or(1.0)),
+        |[lo, hi]| (lo, hi),
+    );
+    let log = info.log && lo > 0.0;
+    let (to, from) = if log {
+        (f64::ln as fn(f64) -> f64, f64::exp as fn(f64) -> f64)
+    } else {
+        ((|x| x) as fn(f64) -> f64, (|x| x) as fn(f64) -> f64)
+    };
+    let (a, w) = (to(lo), (to(hi) - to(lo)) / BINS as f64);
+    let mut bins: Vec<Bin> = if discrete {
         distinct
             .iter()
             .map(|&v| Bin {
                 lo: v,
                 hi: v,
                 counts: vec![(0, 0); n],
+                log: false,
             })
             .collect()
     } else {
-        let (lo, hi) = (distinct[0], distinct[distinct.len() - 1]);
-        let w = (hi - lo) / BINS as f64;
         (0..BINS)
             .map(|k| Bin {
-                lo: lo + k as f64 * w,
-                hi: lo + (k + 1) as f64 * w,
+                lo: from(a + k as f64 * w),
+                hi: from(a + (k + 1) as f64 * w),
                 counts: vec![(0, 0); n],
+                log,
             })
             .collect()
     };
-    let discrete = distinct.len() <= MAX_DISTINCT;
     for (v, c, ok) in values {
         let k = if discrete {
             bins.iter().position(|b| b.lo == v).unwrap_or(0)
+        } else if w > 0.0 {
+            (((to(v) - a) / w).max(0.0) as usize).min(BINS - 1)
         } else {
-            let (lo, w) = (bins[0].lo, bins[0].hi - bins[0].lo);
-            (((v - lo) / w) as usize).min(BINS - 1)
+            0
         };
         bins[k].counts[c].0 += 1;
         bins[k].counts[c].1 += u64::from(ok);

@@ -145,6 +145,12 @@ pub struct AxisInfo {
     pub numeric: bool,
     /// Integers only (an integer column).
     pub integer: bool,
+    /// The range of a uniform or log-uniform draw (clamped), for the report's bins.
+    #[serde(default)]
+    pub range: Option<[f64; 2]>,
+    /// Log-uniform: the report bins it on a log scale.
+    #[serde(default)]
+    pub log: bool,
 }
 
 /// `campaign.json`: what was expanded, for merge and the report.
@@ -203,6 +209,13 @@ impl CampaignInfo {
                     .to_string(),
                     numeric: a.is_numeric(),
                     integer: a.is_integer(),
+                    range: match a.kind {
+                        super::spec::AxisKind::Uniform(lo, hi) | super::spec::AxisKind::LogUniform(lo, hi) => {
+                            Some(a.clamp.map_or([lo, hi], |[c0, c1]| [lo.max(c0), hi.min(c1)]))
+                        }
+                        _ => None,
+                    },
+                    log: matches!(a.kind, super::spec::AxisKind::LogUniform(..)),
                 })
                 .collect(),
             metrics: c.metrics.clone(),

@@ -281,7 +281,7 @@ obstacles = [
         );
         assert_eq!(sc.world.obstacles[..2], base.world.obstacles[..2]);
         assert_eq!(sc.world.obstacles[2].position_m, [1.0, 2.0, 3.0]);
-        assert_eq!(sc.world.obstacles[2].name, "c");
+        assert_eq!(sc.world.obstacles[2].name.as_deref(), Some("c"));
         // A whole element can be replaced too.
         let sc = load_with(&["faults.rotor[0]={ rotor = 3, start_s = 4.0, effect = { kind = \"failure\" } }"]).unwrap();
         assert_eq!(sc.faults.rotor[0].rotor, 3);

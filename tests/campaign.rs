@@ -1,0 +1,359 @@
+//! Campaigns: 1 shard and 4 shards (separate processes, Slurm and Kubernetes variables
+//! included) give the same table; a killed campaign resumes to the same table without flying a
+//! run twice; a run that panics or emits NaN is recorded as `error` and the others complete.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use quadsim::campaign::flight::builtin_controller;
+use quadsim::campaign::{ExecOptions, Plan, Shard, execute, merge, spec};
+use quadsim::controllers::{Command as Cmd, ControlInput, Controller, ControllerError};
+use quadsim::scenario::Scenario;
+
+use crate::common::temp_dir;
+
+fn quadsim(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_quadsim"));
+    c.args(args);
+    for k in ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT", "SLURM_ARRAY_TASK_MIN", "JOB_COMPLETION_INDEX"] {
+        c.env_remove(k);
+    }
+    c.envs(env.iter().copied());
+    let out = c.output().expect("quadsim runs");
+    assert!(
+        out.status.success(),
+        "quadsim {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The paper plant with the observer-based controller and the baseline: 2 grid values x 4
+/// draws x 2 controllers = 16 runs of 3 s.
+const PAPER: &str = r#"
+seed = 99
+scenario = "paper_sensor_fault"
+set = ["duration=3", "metrics.window_s=[0.0, 3.0]", "faults.sensor[0].start_s=1.0"]
+samples = 4
+controllers = ["proposed", "baseline"]
+[[axes]]
+key = "disturbance.start_s"
+grid = [0.0, 1.5]
+[[axes]]
+key = "faults.sensor[0].signal.amplitude"
+uniform = [0.1, 0.6]
+"#;
+
+fn csv_rows(path: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+#[test]
+fn one_shard_and_four_shard_processes_give_identical_tables() {
+    let dir = temp_dir("campaign-shards");
+    let file = write(&dir, "paper.toml", PAPER);
+    let file = file.to_str().unwrap();
+    let one = dir.join("one");
+    quadsim(&["campaign", file, "--out", one.to_str().unwrap(), "--jobs", "2"], &[]);
+    // Four shards as four concurrent processes: by --shard, by Slurm's and by Kubernetes'
+    // variables.
+    let shard_dirs: Vec<PathBuf> = (0..4).map(|i| dir.join(format!("shard{i}"))).collect();
+    let o: Vec<String> = shard_dirs.iter().map(|d| d.to_str().unwrap().to_string()).collect();
+    let handles: Vec<_> = [
+        (vec!["campaign", file, "--out", &o[0], "--jobs", "1", "--shard", "0/4"], vec![]),
+        (vec!["campaign", file, "--out", &o[1], "--jobs", "1"], vec![("SLURM_ARRAY_TASK_ID", "2"), ("SLURM_ARRAY_TASK_COUNT", "4"), ("SLURM_ARRAY_TASK_MIN", "1")]),
+        (vec!["campaign", file, "--out", &o[2], "--jobs", "1", "--shards", "4"], vec![("JOB_COMPLETION_INDEX", "2")]),
+        (vec!["campaign", file, "--out", &o[3], "--jobs", "1", "--shard", "3/4"], vec![]),
+    ]
+    .into_iter()
+    .map(|(args, env)| {
+        let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+        let env: Vec<(String, String)> = env.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        std::thread::spawn(move || {
+            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+            let env: Vec<(&str, &str)> = env.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+            quadsim(&args, &env)
+        })
+    })
+    .collect();
+    for (i, h) in handles.into_iter().enumerate() {
+        let out = h.join().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains(&format!("shard {i}/4: 4 runs flown")), "shard {i}: {text}");
+    }
+    let merged = dir.join("merged");
+    let mut args = vec!["campaign", "merge"];
+    args.extend(o.iter().map(String::as_str));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    quadsim(&args, &[]);
+    let (a, b) = (
+        std::fs::read_to_string(one.join("results.csv")).unwrap(),
+        std::fs::read_to_string(merged.join("results.csv")).unwrap(),
+    );
+    assert_eq!(a, b, "1 shard and 4 shards differ");
+    assert_eq!(
+        std::fs::read(one.join("results.parquet")).unwrap(),
+        std::fs::read(merged.join("results.parquet")).unwrap()
+    );
+    // The table is not trivial: 16 completed runs, paired controllers on the same draws, and the
+    // drawn amplitude changes the observer's result.
+    let rows = csv_rows(&one.join("results.csv"));
+    assert_eq!(rows.len(), 17);
+    let col = |name: &str| rows[0].iter().position(|c| c == name).unwrap();
+    let (amp, rmse) = (col("faults.sensor[0].signal.amplitude"), col("rmse_position_m"));
+    assert!(rows[1..].iter().all(|r| r[col("status")] == "completed"));
+    for pair in rows[1..].chunks(2) {
+        assert_eq!((&pair[0][amp], &pair[0][col("seed")]), (&pair[1][amp], &pair[1][col("seed")]));
+        assert_eq!((&pair[0][col("controller")][..], &pair[1][col("controller")][..]), ("proposed", "baseline"));
+    }
+    let amps: std::collections::BTreeSet<&str> = rows[1..].iter().map(|r| r[amp].as_str()).collect();
+    assert_eq!(amps.len(), 8, "8 cases, 8 draws");
+    let rmses: std::collections::BTreeSet<&str> = rows[1..].iter().map(|r| r[rmse].as_str()).collect();
+    assert_eq!(rmses.len(), 16, "every run has its own RMSE");
+    parquet_matches_csv(&one.join("results.parquet"), &rows);
+    let report = std::fs::read_to_string(one.join("report.md")).unwrap();
+    assert!(report.contains("quadsim run paper_sensor_fault --set duration=3"), "{report}");
+    for f in ["figures/success_disturbance_start_s.png", "figures/box_rmse_position_m.png"] {
+        assert!(report.contains(f) && one.join(f).is_file(), "{f}");
+    }
+}
+
+/// Reads the Parquet file back and compares every cell with the CSV.
+fn parquet_matches_csv(path: &Path, rows: &[Vec<String>]) {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let reader = SerializedFileReader::new(std::fs::File::open(path).unwrap()).unwrap();
+    let names: Vec<String> = reader
+        .metadata()
+        .file_metadata()
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    assert_eq!(names, rows[0]);
+    let mut n = 0;
+    for (row, csv) in reader.get_row_iter(None).unwrap().zip(&rows[1..]) {
+        for ((_, field), cell) in row.unwrap().get_column_iter().zip(csv) {
+            let text = match field {
+                Field::Null => String::new(),
+                Field::Long(v) => v.to_string(),
+                Field::Double(v) => ryu::Buffer::new().format(*v).to_string(),
+                Field::Str(s) => s.clone(),
+                other => panic!("unexpected field {other:?}"),
+            };
+            assert_eq!(&text, cell);
+        }
+        n += 1;
+    }
+    assert_eq!(n, rows.len() - 1);
+}
+
+/// Hover with the PID on every airframe file of the project and of the public anchors.
+fn hover_campaign(samples: u64) -> String {
+    format!(
+        r#"
+seed = 5
+scenario = "hover"
+set = ["metrics.window_s=[2.0, 3.0]"]
+samples = {samples}
+controllers = ["pid"]
+[[axes]]
+key = "airframe"
+choice = ["urdf/paper_quad.urdf", "urdf/x_quad.urdf", "../shared/anchors/urdf/cf2x.urdf",
+          "../shared/anchors/urdf/cf2p.urdf", "../shared/anchors/urdf/hb.urdf", "../shared/anchors/urdf/racer.urdf"]
+[[axes]]
+key = "duration"
+uniform = [3.0, 4.0]
+"#
+    )
+}
+
+fn result_files(dir: &Path) -> Vec<(String, Vec<u8>, std::time::SystemTime)> {
+    let mut v: Vec<_> = std::fs::read_dir(dir.join("runs"))
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .filter(|e| {
+                    let n = e.file_name().to_string_lossy().into_owned();
+                    n.starts_with('r') && n.ends_with(".json")
+                })
+                .map(|e| {
+                    (
+                        e.file_name().to_string_lossy().into_owned(),
+                        std::fs::read(e.path()).unwrap(),
+                        e.metadata().unwrap().modified().unwrap(),
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_killed_campaign_resumes_to_the_same_table_without_repeating_a_run() {
+    let total = 36;
+    let dir = temp_dir("campaign-resume");
+    let file = write(&dir, "hover.toml", &hover_campaign(total));
+    let file = file.to_str().unwrap();
+    let (killed, whole) = (dir.join("killed"), dir.join("whole"));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args(["campaign", file, "--out", killed.to_str().unwrap(), "--jobs", "1"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while result_files(&killed).len() < total as usize / 3 {
+        assert!(child.try_wait().unwrap().is_none(), "the campaign finished before it could be killed");
+        assert!(start.elapsed() < Duration::from_secs(300), "no progress");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let before = result_files(&killed);
+    let k = before.len();
+    assert!(k >= total as usize / 3 && k < total as usize, "{k} runs done when killed");
+    // Without --resume the finished runs are not overwritten: the folder is refused (exit 2).
+    let refused = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args(["campaign", file, "--out", killed.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--resume"));
+    let out = quadsim(&["campaign", file, "--out", killed.to_str().unwrap(), "--jobs", "2", "--resume"], &[]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains(&format!("{} runs flown", total as usize - k)) && text.contains(&format!("{k} skipped")),
+        "{text}"
+    );
+    // The runs finished before the kill were not flown again: their files are untouched.
+    let after = result_files(&killed);
+    assert_eq!(after.len(), total as usize);
+    for b in &before {
+        assert!(after.contains(b), "{} was rewritten", b.0);
+    }
+    quadsim(&["campaign", file, "--out", whole.to_str().unwrap(), "--jobs", "2"], &[]);
+    let table = std::fs::read_to_string(whole.join("results.csv")).unwrap();
+    assert_eq!(std::fs::read_to_string(killed.join("results.csv")).unwrap(), table);
+    // Every airframe hovered.
+    let rows = csv_rows(&whole.join("results.csv"));
+    let status = rows[0].iter().position(|c| c == "status").unwrap();
+    assert!(rows[1..].iter().all(|r| r[status] == "completed"), "{table}");
+}
+
+/// Hovers on the paper plant with U1 = m g; panics or emits NaN after 0.5 s when told to.
+struct Misbehaving {
+    mode: u8,
+}
+
+impl Controller for Misbehaving {
+    fn name(&self) -> &str {
+        "misbehaving"
+    }
+
+    fn update(&mut self, input: &ControlInput<'_>) -> Result<Cmd, ControllerError> {
+        if input.time_s >= 0.5 {
+            match self.mode {
+                1 => panic!("deliberate panic in update"),
+                2 => return Ok(Cmd::Wrench([f64::NAN, 0.0, 0.0, 0.0])),
+                _ => {}
+            }
+        }
+        Ok(Cmd::Wrench([input.airframe.weight_n(), 0.0, 0.0, 0.0]))
+    }
+}
+
+#[test]
+fn runs_that_panic_or_emit_nan_are_errors_and_the_others_complete() {
+    let dir = temp_dir("campaign-errors");
+    let file = write(
+        &dir,
+        "errors.toml",
+        r#"
+seed = 1
+scenario = "paper_fault_free"
+set = ["duration=1", "disturbance.angular_accel_rad_s2=[0.0, 0.0, 0.0]", "metrics.window_s=[0.0, 1.0]"]
+controllers = ["proposed", "baseline"]
+[[axes]]
+key = "disturbance.start_s"
+grid = [0.0, 1.0, 2.0, 3.0, 4.0]
+"#,
+    );
+    let plan = Plan::new(spec::load(&file).unwrap());
+    // start_s picks the behaviour: 0 the built-in controller, 1 a panic in update, 2 a NaN
+    // command, 3 a panic while building the controller, 4 hovering with U1 = m g.
+    let factory = |sc: &Scenario, path: &Path| -> Result<Box<dyn Controller>, quadsim::SimError> {
+        match sc.disturbance.start_s as u8 {
+            0 => builtin_controller(sc, path),
+            3 => panic!("deliberate panic in the factory"),
+            4 => Ok(Box::new(Misbehaving { mode: 0 })),
+            m => Ok(Box::new(Misbehaving { mode: m })),
+        }
+    };
+    let out = dir.join("out");
+    let summary = execute(
+        &plan,
+        &ExecOptions {
+            out: out.clone(),
+            jobs: 2,
+            shard: Shard::default(),
+            resume: false,
+            progress: false,
+            factory: &factory,
+        },
+    )
+    .unwrap();
+    assert_eq!((summary.ran, summary.errors, summary.crashed), (10, 6, 0));
+    assert!(summary.complete);
+    let m = merge(std::slice::from_ref(&out), &out).unwrap();
+    for r in &m.table.rows {
+        let start = r.values[0].parse::<f64>().unwrap() as u8;
+        let reason = r.reason.clone().unwrap_or_default();
+        match start {
+            0 | 4 => assert_eq!((r.status.as_str(), r.metrics[0].is_some()), ("completed", true), "{r:?}"),
+            1 => assert!(r.status == "error" && reason.contains("panicked: deliberate panic in update"), "{r:?}"),
+            2 => assert!(r.status == "error" && reason.contains("non-finite command"), "{r:?}"),
+            _ => assert!(r.status == "error" && reason.contains("panicked: deliberate panic in the factory"), "{r:?}"),
+        }
+    }
+    // The report lists the errors first among the worst runs.
+    let report = std::fs::read_to_string(&m.report).unwrap();
+    let worst = &report[report.find("## Worst runs").unwrap()..];
+    let first = worst.lines().find(|l| l.starts_with("| ") && !l.starts_with("| run")).unwrap();
+    assert!(first.contains("| error |"), "{first}");
+}
+
+#[test]
+fn bad_campaign_files_exit_2_naming_file_and_key() {
+    let dir = temp_dir("campaign-bad");
+    for (text, key) in [
+        ("seed = 1\nscenario = \"hover\"\ncontrollers = [\"nope\"]\n", "controllers[0]"),
+        ("seed = 1\nscenario = \"nope\"\ncontrollers = [\"pid\"]\n", "scenario"),
+        ("seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"duration\"\nuniform = [2.0, 1.0]\n", "axes[0].uniform"),
+        ("seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"faults.rotor[0].start_s\"\ngrid = [1.0]\n", "axes[0].key"),
+        ("seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\nmetrics = [\"speed\"]\n", "metrics[0]"),
+        ("seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\nsampels = 3\n", "sampels"),
+    ] {
+        let file = write(&dir, "bad.toml", text);
+        let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+            .args(["campaign", file.to_str().unwrap(), "--dry-run"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("bad.toml") && err.contains(key), "{key}: {err}");
+    }
+}
