@@ -16,7 +16,12 @@ use crate::common::temp_dir;
 fn quadsim(args: &[&str], env: &[(&str, &str)]) -> Output {
     let mut c = Command::new(env!("CARGO_BIN_EXE_quadsim"));
     c.args(args);
-    for k in ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT", "SLURM_ARRAY_TASK_MIN", "JOB_COMPLETION_INDEX"] {
+    for k in [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_COUNT",
+        "SLURM_ARRAY_TASK_MIN",
+        "JOB_COMPLETION_INDEX",
+    ] {
         c.env_remove(k);
     }
     c.envs(env.iter().copied());
@@ -71,10 +76,26 @@ fn one_shard_and_four_shard_processes_give_identical_tables() {
     let shard_dirs: Vec<PathBuf> = (0..4).map(|i| dir.join(format!("shard{i}"))).collect();
     let o: Vec<String> = shard_dirs.iter().map(|d| d.to_str().unwrap().to_string()).collect();
     let handles: Vec<_> = [
-        (vec!["campaign", file, "--out", &o[0], "--jobs", "1", "--shard", "0/4"], vec![]),
-        (vec!["campaign", file, "--out", &o[1], "--jobs", "1"], vec![("SLURM_ARRAY_TASK_ID", "2"), ("SLURM_ARRAY_TASK_COUNT", "4"), ("SLURM_ARRAY_TASK_MIN", "1")]),
-        (vec!["campaign", file, "--out", &o[2], "--jobs", "1", "--shards", "4"], vec![("JOB_COMPLETION_INDEX", "2")]),
-        (vec!["campaign", file, "--out", &o[3], "--jobs", "1", "--shard", "3/4"], vec![]),
+        (
+            vec!["campaign", file, "--out", &o[0], "--jobs", "1", "--shard", "0/4"],
+            vec![],
+        ),
+        (
+            vec!["campaign", file, "--out", &o[1], "--jobs", "1"],
+            vec![
+                ("SLURM_ARRAY_TASK_ID", "2"),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+                ("SLURM_ARRAY_TASK_MIN", "1"),
+            ],
+        ),
+        (
+            vec!["campaign", file, "--out", &o[2], "--jobs", "1", "--shards", "4"],
+            vec![("JOB_COMPLETION_INDEX", "2")],
+        ),
+        (
+            vec!["campaign", file, "--out", &o[3], "--jobs", "1", "--shard", "3/4"],
+            vec![],
+        ),
     ]
     .into_iter()
     .map(|(args, env)| {
@@ -90,7 +111,10 @@ fn one_shard_and_four_shard_processes_give_identical_tables() {
     for (i, h) in handles.into_iter().enumerate() {
         let out = h.join().unwrap();
         let text = String::from_utf8_lossy(&out.stdout);
-        assert!(text.contains(&format!("shard {i}/4: 4 runs flown")), "shard {i}: {text}");
+        assert!(
+            text.contains(&format!("shard {i}/4: 4 runs flown")),
+            "shard {i}: {text}"
+        );
     }
     let merged = dir.join("merged");
     let mut args = vec!["campaign", "merge"];
@@ -102,6 +126,7 @@ fn one_shard_and_four_shard_processes_give_identical_tables() {
         std::fs::read_to_string(merged.join("results.csv")).unwrap(),
     );
     assert_eq!(a, b, "1 shard and 4 shards differ");
+    #[cfg(feature = "parquet")]
     assert_eq!(
         std::fs::read(one.join("results.parquet")).unwrap(),
         std::fs::read(merged.join("results.parquet")).unwrap()
@@ -114,22 +139,36 @@ fn one_shard_and_four_shard_processes_give_identical_tables() {
     let (amp, rmse) = (col("faults.sensor[0].signal.amplitude"), col("rmse_position_m"));
     assert!(rows[1..].iter().all(|r| r[col("status")] == "completed"));
     for pair in rows[1..].chunks(2) {
-        assert_eq!((&pair[0][amp], &pair[0][col("seed")]), (&pair[1][amp], &pair[1][col("seed")]));
-        assert_eq!((&pair[0][col("controller")][..], &pair[1][col("controller")][..]), ("proposed", "baseline"));
+        assert_eq!(
+            (&pair[0][amp], &pair[0][col("seed")]),
+            (&pair[1][amp], &pair[1][col("seed")])
+        );
+        assert_eq!(
+            (&pair[0][col("controller")][..], &pair[1][col("controller")][..]),
+            ("proposed", "baseline")
+        );
     }
     let amps: std::collections::BTreeSet<&str> = rows[1..].iter().map(|r| r[amp].as_str()).collect();
     assert_eq!(amps.len(), 8, "8 cases, 8 draws");
     let rmses: std::collections::BTreeSet<&str> = rows[1..].iter().map(|r| r[rmse].as_str()).collect();
     assert_eq!(rmses.len(), 16, "every run has its own RMSE");
+    #[cfg(feature = "parquet")]
     parquet_matches_csv(&one.join("results.parquet"), &rows);
     let report = std::fs::read_to_string(one.join("report.md")).unwrap();
-    assert!(report.contains("quadsim run paper_sensor_fault --set duration=3"), "{report}");
-    for f in ["figures/success_disturbance_start_s.png", "figures/box_rmse_position_m.png"] {
+    assert!(
+        report.contains("quadsim run paper_sensor_fault --set duration=3"),
+        "{report}"
+    );
+    for f in [
+        "figures/success_disturbance_start_s.png",
+        "figures/box_rmse_position_m.png",
+    ] {
         assert!(report.contains(f) && one.join(f).is_file(), "{f}");
     }
 }
 
 /// Reads the Parquet file back and compares every cell with the CSV.
+#[cfg(feature = "parquet")]
 fn parquet_matches_csv(path: &Path, rows: &[Vec<String>]) {
     use parquet::file::reader::{FileReader, SerializedFileReader};
     use parquet::record::Field;
@@ -217,7 +256,10 @@ fn a_killed_campaign_resumes_to_the_same_table_without_repeating_a_run() {
         .unwrap();
     let start = Instant::now();
     while result_files(&killed).len() < total as usize / 3 {
-        assert!(child.try_wait().unwrap().is_none(), "the campaign finished before it could be killed");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the campaign finished before it could be killed"
+        );
         assert!(start.elapsed() < Duration::from_secs(300), "no progress");
         std::thread::sleep(Duration::from_millis(2));
     }
@@ -225,7 +267,10 @@ fn a_killed_campaign_resumes_to_the_same_table_without_repeating_a_run() {
     child.wait().unwrap();
     let before = result_files(&killed);
     let k = before.len();
-    assert!(k >= total as usize / 3 && k < total as usize, "{k} runs done when killed");
+    assert!(
+        k >= total as usize / 3 && k < total as usize,
+        "{k} runs done when killed"
+    );
     // Without --resume the finished runs are not overwritten: the folder is refused (exit 2).
     let refused = Command::new(env!("CARGO_BIN_EXE_quadsim"))
         .args(["campaign", file, "--out", killed.to_str().unwrap()])
@@ -233,7 +278,18 @@ fn a_killed_campaign_resumes_to_the_same_table_without_repeating_a_run() {
         .unwrap();
     assert_eq!(refused.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--resume"));
-    let out = quadsim(&["campaign", file, "--out", killed.to_str().unwrap(), "--jobs", "2", "--resume"], &[]);
+    let out = quadsim(
+        &[
+            "campaign",
+            file,
+            "--out",
+            killed.to_str().unwrap(),
+            "--jobs",
+            "2",
+            "--resume",
+        ],
+        &[],
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains(&format!("{} runs flown", total as usize - k)) && text.contains(&format!("{k} skipped")),
@@ -245,7 +301,10 @@ fn a_killed_campaign_resumes_to_the_same_table_without_repeating_a_run() {
     for b in &before {
         assert!(after.contains(b), "{} was rewritten", b.0);
     }
-    quadsim(&["campaign", file, "--out", whole.to_str().unwrap(), "--jobs", "2"], &[]);
+    quadsim(
+        &["campaign", file, "--out", whole.to_str().unwrap(), "--jobs", "2"],
+        &[],
+    );
     let table = std::fs::read_to_string(whole.join("results.csv")).unwrap();
     assert_eq!(std::fs::read_to_string(killed.join("results.csv")).unwrap(), table);
     // Every airframe hovered.
@@ -323,16 +382,29 @@ grid = [0.0, 1.0, 2.0, 3.0, 4.0]
         let start = r.values[0].parse::<f64>().unwrap() as u8;
         let reason = r.reason.clone().unwrap_or_default();
         match start {
-            0 | 4 => assert_eq!((r.status.as_str(), r.metrics[0].is_some()), ("completed", true), "{r:?}"),
-            1 => assert!(r.status == "error" && reason.contains("panicked: deliberate panic in update"), "{r:?}"),
+            0 | 4 => assert_eq!(
+                (r.status.as_str(), r.metrics[0].is_some()),
+                ("completed", true),
+                "{r:?}"
+            ),
+            1 => assert!(
+                r.status == "error" && reason.contains("panicked: deliberate panic in update"),
+                "{r:?}"
+            ),
             2 => assert!(r.status == "error" && reason.contains("non-finite command"), "{r:?}"),
-            _ => assert!(r.status == "error" && reason.contains("panicked: deliberate panic in the factory"), "{r:?}"),
+            _ => assert!(
+                r.status == "error" && reason.contains("panicked: deliberate panic in the factory"),
+                "{r:?}"
+            ),
         }
     }
     // The report lists the errors first among the worst runs.
     let report = std::fs::read_to_string(&m.report).unwrap();
     let worst = &report[report.find("## Worst runs").unwrap()..];
-    let first = worst.lines().find(|l| l.starts_with("| ") && !l.starts_with("| run")).unwrap();
+    let first = worst
+        .lines()
+        .find(|l| l.starts_with("| ") && !l.starts_with("| run"))
+        .unwrap();
     assert!(first.contains("| error |"), "{first}");
 }
 
@@ -340,12 +412,27 @@ grid = [0.0, 1.0, 2.0, 3.0, 4.0]
 fn bad_campaign_files_exit_2_naming_file_and_key() {
     let dir = temp_dir("campaign-bad");
     for (text, key) in [
-        ("seed = 1\nscenario = \"hover\"\ncontrollers = [\"nope\"]\n", "controllers[0]"),
+        (
+            "seed = 1\nscenario = \"hover\"\ncontrollers = [\"nope\"]\n",
+            "controllers[0]",
+        ),
         ("seed = 1\nscenario = \"nope\"\ncontrollers = [\"pid\"]\n", "scenario"),
-        ("seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"duration\"\nuniform = [2.0, 1.0]\n", "axes[0].uniform"),
-        ("seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"faults.rotor[0].start_s\"\ngrid = [1.0]\n", "axes[0].key"),
-        ("seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\nmetrics = [\"speed\"]\n", "metrics[0]"),
-        ("seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\nsampels = 3\n", "sampels"),
+        (
+            "seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"duration\"\nuniform = [2.0, 1.0]\n",
+            "axes[0].uniform",
+        ),
+        (
+            "seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"faults.rotor[0].start_s\"\ngrid = [1.0]\n",
+            "axes[0].key",
+        ),
+        (
+            "seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\nmetrics = [\"speed\"]\n",
+            "metrics[0]",
+        ),
+        (
+            "seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\nsampels = 3\n",
+            "sampels",
+        ),
     ] {
         let file = write(&dir, "bad.toml", text);
         let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))

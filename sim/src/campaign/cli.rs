@@ -88,7 +88,10 @@ pub fn dry_run_table(plan: &Plan, shard: Shard) -> String {
     s.push('\n');
     for id in (0..plan.len()).filter(|&i| shard.owns(i)) {
         let r = plan.run(id);
-        s.push_str(&format!("{}\t{}\t{}\t{}", r.id, r.case, c.controllers[r.controller], r.seed));
+        s.push_str(&format!(
+            "{}\t{}\t{}\t{}",
+            r.id, r.case, c.controllers[r.controller], r.seed
+        ));
         for v in &r.values {
             s.push('\t');
             s.push_str(&v.to_string());
@@ -105,7 +108,9 @@ pub fn run_campaign(args: &CampaignArgs) -> Result<CampaignOutcome, CampaignErro
         .as_ref()
         .ok_or_else(|| CampaignError::Usage("quadsim campaign: name a campaign file".into()))?;
     let plan = Plan::new(spec::load(file)?);
-    let shard = Shard::resolve(args.shard, args.shards.or(plan.campaign.shards), |k| std::env::var(k).ok())?;
+    let shard = Shard::resolve(args.shard, args.shards.or(plan.campaign.shards), |k| {
+        std::env::var(k).ok()
+    })?;
     if args.dry_run {
         let table = dry_run_table(&plan, shard);
         print!("{table}");

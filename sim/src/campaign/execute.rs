@@ -258,7 +258,7 @@ impl Progress {
             self.label,
             self.total,
             100.0 * done as f64 / self.total.max(1) as f64,
-            rate * 1.0,
+            rate,
         );
     }
 

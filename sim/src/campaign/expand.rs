@@ -147,7 +147,10 @@ impl Plan {
     pub fn overrides(&self, r: &RunSpec) -> Vec<Override> {
         let c = &self.campaign;
         let mut o = c.set.clone();
-        o.extend(override_of("controller.kind", Value::String(c.controllers[r.controller].clone())));
+        o.extend(override_of(
+            "controller.kind",
+            Value::String(c.controllers[r.controller].clone()),
+        ));
         o.extend(override_of("seed", Value::Integer(r.seed as i64)));
         for (axis, v) in c.axes.iter().zip(&r.values) {
             o.extend(override_of(&axis.key, v.clone()));
@@ -290,7 +293,11 @@ clamp = [0.0, 5.0]
         let n = 10_000u64;
         let mean = (0..n).map(|c| unit(hash(&[1, c, 1]))).sum::<f64>() / n as f64;
         assert!((mean - 0.5).abs() < 5.0 / (12.0 * n as f64).sqrt(), "{mean}");
-        for (p, z) in [(0.5, 0.0), (0.975, 1.959_963_984_540_054), (0.001, -3.090_232_306_167_813_5)] {
+        for (p, z) in [
+            (0.5, 0.0),
+            (0.975, 1.959_963_984_540_054),
+            (0.001, -3.090_232_306_167_813_5),
+        ] {
             assert!((inverse_normal_cdf(p) - z).abs() < 1e-8 * z.abs().max(1.0), "{p}");
         }
     }

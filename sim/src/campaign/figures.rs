@@ -57,7 +57,12 @@ pub fn success_by_axis(t: &Table, axis: usize) -> Vec<Bin> {
     let discrete = info.range.is_none() && distinct.len() <= MAX_DISTINCT;
     // Continuous axes: 10 bins over the drawn range (log-spaced for log-uniform draws).
     let (lo, hi) = info.range.map_or_else(
-        || (distinct.first().copied().unwrap_or(0.0), distinct.last().copied().unwrap_or(1.0)),
+        || {
+            (
+                distinct.first().copied().unwrap_or(0.0),
+                distinct.last().copied().unwrap_or(1.0),
+            )
+        },
         |[lo, hi]| (lo, hi),
     );
     let log = info.log && lo > 0.0;
@@ -142,7 +147,12 @@ pub fn box_stats(sorted: &[f64]) -> BoxStats {
     let (q1, median, q3) = (quantile(sorted, 0.25), quantile(sorted, 0.5), quantile(sorted, 0.75));
     let iqr = q3 - q1;
     let low = sorted.iter().copied().find(|&v| v >= q1 - 1.5 * iqr).unwrap_or(q1);
-    let high = sorted.iter().rev().copied().find(|&v| v <= q3 + 1.5 * iqr).unwrap_or(q3);
+    let high = sorted
+        .iter()
+        .rev()
+        .copied()
+        .find(|&v| v <= q3 + 1.5 * iqr)
+        .unwrap_or(q3);
     BoxStats {
         low,
         q1,
@@ -239,13 +249,15 @@ fn success_figure(t: &Table, axis: usize, path: &Path) -> Result<(), CampaignErr
             .map(|b| (b.centre(), 100.0 * b.counts[c].1 as f64 / b.counts[c].0 as f64))
             .collect();
         let col = colour(c);
+        // Earlier controllers draw wider, so equal curves stay visible one inside the other.
+        let width = 2 + 3 * (t.info.controllers.len() - 1 - c) as u32;
         chart
-            .draw_series(LineSeries::new(points.clone(), col.stroke_width(2)))
+            .draw_series(LineSeries::new(points.clone(), col.stroke_width(width)))
             .map_err(fail(path))?
             .label(name.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(width)));
         chart
-            .draw_series(points.iter().map(|&p| Circle::new(p, 4, col.filled())))
+            .draw_series(points.iter().map(|&p| Circle::new(p, width + 2, col.filled())))
             .map_err(fail(path))?;
     }
     chart
@@ -262,18 +274,22 @@ fn success_figure(t: &Table, axis: usize, path: &Path) -> Result<(), CampaignErr
 fn box_figure(t: &Table, metric: &str, path: &Path) -> Result<(), CampaignError> {
     let data = metric_by_controller(t, metric);
     // Log10 of the values (floored at 1e-12): RMSEs spread over decades.
-    let logs: Vec<Vec<f64>> = data.iter().map(|v| v.iter().map(|x| x.max(1e-12).log10()).collect()).collect();
+    let logs: Vec<Vec<f64>> = data
+        .iter()
+        .map(|v| v.iter().map(|x| x.max(1e-12).log10()).collect())
+        .collect();
     let all = logs.iter().flatten().copied();
     let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-    let (lo, hi) = if lo <= hi { (lo.floor(), hi.ceil().max(lo.floor() + 1.0)) } else { (-3.0, 0.0) };
+    let (lo, hi) = if lo <= hi {
+        (lo.floor(), hi.ceil().max(lo.floor() + 1.0))
+    } else {
+        (-3.0, 0.0)
+    };
     let n = t.info.controllers.len();
     let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(fail(path))?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{}: {metric} of the completed runs", t.info.name),
-            (FONT, 22),
-        )
+        .caption(format!("{}: {metric} of the completed runs", t.info.name), (FONT, 22))
         .margin(14)
         .x_label_area_size(20)
         .y_label_area_size(70)
@@ -336,6 +352,9 @@ mod tests {
         w.push(100.0);
         let s = box_stats(&w);
         assert_eq!(s.high, 9.0, "100 lies past 1.5 IQR");
-        assert_eq!(slug("faults.rotor[0].effect.fraction"), "faults_rotor_0_effect_fraction");
+        assert_eq!(
+            slug("faults.rotor[0].effect.fraction"),
+            "faults_rotor_0_effect_fraction"
+        );
     }
 }

@@ -81,7 +81,10 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Table, CampaignError> {
             Some(_) => {}
             None => info = Some((this.clone(), dir)),
         }
-        for r in read_results(dir)?.into_iter().filter(|r| r.campaign == this.fingerprint) {
+        for r in read_results(dir)?
+            .into_iter()
+            .filter(|r| r.campaign == this.fingerprint)
+        {
             rows.entry(r.run).or_insert(r);
         }
     }

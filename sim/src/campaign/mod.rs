@@ -138,7 +138,10 @@ pub(crate) fn write_error(path: &std::path::Path) -> impl Fn(std::io::Error) -> 
 /// Writes `bytes` to `path` atomically: a temp file beside it, then a rename (a reader, or a
 /// killed writer, never leaves a half-written `path`).
 pub(crate) fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<(), CampaignError> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
     std::fs::write(&tmp, bytes).map_err(write_error(&tmp))?;
     std::fs::rename(&tmp, path).map_err(write_error(path))

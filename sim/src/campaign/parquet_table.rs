@@ -24,20 +24,36 @@ enum Column {
 fn columns(t: &Table) -> Vec<(String, Column, bool)> {
     let rows = &t.rows;
     let mut c = vec![
-        ("run".into(), Column::Int(rows.iter().map(|r| r.run as i64).collect()), false),
-        ("case".into(), Column::Int(rows.iter().map(|r| r.case as i64).collect()), false),
+        (
+            "run".into(),
+            Column::Int(rows.iter().map(|r| r.run as i64).collect()),
+            false,
+        ),
+        (
+            "case".into(),
+            Column::Int(rows.iter().map(|r| r.case as i64).collect()),
+            false,
+        ),
         (
             "controller".into(),
             Column::Text(rows.iter().map(|r| Some(r.controller.clone())).collect()),
             false,
         ),
-        ("seed".into(), Column::Int(rows.iter().map(|r| r.seed as i64).collect()), false),
+        (
+            "seed".into(),
+            Column::Int(rows.iter().map(|r| r.seed as i64).collect()),
+            false,
+        ),
         (
             "status".into(),
             Column::Text(rows.iter().map(|r| Some(r.status.clone())).collect()),
             false,
         ),
-        ("reason".into(), Column::Text(rows.iter().map(|r| r.reason.clone()).collect()), true),
+        (
+            "reason".into(),
+            Column::Text(rows.iter().map(|r| r.reason.clone()).collect()),
+            true,
+        ),
     ];
     for (i, a) in t.info.axes.iter().enumerate() {
         let ints: Option<Vec<i64>> = a
@@ -123,7 +139,9 @@ pub fn write(t: &Table, path: &Path) -> Result<(), CampaignError> {
                 let (present, defs) = levels(&v);
                 let bytes: Vec<ByteArray> = present.into_iter().map(|s| ByteArray::from(s.into_bytes())).collect();
                 let defs = optional.then_some(&defs[..]);
-                cw.typed::<ByteArrayType>().write_batch(&bytes, defs, None).map_err(fail)?;
+                cw.typed::<ByteArrayType>()
+                    .write_batch(&bytes, defs, None)
+                    .map_err(fail)?;
             }
         }
         cw.close().map_err(fail)?;

@@ -14,10 +14,7 @@ const WORST: usize = 12;
 
 /// A shell word: quoted with single quotes unless it is plainly safe.
 fn shell_word(s: &str) -> String {
-    if !s.is_empty()
-        && s.chars()
-            .all(|c| c.is_ascii_alphanumeric() || "_-./=+,:@%".contains(c))
-    {
+    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_-./=+,:@%".contains(c)) {
         s.to_string()
     } else {
         format!("'{}'", s.replace('\'', "'\\''"))
@@ -60,7 +57,10 @@ pub fn worst(t: &Table) -> Vec<&RunResult> {
         "crashed" => 1,
         _ => 2,
     };
-    let value = |r: &RunResult| m.and_then(|m| r.metrics.get(m).copied().flatten()).unwrap_or(f64::INFINITY);
+    let value = |r: &RunResult| {
+        m.and_then(|m| r.metrics.get(m).copied().flatten())
+            .unwrap_or(f64::INFINITY)
+    };
     let mut rows: Vec<&RunResult> = t.rows.iter().collect();
     rows.sort_by(|a, b| {
         rank(a)
@@ -80,7 +80,11 @@ pub fn markdown(t: &Table, figures: &[PathBuf], dir: &Path) -> String {
     if !i.description.is_empty() {
         let _ = writeln!(s, "{}\n", i.description);
     }
-    let _ = writeln!(s, "- campaign file: `{}` (fingerprint `{}`), seed {}", i.file, i.fingerprint, i.seed);
+    let _ = writeln!(
+        s,
+        "- campaign file: `{}` (fingerprint `{}`), seed {}",
+        i.file, i.fingerprint, i.seed
+    );
     let _ = writeln!(s, "- base scenario: `{}`", i.base);
     if !i.set.is_empty() {
         let fixed: Vec<String> = i.set.iter().map(|o| format!("`{o}`")).collect();
@@ -95,7 +99,10 @@ pub fn markdown(t: &Table, figures: &[PathBuf], dir: &Path) -> String {
         t.rows.len(),
         i.runs,
         if t.missing() > 0 {
-            format!(" (**{} missing**: run the missing shards, or the campaign with `--resume`)", t.missing())
+            format!(
+                " (**{} missing**: run the missing shards, or the campaign with `--resume`)",
+                t.missing()
+            )
         } else {
             String::new()
         }
@@ -128,18 +135,13 @@ pub fn markdown(t: &Table, figures: &[PathBuf], dir: &Path) -> String {
             percent(ok, rows.len() as u64)
         );
     }
-    let link = |f: &PathBuf| {
-        f.strip_prefix(dir)
-            .unwrap_or(f)
-            .to_string_lossy()
-            .replace('\\', "/")
-    };
+    let link = |f: &PathBuf| f.strip_prefix(dir).unwrap_or(f).to_string_lossy().replace('\\', "/");
     for (a, axis) in i.axes.iter().enumerate().filter(|(_, x)| x.numeric) {
         let _ = writeln!(s, "\n## Success rate against `{}`\n", axis.key);
-        if let Some(f) = figures
-            .iter()
-            .find(|f| f.file_name().is_some_and(|n| n.to_string_lossy() == format!("success_{}.png", super::figures::slug(&axis.key))))
-        {
+        if let Some(f) = figures.iter().find(|f| {
+            f.file_name()
+                .is_some_and(|n| n.to_string_lossy() == format!("success_{}.png", super::figures::slug(&axis.key)))
+        }) {
             let _ = writeln!(s, "![success rate against {}]({})\n", axis.key, link(f));
         }
         let _ = writeln!(s, "| `{}` | {} |", axis.key, i.controllers.join(" | "));
@@ -160,7 +162,10 @@ pub fn markdown(t: &Table, figures: &[PathBuf], dir: &Path) -> String {
     }
     if let Some(m) = metric {
         let _ = writeln!(s, "\n## Distribution of `{m}` (completed runs)\n");
-        if let Some(f) = figures.iter().find(|f| f.file_name().is_some_and(|n| n.to_string_lossy() == format!("box_{m}.png"))) {
+        if let Some(f) = figures.iter().find(|f| {
+            f.file_name()
+                .is_some_and(|n| n.to_string_lossy() == format!("box_{m}.png"))
+        }) {
             let _ = writeln!(
                 s,
                 "![{m} per controller]({})\n\nBoxes: quartiles and median; whiskers: the furthest runs within 1.5 times the interquartile range; circles: runs beyond.\n",

@@ -30,21 +30,87 @@ fn norm3(a: f64, b: f64, c: f64) -> f64 {
 
 /// Every metric a campaign can keep, in column order.
 pub const METRICS: &[Metric] = &[
-    Metric { name: "rmse_position_m", doc: "norm of the x, y, z tracking RMSE over the metric window, m", get: |r| Some(norm3(r.metrics.rmse.x, r.metrics.rmse.y, r.metrics.rmse.z)) },
-    Metric { name: "rmse_x_m", doc: "x tracking RMSE over the metric window, m", get: |r| Some(r.metrics.rmse.x) },
-    Metric { name: "rmse_y_m", doc: "y tracking RMSE, m", get: |r| Some(r.metrics.rmse.y) },
-    Metric { name: "rmse_z_m", doc: "z tracking RMSE, m", get: |r| Some(r.metrics.rmse.z) },
-    Metric { name: "rmse_roll_rad", doc: "roll tracking RMSE, rad", get: |r| Some(r.metrics.rmse.roll) },
-    Metric { name: "rmse_pitch_rad", doc: "pitch tracking RMSE, rad", get: |r| Some(r.metrics.rmse.pitch) },
-    Metric { name: "rmse_yaw_rad", doc: "yaw tracking RMSE, rad", get: |r| Some(r.metrics.rmse.yaw) },
-    Metric { name: "rmse_full_position_m", doc: "norm of the x, y, z tracking RMSE over the whole run, m", get: |r| Some(norm3(r.metrics.rmse_full.x, r.metrics.rmse_full.y, r.metrics.rmse_full.z)) },
-    Metric { name: "fe_gyro_p_rad_s", doc: "RMSE of the roll-rate gyro fault estimate, rad/s", get: |r| r.metrics.fault_estimation_rmse.f_s_roll_rate },
-    Metric { name: "fe_gyro_r_rad_s", doc: "RMSE of the yaw-rate gyro fault estimate, rad/s", get: |r| r.metrics.fault_estimation_rmse.f_s_yaw_rate },
-    Metric { name: "fe_u_z_m_s2", doc: "RMSE of the thrust-channel actuator fault estimate, m/s^2", get: |r| r.metrics.fault_estimation_rmse.u_a_z },
-    Metric { name: "fe_u_pitch_n_m", doc: "RMSE of the pitch-torque actuator fault estimate, N m", get: |r| r.metrics.fault_estimation_rmse.u_a_pitch },
-    Metric { name: "contacts", doc: "contacts of the vehicle with the ground or obstacles", get: |r| Some(r.contacts.len() as f64) },
-    Metric { name: "max_impact_m_s", doc: "highest impact speed of a contact, m/s (0 without contacts)", get: |r| Some(r.contacts.iter().map(|c| c.impact_speed_m_s).fold(0.0, f64::max)) },
-    Metric { name: "flown_s", doc: "simulated time until the run ended, s", get: |r| Some(r.simulated_s) },
+    Metric {
+        name: "rmse_position_m",
+        doc: "norm of the x, y, z tracking RMSE over the metric window, m",
+        get: |r| Some(norm3(r.metrics.rmse.x, r.metrics.rmse.y, r.metrics.rmse.z)),
+    },
+    Metric {
+        name: "rmse_x_m",
+        doc: "x tracking RMSE over the metric window, m",
+        get: |r| Some(r.metrics.rmse.x),
+    },
+    Metric {
+        name: "rmse_y_m",
+        doc: "y tracking RMSE, m",
+        get: |r| Some(r.metrics.rmse.y),
+    },
+    Metric {
+        name: "rmse_z_m",
+        doc: "z tracking RMSE, m",
+        get: |r| Some(r.metrics.rmse.z),
+    },
+    Metric {
+        name: "rmse_roll_rad",
+        doc: "roll tracking RMSE, rad",
+        get: |r| Some(r.metrics.rmse.roll),
+    },
+    Metric {
+        name: "rmse_pitch_rad",
+        doc: "pitch tracking RMSE, rad",
+        get: |r| Some(r.metrics.rmse.pitch),
+    },
+    Metric {
+        name: "rmse_yaw_rad",
+        doc: "yaw tracking RMSE, rad",
+        get: |r| Some(r.metrics.rmse.yaw),
+    },
+    Metric {
+        name: "rmse_full_position_m",
+        doc: "norm of the x, y, z tracking RMSE over the whole run, m",
+        get: |r| {
+            Some(norm3(
+                r.metrics.rmse_full.x,
+                r.metrics.rmse_full.y,
+                r.metrics.rmse_full.z,
+            ))
+        },
+    },
+    Metric {
+        name: "fe_gyro_p_rad_s",
+        doc: "RMSE of the roll-rate gyro fault estimate, rad/s",
+        get: |r| r.metrics.fault_estimation_rmse.f_s_roll_rate,
+    },
+    Metric {
+        name: "fe_gyro_r_rad_s",
+        doc: "RMSE of the yaw-rate gyro fault estimate, rad/s",
+        get: |r| r.metrics.fault_estimation_rmse.f_s_yaw_rate,
+    },
+    Metric {
+        name: "fe_u_z_m_s2",
+        doc: "RMSE of the thrust-channel actuator fault estimate, m/s^2",
+        get: |r| r.metrics.fault_estimation_rmse.u_a_z,
+    },
+    Metric {
+        name: "fe_u_pitch_n_m",
+        doc: "RMSE of the pitch-torque actuator fault estimate, N m",
+        get: |r| r.metrics.fault_estimation_rmse.u_a_pitch,
+    },
+    Metric {
+        name: "contacts",
+        doc: "contacts of the vehicle with the ground or obstacles",
+        get: |r| Some(r.contacts.len() as f64),
+    },
+    Metric {
+        name: "max_impact_m_s",
+        doc: "highest impact speed of a contact, m/s (0 without contacts)",
+        get: |r| Some(r.contacts.iter().map(|c| c.impact_speed_m_s).fold(0.0, f64::max)),
+    },
+    Metric {
+        name: "flown_s",
+        doc: "simulated time until the run ended, s",
+        get: |r| Some(r.simulated_s),
+    },
 ];
 
 /// The catalog entry named `name`.

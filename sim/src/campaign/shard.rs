@@ -90,7 +90,8 @@ impl Shard {
         if let Some(index) = num("JOB_COMPLETION_INDEX")? {
             let n = count.ok_or_else(|| {
                 CampaignError::Usage(
-                    "JOB_COMPLETION_INDEX is set: give the shard count with --shards N or `shards` in the campaign".into(),
+                    "JOB_COMPLETION_INDEX is set: give the shard count with --shards N or `shards` in the campaign"
+                        .into(),
                 )
             })?;
             return Shard::new(index, n).ok_or_else(|| {
@@ -126,15 +127,24 @@ mod tests {
         let none = env(&[]);
         assert_eq!(Shard::resolve(None, None, &none).unwrap(), Shard::default());
         let slurm = [("SLURM_ARRAY_TASK_ID", "3"), ("SLURM_ARRAY_TASK_COUNT", "4")];
-        assert_eq!(Shard::resolve(None, None, env(&slurm)).unwrap(), Shard::new(3, 4).unwrap());
+        assert_eq!(
+            Shard::resolve(None, None, env(&slurm)).unwrap(),
+            Shard::new(3, 4).unwrap()
+        );
         let one_based = [
             ("SLURM_ARRAY_TASK_ID", "4"),
             ("SLURM_ARRAY_TASK_COUNT", "4"),
             ("SLURM_ARRAY_TASK_MIN", "1"),
         ];
-        assert_eq!(Shard::resolve(None, None, env(&one_based)).unwrap(), Shard::new(3, 4).unwrap());
+        assert_eq!(
+            Shard::resolve(None, None, env(&one_based)).unwrap(),
+            Shard::new(3, 4).unwrap()
+        );
         let k8s = [("JOB_COMPLETION_INDEX", "1")];
-        assert_eq!(Shard::resolve(None, Some(2), env(&k8s)).unwrap(), Shard::new(1, 2).unwrap());
+        assert_eq!(
+            Shard::resolve(None, Some(2), env(&k8s)).unwrap(),
+            Shard::new(1, 2).unwrap()
+        );
         let e = Shard::resolve(None, None, env(&k8s)).unwrap_err().to_string();
         assert!(e.contains("--shards"), "{e}");
         let e = Shard::resolve(None, Some(1), env(&k8s)).unwrap_err().to_string();

@@ -260,7 +260,10 @@ pub fn load_str(text: &str, path: &Path) -> Result<Campaign, CampaignError> {
         .set
         .iter()
         .enumerate()
-        .map(|(i, s)| s.parse::<Override>().map_err(|e| key_error(format!("set[{i}]"), e.to_string())))
+        .map(|(i, s)| {
+            s.parse::<Override>()
+                .map_err(|e| key_error(format!("set[{i}]"), e.to_string()))
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let scenario_error = |source| CampaignError::Scenario {
         campaign: path.to_path_buf(),
@@ -291,7 +294,10 @@ pub fn load_str(text: &str, path: &Path) -> Result<Campaign, CampaignError> {
         let o = override_of(&axis.key, axis.example()).map_err(|e| key_error(format!("axes[{i}].key"), e))?;
         probe(&[o]).map_err(|e| key_error(format!("axes[{i}].key"), e.to_string()))?;
         if axes.iter().any(|b: &Axis| b.key == axis.key) {
-            return Err(key_error(format!("axes[{i}].key"), format!("`{}` is swept twice", axis.key)));
+            return Err(key_error(
+                format!("axes[{i}].key"),
+                format!("`{}` is swept twice", axis.key),
+            ));
         }
         axes.push(axis);
     }
@@ -358,7 +364,9 @@ pub fn load_str(text: &str, path: &Path) -> Result<Campaign, CampaignError> {
 
 /// The override that sets `key` to `value`.
 pub fn override_of(key: &str, value: Value) -> Result<Override, String> {
-    let mut o: Override = format!("{key}=0").parse().map_err(|e: crate::ScenarioError| e.to_string())?;
+    let mut o: Override = format!("{key}=0")
+        .parse()
+        .map_err(|e: crate::ScenarioError| e.to_string())?;
     o.arg = format!("{key}={value}");
     o.value = value;
     Ok(o)
@@ -377,7 +385,9 @@ fn base(name: &str, campaign: &Path) -> Option<Base> {
     let (file, text) = scenario::builtin(name)?;
     Some(Base {
         arg: name.to_string(),
-        path: Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios").join(file),
+        path: Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/scenarios")
+            .join(file),
         text: text.to_string(),
     })
 }
@@ -392,10 +402,7 @@ fn axis(a: &AxisSpec) -> Result<Axis, (String, String)> {
         a.normal.is_some(),
     ];
     if given.iter().filter(|g| **g).count() != 1 {
-        return err(
-            "key",
-            "give exactly one of grid, choice, uniform, log_uniform, normal",
-        );
+        return err("key", "give exactly one of grid, choice, uniform, log_uniform, normal");
     }
     let finite = |v: [f64; 2]| v.iter().all(|x| x.is_finite());
     let kind = if let Some(v) = &a.grid {

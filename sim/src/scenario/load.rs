@@ -81,7 +81,8 @@ fn apply(table: &mut Table, o: &Override) -> Result<(), ScenarioError> {
     for seg in parents {
         let (name, indices) = segment(seg).map_err(&bad)?;
         let mut value = if indices.is_empty() {
-            cur.entry(name.to_string()).or_insert_with(|| Value::Table(Table::new()))
+            cur.entry(name.to_string())
+                .or_insert_with(|| Value::Table(Table::new()))
         } else {
             cur.get_mut(name)
                 .ok_or_else(|| bad(format!("`{}` does not exist, so it has no elements", join(&path, name))))?
@@ -298,7 +299,10 @@ obstacles = [
     #[test]
     fn bad_array_paths_name_the_key() {
         let e = override_error("faults.rotor[2].start_s=6");
-        assert!(e.contains("`faults.rotor[2]`") && e.contains("out of range") && e.contains("2 elements"), "{e}");
+        assert!(
+            e.contains("`faults.rotor[2]`") && e.contains("out of range") && e.contains("2 elements"),
+            "{e}"
+        );
         let e = override_error("world.obstacles[7]=1");
         assert!(e.contains("`world.obstacles[7]`") && e.contains("3 elements"), "{e}");
         let e = override_error("duration[0]=1");
