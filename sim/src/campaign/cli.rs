@@ -74,7 +74,7 @@ pub enum CampaignOutcome {
     /// `--dry-run`: the table that was printed, and the run count.
     DryRun(u64),
     /// The runs were flown; when the folder then held every run, it was merged.
-    Ran(ExecSummary, Option<MergeOutput>),
+    Ran(ExecSummary, Option<Box<MergeOutput>>),
 }
 
 /// The expanded runs of `shard` as a tab-separated table (header first).
@@ -156,7 +156,7 @@ pub fn run_campaign(args: &CampaignArgs) -> Result<CampaignOutcome, CampaignErro
     let merged = if summary.complete {
         let m = merge(std::slice::from_ref(&out), &out)?;
         print_merge(&m);
-        Some(m)
+        Some(Box::new(m))
     } else {
         println!(
             "not every run of the campaign is in {} yet: when all shards are done, run `quadsim campaign merge DIR...`",

@@ -22,7 +22,7 @@ pub struct Table {
 impl Table {
     /// Runs of the campaign without a result.
     pub fn missing(&self) -> u64 {
-        self.info.runs - self.rows.len() as u64
+        self.info.runs.saturating_sub(self.rows.len() as u64)
     }
 
     /// Column names, in order.
@@ -83,7 +83,7 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Table, CampaignError> {
         }
         for r in read_results(dir)?
             .into_iter()
-            .filter(|r| r.campaign == this.fingerprint)
+            .filter(|r| r.campaign == this.fingerprint && r.run < this.runs)
         {
             rows.entry(r.run).or_insert(r);
         }
