@@ -444,3 +444,55 @@ fn bad_campaign_files_exit_2_naming_file_and_key() {
         assert!(err.contains("bad.toml") && err.contains(key), "{key}: {err}");
     }
 }
+
+/// Splits a command line of plain and single-quoted words (what `report::command` writes).
+fn shell_words(line: &str) -> Vec<String> {
+    let (mut words, mut cur, mut quoted, mut any) = (Vec::new(), String::new(), false, false);
+    for c in line.chars() {
+        match c {
+            '\'' => (quoted, any) = (!quoted, true),
+            ' ' if !quoted => {
+                if any || !cur.is_empty() {
+                    words.push(std::mem::take(&mut cur));
+                }
+                any = false;
+            }
+            c => cur.push(c),
+        }
+    }
+    if any || !cur.is_empty() {
+        words.push(cur);
+    }
+    words
+}
+
+#[test]
+fn the_report_command_reproduces_a_run_exactly() {
+    let dir = temp_dir("campaign-repro");
+    let file = write(&dir, "paper.toml", PAPER);
+    let out = dir.join("out");
+    quadsim(
+        &["campaign", file.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &[],
+    );
+    let table = quadsim::campaign::merge::collect(std::slice::from_ref(&out)).unwrap();
+    let rmse = table.metric_index("rmse_x_m").unwrap();
+    for row in [&table.rows[5], &table.rows[10]] {
+        let words = shell_words(&quadsim::campaign::report::command(&table, row));
+        assert_eq!(&words[..2], ["quadsim", "run"]);
+        let run_dir = dir.join(format!("run{}", row.run));
+        let mut args: Vec<&str> = words[1..].iter().map(String::as_str).collect();
+        args.extend(["--no-plots", "--out", run_dir.to_str().unwrap()]);
+        quadsim(&args, &[]);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap()).unwrap();
+        // The same scenario, seed and controller: the same floating-point result, bit for bit.
+        assert_eq!(
+            summary["metrics"]["rmse"]["x"].as_f64(),
+            row.metrics[rmse],
+            "run {}",
+            row.run
+        );
+        assert_eq!(summary["controller"].as_str(), Some(row.controller.as_str()));
+    }
+}
