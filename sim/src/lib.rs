@@ -14,6 +14,7 @@
 //! | [`output`] | safe output folders: plain names, atomic files, no writes through symlinks |
 //! | [`compare`] | `quadsim compare`: one scenario flown by several controllers, ranked |
 //! | [`cli`] | the command line (`quadsim::cli::main_with(registry)` for downstream binaries) |
+//! | [`campaign`] | Monte Carlo campaigns: expansion, sharding, parallel runs, merged tables and reports |
 //! | [`log`] | in-memory recording and CSV log |
 //! | [`metrics`] | tracking RMSE and fault-estimation errors |
 //! | [`flagship`] | the main job: `obstacle_gusts` with both controllers, plots, table, video |
@@ -32,6 +33,7 @@
 //! The controllers live in the `quadsim-controllers` crate, re-exported as [`controllers`].
 
 pub mod airframe;
+pub mod campaign;
 pub mod check;
 pub mod cli;
 pub mod compare;

@@ -152,6 +152,8 @@ enum Command {
         #[command(flatten)]
         video: VideoArgs,
     },
+    /// Monte Carlo campaign: `campaign FILE` flies it, `campaign merge DIR...` merges shards.
+    Campaign(crate::campaign::cli::CampaignCommand),
     /// List the registered controllers.
     Controllers,
     /// List the built-in scenarios with their descriptions.
@@ -702,6 +704,13 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             tolerance_m,
             render.then_some(&video),
         ),
+        Some(Command::Campaign(c)) => crate::campaign::cli::dispatch(&c).map_err(|e| {
+            if e.is_input_error() {
+                Failure::Input(e.into())
+            } else {
+                Failure::Run(e.into())
+            }
+        }),
         Some(Command::Controllers) => {
             for e in registry.entries() {
                 println!("{:<10} {}", e.name, e.description);

@@ -1,0 +1,46 @@
+//! The one call into the simulator per campaign run: scenario from the base text and the run's
+//! overrides, controller, then `runner::run_on` with no log, no recording and no progress (the
+//! campaign keeps the metrics only). Kept in one place: the run loop and the controller
+//! registry are being reworked, and only this file needs to follow.
+
+use std::time::Instant;
+
+use quadsim_controllers::registry::Registry;
+use quadsim_controllers::{AirframeInfo, Controller};
+
+use super::expand::{Plan, RunSpec};
+use super::results::{self, RunResult};
+use crate::error::SimError;
+use crate::runner::{self, Progress, RunOptions};
+use crate::scenario::{self, Scenario};
+
+/// Builds the controller of a run (the scenario's `controller.kind`) for the airframe its plant
+/// reports.
+pub type ControllerFactory = dyn Fn(&Scenario, &AirframeInfo) -> Result<Box<dyn Controller>, SimError> + Sync;
+
+/// The built-in controllers, by `controller.kind`.
+pub fn builtin_controller(sc: &Scenario, info: &AirframeInfo) -> Result<Box<dyn Controller>, SimError> {
+    runner::build_controller_for(sc, info, &Registry::default())
+}
+
+/// Flies run `spec` and returns its result. Never fails: a scenario or controller that cannot be
+/// built, a run that ends in `error` and a panic anywhere in the run are all recorded.
+pub fn fly(plan: &Plan, spec: &RunSpec, factory: &ControllerFactory) -> RunResult {
+    let start = Instant::now();
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<_, String> {
+        let base = &plan.campaign.base;
+        let sc = scenario::load_str(&base.text, &base.path, &plan.overrides(spec)).map_err(|e| e.to_string())?;
+        let built = runner::build_plant(&sc).map_err(|e| e.to_string())?;
+        let mut ctrl = factory(&sc, &built.info).map_err(|e| e.to_string())?;
+        let opts = RunOptions {
+            csv: None,
+            progress: Progress::Quiet,
+            record: false,
+            cancel: None,
+        };
+        runner::run_on(&sc, built, ctrl.as_mut(), opts, &mut []).map_err(|e| e.to_string())
+    }));
+    let outcome = outcome.unwrap_or_else(|p| Err(format!("panicked: {}", runner::panic_message(&p))));
+    let wall_s = start.elapsed().as_secs_f64();
+    results::record(plan, spec, outcome.as_ref().map_err(Clone::clone), wall_s)
+}
