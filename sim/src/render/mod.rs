@@ -35,16 +35,29 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod bench;
+mod device;
 mod font;
+mod frame;
+mod lines;
 mod mesh;
+mod pipelines;
+mod shadow;
+mod targets;
 #[cfg(test)]
 mod tests;
 
-use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::collections::VecDeque;
 
-use nalgebra::{Matrix3, Matrix4, Point3, Quaternion, UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Matrix4, Point3, Vector3, Vector4};
 use wgpu::util::DeviceExt;
+
+#[doc(hidden)]
+pub use bench::{BenchResult, bench_frames};
+use device::Gpu;
+use pipelines::{FrameUniform, Pipelines};
+use shadow::{ShadowFrame, ShadowMap};
+use targets::{DynBuffer, InFlight, Targets};
 
 /// What to draw at one instant (all world frame, Z up, metres).
 #[derive(Debug, Clone, PartialEq)]
@@ -246,6 +259,13 @@ pub enum RenderError {
     /// direction, bad field of view or clipping distances).
     #[error("invalid camera: {0:?}")]
     InvalidCamera(Camera),
+    /// [`Renderer::render`] was called while frames given to [`Renderer::submit`] were still
+    /// in flight (take them with [`Renderer::finish_next`] first).
+    #[error("{count} submitted frames are still in flight")]
+    FramesInFlight {
+        /// Frames submitted and not yet taken.
+        count: usize,
+    },
     /// An object refers to a mesh this renderer does not have.
     #[error("object {index} refers to unknown mesh {mesh:?}")]
     UnknownMesh {
@@ -256,61 +276,13 @@ pub enum RenderError {
     },
 }
 
-/// Colour format of the offscreen target.
-const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
-/// Depth format.
-const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Multisampling when supported.
 const WANTED_SAMPLES: u32 = 4;
-/// Half the side of the ground square, m.
-const GROUND_HALF_EXTENT_M: f32 = 30.0;
-/// Ambient share of the lighting.
-const AMBIENT: f32 = 0.35;
-/// Direction towards the sun (normalised when used).
-const LIGHT_DIR: [f64; 3] = [0.35, 0.25, 1.0];
-/// Side of the square shadow map, texels.
-const SHADOW_MAP_SIZE: u32 = 1024;
-/// Half the side of the square (across the sun's rays) covered by the shadow map, m.
-const SHADOW_HALF_EXTENT_M: f64 = 15.0;
-/// The shadow lookup is offset along the surface normal by this many shadow-map texels
-/// (against acne on surfaces facing the sun at a grazing angle).
-const SHADOW_NORMAL_OFFSET_TEXELS: f64 = 1.5;
-/// Constant depth bias of the shadow comparison, m along the sun's rays.
-const SHADOW_DEPTH_BIAS_M: f64 = 0.01;
+/// Readback buffers of a renderer: up to this many frames minus one stay in flight after
+/// [`Renderer::submit`] returns.
+pub const FRAME_RING: usize = 3;
 
-/// Uniforms, matching `Frame` in `scene.wgsl`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct FrameUniform {
-    view_proj: [f32; 16],
-    inv_view_proj: [f32; 16],
-    light_view_proj: [f32; 16],
-    eye: [f32; 4],
-    light_dir: [f32; 4],
-    sky: [f32; 4],
-    params: [f32; 4],
-    shadow: [f32; 4],
-    shadow_rect: [f32; 4],
-    shadow_quad: [[f32; 4]; 4],
-}
-
-/// Per-object instance data, matching locations 2..=9 of `MeshIn` in `scene.wgsl`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Instance {
-    model: [[f32; 4]; 4],
-    normal: [[f32; 4]; 3],
-    colour: [f32; 4],
-}
-
-/// A line-quad vertex: clip position and colour.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct LineVertex {
-    clip: [f32; 4],
-    colour: [f32; 4],
-}
-
+/// A mesh on the GPU.
 struct GpuMesh {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
@@ -319,82 +291,24 @@ struct GpuMesh {
     radius: f32,
 }
 
-/// A growable GPU buffer.
-struct DynBuffer {
-    buffer: wgpu::Buffer,
-    capacity: u64,
-    usage: wgpu::BufferUsages,
-    label: &'static str,
-}
-
-impl DynBuffer {
-    fn new(device: &wgpu::Device, label: &'static str, usage: wgpu::BufferUsages) -> Self {
-        let usage = usage | wgpu::BufferUsages::COPY_DST;
-        let capacity = 4096;
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: capacity,
-            usage,
-            mapped_at_creation: false,
-        });
-        Self {
-            buffer,
-            capacity,
-            usage,
-            label,
-        }
-    }
-
-    fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bytes: &[u8]) {
-        if bytes.is_empty() {
-            return;
-        }
-        let needed = bytes.len() as u64;
-        if needed > self.capacity {
-            let capacity = needed.next_power_of_two();
-            self.buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(self.label),
-                size: capacity,
-                usage: self.usage,
-                mapped_at_creation: false,
-            });
-            self.capacity = capacity;
-        }
-        queue.write_buffer(&self.buffer, 0, bytes);
-    }
-}
-
 /// An offscreen renderer of a fixed image size.
+///
+/// [`Renderer::render`] draws one frame and waits for it. For a sequence of frames,
+/// [`Renderer::submit`] queues a frame and returns an earlier one once [`FRAME_RING`] are
+/// queued, so that the rasteriser (threads of its own on a software adapter) draws the next
+/// frames while the caller reads back and encodes the earlier ones; [`Renderer::finish_next`]
+/// takes the rest. Both give the same pixels.
 pub struct Renderer {
-    width: u32,
-    height: u32,
-    info: wgpu::AdapterInfo,
-    samples: u32,
-    device: wgpu::Device,
-    queue: wgpu::Queue,
-    /// Errors reported outside error scopes (and device loss), taken at the next check.
-    async_error: Arc<Mutex<Option<String>>>,
-    sky_pipeline: wgpu::RenderPipeline,
-    ground_pipeline: wgpu::RenderPipeline,
-    /// The ground again where shadows can fall, with them.
-    ground_shadow_pipeline: wgpu::RenderPipeline,
-    opaque_pipeline: wgpu::RenderPipeline,
-    blend_pipeline: wgpu::RenderPipeline,
-    line_pipeline: wgpu::RenderPipeline,
-    shadow_pipeline: wgpu::RenderPipeline,
+    gpu: Gpu,
+    pipelines: Pipelines,
+    targets: Targets,
     frame_buffer: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    /// The shadow map (depth from the sun) and the bind group that samples it.
-    shadow_view: wgpu::TextureView,
-    shadow_bind_group: wgpu::BindGroup,
-    /// Multisampled colour target (`None` without multisampling).
-    msaa_view: Option<wgpu::TextureView>,
-    /// Single-sample colour target, read back.
-    resolve_texture: wgpu::Texture,
-    resolve_view: wgpu::TextureView,
-    depth_view: wgpu::TextureView,
-    readback: wgpu::Buffer,
-    padded_row_bytes: u32,
+    shadow_map: ShadowMap,
+    /// Readback buffers, one per frame in flight.
+    ring: Vec<wgpu::Buffer>,
+    /// Frames submitted and not yet read back, oldest first.
+    in_flight: VecDeque<InFlight>,
     instances: DynBuffer,
     line_vertices: DynBuffer,
     meshes: Vec<GpuMesh>,
@@ -405,35 +319,15 @@ pub struct Renderer {
 impl std::fmt::Debug for Renderer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Renderer")
-            .field("width", &self.width)
-            .field("height", &self.height)
+            .field("width", &self.targets.width)
+            .field("height", &self.targets.height)
             .field("adapter", &self.adapter_info())
-            .field("samples", &self.samples)
+            .field("samples", &self.gpu.samples)
             .field("meshes", &self.meshes.len())
             .field("shadows", &self.shadows)
+            .field("in_flight", &self.in_flight.len())
             .finish_non_exhaustive()
     }
-}
-
-/// `name (backend, device type)` of an adapter.
-fn describe(info: &wgpu::AdapterInfo) -> String {
-    format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type)
-}
-
-/// Preference of an adapter (lower is better), or `None` when it is not acceptable.
-fn rank(info: &wgpu::AdapterInfo, allow_gpu: bool) -> Option<u32> {
-    use wgpu::DeviceType as D;
-    let kind = match (info.device_type, allow_gpu) {
-        (D::Cpu, _) => 3,
-        (_, false) => return None,
-        (D::DiscreteGpu, true) => 0,
-        (D::IntegratedGpu, true) => 1,
-        (D::VirtualGpu, true) => 2,
-        (D::Other, true) => 4,
-    };
-    // Vulkan (lavapipe) before GL (llvmpipe) for the same kind.
-    let backend = u32::from(info.backend != wgpu::Backend::Vulkan);
-    Some(kind * 2 + backend)
 }
 
 impl Renderer {
@@ -449,87 +343,10 @@ impl Renderer {
     /// Like [`Renderer::new`] with `samples` MSAA samples per pixel (1 or 4; falls back to 1
     /// when the adapter cannot).
     pub fn with_samples(width: u32, height: u32, allow_gpu: bool, wanted_samples: u32) -> Result<Self, RenderError> {
-        // The primary backends (Vulkan here) first; GL only when they have nothing suitable,
-        // because probing EGL prints warnings on headless machines.
-        let primary = wgpu::Backends::all() - wgpu::Backends::GL;
-        let mut adapters = Vec::new();
-        let mut adapter = None;
-        for backends in [primary, wgpu::Backends::GL] {
-            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-            desc.backends = backends;
-            desc.flags = wgpu::InstanceFlags::empty().with_env();
-            let instance = wgpu::Instance::new(desc);
-            adapters.extend(pollster::block_on(instance.enumerate_adapters(backends)));
-            adapter = adapters
-                .iter()
-                .filter_map(|a| rank(&a.get_info(), allow_gpu).map(|r| (r, a)))
-                .min_by_key(|(r, _)| *r)
-                .map(|(r, a)| (r, a.clone()));
-            // Good enough without GL: any software adapter when only software is wanted, a
-            // GPU otherwise.
-            if adapter.as_ref().is_some_and(|(r, _)| !allow_gpu || *r < 6) {
-                break;
-            }
-        }
-        let Some((_, adapter)) = adapter else {
-            let found: Vec<String> = adapters.iter().map(|a| describe(&a.get_info())).collect();
-            return Err(RenderError::NoAdapter {
-                wanted: if allow_gpu { "any" } else { "software (CPU)" },
-                found: if found.is_empty() {
-                    "none".into()
-                } else {
-                    found.join(", ")
-                },
-            });
-        };
-        let info = adapter.get_info();
-        let limits = adapter.limits();
-        let max = limits.max_texture_dimension_2d;
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(RenderError::InvalidSize { width, height, max });
-        }
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("quadsim render"),
-            required_features: wgpu::Features::empty(),
-            required_limits: limits,
-            ..Default::default()
-        }))
-        .map_err(|e| RenderError::Device {
-            adapter: describe(&info),
-            message: e.to_string(),
-        })?;
-
-        let async_error = Arc::new(Mutex::new(None));
-        {
-            let slot = Arc::clone(&async_error);
-            device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
-                let mut slot = slot.lock().unwrap_or_else(|p| p.into_inner());
-                slot.get_or_insert_with(|| e.to_string());
-            }));
-            let slot = Arc::clone(&async_error);
-            device.set_device_lost_callback(move |reason, message| {
-                let mut slot = slot.lock().unwrap_or_else(|p| p.into_inner());
-                slot.get_or_insert_with(|| format!("device lost ({reason:?}): {message}"));
-            });
-        }
-
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let samples = if adapter
-            .get_texture_format_features(COLOR_FORMAT)
-            .flags
-            .sample_count_supported(wanted_samples)
-            && adapter
-                .get_texture_format_features(DEPTH_FORMAT)
-                .flags
-                .sample_count_supported(wanted_samples)
-            && wanted_samples > 1
-        {
-            wanted_samples
-        } else {
-            1
-        };
-        let pipelines = Pipelines::new(&device, samples);
+        let gpu = Gpu::open(width, height, allow_gpu, wanted_samples)?;
+        let scopes = gpu.scopes();
+        let device = &gpu.device;
+        let pipelines = Pipelines::new(device, gpu.samples);
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
             size: std::mem::size_of::<FrameUniform>() as u64,
@@ -544,139 +361,37 @@ impl Renderer {
                 resource: frame_buffer.as_entire_binding(),
             }],
         });
-        let shadow_view = device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("shadow map"),
-                size: wgpu::Extent3d {
-                    width: SHADOW_MAP_SIZE,
-                    height: SHADOW_MAP_SIZE,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: DEPTH_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
-            .create_view(&Default::default());
-        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("shadow comparison"),
-            address_mode_u: wgpu::AddressMode::ClampToEdge,
-            address_mode_v: wgpu::AddressMode::ClampToEdge,
-            address_mode_w: wgpu::AddressMode::ClampToEdge,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            compare: Some(wgpu::CompareFunction::LessEqual),
-            ..Default::default()
-        });
-        let shadow_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadow map"),
-            layout: &pipelines.shadow_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&shadow_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Sampler(&shadow_sampler),
-                },
-            ],
-        });
-        let size = wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        };
-        let texture = |label, format, sample_count, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        let resolve_texture = texture("colour", COLOR_FORMAT, 1, attach | wgpu::TextureUsages::COPY_SRC);
-        let resolve_view = resolve_texture.create_view(&Default::default());
-        let msaa_view = (samples > 1)
-            .then(|| texture("colour msaa", COLOR_FORMAT, samples, attach).create_view(&Default::default()));
-        let depth_view = texture("depth", DEPTH_FORMAT, samples, attach).create_view(&Default::default());
-        let padded_row_bytes =
-            (4 * width).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(padded_row_bytes) * u64::from(height),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let instances = DynBuffer::new(&device, "instances", wgpu::BufferUsages::VERTEX);
-        let line_vertices = DynBuffer::new(&device, "line vertices", wgpu::BufferUsages::VERTEX);
-        let renderer = Self {
-            width,
-            height,
-            info,
-            samples,
-            async_error,
-            sky_pipeline: pipelines.sky,
-            ground_pipeline: pipelines.ground,
-            ground_shadow_pipeline: pipelines.ground_shadow,
-            opaque_pipeline: pipelines.opaque,
-            blend_pipeline: pipelines.blend,
-            line_pipeline: pipelines.line,
-            shadow_pipeline: pipelines.shadow,
+        let shadow_map = ShadowMap::new(device, &pipelines.shadow_layout);
+        let targets = Targets::new(device, width, height, gpu.samples);
+        let ring = (0..FRAME_RING).map(|_| targets.readback_buffer(device)).collect();
+        let instances = DynBuffer::new(device, "instances", wgpu::BufferUsages::VERTEX);
+        let line_vertices = DynBuffer::new(device, "line vertices", wgpu::BufferUsages::VERTEX);
+        gpu.check(scopes, "creating the pipelines and targets")?;
+        Ok(Self {
+            gpu,
+            pipelines,
+            targets,
             frame_buffer,
             bind_group,
-            shadow_view,
-            shadow_bind_group,
-            msaa_view,
-            resolve_texture,
-            resolve_view,
-            depth_view,
-            readback,
-            padded_row_bytes,
+            shadow_map,
+            ring,
+            in_flight: VecDeque::new(),
             instances,
             line_vertices,
             meshes: Vec::new(),
             shadows: false,
-            device,
-            queue,
-        };
-        renderer.check(oom, "creating the pipelines and targets")?;
-        renderer.check(scope, "creating the pipelines and targets")?;
-        Ok(renderer)
-    }
-
-    /// Pops `scope` and reports its error or any uncaptured one.
-    fn check(&self, scope: wgpu::ErrorScopeGuard, context: &'static str) -> Result<(), RenderError> {
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(RenderError::Gpu {
-                context,
-                message: e.to_string(),
-            });
-        }
-        self.take_async_error(context)
-    }
-
-    fn take_async_error(&self, context: &'static str) -> Result<(), RenderError> {
-        let message = self.async_error.lock().unwrap_or_else(|p| p.into_inner()).take();
-        message.map_or(Ok(()), |message| Err(RenderError::Gpu { context, message }))
+        })
     }
 
     /// The adapter in use: name, backend and device type, e.g. `llvmpipe (LLVM 15.0.7, 256
     /// bits) (Vulkan, Cpu)`, and the multisampling.
     pub fn adapter_info(&self) -> String {
-        format!("{}, {}x MSAA", describe(&self.info), self.samples)
+        format!("{}, {}x MSAA", device::describe(&self.gpu.info), self.gpu.samples)
     }
 
     /// Image size in pixels (width, height).
     pub fn size(&self) -> (u32, u32) {
-        (self.width, self.height)
+        (self.targets.width, self.targets.height)
     }
 
     /// Turns the sun's shadows on or off (off after [`Renderer::new`]): when on, opaque objects
@@ -717,12 +432,13 @@ impl Renderer {
         } else {
             indices.len() as u32
         };
-        let vertices = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        let device = &self.gpu.device;
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("mesh vertices"),
             contents: bytemuck::cast_slice(vertices),
             usage: wgpu::BufferUsages::VERTEX,
         });
-        let indices = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("mesh indices"),
             contents: bytemuck::cast_slice(indices),
             usage: wgpu::BufferUsages::INDEX,
@@ -736,755 +452,164 @@ impl Renderer {
         MeshId(self.meshes.len() - 1)
     }
 
-    /// The view-projection matrix of `camera` for this renderer's aspect ratio.
-    fn view_proj(&self, camera: &Camera) -> Option<Matrix4<f64>> {
-        let aspect = f64::from(self.width) / f64::from(self.height);
-        Some(camera.projection(aspect)? * camera.view()?)
+    /// The aspect ratio of the images, width / height.
+    fn aspect(&self) -> f64 {
+        f64::from(self.targets.width) / f64::from(self.targets.height)
     }
 
     /// World point -> pixel coordinates (x right, y down, pixel centres at half-integers, so
     /// the image spans [0, width] x [0, height]) with `camera`; `None` behind the camera (or
     /// for a degenerate camera). Points outside the image are returned too.
     pub fn project(&self, camera: &Camera, point_m: [f64; 3]) -> Option<[f64; 2]> {
-        let clip = self.view_proj(camera)? * Vector4::new(point_m[0], point_m[1], point_m[2], 1.0);
+        let view_proj = camera.projection(self.aspect())? * camera.view()?;
+        let clip = view_proj * Vector4::new(point_m[0], point_m[1], point_m[2], 1.0);
         if clip.w.is_nan() || clip.w <= 0.0 {
             return None;
         }
         let (x, y) = (clip.x / clip.w, clip.y / clip.w);
         Some([
-            (x + 1.0) * 0.5 * f64::from(self.width),
-            (1.0 - y) * 0.5 * f64::from(self.height),
+            (x + 1.0) * 0.5 * f64::from(self.targets.width),
+            (1.0 - y) * 0.5 * f64::from(self.targets.height),
         ])
     }
 
-    /// Renders `scene` offscreen and reads it back as a `width` x `height` RGBA image.
+    /// Renders `scene` offscreen and reads it back as a `width` x `height` RGBA image (waits
+    /// for it; nothing may be in flight from [`Renderer::submit`]).
     pub fn render(&mut self, scene: &Scene) -> Result<image::RgbaImage, RenderError> {
+        if !self.in_flight.is_empty() {
+            return Err(RenderError::FramesInFlight {
+                count: self.in_flight.len(),
+            });
+        }
+        self.submit_frame(scene)?;
+        self.finish_next()?
+            .ok_or_else(|| targets::gpu_error("the frame was lost"))
+    }
+
+    /// Queues `scene` for rendering; once [`FRAME_RING`] frames are queued, waits for the
+    /// oldest and returns it (frames come back in submission order, each the image
+    /// [`Renderer::render`] gives for its scene). Take the last ones with
+    /// [`Renderer::finish_next`].
+    pub fn submit(&mut self, scene: &Scene) -> Result<Option<image::RgbaImage>, RenderError> {
+        self.submit_frame(scene)?;
+        if self.in_flight.len() >= self.ring.len() {
+            self.finish_next()
+        } else {
+            Ok(None)
+        }
+    }
+
+    /// Frames submitted and not yet taken.
+    pub fn frames_in_flight(&self) -> usize {
+        self.in_flight.len()
+    }
+
+    /// Waits for the oldest frame in flight and returns it (`None` when nothing is in flight).
+    pub fn finish_next(&mut self) -> Result<Option<image::RgbaImage>, RenderError> {
+        let Some(frame) = self.in_flight.pop_front() else {
+            return Ok(None);
+        };
+        let result = self.read_back(&frame);
+        if result.is_err() {
+            // The device is unusable: drop what else is queued.
+            self.in_flight.clear();
+        }
+        result.map(Some)
+    }
+
+    /// Waits for `frame`'s readback, copies it out and draws its overlay.
+    fn read_back(&self, frame: &InFlight) -> Result<image::RgbaImage, RenderError> {
+        self.gpu
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(frame.submission.clone()),
+                timeout: None,
+            })
+            .map_err(targets::gpu_error)?;
+        frame
+            .mapped
+            .recv()
+            .map_err(targets::gpu_error)?
+            .map_err(targets::gpu_error)?;
+        let mut image = self.targets.read(&self.ring[frame.slot])?;
+        self.gpu.take_async_error(targets::READBACK)?;
+        font::draw_overlay(&mut image, &frame.overlay);
+        Ok(image)
+    }
+
+    /// Encodes and submits one frame into a free readback buffer.
+    fn submit_frame(&mut self, scene: &Scene) -> Result<(), RenderError> {
         let camera = &scene.camera;
-        let view = camera.view().ok_or(RenderError::InvalidCamera(*camera))?;
-        let aspect = f64::from(self.width) / f64::from(self.height);
-        let proj = camera.projection(aspect).ok_or(RenderError::InvalidCamera(*camera))?;
+        let invalid = || RenderError::InvalidCamera(*camera);
+        let view = camera.view().ok_or_else(invalid)?;
+        let proj = camera.projection(self.aspect()).ok_or_else(invalid)?;
         let view_proj = proj * view;
-        let inv = view_proj.try_inverse().ok_or(RenderError::InvalidCamera(*camera))?;
+        let inv = view_proj.try_inverse().ok_or_else(invalid)?;
         for (index, o) in scene.objects.iter().enumerate() {
             if o.mesh.0 >= self.meshes.len() {
                 return Err(RenderError::UnknownMesh { index, mesh: o.mesh });
             }
         }
-        self.take_async_error("rendering")?;
+        self.gpu.take_async_error("rendering")?;
+        let slot = (0..self.ring.len())
+            .find(|s| self.in_flight.iter().all(|f| f.slot != *s))
+            .ok_or(RenderError::FramesInFlight {
+                count: self.in_flight.len(),
+            })?;
 
-        let light = Vector3::from(LIGHT_DIR).normalize();
-        let eye = camera.eye_m;
-        let s = scene.sky_rgb;
-        let bounds = scene.objects.iter().map(|o| {
-            let scale = o.scale.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            (o.position_m, f64::from(self.meshes[o.mesh.0].radius) * scale)
-        });
-        let (light_view_proj, light_depth_m) = light_view_proj(&light, camera.target_m, bounds);
-        // Where the opaque objects (the casters) are in the shadow map, in the sun's clip x and
-        // y (the orthographic view maps a sphere to a disc of the same radius): elsewhere
-        // nothing is shadowed and the shaders skip the lookup.
-        let mut rect = [f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY];
-        for o in scene.objects.iter().filter(|o| self.shadows && o.rgba[3] >= 1.0) {
-            let scale = o.scale.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let radius = f64::from(self.meshes[o.mesh.0].radius) * scale;
-            let p = o.position_m;
-            let c = light_view_proj * Vector4::new(p[0], p[1], p[2], 1.0);
-            // Plus the filter's reach and a margin, in clip units.
-            let r = radius / SHADOW_HALF_EXTENT_M + 8.0 / f64::from(SHADOW_MAP_SIZE);
-            if !(c.x.is_finite() && c.y.is_finite() && r.is_finite()) {
-                continue;
-            }
-            rect[0] = rect[0].min((c.x - r) as f32);
-            rect[1] = rect[1].min((c.y - r) as f32);
-            rect[2] = rect[2].max((c.x + r) as f32);
-            rect[3] = rect[3].max((c.y + r) as f32);
-        }
-        let texel_m = 2.0 * SHADOW_HALF_EXTENT_M / f64::from(SHADOW_MAP_SIZE);
-        // The ground under the casters' rectangle (clamped to the map): a parallelogram at
-        // z = 0, where the ground is drawn again with shadows.
-        let clamped = rect.map(|v| v.clamp(-1.0, 1.0));
-        let has_casters = clamped[0] < clamped[2] && clamped[1] < clamped[3];
-        let mut shadow_quad = [[0.0f32; 4]; 4];
-        if let Some(inv_light) = light_view_proj.try_inverse().filter(|_| has_casters) {
-            let corners = [
-                (clamped[0], clamped[1]),
-                (clamped[2], clamped[1]),
-                (clamped[2], clamped[3]),
-                (clamped[0], clamped[3]),
-            ];
-            for (q, (x, y)) in shadow_quad.iter_mut().zip(corners) {
-                let w = inv_light * Vector4::new(f64::from(x), f64::from(y), 0.5, 1.0);
-                let g = w.xyz() / w.w - light * (w.z / w.w / light.z);
-                *q = [g.x as f32, g.y as f32, 0.0, 1.0];
-            }
-        }
-        let uniforms = FrameUniform {
-            view_proj: to_f32(&view_proj),
-            inv_view_proj: to_f32(&inv),
-            light_view_proj: to_f32(&light_view_proj),
-            eye: [eye[0] as f32, eye[1] as f32, eye[2] as f32, 1.0],
-            light_dir: [light.x as f32, light.y as f32, light.z as f32, 0.0],
-            sky: [s[0], s[1], s[2], 1.0],
-            params: [GROUND_HALF_EXTENT_M, AMBIENT, 0.0, 0.0],
-            shadow: [
-                1.0 / SHADOW_MAP_SIZE as f32,
-                (SHADOW_NORMAL_OFFSET_TEXELS * texel_m) as f32,
-                (SHADOW_DEPTH_BIAS_M / light_depth_m) as f32,
-                0.0,
-            ],
-            shadow_rect: rect,
-            shadow_quad,
-        };
-
-        // Instances: opaque ones grouped by mesh, then blended ones from far to near.
-        let mut opaque: Vec<&Object> = scene.objects.iter().filter(|o| o.rgba[3] >= 1.0).collect();
-        opaque.sort_by_key(|o| o.mesh.0);
-        let mut blended: Vec<(f64, &Object)> = scene
+        let meshes = &self.meshes;
+        let bounds = scene.objects.iter().map(|o| (o.position_m, frame::radius_m(o, meshes)));
+        let casters = scene
             .objects
             .iter()
-            .filter(|o| o.rgba[3] < 1.0 && o.rgba[3] > 0.0)
-            .map(|o| {
-                (
-                    (view * Vector4::new(o.position_m[0], o.position_m[1], o.position_m[2], 1.0)).z,
-                    o,
-                )
-            })
-            .collect();
-        // View-space z is negative in front of the camera: most negative = farthest first.
-        blended.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let instances: Vec<Instance> = opaque
-            .iter()
-            .copied()
-            .chain(blended.iter().map(|(_, o)| *o))
-            .map(instance)
-            .collect();
-        let mut draws: Vec<(usize, u32, u32, bool)> = Vec::new(); // mesh, first, count, blended
-        for (i, o) in opaque.iter().enumerate() {
-            match draws.last_mut() {
-                Some(d) if d.0 == o.mesh.0 => d.2 += 1,
-                _ => draws.push((o.mesh.0, i as u32, 1, false)),
-            }
-        }
-        for (k, (_, o)) in blended.iter().enumerate() {
-            draws.push((o.mesh.0, (opaque.len() + k) as u32, 1, true));
-        }
-        let lines = line_vertices(&scene.lines, &view, &proj, camera.near_m, self.width, self.height);
+            .filter(|o| self.shadows && o.rgba[3] >= 1.0)
+            .map(|o| (o.position_m, frame::radius_m(o, meshes)));
+        let shadows = ShadowFrame::new(camera.target_m, bounds, casters);
+        let uniforms = frame::uniforms(camera, &view_proj, &inv, scene.sky_rgb, &shadows);
+        let batches = frame::batch_draws(scene, &view);
+        let (width, height) = self.size();
+        let lines = lines::line_vertices(&scene.lines, &view, &proj, camera.near_m, width, height);
 
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        self.queue
-            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        let scopes = self.gpu.scopes();
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
         self.instances
-            .write(&self.device, &self.queue, bytemuck::cast_slice(&instances));
-        self.line_vertices
-            .write(&self.device, &self.queue, bytemuck::cast_slice(&lines));
-
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        if has_casters {
-            // Depth of the opaque objects seen from the sun.
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("shadow map"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.shadow_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_bind_group(0, &self.bind_group, &[]);
-            pass.set_pipeline(&self.shadow_pipeline);
-            pass.set_vertex_buffer(1, self.instances.buffer.slice(..));
-            for &(mesh, first, count, blend) in &draws {
-                let m = &self.meshes[mesh];
-                if blend || m.index_count == 0 {
-                    continue;
-                }
-                pass.set_vertex_buffer(0, m.vertices.slice(..));
-                pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..m.index_count, 0, first..first + count);
-            }
+            .write(device, queue, bytemuck::cast_slice(&batches.instances));
+        self.line_vertices.write(device, queue, bytemuck::cast_slice(&lines));
+        let inputs = frame::PassInputs {
+            pipelines: &self.pipelines,
+            frame_bind_group: &self.bind_group,
+            shadow_bind_group: &self.shadow_map.bind_group,
+            instances: &self.instances.buffer,
+            line_vertices: &self.line_vertices.buffer,
+            meshes: &self.meshes,
+        };
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        if shadows.has_casters {
+            frame::encode_shadow_pass(&mut encoder, &self.shadow_map.view, &inputs, &batches.draws);
         }
-        {
-            let (view, resolve_target) = match &self.msaa_view {
-                Some(msaa) => (msaa, Some(&self.resolve_view)),
-                None => (&self.resolve_view, None),
-            };
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("scene"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: f64::from(s[0]),
-                            g: f64::from(s[1]),
-                            b: f64::from(s[2]),
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_bind_group(0, &self.bind_group, &[]);
-            pass.set_bind_group(1, &self.shadow_bind_group, &[]);
-            pass.set_pipeline(&self.sky_pipeline);
-            pass.draw(0..3, 0..1);
-            pass.set_pipeline(&self.ground_pipeline);
-            pass.draw(0..6, 0..1);
-            if has_casters {
-                pass.set_pipeline(&self.ground_shadow_pipeline);
-                pass.draw(0..6, 0..1);
-            }
-            let mut current_blend = None;
-            for &(mesh, first, count, blend) in &draws {
-                let m = &self.meshes[mesh];
-                if m.index_count == 0 {
-                    continue;
-                }
-                if current_blend != Some(blend) {
-                    pass.set_pipeline(if blend {
-                        &self.blend_pipeline
-                    } else {
-                        &self.opaque_pipeline
-                    });
-                    pass.set_vertex_buffer(1, self.instances.buffer.slice(..));
-                    current_blend = Some(blend);
-                }
-                pass.set_vertex_buffer(0, m.vertices.slice(..));
-                pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..m.index_count, 0, first..first + count);
-            }
-            if !lines.is_empty() {
-                pass.set_pipeline(&self.line_pipeline);
-                pass.set_vertex_buffer(0, self.line_vertices.buffer.slice(..));
-                pass.draw(0..lines.len() as u32, 0..1);
-            }
-        }
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.resolve_texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded_row_bytes),
-                    rows_per_image: Some(self.height),
-                },
-            },
-            wgpu::Extent3d {
-                width: self.width,
-                height: self.height,
-                depth_or_array_layers: 1,
-            },
-        );
-        self.queue.submit([encoder.finish()]);
-        self.check(scope, "rendering")?;
-
-        let mut image = self.read_back()?;
-        font::draw_overlay(&mut image, &scene.overlay);
-        Ok(image)
-    }
-
-    /// Maps the readback buffer and strips the row padding.
-    fn read_back(&self) -> Result<image::RgbaImage, RenderError> {
-        let context = "reading the image back";
-        let (sender, receiver) = std::sync::mpsc::channel();
-        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+        let target = frame::SceneDraw {
+            colour: self.targets.colour_attachment(),
+            depth: &self.targets.depth_view,
+            sky_rgb: scene.sky_rgb,
+            shadowed: shadows.has_casters,
+            line_vertices: lines.len() as u32,
+        };
+        frame::encode_scene_pass(&mut encoder, &target, &inputs, &batches.draws);
+        let buffer = &self.ring[slot];
+        self.targets.copy_to(&mut encoder, buffer);
+        let submission = queue.submit([encoder.finish()]);
+        let (sender, mapped) = std::sync::mpsc::channel();
+        buffer.map_async(wgpu::MapMode::Read, .., move |r| {
             let _ = sender.send(r);
         });
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::Gpu {
-                context,
-                message: e.to_string(),
-            })?;
-        receiver
-            .recv()
-            .map_err(|e| RenderError::Gpu {
-                context,
-                message: e.to_string(),
-            })?
-            .map_err(|e| RenderError::Gpu {
-                context,
-                message: e.to_string(),
-            })?;
-        let row = 4 * self.width as usize;
-        let mut pixels = Vec::with_capacity(row * self.height as usize);
-        {
-            let mapped = self.readback.get_mapped_range(..).map_err(|e| RenderError::Gpu {
-                context,
-                message: e.to_string(),
-            })?;
-            for chunk in mapped.chunks(self.padded_row_bytes as usize).take(self.height as usize) {
-                pixels.extend_from_slice(&chunk[..row]);
-            }
-        }
-        self.readback.unmap();
-        self.take_async_error(context)?;
-        image::RgbaImage::from_raw(self.width, self.height, pixels).ok_or(RenderError::Gpu {
-            context,
-            message: "short readback".into(),
-        })
-    }
-}
-
-/// Column-major f32 copy of a matrix.
-fn to_f32(m: &Matrix4<f64>) -> [f32; 16] {
-    let mut out = [0.0; 16];
-    for (o, v) in out.iter_mut().zip(m.as_slice()) {
-        *o = *v as f32;
-    }
-    out
-}
-
-/// The sun's view-projection matrix for the shadow map (orthographic, wgpu depth range), and
-/// the depth range it spans along the sun's rays, m.
-///
-/// The map covers a square of 2 [`SHADOW_HALF_EXTENT_M`] across the rays, centred on the point
-/// where the shadow of `target_m` falls on the ground (so both the target and its shadow are
-/// covered), snapped to whole texels so that shadow edges do not shimmer as the camera moves.
-/// Its depth range reaches from above every object (`objects`: centre and bounding radius, m)
-/// to below the ground.
-fn light_view_proj(
-    light: &Vector3<f64>,
-    target_m: [f64; 3],
-    objects: impl Iterator<Item = ([f64; 3], f64)>,
-) -> (Matrix4<f64>, f64) {
-    let target = Vector3::from(target_m).map(|v| if v.is_finite() { v } else { 0.0 });
-    let centre = if target.z > 0.0 {
-        target - light * (target.z / light.z)
-    } else {
-        target
-    };
-    // Orientation of the sun's view (looking along -light); up is any axis not along it.
-    let up = if light.z.abs() < 0.99 {
-        Vector3::z()
-    } else {
-        Vector3::y()
-    };
-    let rotation = Matrix4::look_at_rh(&Point3::origin(), &Point3::from(-light), &up);
-    let r = rotation.fixed_view::<3, 3>(0, 0).into_owned();
-    let texel = 2.0 * SHADOW_HALF_EXTENT_M / f64::from(SHADOW_MAP_SIZE);
-    let mut c = r * centre;
-    c.x = (c.x / texel).round() * texel;
-    c.y = (c.y / texel).round() * texel;
-    let centre = r.transpose() * c;
-    // Depth: from above every object (bounding sphere) to below the ground anywhere in the map.
-    let margin = 1.0;
-    let mut above = SHADOW_HALF_EXTENT_M + margin;
-    for (position, radius) in objects {
-        let p = Vector3::from(position);
-        let d = (p - centre).dot(light) + radius + margin;
-        if d.is_finite() && d > above {
-            above = d;
-        }
-    }
-    let below = 2.0 * SHADOW_HALF_EXTENT_M + margin;
-    let eye = Point3::from(centre + light * above);
-    let view = Matrix4::look_at_rh(&eye, &Point3::from(centre), &up);
-    let (h, depth) = (SHADOW_HALF_EXTENT_M, above + below);
-    #[rustfmt::skip]
-    let proj = Matrix4::new(
-        1.0 / h, 0.0, 0.0, 0.0,
-        0.0, 1.0 / h, 0.0, 0.0,
-        0.0, 0.0, -1.0 / depth, 0.0,
-        0.0, 0.0, 0.0, 1.0,
-    );
-    (proj * view, depth)
-}
-
-/// The instance data of an object.
-fn instance(o: &Object) -> Instance {
-    let [w, x, y, z] = o.rotation_wxyz;
-    let q = Quaternion::new(w, x, y, z);
-    let r = if q.norm() > 0.0 && q.norm().is_finite() {
-        UnitQuaternion::from_quaternion(q).to_rotation_matrix().into_inner()
-    } else {
-        Matrix3::identity()
-    };
-    let s = Vector3::from(o.scale);
-    let rs = r * Matrix3::from_diagonal(&s);
-    let inv_s = s.map(|v| if v.abs() > 1e-12 { 1.0 / v } else { 0.0 });
-    let normal = r * Matrix3::from_diagonal(&inv_s);
-    let p = o.position_m;
-    let col = |m: &Matrix3<f64>, c: usize, w: f32| [m[(0, c)] as f32, m[(1, c)] as f32, m[(2, c)] as f32, w];
-    Instance {
-        model: [
-            col(&rs, 0, 0.0),
-            col(&rs, 1, 0.0),
-            col(&rs, 2, 0.0),
-            [p[0] as f32, p[1] as f32, p[2] as f32, 1.0],
-        ],
-        normal: [col(&normal, 0, 0.0), col(&normal, 1, 0.0), col(&normal, 2, 0.0)],
-        colour: o.rgba,
-    }
-}
-
-/// Expands the polylines into screen-space quads (two triangles per segment, extended by half
-/// the width at both ends so that joints close), clipped to the near plane.
-fn line_vertices(
-    lines: &[Polyline],
-    view: &Matrix4<f64>,
-    proj: &Matrix4<f64>,
-    near: f64,
-    width: u32,
-    height: u32,
-) -> Vec<LineVertex> {
-    let (w, h) = (f64::from(width), f64::from(height));
-    let mut out = Vec::new();
-    for line in lines {
-        let half = f64::from(line.width_px.max(0.0)) / 2.0;
-        if half.is_nan() || half <= 0.0 {
-            continue;
-        }
-        for seg in line.points_m.windows(2) {
-            let to_view = |p: [f64; 3]| view * Vector4::new(p[0], p[1], p[2], 1.0);
-            let (mut a, mut b) = (to_view(seg[0]), to_view(seg[1]));
-            // Clip to z <= -near (in front of the near plane).
-            let limit = -near;
-            if a.z > limit && b.z > limit {
-                continue;
-            }
-            if a.z > limit || b.z > limit {
-                let t = (limit - a.z) / (b.z - a.z);
-                let c = a + (b - a) * t;
-                if a.z > limit { a = c } else { b = c }
-            }
-            let (ca, cb) = (proj * a, proj * b);
-            let pa = nalgebra::Vector2::new(ca.x / ca.w * w / 2.0, ca.y / ca.w * h / 2.0);
-            let pb = nalgebra::Vector2::new(cb.x / cb.w * w / 2.0, cb.y / cb.w * h / 2.0);
-            let d = pb - pa;
-            let len = d.norm();
-            let dir = if len > 1e-9 {
-                d / len
-            } else {
-                nalgebra::Vector2::new(1.0, 0.0)
-            };
-            let along = dir * half;
-            let across = nalgebra::Vector2::new(-dir.y, dir.x) * half;
-            // Pixel offsets to clip offsets (scaled by w for perspective-correct depth).
-            let corner = |c: &Vector4<f64>, off: nalgebra::Vector2<f64>| LineVertex {
-                clip: [
-                    (c.x + off.x * 2.0 / w * c.w) as f32,
-                    (c.y + off.y * 2.0 / h * c.w) as f32,
-                    c.z as f32,
-                    c.w as f32,
-                ],
-                colour: line.rgba,
-            };
-            let v0 = corner(&ca, -along - across);
-            let v1 = corner(&ca, -along + across);
-            let v2 = corner(&cb, along + across);
-            let v3 = corner(&cb, along - across);
-            out.extend_from_slice(&[v0, v1, v2, v0, v2, v3]);
-        }
-    }
-    out
-}
-
-struct Pipelines {
-    layout: wgpu::BindGroupLayout,
-    shadow_layout: wgpu::BindGroupLayout,
-    shadow: wgpu::RenderPipeline,
-    sky: wgpu::RenderPipeline,
-    ground: wgpu::RenderPipeline,
-    ground_shadow: wgpu::RenderPipeline,
-    opaque: wgpu::RenderPipeline,
-    blend: wgpu::RenderPipeline,
-    line: wgpu::RenderPipeline,
-}
-
-impl Pipelines {
-    fn new(device: &wgpu::Device, samples: u32) -> Self {
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("scene.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("scene.wgsl").into()),
+        self.gpu.check(scopes, "rendering")?;
+        self.in_flight.push_back(InFlight {
+            slot,
+            submission,
+            mapped,
+            overlay: scene.overlay.clone(),
         });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("frame"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        // The shadow map is sampled in the scene pass only (group 1); the shadow pass, which
-        // writes it, uses group 0 alone.
-        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shadow map"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Depth,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
-                    count: None,
-                },
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("scene"),
-            bind_group_layouts: &[Some(&layout), Some(&shadow_layout)],
-            immediate_size: 0,
-        });
-        let shadow_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadow"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let mesh_buffers = [
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<mesh::Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
-            }),
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Instance>() as u64,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &wgpu::vertex_attr_array![
-                    2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
-                    6 => Float32x4, 7 => Float32x4, 8 => Float32x4, 9 => Float32x4
-                ],
-            }),
-        ];
-        let line_buffers = [Some(wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<LineVertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4],
-        })];
-        let make = |label: &str,
-                    vs: &str,
-                    fs: &str,
-                    buffers: &[Option<wgpu::VertexBufferLayout>],
-                    depth_write: bool,
-                    depth_compare: wgpu::CompareFunction,
-                    blend: bool| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some(vs),
-                    compilation_options: Default::default(),
-                    buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(depth_write),
-                    depth_compare: Some(depth_compare),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: samples,
-                    ..Default::default()
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some(fs),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: COLOR_FORMAT,
-                        blend: blend.then_some(wgpu::BlendState::ALPHA_BLENDING),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        let shadow = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadow map"),
-            layout: Some(&shadow_pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_shadow"),
-                compilation_options: Default::default(),
-                buffers: &mesh_buffers,
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: wgpu::DepthBiasState {
-                    constant: 0,
-                    slope_scale: 1.5,
-                    clamp: 0.0,
-                },
-            }),
-            multisample: Default::default(),
-            fragment: None,
-            multiview_mask: None,
-            cache: None,
-        });
-        use wgpu::CompareFunction::{Always, Less, LessEqual};
-        Self {
-            shadow,
-            shadow_layout,
-            sky: make("sky", "vs_sky", "fs_sky", &[], false, Always, false),
-            ground: make("ground", "vs_ground", "fs_ground", &[], true, Less, false),
-            ground_shadow: make(
-                "ground shadows",
-                "vs_ground_shadow",
-                "fs_ground_shadow",
-                &[],
-                false,
-                Always,
-                false,
-            ),
-            opaque: make("opaque meshes", "vs_mesh", "fs_mesh", &mesh_buffers, true, Less, false),
-            blend: make("blended meshes", "vs_mesh", "fs_mesh", &mesh_buffers, false, Less, true),
-            line: make("lines", "vs_line", "fs_line", &line_buffers, false, LessEqual, true),
-            layout,
-        }
-    }
-}
-
-/// Frames per second of [`Renderer::render`] (render and readback) measured by
-/// [`bench_frames`].
-#[derive(Debug, Clone)]
-pub struct BenchResult {
-    /// Image width, pixels.
-    pub width: u32,
-    /// Image height, pixels.
-    pub height: u32,
-    /// Frames timed (after one warm-up frame).
-    pub frames: u32,
-    /// Frames per second.
-    pub fps: f64,
-    /// [`Renderer::adapter_info`].
-    pub adapter: String,
-}
-
-/// Renders `frames` frames (after one untimed warm-up frame) of a scene of 25 objects (four
-/// quadrotors of five parts each, five obstacles), a trail and an overlay, at `width` x
-/// `height`, and reports the frame rate of render + readback.
-/// Shadows are on ([`Renderer::set_shadows`]).
-pub fn bench_frames(width: u32, height: u32, frames: u32, allow_gpu: bool) -> Result<BenchResult, RenderError> {
-    bench_frames_with(width, height, frames, allow_gpu, true)
-}
-
-/// [`bench_frames`] with shadows on or off.
-fn bench_frames_with(
-    width: u32,
-    height: u32,
-    frames: u32,
-    allow_gpu: bool,
-    shadows: bool,
-) -> Result<BenchResult, RenderError> {
-    let mut renderer = Renderer::new(width, height, allow_gpu)?;
-    renderer.set_shadows(shadows);
-    let mut scene = bench_scene(&mut renderer);
-    renderer.render(&scene)?;
-    let start = Instant::now();
-    for i in 0..frames {
-        scene.camera.eye_m[0] = 6.0 + 0.01 * f64::from(i);
-        scene.overlay[0] = format!("frame {i}");
-        renderer.render(&scene)?;
-    }
-    let seconds = start.elapsed().as_secs_f64();
-    Ok(BenchResult {
-        width,
-        height,
-        frames,
-        fps: f64::from(frames) / seconds,
-        adapter: renderer.adapter_info(),
-    })
-}
-
-/// The 25-object scene of [`bench_frames`].
-fn bench_scene(renderer: &mut Renderer) -> Scene {
-    let cube = renderer.add_mesh(MeshSource::UnitBox);
-    let cylinder = renderer.add_mesh(MeshSource::UnitCylinder);
-    let sphere = renderer.add_mesh(MeshSource::UnitSphere);
-    let disc = renderer.add_mesh(MeshSource::Disc);
-    let mut objects = Vec::new();
-    for k in 0..4 {
-        let centre = [f64::from(k) * 1.5 - 2.0, 0.5 * f64::from(k), 1.0 + 0.3 * f64::from(k)];
-        let mut body = Object::new(cube, centre, [0.2, 0.2, 0.25, 1.0]);
-        body.scale = [0.3, 0.3, 0.08];
-        objects.push(body);
-        for (dx, dy) in [(0.2, 0.2), (0.2, -0.2), (-0.2, -0.2), (-0.2, 0.2)] {
-            let mut rotor = Object::new(
-                disc,
-                [centre[0] + dx, centre[1] + dy, centre[2] + 0.06],
-                [0.8, 0.8, 0.85, 0.5],
-            );
-            rotor.scale = [0.12, 0.12, 1.0];
-            objects.push(rotor);
-        }
-    }
-    for k in 0..5 {
-        let mut pillar = Object::new(cylinder, [-4.0 + 2.0 * f64::from(k), 4.0, 1.5], [0.7, 0.5, 0.3, 1.0]);
-        pillar.scale = [0.3, 0.3, 3.0];
-        objects.push(pillar);
-    }
-    objects.truncate(24);
-    objects.push(Object {
-        scale: [0.3; 3],
-        ..Object::new(sphere, [2.0, -2.0, 0.3], [0.2, 0.4, 0.9, 1.0])
-    });
-    let trail = (0..200).map(|i| {
-        let t = f64::from(i) * 0.05;
-        [3.0 * t.cos(), 3.0 * t.sin(), 1.0 + 0.1 * t]
-    });
-    Scene {
-        camera: Camera::looking_at([6.0, -8.0, 4.0], [0.0, 0.0, 1.0]),
-        objects,
-        lines: vec![Polyline {
-            points_m: trail.collect(),
-            rgba: [1.0, 0.8, 0.1, 1.0],
-            width_px: 2.0,
-        }],
-        overlay: vec!["frame 0".into(), "t = 0.000 s".into(), "bench scene".into()],
-        sky_rgb: [0.45, 0.65, 0.9],
+        Ok(())
     }
 }

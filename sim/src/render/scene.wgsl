@@ -66,27 +66,31 @@ fn horizon_colour() -> vec3<f32> {
     return mix(frame.sky.rgb, vec3<f32>(1.0, 1.0, 1.0), 0.55);
 }
 
-// ---- sky: a full-screen triangle behind everything ------------------------------------------
+// ---- sky: a full-screen triangle, drawn where nothing else is ------------------------------
 
 struct SkyOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) ndc: vec2<f32>,
+    // World direction of the view ray, not normalised. It is linear in the image position (the
+    // unprojection of a perspective camera divides by a w that depends on depth only), so
+    // interpolating it across the triangle is exact.
+    @location(0) dir: vec3<f32>,
 };
 
 @vertex
 fn vs_sky(@builtin(vertex_index) i: u32) -> SkyOut {
     let xy = vec2<f32>(f32((i << 1u) & 2u) * 2.0 - 1.0, f32(i & 2u) * 2.0 - 1.0);
+    let far = frame.inv_view_proj * vec4<f32>(xy, 1.0, 1.0);
+    let near = frame.inv_view_proj * vec4<f32>(xy, 0.0, 1.0);
     var out: SkyOut;
+    // At the far plane (depth 1): it passes the depth test only where nothing was drawn.
     out.clip = vec4<f32>(xy, 1.0, 1.0);
-    out.ndc = xy;
+    out.dir = far.xyz / far.w - near.xyz / near.w;
     return out;
 }
 
 @fragment
 fn fs_sky(in: SkyOut) -> @location(0) vec4<f32> {
-    let far = frame.inv_view_proj * vec4<f32>(in.ndc, 1.0, 1.0);
-    let near = frame.inv_view_proj * vec4<f32>(in.ndc, 0.0, 1.0);
-    let dir = normalize(far.xyz / far.w - near.xyz / near.w);
+    let dir = normalize(in.dir);
     let up = smoothstep(0.0, 0.45, dir.z);
     let down = smoothstep(0.0, -0.3, dir.z);
     var c = mix(horizon_colour(), frame.sky.rgb, up);
@@ -205,20 +209,31 @@ fn vs_mesh(in: MeshIn) -> MeshOut {
     return out;
 }
 
-@fragment
-fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
+// The lit colour of a mesh fragment; `shadowed` looks the sun up in the shadow map.
+fn mesh_colour(in: MeshOut, shadowed: bool) -> vec4<f32> {
     var n = normalize(in.normal);
     // Two-sided lighting: light the side that faces the camera.
     if (dot(n, frame.eye.xyz - in.world) < 0.0) {
         n = -n;
     }
     var lambert = max(dot(n, frame.light_dir.xyz), 0.0);
-    if (lambert > 0.0) {
+    if (shadowed && lambert > 0.0) {
         lambert *= sun_visibility(in.world, n);
     }
     let ambient = frame.params.y;
     let c = in.colour.rgb * (ambient + (1.0 - ambient) * lambert);
     return vec4<f32>(c, in.colour.a);
+}
+
+@fragment
+fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
+    return mesh_colour(in, true);
+}
+
+// For frames without shadows: no shadow-map lookup in the code at all.
+@fragment
+fn fs_mesh_unshadowed(in: MeshOut) -> @location(0) vec4<f32> {
+    return mesh_colour(in, false);
 }
 
 // ---- lines: quads already expanded to screen-space width on the CPU ----------------------

@@ -1,10 +1,13 @@
 //! Renderer tests. They need a software adapter (lavapipe or llvmpipe); without one they print
-//! why and pass, any other failure fails them. `QUADSIM_BLESS=1` rewrites the golden image.
+//! why and pass (they fail when `CI=true`), any other failure fails them. `QUADSIM_BLESS=1` rewrites the golden image.
 
 use std::path::PathBuf;
 
 use image::RgbaImage;
 
+use super::bench::{bench_frames_with, bench_scene};
+use super::frame::AMBIENT;
+use super::shadow::LIGHT_DIR;
 use super::*;
 
 /// A software renderer, or `None` (with a message) when this machine has no software adapter.
@@ -16,6 +19,7 @@ fn renderer(width: u32, height: u32) -> Option<Renderer> {
             Some(r)
         }
         Err(e @ RenderError::NoAdapter { .. }) => {
+            assert!(std::env::var("CI").as_deref() != Ok("true"), "CI=true and {e}");
             eprintln!("SKIPPED: {e}");
             None
         }
@@ -410,4 +414,36 @@ fn snapshot_bench_scene() {
     let path = std::env::temp_dir().join("quadsim_golden_scene.png");
     r.render(&scene).expect("render").save(&path).expect("save");
     eprintln!("wrote {}", path.display());
+}
+
+/// Frames queued with `submit` (several in flight) come back in order and equal `render`'s;
+/// `render` refuses to run while frames are in flight.
+#[test]
+fn submitted_frames_equal_rendered_frames_in_order() {
+    let Some(mut r) = renderer(160, 90) else { return };
+    let base = golden_scene(&mut r);
+    let scenes: Vec<Scene> = (0..7)
+        .map(|k| {
+            let mut s = base.clone();
+            s.camera.eye_m[0] += 0.3 * f64::from(k);
+            s.overlay = vec![format!("frame {k}")];
+            s
+        })
+        .collect();
+    let one_by_one: Vec<RgbaImage> = scenes.iter().map(|s| r.render(s).expect("render")).collect();
+    let mut queued = Vec::new();
+    for s in &scenes {
+        queued.extend(r.submit(s).expect("submit"));
+        assert!(r.frames_in_flight() < FRAME_RING);
+    }
+    assert!(r.frames_in_flight() > 0);
+    assert!(matches!(r.render(&base), Err(RenderError::FramesInFlight { .. })));
+    while let Some(image) = r.finish_next().expect("finish") {
+        queued.push(image);
+    }
+    assert_eq!(queued.len(), scenes.len());
+    for (k, (a, b)) in one_by_one.iter().zip(&queued).enumerate() {
+        assert!(a == b, "frame {k} differs between render and submit");
+    }
+    assert_ne!(one_by_one[0], one_by_one[6], "the frames must differ from each other");
 }

@@ -1,0 +1,191 @@
+//! Render targets (colour, multisampled colour, depth), growable vertex buffers, and the ring
+//! of readback buffers that lets several frames be in flight.
+
+use std::sync::mpsc::Receiver;
+
+use super::RenderError;
+use super::pipelines::{COLOR_FORMAT, DEPTH_FORMAT};
+
+/// A growable GPU buffer.
+pub(super) struct DynBuffer {
+    pub(super) buffer: wgpu::Buffer,
+    capacity: u64,
+    usage: wgpu::BufferUsages,
+    label: &'static str,
+}
+
+impl DynBuffer {
+    pub(super) fn new(device: &wgpu::Device, label: &'static str, usage: wgpu::BufferUsages) -> Self {
+        let usage = usage | wgpu::BufferUsages::COPY_DST;
+        let capacity = 4096;
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: capacity,
+            usage,
+            mapped_at_creation: false,
+        });
+        Self {
+            buffer,
+            capacity,
+            usage,
+            label,
+        }
+    }
+
+    /// Writes `bytes` at the start (growing the buffer when needed). Frames already submitted
+    /// keep what they were given: the queue orders the write after them.
+    pub(super) fn write(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, bytes: &[u8]) {
+        if bytes.is_empty() {
+            return;
+        }
+        let needed = bytes.len() as u64;
+        if needed > self.capacity {
+            let capacity = needed.next_power_of_two();
+            self.buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(self.label),
+                size: capacity,
+                usage: self.usage,
+                mapped_at_creation: false,
+            });
+            self.capacity = capacity;
+        }
+        queue.write_buffer(&self.buffer, 0, bytes);
+    }
+}
+
+/// The colour and depth targets of the scene pass.
+pub(super) struct Targets {
+    pub(super) width: u32,
+    pub(super) height: u32,
+    /// Multisampled colour target (`None` without multisampling).
+    msaa_view: Option<wgpu::TextureView>,
+    /// Single-sample colour target, read back.
+    resolve_texture: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    pub(super) depth_view: wgpu::TextureView,
+    /// Bytes per row of a readback buffer (rows are padded to wgpu's copy alignment).
+    padded_row_bytes: u32,
+}
+
+impl Targets {
+    pub(super) fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Self {
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, sample_count, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let attach = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let resolve_texture = texture("colour", COLOR_FORMAT, 1, attach | wgpu::TextureUsages::COPY_SRC);
+        let resolve_view = resolve_texture.create_view(&Default::default());
+        let msaa_view = (samples > 1)
+            .then(|| texture("colour msaa", COLOR_FORMAT, samples, attach).create_view(&Default::default()));
+        let depth_view = texture("depth", DEPTH_FORMAT, samples, attach).create_view(&Default::default());
+        let padded_row_bytes =
+            (4 * width).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        Self {
+            width,
+            height,
+            msaa_view,
+            resolve_texture,
+            resolve_view,
+            depth_view,
+            padded_row_bytes,
+        }
+    }
+
+    /// The view to draw into and the one to resolve into (with multisampling).
+    pub(super) fn colour_attachment(&self) -> (&wgpu::TextureView, Option<&wgpu::TextureView>) {
+        match &self.msaa_view {
+            Some(msaa) => (msaa, Some(&self.resolve_view)),
+            None => (&self.resolve_view, None),
+        }
+    }
+
+    /// A buffer that holds one read-back image.
+    pub(super) fn readback_buffer(&self, device: &wgpu::Device) -> wgpu::Buffer {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(self.padded_row_bytes) * u64::from(self.height),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// Records the copy of the colour target into `buffer`.
+    pub(super) fn copy_to(&self, encoder: &mut wgpu::CommandEncoder, buffer: &wgpu::Buffer) {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.resolve_texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row_bytes),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+
+    /// Copies a mapped readback buffer into an image (stripping the row padding) and unmaps it.
+    pub(super) fn read(&self, buffer: &wgpu::Buffer) -> Result<image::RgbaImage, RenderError> {
+        let row = 4 * self.width as usize;
+        let mut pixels = Vec::with_capacity(row * self.height as usize);
+        {
+            let mapped = buffer.get_mapped_range(..).map_err(gpu_error)?;
+            if self.padded_row_bytes as usize == row {
+                pixels.extend_from_slice(&mapped[..row * self.height as usize]);
+            } else {
+                for chunk in mapped.chunks(self.padded_row_bytes as usize).take(self.height as usize) {
+                    pixels.extend_from_slice(&chunk[..row]);
+                }
+            }
+        }
+        buffer.unmap();
+        image::RgbaImage::from_raw(self.width, self.height, pixels).ok_or_else(|| gpu_error("short readback"))
+    }
+}
+
+/// What the renderer was doing when a readback failed.
+pub(super) const READBACK: &str = "reading the image back";
+
+/// A readback error.
+pub(super) fn gpu_error(e: impl std::fmt::Display) -> RenderError {
+    RenderError::Gpu {
+        context: READBACK,
+        message: e.to_string(),
+    }
+}
+
+/// A frame submitted and not yet read back.
+pub(super) struct InFlight {
+    /// Its readback buffer (index into the ring).
+    pub(super) slot: usize,
+    /// Its submission.
+    pub(super) submission: wgpu::SubmissionIndex,
+    /// Fires when the readback buffer is mapped.
+    pub(super) mapped: Receiver<Result<(), wgpu::BufferAsyncError>>,
+    /// The overlay text, drawn on the CPU after readback.
+    pub(super) overlay: Vec<String>,
+}
