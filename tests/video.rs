@@ -3,7 +3,7 @@
 //! software graphics adapter (`.ci/run` installs Mesa's lavapipe).
 
 use quadsim::render::{Camera, RenderError, Renderer};
-use quadsim::replay::{CameraMode, FrameBuilder, RunView, VideoOptions, render_video};
+use quadsim::replay::{CameraConfig, FrameBuilder, RunView, VideoOptions, render_video};
 use quadsim::scene::SceneDescription;
 
 use crate::common::{scenario, simulate, temp_dir};
@@ -86,14 +86,7 @@ fn the_vehicle_appears_where_its_logged_pose_projects() {
     let (w, h) = (320u32, 180u32);
     let mut renderer = Renderer::new(w, h, false).unwrap();
     let eye = [-2.0, -1.5, 2.0];
-    let mut with = FrameBuilder::new(
-        &mut renderer,
-        &scene,
-        &r.recording,
-        "",
-        CameraMode::Fixed { eye_m: eye },
-    )
-    .unwrap();
+    let mut with = FrameBuilder::new(&mut renderer, &scene, &r.recording, "", CameraConfig::fixed(eye)).unwrap();
     let t = 2.5;
     let s = with.scene_at(&r.recording, t);
     let full = renderer.render(&s).unwrap();

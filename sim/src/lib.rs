@@ -34,7 +34,6 @@ pub mod plant;
 pub mod plots;
 #[cfg(feature = "render")]
 pub mod render;
-#[cfg(feature = "render")]
 pub mod replay;
 pub mod repro;
 pub mod runner;

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use quadsim::replay::VideoArgs;
 use quadsim::repro::{self, ReproOptions};
 use quadsim::runner::{self, Progress, RunOptions, Status};
 use quadsim::scenario::{self, Override};
@@ -48,6 +49,8 @@ enum Command {
         #[arg(long)]
         beside: Option<PathBuf>,
         #[command(flatten)]
+        output: quadsim::replay::RenderOutArgs,
+        #[command(flatten)]
         video: VideoArgs,
     },
     /// Validate a scenario without running it.
@@ -88,79 +91,6 @@ enum Command {
     Scenarios,
 }
 
-/// Video options shared by `run --render`, `render` and the main job.
-#[derive(clap::Args, Clone)]
-struct VideoArgs {
-    /// Camera: chase, fixed or top-down (default: the scenario's `video.camera`, chase).
-    #[arg(long)]
-    camera: Option<String>,
-    /// Frame width, px (default: the scenario's `video.width`, 1280).
-    #[arg(long)]
-    width: Option<u32>,
-    /// Frame height, px (default: the scenario's `video.height`, 720).
-    #[arg(long)]
-    height: Option<u32>,
-    /// Frames per second (default: the scenario's `video.fps`, 30).
-    #[arg(long)]
-    fps: Option<u32>,
-    /// Allow a hardware GPU adapter (default: a software adapter only).
-    #[arg(long)]
-    gpu: bool,
-    /// Draw without shadows (faster on a software adapter).
-    #[arg(long)]
-    no_shadows: bool,
-    /// MSAA samples per pixel: 1 (default) or 4 (smoother edges, about 1.6 times slower).
-    #[arg(long, default_value_t = 1)]
-    msaa: u32,
-    /// Also write every frame as PNG (into frames/ beside the video).
-    #[arg(long)]
-    png_frames: bool,
-    /// Also write a short GIF beside the video.
-    #[arg(long)]
-    gif: bool,
-}
-
-#[cfg(feature = "render")]
-fn video_options(
-    v: &VideoArgs,
-    base: &scenario::VideoConfig,
-    mp4: &std::path::Path,
-) -> Result<quadsim::replay::VideoOptions, Failure> {
-    use quadsim::replay::CameraMode;
-    let camera = match &v.camera {
-        Some(c) => c
-            .parse()
-            .map_err(|e: String| Failure::Input(anyhow::anyhow!("--camera: {e}")))?,
-        None => match base.camera {
-            scenario::CameraKind::Chase => CameraMode::Chase,
-            scenario::CameraKind::Fixed => CameraMode::Fixed { eye_m: base.eye_m },
-            scenario::CameraKind::TopDown => CameraMode::TopDown { height_m: 12.0 },
-        },
-    };
-    let (width, height, fps) = (
-        v.width.unwrap_or(base.width),
-        v.height.unwrap_or(base.height),
-        v.fps.unwrap_or(base.fps),
-    );
-    if width < 2 || height < 2 || width % 2 == 1 || height % 2 == 1 || fps == 0 {
-        return Err(Failure::Input(anyhow::anyhow!(
-            "--width and --height must be even and at least 2, --fps positive"
-        )));
-    }
-    let dir = mp4.parent().unwrap_or(std::path::Path::new("."));
-    Ok(quadsim::replay::VideoOptions {
-        width,
-        height,
-        fps,
-        camera,
-        allow_gpu: v.gpu,
-        shadows: !v.no_shadows,
-        msaa: v.msaa,
-        png_frames: v.png_frames.then(|| dir.join("frames")),
-        gif: v.gif.then(|| mp4.with_extension("gif")),
-    })
-}
-
 /// Runs the scenario while a second thread renders it from the rows the run sends (the
 /// simulation never waits for the rasterizer).
 #[cfg(feature = "render")]
@@ -172,7 +102,7 @@ fn run_and_render(
     v: &VideoArgs,
     mp4: &std::path::Path,
 ) -> Result<runner::RunReport, Failure> {
-    let vopts = video_options(v, &sc.video, mp4)?;
+    let vopts = v.options(&sc.video, mp4).map_err(|e| Failure::Input(e.into()))?;
     let (tx, rx) = std::sync::mpsc::channel();
     let (report, video) = std::thread::scope(|s| {
         let renderer = s.spawn(|| quadsim::replay::render_live(scene, rx, &vopts, mp4));
@@ -239,7 +169,7 @@ fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result
         loaded.push((scene, log, status));
     }
     let base = loaded.first().map(|(s, _, _)| s.video.clone()).unwrap_or_default();
-    let opts = video_options(v, &base, mp4)?;
+    let opts = v.options(&base, mp4).map_err(|e| Failure::Input(e.into()))?;
     let views: Vec<quadsim::replay::RunView<'_>> = loaded
         .iter()
         .map(|(scene, log, status)| quadsim::replay::RunView {
@@ -396,7 +326,7 @@ fn render_repro(res: &repro::ReproOutput, out: &std::path::Path, v: &VideoArgs) 
             .collect();
         let mp4 = out.join(format!("video_{key}.mp4"));
         let base = scenes.first().map(|s| s.video.clone()).unwrap_or_default();
-        let opts = video_options(v, &base, &mp4)?;
+        let opts = v.options(&base, &mp4).map_err(|e| Failure::Input(e.into()))?;
         eprintln!("rendering {} ...", mp4.display());
         let rep = quadsim::replay::render_video(&views, &opts, &mp4)?;
         println!("video: {} ({} frames, {:.1} s)", mp4.display(), rep.frames, rep.wall_s);
@@ -478,15 +408,8 @@ fn main_job() -> Result<(), Failure> {
     }
     let dirs: Vec<PathBuf> = res.flights.iter().map(|f| f.dir.clone()).collect();
     let video = VideoArgs {
-        camera: None,
-        width: None,
-        height: None,
-        fps: None,
-        gpu: false,
-        no_shadows: false,
-        msaa: 1,
-        png_frames: false,
         gif: true,
+        ..Default::default()
     };
     render_dirs(&dirs, &video, &out.join("obstacle_gusts.mp4"))
 }
@@ -502,10 +425,18 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             render,
             video,
         }) => run_scenario(&scenario, out, &set, no_plots, render.then_some(&video)),
-        Some(Command::Render { run_dir, beside, video }) => {
+        Some(Command::Render {
+            run_dir,
+            beside,
+            output,
+            video,
+        }) => {
+            let mp4 = output
+                .target(&run_dir, beside.as_deref())
+                .map_err(|e| Failure::Input(e.into()))?;
             let mut dirs = vec![run_dir.clone()];
             dirs.extend(beside);
-            render_dirs(&dirs, &video, &run_dir.join("video.mp4"))
+            render_dirs(&dirs, &video, &mp4)
         }
         Some(Command::Check { scenario, set }) => {
             let (sc, path) = scenario::load(&scenario, &overrides(&set)?).map_err(SimError::from)?;

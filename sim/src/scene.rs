@@ -75,6 +75,40 @@ pub struct SceneDescription {
     pub video: crate::scenario::VideoConfig,
 }
 
+impl SceneDescription {
+    /// The airframe's span, m: twice the largest horizontal distance of a rotor tip (or, without
+    /// rotors, of a visual's bounding sphere) from the body origin; the camera and the markers
+    /// of a video scale with it. [`crate::replay`]'s fallback span when neither exists.
+    pub fn span_m(&self) -> f64 {
+        let rotors = self
+            .rotors
+            .iter()
+            .map(|r| r.position_m[0].hypot(r.position_m[1]) + r.radius_m.abs());
+        let visuals = self.visuals.iter().map(|v| {
+            let half = match &v.shape {
+                VisualShape::Box { size_m } => 0.5 * size_m[0].hypot(size_m[1]),
+                VisualShape::Cylinder { radius_m, .. } => *radius_m,
+                VisualShape::Sphere { radius_m } => *radius_m,
+                VisualShape::Mesh { .. } => 0.0,
+            };
+            v.xyz_m[0].hypot(v.xyz_m[1]) + half.abs()
+        });
+        let reach = if self.rotors.is_empty() {
+            visuals.fold(0.0, f64::max)
+        } else {
+            rotors.fold(0.0, f64::max)
+        };
+        if reach.is_finite() && reach > 1e-3 {
+            2.0 * reach
+        } else {
+            FALLBACK_SPAN_M
+        }
+    }
+}
+
+/// Span assumed when a scene has neither rotors nor sized visuals, m.
+pub const FALLBACK_SPAN_M: f64 = 0.45;
+
 fn visuals_of(af: &Airframe) -> Vec<VisualItem> {
     let mut out: Vec<VisualItem> = af
         .visuals

@@ -180,7 +180,8 @@ pub(super) struct SceneDraw<'a> {
     pub(super) line_vertices: u32,
 }
 
-/// The ground, its shadows, the sky, the meshes and the lines.
+/// The opaque meshes, the ground with its shadows, the sky, the blended meshes and the lines
+/// (the order of [`Pipelines`]).
 pub(super) fn encode_scene_pass(
     encoder: &mut wgpu::CommandEncoder,
     target: &SceneDraw<'_>,
@@ -219,32 +220,31 @@ pub(super) fn encode_scene_pass(
     });
     pass.set_bind_group(0, inputs.frame_bind_group, &[]);
     pass.set_bind_group(1, inputs.shadow_bind_group, &[]);
-    pass.set_pipeline(&p.ground);
-    pass.draw(0..6, 0..1);
+    let draw_meshes = |pass: &mut wgpu::RenderPass<'_>, blended: bool| {
+        pass.set_pipeline(match (blended, target.shadowed) {
+            (false, true) => &p.opaque,
+            (true, true) => &p.blend,
+            (false, false) => &p.opaque_unshadowed,
+            (true, false) => &p.blend_unshadowed,
+        });
+        pass.set_vertex_buffer(1, inputs.instances.slice(..));
+        for d in draws.iter().filter(|d| d.blended == blended) {
+            let m = &inputs.meshes[d.mesh];
+            if m.index_count > 0 {
+                draw_batch(pass, m, d);
+            }
+        }
+    };
+    draw_meshes(&mut pass, false);
     if target.shadowed {
         pass.set_pipeline(&p.ground_shadow);
         pass.draw(0..6, 0..1);
     }
+    pass.set_pipeline(&p.ground);
+    pass.draw(0..6, 0..1);
     pass.set_pipeline(&p.sky);
     pass.draw(0..3, 0..1);
-    let mut current_blend = None;
-    for d in draws {
-        let m = &inputs.meshes[d.mesh];
-        if m.index_count == 0 {
-            continue;
-        }
-        if current_blend != Some(d.blended) {
-            pass.set_pipeline(match (d.blended, target.shadowed) {
-                (false, true) => &p.opaque,
-                (true, true) => &p.blend,
-                (false, false) => &p.opaque_unshadowed,
-                (true, false) => &p.blend_unshadowed,
-            });
-            pass.set_vertex_buffer(1, inputs.instances.slice(..));
-            current_blend = Some(d.blended);
-        }
-        draw_batch(&mut pass, m, d);
-    }
+    draw_meshes(&mut pass, true);
     if target.line_vertices > 0 {
         pass.set_pipeline(&p.line);
         pass.set_vertex_buffer(0, inputs.line_vertices.slice(..));

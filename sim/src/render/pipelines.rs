@@ -42,9 +42,11 @@ pub(super) struct LineVertex {
 
 /// Every pipeline of a renderer, and the bind group layouts they share.
 ///
-/// The scene pass draws, in this order: the ground, the ground again with shadows where they
-/// can fall, the sky where nothing was drawn (depth still at the far plane, so the rasteriser
-/// skips the ground's pixels), the opaque meshes, the blended meshes and the lines. Meshes
+/// The scene pass draws, in this order: the opaque meshes, the ground with shadows where they
+/// can fall, the rest of the ground, the sky where nothing was drawn (depth still at the far
+/// plane), the blended meshes and the lines. Opaque surfaces come first so that the
+/// rasteriser's early depth test skips the ground and the sky behind them, and every visible
+/// pixel is shaded about once. Meshes
 /// have two fragment shaders: with the shadow-map lookup, and without it for frames that have
 /// no shadows (a software rasteriser pays for a lookup in every fragment even when a branch
 /// skips it).
@@ -146,7 +148,8 @@ impl Pipelines {
                     buffers: &[Option<wgpu::VertexBufferLayout>],
                     depth_write: bool,
                     depth_compare: wgpu::CompareFunction,
-                    blend: bool| {
+                    blend: bool,
+                    bias: wgpu::DepthBiasState| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&pipeline_layout),
@@ -166,7 +169,7 @@ impl Pipelines {
                     depth_write_enabled: Some(depth_write),
                     depth_compare: Some(depth_compare),
                     stencil: Default::default(),
-                    bias: Default::default(),
+                    bias,
                 }),
                 multisample: wgpu::MultisampleState {
                     count: samples,
@@ -216,23 +219,50 @@ impl Pipelines {
             multiview_mask: None,
             cache: None,
         });
-        use wgpu::CompareFunction::{Always, Less, LessEqual};
+        use wgpu::CompareFunction::{Less, LessEqual};
+        let none = wgpu::DepthBiasState::default();
         Self {
             shadow,
             shadow_layout,
-            sky: make("sky", "vs_sky", "fs_sky", &[], false, LessEqual, false),
-            ground: make("ground", "vs_ground", "fs_ground", &[], true, Less, false),
+            sky: make("sky", "vs_sky", "fs_sky", &[], false, LessEqual, false, none),
+            ground: make("ground", "vs_ground", "fs_ground", &[], true, Less, false, none),
+            // Drawn before the plain ground and pulled towards the camera by a few depth units,
+            // so that the plain ground (the same plane, triangulated differently) fails the
+            // depth test there and each ground pixel is shaded once.
             ground_shadow: make(
                 "ground shadows",
                 "vs_ground_shadow",
                 "fs_ground_shadow",
                 &[],
+                true,
+                Less,
                 false,
-                Always,
-                false,
+                wgpu::DepthBiasState {
+                    constant: -16,
+                    slope_scale: -1.0,
+                    clamp: 0.0,
+                },
             ),
-            opaque: make("opaque meshes", "vs_mesh", "fs_mesh", &mesh_buffers, true, Less, false),
-            blend: make("blended meshes", "vs_mesh", "fs_mesh", &mesh_buffers, false, Less, true),
+            opaque: make(
+                "opaque meshes",
+                "vs_mesh",
+                "fs_mesh",
+                &mesh_buffers,
+                true,
+                Less,
+                false,
+                none,
+            ),
+            blend: make(
+                "blended meshes",
+                "vs_mesh",
+                "fs_mesh",
+                &mesh_buffers,
+                false,
+                Less,
+                true,
+                none,
+            ),
             opaque_unshadowed: make(
                 "opaque meshes, no shadows",
                 "vs_mesh",
@@ -241,6 +271,7 @@ impl Pipelines {
                 true,
                 Less,
                 false,
+                none,
             ),
             blend_unshadowed: make(
                 "blended meshes, no shadows",
@@ -250,8 +281,18 @@ impl Pipelines {
                 false,
                 Less,
                 true,
+                none,
             ),
-            line: make("lines", "vs_line", "fs_line", &line_buffers, false, LessEqual, true),
+            line: make(
+                "lines",
+                "vs_line",
+                "fs_line",
+                &line_buffers,
+                false,
+                LessEqual,
+                true,
+                none,
+            ),
             layout,
         }
     }

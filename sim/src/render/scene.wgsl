@@ -158,8 +158,8 @@ fn vs_ground_shadow(@builtin(vertex_index) i: u32) -> GroundOut {
     return out;
 }
 
-// Drawn right after the ground with no depth test, over the ground only (the discard keeps it
-// inside the ground square).
+// Drawn before the plain ground, which then fails the depth test here (the pipeline's depth
+// bias pulls this draw towards the camera); the discard keeps it inside the ground square.
 @fragment
 fn fs_ground_shadow(in: GroundOut) -> @location(0) vec4<f32> {
     let h = frame.params.x;

@@ -1,43 +1,12 @@
 //! One run's scene at a given time: the vehicle from its logged pose, rotor discs turning at
 //! the logged speeds and coloured by health, obstacles, trail, reference, wind arrow, overlay.
 
+use super::camera::CameraConfig;
 use crate::error::SimError;
 use crate::log::Recording;
-use crate::render::{Camera, MeshId, MeshSource, Object, Polyline, Renderer, Scene};
+use crate::render::{MeshId, MeshSource, Object, Polyline, Renderer, Scene};
 use crate::scene::{SceneDescription, VisualShape};
 use crate::world::ObstacleShape;
-
-/// Where the camera is.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum CameraMode {
-    /// Behind and above the vehicle, along its heading.
-    Chase,
-    /// A fixed eye looking at the vehicle.
-    Fixed {
-        /// Eye position, m.
-        eye_m: [f64; 3],
-    },
-    /// Straight down onto the vehicle.
-    TopDown {
-        /// Height above the vehicle, m.
-        height_m: f64,
-    },
-}
-
-impl std::str::FromStr for CameraMode {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "chase" => Ok(Self::Chase),
-            "fixed" => Ok(Self::Fixed {
-                eye_m: [-6.0, -8.0, 5.0],
-            }),
-            "top" | "top-down" | "top_down" => Ok(Self::TopDown { height_m: 12.0 }),
-            other => Err(format!("unknown camera `{other}` (chase, fixed, top-down)")),
-        }
-    }
-}
 
 /// Unit quaternion product a * b, (w, x, y, z).
 fn qmul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
@@ -96,7 +65,9 @@ fn col(log: &Recording, name: &str) -> Result<usize, SimError> {
 pub struct FrameBuilder<'a> {
     scene: &'a SceneDescription,
     status: &'a str,
-    camera: CameraMode,
+    camera: CameraConfig,
+    /// The airframe's span, rotor tip to rotor tip, m (scales the camera and the markers).
+    span_m: f64,
     cols: Cols,
     statics: Vec<Object>,
     body: Vec<Part>,
@@ -117,7 +88,7 @@ impl<'a> FrameBuilder<'a> {
         scene: &'a SceneDescription,
         log: &Recording,
         status: &'a str,
-        camera: CameraMode,
+        camera: CameraConfig,
     ) -> Result<Self, SimError> {
         let (cube, cyl, ball) = (
             renderer.add_mesh(MeshSource::UnitBox),
@@ -198,6 +169,7 @@ impl<'a> FrameBuilder<'a> {
             scene,
             status,
             camera,
+            span_m: scene.span_m(),
             cols,
             statics,
             body,
@@ -263,7 +235,8 @@ impl<'a> FrameBuilder<'a> {
             mesh: self.marker,
             position_m: reference,
             rotation_wxyz: [1.0, 0.0, 0.0, 0.0],
-            scale: [0.06; 3],
+            // A sphere of a seventh of the span: beside the vehicle, not around it.
+            scale: [self.span_m / 7.0; 3],
             rgba: [1.0, 0.85, 0.1, 0.9],
         });
         // The last 10 s of the path, every 0.1 s.
@@ -288,13 +261,14 @@ impl<'a> FrameBuilder<'a> {
             rgba: [0.95, 0.5, 0.1, 0.9],
             width_px: 2.0,
         }];
-        if let Some(wc) = c.wind {
-            let wind = wc.map(|i| row[i]);
+        let wind = c.wind.map(|wc| wc.map(|i| row[i]));
+        if let Some(wind) = wind {
             let speed = (wind[0] * wind[0] + wind[1] * wind[1] + wind[2] * wind[2]).sqrt();
             if speed > 0.05 {
-                let base = add(p, [0.0, 0.0, 0.6]);
+                // Above the vehicle, half a span long per m/s.
+                let base = add(p, [0.0, 0.0, 1.3 * self.span_m]);
                 lines.push(Polyline {
-                    points_m: vec![base, add(base, wind.map(|v| 0.25 * v))],
+                    points_m: vec![base, add(base, wind.map(|v| 0.55 * self.span_m * v))],
                     rgba: [0.2, 0.8, 1.0, 1.0],
                     width_px: 3.0,
                 });
@@ -305,6 +279,16 @@ impl<'a> FrameBuilder<'a> {
             format!("{}, {} plant", self.scene.scenario, self.scene.plant),
             format!("pos ({:.2}, {:.2}, {:.2}) m", p[0], p[1], p[2]),
         ];
+        if let Some(w) = wind {
+            let horizontal = w[0].hypot(w[1]);
+            overlay.push(format!(
+                "wind {:.1} m/s from {:03.0} deg, vertical {:+.1} m/s",
+                horizontal,
+                // The direction it blows from, clockwise from north (+y), as weather reports.
+                (w[0].atan2(w[1]).to_degrees() + 180.0).rem_euclid(360.0),
+                w[2]
+            ));
+        }
         for f in &self.scene.faults {
             if t_now > f.onset_s && f.end_s.is_none_or(|e| t_now <= e) {
                 overlay.push(format!("{:.1} s: {}", f.onset_s, f.label));
@@ -313,18 +297,7 @@ impl<'a> FrameBuilder<'a> {
         if self.row + 1 >= rows && !self.status.is_empty() {
             overlay.push(format!("status: {}", self.status));
         }
-        let yaw = row[c.yaw];
-        let camera = match self.camera {
-            CameraMode::Chase => Camera::looking_at(
-                [p[0] - 1.8 * yaw.cos(), p[1] - 1.8 * yaw.sin(), p[2] + 0.8],
-                [p[0] + 0.5 * yaw.cos(), p[1] + 0.5 * yaw.sin(), p[2]],
-            ),
-            CameraMode::Fixed { eye_m } => Camera::looking_at(eye_m, p),
-            CameraMode::TopDown { height_m } => Camera {
-                up: [1.0, 0.0, 0.0],
-                ..Camera::looking_at([p[0], p[1], p[2] + height_m], p)
-            },
-        };
+        let camera = self.camera.camera(p, row[c.yaw], self.span_m);
         Scene {
             camera,
             objects,

@@ -7,6 +7,7 @@
 mod builtin;
 mod load;
 mod validate;
+mod video;
 
 use quadsim_controllers::{AirframeInfo, ControllerConfig, Reference};
 use serde::{Deserialize, Serialize};
@@ -17,6 +18,7 @@ pub use crate::faults::{
 
 pub use builtin::{BUILTIN, builtin};
 pub use load::{Override, load, load_str};
+pub use video::{CameraKind, DEFAULT_FIXED_EYE_M, DEFAULT_FOV_DEG, VideoConfig};
 
 /// A complete scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -83,47 +85,6 @@ pub struct Scenario {
     /// Video options (`quadsim run --render`, `quadsim render`); the command line overrides them.
     #[serde(default)]
     pub video: VideoConfig,
-}
-
-/// `[video]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct VideoConfig {
-    /// `chase` (behind the vehicle), `fixed` (at `eye_m`, looking at the vehicle) or `top_down`.
-    pub camera: CameraKind,
-    /// Eye of the fixed camera, m.
-    pub eye_m: [f64; 3],
-    /// Frame width, px (even).
-    pub width: u32,
-    /// Frame height, px (even).
-    pub height: u32,
-    /// Frames per second.
-    pub fps: u32,
-}
-
-/// Camera placement of a video.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum CameraKind {
-    /// Behind and above the vehicle, along its heading.
-    #[default]
-    Chase,
-    /// A fixed eye looking at the vehicle.
-    Fixed,
-    /// Straight down onto the vehicle.
-    TopDown,
-}
-
-impl Default for VideoConfig {
-    fn default() -> Self {
-        Self {
-            camera: CameraKind::Chase,
-            eye_m: [-6.0, -8.0, 5.0],
-            width: 1280,
-            height: 720,
-            fps: 30,
-        }
-    }
 }
 
 /// The plant kinds.

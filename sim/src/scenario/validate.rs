@@ -90,15 +90,7 @@ pub fn validate(s: &Scenario) -> Check {
     }
     crate::sensors::validate(&s.sensors)?;
     crate::world::validate(&s.world)?;
-    let v = &s.video;
-    for (key, n) in [("video.width", v.width), ("video.height", v.height)] {
-        if n < 2 || n % 2 == 1 || n > 3840 {
-            return Err((key.into(), format!("must be even, from 2 to 3840, got {n}")));
-        }
-    }
-    if v.fps == 0 || v.fps > 240 {
-        return Err(("video.fps".into(), format!("must be from 1 to 240, got {}", v.fps)));
-    }
+    s.video.check()?;
     if s.plant.kind == super::PlantKind::Paper && !s.world.obstacles.is_empty() {
         return Err((
             "world.obstacles".into(),

@@ -17,8 +17,8 @@ use std::path::{Path, PathBuf};
 use ::mp4::{AvcConfig, FourCC, MediaConfig, Mp4Config, Mp4Reader, Mp4Sample, Mp4Writer, TrackConfig, TrackType};
 use openh264::Timestamp;
 use openh264::encoder::{
-    BitRate, ColorPrimaries, Encoder, EncoderConfig, FrameRate, FrameType, IntraFramePeriod, RateControlMode,
-    TransferCharacteristics, VuiConfig,
+    BitRate, ColorPrimaries, Complexity, Encoder, EncoderConfig, FrameRate, FrameType, IntraFramePeriod,
+    RateControlMode, TransferCharacteristics, VuiConfig,
 };
 use openh264::formats::{RgbaSliceU8, YUVBuffer};
 
@@ -204,6 +204,11 @@ impl VideoWriter {
             // Every pushed frame must become a sample, or the frame count and timing break.
             .skip_frames(false)
             .intra_frame_period(IntraFramePeriod::from_num_frames(keyframe_frames))
+            // The cheapest mode search and no background detection: rendered frames are clean
+            // (no sensor noise to model), and encoding runs beside a software rasteriser on
+            // the same cores.
+            .complexity(Complexity::Low)
+            .background_detection(false)
             // The crate's RGB -> YUV conversion uses the BT.601 matrix, limited range; sRGB
             // content has BT.709 primaries.
             .vui(
