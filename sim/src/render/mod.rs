@@ -11,9 +11,9 @@
 //! to near. With [`Renderer::set_shadows`] (off by default), opaque objects cast shadows from
 //! the sun onto the ground and onto each other: a
 //! depth-only pass from the sun renders a shadow map (orthographic, covering a 30 m square
-//! around the point where the camera target's shadow falls), sampled with 2x2 bilinear
-//! comparison taps (a 3x3 texel footprint); shadowed surfaces keep the ambient share of the light. Shadows fade out
-//! towards the border of that square. Blended objects (rotor discs) receive shadows but cast
+//! around the point where the camera target's shadow falls), sampled with one bilinear
+//! comparison tap (a 2x2 texel footprint); shadowed surfaces keep the ambient share of the
+//! light. Shadows fade out towards the border of that square. Blended objects (rotor discs) receive shadows but cast
 //! none.
 //!
 //! No GPU is needed: with `allow_gpu = false` only a software adapter is used (Mesa's lavapipe

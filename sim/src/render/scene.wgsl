@@ -28,8 +28,10 @@ struct Frame {
 @group(1) @binding(1) var shadow_sampler: sampler_comparison;
 
 // Share of the sunlight reaching `world` (1 lit, 0 in shadow); `n` is the unit normal of the
-// surface on its lit side. 2x2 taps of the bilinear comparison, half a texel off the centre
-// (a 3x3 texel footprint); fades to lit towards the border of the map and outside it.
+// surface on its lit side. One bilinear comparison tap (the sampler's 2x2 texel footprint):
+// four taps would soften the edge by another texel at four times the cost, which a software
+// rasteriser pays in every shadowed fragment. Fades to lit towards the border of the map and
+// outside it.
 fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     let p = frame.light_view_proj * vec4<f32>(world + n * frame.shadow.y, 1.0);
     let r = frame.shadow_rect;
@@ -40,12 +42,8 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     }
     let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
     let depth = p.z - frame.shadow.z;
-    let t = 0.5 * frame.shadow.x;
-    let sum = textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-t, -t), depth)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(t, -t), depth)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-t, t), depth)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(t, t), depth);
-    return mix(sum * 0.25, 1.0, smoothstep(0.85, 1.0, edge));
+    let lit = textureSampleCompareLevel(shadow_map, shadow_sampler, uv, depth);
+    return mix(lit, 1.0, smoothstep(0.85, 1.0, edge));
 }
 
 // ---- shadow pass: depth of the opaque meshes seen from the sun ------------------------------
