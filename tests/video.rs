@@ -12,6 +12,7 @@ fn adapter_available() -> bool {
     match Renderer::new(64, 36, false) {
         Ok(_) => true,
         Err(e @ RenderError::NoAdapter { .. }) => {
+            assert!(std::env::var("CI").as_deref() != Ok("true"), "CI=true and {e}");
             eprintln!("skipping: {e}");
             false
         }
@@ -216,4 +217,212 @@ fn quadsim_render_re_renders_a_finished_run_from_its_folder() {
         .output()
         .unwrap();
     assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));
+    let render = |extra: &[&str]| {
+        std::process::Command::new(bin)
+            .arg("render")
+            .arg(&dir)
+            .args(["--height", "90", "--quiet"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let first = std::fs::read(dir.join("video.mp4")).unwrap();
+    // Never replaced without --force; --msaa 3 and odd sizes are bad input.
+    for extra in [
+        &["--width", "160"][..],
+        &["--width", "160", "--msaa", "3"][..],
+        &["--width", "161", "--force"][..],
+    ] {
+        let out = render(extra);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert_eq!(std::fs::read(dir.join("video.mp4")).unwrap(), first);
+    // --beside writes its own file and leaves both folders' videos as they were.
+    let other = temp_dir("cli-render-other");
+    let run = std::process::Command::new(bin)
+        .args(["run", "hover", "--no-plots", "--set", "duration=0.5", "--out"])
+        .arg(&other)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let beside = render(&["--width", "160", "--fps", "5", "--beside", other.to_str().unwrap()]);
+    assert!(beside.status.success(), "{}", String::from_utf8_lossy(&beside.stderr));
+    let name = format!("video_beside_{}.mp4", other.file_name().unwrap().to_string_lossy());
+    // Two panels of 80 px side by side.
+    assert_eq!(quadsim::video::probe_mp4(&dir.join(name)).unwrap().width, 160);
+    assert_eq!(std::fs::read(dir.join("video.mp4")).unwrap(), first);
+    assert!(!other.join("video.mp4").exists());
+    // --out FILE, and --force replaces.
+    let out_file = other.join("mine.mp4");
+    assert!(
+        render(&["--width", "160", "--fps", "5", "--out", out_file.to_str().unwrap()])
+            .status
+            .success()
+    );
+    assert_eq!(quadsim::video::probe_mp4(&out_file).unwrap().frames, 5);
+    assert!(render(&["--width", "160", "--force", "--fps", "10"]).status.success());
+    assert_eq!(quadsim::video::probe_mp4(&dir.join("video.mp4")).unwrap().frames, 10);
+}
+
+/// Pixels of `with` that differ from `without` by more than 60 (sum over RGB).
+fn differing_pixels(with: &image::RgbaImage, without: &image::RgbaImage) -> usize {
+    with.pixels()
+        .zip(without.pixels())
+        .filter(|(p, q)| (0..3).map(|c| (i32::from(p[c]) - i32::from(q[c])).abs()).sum::<i32>() > 60)
+        .count()
+}
+
+/// (vehicle pixels, reference-marker pixels) of one frame of `sc` flown for its duration,
+/// at `t_s`, with the camera keys of `video`.
+fn vehicle_and_marker_pixels(
+    sc: &quadsim::scenario::Scenario,
+    video: &quadsim::scenario::VideoConfig,
+    t_s: f64,
+) -> (usize, usize) {
+    let r = simulate(sc, None);
+    let scene = SceneDescription::of(sc, &r.controller, &r.plant).unwrap();
+    let mut renderer = Renderer::new(320, 180, false).unwrap();
+    let mut b = FrameBuilder::new(&mut renderer, &scene, &r.recording, "", CameraConfig::of(video)).unwrap();
+    let mut s = b.scene_at(&r.recording, t_s);
+    s.overlay.clear();
+    s.lines.clear();
+    let statics = scene.obstacles.len();
+    let full = renderer.render(&s).unwrap();
+    let mut no_marker = s.clone();
+    no_marker.objects.pop();
+    let mut bare = no_marker.clone();
+    bare.objects.truncate(statics);
+    let (a, b, c) = (
+        full,
+        renderer.render(&no_marker).unwrap(),
+        renderer.render(&bare).unwrap(),
+    );
+    (differing_pixels(&b, &c), differing_pixels(&a, &b))
+}
+
+/// Issue 10 item 7: by default the chase camera frames the airframe whatever its size (a 9 cm
+/// Crazyflie included): the vehicle covers at least 0.2 % of the image, and the reference
+/// marker is smaller than the vehicle. Every airframe in `urdf/` and the anchors is flown.
+#[test]
+fn the_chase_camera_frames_every_airframe_and_the_marker_is_smaller_than_it() {
+    if !adapter_available() {
+        return;
+    }
+    let mut files: Vec<std::path::PathBuf> = ["urdf", "../shared/anchors/urdf"]
+        .iter()
+        .flat_map(|d| {
+            std::fs::read_dir(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(d))
+                .into_iter()
+                .flatten()
+        })
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "urdf"))
+        .collect();
+    files.sort();
+    let mut flown = Vec::new();
+    for f in &files {
+        let set = [format!("airframe={}", f.display()), "duration=2.0".to_string()];
+        let o: Vec<quadsim::scenario::Override> = set.iter().map(|s| s.parse().unwrap()).collect();
+        let sc = match quadsim::scenario::load("hover", &o) {
+            Ok((sc, _)) => sc,
+            Err(e) => {
+                eprintln!("{}: not a flyable airframe for hover: {e}", f.display());
+                continue;
+            }
+        };
+        if let Err(e) = quadsim::runner::build_plant(&sc) {
+            eprintln!("{}: not flyable: {e}", f.display());
+            continue;
+        }
+        if quadsim::controllers::registry::build(&sc.controller, &sc.vehicle).is_err() {
+            eprintln!("{}: no pid controller for it", f.display());
+            continue;
+        }
+        let (vehicle, marker) = vehicle_and_marker_pixels(&sc, &quadsim::scenario::VideoConfig::default(), 1.9);
+        let image = 320 * 180;
+        // Over 0.2 % of the image: a 1280x720 frame shows the vehicle over more than 1800
+        // pixels.
+        assert!(
+            vehicle * 500 > image,
+            "{}: the vehicle covers {vehicle} of {image} pixels",
+            f.display()
+        );
+        assert!(
+            marker < vehicle,
+            "{}: marker {marker} px, vehicle {vehicle} px",
+            f.display()
+        );
+        flown.push(f.file_name().unwrap().to_string_lossy().into_owned());
+    }
+    for must in ["x_quad.urdf", "cf2x.urdf"] {
+        assert!(flown.iter().any(|f| f == must), "{must} was not flown: {flown:?}");
+    }
+}
+
+/// Issue 10 item 7: `--camera top-down` shows the paper plant's quadrotor.
+#[test]
+fn the_top_down_camera_shows_the_paper_quad() {
+    if !adapter_available() {
+        return;
+    }
+    let sc = scenario("paper_fault_free", &["duration=2.0"]);
+    let video = quadsim::scenario::VideoConfig {
+        camera: quadsim::scenario::CameraKind::TopDown,
+        ..Default::default()
+    };
+    let (vehicle, _) = vehicle_and_marker_pixels(&sc, &video, 1.9);
+    // Seen from 6 spans above, the quadrotor is about a seventh of the image height across;
+    // its arms and hub (the discs are translucent) cover over 0.2 % of the pixels (12 spans
+    // above: 0.07 %, measured).
+    assert!(
+        vehicle * 500 > 320 * 180,
+        "the paper quad covers {vehicle} pixels seen from above"
+    );
+}
+
+/// Issue 9: a render that fails half-way leaves the previous video untouched and no
+/// temporary file behind.
+#[test]
+fn a_failed_render_leaves_the_previous_video_untouched() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("failed-render");
+    let sc = scenario("hover", &["duration=1.0"]);
+    let r = simulate(&sc, None);
+    let scene = SceneDescription::of(&sc, &r.controller, &r.plant).unwrap();
+    let mp4 = dir.join("video.mp4");
+    std::fs::write(&mp4, b"the earlier, good video").unwrap();
+    // Frame 3 cannot be written as PNG: a folder has its name.
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(frames.join("frame_00003.png")).unwrap();
+    let opts = VideoOptions {
+        width: 160,
+        height: 90,
+        fps: 10,
+        png_frames: Some(frames),
+        ..Default::default()
+    };
+    let views = [RunView {
+        scene: &scene,
+        log: &r.recording,
+        status: "completed".into(),
+    }];
+    let err = render_video(&views, &opts, &mp4).unwrap_err();
+    assert!(err.to_string().contains("frame_00003.png"), "{err}");
+    assert_eq!(std::fs::read(&mp4).unwrap(), b"the earlier, good video");
+    assert!(!quadsim::replay::partial_path(&mp4).exists());
+    // A successful render replaces it.
+    let ok = VideoOptions {
+        png_frames: None,
+        ..opts
+    };
+    render_video(&views, &ok, &mp4).unwrap();
+    assert_eq!(quadsim::video::probe_mp4(&mp4).unwrap().frames, 10);
+    assert!(!quadsim::replay::partial_path(&mp4).exists());
 }

@@ -155,3 +155,29 @@ impl Gpu {
         message.map_or(Ok(()), |message| Err(RenderError::Gpu { context, message }))
     }
 }
+
+/// Gives Mesa a runtime folder when the environment has none, so that probing for a Wayland
+/// display (which wgpu and Mesa do even offscreen) does not print `error: XDG_RUNTIME_DIR is
+/// invalid or not set in the environment.` on every render. Sets `XDG_RUNTIME_DIR` to a
+/// private folder (mode 0700) under the temporary folder when it is unset or not a folder;
+/// does nothing otherwise. Returns the folder it set, if any.
+///
+/// # Safety
+///
+/// It changes the process environment ([`std::env::set_var`]): call it before any other
+/// thread exists, first thing in `main`.
+pub unsafe fn quiet_runtime_dir() -> Option<std::path::PathBuf> {
+    let current = std::env::var_os("XDG_RUNTIME_DIR").map(std::path::PathBuf::from);
+    if current.is_some_and(|d| d.is_dir()) {
+        return None;
+    }
+    let dir = std::env::temp_dir().join("quadsim-runtime");
+    let mut builder = std::fs::DirBuilder::new();
+    builder.recursive(true);
+    #[cfg(unix)]
+    std::os::unix::fs::DirBuilderExt::mode(&mut builder, 0o700);
+    builder.create(&dir).ok()?;
+    // SAFETY: the caller guarantees that no other thread reads or writes the environment.
+    unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+    Some(dir)
+}

@@ -55,6 +55,7 @@ use wgpu::util::DeviceExt;
 #[doc(hidden)]
 pub use bench::{BenchResult, bench_frames};
 use device::Gpu;
+pub use device::quiet_runtime_dir;
 use pipelines::{FrameUniform, Pipelines};
 use shadow::{ShadowFrame, ShadowMap};
 use targets::{DynBuffer, InFlight, Targets};

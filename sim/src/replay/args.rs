@@ -26,7 +26,7 @@ pub struct VideoArgs {
     #[arg(long, value_enum)]
     pub camera: Option<CameraKind>,
     /// Chase distance behind the vehicle or top-down height above it, m (default: the
-    /// scenario's `video.distance_m`, else 4 or 12 airframe spans).
+    /// scenario's `video.distance_m`, else 4 or 6 airframe spans).
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub distance: Option<f64>,
     /// Vertical field of view, degrees (default: the scenario's `video.fov_deg`, 60).

@@ -9,7 +9,7 @@ use crate::scenario::{CameraKind, DEFAULT_FIXED_EYE_M, VideoConfig};
 /// Chase distance behind the vehicle, in airframe spans.
 const CHASE_SPANS: f64 = 4.0;
 /// Height of the top-down camera above the vehicle, in airframe spans.
-const TOP_DOWN_SPANS: f64 = 12.0;
+const TOP_DOWN_SPANS: f64 = 6.0;
 
 /// The camera keys of a video, unresolved: what is `None` derives from the airframe.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -135,7 +135,7 @@ mod tests {
         };
         let cam = c.camera([1.0, 2.0, 3.0], std::f64::consts::FRAC_PI_2, 0.5);
         assert_eq!(cam.target_m, [1.0, 2.0, 3.0]);
-        assert!((cam.eye_m[2] - 9.0).abs() < 1e-12 && cam.eye_m[0] == 1.0);
+        assert!((cam.eye_m[2] - 6.0).abs() < 1e-12 && cam.eye_m[0] == 1.0);
         assert!(cam.up[0].abs() < 1e-12 && (cam.up[1] - 1.0).abs() < 1e-12);
     }
 }

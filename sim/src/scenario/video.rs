@@ -15,7 +15,7 @@ pub struct VideoConfig {
     /// The point the camera looks at, m (default: the vehicle; the chase camera looks a little
     /// ahead of it).
     pub look_at_m: Option<[f64; 3]>,
-    /// `chase`: distance behind the vehicle; `top_down`: height above it, m (default: 4 and 12
+    /// `chase`: distance behind the vehicle; `top_down`: height above it, m (default: 4 and 6
     /// times the airframe's span, rotor tip to rotor tip). Not with `camera = "fixed"`.
     pub distance_m: Option<f64>,
     /// Vertical field of view, degrees (1 to 170).
