@@ -103,10 +103,10 @@ impl VideoConfig {
                 "only the fixed camera uses it (set video.camera = \"fixed\", or video.distance_m)".into(),
             ));
         }
-        if let (Some(eye), Some(at)) = (self.eye_m, self.look_at_m) {
-            if eye == at {
-                return Err(("video.look_at_m".into(), "must differ from video.eye_m".into()));
-            }
+        if let (Some(eye), Some(at)) = (self.eye_m, self.look_at_m)
+            && eye == at
+        {
+            return Err(("video.look_at_m".into(), "must differ from video.eye_m".into()));
         }
         Ok(())
     }
