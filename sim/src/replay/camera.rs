@@ -2,9 +2,11 @@
 
 #[cfg(feature = "render")]
 use crate::render::Camera;
+#[cfg(feature = "render")]
+use crate::scenario::DEFAULT_FIXED_EYE_M;
 #[cfg(all(test, feature = "render"))]
 use crate::scenario::DEFAULT_FOV_DEG;
-use crate::scenario::{CameraKind, DEFAULT_FIXED_EYE_M, VideoConfig};
+use crate::scenario::{CameraKind, VideoConfig};
 
 /// Chase distance behind the vehicle, in airframe spans.
 const CHASE_SPANS: f64 = 4.0;

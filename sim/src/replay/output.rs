@@ -15,6 +15,7 @@ pub fn partial_path(path: &Path) -> PathBuf {
 }
 
 /// A file being written under its [`partial_path`]; removed on drop unless committed.
+#[cfg(feature = "render")]
 #[derive(Debug)]
 pub(super) struct Partial {
     target: PathBuf,
@@ -22,6 +23,7 @@ pub(super) struct Partial {
     committed: bool,
 }
 
+#[cfg(feature = "render")]
 impl Partial {
     pub(super) fn new(target: &Path) -> Self {
         Self {
@@ -47,6 +49,7 @@ impl Partial {
     }
 }
 
+#[cfg(feature = "render")]
 impl Drop for Partial {
     fn drop(&mut self) {
         if !self.committed {
