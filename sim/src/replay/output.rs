@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+#[cfg(feature = "render")]
 use crate::error::SimError;
 
 /// The temporary name of `path` while it is being written: `.NAME.PID.partial` in the same
