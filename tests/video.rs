@@ -4,7 +4,7 @@
 //! lavapipe).
 
 use quadsim::render::{Camera, RenderError, Renderer};
-use quadsim::replay::{CameraMode, FrameBuilder, RunView, VideoOptions, render_video};
+use quadsim::replay::{CameraConfig, FrameBuilder, RunView, VideoOptions, render_video};
 use quadsim::scene::SceneDescription;
 
 use crate::common::{scenario, simulate, temp_dir};
@@ -93,14 +93,7 @@ fn the_vehicle_appears_where_its_logged_pose_projects() {
     let (w, h) = (320u32, 180u32);
     let mut renderer = Renderer::new(w, h, false).unwrap();
     let eye = [-2.0, -1.5, 2.0];
-    let mut with = FrameBuilder::new(
-        &mut renderer,
-        &scene,
-        &r.recording,
-        "",
-        CameraMode::Fixed { eye_m: eye },
-    )
-    .unwrap();
+    let mut with = FrameBuilder::new(&mut renderer, &scene, &r.recording, "", CameraConfig::fixed(eye)).unwrap();
     let t = 2.5;
     let s = with.scene_at(&r.recording, t);
     let full = renderer.render(&s).unwrap();
@@ -232,6 +225,218 @@ fn quadsim_render_re_renders_a_finished_run_from_its_folder() {
         .output()
         .unwrap();
     assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));
+    let render = |extra: &[&str]| {
+        std::process::Command::new(bin)
+            .arg("render")
+            .arg(&dir)
+            .args(["--height", "90", "--quiet"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let first = std::fs::read(dir.join("video.mp4")).unwrap();
+    // Never replaced without --force; --msaa 3 and odd sizes are bad input.
+    for extra in [
+        &["--width", "160"][..],
+        &["--width", "160", "--msaa", "3"][..],
+        &["--width", "161", "--force"][..],
+    ] {
+        let out = render(extra);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert_eq!(std::fs::read(dir.join("video.mp4")).unwrap(), first);
+    // --beside writes its own file and leaves both folders' videos as they were.
+    let other = temp_dir("cli-render-other");
+    let run = std::process::Command::new(bin)
+        .args(["run", "hover", "--no-plots", "--set", "duration=0.5", "--out"])
+        .arg(&other)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let beside = render(&["--width", "160", "--fps", "5", "--beside", other.to_str().unwrap()]);
+    assert!(beside.status.success(), "{}", String::from_utf8_lossy(&beside.stderr));
+    let name = format!("video_beside_{}.mp4", other.file_name().unwrap().to_string_lossy());
+    // Two panels of 80 px side by side.
+    assert_eq!(quadsim::video::probe_mp4(&dir.join(name)).unwrap().width, 160);
+    assert_eq!(std::fs::read(dir.join("video.mp4")).unwrap(), first);
+    assert!(!other.join("video.mp4").exists());
+    // --out FILE, and --force replaces.
+    let out_file = other.join("mine.mp4");
+    assert!(
+        render(&["--width", "160", "--fps", "5", "--out", out_file.to_str().unwrap()])
+            .status
+            .success()
+    );
+    assert_eq!(quadsim::video::probe_mp4(&out_file).unwrap().frames, 5);
+    assert!(render(&["--width", "160", "--force", "--fps", "10"]).status.success());
+    assert_eq!(quadsim::video::probe_mp4(&dir.join("video.mp4")).unwrap().frames, 10);
+}
+
+/// Pixels of `with` that differ from `without` by more than 60 (sum over RGB).
+fn differing_pixels(with: &image::RgbaImage, without: &image::RgbaImage) -> usize {
+    with.pixels()
+        .zip(without.pixels())
+        .filter(|(p, q)| (0..3).map(|c| (i32::from(p[c]) - i32::from(q[c])).abs()).sum::<i32>() > 60)
+        .count()
+}
+
+/// (vehicle pixels, reference-marker pixels) of one frame of `sc` flown for its duration,
+/// at `t_s`, with the camera keys of `video`.
+fn vehicle_and_marker_pixels(
+    sc: &quadsim::scenario::Scenario,
+    video: &quadsim::scenario::VideoConfig,
+    t_s: f64,
+) -> (usize, usize) {
+    let r = simulate(sc, None);
+    let scene = SceneDescription::of(sc, &r.controller, &r.plant).unwrap();
+    let mut renderer = Renderer::new(320, 180, false).unwrap();
+    let mut b = FrameBuilder::new(&mut renderer, &scene, &r.recording, "", CameraConfig::of(video)).unwrap();
+    let mut s = b.scene_at(&r.recording, t_s);
+    s.overlay.clear();
+    s.lines.clear();
+    let statics = scene.obstacles.len();
+    let full = renderer.render(&s).unwrap();
+    let mut no_marker = s.clone();
+    no_marker.objects.pop();
+    let mut bare = no_marker.clone();
+    bare.objects.truncate(statics);
+    let (a, b, c) = (
+        full,
+        renderer.render(&no_marker).unwrap(),
+        renderer.render(&bare).unwrap(),
+    );
+    (differing_pixels(&b, &c), differing_pixels(&a, &b))
+}
+
+/// Issue 10 item 7: by default the chase camera frames the airframe whatever its size (a 9 cm
+/// Crazyflie included): the vehicle covers at least 0.2 % of the image, and the reference
+/// marker is smaller than the vehicle. Every airframe in `urdf/` and the anchors is flown.
+#[test]
+fn the_chase_camera_frames_every_airframe_and_the_marker_is_smaller_than_it() {
+    if !adapter_available() {
+        return;
+    }
+    let mut files: Vec<std::path::PathBuf> = ["urdf", "../shared/anchors/urdf"]
+        .iter()
+        .flat_map(|d| {
+            std::fs::read_dir(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(d))
+                .into_iter()
+                .flatten()
+        })
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "urdf"))
+        .collect();
+    files.sort();
+    let mut flown = Vec::new();
+    for f in &files {
+        let set = [format!("airframe={}", f.display()), "duration=2.0".to_string()];
+        let o: Vec<quadsim::scenario::Override> = set.iter().map(|s| s.parse().unwrap()).collect();
+        let sc = match quadsim::scenario::load("hover", &o) {
+            Ok((sc, _)) => sc,
+            Err(e) => {
+                eprintln!("{}: not a flyable airframe for hover: {e}", f.display());
+                continue;
+            }
+        };
+        let built = match quadsim::runner::build_plant(&sc) {
+            Ok(b) => b,
+            Err(e) => {
+                eprintln!("{}: not flyable: {e}", f.display());
+                continue;
+            }
+        };
+        let registry = quadsim::controllers::registry::Registry::default();
+        if quadsim::runner::build_controller_for(&sc, &built.info, &registry).is_err() {
+            eprintln!("{}: no pid controller for it", f.display());
+            continue;
+        }
+        let (vehicle, marker) = vehicle_and_marker_pixels(&sc, &quadsim::scenario::VideoConfig::default(), 1.9);
+        let image = 320 * 180;
+        // Over 0.2 % of the image: a 1280x720 frame shows the vehicle over more than 1800
+        // pixels.
+        assert!(
+            vehicle * 500 > image,
+            "{}: the vehicle covers {vehicle} of {image} pixels",
+            f.display()
+        );
+        assert!(
+            marker < vehicle,
+            "{}: marker {marker} px, vehicle {vehicle} px",
+            f.display()
+        );
+        flown.push(f.file_name().unwrap().to_string_lossy().into_owned());
+    }
+    for must in ["x_quad.urdf", "cf2x.urdf"] {
+        assert!(flown.iter().any(|f| f == must), "{must} was not flown: {flown:?}");
+    }
+}
+
+/// Issue 10 item 7: `--camera top-down` shows the paper plant's quadrotor.
+#[test]
+fn the_top_down_camera_shows_the_paper_quad() {
+    if !adapter_available() {
+        return;
+    }
+    let sc = scenario("paper_fault_free", &["duration=2.0"]);
+    let video = quadsim::scenario::VideoConfig {
+        camera: quadsim::scenario::CameraKind::TopDown,
+        ..Default::default()
+    };
+    let (vehicle, _) = vehicle_and_marker_pixels(&sc, &video, 1.9);
+    // Seen from 6 spans above, the quadrotor is about a seventh of the image height across;
+    // its arms and hub (the discs are translucent) cover over 0.2 % of the pixels (12 spans
+    // above: 0.07 %, measured).
+    assert!(
+        vehicle * 500 > 320 * 180,
+        "the paper quad covers {vehicle} pixels seen from above"
+    );
+}
+
+/// Issue 9: a render that fails half-way leaves the previous video untouched and no
+/// temporary file behind.
+#[test]
+fn a_failed_render_leaves_the_previous_video_untouched() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("failed-render");
+    let sc = scenario("hover", &["duration=1.0"]);
+    let r = simulate(&sc, None);
+    let scene = SceneDescription::of(&sc, &r.controller, &r.plant).unwrap();
+    let mp4 = dir.join("video.mp4");
+    std::fs::write(&mp4, b"the earlier, good video").unwrap();
+    // Frame 3 cannot be written as PNG: a folder has its name.
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(frames.join("frame_00003.png")).unwrap();
+    let opts = VideoOptions {
+        width: 160,
+        height: 90,
+        fps: 10,
+        png_frames: Some(frames),
+        ..Default::default()
+    };
+    let views = [RunView {
+        scene: &scene,
+        log: &r.recording,
+        status: "completed".into(),
+    }];
+    let err = render_video(&views, &opts, &mp4).unwrap_err();
+    assert!(err.to_string().contains("frame_00003.png"), "{err}");
+    assert_eq!(std::fs::read(&mp4).unwrap(), b"the earlier, good video");
+    assert!(!quadsim::replay::partial_path(&mp4).exists());
+    // A successful render replaces it.
+    let ok = VideoOptions {
+        png_frames: None,
+        ..opts
+    };
+    render_video(&views, &ok, &mp4).unwrap();
+    assert_eq!(quadsim::video::probe_mp4(&mp4).unwrap().frames, 10);
+    assert!(!quadsim::replay::partial_path(&mp4).exists());
 }
 
 /// Frames `frame_*.png` in `dir`, sorted.
@@ -317,8 +522,11 @@ fn render_beside_draws_the_main_jobs_two_runs_side_by_side() {
         .map(Into::into),
     );
     quadsim(&args);
+    // Without --out, `render A --beside B` writes A/video_beside_B.mp4 (never A's own video).
+    let mp4 = a.join("video_beside_baseline.mp4");
+    assert!(!a.join("video.mp4").exists());
     // The logs end at 1.9975 s: frames at 0, 0.1, ..., 1.9 s.
-    let info = quadsim::video::probe_mp4(&a.join("video.mp4")).unwrap();
+    let info = quadsim::video::probe_mp4(&mp4).unwrap();
     assert_eq!((info.width, info.height, info.frames), (128, 72, 20), "{info:?}");
     let frames = frames_in(&a.join("frames"));
     assert_eq!(frames.len(), 20);
@@ -330,7 +538,7 @@ fn render_beside_draws_the_main_jobs_two_runs_side_by_side() {
         half(&frames[19], 0) != half(&frames[19], 64),
         "both panels show the same picture"
     );
-    assert!(std::fs::metadata(a.join("video.gif")).unwrap().len() > 1000);
+    assert!(std::fs::metadata(mp4.with_extension("gif")).unwrap().len() > 1000);
 }
 
 #[test]

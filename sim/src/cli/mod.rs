@@ -14,6 +14,7 @@ use clap::{Parser, Subcommand};
 use quadsim_controllers::registry::Registry;
 
 use crate::execute::{self, Job};
+use crate::replay::VideoArgs;
 use crate::repro::{self, ReproOptions};
 use crate::runner::{self, Progress, Status};
 use crate::scenario::{self, Override};
@@ -93,6 +94,8 @@ enum Command {
         #[arg(long)]
         beside: Option<PathBuf>,
         #[command(flatten)]
+        output: crate::replay::RenderOutArgs,
+        #[command(flatten)]
         video: VideoArgs,
     },
     /// Validate a scenario without running it.
@@ -160,82 +163,6 @@ enum Command {
     Scenarios,
 }
 
-/// Video options shared by `run --render`, `render` and the main job.
-#[derive(clap::Args, Clone)]
-struct VideoArgs {
-    /// Camera: chase, fixed or top-down (default: the scenario's `video.camera`, chase).
-    #[arg(long)]
-    camera: Option<String>,
-    /// Frame width, px (default: the scenario's `video.width`, 1280).
-    #[arg(long)]
-    width: Option<u32>,
-    /// Frame height, px (default: the scenario's `video.height`, 720).
-    #[arg(long)]
-    height: Option<u32>,
-    /// Frames per second (default: the scenario's `video.fps`, 30).
-    #[arg(long)]
-    fps: Option<u32>,
-    /// Allow a hardware GPU adapter (default: a software adapter only).
-    #[arg(long)]
-    gpu: bool,
-    /// Draw without shadows (faster on a software adapter).
-    #[arg(long)]
-    no_shadows: bool,
-    /// MSAA samples per pixel: 1 (default) or 4 (smoother edges, about 1.6 times slower).
-    #[arg(long, default_value_t = 1)]
-    msaa: u32,
-    /// Also write every frame as PNG (into frames/ beside the video).
-    #[arg(long)]
-    png_frames: bool,
-    /// Also write a short GIF beside the video.
-    #[arg(long)]
-    gif: bool,
-}
-
-#[cfg(feature = "render")]
-fn video_options(
-    v: &VideoArgs,
-    base: &scenario::VideoConfig,
-    mp4: &std::path::Path,
-) -> Result<crate::replay::VideoOptions, Failure> {
-    use crate::replay::CameraMode;
-    let camera = match &v.camera {
-        Some(c) => c
-            .parse()
-            .map_err(|e: String| Failure::Input(anyhow::anyhow!("--camera: {e}")))?,
-        None => match base.camera {
-            scenario::CameraKind::Chase => CameraMode::Chase,
-            scenario::CameraKind::Fixed => CameraMode::Fixed { eye_m: base.eye_m },
-            scenario::CameraKind::TopDown => CameraMode::TopDown { height_m: 12.0 },
-        },
-    };
-    let (width, height, fps) = (
-        v.width.unwrap_or(base.width),
-        v.height.unwrap_or(base.height),
-        v.fps.unwrap_or(base.fps),
-    );
-    if width < 2 || height < 2 || width % 2 == 1 || height % 2 == 1 || fps == 0 {
-        return Err(Failure::Input(anyhow::anyhow!(
-            "--width and --height must be even and at least 2, --fps positive"
-        )));
-    }
-    let dir = mp4.parent().unwrap_or(std::path::Path::new("."));
-    let opts = crate::replay::VideoOptions {
-        width,
-        height,
-        fps,
-        camera,
-        allow_gpu: v.gpu,
-        shadows: !v.no_shadows,
-        msaa: v.msaa,
-        png_frames: v.png_frames.then(|| dir.join("frames")),
-        gif: v.gif.then(|| mp4.with_extension("gif")),
-    };
-    opts.validate()
-        .map_err(|e| Failure::Input(anyhow::anyhow!("video option {e}")))?;
-    Ok(opts)
-}
-
 /// Runs the prepared job while a second thread renders it from the rows the run sends (the
 /// simulation never waits for the rasterizer). The video options were checked before.
 #[cfg(feature = "render")]
@@ -292,7 +219,7 @@ fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result
         loaded.push((scene, log, status));
     }
     let base = loaded.first().map(|(s, _, _)| s.video.clone()).unwrap_or_default();
-    let opts = video_options(v, &base, mp4)?;
+    let opts = v.options(&base, mp4).map_err(|e| Failure::Input(e.into()))?;
     let views: Vec<crate::replay::RunView<'_>> = loaded
         .iter()
         .map(|(scene, log, status)| crate::replay::RunView {
@@ -473,7 +400,9 @@ fn plot_title(sc: &scenario::Scenario) -> String {
 #[cfg(feature = "render")]
 fn render_with_run(job: &Job<'_>, v: &VideoArgs, out: &std::path::Path) -> Result<execute::Done, Failure> {
     let mp4 = out.join("video.mp4");
-    let vopts = video_options(v, &job.scenario.video, &mp4)?;
+    let vopts = v
+        .options(&job.scenario.video, &mp4)
+        .map_err(|e| Failure::Input(e.into()))?;
     let prepared = execute::prepare(job)?;
     run_and_render(prepared, &vopts, &mp4)
 }
@@ -509,7 +438,7 @@ fn render_repro(res: &repro::ReproOutput, out: &std::path::Path, v: &VideoArgs) 
             .collect();
         let mp4 = out.join(format!("video_{key}.mp4"));
         let base = scenes.first().map(|s| s.video.clone()).unwrap_or_default();
-        let opts = video_options(v, &base, &mp4)?;
+        let opts = v.options(&base, &mp4).map_err(|e| Failure::Input(e.into()))?;
         eprintln!("rendering {} ...", mp4.display());
         let rep = crate::replay::render_video(&views, &opts, &mp4)?;
         println!("video: {} ({} frames, {:.1} s)", mp4.display(), rep.frames, rep.wall_s);
@@ -665,10 +594,18 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             render,
             video,
         }) => run_scenario(registry, &scenario, out, &set, no_plots, render.then_some(&video)),
-        Some(Command::Render { run_dir, beside, video }) => {
+        Some(Command::Render {
+            run_dir,
+            beside,
+            output,
+            video,
+        }) => {
+            let mp4 = output
+                .target(&run_dir, beside.as_deref())
+                .map_err(|e| Failure::Input(e.into()))?;
             let mut dirs = vec![run_dir.clone()];
             dirs.extend(beside);
-            render_dirs(&dirs, &video, &run_dir.join("video.mp4"))
+            render_dirs(&dirs, &video, &mp4)
         }
         Some(Command::Check { scenario, set, print }) => check(registry, &scenario, &set, print),
         Some(Command::Repro {

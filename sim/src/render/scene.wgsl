@@ -28,8 +28,10 @@ struct Frame {
 @group(1) @binding(1) var shadow_sampler: sampler_comparison;
 
 // Share of the sunlight reaching `world` (1 lit, 0 in shadow); `n` is the unit normal of the
-// surface on its lit side. 2x2 taps of the bilinear comparison, half a texel off the centre
-// (a 3x3 texel footprint); fades to lit towards the border of the map and outside it.
+// surface on its lit side. One bilinear comparison tap (the sampler's 2x2 texel footprint):
+// four taps would soften the edge by another texel at four times the cost, which a software
+// rasteriser pays in every shadowed fragment. Fades to lit towards the border of the map and
+// outside it.
 fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     let p = frame.light_view_proj * vec4<f32>(world + n * frame.shadow.y, 1.0);
     let r = frame.shadow_rect;
@@ -40,12 +42,8 @@ fn sun_visibility(world: vec3<f32>, n: vec3<f32>) -> f32 {
     }
     let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
     let depth = p.z - frame.shadow.z;
-    let t = 0.5 * frame.shadow.x;
-    let sum = textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-t, -t), depth)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(t, -t), depth)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-t, t), depth)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(t, t), depth);
-    return mix(sum * 0.25, 1.0, smoothstep(0.85, 1.0, edge));
+    let lit = textureSampleCompareLevel(shadow_map, shadow_sampler, uv, depth);
+    return mix(lit, 1.0, smoothstep(0.85, 1.0, edge));
 }
 
 // ---- shadow pass: depth of the opaque meshes seen from the sun ------------------------------
@@ -66,27 +64,31 @@ fn horizon_colour() -> vec3<f32> {
     return mix(frame.sky.rgb, vec3<f32>(1.0, 1.0, 1.0), 0.55);
 }
 
-// ---- sky: a full-screen triangle behind everything ------------------------------------------
+// ---- sky: a full-screen triangle, drawn where nothing else is ------------------------------
 
 struct SkyOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) ndc: vec2<f32>,
+    // World direction of the view ray, not normalised. It is linear in the image position (the
+    // unprojection of a perspective camera divides by a w that depends on depth only), so
+    // interpolating it across the triangle is exact.
+    @location(0) dir: vec3<f32>,
 };
 
 @vertex
 fn vs_sky(@builtin(vertex_index) i: u32) -> SkyOut {
     let xy = vec2<f32>(f32((i << 1u) & 2u) * 2.0 - 1.0, f32(i & 2u) * 2.0 - 1.0);
+    let far = frame.inv_view_proj * vec4<f32>(xy, 1.0, 1.0);
+    let near = frame.inv_view_proj * vec4<f32>(xy, 0.0, 1.0);
     var out: SkyOut;
+    // At the far plane (depth 1): it passes the depth test only where nothing was drawn.
     out.clip = vec4<f32>(xy, 1.0, 1.0);
-    out.ndc = xy;
+    out.dir = far.xyz / far.w - near.xyz / near.w;
     return out;
 }
 
 @fragment
 fn fs_sky(in: SkyOut) -> @location(0) vec4<f32> {
-    let far = frame.inv_view_proj * vec4<f32>(in.ndc, 1.0, 1.0);
-    let near = frame.inv_view_proj * vec4<f32>(in.ndc, 0.0, 1.0);
-    let dir = normalize(far.xyz / far.w - near.xyz / near.w);
+    let dir = normalize(in.dir);
     let up = smoothstep(0.0, 0.45, dir.z);
     let down = smoothstep(0.0, -0.3, dir.z);
     var c = mix(horizon_colour(), frame.sky.rgb, up);
@@ -154,8 +156,8 @@ fn vs_ground_shadow(@builtin(vertex_index) i: u32) -> GroundOut {
     return out;
 }
 
-// Drawn right after the ground with no depth test, over the ground only (the discard keeps it
-// inside the ground square).
+// Drawn before the plain ground, which then fails the depth test here (the pipeline's depth
+// bias pulls this draw towards the camera); the discard keeps it inside the ground square.
 @fragment
 fn fs_ground_shadow(in: GroundOut) -> @location(0) vec4<f32> {
     let h = frame.params.x;
@@ -205,20 +207,31 @@ fn vs_mesh(in: MeshIn) -> MeshOut {
     return out;
 }
 
-@fragment
-fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
+// The lit colour of a mesh fragment; `shadowed` looks the sun up in the shadow map.
+fn mesh_colour(in: MeshOut, shadowed: bool) -> vec4<f32> {
     var n = normalize(in.normal);
     // Two-sided lighting: light the side that faces the camera.
     if (dot(n, frame.eye.xyz - in.world) < 0.0) {
         n = -n;
     }
     var lambert = max(dot(n, frame.light_dir.xyz), 0.0);
-    if (lambert > 0.0) {
+    if (shadowed && lambert > 0.0) {
         lambert *= sun_visibility(in.world, n);
     }
     let ambient = frame.params.y;
     let c = in.colour.rgb * (ambient + (1.0 - ambient) * lambert);
     return vec4<f32>(c, in.colour.a);
+}
+
+@fragment
+fn fs_mesh(in: MeshOut) -> @location(0) vec4<f32> {
+    return mesh_colour(in, true);
+}
+
+// For frames without shadows: no shadow-map lookup in the code at all.
+@fragment
+fn fs_mesh_unshadowed(in: MeshOut) -> @location(0) vec4<f32> {
+    return mesh_colour(in, false);
 }
 
 // ---- lines: quads already expanded to screen-space width on the CPU ----------------------

@@ -137,11 +137,7 @@ fn initial_and_reference(s: &Scenario) -> Checked {
 }
 
 fn video(s: &Scenario) -> Checked {
-    let v = &s.video;
-    video_size("video.width", v.width)?;
-    video_size("video.height", v.height)?;
-    video_fps("video.fps", v.fps)?;
-    coordinates("video.eye_m", &v.eye_m)
+    s.video.check().map_err(|(key, reason)| Invalid::new(key, reason))
 }
 
 /// A frame width or height, px: even, from 2 to 3840.
