@@ -88,6 +88,28 @@ pub struct ReferenceFilterConfig {
     /// Also feed the second derivative of phi_d, theta_d forward (a dirty derivative of the
     /// first). Off by default: the paper's (32) has x_ddot_d, but for steps it is zero.
     pub feedforward_accel: bool,
+    /// What eq. (39) does when the applied thrust U1 it divides by falls below
+    /// `thrust_floor_fraction * m g` (paper-notes: the paper does not say; dividing by U1 = 0
+    /// sends the references to +-90 deg, and 0/0 gives NaN).
+    pub low_thrust: LowThrust,
+    /// The thrust floor of eq. (39) as a fraction of the weight m g, in (0, 1]. Default 0.5:
+    /// below half the weight the vehicle is not in the near-hover flight that (39) inverts.
+    pub thrust_floor_fraction: f64,
+    /// Tilt limit of the roll and pitch references, deg, in (0, 90): the asin arguments of
+    /// (39) are clipped to +-sin(max_tilt) instead of +-1, so a reference is never +-90 deg.
+    pub max_tilt_deg: f64,
+}
+
+/// Eq. (39) below the thrust floor (see [`ReferenceFilterConfig::low_thrust`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LowThrust {
+    /// Divide by `max(U1, thrust_floor_fraction m g)`: the tilt that the floor thrust would
+    /// need (bounded, continuous in U1).
+    Floor,
+    /// Keep the last roll and pitch references computed with U1 at or above the floor (level
+    /// before the first one).
+    Hold,
 }
 
 impl Default for ReferenceFilterConfig {
@@ -95,6 +117,9 @@ impl Default for ReferenceFilterConfig {
         Self {
             tau_s: 0.05,
             feedforward_accel: false,
+            low_thrust: LowThrust::Floor,
+            thrust_floor_fraction: 0.5,
+            max_tilt_deg: 60.0,
         }
     }
 }
@@ -576,6 +601,20 @@ impl ControllerConfig {
         check_positive("position.derivative_tau_s", &[p.derivative_tau_s])?;
         check_positive("position.max_accel_m_s2", &[p.max_accel_m_s2])?;
         check_positive("reference.tau_s", &[self.reference.tau_s])?;
+        let f = self.reference.thrust_floor_fraction;
+        if !(f > 0.0 && f <= 1.0) {
+            return Err(invalid(
+                "reference.thrust_floor_fraction",
+                format!("must be in (0, 1] (a fraction of m g), got {f}"),
+            ));
+        }
+        let t = self.reference.max_tilt_deg;
+        if !(t > 0.0 && t < 90.0) {
+            return Err(invalid(
+                "reference.max_tilt_deg",
+                format!("must be in (0, 90) deg, got {t}"),
+            ));
+        }
         let s = &self.surface;
         check_positive("surface.k1", &s.k1)?;
         check_positive("surface.k2", &s.k2)?;

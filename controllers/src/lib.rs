@@ -23,6 +23,7 @@
 pub mod baseline;
 pub mod config;
 pub mod controller;
+pub mod design;
 pub mod error;
 pub mod filter;
 pub mod model;
@@ -33,9 +34,11 @@ pub mod proposed;
 pub mod rbf;
 pub mod registry;
 pub mod surface;
+pub mod synthesis;
 pub mod types;
 
 pub use config::ControllerConfig;
 pub use controller::Controller;
+pub use design::DesignParams;
 pub use error::ControllerError;
 pub use types::{AirframeInfo, Command, ControlInput, InputLimits, Measurement, Reference, RotorInfo};

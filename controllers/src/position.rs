@@ -1,6 +1,6 @@
 //! Cascade position loop (38) and the attitude reference (39).
 
-use crate::config::{PositionLoopConfig, ReferenceFilterConfig};
+use crate::config::{LowThrust, PositionLoopConfig, ReferenceFilterConfig};
 use crate::filter::DirtyDerivative;
 use crate::types::{AirframeInfo, Measurement, Reference};
 
@@ -26,6 +26,8 @@ pub struct OuterLoop {
     delta_rate: [DirtyDerivative; 2],
     angle_rate: [DirtyDerivative; 2],
     angle_accel: [DirtyDerivative; 2],
+    /// The last (roll, pitch) reference computed with U1 at or above the floor, rad.
+    held: (f64, f64),
 }
 
 impl OuterLoop {
@@ -39,12 +41,14 @@ impl OuterLoop {
             delta_rate: dd(cfg.derivative_tau_s),
             angle_rate: dd(filter.tau_s),
             angle_accel: dd(filter.tau_s),
+            held: (0.0, 0.0),
         }
     }
 
     /// Forgets integrals and filter states.
     pub fn reset(&mut self) {
         self.integral = [0.0; 2];
+        self.held = (0.0, 0.0);
         for f in self
             .delta_rate
             .iter_mut()
@@ -83,7 +87,7 @@ impl OuterLoop {
         dt_s: f64,
     ) -> ChannelReference {
         let [ax, ay] = self.acceleration(meas, reference, dt_s);
-        let (roll, pitch) = attitude_reference(ax, ay, meas.euler_rad[2], last_thrust_n, af.mass_kg);
+        let (roll, pitch) = self.guarded_reference(ax, ay, meas.euler_rad[2], last_thrust_n, af);
         let mut out = ChannelReference {
             value: [reference.position_m[2], roll, pitch, reference.yaw_rad],
             ..Default::default()
@@ -97,6 +101,30 @@ impl OuterLoop {
             }
         }
         out
+    }
+}
+
+impl OuterLoop {
+    /// Eq. (39) with the low-thrust rule of [`ReferenceFilterConfig::low_thrust`]: never
+    /// +-90 deg from a vanishing U1 and never NaN (a non-finite U1 counts as below the floor).
+    fn guarded_reference(&mut self, ax: f64, ay: f64, yaw_rad: f64, thrust_n: f64, af: &AirframeInfo) -> (f64, f64) {
+        let floor = self.filter.thrust_floor_fraction * af.weight_n();
+        let valid = thrust_n.is_finite() && thrust_n >= floor;
+        let max = self.filter.max_tilt_deg.to_radians();
+        let clip = |(r, p): (f64, f64)| (r.clamp(-max, max), p.clamp(-max, max));
+        let out = match (valid, self.filter.low_thrust) {
+            (true, _) => clip(attitude_reference(ax, ay, yaw_rad, thrust_n, af.mass_kg)),
+            (false, LowThrust::Floor) => clip(attitude_reference(ax, ay, yaw_rad, floor, af.mass_kg)),
+            (false, LowThrust::Hold) => self.held,
+        };
+        if out.0.is_finite() && out.1.is_finite() {
+            if valid {
+                self.held = out;
+            }
+            out
+        } else {
+            self.held
+        }
     }
 }
 

@@ -1,0 +1,313 @@
+//! Airframe-aware gains: the whole [`ControllerConfig`] of the proposed controller, the baseline
+//! and the observer derived from the airframe they fly and the control step, through the
+//! normalised design parameters of [`DesignParams`].
+//!
+//! The control laws (27)-(39) are written in accelerations (the inputs are divided by the input
+//! gains b = (1, 1/I1, 1/I2, 1/I3)), so gains in acceleration units (the surface k1, k2, the
+//! reaching gains, the position loop) mean the same closed-loop error dynamics on every
+//! airframe. What the airframe decides, and how:
+//!
+//! | quantity | rule | paper airframe at 400 Hz |
+//! |---|---|---|
+//! | surface k1 | `min(bandwidth, lag_bandwidth_product / tau_motor, step_bandwidth_product / dt)` | 25 (ideal motors; 0.1 / dt = 40) |
+//! | u_a_hat saturation | `I_i min(accel_limit_i, axis authority_i)` | 6.5 m/s^2, 0.32, 0.32, 0.15 N m |
+//! | position loop acceleration limit | `min(max_accel, 0.9 sqrt((U1max/m)^2 - g^2))` | 15.26 m/s^2 (does not bind in the paper's runs) |
+//! | observer L0, K1, K2, Gamma | the appendix's stored gains when b and dt are the paper's; otherwise [`crate::synthesis`] | eqs. (41), (42) |
+//!
+//! The axis authority is the mixer's real limit: `U1max/m - g` for z, `U2max/I1`, `U3max/I2`,
+//! `U4max/I3` for roll, pitch and yaw ([`AirframeInfo::limits`]). An airframe the model cannot
+//! serve (no hover margin, a zero torque authority, a non-positive inertia) is an error naming
+//! the quantity.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{BaselineConfig, ControllerConfig, ObserverConfig, PositionLoopConfig, ProposedConfig, SurfaceConfig};
+use crate::error::ControllerError;
+use crate::model;
+use crate::synthesis::{self, ObserverDesign};
+use crate::types::AirframeInfo;
+
+/// The paper's control step, s (Ts = 0.0025 s).
+pub const PAPER_DT_S: f64 = 0.0025;
+
+/// Normalised design parameters of [`ControllerConfig::for_airframe`]. The defaults reproduce
+/// the paper's gains on the paper's airframe at 400 Hz. Arrays of four are per channel
+/// (z, roll, pitch, yaw).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DesignParams {
+    /// Wanted surface gain k1 (the fast error pole of (27)), 1/s. Paper: 25.
+    pub surface_bandwidth_rad_s: [f64; 4],
+    /// k1 tau_motor may not exceed this (phase lost to the motor lag at k1: atan(0.5) = 27 deg).
+    pub lag_bandwidth_product: f64,
+    /// k1 dt may not exceed this (forward Euler of the surface integral and of (32)).
+    pub step_bandwidth_product: f64,
+    /// Surface integral gain k2 of (27). Paper: 0.1.
+    pub surface_integral_gain: [f64; 4],
+    /// Terminal exponent q/p of (27) (odd integers). Paper: 3/15.
+    pub exponent: (u32, u32),
+    /// Linear reaching gain lambda, 1/s. Paper-notes: 1.
+    pub lambda: [f64; 4],
+    /// Gain h1 of the |s|^alpha term of (32). Paper: 1.
+    pub h1: [f64; 4],
+    /// alpha > 1. Paper: 1.2.
+    pub alpha: f64,
+    /// Gain h2 of the |s|^beta term of (32) and of the baseline. Paper: 10.
+    pub h2: [f64; 4],
+    /// 0 < beta < 1. Paper: 0.6.
+    pub beta: f64,
+    /// Saturation of the sensor-fault estimates (z_dot m/s, then p, q, r rad/s): a sensor
+    /// property, the same on every airframe. Paper: 5, 5, 0.25 rad/s on p, q, r.
+    pub sensor_fault_limit: [f64; 4],
+    /// Saturation of the actuator-fault estimates in acceleration units (m/s^2, rad/s^2),
+    /// capped at the axis authority, then multiplied by (1, I1, I2, I3). Paper: 6.5 m/s^2,
+    /// 0.32 / 0.004, 0.32 / 0.004, 0.15 / 0.0084 rad/s^2.
+    pub actuator_fault_accel_limit: [f64; 4],
+    /// Position loop (38): `x_ddot_c = kp_in (kp_out (x_d - x) - x_dot)`; paper 2.5 / 7 and 7.
+    pub position_kp_out: f64,
+    /// See `position_kp_out`, 1/s.
+    pub position_kp_in: f64,
+    /// Wanted limit of the commanded horizontal acceleration, m/s^2 (capped at 90 % of the
+    /// horizontal authority).
+    pub max_accel_m_s2: f64,
+    /// Use the appendix's published observer gains when the airframe's input gains and the
+    /// step are the paper's (otherwise, and when false, synthesise).
+    pub published_observer_gains: bool,
+    /// The observer synthesis ([`crate::synthesis`]); its bandwidth is capped at
+    /// `observer_step_bandwidth_product / dt`.
+    pub observer: ObserverDesign,
+    /// Cap of the observer bandwidth times the step.
+    pub observer_step_bandwidth_product: f64,
+}
+
+impl Default for DesignParams {
+    fn default() -> Self {
+        let p = ProposedConfig::default();
+        let s = SurfaceConfig::default();
+        Self {
+            surface_bandwidth_rad_s: s.k1,
+            lag_bandwidth_product: 0.5,
+            step_bandwidth_product: 0.1,
+            surface_integral_gain: s.k2,
+            exponent: (s.q, s.p),
+            lambda: p.lambda,
+            h1: p.h1,
+            alpha: p.alpha,
+            h2: p.h2,
+            beta: p.beta,
+            sensor_fault_limit: p.fs_limit,
+            actuator_fault_accel_limit: [6.5, 0.32 / 0.004, 0.32 / 0.004, 0.15 / 0.0084],
+            position_kp_out: 2.5 / 7.0,
+            position_kp_in: 7.0,
+            max_accel_m_s2: 20.0,
+            published_observer_gains: true,
+            observer: ObserverDesign {
+                bandwidth_rad_s: 50.0,
+                ..ObserverDesign::default()
+            },
+            observer_step_bandwidth_product: 0.2,
+        }
+    }
+}
+
+fn invalid(key: &str, reason: String) -> ControllerError {
+    ControllerError::InvalidConfig {
+        key: key.to_string(),
+        reason,
+    }
+}
+
+/// The axis authority in acceleration units: `U1max/m - g` (m/s^2), `U2max/I1`, `U3max/I2`,
+/// `U4max/I3` (rad/s^2); an error names the quantity the airframe lacks.
+pub fn axis_authority(af: &AirframeInfo) -> Result<[f64; 4], ControllerError> {
+    let positive = |key: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(invalid(key, format!("must be positive and finite for the model-based controllers, got {v}")))
+        }
+    };
+    let m = positive("vehicle.mass_kg", af.mass_kg)?;
+    let g = positive("vehicle.gravity_m_s2", af.gravity_m_s2)?;
+    let i: Vec<f64> = (0..3)
+        .map(|k| positive(&format!("vehicle.inertia_kg_m2[{k}]"), af.inertia_kg_m2[k]))
+        .collect::<Result<_, _>>()?;
+    let l = &af.limits;
+    let u1 = positive("vehicle.limits.u1_max_n", l.u1_max_n)?;
+    let climb = u1 / m - g;
+    if climb <= 0.0 {
+        return Err(invalid(
+            "vehicle.limits.u1_max_n",
+            format!(
+                "the maximum thrust {u1} N does not exceed the weight {:.6} N: the airframe cannot hover with margin",
+                m * g
+            ),
+        ));
+    }
+    Ok([
+        climb,
+        positive("vehicle.limits.u2_max_nm", l.u2_max_nm)? / i[0],
+        positive("vehicle.limits.u3_max_nm", l.u3_max_nm)? / i[1],
+        positive("vehicle.limits.u4_max_nm", l.u4_max_nm)? / i[2],
+    ])
+}
+
+fn paper_gains_apply(af: &AirframeInfo, dt_s: f64) -> bool {
+    let paper = AirframeInfo::paper();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    (0..3).all(|k| close(af.inertia_kg_m2[k], paper.inertia_kg_m2[k])) && close(dt_s, PAPER_DT_S)
+}
+
+/// The observer gains for `af` at `dt_s`: the published ones where they apply, otherwise
+/// synthesised (cached per airframe and step); an error when the certificate fails.
+pub fn observer_gains(af: &AirframeInfo, dt_s: f64, design: &DesignParams) -> Result<ObserverConfig, ControllerError> {
+    let b = model::input_gains(af);
+    let base = ObserverConfig::default();
+    let gains = if design.published_observer_gains && paper_gains_apply(af, dt_s) {
+        base
+    } else {
+        let mut d = design.observer;
+        d.bandwidth_rad_s = d.bandwidth_rad_s.min(design.observer_step_bandwidth_product / dt_s);
+        let mut g = synthesis::synthesise_cached(b, dt_s, base.tp_scale, &d)?.observer;
+        g.kappa = base.kappa;
+        g.delta = base.delta;
+        g
+    };
+    let cert = synthesis::certify(&gains, b, dt_s);
+    if !cert.passes() {
+        return Err(invalid(
+            "proposed.observer",
+            format!("the observer gains fail their certificate:\n{}", cert.report()),
+        ));
+    }
+    Ok(gains)
+}
+
+impl ControllerConfig {
+    /// The whole configuration with the gains derived from the airframe `af` at the control
+    /// step `control_dt_s` (see the module docs); `kind` and the `pid` section keep their
+    /// defaults. On the paper's airframe at 400 Hz with default `design` the proposed, baseline
+    /// and observer gains equal the published ones.
+    pub fn for_airframe(af: &AirframeInfo, control_dt_s: f64, design: &DesignParams) -> Result<ControllerConfig, ControllerError> {
+        if !(control_dt_s.is_finite() && control_dt_s > 0.0) {
+            return Err(invalid("rates.control_hz", format!("control step {control_dt_s} s must be positive")));
+        }
+        let authority = axis_authority(af)?;
+        let [i1, i2, i3] = af.inertia_kg_m2;
+        let tau = af.motor_time_constant_s();
+        let k1: [f64; 4] = std::array::from_fn(|i| {
+            let mut k = design.surface_bandwidth_rad_s[i].min(design.step_bandwidth_product / control_dt_s);
+            if tau > 0.0 {
+                k = k.min(design.lag_bandwidth_product / tau);
+            }
+            k
+        });
+        let scale = [1.0, i1, i2, i3];
+        let ua_limit: [f64; 4] =
+            std::array::from_fn(|i| scale[i] * design.actuator_fault_accel_limit[i].min(authority[i]));
+        let u1_per_m = af.limits.u1_max_n / af.mass_kg;
+        let horizontal = (u1_per_m * u1_per_m - af.gravity_m_s2 * af.gravity_m_s2).sqrt();
+        let defaults = ControllerConfig::default();
+        let cfg = ControllerConfig {
+            position: PositionLoopConfig {
+                kp_out: [design.position_kp_out; 2],
+                kp_in: [design.position_kp_in; 2],
+                max_accel_m_s2: design.max_accel_m_s2.min(0.9 * horizontal),
+                ..defaults.position.clone()
+            },
+            surface: SurfaceConfig {
+                k1,
+                k2: design.surface_integral_gain,
+                q: design.exponent.0,
+                p: design.exponent.1,
+            },
+            proposed: ProposedConfig {
+                lambda: design.lambda,
+                h1: design.h1,
+                alpha: design.alpha,
+                h2: design.h2,
+                beta: design.beta,
+                fs_limit: design.sensor_fault_limit,
+                ua_limit,
+                observer: observer_gains(af, control_dt_s, design)?,
+                ..defaults.proposed.clone()
+            },
+            baseline: BaselineConfig {
+                lambda: design.lambda,
+                h2: design.h2,
+                beta: design.beta,
+            },
+            ..defaults
+        };
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * b.abs().max(1e-300)
+    }
+
+    #[test]
+    fn the_paper_airframe_at_400_hz_gets_the_published_gains() {
+        let got = ControllerConfig::for_airframe(&AirframeInfo::paper(), PAPER_DT_S, &DesignParams::default()).unwrap();
+        let want = ControllerConfig::default();
+        assert_eq!(got.surface, want.surface);
+        assert_eq!(got.baseline, want.baseline);
+        assert_eq!(got.reference, want.reference);
+        assert_eq!(got.proposed.observer, want.proposed.observer);
+        let (g, w) = (&got.proposed, &want.proposed);
+        assert_eq!((g.lambda, g.h1, g.h2, g.alpha, g.beta, g.fs_limit), (w.lambda, w.h1, w.h2, w.alpha, w.beta, w.fs_limit));
+        for i in 0..4 {
+            assert!(close(g.ua_limit[i], w.ua_limit[i]), "{:?} vs {:?}", g.ua_limit, w.ua_limit);
+        }
+        assert_eq!(got.position.kp_out, want.position.kp_out);
+        assert_eq!(got.position.kp_in, want.position.kp_in);
+    }
+
+    #[test]
+    fn another_step_or_airframe_synthesises_observer_gains_that_pass() {
+        let d = DesignParams::default();
+        let paper = AirframeInfo::paper();
+        let at_200 = ControllerConfig::for_airframe(&paper, 0.005, &d).unwrap();
+        assert_ne!(at_200.proposed.observer, ObserverConfig::default());
+        let mut small = AirframeInfo::paper();
+        small.mass_kg = 0.027;
+        small.inertia_kg_m2 = [1.4e-5, 1.4e-5, 2.17e-5];
+        small.limits.u1_max_n = 0.6;
+        small.limits.u2_max_nm = 0.004;
+        small.limits.u3_max_nm = 0.004;
+        small.limits.u4_max_nm = 0.0005;
+        let c = ControllerConfig::for_airframe(&small, PAPER_DT_S, &d).unwrap();
+        let cert = synthesis::certify(&c.proposed.observer, model::input_gains(&small), PAPER_DT_S);
+        assert!(cert.passes(), "{}", cert.report());
+        // The yaw fault estimate may not exceed what the rotors can do about yaw.
+        assert!(c.proposed.ua_limit[3] <= 0.0005 + 1e-15);
+    }
+
+    #[test]
+    fn motor_lag_caps_the_surface_bandwidth() {
+        let mut af = AirframeInfo::paper();
+        for r in &mut af.rotors {
+            r.time_constant_s = 0.04;
+        }
+        let c = ControllerConfig::for_airframe(&af, PAPER_DT_S, &DesignParams::default()).unwrap();
+        assert!(c.surface.k1.iter().all(|k| (k - 12.5).abs() < 1e-12), "{:?}", c.surface.k1);
+    }
+
+    #[test]
+    fn an_airframe_without_hover_margin_is_an_error_naming_the_limit() {
+        let mut af = AirframeInfo::paper();
+        af.limits.u1_max_n = 7.0;
+        let err = ControllerConfig::for_airframe(&af, PAPER_DT_S, &DesignParams::default()).unwrap_err();
+        assert!(err.to_string().contains("vehicle.limits.u1_max_n"), "{err}");
+        af.limits.u1_max_n = 14.5;
+        af.inertia_kg_m2[1] = 0.0;
+        let err = ControllerConfig::for_airframe(&af, PAPER_DT_S, &DesignParams::default()).unwrap_err();
+        assert!(err.to_string().contains("inertia_kg_m2[1]"), "{err}");
+    }
+}
