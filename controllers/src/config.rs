@@ -167,6 +167,10 @@ pub struct ProposedConfig {
     pub compensate_sensor_faults: bool,
     /// Subtract the estimated actuator fault in (32).
     pub compensate_actuator_faults: bool,
+    /// On rotors with a motor lag, pre-filter the yaw torque with the inverse of the yaw
+    /// actuator (motor lag and rotor-acceleration reaction, module `rotor_dynamics`) and give
+    /// the observer the total applied yaw torque. No effect with ideal motors (paper plant).
+    pub compensate_rotor_dynamics: bool,
     /// Saturation of the sensor-fault estimates used by the control law, per rate output
     /// (z_dot in m/s, then p, q, r in rad/s). The paper bounds p, q by 5 and r by 0.25; the
     /// z_dot bound is ours.
@@ -190,6 +194,7 @@ impl Default for ProposedConfig {
             beta: 0.6,
             compensate_sensor_faults: true,
             compensate_actuator_faults: true,
+            compensate_rotor_dynamics: true,
             fs_limit: [5.0, 5.0, 5.0, 0.25],
             ua_limit: [6.5, 0.32, 0.32, 0.15],
             rbf: RbfConfig::default(),

@@ -32,6 +32,7 @@ pub mod pid;
 pub mod position;
 pub mod proposed;
 pub mod rbf;
+pub mod rotor_dynamics;
 pub mod registry;
 pub mod surface;
 pub mod synthesis;

@@ -7,6 +7,7 @@ use crate::model;
 use crate::observer::FaultObserver;
 use crate::position::OuterLoop;
 use crate::rbf::RbfNetwork;
+use crate::rotor_dynamics::{YawActuator, YawCompensator};
 use crate::surface::{TerminalSurface, sig_pow_pair};
 use crate::types::{Command, ControlInput, Measurement};
 
@@ -51,12 +52,16 @@ pub struct ProposedFtc {
     surface: TerminalSurface,
     rbf: RbfNetwork,
     observer: FaultObserver,
-    last_wrench: Option<[f64; 4]>,
     /// The outputs measured at the previous step, for the observer update of that interval.
     last_outputs: Option<[f64; 8]>,
     s: [f64; 4],
     rbf_out: [f64; 4],
     attitude_ref: [f64; 3],
+    /// The yaw pre-filter, made at the first step from the airframe (None: ideal motors or
+    /// compensation off); the outer None means not decided yet.
+    yaw: Option<Option<YawCompensator>>,
+    /// The saturated wrench the law asked for at the last step (before the yaw pre-filter).
+    last_desired: Option<[f64; 4]>,
 }
 
 impl ProposedFtc {
@@ -68,11 +73,12 @@ impl ProposedFtc {
             surface: TerminalSurface::new(&cfg.surface),
             rbf: RbfNetwork::new(&cfg.proposed.rbf),
             observer: FaultObserver::new(&cfg.proposed.observer),
-            last_wrench: None,
             last_outputs: None,
             s: [0.0; 4],
             rbf_out: [0.0; 4],
             attitude_ref: [0.0; 3],
+            yaw: None,
+            last_desired: None,
         }
     }
 
@@ -87,7 +93,19 @@ impl ProposedFtc {
         let meas = input.measurement;
         // The wrench applied over the last interval: the plant's when it reports one, else the
         // saturated command (identical on the paper plant).
-        let applied = input.applied_wrench.or(self.last_wrench);
+        let compensate = self.cfg.compensate_rotor_dynamics;
+        let yaw = self
+            .yaw
+            .get_or_insert_with(|| YawActuator::of(af).filter(|_| compensate).map(YawCompensator::new));
+        let applied = match (input.applied_wrench, yaw.as_mut()) {
+            // The plant reports the drag torque; add the rotors' reaction.
+            (Some(mut w), Some(c)) => {
+                w[3] = c.applied(w[3], dt);
+                Some(w)
+            }
+            (Some(w), None) => Some(w),
+            (None, _) => self.last_desired,
+        };
         // Observer step (8), (14) over the last interval, with its measurement and applied
         // input: the estimates below are those "of the previous step" (paper-notes' order).
         if let (Some(y), Some(u)) = (self.last_outputs, applied) {
@@ -131,13 +149,18 @@ impl ProposedFtc {
         }
         self.s = sv.s;
 
-        let wrench = af.limits.saturate(model::wrench_from_virtual(u, af));
+        let desired = af.limits.saturate(model::wrench_from_virtual(u, af));
+        let mut wrench = desired;
+        if let Some(Some(c)) = self.yaw.as_mut() {
+            wrench[3] = c.command(desired[3], dt);
+            wrench = af.limits.saturate(wrench);
+        }
+        self.last_desired = Some(desired);
         self.last_outputs = Some([x1[0], x1[1], x1[2], x1[3], rates[0], rates[1], rates[2], rates[3]]);
         for i in 0..4 {
             self.rbf.adapt(i, sv.s[i], dt);
         }
         self.surface.integrate(&sv, dt);
-        self.last_wrench = Some(wrench);
         wrench
     }
 }
@@ -156,11 +179,12 @@ impl Controller for ProposedFtc {
         self.surface.reset();
         self.rbf.reset();
         self.observer.reset();
-        self.last_wrench = None;
         self.last_outputs = None;
         self.s = [0.0; 4];
         self.rbf_out = [0.0; 4];
         self.attitude_ref = [0.0; 3];
+        self.yaw = None;
+        self.last_desired = None;
     }
 
     fn telemetry_names(&self) -> Vec<String> {
