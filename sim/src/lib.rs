@@ -26,8 +26,10 @@
 
 pub mod airframe;
 pub mod error;
+pub mod fault_scaling;
 pub mod faults;
 pub mod flagship;
+pub mod gains;
 pub mod log;
 pub mod metrics;
 pub mod plant;

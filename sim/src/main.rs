@@ -76,6 +76,9 @@ enum Command {
         /// show both plants side by side.
         #[arg(long, value_enum, default_value = "paper")]
         plant: ReproPlant,
+        /// Airframe URDF of the rigid-body runs (faults and disturbance scaled to it; implies `--plant rigid`).
+        #[arg(long)]
+        airframe: Option<PathBuf>,
         /// Render each scenario's proposed and baseline runs side by side (video_<scenario>.mp4).
         #[arg(long)]
         render: bool,
@@ -415,6 +418,7 @@ fn run_repro(
     set: &[String],
     no_plots: bool,
     rigid: bool,
+    airframe: Option<PathBuf>,
     render: Option<&VideoArgs>,
 ) -> Result<(), Failure> {
     let opts = ReproOptions {
@@ -423,6 +427,7 @@ fn run_repro(
         plots: !no_plots,
         overrides: overrides(set)?,
         rigid,
+        airframe,
     };
     eprintln!("quadsim repro: running the paper's scenarios with the proposed and the baseline controller ...");
     let res = repro::repro(&opts)?;
@@ -526,6 +531,7 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             set,
             no_plots,
             plant,
+            airframe,
             render,
             video,
         }) => run_repro(
@@ -534,6 +540,7 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
             &set,
             no_plots,
             plant == ReproPlant::Rigid,
+            airframe,
             render.then_some(&video),
         ),
         Some(Command::Controllers) => {

@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::error::SimError;
+use crate::fault_scaling::FaultScale;
+use crate::gains;
 use crate::metrics::Metrics;
 use crate::plots::{self, Series};
 use crate::runner::{self, Progress, RunOptions, RunReport, Status};
@@ -38,6 +40,9 @@ pub struct ReproOptions {
     pub overrides: Vec<Override>,
     /// Also fly every scenario in the rigid-body world ([`RIGID_OVERRIDES`]).
     pub rigid: bool,
+    /// The airframe of the rigid-body runs (default: the paper's, [`paper_airframe`]); its
+    /// faults and disturbance are scaled to it ([`crate::fault_scaling`]). Implies `rigid`.
+    pub airframe: Option<PathBuf>,
 }
 
 /// What turns a paper scenario into its rigid-body twin: the paper's airframe URDF
@@ -123,18 +128,28 @@ fn selected(keys: &[String]) -> Result<Vec<(&'static str, &'static str, u32)>, S
 fn run_one(key: &str, builtin: &str, controller: &str, rigid: bool, opts: &ReproOptions) -> Result<ReproRun, SimError> {
     let mut overrides = opts.overrides.clone();
     overrides.push(format!("controller.kind={controller}").parse()?);
+    let airframe = opts.airframe.clone().unwrap_or_else(paper_airframe);
     if rigid {
         for o in RIGID_OVERRIDES {
             overrides.push(o.parse()?);
         }
-        overrides.push(format!("airframe={}", paper_airframe().display()).parse()?);
+        overrides.push(format!("airframe={}", airframe.display()).parse()?);
     }
-    let (config, path) = scenario::load(builtin, &overrides)?;
-    let mut ctrl = runner::build_controller(&config, &path)?;
+    let (mut config, path) = scenario::load(builtin, &overrides)?;
+    // The plant holds no fault table: faults scaled below act through `config` in the run.
+    let built = runner::build_plant(&config)?;
+    if rigid && opts.airframe.is_some() {
+        let mut o = overrides.clone();
+        o.push(format!("airframe={}", paper_airframe().display()).parse()?);
+        let reference = runner::build_plant(&scenario::load(builtin, &o)?.0)?.info;
+        FaultScale::between(&reference, &built.info).apply(&mut config);
+    }
+    let mut ctrl = gains::build_derived(&config, &built.info, &path)?;
     let suffix = if rigid { "_rigid" } else { "" };
     let csv = opts.out.join(format!("{key}_{controller}{suffix}.csv"));
-    let report = runner::run(
+    let report = runner::run_on(
         &config,
+        built,
         ctrl.as_mut(),
         RunOptions {
             csv: Some(&csv),
@@ -197,7 +212,8 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
         path: opts.out.clone(),
         source,
     })?;
-    let plants: &[bool] = if opts.rigid { &[false, true] } else { &[false] };
+    let rigid = opts.rigid || opts.airframe.is_some();
+    let plants: &[bool] = if rigid { &[false, true] } else { &[false] };
     let jobs: Vec<(&str, &str, &str, bool)> = chosen
         .iter()
         .flat_map(|(k, b, _)| {
@@ -232,7 +248,7 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
         &RmseFile {
             window_s,
             scenarios,
-            rigid_plant: opts.rigid.then_some(rigid_plant),
+            rigid_plant: rigid.then_some(rigid_plant),
         },
     )?;
     files.push(rmse_path);

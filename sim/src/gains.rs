@@ -1,0 +1,175 @@
+//! Airframe-derived controller gains on the simulator side: the configuration a run flies with
+//! ([`derived_config`]) and the report of `quadsim gains AIRFRAME.urdf [--control-hz HZ]
+//! [--out FILE]` ([`gains_report`]): the observer gains L0, K1, K2, Gamma for the airframe and
+//! their certificate (`quadsim_controllers::synthesis`).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use quadsim_controllers::design::{self, DesignParams};
+use quadsim_controllers::{AirframeInfo, Controller, ControllerConfig, model, registry, synthesis};
+
+use crate::error::SimError;
+use crate::runner;
+use crate::scenario::{self, Override, Scenario};
+
+/// The controller configuration a scenario flies on the plant constants `info`: the gains
+/// derived from the airframe and the control step ([`ControllerConfig::for_airframe`]), with
+/// the scenario's `controller.kind`. A scenario whose `[controller]` table sets anything
+/// besides `kind` flies its table as given (explicit gains win, whole).
+pub fn derived_config(sc: &Scenario, info: &AirframeInfo, path: &Path) -> Result<ControllerConfig, SimError> {
+    let explicit = ControllerConfig {
+        kind: ControllerConfig::default().kind,
+        ..sc.controller.clone()
+    } != ControllerConfig::default();
+    if explicit {
+        return Ok(sc.controller.clone());
+    }
+    let wrap = |source| SimError::Controller {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut cfg =
+        ControllerConfig::for_airframe(info, 1.0 / sc.rates.control_hz, &DesignParams::default()).map_err(wrap)?;
+    cfg.kind = sc.controller.kind.clone();
+    Ok(cfg)
+}
+
+/// Builds the scenario's controller with [`derived_config`] for the plant constants `info`.
+pub fn build_derived(sc: &Scenario, info: &AirframeInfo, path: &Path) -> Result<Box<dyn Controller>, SimError> {
+    let cfg = derived_config(sc, info, path)?;
+    registry::build(&cfg, info).map_err(|source| SimError::Controller {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The constants the rigid plant gives a controller for the URDF at `urdf` (limits from its
+/// mixer), flown at `control_hz`.
+pub fn rigid_airframe_info(urdf: &Path, control_hz: f64) -> Result<AirframeInfo, SimError> {
+    let sc = rigid_scenario(urdf, control_hz)?;
+    Ok(runner::build_plant(&sc)?.info)
+}
+
+fn rigid_scenario(urdf: &Path, control_hz: f64) -> Result<Scenario, SimError> {
+    let set = [
+        "plant.kind=rigid".to_string(),
+        "plant.rigid.ground=false".to_string(),
+        format!("rates.control_hz={control_hz}"),
+        format!("rates.physics_hz={}", control_hz.max(1000.0)),
+        format!("airframe={}", urdf.display()),
+    ];
+    let o: Vec<Override> = set.iter().map(|s| s.parse()).collect::<Result<_, _>>()?;
+    Ok(scenario::load("hover", &o)?.0)
+}
+
+fn matrix_text(out: &mut String, name: &str, rows: &[[f64; 8]]) {
+    let _ = writeln!(out, "{name} ({} x 8, rows):", rows.len());
+    for r in rows {
+        let cells: Vec<String> = r.iter().map(|v| format!("{v:>13.6e}")).collect();
+        let _ = writeln!(out, "  [{}]", cells.join(", "));
+    }
+}
+
+/// `quadsim gains`: computes the observer gains for the airframe `urdf` at `control_hz`
+/// (default 400 in the CLI) and returns the report with its certificate; writes it to `out`
+/// too when given. A certificate that fails is an error (its text in the reason).
+pub fn gains_report(urdf: &Path, control_hz: f64, out: Option<&Path>) -> Result<String, SimError> {
+    if !(control_hz.is_finite() && control_hz > 0.0) {
+        return Err(SimError::Controller {
+            path: urdf.to_path_buf(),
+            source: quadsim_controllers::ControllerError::InvalidConfig {
+                key: "control_hz".to_string(),
+                reason: format!("must be a positive rate, got {control_hz}"),
+            },
+        });
+    }
+    let info = rigid_airframe_info(urdf, control_hz)?;
+    let dt = 1.0 / control_hz;
+    let start = Instant::now();
+    let wrap = |source| SimError::Controller {
+        path: urdf.to_path_buf(),
+        source,
+    };
+    let cfg = ControllerConfig::for_airframe(&info, dt, &DesignParams::default()).map_err(wrap)?;
+    let elapsed = start.elapsed();
+    let authority = design::axis_authority(&info).map_err(wrap)?;
+    let o = &cfg.proposed.observer;
+    let b = model::input_gains(&info);
+    let cert = synthesis::certify(o, b, dt);
+    let stored = *o == quadsim_controllers::config::ObserverConfig::default();
+    let mut s = String::new();
+    let _ = writeln!(s, "airframe: {}", urdf.display());
+    let _ = writeln!(
+        s,
+        "mass {} kg, inertia {:?} kg m^2, {} rotors, motor time constant {} s",
+        info.mass_kg,
+        info.inertia_kg_m2,
+        info.rotor_count(),
+        info.motor_time_constant_s()
+    );
+    let _ = writeln!(
+        s,
+        "axis authority: z {:.4} m/s^2, roll {:.4}, pitch {:.4}, yaw {:.4} rad/s^2",
+        authority[0], authority[1], authority[2], authority[3]
+    );
+    let _ = writeln!(s, "control step: {dt} s ({control_hz} Hz)");
+    let _ = writeln!(
+        s,
+        "observer gains: {} (in {:.3} ms)",
+        if stored {
+            "the paper's appendix, eqs. (41), (42) (stored for this airframe and step)"
+        } else {
+            "synthesised: discrete Riccati equation of the augmented error dynamics (controllers::synthesis)"
+        },
+        elapsed.as_secs_f64() * 1e3
+    );
+    let _ = writeln!(s, "surface k1: {:?} 1/s", cfg.surface.k1);
+    let _ = writeln!(s, "actuator-fault estimate limits: {:?}", cfg.proposed.ua_limit);
+    matrix_text(&mut s, "L0", &o.l0);
+    matrix_text(&mut s, "K1", &o.k1);
+    matrix_text(&mut s, "K2", &o.k2);
+    let _ = writeln!(s, "Gamma: {:?}", o.gamma);
+    let _ = writeln!(s, "tp_scale: {}, kappa: {}, delta: {}", o.tp_scale, o.kappa, o.delta);
+    s.push_str(&cert.report());
+    if let Some(p) = out {
+        std::fs::write(p, &s).map_err(|source| SimError::Output {
+            path: PathBuf::from(p),
+            source,
+        })?;
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn anchor(name: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../shared/anchors/urdf/{name}.urdf"))
+    }
+
+    #[test]
+    fn every_airframe_gets_a_passing_certificate() {
+        let mut files = vec![
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/paper_quad.urdf"),
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/x_quad.urdf"),
+        ];
+        files.extend(["cf2x", "cf2p", "racer", "hb"].map(anchor));
+        for f in files {
+            for hz in [400.0, 250.0] {
+                let text = gains_report(&f, hz, None).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+                assert!(text.contains("certificate: PASS"), "{text}");
+            }
+        }
+    }
+
+    #[test]
+    fn bad_rate_and_missing_file_are_errors() {
+        let f = anchor("cf2x");
+        assert!(gains_report(&f, 0.0, None).unwrap_err().to_string().contains("control_hz"));
+        let err = gains_report(Path::new("/nonexistent/x.urdf"), 400.0, None).unwrap_err();
+        assert!(err.to_string().contains("/nonexistent/x.urdf"), "{err}");
+    }
+}
