@@ -1,5 +1,6 @@
 //! Integration tests of quadsim (one test binary; modules by topic).
 
+mod airframes;
 mod bad_input;
 mod cli;
 mod common;

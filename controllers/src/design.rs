@@ -152,6 +152,40 @@ pub fn axis_authority(af: &AirframeInfo) -> Result<[f64; 4], ControllerError> {
     ])
 }
 
+/// The largest torque (N m) about body x, y, z that the rotors can make while their thrusts
+/// add up to the weight m g (each rotor between zero and its maximum thrust): the torque
+/// authority in hover, a fractional-knapsack linear programme solved greedily per axis and
+/// sign (the smaller of the two signs). Zero when the rotors cannot lift the weight.
+pub fn hover_torque_authority(af: &AirframeInfo) -> [f64; 3] {
+    let weight = af.weight_n();
+    let per_thrust: Vec<([f64; 3], f64)> = af
+        .rotors
+        .iter()
+        .filter_map(|r| {
+            let c = r.allocation_column();
+            (c[0] > 0.0).then(|| ([c[1] / c[0], c[2] / c[0], c[3] / c[0]], c[0] * r.max_speed_rad_s * r.max_speed_rad_s))
+        })
+        .collect();
+    let total: f64 = per_thrust.iter().map(|p| p.1).sum();
+    if total < weight {
+        return [0.0; 3];
+    }
+    std::array::from_fn(|axis| {
+        let best = |sign: f64| {
+            let mut rotors: Vec<(f64, f64)> = per_thrust.iter().map(|(t, f)| (sign * t[axis], *f)).collect();
+            rotors.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let (mut left, mut torque) = (weight, 0.0);
+            for (arm, fmax) in rotors {
+                let f = fmax.min(left);
+                torque += arm * f;
+                left -= f;
+            }
+            torque
+        };
+        best(1.0).min(best(-1.0)).max(0.0)
+    })
+}
+
 fn paper_gains_apply(af: &AirframeInfo, dt_s: f64) -> bool {
     let paper = AirframeInfo::paper();
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
@@ -287,6 +321,18 @@ mod tests {
         assert!(cert.passes(), "{}", cert.report());
         // The yaw fault estimate may not exceed what the rotors can do about yaw.
         assert!(c.proposed.ua_limit[3] <= 0.0005 + 1e-15);
+    }
+
+    #[test]
+    fn hover_authority_of_the_paper_plus_layout() {
+        // Pitch: rotor 1 (at -x) at its 3.625 N maximum and the rest of m g on the zero-arm
+        // rotors 2 and 4 (rotor 3 at zero): 3.625 N x 0.1 m = 0.3625 N m.
+        let a = hover_torque_authority(&AirframeInfo::paper());
+        assert!((a[1] - 0.3625).abs() < 1e-9, "{a:?}");
+        assert!((a[0] - 0.3625).abs() < 1e-9, "{a:?}");
+        // Yaw: c/b (F_cw - F_ccw) with both cw rotors at 3.625 N and 0.0094 N left on a ccw one.
+        let cb = 3.2320e-7 / 2.9842e-5;
+        assert!((a[2] - cb * (7.25 - (0.74 * 9.81 - 7.25))).abs() < 1e-9, "{a:?}");
     }
 
     #[test]

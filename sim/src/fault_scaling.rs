@@ -9,9 +9,14 @@
 //! | what | unit | scaled by |
 //! |---|---|---|
 //! | thrust-channel actuator fault | m/s^2 | g / g_ref (the same fraction of g) |
-//! | roll, pitch, yaw actuator faults | N m | U_max / U_max,ref of that axis (the same fraction of the torque authority) |
-//! | disturbance d | rad/s^2 | (U_max / I) / (U_max / I)_ref per axis (the same fraction of the angular-acceleration authority) |
+//! | roll, pitch, yaw actuator faults | N m | T / T_ref of that axis (the same fraction of the hover torque authority) |
+//! | disturbance d | rad/s^2 | (T / I) / (T / I)_ref per axis (the same fraction of the hover angular-acceleration authority) |
 //! | gyro (sensor) faults | rad/s | 1 (a property of the sensor, not of the airframe) |
+//!
+//! T is the hover torque authority ([`quadsim_controllers::design::hover_torque_authority`]):
+//! the largest torque about the axis while the rotor thrusts still add up to m g. (The
+//! mixer's limits are reached only away from hover thrust, and overstate what an X layout can
+//! do against a torque fault while it holds its altitude.)
 //!
 //! `stuck` and `scale` shapes are not amounts and stay as they are. On the reference airframe
 //! every factor is 1.
@@ -34,7 +39,7 @@ pub struct FaultScale {
 impl FaultScale {
     /// The factors that carry the reference airframe's faults over to `af`.
     pub fn between(reference: &AirframeInfo, af: &AirframeInfo) -> Self {
-        let torque = |a: &AirframeInfo| [a.limits.u2_max_nm, a.limits.u3_max_nm, a.limits.u4_max_nm];
+        let torque = quadsim_controllers::design::hover_torque_authority;
         let (t, tr) = (torque(af), torque(reference));
         Self {
             actuator: [
@@ -89,13 +94,14 @@ mod tests {
         let same = FaultScale::between(&paper, &paper);
         assert_eq!(same.actuator, [1.0; 4]);
         assert_eq!(same.disturbance, [1.0; 3]);
+        // Half the arm: half the hover torque; a twentieth of the inertia.
         let mut small = paper.clone();
-        small.limits.u3_max_nm = 0.035;
+        small.arm_length_m = 0.05;
         small.inertia_kg_m2[1] = 0.0002;
+        let small = small.with_plus_rotors();
         let s = FaultScale::between(&paper, &small);
-        assert!((s.actuator[2] - 0.1).abs() < 1e-12);
-        // Angular-acceleration authority 175 vs 87.5 rad/s^2.
-        assert!((s.disturbance[1] - 2.0).abs() < 1e-12);
+        assert!((s.actuator[2] - 0.5).abs() < 1e-12, "{s:?}");
+        assert!((s.disturbance[1] - 10.0).abs() < 1e-9, "{s:?}");
         let mut sine = Signal::Sine {
             offset: 2.5,
             amplitude: 0.135,

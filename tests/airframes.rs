@@ -1,0 +1,235 @@
+//! The fault-tolerant stack on other airframes (issue 8): the paper's fault scenarios in the
+//! rigid-body world with faults scaled to the airframe, the observer following the injected
+//! faults, and random quad and hexarotor airframes hovering and stepping without NaN.
+
+use std::path::{Path, PathBuf};
+
+use quadsim::gains;
+use quadsim::repro::{self, ReproOptions, ReproRun};
+use quadsim::runner::{Progress, RunOptions, Status, run};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::common::{scenario, temp_dir};
+
+fn anchor(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../shared/anchors/urdf/{name}.urdf"))
+}
+
+fn paper_quad() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/paper_quad.urdf")
+}
+
+/// The rigid runs of `repro --plant rigid --airframe FILE` for the two fault scenarios.
+fn rigid_runs(airframe: &Path, out: &str) -> Vec<ReproRun> {
+    let res = repro::repro(&ReproOptions {
+        out: temp_dir(out),
+        scenarios: vec!["sensor_fault".into(), "actuator_sensor_fault".into()],
+        plots: false,
+        overrides: Vec::new(),
+        rigid: true,
+        airframe: Some(airframe.to_path_buf()),
+    })
+    .unwrap_or_else(|e| panic!("{}: {e}", airframe.display()));
+    res.runs.into_iter().filter(|r| r.plant == "rigid").collect()
+}
+
+fn find<'a>(runs: &'a [ReproRun], scenario: &str, controller: &str) -> &'a ReproRun {
+    runs.iter()
+        .find(|r| r.scenario == scenario && r.controller == controller)
+        .expect("run present")
+}
+
+/// The issue's claim: the proposed controller completes and beats the baseline over
+/// [40, 100] s on x, y, roll, pitch, yaw (actuator + sensor faults) and roll, yaw, x, y
+/// (sensor faults); a baseline that crashes or errs loses by definition. Then the observer:
+/// over the same window the RMSE of each fault estimate stays below a stated fraction of the
+/// fault's size (gyro faults 0.5 and 0.1 rad/s: 5 %; the pitch-torque fault: 10 % of its
+/// scaled size plus the bias I d of the unmodelled disturbance; the thrust fault, 2.5 m/s^2
+/// from t = 80 s: 12 %, since it takes about 2 s of the 20 s it acts to converge).
+fn check_airframe(airframe: &Path, out: &str) {
+    let runs = rigid_runs(airframe, out);
+    let name = airframe.display();
+    for (scenario, axes) in [
+        ("actuator_sensor_fault", &["x", "y", "roll", "pitch", "yaw"][..]),
+        ("sensor_fault", &["roll", "yaw", "x", "y"][..]),
+    ] {
+        let p = find(&runs, scenario, "proposed");
+        let b = find(&runs, scenario, "baseline");
+        assert_eq!(p.report.status, Status::Completed, "{name} {scenario}: {:?}", p.report.reason);
+        if b.report.status != Status::Completed {
+            continue;
+        }
+        for ax in axes {
+            let (rp, rb) = (axis(&p.report.metrics.rmse, ax), axis(&b.report.metrics.rmse, ax));
+            assert!(rp < rb, "{name} {scenario} {ax}: proposed {rp} >= baseline {rb}");
+        }
+    }
+    let p = find(&runs, "actuator_sensor_fault", "proposed");
+    let fe = &p.report.metrics.fault_estimation_rmse;
+    let get = |v: Option<f64>| v.unwrap_or_else(|| panic!("{name}: missing fault estimate"));
+    assert!(get(fe.f_s_roll_rate) < 0.05 * 0.5, "{name}: {fe:?}");
+    assert!(get(fe.f_s_yaw_rate) < 0.05 * 0.1, "{name}: {fe:?}");
+    let pitch_fault = p
+        .config
+        .faults
+        .actuator
+        .iter()
+        .find(|f| f.channel == quadsim::faults::InputChannel::Pitch)
+        .map(|f| match f.signal {
+            quadsim::signal::Signal::Step { value } => value,
+            _ => panic!("step expected"),
+        })
+        .expect("pitch fault");
+    let bias = p.config.disturbance.angular_accel_rad_s2[1] * p.report_inertia_y();
+    assert!(get(fe.u_a_pitch) < 0.1 * pitch_fault + bias, "{name}: {fe:?}, fault {pitch_fault}");
+    assert!(get(fe.u_a_z) < 0.12 * 2.5, "{name}: {fe:?}");
+}
+
+fn axis(e: &quadsim::metrics::AxisErrors, name: &str) -> f64 {
+    match name {
+        "x" => e.x,
+        "y" => e.y,
+        "z" => e.z,
+        "roll" => e.roll,
+        "pitch" => e.pitch,
+        _ => e.yaw,
+    }
+}
+
+trait InertiaY {
+    fn report_inertia_y(&self) -> f64;
+}
+
+impl InertiaY for ReproRun {
+    /// I_yy of the run's airframe, kg m^2.
+    fn report_inertia_y(&self) -> f64 {
+        let path = self.config.airframe.clone().expect("rigid run has an airframe");
+        quadsim::airframe::load(&path).expect("airframe").inertia_kg_m2[1][1]
+    }
+}
+
+#[test]
+fn paper_airframe_rigid_repro_proposed_wins() {
+    check_airframe(&paper_quad(), "airframes_paper");
+}
+
+#[test]
+fn cf2x_rigid_repro_proposed_wins() {
+    check_airframe(&anchor("cf2x"), "airframes_cf2x");
+}
+
+#[test]
+fn racer_rigid_repro_proposed_wins() {
+    check_airframe(&anchor("racer"), "airframes_racer");
+}
+
+/// No NaN from any built-in controller on the anchor airframes in the flagship's world
+/// (obstacles, gusts, turbulence, gyro and rotor faults), with airframe-derived gains; 3 s
+/// cover the t = 0.128 s at which the proposed controller used to fail on cf2x.
+#[test]
+fn no_built_in_controller_fails_on_the_anchor_airframes() {
+    for af in ["cf2x", "cf2p", "racer", "hb"] {
+        for c in ["proposed", "baseline", "pid"] {
+            let path = anchor(af);
+            let sc = scenario(
+                "obstacle_gusts",
+                &[
+                    &format!("airframe={}", path.display()),
+                    &format!("controller.kind={c}"),
+                    "duration=3",
+                ],
+            );
+            let info = quadsim::runner::build_plant(&sc).expect("plant").info;
+            let mut ctrl = gains::build_derived(&sc, &info, &path).expect("controller builds");
+            let r = run(
+                &sc,
+                ctrl.as_mut(),
+                RunOptions {
+                    csv: None,
+                    progress: Progress::Quiet,
+                    record: false,
+                    sink: None,
+                },
+            )
+            .expect("run");
+            assert_ne!(r.status, Status::Error, "{af} / {c}: {:?}", r.reason);
+        }
+    }
+}
+
+/// A random quad ('+' or 'X') or hexarotor in quadsim's URDF convention.
+fn random_urdf(rng: &mut ChaCha8Rng, dir: &Path, i: usize) -> (PathBuf, String) {
+    let n = if rng.random_bool(0.5) { 4 } else { 6 };
+    let mass: f64 = (rng.random_range(0.02f64.ln()..5.0f64.ln())).exp();
+    let arm: f64 = rng.random_range(0.04..0.5);
+    let t2w: f64 = rng.random_range(1.5..5.0);
+    let ixx = rng.random_range(0.15..0.6) * mass * arm * arm;
+    let izz = ixx * rng.random_range(1.3..2.0);
+    let w_max: f64 = rng.random_range(400.0..3000.0);
+    let kf = t2w * mass * 9.81 / n as f64 / (w_max * w_max);
+    let km = kf * rng.random_range(0.005..0.03);
+    let tau = rng.random_range(0.01..0.05);
+    let ir = izz * rng.random_range(0.002..0.01);
+    let offset = if rng.random_bool(0.5) { 0.0 } else { std::f64::consts::PI / n as f64 };
+    let mut rotors = String::new();
+    for k in 0..n {
+        let a = offset + 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+        let spin = if k % 2 == 0 { "ccw" } else { "cw" };
+        rotors.push_str(&format!(
+            "  <quadsim_rotor name=\"r{k}\" xyz=\"{} {} 0\" axis=\"0 0 1\" spin=\"{spin}\" thrust_coeff=\"{kf:e}\" torque_coeff=\"{km:e}\" time_constant=\"{tau}\" min_speed=\"0\" max_speed=\"{w_max}\" inertia=\"{ir:e}\"/>\n",
+            arm * a.cos(),
+            arm * a.sin()
+        ));
+    }
+    let half = arm * 0.3;
+    let text = format!(
+        "<?xml version=\"1.0\" ?>\n<robot name=\"random{i}\">\n{rotors}  <link name=\"base_link\">\n    <inertial>\n      <origin rpy=\"0 0 0\" xyz=\"0 0 0\"/>\n      <mass value=\"{mass}\"/>\n      <inertia ixx=\"{ixx:e}\" ixy=\"0\" ixz=\"0\" iyy=\"{ixx:e}\" iyz=\"0\" izz=\"{izz:e}\"/>\n    </inertial>\n    <collision>\n      <geometry><box size=\"{half} {half} {}\"/></geometry>\n    </collision>\n  </link>\n</robot>\n",
+        half * 0.3
+    );
+    let path = dir.join(format!("random{i}.urdf"));
+    std::fs::write(&path, text).expect("write urdf");
+    let what = format!("{n} rotors, m = {mass:.3} kg, arm = {arm:.3} m, T/W = {t2w:.2}, tau = {tau:.3} s");
+    (path, what)
+}
+
+/// Property: random quad and hexarotor airframes (mass 0.02 to 5 kg, arm 0.04 to 0.5 m,
+/// thrust-to-weight 1.5 to 5) fly the paper's fault-free steps (z 1 m at 5 s, x 1 m at 10 s)
+/// with the proposed controller and airframe-derived gains: no NaN, the run completes, and
+/// over the last second (7 s after the x step) the vehicle holds x and z within 5 cm (5 % of the step) of the reference.
+#[test]
+fn random_airframes_hover_and_track_a_step() {
+    let dir = temp_dir("random_airframes");
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    for i in 0..12 {
+        let (path, what) = random_urdf(&mut rng, &dir, i);
+        let mut set: Vec<String> = repro::RIGID_OVERRIDES.iter().map(|s| s.to_string()).collect();
+        set.push(format!("airframe={}", path.display()));
+        set.push("duration=18".into());
+        let set: Vec<&str> = set.iter().map(|s| s.as_str()).collect();
+        let sc = scenario("paper_fault_free", &set);
+        let info = quadsim::runner::build_plant(&sc).expect("plant").info;
+        let mut ctrl = gains::build_derived(&sc, &info, &path).unwrap_or_else(|e| panic!("{what}: {e}"));
+        let r = run(
+            &sc,
+            ctrl.as_mut(),
+            RunOptions {
+                csv: None,
+                progress: Progress::Quiet,
+                record: true,
+                sink: None,
+            },
+        )
+        .expect("run");
+        assert_eq!(r.status, Status::Completed, "{what}: {:?}", r.reason);
+        let t = r.recording.column("t").expect("t");
+        let x = r.recording.column("x").expect("x");
+        let z = r.recording.column("z").expect("z");
+        for k in 0..t.len() {
+            assert!(x[k].is_finite() && z[k].is_finite(), "{what}: NaN at t = {}", t[k]);
+            if t[k] >= 18.0 - 1.0 {
+                assert!((x[k] - 1.0).abs() < 0.05 && (z[k] - 1.0).abs() < 0.05, "{what}: x {} z {} at t = {}", x[k], z[k], t[k]);
+            }
+        }
+    }
+}
