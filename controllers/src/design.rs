@@ -10,7 +10,7 @@
 //! | quantity | rule | paper airframe at 400 Hz |
 //! |---|---|---|
 //! | surface k1 | `min(bandwidth, lag_bandwidth_product / tau_motor, step_bandwidth_product / dt)` | 25 (ideal motors; 0.1 / dt = 40) |
-//! | u_a_hat saturation | `I_i min(accel_limit_i, axis authority_i)` | 6.5 m/s^2, 0.32, 0.32, 0.15 N m |
+//! | u_a_hat saturation | `fraction_i x axis authority_i` (yaw also capped in rad/s^2) | 6.5 m/s^2, 0.32, 0.32, 0.15 N m |
 //! | position loop acceleration limit | `min(max_accel, 0.9 sqrt((U1max/m)^2 - g^2))` | 15.26 m/s^2 (does not bind in the paper's runs) |
 //! | observer L0, K1, K2, Gamma | the appendix's stored gains when b and dt are the paper's; otherwise [`crate::synthesis`] | eqs. (41), (42) |
 //!
@@ -59,10 +59,15 @@ pub struct DesignParams {
     /// Saturation of the sensor-fault estimates (z_dot m/s, then p, q, r rad/s): a sensor
     /// property, the same on every airframe. Paper: 5, 5, 0.25 rad/s on p, q, r.
     pub sensor_fault_limit: [f64; 4],
-    /// Saturation of the actuator-fault estimates in acceleration units (m/s^2, rad/s^2),
-    /// capped at the axis authority, then multiplied by (1, I1, I2, I3). Paper: 6.5 m/s^2,
-    /// 0.32 / 0.004, 0.32 / 0.004, 0.15 / 0.0084 rad/s^2.
-    pub actuator_fault_accel_limit: [f64; 4],
+    /// Saturation of the actuator-fault estimates as fractions of the axis authority (the
+    /// climb acceleration `U1max/m - g` for z, the torque limits for roll, pitch, yaw): a fault
+    /// beyond the authority cannot be compensated. Paper: 6.5 m/s^2 of 9.78, 0.32 of 0.35 N m
+    /// (twice), and 1 for yaw (capped by `yaw_fault_accel_cap_rad_s2`).
+    pub actuator_fault_fraction: [f64; 4],
+    /// Cap of the yaw actuator-fault range in angular acceleration, rad/s^2: the paper's
+    /// 0.15 N m on its Iz = 0.0084 kg m^2. It binds only where the yaw authority is very large
+    /// (the paper's printed U4 limit of 78.6 N m); real rotors reach far less.
+    pub yaw_fault_accel_cap_rad_s2: f64,
     /// Position loop (38): `x_ddot_c = kp_in (kp_out (x_d - x) - x_dot)`; paper 2.5 / 7 and 7.
     pub position_kp_out: f64,
     /// See `position_kp_out`, 1/s.
@@ -96,13 +101,18 @@ impl Default for DesignParams {
             h2: p.h2,
             beta: p.beta,
             sensor_fault_limit: p.fs_limit,
-            actuator_fault_accel_limit: [6.5, 0.32 / 0.004, 0.32 / 0.004, 0.15 / 0.0084],
+            actuator_fault_fraction: {
+                let paper = AirframeInfo::paper();
+                let climb = paper.limits.u1_max_n / paper.mass_kg - paper.gravity_m_s2;
+                [6.5 / climb, 0.32 / 0.35, 0.32 / 0.35, 1.0]
+            },
+            yaw_fault_accel_cap_rad_s2: 0.15 / 0.0084,
             position_kp_out: 2.5 / 7.0,
             position_kp_in: 7.0,
             max_accel_m_s2: 20.0,
             published_observer_gains: true,
             observer: ObserverDesign {
-                bandwidth_rad_s: 50.0,
+                bandwidth_rad_s: 80.0,
                 ..ObserverDesign::default()
             },
             observer_step_bandwidth_product: 0.2,
@@ -237,8 +247,8 @@ impl ControllerConfig {
             k
         });
         let scale = [1.0, i1, i2, i3];
-        let ua_limit: [f64; 4] =
-            std::array::from_fn(|i| scale[i] * design.actuator_fault_accel_limit[i].min(authority[i]));
+        let mut ua_limit: [f64; 4] = std::array::from_fn(|i| design.actuator_fault_fraction[i] * authority[i] * scale[i]);
+        ua_limit[3] = ua_limit[3].min(design.yaw_fault_accel_cap_rad_s2 * i3);
         let u1_per_m = af.limits.u1_max_n / af.mass_kg;
         let horizontal = (u1_per_m * u1_per_m - af.gravity_m_s2 * af.gravity_m_s2).sqrt();
         let defaults = ControllerConfig::default();
@@ -319,8 +329,10 @@ mod tests {
         let c = ControllerConfig::for_airframe(&small, PAPER_DT_S, &d).unwrap();
         let cert = synthesis::certify(&c.proposed.observer, model::input_gains(&small), PAPER_DT_S);
         assert!(cert.passes(), "{}", cert.report());
-        // The yaw fault estimate may not exceed what the rotors can do about yaw.
+        // The fault estimates may not exceed what the rotors can do about each axis, and keep
+        // the paper's fraction of it: 0.32 / 0.35 of the pitch torque limit.
         assert!(c.proposed.ua_limit[3] <= 0.0005 + 1e-15);
+        assert!((c.proposed.ua_limit[2] - 0.004 * 0.32 / 0.35).abs() < 1e-15);
     }
 
     #[test]
