@@ -156,6 +156,57 @@ mod tests {
         assert!((x_dd - ax).abs() < 1e-12 && (y_dd - ay).abs() < 1e-12, "{x_dd} {y_dd}");
     }
 
+    fn loop_with(low_thrust: LowThrust) -> OuterLoop {
+        let filter = ReferenceFilterConfig {
+            low_thrust,
+            ..Default::default()
+        };
+        OuterLoop::new(&PositionLoopConfig::default(), &filter)
+    }
+
+    /// Eq. (39) at U1 = 0, U1 = NaN and a tiny U1: never NaN, never +-90 deg; the floor gives
+    /// the tilt the floor thrust 0.5 m g would need, the hold keeps the last valid reference.
+    #[test]
+    fn low_or_invalid_thrust_gives_bounded_references() {
+        let af = AirframeInfo::paper();
+        let meas = Measurement {
+            velocity_m_s: [-0.05, 0.02, 0.0],
+            ..Default::default()
+        };
+        let reference = Reference {
+            position_m: [0.0, 0.0, 1.0],
+            yaw_rad: 0.0,
+        };
+        let max = ReferenceFilterConfig::default().max_tilt_deg.to_radians();
+        for mode in [LowThrust::Floor, LowThrust::Hold] {
+            let mut outer = loop_with(mode);
+            let valid = outer.update(&meas, &reference, af.weight_n(), &af, 0.0025);
+            for thrust in [0.0, f64::NAN, 1e-300, -1.0] {
+                let r = outer.update(&meas, &reference, thrust, &af, 0.0025);
+                for v in [r.value[1], r.value[2]] {
+                    assert!(v.is_finite() && v.abs() <= max, "{mode:?} U1 = {thrust}: {r:?}");
+                }
+                if mode == LowThrust::Hold {
+                    assert_eq!((r.value[1], r.value[2]), (valid.value[1], valid.value[2]));
+                } else {
+                    // a = 7 (0.05, -0.02) m/s^2 tilted by the floor thrust 0.5 m g.
+                    let g_floor = 0.5 * 9.81;
+                    let roll = (0.14f64 / g_floor).asin();
+                    let pitch = (0.35 / (g_floor * roll.cos())).asin();
+                    assert!((r.value[1] - roll).abs() < 1e-9 && (r.value[2] - pitch).abs() < 1e-9, "{r:?}");
+                }
+            }
+        }
+        // A huge commanded acceleration is clipped at the tilt limit, not at 90 deg.
+        let mut outer = loop_with(LowThrust::Floor);
+        let far = Reference {
+            position_m: [1000.0, 0.0, 1.0],
+            yaw_rad: 0.0,
+        };
+        let r = outer.update(&Measurement::default(), &far, af.weight_n(), &af, 0.0025);
+        assert!((r.value[2] - max).abs() < 1e-12, "{r:?}");
+    }
+
     #[test]
     fn default_cascade_is_the_paper_pd_law() {
         let cfg = PositionLoopConfig::default();
