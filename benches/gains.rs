@@ -39,5 +39,10 @@ fn measure(label: &str, b: [f64; 4], dt_s: f64, iterations: usize) {
 
 fn main() {
     measure("paper airframe, 200 Hz", [1.0, 250.0, 250.0, 1.0 / 0.0084], 0.005, 50);
-    measure("cf2x (27 g), 400 Hz", [1.0, 1.0 / 1.4e-5, 1.0 / 1.4e-5, 1.0 / 2.17e-5], 0.0025, 50);
+    measure(
+        "cf2x (27 g), 400 Hz",
+        [1.0, 1.0 / 1.4e-5, 1.0 / 1.4e-5, 1.0 / 2.17e-5],
+        0.0025,
+        50,
+    );
 }

@@ -58,7 +58,12 @@ fn check_airframe(airframe: &Path, out: &str) {
     ] {
         let p = find(&runs, scenario, "proposed");
         let b = find(&runs, scenario, "baseline");
-        assert_eq!(p.report.status, Status::Completed, "{name} {scenario}: {:?}", p.report.reason);
+        assert_eq!(
+            p.report.status,
+            Status::Completed,
+            "{name} {scenario}: {:?}",
+            p.report.reason
+        );
         if b.report.status != Status::Completed {
             continue;
         }
@@ -84,7 +89,10 @@ fn check_airframe(airframe: &Path, out: &str) {
         })
         .expect("pitch fault");
     let bias = p.config.disturbance.angular_accel_rad_s2[1] * p.report_inertia_y();
-    assert!(get(fe.u_a_pitch) < 0.1 * pitch_fault + bias, "{name}: {fe:?}, fault {pitch_fault}");
+    assert!(
+        get(fe.u_a_pitch) < 0.1 * pitch_fault + bias,
+        "{name}: {fe:?}, fault {pitch_fault}"
+    );
     assert!(get(fe.u_a_z) < 0.12 * 2.5, "{name}: {fe:?}");
 }
 
@@ -160,20 +168,35 @@ fn no_built_in_controller_fails_on_the_anchor_airframes() {
     }
 }
 
+/// Unit-step response of the paper's position loop `x'' = 2.5 (x_d - x) - 7 x'`, at `t_s`
+/// after the step: poles p1, p2 of s^2 + 7 s + 2.5 (-0.378 and -6.62 1/s).
+fn position_loop_step(t_s: f64) -> f64 {
+    let d = (49.0f64 - 10.0).sqrt();
+    let (p1, p2) = ((-7.0 + d) / 2.0, (-7.0 - d) / 2.0);
+    1.0 - (p2 * (p1 * t_s).exp() - p1 * (p2 * t_s).exp()) / (p2 - p1)
+}
+
 /// A random quad ('+' or 'X') or hexarotor in quadsim's URDF convention.
-fn random_urdf(rng: &mut ChaCha8Rng, dir: &Path, i: usize) -> (PathBuf, String) {
+fn random_urdf(rng: &mut ChaCha8Rng, dir: &Path, i: usize) -> (PathBuf, String, f64) {
     let n = if rng.random_bool(0.5) { 4 } else { 6 };
     let mass: f64 = (rng.random_range(0.02f64.ln()..5.0f64.ln())).exp();
     let arm: f64 = rng.random_range(0.04..0.5);
     let t2w: f64 = rng.random_range(1.5..5.0);
     let ixx = rng.random_range(0.15..0.6) * mass * arm * arm;
     let izz = ixx * rng.random_range(1.3..2.0);
-    let w_max: f64 = rng.random_range(400.0..3000.0);
+    // Propeller tip speed bounds the rotor speed: w_max r_prop <= about 200 m/s with the
+    // propeller radius a fraction of the arm (the paper's airframe: 349 rad/s at L = 0.1 m).
+    let w_max: f64 = (rng.random_range(0.15..0.6) * 400.0 / arm).clamp(300.0, 4000.0);
     let kf = t2w * mass * 9.81 / n as f64 / (w_max * w_max);
     let km = kf * rng.random_range(0.005..0.03);
     let tau = rng.random_range(0.01..0.05);
-    let ir = izz * rng.random_range(0.002..0.01);
-    let offset = if rng.random_bool(0.5) { 0.0 } else { std::f64::consts::PI / n as f64 };
+    // Rotor inertia: the paper's 6e-5 kg m^2 is 0.7 % of its Izz; the loader's default 0.5 %.
+    let ir = izz * rng.random_range(0.002..0.008);
+    let offset = if rng.random_bool(0.5) {
+        0.0
+    } else {
+        std::f64::consts::PI / n as f64
+    };
     let mut rotors = String::new();
     for k in 0..n {
         let a = offset + 2.0 * std::f64::consts::PI * k as f64 / n as f64;
@@ -192,19 +215,25 @@ fn random_urdf(rng: &mut ChaCha8Rng, dir: &Path, i: usize) -> (PathBuf, String) 
     let path = dir.join(format!("random{i}.urdf"));
     std::fs::write(&path, text).expect("write urdf");
     let what = format!("{n} rotors, m = {mass:.3} kg, arm = {arm:.3} m, T/W = {t2w:.2}, tau = {tau:.3} s");
-    (path, what)
+    (path, what, tau)
 }
 
 /// Property: random quad and hexarotor airframes (mass 0.02 to 5 kg, arm 0.04 to 0.5 m,
 /// thrust-to-weight 1.5 to 5) fly the paper's fault-free steps (z 1 m at 5 s, x 1 m at 10 s)
-/// with the proposed controller and airframe-derived gains: no NaN, the run completes, and
-/// over the last second (7 s after the x step) the vehicle holds x and z within 5 cm (5 % of the step) of the reference.
+/// with the proposed controller and airframe-derived gains: no NaN, the run completes, z holds
+/// 1 m within 5 cm from 3 s after its step, and x follows the step response of the paper's
+/// position loop (38) itself, within 3 cm plus what the inner loops' lag explains.
 #[test]
 fn random_airframes_hover_and_track_a_step() {
     let dir = temp_dir("random_airframes");
     let mut rng = ChaCha8Rng::seed_from_u64(8);
-    for i in 0..12 {
-        let (path, what) = random_urdf(&mut rng, &dir, i);
+    for i in 0..24 {
+        let (path, what, tau) = random_urdf(&mut rng, &dir, i);
+        // The inner loops delay x behind the position loop's model by about
+        // 1/k1 + tau_motor + the 0.05 s reference-derivative filter (k1 = min(25, 0.5 / tau));
+        // the model's speed stays below 0.3 m/s.
+        let lag_s = 1.0 / 25.0f64.min(0.5 / tau) + tau + 0.05;
+        let x_tol = 0.03 + 0.3 * lag_s;
         let mut set: Vec<String> = repro::RIGID_OVERRIDES.iter().map(|s| s.to_string()).collect();
         set.push(format!("airframe={}", path.display()));
         set.push("duration=18".into());
@@ -229,9 +258,36 @@ fn random_airframes_hover_and_track_a_step() {
         let z = r.recording.column("z").expect("z");
         for k in 0..t.len() {
             assert!(x[k].is_finite() && z[k].is_finite(), "{what}: NaN at t = {}", t[k]);
-            if t[k] >= 18.0 - 1.0 {
-                assert!((x[k] - 1.0).abs() < 0.05 && (z[k] - 1.0).abs() < 0.05, "{what}: x {} z {} at t = {}", x[k], z[k], t[k]);
+            if t[k] >= 8.0 {
+                assert!((z[k] - 1.0).abs() < 0.05, "{what}: z {} at t = {}", z[k], t[k]);
+            }
+            if t[k] >= 10.0 {
+                let model = position_loop_step(t[k] - 10.0);
+                assert!(
+                    (x[k] - model).abs() < x_tol,
+                    "{what}: x {} vs {model} at t = {}",
+                    x[k],
+                    t[k]
+                );
             }
         }
     }
+}
+
+/// The main job shows recovery: the roll-torque fault of `obstacle_gusts` flips the baseline,
+/// while the proposed controller flies on and returns to its pre-fault tracking error (plus
+/// 0.1 m) within 5 s, as `metrics.md` reports.
+#[test]
+fn flagship_fault_is_recovered_by_the_proposed_controller_only() {
+    let out = temp_dir("flagship_recovery");
+    let res = quadsim::flagship::fly_both(&out, &[]).expect("flagship");
+    let get = |c: &str| {
+        let f = res.flights.iter().find(|f| f.report.controller == c).expect("flight");
+        quadsim::flagship::recovery(&f.scenario, &f.report).expect("faults")
+    };
+    let (p, b) = (get("proposed"), get("baseline"));
+    assert_eq!(p.outcome, "recovered", "{p:?}");
+    assert!(p.recovery_s.expect("recovered") < 5.0, "{p:?}");
+    assert!(b.outcome.starts_with("crashed"), "{b:?}");
+    assert!(res.table.contains("Fault recovery"), "{}", res.table);
 }

@@ -21,7 +21,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{BaselineConfig, ControllerConfig, ObserverConfig, PositionLoopConfig, ProposedConfig, SurfaceConfig};
+use crate::config::{
+    BaselineConfig, ControllerConfig, ObserverConfig, PositionLoopConfig, ProposedConfig, SurfaceConfig,
+};
 use crate::error::ControllerError;
 use crate::model;
 use crate::synthesis::{self, ObserverDesign};
@@ -134,7 +136,10 @@ pub fn axis_authority(af: &AirframeInfo) -> Result<[f64; 4], ControllerError> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
-            Err(invalid(key, format!("must be positive and finite for the model-based controllers, got {v}")))
+            Err(invalid(
+                key,
+                format!("must be positive and finite for the model-based controllers, got {v}"),
+            ))
         }
     };
     let m = positive("vehicle.mass_kg", af.mass_kg)?;
@@ -173,7 +178,12 @@ pub fn hover_torque_authority(af: &AirframeInfo) -> [f64; 3] {
         .iter()
         .filter_map(|r| {
             let c = r.allocation_column();
-            (c[0] > 0.0).then(|| ([c[1] / c[0], c[2] / c[0], c[3] / c[0]], c[0] * r.max_speed_rad_s * r.max_speed_rad_s))
+            (c[0] > 0.0).then(|| {
+                (
+                    [c[1] / c[0], c[2] / c[0], c[3] / c[0]],
+                    c[0] * r.max_speed_rad_s * r.max_speed_rad_s,
+                )
+            })
         })
         .collect();
     let total: f64 = per_thrust.iter().map(|p| p.1).sum();
@@ -232,9 +242,16 @@ impl ControllerConfig {
     /// step `control_dt_s` (see the module docs); `kind` and the `pid` section keep their
     /// defaults. On the paper's airframe at 400 Hz with default `design` the proposed, baseline
     /// and observer gains equal the published ones.
-    pub fn for_airframe(af: &AirframeInfo, control_dt_s: f64, design: &DesignParams) -> Result<ControllerConfig, ControllerError> {
+    pub fn for_airframe(
+        af: &AirframeInfo,
+        control_dt_s: f64,
+        design: &DesignParams,
+    ) -> Result<ControllerConfig, ControllerError> {
         if !(control_dt_s.is_finite() && control_dt_s > 0.0) {
-            return Err(invalid("rates.control_hz", format!("control step {control_dt_s} s must be positive")));
+            return Err(invalid(
+                "rates.control_hz",
+                format!("control step {control_dt_s} s must be positive"),
+            ));
         }
         let authority = axis_authority(af)?;
         let [i1, i2, i3] = af.inertia_kg_m2;
@@ -247,7 +264,8 @@ impl ControllerConfig {
             k
         });
         let scale = [1.0, i1, i2, i3];
-        let mut ua_limit: [f64; 4] = std::array::from_fn(|i| design.actuator_fault_fraction[i] * authority[i] * scale[i]);
+        let mut ua_limit: [f64; 4] =
+            std::array::from_fn(|i| design.actuator_fault_fraction[i] * authority[i] * scale[i]);
         ua_limit[3] = ua_limit[3].min(design.yaw_fault_accel_cap_rad_s2 * i3);
         let u1_per_m = af.limits.u1_max_n / af.mass_kg;
         let horizontal = (u1_per_m * u1_per_m - af.gravity_m_s2 * af.gravity_m_s2).sqrt();
@@ -305,9 +323,17 @@ mod tests {
         assert_eq!(got.reference, want.reference);
         assert_eq!(got.proposed.observer, want.proposed.observer);
         let (g, w) = (&got.proposed, &want.proposed);
-        assert_eq!((g.lambda, g.h1, g.h2, g.alpha, g.beta, g.fs_limit), (w.lambda, w.h1, w.h2, w.alpha, w.beta, w.fs_limit));
+        assert_eq!(
+            (g.lambda, g.h1, g.h2, g.alpha, g.beta, g.fs_limit),
+            (w.lambda, w.h1, w.h2, w.alpha, w.beta, w.fs_limit)
+        );
         for i in 0..4 {
-            assert!(close(g.ua_limit[i], w.ua_limit[i]), "{:?} vs {:?}", g.ua_limit, w.ua_limit);
+            assert!(
+                close(g.ua_limit[i], w.ua_limit[i]),
+                "{:?} vs {:?}",
+                g.ua_limit,
+                w.ua_limit
+            );
         }
         assert_eq!(got.position.kp_out, want.position.kp_out);
         assert_eq!(got.position.kp_in, want.position.kp_in);
@@ -354,7 +380,11 @@ mod tests {
             r.time_constant_s = 0.04;
         }
         let c = ControllerConfig::for_airframe(&af, PAPER_DT_S, &DesignParams::default()).unwrap();
-        assert!(c.surface.k1.iter().all(|k| (k - 12.5).abs() < 1e-12), "{:?}", c.surface.k1);
+        assert!(
+            c.surface.k1.iter().all(|k| (k - 12.5).abs() < 1e-12),
+            "{:?}",
+            c.surface.k1
+        );
     }
 
     #[test]

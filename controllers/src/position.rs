@@ -193,7 +193,10 @@ mod tests {
                     let g_floor = 0.5 * 9.81;
                     let roll = (0.14f64 / g_floor).asin();
                     let pitch = (0.35 / (g_floor * roll.cos())).asin();
-                    assert!((r.value[1] - roll).abs() < 1e-9 && (r.value[2] - pitch).abs() < 1e-9, "{r:?}");
+                    assert!(
+                        (r.value[1] - roll).abs() < 1e-9 && (r.value[2] - pitch).abs() < 1e-9,
+                        "{r:?}"
+                    );
                 }
             }
         }

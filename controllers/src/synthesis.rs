@@ -185,10 +185,18 @@ pub fn synthesise(
     c_n[(1, 1)] = 1.0;
     c_n[(1, 2)] = 1.0;
     let ad = M4::identity() + a_n * h;
-    let q = M4::from_diagonal(&[design.q_state, design.q_state, design.q_sensor_fault, design.q_actuator_fault].into()) * h;
+    let q = M4::from_diagonal(
+        &[
+            design.q_state,
+            design.q_state,
+            design.q_sensor_fault,
+            design.q_actuator_fault,
+        ]
+        .into(),
+    ) * h;
     let r = M2::identity() / h;
-    let (p, iterations) =
-        dare_filter(&ad, &c_n, &q, &r).ok_or_else(|| synthesis_error("the Riccati iteration did not converge".into()))?;
+    let (p, iterations) = dare_filter(&ad, &c_n, &q, &r)
+        .ok_or_else(|| synthesis_error("the Riccati iteration did not converge".into()))?;
     let s = c_n * p * c_n.transpose() + r;
     let s_inv = s
         .try_inverse()
@@ -385,11 +393,7 @@ pub fn certify(cfg: &ObserverConfig, b: [f64; 4], dt_s: f64) -> Certificate {
     poles.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     let max_real_part = poles.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
     let ad = DMatrix::<f64>::identity(n, n) + &ac * dt_s;
-    let spectral_radius = ad
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max);
+    let spectral_radius = ad.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
     // Discrete Lyapunov Ad' P Ad - P = -I, by Kronecker: (Ad' (x) Ad' - I) vec P = -vec I.
     let adt = ad.transpose();
     let kron = adt.kronecker(&adt) - DMatrix::<f64>::identity(n * n, n * n);

@@ -48,9 +48,7 @@ impl FaultScale {
                 t[1] / tr[1],
                 t[2] / tr[2],
             ],
-            disturbance: std::array::from_fn(|k| {
-                (t[k] / af.inertia_kg_m2[k]) / (tr[k] / reference.inertia_kg_m2[k])
-            }),
+            disturbance: std::array::from_fn(|k| (t[k] / af.inertia_kg_m2[k]) / (tr[k] / reference.inertia_kg_m2[k])),
         }
     }
 

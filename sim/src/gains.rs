@@ -168,7 +168,12 @@ mod tests {
     #[test]
     fn bad_rate_and_missing_file_are_errors() {
         let f = anchor("cf2x");
-        assert!(gains_report(&f, 0.0, None).unwrap_err().to_string().contains("control_hz"));
+        assert!(
+            gains_report(&f, 0.0, None)
+                .unwrap_err()
+                .to_string()
+                .contains("control_hz")
+        );
         let err = gains_report(Path::new("/nonexistent/x.urdf"), 400.0, None).unwrap_err();
         assert!(err.to_string().contains("/nonexistent/x.urdf"), "{err}");
     }
