@@ -16,23 +16,48 @@ use crate::scenario::{self, Override, Scenario};
 
 /// The controller configuration a scenario flies on the plant constants `info`: the gains
 /// derived from the airframe and the control step ([`ControllerConfig::for_airframe`]), with
-/// the scenario's `controller.kind`. A scenario whose `[controller]` table sets anything
-/// besides `kind` flies its table as given (explicit gains win, whole).
+/// the scenario's `controller.kind`, and every table of the scenario's `[controller]` that
+/// differs from its default (`position`, `reference`, `surface`, `proposed` without its
+/// `observer`, `proposed.observer`, `baseline`, `pid`) taking the scenario's values: explicit
+/// gains win, per table. (The registry rewrite will merge per key.)
 pub fn derived_config(sc: &Scenario, info: &AirframeInfo, path: &Path) -> Result<ControllerConfig, SimError> {
-    let explicit = ControllerConfig {
-        kind: ControllerConfig::default().kind,
-        ..sc.controller.clone()
-    } != ControllerConfig::default();
-    if explicit {
-        return Ok(sc.controller.clone());
-    }
     let wrap = |source| SimError::Controller {
         path: path.to_path_buf(),
         source,
     };
     let mut cfg =
         ControllerConfig::for_airframe(info, 1.0 / sc.rates.control_hz, &DesignParams::default()).map_err(wrap)?;
-    cfg.kind = sc.controller.kind.clone();
+    let (given, default) = (&sc.controller, ControllerConfig::default());
+    cfg.kind = given.kind.clone();
+    if given.position != default.position {
+        cfg.position = given.position.clone();
+    }
+    if given.reference != default.reference {
+        cfg.reference = given.reference.clone();
+    }
+    if given.surface != default.surface {
+        cfg.surface = given.surface.clone();
+    }
+    if given.proposed.observer != default.proposed.observer {
+        cfg.proposed.observer = given.proposed.observer.clone();
+    }
+    let without_observer =
+        |p: &quadsim_controllers::config::ProposedConfig| quadsim_controllers::config::ProposedConfig {
+            observer: default.proposed.observer.clone(),
+            ..p.clone()
+        };
+    if without_observer(&given.proposed) != default.proposed {
+        cfg.proposed = quadsim_controllers::config::ProposedConfig {
+            observer: cfg.proposed.observer.clone(),
+            ..given.proposed.clone()
+        };
+    }
+    if given.baseline != default.baseline {
+        cfg.baseline = given.baseline.clone();
+    }
+    if given.pid != default.pid {
+        cfg.pid = given.pid.clone();
+    }
     Ok(cfg)
 }
 
