@@ -83,7 +83,10 @@ fn rigid_scenario(urdf: &Path, control_hz: f64) -> Result<Scenario, SimError> {
         "plant.rigid.ground=false".to_string(),
         format!("rates.control_hz={control_hz}"),
         // Physics at an integer multiple of the control rate, at least 1 kHz.
-        format!("rates.physics_hz={}", control_hz * (1000.0 / control_hz).ceil().max(1.0)),
+        format!(
+            "rates.physics_hz={}",
+            control_hz * (1000.0 / control_hz).ceil().max(1.0)
+        ),
         format!("airframe={}", urdf.display()),
     ];
     let o: Vec<Override> = set.iter().map(|s| s.parse()).collect::<Result<_, _>>()?;
