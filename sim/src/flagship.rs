@@ -44,7 +44,8 @@ fn fly(controller: &str, out: &Path, overrides: &[Override]) -> Result<Flight, S
     let mut o = overrides.to_vec();
     o.push(format!("controller.kind={controller}").parse()?);
     let (sc, path) = scenario::load(SCENARIO, &o)?;
-    let mut ctrl = runner::build_controller(&sc, &path)?;
+    let info = runner::build_plant(&sc)?.info;
+    let mut ctrl = crate::gains::build_derived(&sc, &info, &path)?;
     let dir = out.join(controller);
     let report = runner::run(
         &sc,

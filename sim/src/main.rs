@@ -319,7 +319,8 @@ fn run_scenario(
     render: Option<&VideoArgs>,
 ) -> Result<(), Failure> {
     let (sc, path) = scenario::load(name, &overrides(set)?).map_err(SimError::from)?;
-    let mut ctrl = runner::build_controller(&sc, &path)?;
+    let info = runner::build_plant(&sc)?.info;
+    let mut ctrl = quadsim::gains::build_derived(&sc, &info, &path)?;
     let out = out.unwrap_or_else(|| PathBuf::from("renders").join(&sc.name));
     let csv = out.join("log.csv");
     let plant = match sc.plant.kind {
@@ -514,8 +515,8 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
         }
         Some(Command::Check { scenario, set }) => {
             let (sc, path) = scenario::load(&scenario, &overrides(&set)?).map_err(SimError::from)?;
-            runner::build_controller(&sc, &path)?;
-            runner::build_plant(&sc)?;
+            let info = runner::build_plant(&sc)?.info;
+            quadsim::gains::build_derived(&sc, &info, &path)?;
             println!(
                 "{}: ok ({}, {} s, controller {})",
                 path.display(),
