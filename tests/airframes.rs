@@ -168,11 +168,13 @@ fn no_built_in_controller_fails_on_the_anchor_airframes() {
     }
 }
 
-/// Unit-step response of the paper's position loop `x'' = 2.5 (x_d - x) - 7 x'`, at `t_s`
-/// after the step: poles p1, p2 of s^2 + 7 s + 2.5 (-0.378 and -6.62 1/s).
-fn position_loop_step(t_s: f64) -> f64 {
-    let d = (49.0f64 - 10.0).sqrt();
-    let (p1, p2) = ((-7.0 + d) / 2.0, (-7.0 - d) / 2.0);
+/// Unit-step response of the position loop `x'' = kp_in ((2.5 / 7) (x_d - x) - x')` at `t_s`
+/// after the step (the paper's for kp_in = 7: poles of s^2 + 7 s + 2.5, -0.378 and -6.62 1/s;
+/// `for_airframe` lowers kp_in to min(k1) / 3 where the motor lag caps k1).
+fn position_loop_step(t_s: f64, kp_in: f64) -> f64 {
+    let kp_out = 2.5 / 7.0;
+    let d = (kp_in * kp_in - 4.0 * kp_in * kp_out).sqrt();
+    let (p1, p2) = ((-kp_in + d) / 2.0, (-kp_in - d) / 2.0);
     1.0 - (p2 * (p1 * t_s).exp() - p1 * (p2 * t_s).exp()) / (p2 - p1)
 }
 
@@ -224,7 +226,6 @@ fn random_urdf(rng: &mut ChaCha8Rng, dir: &Path, i: usize) -> (PathBuf, String, 
 /// 1 m within 5 cm from 3 s after its step, and x follows the step response of the paper's
 /// position loop (38) itself, within 3 cm plus what the inner loops' lag explains.
 #[test]
-#[ignore = "1 of the 24 cases fails (4 rotors, 1.6 kg, arm 0.49 m, T/W 1.81, motor lag 45 ms: pitch limit cycle after the x step, crash at 11.4 s); run with --ignored"]
 fn random_airframes_hover_and_track_a_step() {
     let dir = temp_dir("random_airframes");
     let mut rng = ChaCha8Rng::seed_from_u64(8);
@@ -249,7 +250,9 @@ fn fly_random(path: &Path, what: &str, tau: f64, dir: &Path, i: usize) -> Result
     // The inner loops delay x behind the position loop's model by about
     // 1/k1 + tau_motor + the 0.05 s reference-derivative filter (k1 = min(25, 0.5 / tau));
     // the model's speed stays below 0.3 m/s.
-    let lag_s = 1.0 / 25.0f64.min(0.5 / tau) + tau + 0.05;
+    let k1 = 25.0f64.min(0.5 / tau);
+    let kp_in = 7.0f64.min(k1 / 3.0);
+    let lag_s = 1.0 / k1 + tau + 0.05;
     let x_tol = 0.03 + 0.3 * lag_s;
     let mut set: Vec<String> = repro::RIGID_OVERRIDES.iter().map(|s| s.to_string()).collect();
     set.push(format!("airframe={}", path.display()));
@@ -286,7 +289,7 @@ fn fly_random(path: &Path, what: &str, tau: f64, dir: &Path, i: usize) -> Result
             return Err(format!("{what}: z {} at t = {}", z[k], t[k]));
         }
         if t[k] >= 10.0 {
-            let model = position_loop_step(t[k] - 10.0);
+            let model = position_loop_step(t[k] - 10.0, kp_in);
             if (x[k] - model).abs() >= x_tol {
                 return Err(format!(
                     "{what}: x {} vs {model} (tolerance {x_tol}) at t = {}",

@@ -11,6 +11,7 @@
 //! |---|---|---|
 //! | surface k1 | `min(bandwidth, lag_bandwidth_product / tau_motor, step_bandwidth_product / dt)` | 25 (ideal motors; 0.1 / dt = 40) |
 //! | u_a_hat saturation | `fraction_i x axis authority_i` (yaw also capped in rad/s^2) | 6.5 m/s^2, 0.32, 0.32, 0.15 N m |
+//! | position loop kp_in | `min(7, min(k1) / 3)` (the cascade stays slower than the attitude loop) | 7 |
 //! | position loop acceleration limit | `min(max_accel, 0.9 sqrt((U1max/m)^2 - g^2))` | 15.26 m/s^2 (does not bind in the paper's runs) |
 //! | observer L0, K1, K2, Gamma | the appendix's stored gains when b and dt are the paper's; otherwise [`crate::synthesis`] | eqs. (41), (42) |
 //!
@@ -72,8 +73,11 @@ pub struct DesignParams {
     pub yaw_fault_accel_cap_rad_s2: f64,
     /// Position loop (38): `x_ddot_c = kp_in (kp_out (x_d - x) - x_dot)`; paper 2.5 / 7 and 7.
     pub position_kp_out: f64,
-    /// See `position_kp_out`, 1/s.
+    /// See `position_kp_out`, 1/s; capped at `min(k1) / cascade_ratio` so that the position
+    /// loop stays slower than the attitude loop it commands.
     pub position_kp_in: f64,
+    /// Bandwidth separation of the cascade: kp_in <= min(k1) / cascade_ratio (paper: 25 / 7).
+    pub cascade_ratio: f64,
     /// Wanted limit of the commanded horizontal acceleration, m/s^2 (capped at 90 % of the
     /// horizontal authority).
     pub max_accel_m_s2: f64,
@@ -111,6 +115,7 @@ impl Default for DesignParams {
             yaw_fault_accel_cap_rad_s2: 0.15 / 0.0084,
             position_kp_out: 2.5 / 7.0,
             position_kp_in: 7.0,
+            cascade_ratio: 3.0,
             max_accel_m_s2: 20.0,
             published_observer_gains: true,
             observer: ObserverDesign {
@@ -273,7 +278,10 @@ impl ControllerConfig {
         let cfg = ControllerConfig {
             position: PositionLoopConfig {
                 kp_out: [design.position_kp_out; 2],
-                kp_in: [design.position_kp_in; 2],
+                kp_in: [design
+                    .position_kp_in
+                    .min(k1.iter().copied().fold(f64::INFINITY, f64::min) / design.cascade_ratio);
+                    2],
                 max_accel_m_s2: design.max_accel_m_s2.min(0.9 * horizontal),
                 ..defaults.position.clone()
             },
