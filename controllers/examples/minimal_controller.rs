@@ -29,6 +29,7 @@ pub fn fly() -> f64 {
     let registry = Registry::default().with(Entry {
         name: "altitude_hold",
         description: "PD altitude hold (README example)",
+        sections: &["altitude_hold"],
         // A builder parses its own `[controller.altitude_hold]` table over its defaults.
         build: |params, _ctx| {
             let wn: f64 = params.section("altitude_hold", &2.0)?;

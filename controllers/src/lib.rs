@@ -26,6 +26,7 @@ pub mod baseline;
 mod checks;
 pub mod config;
 pub mod controller;
+pub mod design;
 pub mod error;
 pub mod external;
 pub mod filter;
@@ -39,7 +40,9 @@ pub mod proposed;
 pub mod px4;
 pub mod rbf;
 pub mod registry;
+pub mod rotor_dynamics;
 pub mod surface;
+pub mod synthesis;
 pub mod types;
 
 #[cfg(test)]
@@ -54,5 +57,6 @@ extern crate self as quadsim_controllers;
 
 pub use config::ControllerConfig;
 pub use controller::Controller;
+pub use design::DesignParams;
 pub use error::ControllerError;
 pub use types::{AirframeInfo, Command, ControlInput, InputLimits, Measurement, Reference, RotorInfo};

@@ -1,6 +1,6 @@
 //! Cascade position loop (38) and the attitude reference (39).
 
-use crate::config::{PositionLoopConfig, ReferenceFilterConfig};
+use crate::config::{LowThrust, PositionLoopConfig, ReferenceFilterConfig};
 use crate::filter::DirtyDerivative;
 use crate::types::{AirframeInfo, Measurement, Reference};
 
@@ -26,6 +26,8 @@ pub struct OuterLoop {
     delta_rate: [DirtyDerivative; 2],
     angle_rate: [DirtyDerivative; 2],
     angle_accel: [DirtyDerivative; 2],
+    /// The last (roll, pitch) reference computed with U1 at or above the floor, rad.
+    held: (f64, f64),
 }
 
 impl OuterLoop {
@@ -39,12 +41,14 @@ impl OuterLoop {
             delta_rate: dd(cfg.derivative_tau_s),
             angle_rate: dd(filter.tau_s),
             angle_accel: dd(filter.tau_s),
+            held: (0.0, 0.0),
         }
     }
 
     /// Forgets integrals and filter states.
     pub fn reset(&mut self) {
         self.integral = [0.0; 2];
+        self.held = (0.0, 0.0);
         for f in self
             .delta_rate
             .iter_mut()
@@ -83,7 +87,7 @@ impl OuterLoop {
         dt_s: f64,
     ) -> ChannelReference {
         let [ax, ay] = self.acceleration(meas, reference, dt_s);
-        let (roll, pitch) = attitude_reference(ax, ay, meas.euler_rad[2], last_thrust_n, af.mass_kg);
+        let (roll, pitch) = self.guarded_reference(ax, ay, meas.euler_rad[2], last_thrust_n, af);
         let mut out = ChannelReference {
             value: [reference.position_m[2], roll, pitch, reference.yaw_rad],
             ..Default::default()
@@ -97,6 +101,30 @@ impl OuterLoop {
             }
         }
         out
+    }
+}
+
+impl OuterLoop {
+    /// Eq. (39) with the low-thrust rule of [`ReferenceFilterConfig::low_thrust`]: never
+    /// +-90 deg from a vanishing U1 and never NaN (a non-finite U1 counts as below the floor).
+    fn guarded_reference(&mut self, ax: f64, ay: f64, yaw_rad: f64, thrust_n: f64, af: &AirframeInfo) -> (f64, f64) {
+        let floor = self.filter.thrust_floor_fraction * af.weight_n();
+        let valid = thrust_n.is_finite() && thrust_n >= floor;
+        let max = self.filter.max_tilt_deg.to_radians();
+        let clip = |(r, p): (f64, f64)| (r.clamp(-max, max), p.clamp(-max, max));
+        let out = match (valid, self.filter.low_thrust) {
+            (true, _) => clip(attitude_reference(ax, ay, yaw_rad, thrust_n, af.mass_kg)),
+            (false, LowThrust::Floor) => clip(attitude_reference(ax, ay, yaw_rad, floor, af.mass_kg)),
+            (false, LowThrust::Hold) => self.held,
+        };
+        if out.0.is_finite() && out.1.is_finite() {
+            if valid {
+                self.held = out;
+            }
+            out
+        } else {
+            self.held
+        }
     }
 }
 
@@ -126,6 +154,60 @@ mod tests {
         let x_dd = u1 * (phi.cos() * theta.sin() * yaw.cos() + phi.sin() * yaw.sin()) / m;
         let y_dd = u1 * (phi.cos() * theta.sin() * yaw.sin() - phi.sin() * yaw.cos()) / m;
         assert!((x_dd - ax).abs() < 1e-12 && (y_dd - ay).abs() < 1e-12, "{x_dd} {y_dd}");
+    }
+
+    fn loop_with(low_thrust: LowThrust) -> OuterLoop {
+        let filter = ReferenceFilterConfig {
+            low_thrust,
+            ..Default::default()
+        };
+        OuterLoop::new(&PositionLoopConfig::default(), &filter)
+    }
+
+    /// Eq. (39) at U1 = 0, U1 = NaN and a tiny U1: never NaN, never +-90 deg; the floor gives
+    /// the tilt the floor thrust 0.5 m g would need, the hold keeps the last valid reference.
+    #[test]
+    fn low_or_invalid_thrust_gives_bounded_references() {
+        let af = AirframeInfo::paper();
+        let meas = Measurement {
+            velocity_m_s: [-0.05, 0.02, 0.0],
+            ..Default::default()
+        };
+        let reference = Reference {
+            position_m: [0.0, 0.0, 1.0],
+            yaw_rad: 0.0,
+        };
+        let max = ReferenceFilterConfig::default().max_tilt_deg.to_radians();
+        for mode in [LowThrust::Floor, LowThrust::Hold] {
+            let mut outer = loop_with(mode);
+            let valid = outer.update(&meas, &reference, af.weight_n(), &af, 0.0025);
+            for thrust in [0.0, f64::NAN, 1e-300, -1.0] {
+                let r = outer.update(&meas, &reference, thrust, &af, 0.0025);
+                for v in [r.value[1], r.value[2]] {
+                    assert!(v.is_finite() && v.abs() <= max, "{mode:?} U1 = {thrust}: {r:?}");
+                }
+                if mode == LowThrust::Hold {
+                    assert_eq!((r.value[1], r.value[2]), (valid.value[1], valid.value[2]));
+                } else {
+                    // a = 7 (0.05, -0.02) m/s^2 tilted by the floor thrust 0.5 m g.
+                    let g_floor = 0.5 * 9.81;
+                    let roll = (0.14f64 / g_floor).asin();
+                    let pitch = (0.35 / (g_floor * roll.cos())).asin();
+                    assert!(
+                        (r.value[1] - roll).abs() < 1e-9 && (r.value[2] - pitch).abs() < 1e-9,
+                        "{r:?}"
+                    );
+                }
+            }
+        }
+        // A huge commanded acceleration is clipped at the tilt limit, not at 90 deg.
+        let mut outer = loop_with(LowThrust::Floor);
+        let far = Reference {
+            position_m: [1000.0, 0.0, 1.0],
+            yaw_rad: 0.0,
+        };
+        let r = outer.update(&Measurement::default(), &far, af.weight_n(), &af, 0.0025);
+        assert!((r.value[2] - max).abs() < 1e-12, "{r:?}");
     }
 
     #[test]

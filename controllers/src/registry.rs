@@ -32,6 +32,7 @@
 //! let registry = Registry::default().with(Entry {
 //!     name: "hold_thrust",
 //!     description: "constant thrust equal to the weight",
+//!     sections: &["hold_thrust"],
 //!     build,
 //! });
 //! let params = Params::from_json(serde_json::json!({ "hold_thrust": { "scale": 1.0 } })).unwrap();
@@ -80,6 +81,11 @@ pub struct Entry {
     pub name: &'static str,
     /// One line for `quadsim controllers` and error messages.
     pub description: &'static str,
+    /// The sections of `[controller]` this controller reads (e.g. `["pid"]`). A scenario may
+    /// hold sections of several registered controllers, so that `controller.kind` can switch
+    /// between them: [`Registry::build`] hands the builder only these, and rejects keys that
+    /// no registered controller reads.
+    pub sections: &'static [&'static str],
     /// Constructor; it parses and validates its own parameters.
     pub build: Builder,
 }
@@ -162,6 +168,20 @@ impl Params {
     }
 }
 
+fn list(sections: &[&str]) -> String {
+    if sections.is_empty() {
+        "no settings".to_string()
+    } else {
+        sections.iter().map(|a| format!("`{a}`")).collect::<Vec<_>>().join(", ")
+    }
+}
+
+fn dedup(mut v: Vec<&str>) -> Vec<&str> {
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
 fn invalid(key: &str, reason: impl Into<String>) -> ControllerError {
     ControllerError::InvalidConfig {
         key: key.to_string(),
@@ -199,16 +219,20 @@ fn from_value<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, Cont
     })
 }
 
-/// Sections of `[controller]` that the two ITSMC controllers share.
-const ITSMC_SHARED: [&str; 3] = ["position", "reference", "surface"];
+/// Sections of `[controller]` that the two ITSMC controllers share (`design` holds the
+/// normalised parameters the gains derive from, [`crate::design::DesignParams`]).
+const ITSMC_SHARED: [&str; 4] = ["design", "position", "reference", "surface"];
 
-/// The full configuration of an ITSMC controller: its own section and the shared ones, over the
-/// defaults, validated.
-fn itsmc_config(p: &Params, kind: &str) -> Result<ControllerConfig, ControllerError> {
+/// The full configuration of an ITSMC controller: the gains derived from the airframe and the
+/// control step ([`ControllerConfig::for_airframe`] with `[controller.design]`), then the
+/// scenario's explicit keys of its own section and the shared ones on top, key by key;
+/// validated.
+fn itsmc_config(p: &Params, kind: &str, ctx: &BuildContext<'_>) -> Result<ControllerConfig, ControllerError> {
     let mut allowed = ITSMC_SHARED.to_vec();
     allowed.push(kind);
     p.only(kind, &allowed)?;
-    let d = ControllerConfig::default();
+    let design: crate::design::DesignParams = p.section("design", &Default::default())?;
+    let d = ControllerConfig::for_airframe(ctx.airframe, ctx.control_dt_s, &design)?;
     let cfg = ControllerConfig {
         kind: kind.to_string(),
         position: p.section("position", &d.position)?,
@@ -222,12 +246,12 @@ fn itsmc_config(p: &Params, kind: &str) -> Result<ControllerConfig, ControllerEr
     Ok(cfg)
 }
 
-fn build_proposed(p: &Params, _: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
-    Ok(Box::new(ProposedFtc::new(&itsmc_config(p, "proposed")?)))
+fn build_proposed(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
+    Ok(Box::new(ProposedFtc::new(&itsmc_config(p, "proposed", ctx)?)))
 }
 
-fn build_baseline(p: &Params, _: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
-    Ok(Box::new(BaselineItsmc::new(&itsmc_config(p, "baseline")?)))
+fn build_baseline(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
+    Ok(Box::new(BaselineItsmc::new(&itsmc_config(p, "baseline", ctx)?)))
 }
 
 fn build_pid(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
@@ -286,36 +310,43 @@ pub const BUILTIN: &[Entry] = &[
     Entry {
         name: "proposed",
         description: "the paper's observer-based ITSMC fault-tolerant controller, eq. (32)",
+        sections: &["design", "position", "reference", "surface", "proposed"],
         build: build_proposed,
     },
     Entry {
         name: "baseline",
         description: "ITSMC without fault estimation (the paper's compared method)",
+        sections: &["design", "position", "reference", "surface", "baseline"],
         build: build_baseline,
     },
     Entry {
         name: "pid",
         description: "cascade PID (position, attitude, body rate) with gains scaled by the airframe's mass and inertia",
+        sections: &["pid"],
         build: build_pid,
     },
     Entry {
         name: "geometric",
         description: "geometric tracking on SE(3) (Lee, Leok and McClamroch 2010), gains from the airframe's authority",
+        sections: &["geometric"],
         build: build_geometric,
     },
     Entry {
         name: "px4",
         description: "PX4-style multicopter cascade (P position, PID velocity, quaternion P attitude, PID rates), PX4 defaults",
+        sections: &["px4"],
         build: build_px4,
     },
     Entry {
         name: "open_loop",
         description: "plays rotor speeds or wrenches from a CSV file (system identification, replaying a log)",
+        sections: &["open_loop"],
         build: build_open_loop,
     },
     Entry {
         name: "external",
         description: "a controller in another process (Python, MATLAB, ...) over the lock-step protocol of docs/controller-protocol.md",
+        sections: &["external"],
         build: build_external,
     },
 ];
@@ -369,14 +400,33 @@ impl Registry {
             })
     }
 
-    /// Builds the controller `kind` from its parameters for a run.
+    /// Builds the controller `kind` for a run from the sections of `params` it reads
+    /// ([`Entry::sections`]); sections of other registered controllers are left aside, and a
+    /// key that no registered controller reads is an error naming it.
     pub fn build(
         &self,
         kind: &str,
         params: &Params,
         ctx: &BuildContext<'_>,
     ) -> Result<Box<dyn Controller>, ControllerError> {
-        (self.get(kind)?.build)(params, ctx)
+        let entry = self.get(kind)?;
+        let mut own = Map::new();
+        for (key, value) in params.table() {
+            if entry.sections.contains(&key.as_str()) {
+                own.insert(key.clone(), value.clone());
+            } else if !self.entries.iter().any(|e| e.sections.contains(&key.as_str())) {
+                let known: Vec<&str> = self.entries.iter().flat_map(|e| e.sections.iter().copied()).collect();
+                return Err(invalid(
+                    key,
+                    format!(
+                        "no registered controller reads it (`{kind}` reads {}; all sections: {})",
+                        list(entry.sections),
+                        dedup(known).join(", ")
+                    ),
+                ));
+            }
+        }
+        (entry.build)(&Params { table: own }, ctx)
     }
 }
 
@@ -419,17 +469,25 @@ mod tests {
 
     #[test]
     fn each_entry_reads_only_its_own_sections() {
-        // A section of another controller is an error naming the key and the controller.
-        let msg = err("proposed", json!({ "baseline": { "beta": 0.5 } }));
+        // Sections of other registered controllers are left aside, so a scenario can carry
+        // the gains of several controllers and switch with `controller.kind`: the pid entry
+        // never sees a bad `proposed.alpha` or the ITSMC position loop.
         assert!(
-            msg.contains("`baseline`") && msg.contains("controller `proposed`"),
-            "{msg}"
+            build(
+                "pid",
+                json!({ "pid": { "max_tilt_deg": 20.0 }, "proposed": { "alpha": 0.5 }, "position": {} })
+            )
+            .is_ok()
         );
-        let msg = err("pid", json!({ "surface": {} }));
-        assert!(msg.contains("surface") && msg.contains("`pid`"), "{msg}");
-        // A bad value of an unused controller's section no longer fails another kind: the
-        // pid entry never sees `proposed.alpha`.
-        assert!(build("pid", json!({ "pid": { "max_tilt_deg": 20.0 } })).is_ok());
+        assert!(build("proposed", json!({ "proposed": { "alpha": 0.5 } })).is_err());
+        // A section no registered controller reads is an error naming it and what is read.
+        let msg = err("pid", json!({ "pdi": {} }));
+        assert!(msg.contains("pdi") && msg.contains("`pid` reads `pid`"), "{msg}");
+        // A builder called directly still refuses what it does not read.
+        let p = Params::from_json(json!({ "surface": {} })).unwrap();
+        let af = AirframeInfo::paper();
+        let e = build_pid(&p, &ctx(&af)).err().expect("must fail").to_string();
+        assert!(e.contains("surface") && e.contains("`pid`"), "{e}");
     }
 
     #[test]
@@ -466,6 +524,7 @@ mod tests {
         let r = Registry::empty().with(Entry {
             name: "mine",
             description: "test",
+            sections: &[],
             build: hold,
         });
         let af = AirframeInfo::paper();

@@ -102,5 +102,6 @@ fn build(params: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>,
 pub const ENTRY: Entry = Entry {
     name: "pd_hover",
     description: "example plugin: PD position and attitude loops scaled by mass and inertia",
+    sections: &["pd_hover"],
     build,
 };

@@ -127,11 +127,26 @@ enum Command {
         /// show both plants side by side.
         #[arg(long, value_enum, default_value = "paper")]
         plant: ReproPlant,
+        /// Airframe URDF of the rigid-body runs (faults and disturbance scaled to it; implies
+        /// `--plant rigid`).
+        #[arg(long)]
+        airframe: Option<PathBuf>,
         /// Render each scenario's proposed and baseline runs side by side (video_<scenario>.mp4).
         #[arg(long)]
         render: bool,
         #[command(flatten)]
         video: VideoArgs,
+    },
+    /// Observer gains L0, K1, K2 and Gamma for an airframe, with their stability certificate.
+    Gains {
+        /// Airframe URDF.
+        airframe: PathBuf,
+        /// Control rate, Hz.
+        #[arg(long, default_value_t = 400.0)]
+        control_hz: f64,
+        /// Also write the report to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Fly one scenario with several controllers (same seed, wind and faults) and rank them.
     Compare {
@@ -457,9 +472,11 @@ fn run_repro(
     set: &[String],
     no_plots: bool,
     rigid: bool,
+    airframe: Option<PathBuf>,
     render: Option<&VideoArgs>,
 ) -> Result<(), Failure> {
     let opts = ReproOptions {
+        airframe,
         out,
         scenarios,
         plots: !no_plots,
@@ -614,6 +631,7 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             set,
             no_plots,
             plant,
+            airframe,
             render,
             video,
         }) => run_repro(
@@ -622,8 +640,17 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             &set,
             no_plots,
             plant == ReproPlant::Rigid,
+            airframe,
             render.then_some(&video),
         ),
+        Some(Command::Gains {
+            airframe,
+            control_hz,
+            out,
+        }) => {
+            print!("{}", crate::gains::gains_report(&airframe, control_hz, out.as_deref())?);
+            Ok(())
+        }
         Some(Command::Compare {
             scenario,
             controllers,
