@@ -505,6 +505,7 @@ mod tests {
         Reference {
             position_m: p,
             yaw_rad: 0.0,
+            ..Default::default()
         }
     }
 
@@ -597,6 +598,7 @@ mod tests {
             let reference = Reference {
                 position_m: [0.0, 0.0, 1.0],
                 yaw_rad: 0.5,
+                ..Default::default()
             };
             let run = fly(&af, start, reference, 6.0);
             let yaw = |s: &Sample| s.body.measure().euler_rad[2];
@@ -691,6 +693,7 @@ mod tests {
         let reference = Reference {
             position_m: [1.0, -0.5, 1.0],
             yaw_rad: 0.3,
+            ..Default::default()
         };
         (0..steps)
             .map(|k| {

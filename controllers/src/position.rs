@@ -140,6 +140,7 @@ mod tests {
         let reference = Reference {
             position_m: [1.0, 1.0, 1.0],
             yaw_rad: 0.0,
+            ..Default::default()
         };
         let acc = outer.acceleration(&meas, &reference, 0.0025);
         assert!((acc[0] - (2.5 * 0.8 - 7.0 * 0.05)).abs() < 1e-12);

@@ -189,6 +189,7 @@ mod tests {
         let reference = Reference {
             position_m: [1.0, -0.5, 1.0],
             yaw_rad: 0.1,
+            ..Default::default()
         };
         (0..steps)
             .map(|k| {
@@ -250,6 +251,7 @@ mod tests {
         let reference = Reference {
             position_m: [1.0, -0.5, 1.0],
             yaw_rad: 0.1,
+            ..Default::default()
         };
         let mut c = ProposedFtc::new(&ControllerConfig::default());
         let mut clamped = [false; 4];

@@ -23,13 +23,34 @@ pub struct Measurement {
     pub accel_m_s2: [f64; 3],
 }
 
-/// The setpoint of the outer loop: position and heading.
+/// The setpoint of the outer loop: position and heading, with the time derivatives a
+/// trajectory knows (feed-forward).
+///
+/// The derivatives are zero for a constant setpoint: steps report zero (the step itself is not
+/// differentiated), linear waypoints the segment's constant velocity, and the trajectories of
+/// `reference.trajectory` their analytic (or polynomial) derivatives. Build one with
+/// `Reference { position_m, yaw_rad, ..Default::default() }`. In a scenario file
+/// (`reference.initial`) only `position_m` and `yaw_rad` are read; the derivatives are not part
+/// of the file format.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Reference {
     /// Desired world-frame position, m.
     pub position_m: [f64; 3],
     /// Desired yaw, rad.
     pub yaw_rad: f64,
+    /// Desired world-frame velocity, m/s (feed-forward; zero for a constant setpoint).
+    #[serde(skip)]
+    pub velocity_m_s: [f64; 3],
+    /// Desired world-frame acceleration, m/s^2 (feed-forward).
+    #[serde(skip)]
+    pub acceleration_m_s2: [f64; 3],
+    /// Desired world-frame jerk, m/s^3 (feed-forward).
+    #[serde(skip)]
+    pub jerk_m_s3: [f64; 3],
+    /// Desired yaw rate, rad/s (feed-forward).
+    #[serde(skip)]
+    pub yaw_rate_rad_s: f64,
 }
 
 /// Limits of the virtual inputs U1..U4 (the paper's input saturation).

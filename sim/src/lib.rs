@@ -52,6 +52,7 @@ pub mod sensors;
 pub mod signal;
 pub mod summary;
 pub mod tables;
+pub mod trajectory;
 #[cfg(feature = "render")]
 pub mod video;
 pub mod wind;

@@ -299,39 +299,86 @@ pub struct Waypoint {
 }
 
 /// `[reference]`.
+///
+/// Either a constant setpoint with `steps` and linear `waypoints`, or a smooth `trajectory`
+/// with feed-forward (module [`crate::trajectory`]); a trajectory together with `steps` or
+/// `waypoints` is rejected at load.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReferenceConfig {
-    /// Reference before the first step.
+    /// Reference before the first step (not used with a `trajectory`).
     pub initial: Reference,
     /// Steps of single axes, in any order.
     pub steps: Vec<ReferenceStep>,
     /// Waypoints (every axis at once), in any order, joined linearly in time; `steps` override
     /// their axis from their time on.
     pub waypoints: Vec<Waypoint>,
+    /// A smooth trajectory (`circle`, `figure_eight`, `min_snap`) giving position, velocity,
+    /// acceleration, jerk, yaw and yaw rate.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<crate::trajectory::TrajectoryConfig>,
 }
 
 impl ReferenceConfig {
-    /// The steps in time order (stable for equal times: file order wins last).
-    pub fn schedule(&self) -> ReferenceSchedule {
+    /// Checks the trajectory and that it is not combined with steps or waypoints; errors are
+    /// (dotted key, reason).
+    pub fn validate_trajectory(&self) -> Result<(), (String, String)> {
+        let Some(t) = &self.trajectory else {
+            return Ok(());
+        };
+        for (key, n) in [("reference.steps", self.steps.len()), ("reference.waypoints", self.waypoints.len())] {
+            if n > 0 {
+                return Err((
+                    key.into(),
+                    "cannot be combined with reference.trajectory (the trajectory defines the whole \
+                     reference and its derivatives); remove one of them"
+                        .into(),
+                ));
+            }
+        }
+        t.validate("reference.trajectory")
+    }
+
+    /// The schedule, or the (dotted key, reason) of an invalid trajectory.
+    pub fn try_schedule(&self) -> Result<ReferenceSchedule, (String, String)> {
+        self.validate_trajectory()?;
+        let trajectory = match &self.trajectory {
+            Some(t) => Some(t.build("reference.trajectory")?),
+            None => None,
+        };
         let mut steps = self.steps.clone();
         steps.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         let mut waypoints = self.waypoints.clone();
         waypoints.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
-        ReferenceSchedule {
+        Ok(ReferenceSchedule {
             initial: self.initial,
             current: self.initial,
             steps,
             next: 0,
             waypoints,
             segment: 0,
+            trajectory,
+        })
+    }
+
+    /// The steps in time order (stable for equal times: file order wins last).
+    ///
+    /// # Panics
+    /// On a trajectory that [`ReferenceConfig::validate_trajectory`] rejects; a loaded scenario
+    /// has passed it (use [`ReferenceConfig::try_schedule`] for unchecked ones).
+    pub fn schedule(&self) -> ReferenceSchedule {
+        match self.try_schedule() {
+            Ok(s) => s,
+            Err((key, reason)) => panic!("invalid {key} (the scenario was not validated): {reason}"),
         }
     }
 }
 
 /// A reference schedule read forward in time (no allocation per step). Waypoints are reached
 /// at their times, moving linearly in between (from the initial reference at t = 0 to the
-/// first waypoint); steps then set their axis from their time on.
+/// first waypoint) and reporting the segment's constant velocity and yaw rate; steps then set
+/// their axis from their time on, with zero derivatives on that axis. A trajectory gives the
+/// whole reference with its analytic derivatives.
 #[derive(Debug, Clone)]
 pub struct ReferenceSchedule {
     initial: Reference,
@@ -340,6 +387,25 @@ pub struct ReferenceSchedule {
     next: usize,
     waypoints: Vec<Waypoint>,
     segment: usize,
+    trajectory: Option<crate::trajectory::Follower>,
+}
+
+/// Sets one axis of `r` to a step's value, with zero derivatives.
+fn apply_step(r: &mut Reference, s: &ReferenceStep) {
+    let k = match s.axis {
+        Axis::X => 0,
+        Axis::Y => 1,
+        Axis::Z => 2,
+        Axis::Yaw => {
+            r.yaw_rad = s.value;
+            r.yaw_rate_rad_s = 0.0;
+            return;
+        }
+    };
+    r.position_m[k] = s.value;
+    r.velocity_m_s[k] = 0.0;
+    r.acceleration_m_s2[k] = 0.0;
+    r.jerk_m_s3[k] = 0.0;
 }
 
 impl ReferenceSchedule {
@@ -350,6 +416,7 @@ impl ReferenceSchedule {
             return Some(Reference {
                 position_m: last.position_m,
                 yaw_rad: last.yaw_rad,
+                ..Default::default()
             });
         }
         while self.waypoints[self.segment].time_s <= t_s {
@@ -360,38 +427,35 @@ impl ReferenceSchedule {
             Some(a) => (a.time_s, a.position_m, a.yaw_rad),
             None => (0.0, self.initial.position_m, self.initial.yaw_rad),
         };
-        let f = if b.time_s > t0 {
-            ((t_s - t0) / (b.time_s - t0)).clamp(0.0, 1.0)
+        let span = b.time_s - t0;
+        let (f, rate) = if span > 0.0 {
+            (((t_s - t0) / span).clamp(0.0, 1.0), 1.0 / span)
         } else {
-            1.0
+            (1.0, 0.0)
         };
         Some(Reference {
             position_m: std::array::from_fn(|k| p0[k] + f * (b.position_m[k] - p0[k])),
             yaw_rad: y0 + f * (b.yaw_rad - y0),
+            velocity_m_s: std::array::from_fn(|k| rate * (b.position_m[k] - p0[k])),
+            yaw_rate_rad_s: rate * (b.yaw_rad - y0),
+            ..Default::default()
         })
     }
 
     /// The reference at `t_s`; times must not decrease between calls.
     pub fn advance(&mut self, t_s: f64) -> Reference {
+        if let Some(t) = &mut self.trajectory {
+            return t.advance(t_s);
+        }
         while let Some(s) = self.steps.get(self.next).filter(|s| s.time_s <= t_s) {
-            match s.axis {
-                Axis::X => self.current.position_m[0] = s.value,
-                Axis::Y => self.current.position_m[1] = s.value,
-                Axis::Z => self.current.position_m[2] = s.value,
-                Axis::Yaw => self.current.yaw_rad = s.value,
-            }
+            apply_step(&mut self.current, s);
             self.next += 1;
         }
         let Some(mut r) = self.waypoint_reference(t_s) else {
             return self.current;
         };
         for s in &self.steps[..self.next] {
-            match s.axis {
-                Axis::X => r.position_m[0] = s.value,
-                Axis::Y => r.position_m[1] = s.value,
-                Axis::Z => r.position_m[2] = s.value,
-                Axis::Yaw => r.yaw_rad = s.value,
-            }
+            apply_step(&mut r, s);
         }
         r
     }
@@ -407,6 +471,7 @@ mod tests {
             initial: Reference {
                 position_m: [0.0, 0.0, 1.0],
                 yaw_rad: 0.0,
+                ..Default::default()
             },
             steps: vec![ReferenceStep {
                 time_s: 5.0,
@@ -425,6 +490,7 @@ mod tests {
                     yaw_rad: 1.0,
                 },
             ],
+            trajectory: None,
         };
         let mut s = cfg.schedule();
         assert_eq!(s.advance(1.0).position_m, [1.0, 0.0, 1.0]);
@@ -432,9 +498,48 @@ mod tests {
         let r = s.advance(3.0);
         assert_eq!(r.position_m, [2.0, 2.0, 1.0]);
         assert_eq!(r.yaw_rad, 0.5);
+        assert_eq!(r.velocity_m_s, [0.0, 2.0, 0.0]);
+        assert_eq!(r.yaw_rate_rad_s, 0.5);
         assert_eq!(s.advance(4.5).position_m, [2.0, 4.0, 1.0]);
         // The step on z overrides the waypoints' z from 5 s on.
-        assert_eq!(s.advance(6.0).position_m, [2.0, 4.0, 2.0]);
+        let r = s.advance(6.0);
+        assert_eq!(r.position_m, [2.0, 4.0, 2.0]);
+        assert_eq!(r.velocity_m_s, [0.0; 3]);
+    }
+
+    #[test]
+    fn steps_report_zero_derivatives_and_override_a_waypoint_axis_velocity() {
+        let cfg = ReferenceConfig {
+            steps: vec![ReferenceStep {
+                time_s: 1.0,
+                axis: Axis::X,
+                value: 5.0,
+            }],
+            waypoints: vec![Waypoint {
+                time_s: 4.0,
+                position_m: [4.0, 8.0, 0.0],
+                yaw_rad: 0.0,
+            }],
+            ..Default::default()
+        };
+        let mut s = cfg.schedule();
+        assert_eq!(s.advance(0.5).velocity_m_s, [1.0, 2.0, 0.0]);
+        let r = s.advance(2.0);
+        assert_eq!(r.position_m, [5.0, 4.0, 0.0]);
+        assert_eq!(r.velocity_m_s, [0.0, 2.0, 0.0]);
+    }
+
+    #[test]
+    fn a_trajectory_with_steps_or_waypoints_is_rejected() {
+        let text = "duration = 5.0\n[reference]\nsteps = [{ time_s = 1.0, axis = \"x\", value = 1.0 }]\n\
+                    [reference.trajectory]\nkind = \"circle\"\ncentre_m = [0.0, 0.0, 1.0]\nradius_m = 1.0\nperiod_s = 4.0\n";
+        let e = load_str(text, std::path::Path::new("t.toml"), &[]).expect_err("rejected");
+        let msg = e.to_string();
+        assert!(msg.contains("reference.steps") && msg.contains("t.toml"), "{msg}");
+        let text = "duration = 5.0\n[reference.trajectory]\nkind = \"figure_eight\"\ncentre_m = [0.0, 0.0, 1.0]\n\
+                    half_size_m = [1.0, 0.0]\nperiod_s = 4.0\n";
+        let msg = load_str(text, std::path::Path::new("t.toml"), &[]).expect_err("rejected").to_string();
+        assert!(msg.contains("reference.trajectory.half_size_m[1]"), "{msg}");
     }
 }
 

@@ -69,6 +69,7 @@ pub fn validate(s: &Scenario) -> Check {
     for (i, w) in s.reference.waypoints.iter().enumerate() {
         non_negative(&format!("reference.waypoints[{i}].time_s"), w.time_s)?;
     }
+    s.reference.validate_trajectory()?;
     // The rigid plant's rotor count is known once its airframe is loaded (checked again then).
     let rotors = (s.plant.kind == super::PlantKind::Rigid).then_some(usize::MAX);
     s.faults.validate(rotors)?;
