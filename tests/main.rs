@@ -14,5 +14,6 @@ mod paper;
 mod plant_physics;
 mod rigid;
 mod simulation;
+mod trajectories;
 #[cfg(feature = "render")]
 mod video;

@@ -320,6 +320,9 @@ pub struct PidConfig {
     pub attitude: AttitudePConfig,
     /// Body-rate PID loop (rate errors -> angular-acceleration command).
     pub rate: RatePidConfig,
+    /// Use the reference's derivatives (a trajectory's velocity, acceleration and yaw rate) as
+    /// feed-forward (module [`crate::pid`]). Without derivatives (steps) it changes nothing.
+    pub feedforward: bool,
 }
 
 impl PidConfig {
@@ -345,6 +348,7 @@ impl Default for PidConfig {
             altitude: AltitudePidConfig::default(),
             attitude: AttitudePConfig::default(),
             rate: RatePidConfig::default(),
+            feedforward: true,
         }
     }
 }

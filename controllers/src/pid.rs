@@ -17,6 +17,14 @@
 //! 5. rate: PID on the body-rate errors gives `alpha` (rad/s^2), and the torque is
 //!    `I alpha + omega x (I omega)` (I diagonal), clamped into `u2..u4_max_nm`.
 //!
+//! Feed-forward (`feedforward = true`, the default): with the reference velocity `v_d`,
+//! acceleration `a_d` and yaw rate `r_d` of a trajectory, step 1 becomes
+//! `Delta = kp_out (x_d - x) + v_d - x_dot`, `a = kp_in Delta + ki_in int(Delta) + kd_in
+//! Delta_dot + a_d`, and `a_z = kp (z_d - z) + ki int(z_d - z) + kd (v_d,z - z_dot) + a_d,z`;
+//! step 4 adds `r_d` to the yaw Euler-rate setpoint. The tracking error then obeys the
+//! homogeneous loop (driven only by the inner loops' lag) instead of lagging the reference.
+//! The reference jerk is not used. Zero derivatives (steps) leave every command bit-identical.
+//!
 //! The integrals use conditional anti-windup (they stop while their output is saturated in the
 //! direction their error pushes); the altitude integral also stops while `|z_dot|` exceeds
 //! `integral_max_speed_m_s`.
@@ -26,7 +34,7 @@ use crate::controller::Controller;
 use crate::error::ControllerError;
 use crate::filter::DirtyDerivative;
 use crate::position::attitude_reference;
-use crate::types::{AirframeInfo, Command, ControlInput};
+use crate::types::{AirframeInfo, Command, ControlInput, Reference};
 
 /// Telemetry of the PID controller, with units.
 const TELEMETRY: [&str; 12] = [
@@ -55,6 +63,12 @@ const MIN_TILT_COSINE: f64 = 0.5;
 fn wrap_pi(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
     (a + PI).rem_euclid(TAU) - PI
+}
+
+/// `x + term` when feed-forward is on and the term is non-zero, else `x` unchanged (so that a
+/// reference without derivatives gives bit-identical commands, signed zeros included).
+fn plus(x: f64, feedforward: bool, term: f64) -> f64 {
+    if feedforward && term != 0.0 { x + term } else { x }
 }
 
 /// Conditional anti-windup: integrate unless the output is saturated (`excess` = raw - clamped
@@ -124,10 +138,14 @@ impl CascadePid {
         }
     }
 
-    /// Vertical acceleration command (m/s^2) and its excess over the clamp.
-    fn altitude(&self, e_z: f64, vz: f64, g: f64) -> (f64, f64) {
+    /// Vertical acceleration command (m/s^2) and its excess over the clamp, with the
+    /// reference's vertical velocity and acceleration as feed-forward.
+    fn altitude(&self, e_z: f64, vz: f64, reference: &Reference, g: f64) -> (f64, f64) {
         let a = &self.cfg.altitude;
+        let ff = self.cfg.feedforward;
         let raw = a.kp * e_z + a.ki * self.z_integral - a.kd * vz;
+        let raw = plus(raw, ff, a.kd * reference.velocity_m_s[2]);
+        let raw = plus(raw, ff, reference.acceleration_m_s2[2]);
         let lo = (-a.max_accel_m_s2).max((MIN_COLLECTIVE_FRACTION - 1.0) * g);
         let a_z = raw.clamp(lo, a.max_accel_m_s2);
         (a_z, raw - a_z)
@@ -141,13 +159,16 @@ impl CascadePid {
         let mut raw = [0.0; 2];
         let mut delta = [0.0; 2];
         for k in 0..2 {
+            let ff = self.cfg.feedforward;
             delta[k] = p.kp_out[k] * (r.position_m[k] - m.position_m[k]) - m.velocity_m_s[k];
+            delta[k] = plus(delta[k], ff, r.velocity_m_s[k]);
             let d_delta = if p.kd_in[k] != 0.0 {
                 self.pos_delta_rate[k].update(delta[k], input.dt_s)
             } else {
                 0.0
             };
             raw[k] = p.kp_in[k] * delta[k] + p.ki_in[k] * self.pos_integral[k] + p.kd_in[k] * d_delta;
+            raw[k] = plus(raw[k], ff, r.acceleration_m_s2[k]);
         }
         let mut acc = raw.map(|a| a.clamp(-p.max_accel_m_s2, p.max_accel_m_s2));
         let norm = acc[0].hypot(acc[1]);
@@ -175,7 +196,7 @@ impl CascadePid {
         // 1. Altitude and horizontal accelerations.
         let e_z = reference.position_m[2] - meas.position_m[2];
         let vz = meas.velocity_m_s[2];
-        let (a_z, z_excess) = self.altitude(e_z, vz, g);
+        let (a_z, z_excess) = self.altitude(e_z, vz, reference, g);
         let collective = g + a_z;
         let a_h_max = collective * self.cfg.max_tilt_deg.to_radians().sin();
         let ([a_x, a_y], delta, pos_excess) = self.horizontal(input, a_h_max);
@@ -194,6 +215,7 @@ impl CascadePid {
         let kp_att = self.cfg.attitude.kp;
         let e_att = [phi_d - phi, theta_d - theta, wrap_pi(psi_d - psi)];
         let [dphi, dtheta, dpsi] = std::array::from_fn(|i| kp_att[i] * e_att[i]);
+        let dpsi = plus(dpsi, self.cfg.feedforward, reference.yaw_rate_rad_s);
         let (sphi, cphi) = phi.sin_cos();
         let (stheta, ctheta) = theta.sin_cos();
         let body = [

@@ -60,8 +60,10 @@ impl OuterLoop {
         let mut acc = [0.0; 2];
         for (k, a) in acc.iter_mut().enumerate() {
             let delta = self.cfg.kp_out[k] * (reference.position_m[k] - meas.position_m[k]) - meas.velocity_m_s[k];
+            let delta = feedforward(delta, reference.velocity_m_s[k]);
             let d_delta = self.delta_rate[k].update(delta, dt_s);
             let raw = self.cfg.kp_in[k] * delta + self.cfg.ki_in[k] * self.integral[k] + self.cfg.kd_in[k] * d_delta;
+            let raw = feedforward(raw, reference.acceleration_m_s2[k]);
             *a = raw.clamp(-self.cfg.max_accel_m_s2, self.cfg.max_accel_m_s2);
             // Integrate only while the output is not clamped (conditional anti-windup).
             if raw == *a {
@@ -88,6 +90,10 @@ impl OuterLoop {
             value: [reference.position_m[2], roll, pitch, reference.yaw_rad],
             ..Default::default()
         };
+        // Trajectory feed-forward of the z and yaw channels (zero for steps).
+        out.rate[0] = reference.velocity_m_s[2];
+        out.accel[0] = reference.acceleration_m_s2[2];
+        out.rate[3] = reference.yaw_rate_rad_s;
         for k in 0..2 {
             let rate = self.angle_rate[k].update(out.value[k + 1], dt_s);
             out.rate[k + 1] = rate;
@@ -98,6 +104,12 @@ impl OuterLoop {
         }
         out
     }
+}
+
+/// Trajectory feed-forward (issue 10): `x + term`, or `x` unchanged when the reference has no
+/// such derivative, so that the paper's step references give bit-identical commands.
+fn feedforward(x: f64, term: f64) -> f64 {
+    if term != 0.0 { x + term } else { x }
 }
 
 /// Eq. (39): roll and pitch (rad) that tilt the thrust `thrust_n` to give the horizontal

@@ -47,6 +47,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "rotor_failure.toml",
         include_str!("../../../assets/scenarios/rotor_failure.toml"),
     ),
+    (
+        "figure_eight",
+        "figure_eight.toml",
+        include_str!("../../../assets/scenarios/figure_eight.toml"),
+    ),
 ];
 
 /// The TOML text and file name of a built-in scenario, by name (`paper_sensor_fault`) or file

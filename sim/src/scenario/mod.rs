@@ -326,7 +326,10 @@ impl ReferenceConfig {
         let Some(t) = &self.trajectory else {
             return Ok(());
         };
-        for (key, n) in [("reference.steps", self.steps.len()), ("reference.waypoints", self.waypoints.len())] {
+        for (key, n) in [
+            ("reference.steps", self.steps.len()),
+            ("reference.waypoints", self.waypoints.len()),
+        ] {
             if n > 0 {
                 return Err((
                     key.into(),
@@ -538,7 +541,9 @@ mod tests {
         assert!(msg.contains("reference.steps") && msg.contains("t.toml"), "{msg}");
         let text = "duration = 5.0\n[reference.trajectory]\nkind = \"figure_eight\"\ncentre_m = [0.0, 0.0, 1.0]\n\
                     half_size_m = [1.0, 0.0]\nperiod_s = 4.0\n";
-        let msg = load_str(text, std::path::Path::new("t.toml"), &[]).expect_err("rejected").to_string();
+        let msg = load_str(text, std::path::Path::new("t.toml"), &[])
+            .expect_err("rejected")
+            .to_string();
         assert!(msg.contains("reference.trajectory.half_size_m[1]"), "{msg}");
     }
 }

@@ -88,7 +88,10 @@ impl Circle {
         finite(format!("{prefix}.phase_rad"), &[cfg.phase_rad])?;
         finite(format!("{prefix}.start_s"), &[cfg.start_s])?;
         if cfg.start_s < 0.0 {
-            return Err((format!("{prefix}.start_s"), format!("must not be negative, got {}", cfg.start_s)));
+            return Err((
+                format!("{prefix}.start_s"),
+                format!("must not be negative, got {}", cfg.start_s),
+            ));
         }
         Ok(Self {
             cfg: cfg.clone(),
@@ -152,7 +155,10 @@ mod tests {
             let (e1, e2) = plane.axes();
             for &t in &ts {
                 let k = c.at(t);
-                let d = [k.position_m[e1] - c.cfg.centre_m[e1], k.position_m[e2] - c.cfg.centre_m[e2]];
+                let d = [
+                    k.position_m[e1] - c.cfg.centre_m[e1],
+                    k.position_m[e2] - c.cfg.centre_m[e2],
+                ];
                 assert!((d[0].hypot(d[1]) - 2.0).abs() < 1e-12);
                 let speed = k.velocity_m_s.iter().map(|v| v * v).sum::<f64>().sqrt();
                 assert!((speed - 2.0 * std::f64::consts::TAU / 5.0).abs() < 1e-12);
@@ -177,9 +183,15 @@ mod tests {
     fn bad_parameters_name_their_key() {
         let mut cfg = circle(Plane::Xy).cfg;
         cfg.radius_m = 0.0;
-        assert_eq!(Circle::new(&cfg, "reference.trajectory").unwrap_err().0, "reference.trajectory.radius_m");
+        assert_eq!(
+            Circle::new(&cfg, "reference.trajectory").unwrap_err().0,
+            "reference.trajectory.radius_m"
+        );
         cfg.radius_m = 1.0;
         cfg.period_s = -1.0;
-        assert_eq!(Circle::new(&cfg, "reference.trajectory").unwrap_err().0, "reference.trajectory.period_s");
+        assert_eq!(
+            Circle::new(&cfg, "reference.trajectory").unwrap_err().0,
+            "reference.trajectory.period_s"
+        );
     }
 }

@@ -67,7 +67,10 @@ impl FigureEight {
         positive(format!("{prefix}.period_s"), cfg.period_s)?;
         finite(format!("{prefix}.start_s"), &[cfg.start_s])?;
         if cfg.start_s < 0.0 {
-            return Err((format!("{prefix}.start_s"), format!("must not be negative, got {}", cfg.start_s)));
+            return Err((
+                format!("{prefix}.start_s"),
+                format!("must not be negative, got {}", cfg.start_s),
+            ));
         }
         Ok(Self {
             cfg: cfg.clone(),

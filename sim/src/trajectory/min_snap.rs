@@ -18,7 +18,9 @@
 //!
 //! Before `t_0` and after `t_N` the reference rests at the first and last waypoint.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
+#[cfg(test)]
+use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
 use super::{Kinematics, YawPolicy, finite};
@@ -77,12 +79,22 @@ pub struct MinSnap {
 
 /// `k! / (k - n)!` (0 when n > k).
 fn falling(k: usize, n: usize) -> f64 {
-    if n > k { 0.0 } else { ((k - n + 1)..=k).map(|v| v as f64).product() }
+    if n > k {
+        0.0
+    } else {
+        ((k - n + 1)..=k).map(|v| v as f64).product()
+    }
 }
 
 /// Row of `d^n p / ds^n` at `s` (coefficients of c_0..c_7).
 fn basis(n: usize, s: f64) -> [f64; COEFFS] {
-    std::array::from_fn(|k| if k < n { 0.0 } else { falling(k, n) * s.powi((k - n) as i32) })
+    std::array::from_fn(|k| {
+        if k < n {
+            0.0
+        } else {
+            falling(k, n) * s.powi((k - n) as i32)
+        }
+    })
 }
 
 impl MinSnap {
@@ -99,7 +111,10 @@ impl MinSnap {
             let key = format!("{prefix}.waypoints[{i}]");
             finite(format!("{key}.position_m"), &p.position_m)?;
             if !(p.time_s.is_finite() && p.time_s >= 0.0) {
-                return Err((format!("{key}.time_s"), format!("must be finite and not negative, got {}", p.time_s)));
+                return Err((
+                    format!("{key}.time_s"),
+                    format!("must be finite and not negative, got {}", p.time_s),
+                ));
             }
             if i > 0 && p.time_s <= w[i - 1].time_s {
                 return Err((
@@ -281,7 +296,12 @@ mod tests {
         for w in &cfg.waypoints {
             let k = m.at(w.time_s);
             for i in 0..3 {
-                assert!((k.position_m[i] - w.position_m[i]).abs() < 1e-9, "{:?} vs {:?}", k.position_m, w);
+                assert!(
+                    (k.position_m[i] - w.position_m[i]).abs() < 1e-9,
+                    "{:?} vs {:?}",
+                    k.position_m,
+                    w
+                );
             }
         }
         for t in [1.0, 12.0] {
@@ -301,7 +321,10 @@ mod tests {
             for n in 1..=4 {
                 let (l, r) = (m.segment_derivative(seg, n, 1.0), m.segment_derivative(seg + 1, n, 0.0));
                 for i in 0..3 {
-                    assert!((l[i] - r[i]).abs() < 1e-8 * (1.0 + l[i].abs()), "seg {seg} n {n}: {l:?} {r:?}");
+                    assert!(
+                        (l[i] - r[i]).abs() < 1e-8 * (1.0 + l[i].abs()),
+                        "seg {seg} n {n}: {l:?} {r:?}"
+                    );
                 }
             }
         }
@@ -321,7 +344,9 @@ mod tests {
             .map(|&t| {
                 let seg = m.times_s.partition_point(|&ti| ti <= t) - 1;
                 let s = (t - m.times_s[seg]) / (m.times_s[seg + 1] - m.times_s[seg]);
-                m.segment_derivative(seg, 4, s).iter().fold(0.0f64, |a, v| a.max(v.abs()))
+                m.segment_derivative(seg, 4, s)
+                    .iter()
+                    .fold(0.0f64, |a, v| a.max(v.abs()))
             })
             .fold(0.0, f64::max);
         assert!(snap < 10.0, "{snap}");

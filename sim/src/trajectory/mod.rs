@@ -105,7 +105,10 @@ impl TrajectoryConfig {
             TrajectoryConfig::MinSnap(m) => (Path::MinSnap(MinSnap::new(m, prefix)?), m.yaw()),
         };
         if !yaw.yaw_rad.is_finite() {
-            return Err((format!("{prefix}.yaw_rad"), format!("must be finite, got {}", yaw.yaw_rad)));
+            return Err((
+                format!("{prefix}.yaw_rad"),
+                format!("must be finite, got {}", yaw.yaw_rad),
+            ));
         }
         Ok(Follower {
             path,
