@@ -741,6 +741,73 @@ mod tests {
             .collect()
     }
 
+    /// A reference without derivatives gives bit-identical commands with or without
+    /// feed-forward.
+    #[test]
+    fn feedforward_changes_nothing_without_derivatives() {
+        let on = busy_config();
+        let mut off = busy_config();
+        off.pid.feedforward = false;
+        assert_eq!(
+            commands(&mut CascadePid::new(&on), 400),
+            commands(&mut CascadePid::new(&off), 400)
+        );
+    }
+
+    /// With feed-forward the commanded acceleration is the reference's when the vehicle is on
+    /// the reference (position and velocity errors zero), whatever the airframe; without, the
+    /// loops brake the reference velocity.
+    #[test]
+    fn on_the_reference_the_command_is_the_reference_acceleration() {
+        for (name, af) in airframes() {
+            let reference = Reference {
+                position_m: [1.0, 2.0, 1.0],
+                velocity_m_s: [0.5, -0.3, 0.2],
+                acceleration_m_s2: [0.4, -0.6, 0.3],
+                yaw_rate_rad_s: 0.2,
+                ..Default::default()
+            };
+            let m = Measurement {
+                position_m: reference.position_m,
+                velocity_m_s: reference.velocity_m_s,
+                ..Default::default()
+            };
+            for ff in [true, false] {
+                let mut cfg = ControllerConfig::default();
+                cfg.pid.feedforward = ff;
+                let mut c = CascadePid::new(&cfg);
+                let input = ControlInput {
+                    time_s: 0.0,
+                    step: 0,
+                    dt_s: CONTROL_DT,
+                    measurement: &m,
+                    reference: &reference,
+                    airframe: &af,
+                    applied_wrench: None,
+                };
+                c.update(&input).expect("command");
+                // Without feed-forward the loops damp the reference velocity as an error.
+                let (kp_in, kd_z) = (cfg.pid.position.kp_in, cfg.pid.altitude.kd);
+                let v = reference.velocity_m_s;
+                let want = if ff {
+                    reference.acceleration_m_s2
+                } else {
+                    [-kp_in[0] * v[0], -kp_in[1] * v[1], -kd_z * v[2]]
+                };
+                for i in 0..3 {
+                    assert!(
+                        (c.accel_cmd[i] - want[i]).abs() < 1e-12,
+                        "{name} ff {ff}: {:?}",
+                        c.accel_cmd
+                    );
+                }
+                // Yaw on target: the yaw-rate setpoint is the reference's yaw rate (level attitude).
+                let r_want = if ff { 0.2 } else { 0.0 };
+                assert!((c.rate_ref[2] - r_want).abs() < 1e-12, "{name}: {:?}", c.rate_ref);
+            }
+        }
+    }
+
     #[test]
     fn reset_returns_to_the_initial_state() {
         for cfg in [ControllerConfig::default(), busy_config()] {
