@@ -794,12 +794,8 @@ mod tests {
                 } else {
                     [-kp_in[0] * v[0], -kp_in[1] * v[1], -kd_z * v[2]]
                 };
-                for i in 0..3 {
-                    assert!(
-                        (c.accel_cmd[i] - want[i]).abs() < 1e-12,
-                        "{name} ff {ff}: {:?}",
-                        c.accel_cmd
-                    );
+                for (got, want) in c.accel_cmd.iter().zip(want) {
+                    assert!((got - want).abs() < 1e-12, "{name} ff {ff}: {:?}", c.accel_cmd);
                 }
                 // Yaw on target: the yaw-rate setpoint is the reference's yaw rate (level attitude).
                 let r_want = if ff { 0.2 } else { 0.0 };

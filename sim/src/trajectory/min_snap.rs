@@ -404,16 +404,12 @@ mod tests {
         // A is full row rank: the null space has 8N - (6N + 2) dimensions.
         assert_eq!(null.len(), 2 * (times.len() - 1) - 2);
         for z in &null {
-            assert!((&a_mul(&times, &positions, z)).norm() < 1e-9);
+            assert!((&a * z).norm() < 1e-9);
             for eps in [1e-3, -1e-3] {
                 let j = cost_of(&times, &(&c + z * eps));
                 assert!(j > j0, "J {j} <= J0 {j0}");
             }
         }
-    }
-
-    fn a_mul(times: &[f64], positions: &[[f64; 3]], z: &DVector<f64>) -> DVector<f64> {
-        constraints(times, positions).0 * z
     }
 
     #[test]
