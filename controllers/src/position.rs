@@ -90,9 +90,10 @@ impl OuterLoop {
             value: [reference.position_m[2], roll, pitch, reference.yaw_rad],
             ..Default::default()
         };
-        // Trajectory feed-forward of the z and yaw channels (zero for steps).
-        out.rate[0] = reference.velocity_m_s[2];
-        out.accel[0] = reference.acceleration_m_s2[2];
+        // Trajectory feed-forward of the yaw channel (zero for steps). The z channel's rate and
+        // acceleration are NOT fed forward: the vertical velocity of linear waypoints steps at
+        // every waypoint, and feeding it to the ITSMC z channel tilted the flagship
+        // (obstacle_gusts, proposed) to 90 deg at t = 10.03 s (measured, issue 10).
         out.rate[3] = reference.yaw_rate_rad_s;
         for k in 0..2 {
             let rate = self.angle_rate[k].update(out.value[k + 1], dt_s);

@@ -532,6 +532,16 @@ mod tests {
         assert_eq!(r.velocity_m_s, [0.0, 2.0, 0.0]);
     }
 
+    /// The resolved scenario (written next to a run's log) reads back to the same trajectory.
+    #[test]
+    fn a_trajectory_survives_the_resolved_scenario_round_trip() {
+        let (sc, _) = load("figure_eight", &[]).expect("built-in loads");
+        assert!(sc.reference.trajectory.is_some());
+        let text = toml::to_string(&sc).expect("serializes");
+        let back: Scenario = toml::from_str(&text).expect("reads back");
+        assert_eq!(back.reference, sc.reference);
+    }
+
     #[test]
     fn a_trajectory_with_steps_or_waypoints_is_rejected() {
         let text = "duration = 5.0\n[reference]\nsteps = [{ time_s = 1.0, axis = \"x\", value = 1.0 }]\n\
