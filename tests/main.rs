@@ -19,5 +19,6 @@ mod plugins;
 mod properties;
 mod rigid;
 mod simulation;
+mod trajectories;
 #[cfg(feature = "render")]
 mod video;

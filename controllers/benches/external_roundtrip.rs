@@ -28,6 +28,7 @@ fn main() {
     let reference = Reference {
         position_m: [0.0, 0.0, 1.0],
         yaw_rad: 0.0,
+        ..Default::default()
     };
     let mut rates = Vec::new();
     for run in 0..3 {

@@ -63,6 +63,10 @@ pub struct PositionLoopConfig {
     pub derivative_tau_s: f64,
     /// Limit on the commanded horizontal acceleration per axis, m/s^2.
     pub max_accel_m_s2: f64,
+    /// Feed the reference's velocity (into Delta) and acceleration (into the command) forward
+    /// when the reference provides them (trajectories, linear waypoints); steps have none, so
+    /// the paper's runs are the same either way.
+    pub feedforward: bool,
 }
 
 impl Default for PositionLoopConfig {
@@ -74,6 +78,7 @@ impl Default for PositionLoopConfig {
             kd_in: [0.0; 2],
             derivative_tau_s: 0.05,
             max_accel_m_s2: 20.0,
+            feedforward: true,
         }
     }
 }
@@ -350,6 +355,9 @@ pub struct PidConfig {
     pub attitude: AttitudePConfig,
     /// Body-rate PID loop (rate errors -> angular-acceleration command).
     pub rate: RatePidConfig,
+    /// Use the reference's derivatives (a trajectory's velocity, acceleration and yaw rate) as
+    /// feed-forward (module [`crate::pid`]). Without derivatives (steps) it changes nothing.
+    pub feedforward: bool,
 }
 
 impl PidConfig {
@@ -363,6 +371,7 @@ impl PidConfig {
             kd_in: [0.0; 2],
             derivative_tau_s: 0.05,
             max_accel_m_s2: 20.0,
+            feedforward: true,
         }
     }
 }
@@ -375,6 +384,7 @@ impl Default for PidConfig {
             altitude: AltitudePidConfig::default(),
             attitude: AttitudePConfig::default(),
             rate: RatePidConfig::default(),
+            feedforward: true,
         }
     }
 }
@@ -390,6 +400,7 @@ struct PidPositionPatch {
     kd_in: [f64; 2],
     derivative_tau_s: f64,
     max_accel_m_s2: f64,
+    feedforward: bool,
 }
 
 fn pid_position_patch() -> PidPositionPatch {
@@ -401,6 +412,7 @@ fn pid_position_patch() -> PidPositionPatch {
         kd_in: p.kd_in,
         derivative_tau_s: p.derivative_tau_s,
         max_accel_m_s2: p.max_accel_m_s2,
+        feedforward: p.feedforward,
     }
 }
 
@@ -415,6 +427,7 @@ fn deserialize_pid_position<'de, D: Deserializer<'de>>(d: D) -> Result<PositionL
         kd_in: p.kd_in,
         derivative_tau_s: p.derivative_tau_s,
         max_accel_m_s2: p.max_accel_m_s2,
+        feedforward: p.feedforward,
     })
 }
 

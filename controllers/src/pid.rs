@@ -17,6 +17,14 @@
 //! 5. rate: PID on the body-rate errors gives `alpha` (rad/s^2), and the torque is
 //!    `I alpha + omega x (I omega)` (I diagonal), clamped into `u2..u4_max_nm`.
 //!
+//! Feed-forward (`feedforward = true`, the default): with the reference velocity `v_d`,
+//! acceleration `a_d` and yaw rate `r_d` of a trajectory, step 1 becomes
+//! `Delta = kp_out (x_d - x) + v_d - x_dot`, `a = kp_in Delta + ki_in int(Delta) + kd_in
+//! Delta_dot + a_d`, and `a_z = kp (z_d - z) + ki int(z_d - z) + kd (v_d,z - z_dot) + a_d,z`;
+//! step 4 adds `r_d` to the yaw Euler-rate setpoint. The tracking error then obeys the
+//! homogeneous loop (driven only by the inner loops' lag) instead of lagging the reference.
+//! The reference jerk is not used. Zero derivatives (steps) leave every command bit-identical.
+//!
 //! The integrals use conditional anti-windup (they stop while their output is saturated in the
 //! direction their error pushes); the altitude integral also stops while `|z_dot|` exceeds
 //! `integral_max_speed_m_s`.
@@ -26,7 +34,7 @@ use crate::controller::Controller;
 use crate::error::ControllerError;
 use crate::filter::DirtyDerivative;
 use crate::position::attitude_reference;
-use crate::types::{AirframeInfo, Command, ControlInput};
+use crate::types::{AirframeInfo, Command, ControlInput, Reference};
 
 /// Telemetry of the PID controller, with units.
 const TELEMETRY: [&str; 12] = [
@@ -55,6 +63,12 @@ const MIN_TILT_COSINE: f64 = 0.5;
 fn wrap_pi(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
     (a + PI).rem_euclid(TAU) - PI
+}
+
+/// `x + term` when feed-forward is on and the term is non-zero, else `x` unchanged (so that a
+/// reference without derivatives gives bit-identical commands, signed zeros included).
+fn plus(x: f64, feedforward: bool, term: f64) -> f64 {
+    if feedforward && term != 0.0 { x + term } else { x }
 }
 
 /// Conditional anti-windup: integrate unless the output is saturated (`excess` = raw - clamped
@@ -124,10 +138,14 @@ impl CascadePid {
         }
     }
 
-    /// Vertical acceleration command (m/s^2) and its excess over the clamp.
-    fn altitude(&self, e_z: f64, vz: f64, g: f64) -> (f64, f64) {
+    /// Vertical acceleration command (m/s^2) and its excess over the clamp, with the
+    /// reference's vertical velocity and acceleration as feed-forward.
+    fn altitude(&self, e_z: f64, vz: f64, reference: &Reference, g: f64) -> (f64, f64) {
         let a = &self.cfg.altitude;
+        let ff = self.cfg.feedforward;
         let raw = a.kp * e_z + a.ki * self.z_integral - a.kd * vz;
+        let raw = plus(raw, ff, a.kd * reference.velocity_m_s[2]);
+        let raw = plus(raw, ff, reference.acceleration_m_s2[2]);
         let lo = (-a.max_accel_m_s2).max((MIN_COLLECTIVE_FRACTION - 1.0) * g);
         let a_z = raw.clamp(lo, a.max_accel_m_s2);
         (a_z, raw - a_z)
@@ -141,13 +159,16 @@ impl CascadePid {
         let mut raw = [0.0; 2];
         let mut delta = [0.0; 2];
         for k in 0..2 {
+            let ff = self.cfg.feedforward;
             delta[k] = p.kp_out[k] * (r.position_m[k] - m.position_m[k]) - m.velocity_m_s[k];
+            delta[k] = plus(delta[k], ff, r.velocity_m_s[k]);
             let d_delta = if p.kd_in[k] != 0.0 {
                 self.pos_delta_rate[k].update(delta[k], input.dt_s)
             } else {
                 0.0
             };
             raw[k] = p.kp_in[k] * delta[k] + p.ki_in[k] * self.pos_integral[k] + p.kd_in[k] * d_delta;
+            raw[k] = plus(raw[k], ff, r.acceleration_m_s2[k]);
         }
         let mut acc = raw.map(|a| a.clamp(-p.max_accel_m_s2, p.max_accel_m_s2));
         let norm = acc[0].hypot(acc[1]);
@@ -175,7 +196,7 @@ impl CascadePid {
         // 1. Altitude and horizontal accelerations.
         let e_z = reference.position_m[2] - meas.position_m[2];
         let vz = meas.velocity_m_s[2];
-        let (a_z, z_excess) = self.altitude(e_z, vz, g);
+        let (a_z, z_excess) = self.altitude(e_z, vz, reference, g);
         let collective = g + a_z;
         let a_h_max = collective * self.cfg.max_tilt_deg.to_radians().sin();
         let ([a_x, a_y], delta, pos_excess) = self.horizontal(input, a_h_max);
@@ -194,6 +215,7 @@ impl CascadePid {
         let kp_att = self.cfg.attitude.kp;
         let e_att = [phi_d - phi, theta_d - theta, wrap_pi(psi_d - psi)];
         let [dphi, dtheta, dpsi] = std::array::from_fn(|i| kp_att[i] * e_att[i]);
+        let dpsi = plus(dpsi, self.cfg.feedforward, reference.yaw_rate_rad_s);
         let (sphi, cphi) = phi.sin_cos();
         let (stheta, ctheta) = theta.sin_cos();
         let body = [
@@ -464,6 +486,7 @@ mod tests {
         Reference {
             position_m: p,
             yaw_rad: 0.0,
+            ..Default::default()
         }
     }
 
@@ -556,6 +579,7 @@ mod tests {
             let reference = Reference {
                 position_m: [0.0, 0.0, 1.0],
                 yaw_rad: 0.5,
+                ..Default::default()
             };
             let run = fly(&af, start, reference, 6.0);
             let yaw = |s: &Sample| s.body.measure().euler_rad[2];
@@ -650,6 +674,7 @@ mod tests {
         let reference = Reference {
             position_m: [1.0, -0.5, 1.0],
             yaw_rad: 0.3,
+            ..Default::default()
         };
         (0..steps)
             .map(|k| {
@@ -673,6 +698,69 @@ mod tests {
                 c.update(&input).expect("command")
             })
             .collect()
+    }
+
+    /// A reference without derivatives gives bit-identical commands with or without
+    /// feed-forward.
+    #[test]
+    fn feedforward_changes_nothing_without_derivatives() {
+        let on = busy_config();
+        let mut off = busy_config();
+        off.pid.feedforward = false;
+        assert_eq!(
+            commands(&mut CascadePid::new(&on), 400),
+            commands(&mut CascadePid::new(&off), 400)
+        );
+    }
+
+    /// With feed-forward the commanded acceleration is the reference's when the vehicle is on
+    /// the reference (position and velocity errors zero), whatever the airframe; without, the
+    /// loops brake the reference velocity.
+    #[test]
+    fn on_the_reference_the_command_is_the_reference_acceleration() {
+        for (name, af) in airframes() {
+            let reference = Reference {
+                position_m: [1.0, 2.0, 1.0],
+                velocity_m_s: [0.5, -0.3, 0.2],
+                acceleration_m_s2: [0.4, -0.6, 0.3],
+                yaw_rate_rad_s: 0.2,
+                ..Default::default()
+            };
+            let m = Measurement {
+                position_m: reference.position_m,
+                velocity_m_s: reference.velocity_m_s,
+                ..Default::default()
+            };
+            for ff in [true, false] {
+                let mut cfg = ControllerConfig::default();
+                cfg.pid.feedforward = ff;
+                let mut c = CascadePid::new(&cfg);
+                let input = ControlInput {
+                    time_s: 0.0,
+                    step: 0,
+                    dt_s: CONTROL_DT,
+                    measurement: &m,
+                    reference: &reference,
+                    airframe: &af,
+                    applied_wrench: None,
+                };
+                c.update(&input).expect("command");
+                // Without feed-forward the loops damp the reference velocity as an error.
+                let (kp_in, kd_z) = (cfg.pid.position.kp_in, cfg.pid.altitude.kd);
+                let v = reference.velocity_m_s;
+                let want = if ff {
+                    reference.acceleration_m_s2
+                } else {
+                    [-kp_in[0] * v[0], -kp_in[1] * v[1], -kd_z * v[2]]
+                };
+                for (got, want) in c.accel_cmd.iter().zip(want) {
+                    assert!((got - want).abs() < 1e-12, "{name} ff {ff}: {:?}", c.accel_cmd);
+                }
+                // Yaw on target: the yaw-rate setpoint is the reference's yaw rate (level attitude).
+                let r_want = if ff { 0.2 } else { 0.0 };
+                assert!((c.rate_ref[2] - r_want).abs() < 1e-12, "{name}: {:?}", c.rate_ref);
+            }
+        }
     }
 
     #[test]

@@ -64,8 +64,19 @@ impl OuterLoop {
         let mut acc = [0.0; 2];
         for (k, a) in acc.iter_mut().enumerate() {
             let delta = self.cfg.kp_out[k] * (reference.position_m[k] - meas.position_m[k]) - meas.velocity_m_s[k];
+            let ff = self.cfg.feedforward;
+            let delta = if ff {
+                feedforward(delta, reference.velocity_m_s[k])
+            } else {
+                delta
+            };
             let d_delta = self.delta_rate[k].update(delta, dt_s);
             let raw = self.cfg.kp_in[k] * delta + self.cfg.ki_in[k] * self.integral[k] + self.cfg.kd_in[k] * d_delta;
+            let raw = if ff {
+                feedforward(raw, reference.acceleration_m_s2[k])
+            } else {
+                raw
+            };
             *a = raw.clamp(-self.cfg.max_accel_m_s2, self.cfg.max_accel_m_s2);
             // Integrate only while the output is not clamped (conditional anti-windup).
             if raw == *a {
@@ -92,6 +103,11 @@ impl OuterLoop {
             value: [reference.position_m[2], roll, pitch, reference.yaw_rad],
             ..Default::default()
         };
+        // Trajectory feed-forward of the yaw channel (zero for steps). The z channel's rate and
+        // acceleration are NOT fed forward: the vertical velocity of linear waypoints steps at
+        // every waypoint, and feeding it to the ITSMC z channel tilted the flagship
+        // (obstacle_gusts, proposed) to 90 deg at t = 10.03 s (measured, issue 10).
+        out.rate[3] = reference.yaw_rate_rad_s;
         for k in 0..2 {
             let rate = self.angle_rate[k].update(out.value[k + 1], dt_s);
             out.rate[k + 1] = rate;
@@ -126,6 +142,12 @@ impl OuterLoop {
             self.held
         }
     }
+}
+
+/// Trajectory feed-forward (issue 10): `x + term`, or `x` unchanged when the reference has no
+/// such derivative, so that the paper's step references give bit-identical commands.
+fn feedforward(x: f64, term: f64) -> f64 {
+    if term != 0.0 { x + term } else { x }
 }
 
 /// Eq. (39): roll and pitch (rad) that tilt the thrust `thrust_n` to give the horizontal
@@ -176,6 +198,7 @@ mod tests {
         let reference = Reference {
             position_m: [0.0, 0.0, 1.0],
             yaw_rad: 0.0,
+            ..Default::default()
         };
         let max = ReferenceFilterConfig::default().max_tilt_deg.to_radians();
         for mode in [LowThrust::Floor, LowThrust::Hold] {
@@ -205,6 +228,7 @@ mod tests {
         let far = Reference {
             position_m: [1000.0, 0.0, 1.0],
             yaw_rad: 0.0,
+            ..Default::default()
         };
         let r = outer.update(&Measurement::default(), &far, af.weight_n(), &af, 0.0025);
         assert!((r.value[2] - max).abs() < 1e-12, "{r:?}");
@@ -222,6 +246,7 @@ mod tests {
         let reference = Reference {
             position_m: [1.0, 1.0, 1.0],
             yaw_rad: 0.0,
+            ..Default::default()
         };
         let acc = outer.acceleration(&meas, &reference, 0.0025);
         assert!((acc[0] - (2.5 * 0.8 - 7.0 * 0.05)).abs() < 1e-12);

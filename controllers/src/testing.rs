@@ -132,6 +132,7 @@ pub fn hover_at(p: [f64; 3]) -> Reference {
     Reference {
         position_m: p,
         yaw_rad: 0.0,
+        ..Default::default()
     }
 }
 

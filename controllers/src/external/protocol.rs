@@ -299,6 +299,7 @@ mod tests {
         let r = Reference {
             position_m: [4.0, 5.0, 6.0],
             yaw_rad: 0.7,
+            ..Default::default()
         };
         let af = AirframeInfo::paper();
         let input = ControlInput {

@@ -343,6 +343,7 @@ fn the_documented_exchange_is_real() {
     let r = Reference {
         position_m: [0.1, 0.0, 1.0],
         yaw_rad: 0.0,
+        ..Default::default()
     };
     let mut step0 = Vec::new();
     protocol::write_step(&mut step0, &input(0, &m0, &r, &af));

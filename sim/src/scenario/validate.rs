@@ -133,6 +133,8 @@ fn initial_and_reference(s: &Scenario) -> Checked {
         coordinates(&format!("reference.waypoints[{i}].position_m"), &w.position_m)?;
         finite(format!("reference.waypoints[{i}].yaw_rad"), w.yaw_rad)?;
     }
+    r.validate_trajectory()
+        .map_err(|(key, reason)| Invalid::new(key, reason))?;
     Ok(())
 }
 
