@@ -93,7 +93,7 @@ impl GeometricGains {
     ///   angular-acceleration authority `alpha_i = limit_i / J_i` (a 30 degree error uses it all),
     ///   the motor time constant tau (`AirframeInfo::motor_time_constant_s`, ignored when 0) and the
     ///   control period dt; for yaw also `2 wn_z <= z0 / 2`, half the rotor-reaction limit `z0`
-    ///   of the yaw-rate gain ([`crate::authority::yaw_rate_gain_limit_1_s`]: with rotor
+    ///   of the yaw-rate gain (`authority::yaw_rate_gain_limit_1_s`: with rotor
     ///   inertia, yaw torque made from drag first reacts the wrong way);
     /// - position: critically damped, `k_x = wn_p^2`, `k_v = 2 wn_p`, `wn_p = 0.25 min(wn_roll,
     ///   wn_pitch)`;

@@ -25,7 +25,7 @@
 //!    the direction of a saturated output; PX4 has no gyroscopic term.
 //!
 //! **Yaw and rotor inertia.** When the rotors have inertia, yaw torque made from drag first
-//! reacts the wrong way (a right-half-plane zero, [`crate::authority::yaw_rate_gain_limit_1_s`]);
+//! reacts the wrong way (a right-half-plane zero, `authority::yaw_rate_gain_limit_1_s`);
 //! if PX4's yaw-rate gain `MC_YAWRATE_K MC_YAWRATE_P u4_max / J_z` exceeds half that limit on an
 //! airframe, the yaw-rate PID is scaled down to it and the yaw attitude gain kept at a quarter of
 //! the resulting rate gain (on the shared anchors this binds for `racer`, not for `cf2x`).
