@@ -1,5 +1,5 @@
 //! Airframe-derived controller gains on the simulator side: the configuration a run flies with
-//! ([`derived_config`]) and the report of `quadsim gains AIRFRAME.urdf [--control-hz HZ]
+//! ([`build_derived`]) and the report of `quadsim gains AIRFRAME.urdf [--control-hz HZ]
 //! [--out FILE]` ([`gains_report`]): the observer gains L0, K1, K2, Gamma for the airframe and
 //! their certificate (`quadsim_controllers::synthesis`).
 

@@ -36,7 +36,7 @@ pub struct CampaignArgs {
     /// Campaign file (TOML).
     #[arg(required = true)]
     pub file: Option<PathBuf>,
-    /// Output folder (default: renders/campaigns/<campaign name>).
+    /// Output folder (default: `renders/campaigns/<campaign name>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Worker threads (default: the available cores).

@@ -8,10 +8,10 @@
 //! | [`spec`] | the campaign file format (TOML) and its checks |
 //! | [`expand`] | expansion into runs and their seeds (SplitMix64, documented there) |
 //! | [`shard`] | `--shard I/N` and the Slurm / Kubernetes environment |
-//! | [`execute`] | worker threads, progress, atomic per-run result files, `--resume` |
+//! | [`execute`](mod@execute) | worker threads, progress, atomic per-run result files, `--resume` |
 //! | [`flight`] | the one call into the simulator per run |
 //! | [`results`] | the per-run result record and the metric catalog |
-//! | [`merge`] | result folders into one table; CSV writer |
+//! | [`merge`](mod@merge) | result folders into one table; CSV writer |
 //! | `parquet_table` | (feature `parquet`) the Parquet writer |
 //! | [`report`] | `report.md`: summary, worst runs with their reproducing commands |
 //! | [`figures`] | success rate against each swept axis; RMSE box plots |
