@@ -73,3 +73,44 @@ fn compare_rejects_unknown_and_repeated_controllers() {
         assert!(String::from_utf8_lossy(&out.stderr).contains("--controllers"), "{list}");
     }
 }
+
+#[test]
+fn compare_reports_every_controllers_outcome_on_the_flagship_crashes_included() {
+    let dir = temp_dir("compare-flagship");
+    let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args([
+            "compare",
+            "obstacle_gusts",
+            "--controllers",
+            "proposed,baseline,pid,geometric,px4",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
+    let entries = c["entries"].as_array().unwrap();
+    assert_eq!(entries.len(), 5);
+    for e in entries {
+        let status = e["status"].as_str().unwrap();
+        // Every run that did not complete says why, and ranks after every completed one.
+        if status != "completed" {
+            assert!(e["reason"].as_str().is_some_and(|r| !r.is_empty()), "{e}");
+        }
+        // Saturation is not inferred from the rigid plant's lagging rotor speeds.
+        assert!(e["scores"]["saturated_fraction"].is_null(), "{e}");
+    }
+    let ranks_ok = entries
+        .windows(2)
+        .all(|w| !(w[0]["status"] != "completed" && w[1]["status"] == "completed"));
+    assert!(ranks_ok, "a run that did not complete ranks above one that did");
+    // The flagship's roll-torque fault at 21 s: the proposed controller flies on.
+    let proposed = entries.iter().find(|e| e["controller"] == "proposed").unwrap();
+    assert_eq!(proposed["status"], "completed");
+    let md = std::fs::read_to_string(dir.join("compare.md")).unwrap();
+    for name in ["proposed", "baseline", "pid", "geometric", "px4"] {
+        assert!(md.contains(name), "{name} missing from compare.md");
+    }
+}

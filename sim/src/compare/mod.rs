@@ -159,7 +159,15 @@ pub fn compare(opts: &CompareOptions<'_>) -> Result<Flown, SimError> {
                 status: d.report.status,
                 reason: d.report.reason.clone(),
                 rmse: d.report.metrics.rmse,
-                scores: score(&d.report.recording, window_s, &onsets, opts.tolerance_m),
+                scores: {
+                    let mut s = score(&d.report.recording, window_s, &onsets, opts.tolerance_m);
+                    // The rigid plant reports the wrench of the rotors' actual (lagging) speeds,
+                    // which differs from any command while the motors move: not a saturation.
+                    if d.report.plant != "paper" {
+                        s.saturated_fraction = None;
+                    }
+                    s
+                },
                 collisions: d.report.contacts.len(),
                 simulated_s: d.report.simulated_s,
                 dir: d.dir.path().to_path_buf(),

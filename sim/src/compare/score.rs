@@ -32,7 +32,8 @@ pub struct Scores {
     /// RMS over the window of the applied thrust minus its mean, N.
     pub thrust_std_n: f64,
     /// Fraction of control steps in the window whose applied wrench differs from the command
-    /// (the mixer or a limit cut it); `None` for rotor-speed commands.
+    /// (a limit cut it); `None` for rotor-speed commands, and on the rigid plant, whose
+    /// applied wrench follows the lagging rotor speeds.
     pub saturated_fraction: Option<f64>,
     /// Recovery after each fault onset (in time order).
     pub recoveries: Vec<Recovery>,
