@@ -3,7 +3,7 @@
 //!
 //! 1. One 100 s paper scenario (40,000 control steps at 400 Hz) with the proposed controller on
 //!    the paper plant: the loop alone, with in-memory recording, and with the CSV log.
-//! 2. `step_response.toml` on the rigid plant (rapier), 100 s at 1 kHz physics and 400 Hz
+//! 2. `step_response.toml` on the rigid plant (rapier), 100 s at 800 Hz physics and 400 Hz
 //!    control with the CSV log.
 //! 3. `obstacle_gusts.toml`: the same rates with 22 obstacles, turbulence, faults and the log.
 //!
@@ -61,7 +61,7 @@ fn main() {
     }
     measure("  loop + in-memory recording", paper, n, None, true);
     measure("  loop + CSV log", paper, n, Some(&csv), false);
-    println!("step_response: PID, rigid plant (rapier), paper airframe, 1 kHz physics, 400 Hz control, 100 s");
+    println!("step_response: PID, rigid plant (rapier), paper airframe, 800 Hz physics, 400 Hz control, 100 s");
     measure("  loop (metrics on the fly)", "step_response", n.min(5), None, false);
     measure("  loop + CSV log", "step_response", n.min(5), Some(&csv), false);
     println!("obstacle_gusts: proposed, rigid plant, 22 obstacles, gusts, Dryden, faults, 45 s");
