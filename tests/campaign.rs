@@ -497,3 +497,30 @@ fn the_report_command_reproduces_a_run_exactly() {
         assert_eq!(summary["controller"].as_str(), Some(row.controller.as_str()));
     }
 }
+
+/// Every shipped campaign, and every scenario file in `assets/scenarios/`, loads and checks
+/// (its controllers build on its airframe): a shipped file that the schema or the rules (e.g.
+/// the physics rate as a multiple of the control rate) reject fails here, not in a user's hands.
+#[test]
+fn every_shipped_campaign_and_scenario_file_loads() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut campaigns = 0;
+    for e in std::fs::read_dir(root.join("assets/campaigns")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let plan = Plan::new(spec::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display())));
+            assert!(plan.len() > 0, "{}", p.display());
+            campaigns += 1;
+        }
+    }
+    assert!(campaigns >= 2);
+    let registry = quadsim::controllers::registry::Registry::default();
+    for e in std::fs::read_dir(root.join("assets/scenarios")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let (sc, _) = quadsim::scenario::load(p.to_str().unwrap(), &[]).unwrap_or_else(|e| panic!("{e}"));
+            let built = quadsim::runner::build_plant(&sc).unwrap_or_else(|e| panic!("{e}"));
+            quadsim::runner::build_controller_for(&sc, &built.info, &registry).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+}
