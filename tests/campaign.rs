@@ -509,7 +509,7 @@ fn every_shipped_campaign_and_scenario_file_loads() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
             let plan = Plan::new(spec::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display())));
-            assert!(plan.len() > 0, "{}", p.display());
+            assert!(!plan.is_empty(), "{}", p.display());
             campaigns += 1;
         }
     }

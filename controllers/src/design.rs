@@ -232,14 +232,47 @@ pub fn observer_gains(af: &AirframeInfo, dt_s: f64, design: &DesignParams) -> Re
         g.delta = base.delta;
         g
     };
-    let cert = synthesis::certify(&gains, b, dt_s);
-    if !cert.passes() {
-        return Err(invalid(
-            "proposed.observer",
-            format!("the observer gains fail their certificate:\n{}", cert.report()),
-        ));
+    if !certified(&gains, b, dt_s) {
+        let cert = synthesis::certify(&gains, b, dt_s);
+        if !cert.passes() {
+            return Err(invalid(
+                "proposed.observer",
+                format!("the observer gains fail their certificate:\n{}", cert.report()),
+            ));
+        }
+        remember_certified(&gains, b, dt_s);
     }
     Ok(gains)
+}
+
+/// The exact bits of what a certificate is about (gains, input gains, step): equal keys give
+/// equal certificates, so a passed one need not be computed again (it costs about 2 ms, which
+/// dominated the build of a paper-plant run in a campaign).
+fn certificate_key(gains: &ObserverConfig, b: [f64; 4], dt_s: f64) -> Vec<u64> {
+    let rows = gains.l0.iter().chain(&gains.k1).chain(&gains.k2).flatten();
+    rows.chain(&gains.gamma)
+        .chain([&gains.kappa, &gains.delta, &gains.tp_scale, &dt_s])
+        .chain(&b)
+        .map(|v| v.to_bits())
+        .collect()
+}
+
+fn passed_certificates() -> &'static std::sync::Mutex<std::collections::HashSet<Vec<u64>>> {
+    static PASSED: std::sync::OnceLock<std::sync::Mutex<std::collections::HashSet<Vec<u64>>>> =
+        std::sync::OnceLock::new();
+    PASSED.get_or_init(Default::default)
+}
+
+/// True when these exact gains already passed their certificate in this process.
+fn certified(gains: &ObserverConfig, b: [f64; 4], dt_s: f64) -> bool {
+    let key = certificate_key(gains, b, dt_s);
+    passed_certificates().lock().is_ok_and(|set| set.contains(&key))
+}
+
+fn remember_certified(gains: &ObserverConfig, b: [f64; 4], dt_s: f64) {
+    if let Ok(mut set) = passed_certificates().lock() {
+        set.insert(certificate_key(gains, b, dt_s));
+    }
 }
 
 impl ControllerConfig {
