@@ -318,63 +318,11 @@ impl Controller for CascadePid {
 mod tests {
     use super::*;
     use crate::config::ControllerConfig;
-    use crate::testing::{crazyflie, kilo_quad};
+    // The shared test plant; its motor lag is zero on these airframes (ideal rotors), so it
+    // applies each wrench exactly, as these tests assume.
+    use crate::testing::{CONTROL_DT, RigidBody, SUBSTEPS, crazyflie, kilo_quad};
     use crate::types::{InputLimits, Measurement, Reference};
-    use nalgebra::{Rotation3, Vector3};
-
-    const CONTROL_DT: f64 = 1.0 / 400.0;
-    /// Plant substeps per control step (0.5 ms).
-    const SUBSTEPS: usize = 5;
-
-    /// Test-only 6-DOF rigid body: world-frame position and velocity (Z-up), attitude as a
-    /// body-to-world rotation, body rates; Euler's equations with diagonal inertia, thrust along
-    /// body z, the wrench applied exactly, gravity along -z; semi-implicit Euler.
-    #[derive(Debug, Clone)]
-    struct RigidBody {
-        p: Vector3<f64>,
-        v: Vector3<f64>,
-        r: Rotation3<f64>,
-        w: Vector3<f64>,
-    }
-
-    impl RigidBody {
-        fn at_rest(position: [f64; 3], euler: [f64; 3]) -> Self {
-            Self {
-                p: Vector3::from(position),
-                v: Vector3::zeros(),
-                r: Rotation3::from_euler_angles(euler[0], euler[1], euler[2]),
-                w: Vector3::zeros(),
-            }
-        }
-
-        fn step(&mut self, u: [f64; 4], af: &AirframeInfo, h: f64) {
-            let j = Vector3::from(af.inertia_kg_m2);
-            let tau = Vector3::new(u[1], u[2], u[3]);
-            let w_dot = (tau - self.w.cross(&j.component_mul(&self.w))).component_div(&j);
-            self.w += h * w_dot;
-            self.r *= Rotation3::new(self.w * h);
-            self.r.renormalize();
-            let acc = self.r * Vector3::z() * (u[0] / af.mass_kg) - Vector3::z() * af.gravity_m_s2;
-            self.v += h * acc;
-            self.p += h * self.v;
-        }
-
-        fn measure(&self) -> Measurement {
-            let (roll, pitch, yaw) = self.r.euler_angles();
-            Measurement {
-                position_m: self.p.into(),
-                velocity_m_s: self.v.into(),
-                euler_rad: [roll, pitch, yaw],
-                gyro_rad_s: self.w.into(),
-                accel_m_s2: [0.0; 3],
-            }
-        }
-
-        /// Angle between body z and world z, rad.
-        fn tilt(&self) -> f64 {
-            (self.r * Vector3::z()).z.clamp(-1.0, 1.0).acos()
-        }
-    }
+    use nalgebra::Vector3;
 
     #[derive(Debug, Clone)]
     struct Sample {
