@@ -79,6 +79,25 @@ fn the_main_jobs_parallel_runs_are_deterministic_and_match_a_run_alone() {
             log("1") == std::fs::read(&alone).unwrap(),
             "{c}: differs from a run alone"
         );
+        // Each flight's folder is a run folder: its resolved scenario repeats it, and its
+        // summary names what was run.
+        let resolved = dir.join("1").join(c).join("scenario.toml");
+        let again = dir.join(format!("{c}_resolved.csv"));
+        simulate(&scenario(resolved.to_str().unwrap(), &[]), Some(&again));
+        assert!(
+            log("1") == std::fs::read(&again).unwrap(),
+            "{c}: scenario.toml does not repeat the flight"
+        );
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("1").join(c).join("summary.json")).unwrap()).unwrap();
+        assert_eq!(summary["status"], "completed", "{c}");
+        assert_eq!(
+            summary["provenance"]["scenario_source"],
+            quadsim::flagship::SCENARIO,
+            "{c}"
+        );
+        let overrides = summary["provenance"]["overrides"].as_array().unwrap();
+        assert!(overrides.iter().any(|o| o == "duration=6.0"), "{c}: {overrides:?}");
     }
     for f in &first.files {
         assert!(f.is_file(), "{} not written", f.display());

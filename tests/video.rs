@@ -216,6 +216,13 @@ fn quadsim_render_re_renders_a_finished_run_from_its_folder() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Neither Mesa's XDG_RUNTIME_DIR complaint nor OpenH264's rate-control warning reaches
+    // the user.
+    let noise = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !noise.contains("[OpenH264]") && !noise.contains("XDG_RUNTIME_DIR"),
+        "{noise}"
+    );
     // The log ends at 0.9975 s: frames at 0, 0.2, ..., 0.8 s.
     let info = quadsim::video::probe_mp4(&dir.join("video.mp4")).unwrap();
     assert_eq!((info.width, info.height, info.frames), (160, 90, 5));

@@ -5,12 +5,16 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use std::sync::atomic::AtomicBool;
+
+use quadsim_controllers::registry::Registry;
+
 use crate::error::SimError;
+use crate::execute::{self, Job};
 use crate::plots::{self, Series};
-use crate::runner::{self, Progress, RunOptions, RunReport, Status};
+use crate::runner::{self, Progress, RunReport, Status};
 use crate::scenario::{self, Override, Scenario};
 use crate::scene::SceneDescription;
-use crate::summary::Summary;
 
 /// The flagship's built-in scenario.
 pub const SCENARIO: &str = "obstacle_gusts";
@@ -40,31 +44,28 @@ pub struct FlagshipOutput {
     pub files: Vec<PathBuf>,
 }
 
-fn fly(controller: &str, out: &Path, overrides: &[Override]) -> Result<Flight, SimError> {
+fn fly(controller: &str, out: &Path, overrides: &[Override], cancel: Option<&AtomicBool>) -> Result<Flight, SimError> {
     let mut o = overrides.to_vec();
     o.push(format!("controller.kind={controller}").parse()?);
-    let (sc, path) = scenario::load(SCENARIO, &o)?;
-    let info = runner::build_plant(&sc)?.info;
-    let mut ctrl = crate::gains::build_derived(&sc, &info, &path)?;
+    let (sc, _) = scenario::load(SCENARIO, &o)?;
     let dir = out.join(controller);
-    let report = runner::run(
-        &sc,
-        ctrl.as_mut(),
-        RunOptions {
-            csv: Some(&dir.join("log.csv")),
-            progress: Progress::Quiet,
-            record: true,
-            cancel: None,
-        },
-    )?;
-    Summary::of(&report, sc.seed).write(&dir.join("summary.json"))?;
-    let scene = SceneDescription::of(&sc, controller, &report.plant)?;
-    scene.write(&dir.join("scene.json"))?;
+    let registry = Registry::default();
+    let job = Job {
+        scenario: &sc,
+        source: SCENARIO,
+        overrides: &o,
+        registry: &registry,
+        dir: &dir,
+        record: true,
+        progress: Progress::Quiet,
+        cancel,
+    };
+    let done = execute::run_job(&job, &mut [])?;
     Ok(Flight {
-        scenario: sc,
-        report,
-        scene,
+        report: done.report,
+        scene: done.scene,
         dir,
+        scenario: sc,
     })
 }
 
@@ -196,12 +197,22 @@ fn table(flights: &[Flight]) -> String {
 }
 
 /// Flies both controllers (in parallel threads) and writes everything into `out` except the
-/// video.
+/// video. Each flight's folder is a run folder as `quadsim run` leaves it (resolved
+/// `scenario.toml`, `summary.json` with provenance, `log.csv`, `scene.json`).
 pub fn fly_both(out: &Path, overrides: &[Override]) -> Result<FlagshipOutput, SimError> {
-    let flights = runner::in_threads(&CONTROLLERS, out, |c| fly(c, out, overrides))?;
+    fly_both_until(out, overrides, None)
+}
+
+/// [`fly_both`], ending both flights as `interrupted` when `cancel` is set.
+pub fn fly_both_until(
+    out: &Path,
+    overrides: &[Override],
+    cancel: Option<&AtomicBool>,
+) -> Result<FlagshipOutput, SimError> {
+    let flights = runner::in_threads(&CONTROLLERS, out, |c| fly(c, out, overrides, cancel))?;
     let mut files: Vec<PathBuf> = flights
         .iter()
-        .flat_map(|f| ["log.csv", "summary.json", "scene.json"].map(|n| f.dir.join(n)))
+        .flat_map(|f| ["scenario.toml", "log.csv", "summary.json", "scene.json"].map(|n| f.dir.join(n)))
         .collect();
     let series: Vec<Series<'_>> = flights
         .iter()

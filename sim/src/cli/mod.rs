@@ -346,6 +346,7 @@ fn run_scenario(
     out: Option<PathBuf>,
     set: &[String],
     no_plots: bool,
+    progress: Progress,
     render: Option<&VideoArgs>,
 ) -> Result<(), Failure> {
     let overrides = overrides(set)?;
@@ -358,7 +359,7 @@ fn run_scenario(
         registry,
         dir: &out,
         record: !no_plots,
-        progress: Progress::Auto,
+        progress,
         cancel: Some(&INTERRUPTED),
     };
     install_signal_handler();
@@ -529,7 +530,11 @@ fn main_job(args: &MainJobArgs) -> Result<(), Failure> {
         "quadsim: flying {} with the proposed and the baseline controller ...",
         crate::flagship::SCENARIO
     );
-    let res = crate::flagship::fly_both(&args.out, &overrides(&args.set)?)?;
+    install_signal_handler();
+    let res = crate::flagship::fly_both_until(&args.out, &overrides(&args.set)?, Some(&INTERRUPTED))?;
+    if INTERRUPTED.load(Ordering::Relaxed) {
+        return Err(Failure::Interrupted("interrupted".into()));
+    }
     println!("{}", res.table);
     for f in &res.files {
         println!("wrote {}", f.display());
@@ -610,7 +615,18 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             no_plots,
             render,
             video,
-        }) => run_scenario(registry, &scenario, out, &set, no_plots, render.then_some(&video)),
+        }) => {
+            let progress = if video.quiet { Progress::Quiet } else { Progress::Auto };
+            run_scenario(
+                registry,
+                &scenario,
+                out,
+                &set,
+                no_plots,
+                progress,
+                render.then_some(&video),
+            )
+        }
         Some(Command::Render {
             run_dir,
             beside,

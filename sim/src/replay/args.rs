@@ -62,7 +62,7 @@ pub struct VideoArgs {
     /// Also write a short GIF beside the video.
     #[arg(long)]
     pub gif: bool,
-    /// No progress display.
+    /// No progress display (neither the run's nor the video's).
     #[arg(long)]
     pub quiet: bool,
 }

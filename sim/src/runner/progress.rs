@@ -1,7 +1,10 @@
-//! Progress of a run on standard error: a bar on a terminal, a plain line every 10 % otherwise
-//! (batch logs). Counts control steps, as `summary.json` does.
+//! Progress of a run on standard error: a bar on a terminal; otherwise (batch logs) a plain
+//! line at a 10 % mark when at least [`LINE_INTERVAL_S`] of wall time passed since the last
+//! line, with the ETA, so a short run prints only its start. Counts control steps, as
+//! `summary.json` does.
 
 use std::io::IsTerminal;
+use std::time::Instant;
 
 use super::sink::RowSink;
 use crate::error::SimError;
@@ -12,7 +15,12 @@ pub struct Ticker {
     bar: Option<indicatif::ProgressBar>,
     total: u64,
     next_line: u64,
+    started: Instant,
+    last_line: Instant,
 }
+
+/// Shortest wall time between two plain progress lines, s.
+pub const LINE_INTERVAL_S: f64 = 2.0;
 
 impl Ticker {
     /// A display for `total` control steps.
@@ -34,6 +42,8 @@ impl Ticker {
             bar,
             total,
             next_line: total / 10,
+            started: Instant::now(),
+            last_line: Instant::now(),
         }
     }
 
@@ -56,8 +66,13 @@ impl RowSink for Ticker {
                 b.set_position(k);
             }
         } else if self.total >= 10 && k >= self.next_line.max(1) {
-            eprintln!("{}: {}%", self.label, 100 * k / self.total);
             self.next_line += self.total / 10;
+            if self.last_line.elapsed().as_secs_f64() >= LINE_INTERVAL_S {
+                self.last_line = Instant::now();
+                let elapsed_s = self.started.elapsed().as_secs_f64();
+                let eta_s = elapsed_s * (self.total - k.min(self.total)) as f64 / k as f64;
+                eprintln!("{}: {}% (ETA {eta_s:.0} s)", self.label, 100 * k / self.total);
+            }
         }
     }
 }

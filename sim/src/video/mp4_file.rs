@@ -216,8 +216,9 @@ impl VideoWriter {
                     .color_primaries(ColorPrimaries::Bt709)
                     .transfer_characteristics(TransferCharacteristics::Bt709),
             );
-        let encoder = Encoder::with_api_config(openh264::OpenH264API::from_source(), config)
+        let mut encoder = Encoder::with_api_config(openh264::OpenH264API::from_source(), config)
             .map_err(|e| VideoError::encoder(path, e))?;
+        quiet_encoder_warnings(&mut encoder);
 
         let file = File::create(path).map_err(|e| VideoError::io(path, "create", e))?;
         let timescale = fps * TICKS_PER_FRAME;
@@ -485,4 +486,23 @@ pub(crate) fn open_mp4(path: &Path) -> Result<Mp4Reader<BufReader<File>>, VideoE
             reason: "malformed file (the parser gave up)".to_owned(),
         })?
         .map_err(|e| VideoError::mp4(path, "read", e))
+}
+
+/// Lowers OpenH264's log to errors before the encoder initialises on the first frame.
+///
+/// With frame skipping off (every frame must become a sample), OpenH264 warns at
+/// initialisation that a bitrate "can't be controlled ... without enabling skip frame" on every
+/// render. That is expected here: the bitrate is a target, met on average. The `openh264` crate
+/// sets its own (quiet) trace level only after initialisation, so the warning escapes; OpenH264
+/// accepts this option before initialisation (`CWelsH264SVCEncoder::SetOption` exempts the
+/// trace options from its initialisation check). Errors are still printed.
+fn quiet_encoder_warnings(encoder: &mut Encoder) {
+    let mut level: std::ffi::c_int = openh264_sys2::WELS_LOG_ERROR as std::ffi::c_int;
+    // SAFETY: the encoder pointer is valid for the encoder's lifetime; OpenH264 reads one int
+    // through the option pointer during the call and keeps no reference to it.
+    let _status = unsafe {
+        encoder
+            .raw_api()
+            .set_option(openh264_sys2::ENCODER_OPTION_TRACE_LEVEL, (&raw mut level).cast())
+    };
 }
