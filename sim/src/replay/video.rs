@@ -27,9 +27,9 @@ struct GifPlan {
 }
 
 impl GifPlan {
-    fn new(opts: &VideoOptions, width: u32) -> Result<Self, SimError> {
+    fn new(opts: &VideoOptions, width: u32, height: u32) -> Result<Self, SimError> {
         let w = 480u32.min(width) & !1;
-        let h = ((u64::from(opts.height) * u64::from(w) / u64::from(width.max(1))) as u32).max(2) & !1;
+        let h = ((u64::from(height) * u64::from(w) / u64::from(width.max(1))) as u32).max(2) & !1;
         let writer = match &opts.gif {
             Some(p) => Some(GifWriter::create(p, w, h, 10).map_err(|e| render_error(p, e))?),
             None => None,
@@ -53,7 +53,7 @@ impl GifPlan {
 fn encode(
     opts: &VideoOptions,
     mp4: &Path,
-    width: u32,
+    (width, height): (u32, u32),
     total: Option<u64>,
     produce: impl FnOnce(&std::sync::mpsc::SyncSender<image::RgbaImage>) -> Result<(), SimError>,
 ) -> Result<u64, SimError> {
@@ -76,8 +76,8 @@ fn encode(
         ..opts.clone()
     };
     let mut video =
-        VideoWriter::create_mp4(partial_mp4.path(), width, opts.height, opts.fps).map_err(|e| render_error(mp4, e))?;
-    let mut gif = GifPlan::new(&gif_opts, width)?;
+        VideoWriter::create_mp4(partial_mp4.path(), width, height, opts.fps).map_err(|e| render_error(mp4, e))?;
+    let mut gif = GifPlan::new(&gif_opts, width, height)?;
     let progress = progress::FrameProgress::new(opts.progress, mp4, total);
     let (tx, rx) = std::sync::mpsc::sync_channel::<image::RgbaImage>(4);
     let frames = std::thread::scope(|scope| -> Result<u64, SimError> {
@@ -118,15 +118,15 @@ fn encode(
     Ok(frames)
 }
 
-/// Renders `views` side by side on one clock into `mp4`.
+/// Renders `views` on one clock into `mp4`, in the panes of a [`Grid`]: side by side for two
+/// runs, rows of panes for more.
 pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> Result<VideoReport, SimError> {
     let start = std::time::Instant::now();
-    let n = views.len().max(1) as u32;
-    // Each panel's width, even; the frame is n panels wide.
-    let panel_w = (opts.width / n) & !1;
-    let width = panel_w * n;
+    let grid = Grid::for_panes(views.len());
+    let (panel_w, panel_h) = grid.pane_size(opts.width, opts.height);
+    let (width, height) = (panel_w * grid.cols, panel_h * grid.rows);
     let mut renderer =
-        Renderer::with_samples(panel_w, opts.height, opts.allow_gpu, opts.msaa).map_err(|e| render_error(mp4, e))?;
+        Renderer::with_samples(panel_w, panel_h, opts.allow_gpu, opts.msaa).map_err(|e| render_error(mp4, e))?;
     renderer.set_shadows(opts.shadows);
     let adapter = renderer.adapter_info();
     let mut builders: Vec<FrameBuilder<'_>> = views
@@ -138,8 +138,8 @@ pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> R
         .filter_map(|v| v.log.column("t").and_then(|t| t.last().copied()))
         .fold(0.0, f64::max);
     let frames = (duration * f64::from(opts.fps)).floor() as u64 + 1;
-    let frames = encode(opts, mp4, width, Some(frames), |tx| {
-        let mut composer = Composer::new(width, opts.height, panel_w, views.len());
+    let frames = encode(opts, mp4, (width, height), Some(frames), |tx| {
+        let mut composer = Composer::new(width, height, grid, views.len());
         let mut send = |panel: image::RgbaImage| composer.accept(panel).is_none_or(|frame| tx.send(frame).is_ok());
         for k in 0..frames {
             let t = k as f64 / f64::from(opts.fps);
@@ -166,23 +166,61 @@ pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> R
     })
 }
 
+/// How the panes of several runs tile one frame: `cols` x `rows`, filled row by row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Grid {
+    /// Panes across.
+    pub cols: u32,
+    /// Panes down.
+    pub rows: u32,
+}
+
+impl Grid {
+    /// The grid for `n` panes: one row for up to two (a side-by-side pair), otherwise
+    /// `ceil(sqrt(n))` columns and as many rows as needed (3 and 4 runs: 2 x 2; 5 and 6: 3 x 2).
+    pub fn for_panes(n: usize) -> Self {
+        let n = n.max(1) as u32;
+        let cols = if n <= 2 {
+            n
+        } else {
+            n.isqrt() + u32::from(n.isqrt().pow(2) < n)
+        };
+        Self {
+            cols,
+            rows: n.div_ceil(cols),
+        }
+    }
+
+    /// Each pane's size in a `width` x `height` frame, px, even (the encoder needs even
+    /// sides), at least 2.
+    pub fn pane_size(&self, width: u32, height: u32) -> (u32, u32) {
+        (((width / self.cols) & !1).max(2), ((height / self.rows) & !1).max(2))
+    }
+
+    /// Top-left corner of pane `i`, px.
+    pub fn origin(&self, i: usize, pane: (u32, u32)) -> (i64, i64) {
+        let i = i as u32;
+        (i64::from(pane.0 * (i % self.cols)), i64::from(pane.1 * (i / self.cols)))
+    }
+}
+
 /// Assembles panels, arriving in order (panel 0 of frame 0, panel 1 of frame 0, ...), into
-/// frames side by side.
+/// frames laid out on a [`Grid`]; panes of the grid without a run stay black.
 struct Composer {
     width: u32,
     height: u32,
-    panel_w: u32,
+    grid: Grid,
     panels: usize,
     received: usize,
     frame: Option<image::RgbaImage>,
 }
 
 impl Composer {
-    fn new(width: u32, height: u32, panel_w: u32, panels: usize) -> Self {
+    fn new(width: u32, height: u32, grid: Grid, panels: usize) -> Self {
         Self {
             width,
             height,
-            panel_w,
+            grid,
             panels: panels.max(1),
             received: 0,
             frame: None,
@@ -197,8 +235,11 @@ impl Composer {
             return Some(panel);
         }
         let (width, height) = (self.width, self.height);
-        let frame = self.frame.get_or_insert_with(|| image::RgbaImage::new(width, height));
-        image::imageops::replace(frame, &panel, i64::from(self.panel_w) * i as i64, 0);
+        let frame = self
+            .frame
+            .get_or_insert_with(|| image::RgbaImage::from_pixel(width, height, image::Rgba([0, 0, 0, 255])));
+        let (x, y) = self.grid.origin(i, panel.dimensions());
+        image::imageops::replace(frame, &panel, x, y);
         if i + 1 == self.panels { self.frame.take() } else { None }
     }
 }
@@ -248,7 +289,7 @@ pub fn render_live(
     let adapter = renderer.adapter_info();
     let mut builder = FrameBuilder::new(&mut renderer, scene, &log, "", opts.camera)?;
     let t_col = log.index("t").unwrap_or(0);
-    let frames = encode(opts, mp4, width, None, |tx| {
+    let frames = encode(opts, mp4, (width, opts.height), None, |tx| {
         let mut k = 0u64;
         let mut open = true;
         while open {
@@ -287,4 +328,55 @@ pub fn render_live(
         adapter,
         wall_s: start.elapsed().as_secs_f64(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn panes_tile_the_frame_without_overlap_and_with_room_for_every_run() {
+        let expected = [
+            (1, (1, 1)),
+            (2, (2, 1)),
+            (3, (2, 2)),
+            (4, (2, 2)),
+            (5, (3, 2)),
+            (6, (3, 2)),
+            (7, (3, 3)),
+            (9, (3, 3)),
+            (10, (4, 3)),
+        ];
+        for (n, (cols, rows)) in expected {
+            let g = Grid::for_panes(n);
+            assert_eq!((g.cols, g.rows), (cols, rows), "{n} panes");
+            let pane = g.pane_size(1280, 720);
+            assert!(pane.0 % 2 == 0 && pane.1 % 2 == 0, "{pane:?}");
+            // Every pane inside the frame, none overlapping the next.
+            let (w, h) = (pane.0 * g.cols, pane.1 * g.rows);
+            assert!(w <= 1280 && h <= 720);
+            let mut corners: Vec<(i64, i64)> = (0..n).map(|i| g.origin(i, pane)).collect();
+            for &(x, y) in &corners {
+                assert!(x + i64::from(pane.0) <= i64::from(w) && y + i64::from(pane.1) <= i64::from(h));
+            }
+            corners.sort_unstable();
+            corners.dedup();
+            assert_eq!(corners.len(), n, "{n} panes share a corner");
+        }
+    }
+
+    #[test]
+    fn the_composer_puts_each_run_in_its_pane_and_leaves_empty_panes_black() {
+        let grid = Grid::for_panes(3);
+        let pane = grid.pane_size(8, 6);
+        assert_eq!(pane, (4, 2));
+        let mut c = Composer::new(pane.0 * grid.cols, pane.1 * grid.rows, grid, 3);
+        let shade = |v: u8| image::RgbaImage::from_pixel(pane.0, pane.1, image::Rgba([v, v, v, 255]));
+        assert!(c.accept(shade(10)).is_none());
+        assert!(c.accept(shade(20)).is_none());
+        let frame = c.accept(shade(30)).expect("the third pane completes the frame");
+        assert_eq!(frame.dimensions(), (8, 4));
+        let at = |x, y| frame.get_pixel(x, y)[0];
+        assert_eq!((at(0, 0), at(4, 0), at(0, 2), at(4, 2)), (10, 20, 30, 0));
+    }
 }
