@@ -351,7 +351,7 @@ mod tests {
             let g = Grid::for_panes(n);
             assert_eq!((g.cols, g.rows), (cols, rows), "{n} panes");
             let pane = g.pane_size(1280, 720);
-            assert!(pane.0 % 2 == 0 && pane.1 % 2 == 0, "{pane:?}");
+            assert!(pane.0.is_multiple_of(2) && pane.1.is_multiple_of(2), "{pane:?}");
             // Every pane inside the frame, none overlapping the next.
             let (w, h) = (pane.0 * g.cols, pane.1 * g.rows);
             assert!(w <= 1280 && h <= 720);
