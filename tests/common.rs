@@ -1,6 +1,6 @@
 //! Helpers shared by the integration tests.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use quadsim::controllers::registry::Registry;
@@ -57,12 +57,40 @@ pub fn paper_run(scenario: &str, controller: &str) -> &'static RunReport {
         .2
 }
 
-/// A fresh temporary folder for one test.
+/// A fresh temporary folder for one test. The folders of a test run stay for inspection until
+/// the next run, whose first call removes those of processes that have ended (some tests
+/// write hundreds of MB).
 pub fn temp_dir(name: &str) -> PathBuf {
+    static SWEEP: std::sync::Once = std::sync::Once::new();
+    SWEEP.call_once(remove_folders_of_ended_runs);
     let d = std::env::temp_dir().join(format!("quadsim-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("temp dir");
     d
+}
+
+/// Removes `quadsim-test-<pid>-*` folders whose process is gone (Linux: no `/proc/<pid>`).
+fn remove_folders_of_ended_runs() {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix("quadsim-test-"))
+            .and_then(|rest| rest.split('-').next())
+            .and_then(|pid| pid.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
 }
 
 /// Every airframe a user flies: the project's `urdf/` files and the public anchors.
