@@ -146,3 +146,45 @@ fn a_crash_exits_with_code_3_and_a_complete_summary() {
     assert!(summary["reason"].as_str().unwrap().contains("wall"));
     assert_eq!(summary["collisions"][0]["other"], "wall");
 }
+
+#[test]
+fn a_repro_folder_says_it_is_complete_and_each_runs_resolved_scenario_repeats_it() {
+    let dir = temp_dir("cli-repro-manifest");
+    let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args(["repro", "--scenario", "sensor_fault", "--no-plots", "--plant", "rigid"])
+        .args(["--set", "duration=3", "--set", "metrics.window_s=[1.0, 3.0]", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("repro.json")).unwrap()).unwrap();
+    assert_eq!(m["status"], "completed");
+    assert_eq!(
+        m["overrides"],
+        serde_json::json!(["duration=3", "metrics.window_s=[1.0, 3.0]"])
+    );
+    assert_eq!(m["airframe"]["sha256"].as_str().map(str::len), Some(64), "{m}");
+    let runs = m["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4, "two controllers on two plants: {m}");
+    for r in runs {
+        // `quadsim run` of the resolved scenario writes the same log, byte for byte.
+        let again = dir.join(format!(
+            "again_{}_{}",
+            r["controller"].as_str().unwrap(),
+            r["plant"].as_str().unwrap()
+        ));
+        let run = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+            .arg("run")
+            .arg(dir.join(r["resolved_scenario"].as_str().unwrap()))
+            .args(["--no-plots", "--quiet", "--out"])
+            .arg(&again)
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "{r}: {}", String::from_utf8_lossy(&run.stderr));
+        let original = std::fs::read(dir.join(r["log"].as_str().unwrap())).unwrap();
+        assert!(
+            original == std::fs::read(again.join("log.csv")).unwrap(),
+            "{r}: the resolved scenario does not repeat the run"
+        );
+    }
+}

@@ -54,6 +54,7 @@ pub mod plots;
 pub mod render;
 pub mod replay;
 pub mod repro;
+pub mod repro_manifest;
 pub mod runner;
 pub mod scenario;
 pub mod scene;

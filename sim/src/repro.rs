@@ -12,9 +12,10 @@ use crate::fault_scaling::FaultScale;
 use crate::gains;
 use crate::metrics::Metrics;
 use crate::plots::{self, Series};
+use crate::repro_manifest::{Manifest, ManifestRun, ReproStatus};
 use crate::runner::{self, Progress, RunOptions, RunReport, Status};
 use crate::scenario::{self, Override, Scenario};
-use crate::summary::write_json;
+use crate::summary::{FileStamp, write_json};
 use crate::tables;
 
 /// The paper's simulations: (key in `rmse.json`, built-in scenario, first figure number).
@@ -147,6 +148,8 @@ fn run_one(key: &str, builtin: &str, controller: &str, rigid: bool, opts: &Repro
     let mut ctrl = gains::build_derived(&config, &built.info, &path)?;
     let suffix = if rigid { "_rigid" } else { "" };
     let csv = opts.out.join(format!("{key}_{controller}{suffix}.csv"));
+    let resolved = crate::execute::resolved_toml(&config)?;
+    crate::output::write_atomic(&csv.with_extension("toml"), resolved.as_bytes())?;
     let report = runner::run_on(
         &config,
         built,
@@ -214,6 +217,14 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
         source,
     })?;
     let rigid = opts.rigid || opts.airframe.is_some();
+    let mut manifest = Manifest {
+        status: ReproStatus::Running,
+        quadsim_version: env!("CARGO_PKG_VERSION"),
+        overrides: opts.overrides.iter().map(|o| o.arg.clone()).collect(),
+        airframe: rigid.then(|| FileStamp::of(&opts.airframe.clone().unwrap_or_else(paper_airframe))),
+        runs: Vec::new(),
+    };
+    manifest.write(&opts.out)?;
     let plants: &[bool] = if rigid { &[false, true] } else { &[false] };
     let jobs: Vec<(&str, &str, &str, bool)> = chosen
         .iter()
@@ -224,7 +235,10 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
         })
         .collect();
     let runs = runner::in_threads(&jobs, &opts.out, |(k, b, c, r)| run_one(k, b, c, *r, opts))?;
-    let mut files: Vec<PathBuf> = runs.iter().map(|r| r.csv.clone()).collect();
+    let mut files: Vec<PathBuf> = runs
+        .iter()
+        .flat_map(|r| [r.csv.clone(), r.csv.with_extension("toml")])
+        .collect();
 
     let window_s = runs.first().map_or([40.0, 100.0], |r| r.report.metrics.window_s);
     let mut scenarios: BTreeMap<&str, BTreeMap<&str, RunEntry<'_>>> = BTreeMap::new();
@@ -256,10 +270,7 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
 
     let tables = tables::render(&runs);
     let tables_path = opts.out.join("tables.md");
-    std::fs::write(&tables_path, &tables).map_err(|source| SimError::Output {
-        path: tables_path.clone(),
-        source,
-    })?;
+    crate::output::write_atomic(&tables_path, tables.as_bytes())?;
     files.push(tables_path);
 
     if opts.plots {
@@ -288,5 +299,23 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
             }
         }
     }
+    let name = |p: &Path| {
+        p.file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+    };
+    manifest.runs = runs
+        .iter()
+        .map(|r| ManifestRun {
+            scenario: r.scenario.clone(),
+            controller: r.controller.clone(),
+            plant: r.plant.clone(),
+            status: r.report.status,
+            log: name(&r.csv),
+            resolved_scenario: name(&r.csv.with_extension("toml")),
+        })
+        .collect();
+    manifest.status = ReproStatus::Completed;
+    manifest.write(&opts.out)?;
+    files.push(opts.out.join(crate::repro_manifest::FILE));
     Ok(ReproOutput { runs, tables, files })
 }
