@@ -65,6 +65,17 @@ pub struct Contact {
     pub impact_speed_m_s: f64,
 }
 
+/// The pose of a dynamic obstacle (a free rigid body of the world), world frame Z-up.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ObstaclePose {
+    /// Position of the obstacle's frame (where `position_m` placed it at the start), m.
+    pub position_m: [f64; 3],
+    /// Attitude quaternion (w, x, y, z), obstacle frame to world.
+    pub quaternion: [f64; 4],
+    /// Velocity of the obstacle's centre of mass, m/s (times its mass: its momentum).
+    pub velocity_m_s: [f64; 3],
+}
+
 /// A vehicle model stepped by the runner.
 pub trait Plant {
     /// Short name (`paper`, `rigid`).
@@ -80,5 +91,10 @@ pub trait Plant {
     /// Contacts that began during the last step (time left at 0 for the runner to stamp).
     fn new_contacts(&mut self) -> Vec<Contact> {
         Vec::new()
+    }
+    /// The current poses of the world's dynamic obstacles, in the scenario's order of
+    /// `world.obstacles` (fixed ones skipped); empty for a plant without a world.
+    fn obstacle_poses(&self) -> &[ObstaclePose] {
+        &[]
     }
 }

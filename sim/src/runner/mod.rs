@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 mod judge;
 mod measure;
+pub mod obstacle_columns;
 mod progress;
 mod row;
 mod simulation;

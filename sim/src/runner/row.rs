@@ -3,7 +3,7 @@
 use quadsim_controllers::{Measurement, Reference};
 
 use crate::faults::{CHANNELS, RotorCondition, SensorChannel};
-use crate::plant::{Applied, VehicleState};
+use crate::plant::{Applied, ObstaclePose, VehicleState};
 
 /// Names of the measured channels in log columns (order of [`SensorChannel`]).
 const CHANNEL_NAMES: [(&str, &str); CHANNELS] = [
@@ -58,6 +58,8 @@ pub struct RowLayout {
     wind: bool,
     /// Log `health_w*` (the scenario has rotor faults).
     health: bool,
+    /// Dynamic obstacles logged as `obs_<name>_*` (see [`super::obstacle_columns`]).
+    obstacles: usize,
 }
 
 /// What a run logs beyond the fixed columns.
@@ -85,6 +87,8 @@ pub struct RowInput<'a> {
     pub rotors: &'a [RotorCondition],
     /// Additive virtual-input faults acting over the tick.
     pub actuator_fault: [f64; 4],
+    /// Poses of the dynamic obstacles at `t` (as many as [`RowLayout::with_obstacles`] named).
+    pub obstacles: &'a [ObstaclePose],
 }
 
 impl RowLayout {
@@ -156,7 +160,18 @@ impl RowLayout {
             rotors,
             wind: extras.wind,
             health: extras.rotor_health,
+            obstacles: 0,
         }
+    }
+
+    /// The layout with the pose columns of the dynamic obstacles `names` appended (the names of
+    /// [`super::obstacle_columns::dynamic_obstacle_names`]; none: the layout unchanged).
+    pub fn with_obstacles(mut self, names: &[String]) -> Self {
+        for n in names {
+            self.columns.extend(super::obstacle_columns::pose_columns(n));
+        }
+        self.obstacles = names.len();
+        self
     }
 
     /// Column names (the controller's telemetry follows them).
@@ -206,6 +221,16 @@ impl RowLayout {
                 put(&[r.rotors.get(k).map_or(1.0, |c| c.effectiveness)]);
             }
         }
+        for k in 0..self.obstacles {
+            let o = r.obstacles.get(k).copied().unwrap_or(ObstaclePose {
+                position_m: [f64::NAN; 3],
+                quaternion: [f64::NAN; 4],
+                velocity_m_s: [f64::NAN; 3],
+            });
+            put(&o.position_m);
+            put(&o.quaternion);
+            put(&o.velocity_m_s);
+        }
         debug_assert_eq!(i, self.columns.len());
     }
 }
@@ -240,6 +265,8 @@ pub fn describe(column: &str) -> ColumnInfo {
     };
     let description = if name == "t" {
         "simulation time".to_string()
+    } else if let Some(d) = super::obstacle_columns::describe(name) {
+        d
     } else if let Some(a) = axis(name) {
         format!("true {a}: {name}")
     } else if matches!(name, "qw" | "qx" | "qy" | "qz") {

@@ -29,7 +29,7 @@ use super::{BuiltPlant, Measurer, Status};
 use crate::error::SimError;
 use crate::faults::{CHANNELS, RotorCondition};
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::plant::{Contact, Plant, PlantInput, VehicleState};
+use crate::plant::{Contact, ObstaclePose, Plant, PlantInput, VehicleState};
 use crate::scenario::ReferenceSchedule;
 use crate::scenario::{LogMode, PlantKind, Scenario};
 use crate::wind::Wind;
@@ -82,6 +82,8 @@ pub struct Simulation<'s> {
     references: ReferenceSchedule,
     rotor_conditions: Vec<RotorCondition>,
     state: VehicleState,
+    /// The dynamic obstacles' poses at the time of `state`.
+    obstacle_poses: Vec<ObstaclePose>,
     held: Command,
     sample: ControlSample,
     pending: Option<Pending>,
@@ -133,7 +135,14 @@ impl<'s> Simulation<'s> {
                 wind: !sc.wind.layers.is_empty(),
                 rotor_health: !sc.faults.rotor.is_empty(),
             },
-        );
+        )
+        .with_obstacles(&super::obstacle_columns::dynamic_obstacle_names(
+            if sc.plant.kind == PlantKind::Rigid {
+                &sc.world.obstacles
+            } else {
+                &[]
+            },
+        ));
         let mut columns = layout.columns().to_vec();
         let n_telemetry = telemetry_names.len();
         columns.extend(telemetry_names);
@@ -146,6 +155,7 @@ impl<'s> Simulation<'s> {
             LogMode::Summary => None,
         };
         let state = plant.state();
+        let obstacle_poses = plant.obstacle_poses().to_vec();
         let metrics = MetricsAccumulator::new(&columns, sc);
         Ok(Self {
             sc,
@@ -190,6 +200,7 @@ impl<'s> Simulation<'s> {
             layout,
             columns,
             state,
+            obstacle_poses,
             metrics,
         })
     }
@@ -421,6 +432,7 @@ impl<'s> Simulation<'s> {
                     wind_m_s,
                     rotors: &self.rotor_conditions,
                     actuator_fault,
+                    obstacles: &self.obstacle_poses,
                 },
             );
             let n_base = self.layout.columns().len();
@@ -436,6 +448,8 @@ impl<'s> Simulation<'s> {
         }
         self.n += 1;
         self.state = self.plant.state();
+        self.obstacle_poses.clear();
+        self.obstacle_poses.extend_from_slice(self.plant.obstacle_poses());
         let t_next = self.time_s();
         if let Some(reason) = judge::divergence(&self.state, sc.plant.kind == PlantKind::Paper, t_next) {
             self.end(Status::Diverged, reason);

@@ -15,7 +15,7 @@ use quadsim_controllers::{AirframeInfo, Command, InputLimits};
 use rapier3d_f64::prelude::*;
 
 use super::mixer::{Mixer, RotorSpec};
-use super::{Applied, Contact, Plant, PlantInput, VehicleState};
+use super::{Applied, Contact, ObstaclePose, Plant, PlantInput, VehicleState};
 use crate::airframe::{Airframe, Rotor};
 use crate::scenario::{InitialState, RigidPlantConfig};
 use crate::world::WorldConfig;
@@ -62,6 +62,9 @@ pub struct RigidPlant {
     names: Vec<(ColliderHandle, String)>,
     touching: Vec<ColliderHandle>,
     contacts: Vec<Contact>,
+    /// The dynamic obstacles' bodies and their poses after the last step.
+    dynamic_obstacles: Vec<RigidBodyHandle>,
+    obstacle_poses: Vec<ObstaclePose>,
     /// No step taken yet: contacts found in the first step were there from the start (a
     /// vehicle resting on the ground touches it, it does not collide with it).
     first_step: bool,
@@ -143,7 +146,10 @@ impl RigidPlant {
                 .build();
             names.push((world.colliders.insert(ground), "ground".to_string()));
         }
-        names.extend(obstacles::insert(&mut world, &obstacles.obstacles)?);
+        let inserted = obstacles::insert(&mut world, &obstacles.obstacles)?;
+        names.extend(inserted.names);
+        let mut obstacle_poses = Vec::new();
+        obstacles::poses(&world, &inserted.dynamic, &mut obstacle_poses);
         // Frontal areas of the collision bounding box (full sides 2 x half extents).
         let area = cfg.drag_area_m2.unwrap_or([
             4.0 * extent[1] * extent[2],
@@ -208,6 +214,8 @@ impl RigidPlant {
             names,
             touching: Vec::new(),
             contacts: Vec::new(),
+            dynamic_obstacles: inserted.dynamic,
+            obstacle_poses,
             first_step: true,
             stuck_hold: vec![None; n],
             specific_force_m_s2: [0.0, 0.0, gravity_m_s2],
@@ -379,6 +387,7 @@ impl Plant for RigidPlant {
         rb.add_torque(q * vec3(torque_body), false);
         self.world.step();
         self.detect_contacts(v_before.length());
+        obstacles::poses(&self.world, &self.dynamic_obstacles, &mut self.obstacle_poses);
         let rb = &self.world.bodies[self.body];
         let accel = (rb.linvel() - v_before) / dt_s - self.world.gravity;
         self.specific_force_m_s2 = arr3(rb.rotation().inverse() * accel);
@@ -393,6 +402,10 @@ impl Plant for RigidPlant {
 
     fn new_contacts(&mut self) -> Vec<Contact> {
         std::mem::take(&mut self.contacts)
+    }
+
+    fn obstacle_poses(&self) -> &[ObstaclePose] {
+        &self.obstacle_poses
     }
 }
 

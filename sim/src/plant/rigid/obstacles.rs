@@ -5,7 +5,8 @@
 use rapier3d_f64::prelude::*;
 
 use super::RigidPlantError;
-use super::convert::{rotation_zyx, vec3};
+use super::convert::{arr3, rotation_zyx, vec3};
+use crate::plant::ObstaclePose;
 use crate::world::{Obstacle, ObstacleShape};
 
 fn shape_builder(o: &Obstacle) -> Result<ColliderBuilder, String> {
@@ -30,12 +31,18 @@ fn shape_builder(o: &Obstacle) -> Result<ColliderBuilder, String> {
     })
 }
 
-/// Adds the obstacles to the world; returns each collider with its obstacle's name.
-pub fn insert(
-    world: &mut PhysicsWorld,
-    obstacles: &[Obstacle],
-) -> Result<Vec<(ColliderHandle, String)>, RigidPlantError> {
+/// What [`insert`] added.
+pub struct Inserted {
+    /// Each obstacle's collider with its name.
+    pub names: Vec<(ColliderHandle, String)>,
+    /// The bodies of the dynamic obstacles, in the scenario's order.
+    pub dynamic: Vec<RigidBodyHandle>,
+}
+
+/// Adds the obstacles to the world.
+pub fn insert(world: &mut PhysicsWorld, obstacles: &[Obstacle]) -> Result<Inserted, RigidPlantError> {
     let mut names = Vec::with_capacity(obstacles.len());
+    let mut dynamic = Vec::new();
     for (i, o) in obstacles.iter().enumerate() {
         let pose = Pose::from_parts(vec3(o.position_m), rotation_zyx(o.rpy_rad));
         let builder = shape_builder(o)
@@ -49,6 +56,7 @@ pub fn insert(
             let body = world
                 .bodies
                 .insert(RigidBodyBuilder::dynamic().pose(pose).ccd_enabled(true).build());
+            dynamic.push(body);
             let collider = builder.density(o.density_kg_m3).build();
             world.colliders.insert_with_parent(collider, body, &mut world.bodies)
         } else {
@@ -60,5 +68,20 @@ pub fn insert(
         };
         names.push((handle, o.display_name(i)));
     }
-    Ok(names)
+    Ok(Inserted { names, dynamic })
+}
+
+/// The pose of each body in `bodies`: its frame's origin and rotation, and its centre of
+/// mass's velocity.
+pub fn poses(world: &PhysicsWorld, bodies: &[RigidBodyHandle], out: &mut Vec<ObstaclePose>) {
+    out.clear();
+    out.extend(bodies.iter().map(|h| {
+        let rb = &world.bodies[*h];
+        let q = *rb.rotation();
+        ObstaclePose {
+            position_m: arr3(rb.translation()),
+            quaternion: [q.w, q.x, q.y, q.z],
+            velocity_m_s: arr3(rb.linvel()),
+        }
+    }));
 }
