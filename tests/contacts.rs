@@ -139,50 +139,229 @@ fn a_vehicle_dropped_on_the_ground_rebounds_at_the_restitution_times_its_impact_
     );
 }
 
-/// x_quad at 10 m/s, 0.3 m above the ground, into a 0.5 m crate of 2 kg standing in its way.
-fn into_crate(dynamic: bool) -> (RunReport, f64) {
+/// The crate's side, m, and density, kg/m^3: 2 kg.
+const CRATE_SIDE_M: f64 = 0.5;
+const CRATE_DENSITY: f64 = 16.0;
+/// Friction coefficients of the crates (the ground's is the scenario default).
+const CRATE_FRICTION: f64 = 0.7;
+const IMPACT_SPEED_M_S: f64 = 10.0;
+
+/// x_quad at 10 m/s into a 0.5 m crate of 2 kg standing in its way, its collision box's centre
+/// (0.01 m above the base link) at the height of the crate's centre so that the push does not
+/// tip the crate (a tipping crate presses its front edge into the ground: more friction),
+/// logged every physics tick; a second, dynamic crate `spare #1` (yawed 0.3 rad) rests out of
+/// the way. Returns the run and the scenario.
+fn into_crate(dynamic: bool, set: &[&str]) -> (RunReport, quadsim::scenario::Scenario) {
+    let crate_ = |name: &str, at: [f64; 2], yaw: f64, dynamic: bool| {
+        format!(
+            "{{ name = \"{name}\", shape = {{ kind = \"box\", size_m = [{CRATE_SIDE_M}, {CRATE_SIDE_M}, {CRATE_SIDE_M}] }}, position_m = [{}, {}, {}], rpy_rad = [0.0, 0.0, {yaw}], dynamic = {dynamic}, density_kg_m3 = {CRATE_DENSITY}, friction = {CRATE_FRICTION} }}",
+            at[0],
+            at[1],
+            CRATE_SIDE_M / 2.0
+        )
+    };
     let world = format!(
-        "world.obstacles=[{{ name = \"crate\", shape = {{ kind = \"box\", size_m = [0.5, 0.5, 0.5] }}, position_m = [3.0, 0.0, 0.25], dynamic = {dynamic}, density_kg_m3 = 16.0 }}]"
+        "world.obstacles=[{}, {}]",
+        crate_("crate", [3.0, 0.0], 0.0, dynamic),
+        crate_("spare #1", [3.0, 3.0], 0.3, true)
     );
-    let sc = scenario(
-        "hover",
-        &[
-            "plant.rigid.drag_coefficient=0.0",
-            "plant.rigid.start_at_hover_speed=true",
-            "initial.position_m=[0.0, 0.0, 0.3]",
-            "initial.velocity_m_s=[10.0, 0.0, 0.0]",
-            "duration=0.4",
-            "world.crash.enabled=false",
-            &world,
-        ],
-    );
+    let v0 = format!("initial.velocity_m_s=[{IMPACT_SPEED_M_S}, 0.0, 0.0]");
+    let mut all = vec![
+        "plant.rigid.drag_coefficient=0.0",
+        "plant.rigid.start_at_hover_speed=true",
+        "initial.position_m=[0.0, 0.0, 0.24]",
+        &v0,
+        "duration=0.4",
+        "world.crash.enabled=false",
+        "log.every_tick=true",
+        &world,
+    ];
+    all.extend_from_slice(set);
+    let sc = scenario("hover", &all);
     let r = run_with(&sc, &mut FixedSpeeds(vec![x_quad_hover_speed(); 4]));
-    let hit = r.contacts.first().expect("the crate is hit").time_s;
-    let (t, vx) = (r.recording.column("t").unwrap(), r.recording.column("vx").unwrap());
-    // 20 ms after the impact: the contact is over and nothing else has acted yet.
-    let after = vx[t.iter().position(|x| *x >= hit + 0.02).unwrap()];
-    (r, after)
+    assert_eq!(r.status, Status::Completed, "{:?}", r.reason);
+    assert_eq!(r.contacts.first().expect("the crate is hit").other, "crate");
+    (r, sc)
+}
+
+/// The momentum the crate gave the vehicle along x and z over `[t0, t1]`: the change of its
+/// momentum minus the impulse of its thrust (U1 along the body z axis) and weight, kg m/s; drag
+/// is off. Also returns `t0` and `t1`, the logged rows from 5 ms before the first contact
+/// (rapier reports it up to 2 ms early) to 20 ms after it.
+fn contact_impulse_on_vehicle(r: &RunReport, mass_kg: f64) -> ([f64; 2], f64, f64) {
+    let rec = &r.recording;
+    let hit = r.contacts[0].time_s;
+    let col = |n: &str| rec.column(n).unwrap();
+    let (t, vx, vz, u1) = (col("t"), col("vx"), col("vz"), col("U1"));
+    let (qw, qx, qy, qz) = (col("qw"), col("qx"), col("qy"), col("qz"));
+    let k0 = t.iter().rposition(|x| *x <= hit - 0.005).unwrap();
+    let k1 = t.iter().position(|x| *x >= hit + 0.02).unwrap();
+    // Row k holds the state at t[k] and the thrust applied over [t[k], t[k + 1]]; the body z
+    // axis in the world is the third column of the rotation matrix.
+    let (mut fx, mut fz) = (0.0, 0.0);
+    for k in k0..k1 {
+        let dt = t[k + 1] - t[k];
+        fx += u1[k] * 2.0 * (qx[k] * qz[k] + qw[k] * qy[k]) * dt;
+        fz += (u1[k] * (1.0 - 2.0 * (qx[k] * qx[k] + qy[k] * qy[k])) - mass_kg * 9.81) * dt;
+    }
+    let j = [mass_kg * (vx[k1] - vx[k0]) - fx, mass_kg * (vz[k1] - vz[k0]) - fz];
+    (j, t[k0], t[k1])
+}
+
+fn at(r: &RunReport, column: &str, time_s: f64) -> f64 {
+    let t = r.recording.column("t").unwrap();
+    let k = t.iter().position(|x| *x >= time_s - 1e-12).unwrap();
+    r.recording.column(column).unwrap_or_else(|| panic!("no column {column}"))[k]
+}
+
+/// The vehicle's mass and the crate's (density times volume), kg.
+fn masses(sc: &quadsim::scenario::Scenario) -> (f64, f64) {
+    let m1 = quadsim::runner::build_plant(sc).expect("plant").info.mass_kg;
+    (m1, CRATE_DENSITY * CRATE_SIDE_M.powi(3))
+}
+
+/// Restitution of the vehicle against a crate (the mean of the vehicle's 0.1 and the crate's
+/// default 0.2), the most the impact can return.
+const E_CRATE: f64 = 0.15;
+
+#[test]
+fn a_struck_dynamic_crate_moves_by_the_momentum_the_vehicle_lost() {
+    let (r, sc) = into_crate(true, &[]);
+    let (m1, m2) = masses(&sc);
+    let ([j, jz], t0, t1) = contact_impulse_on_vehicle(&r, m1);
+    // Between t0 and t1 the crate (at rest at t0) gets -j from the vehicle and the ground's
+    // friction, which opposes its sliding and is at most mu times the ground's normal impulse
+    // (Coulomb; mu the mean of the crate's 0.7 and the ground's 0.8, rapier's rule). The normal
+    // impulse follows from the crate's vertical momentum: its change, plus its weight over the
+    // window, plus what the vehicle took upward. The solver's momentum residual is below 0.5 %
+    // of the impulse (0.24 % measured with friction off).
+    let d = |c: &str| at(&r, c, t1) - at(&r, c, t0);
+    let p_crate = m2 * d("obs_crate_vx");
+    let normal = m2 * d("obs_crate_vz") + m2 * 9.81 * (t1 - t0) + jz;
+    let mu = 0.5 * (CRATE_FRICTION + sc.plant.rigid.ground_friction);
+    let friction_max = mu * normal;
+    let lost_to_ground = -j - p_crate;
+    let residual = 0.005 * j.abs();
+    assert!(
+        lost_to_ground > -residual && lost_to_ground < friction_max + residual,
+        "vehicle got {j} kg m/s, crate {p_crate} kg m/s: {lost_to_ground} kg m/s went elsewhere, friction can take {friction_max} (normal impulse {normal})"
+    );
+    // A two-body impact at v0 with restitution e in [0, E_CRATE]: the vehicle loses
+    // (1 + e) m1 m2 / (m1 + m2) v0 (6.67 to 7.67 kg m/s for x_quad), the friction impulse
+    // aside; a fixed crate would take (1 + e) m1 v0 (10 to 11.5).
+    let reduced = m1 * m2 / (m1 + m2) * IMPACT_SPEED_M_S;
+    assert!(
+        -j > reduced - friction_max && -j < (1.0 + E_CRATE) * reduced + friction_max,
+        "vehicle lost {} kg m/s; a free crate takes {reduced} to {}",
+        -j,
+        (1.0 + E_CRATE) * reduced
+    );
+    // And it keeps moving: pushed past where it stood.
+    let moved = r.recording.column("obs_crate_x").unwrap().last().unwrap() - 3.0;
+    assert!(moved > 0.1, "crate moved {moved} m");
 }
 
 #[test]
-fn a_struck_dynamic_crate_takes_the_momentum_a_fixed_one_does_not() {
-    // Restitution e = (0.1 + 0.2) / 2 = 0.15 (vehicle, crate). A fixed crate sends the 1 kg
-    // vehicle back at -e v0 = -1.5 m/s. A free 2 kg crate takes momentum: the vehicle keeps
-    // (m1 - e m2) v0 / (m1 + m2) = 2.33 m/s and the crate gets (1 + e) m1 v0 / (m1 + m2) =
-    // 3.83 m/s, i.e. the vehicle loses 7.67 kg m/s. Rapier's solver treats restitution
-    // approximately and the contact is off the crate's centre (it tips): 0.5 m/s.
-    let (fixed, v_fixed) = into_crate(false);
-    assert_eq!(fixed.contacts[0].other, "crate");
+fn a_fixed_crate_stays_put_and_a_resting_dynamic_one_is_logged_at_rest() {
+    let (fixed, sc) = into_crate(false, &[]);
+    let (m1, _) = masses(&sc);
+    let cols = fixed.recording.columns();
     assert!(
-        (v_fixed + 1.5).abs() < 0.5,
-        "fixed crate: vehicle vx after the hit {v_fixed}"
+        !cols.iter().any(|c| c.starts_with("obs_crate_")),
+        "a fixed crate has no pose columns: {cols:?}"
     );
-    let (free, v_free) = into_crate(true);
-    assert_eq!(free.status, Status::Completed, "{:?}", free.reason);
+    // The vehicle bounces off it as off a wall: it loses (1 + e) m1 v0, e in [0, E_CRATE].
+    let ([j, _], t0, t1) = contact_impulse_on_vehicle(&fixed, m1);
+    let p0 = m1 * IMPACT_SPEED_M_S;
+    let slack = 0.005 * p0 + m1 * 9.81 * (t1 - t0) * 0.05;
     assert!(
-        (v_free - 2.33).abs() < 0.5,
-        "dynamic crate: vehicle vx after the hit {v_free}"
+        -j > p0 - slack && -j < (1.0 + E_CRATE) * p0 + slack,
+        "vehicle lost {} kg m/s against a fixed crate; expected {p0} to {}",
+        -j,
+        (1.0 + E_CRATE) * p0
     );
+    // The spare crate (dynamic, untouched) stays where it was placed: its logged pose is its
+    // start pose (yaw 0.3 rad: q = (cos 0.15, 0, 0, sin 0.15)) within the solver's resting
+    // penetration (1 mm) in position, and in attitude within the tilt that penetration allows
+    // across its side (1 mm / 0.5 m; a quaternion component is half the angle); its speed
+    // stays below 1 mm/s.
+    let start = [3.0, 3.0, CRATE_SIDE_M / 2.0, 0.15f64.cos(), 0.0, 0.0, 0.15f64.sin()];
+    for (suffix, expect) in ["x", "y", "z", "qw", "qx", "qy", "qz"].iter().zip(start) {
+        let v = fixed.recording.column(&format!("obs_spare__1_{suffix}")).expect("spare logged");
+        let tol = if suffix.starts_with('q') { 0.5 * 1e-3 / CRATE_SIDE_M } else { 1e-3 };
+        let worst = v.iter().map(|x| (x - expect).abs()).fold(0.0, f64::max);
+        assert!(worst < tol, "spare {suffix} off its start by {worst}");
+    }
+    for suffix in ["vx", "vy", "vz"] {
+        let v = fixed.recording.column(&format!("obs_spare__1_{suffix}")).unwrap();
+        assert!(v.iter().all(|x| x.abs() < 1e-3), "spare {suffix} moves: {v:?}");
+    }
+    // The same run with a free crate takes less momentum from the vehicle than the wall.
+    let (free, _) = into_crate(true, &[]);
+    let ([j_free, _], _, _) = contact_impulse_on_vehicle(&free, m1);
+    assert!(-j_free < p0 - slack, "the free crate took {} kg m/s, a wall takes {p0}", -j_free);
+}
+
+#[test]
+fn obstacle_columns_follow_the_log_mode_and_are_absent_without_dynamic_obstacles() {
+    let (full, _) = into_crate(true, &[]);
+    let (dec, _) = into_crate(true, &["log.mode=\"decimated\"", "log.every_s=0.1", "log.every_tick=false"]);
+    assert_eq!(full.recording.columns(), dec.recording.columns());
+    let t = dec.recording.column("t").unwrap();
+    assert_eq!(t.len(), 4, "decimated every 0.1 s over 0.4 s: {t:?}");
+    for (k, tk) in t.iter().enumerate() {
+        for c in ["obs_crate_x", "obs_crate_vx", "obs_spare__1_qz"] {
+            let v = dec.recording.column(c).unwrap()[k];
+            assert_eq!(v, at(&full, c, *tk), "{c} at {tk} s");
+        }
+    }
+    // Fixed obstacles add no columns: a run beside an untouched fixed box logs exactly what a
+    // run without it logs.
+    let hover = |set: &[&str]| {
+        let mut all = vec!["duration=0.05", "log.every_tick=true"];
+        all.extend_from_slice(set);
+        run_with(&scenario("hover", &all), &mut FixedSpeeds(vec![x_quad_hover_speed(); 4]))
+    };
+    let beside = hover(&[
+        "world.obstacles=[{ shape = { kind = \"box\", size_m = [1.0, 1.0, 1.0] }, position_m = [5.0, 5.0, 0.5] }]",
+    ]);
+    let plain = hover(&[]);
+    let (a, b) = (&beside.recording, &plain.recording);
+    assert_eq!((a.columns(), a.len()), (b.columns(), b.len()));
+    for k in 0..a.len() {
+        let bits = |r: &[f64]| r.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(a.row(k)), bits(b.row(k)), "row {k}");
+    }
+}
+
+#[test]
+fn the_replay_draws_a_dynamic_obstacle_at_its_logged_pose() {
+    use quadsim::replay::ObstacleTrack;
+    let (r, sc) = into_crate(true, &[]);
+    let track = ObstacleTrack::new(&sc.world.obstacles, &r.recording);
+    let last = r.recording.row(r.recording.len() - 1);
+    let start = ([3.0, 0.0, 0.25], [1.0, 0.0, 0.0, 0.0]);
+    let (p, q) = track.pose(0, last, start);
+    let logged = |c: &str| last[r.recording.index(c).unwrap()];
+    assert_eq!(p, [logged("obs_crate_x"), logged("obs_crate_y"), logged("obs_crate_z")]);
+    assert_eq!(
+        q,
+        [logged("obs_crate_qw"), logged("obs_crate_qx"), logged("obs_crate_qy"), logged("obs_crate_qz")]
+    );
+    assert!(p[0] - start.0[0] > 0.1, "drawn at x = {} m, it started at 3 m", p[0]);
+    // At the start the logged pose is the scenario's (the renderer's start pose).
+    let (p0, q0) = track.pose(0, r.recording.row(0), ([f64::NAN; 3], [f64::NAN; 4]));
+    assert!(p0.iter().zip(start.0).all(|(a, b)| (a - b).abs() < 1e-3), "{p0:?}");
+    assert!(q0.iter().zip(start.1).all(|(a, b)| (a - b).abs() < 1e-9), "{q0:?}");
+    // A log without the pose columns (an older run) draws it at its start pose.
+    let keep: Vec<usize> = (0..r.recording.columns().len())
+        .filter(|&i| !r.recording.columns()[i].starts_with("obs_"))
+        .collect();
+    let mut old = quadsim::log::Recording::new(keep.iter().map(|&i| r.recording.columns()[i].clone()).collect());
+    old.push(&keep.iter().map(|&i| last[i]).collect::<Vec<_>>());
+    let old_track = ObstacleTrack::new(&sc.world.obstacles, &old);
+    assert!(!old_track.is_logged(0) && track.is_logged(0) && track.is_logged(1));
+    assert_eq!(old_track.pose(0, old.row(0), start), start);
 }
 
 fn crash_time(r: &RunReport) -> f64 {

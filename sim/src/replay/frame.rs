@@ -1,5 +1,6 @@
 //! One run's scene at a given time: the vehicle from its logged pose, rotor discs turning at
-//! the logged speeds and coloured by health, obstacles, trail, reference, wind arrow, overlay.
+//! the logged speeds and coloured by health, obstacles (dynamic ones at their logged pose),
+//! trail, reference, wind arrow, overlay.
 
 use super::camera::CameraConfig;
 use crate::error::SimError;
@@ -52,6 +53,8 @@ struct Cols {
     wind: Option<[usize; 3]>,
     speeds: Vec<usize>,
     health: Vec<Option<usize>>,
+    /// The logged poses of the dynamic obstacles (`statics[i]` is obstacle `i`).
+    obstacles: super::ObstacleTrack,
 }
 
 fn col(log: &Recording, name: &str) -> Result<usize, SimError> {
@@ -165,6 +168,7 @@ impl<'a> FrameBuilder<'a> {
                 .map(|i| col(log, &format!("w{i}")))
                 .collect::<Result<_, _>>()?,
             health: (1..=rotors).map(|i| log.index(&format!("health_w{i}"))).collect(),
+            obstacles: super::ObstacleTrack::new(&scene.obstacles, log),
         };
         Ok(Self {
             scene,
@@ -207,6 +211,9 @@ impl<'a> FrameBuilder<'a> {
         let dt = (t_s - self.last_t).max(0.0);
         self.last_t = t_s;
         let mut objects = self.statics.clone();
+        for (i, o) in objects.iter_mut().enumerate() {
+            (o.position_m, o.rotation_wxyz) = c.obstacles.pose(i, row, (o.position_m, o.rotation_wxyz));
+        }
         for part in &self.body {
             objects.push(Object {
                 mesh: part.mesh,

@@ -9,6 +9,7 @@ mod args;
 mod camera;
 #[cfg(feature = "render")]
 mod frame;
+mod obstacle_track;
 mod output;
 #[cfg(feature = "render")]
 mod progress;
@@ -22,6 +23,7 @@ use crate::scene::SceneDescription;
 
 pub use args::{OptionError, RenderOutArgs, VideoArgs};
 pub use camera::CameraConfig;
+pub use obstacle_track::ObstacleTrack;
 #[cfg(feature = "render")]
 pub use frame::FrameBuilder;
 pub use output::partial_path;
