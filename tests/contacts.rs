@@ -114,7 +114,7 @@ fn a_vehicle_sliding_on_the_ground_decelerates_at_mu_g() {
 }
 
 #[test]
-#[ignore = "fails: rapier 0.36.1 returns 0.16 of the impact speed for e = 0.5 (0.09 for e = 0.1, 0.18 for e = 0.55); see the tests branch report"]
+#[ignore = "rapier 0.36.1 under-restitutes face contacts: its end-of-step restitution pass is one sequential sweep over a manifold's (here four) points, so a box landing flat leaves at 0.3 to 0.6 of e v (this vehicle: 0.16 of v for e = 0.5), while a ball (one point) leaves at e v; no IntegrationParameters setting, smaller dt or CCD changes it (see the obstacles branch report; dimforge/rapier#919, and box3d#83 for the same mechanism). The ball case is tested below."]
 fn a_vehicle_dropped_on_the_ground_rebounds_at_the_restitution_times_its_impact_speed() {
     // Restitution combines by the mean too: vehicle 0.1, ground 0.9, e = 0.5. Dropped with its
     // bottom 1.23 m above the ground, it hits at 4.913 m/s and leaves at e times that.
@@ -136,6 +136,39 @@ fn a_vehicle_dropped_on_the_ground_rebounds_at_the_restitution_times_its_impact_
     assert!(
         (rebound - expect).abs() < 0.05 * expect,
         "rebound {rebound} m/s, e v = {expect} (impact {hit:?})"
+    );
+}
+
+#[test]
+fn a_dynamic_ball_dropped_on_the_ground_rebounds_at_the_restitution_times_its_impact_speed() {
+    // A single contact point, which rapier's restitution pass handles exactly. Restitution
+    // combines by the mean: ball 0.5, ground 0.9, e = 0.7. Dropped from 1.25 m (bottom 1.15 m
+    // up) it hits at sqrt(2 g 1.15) = 4.75 m/s. Logged every physics tick (1.25 ms), the speeds
+    // around the impact tick each include at most one tick of gravity: g dt each way.
+    let r = on_ground(&[
+        "plant.rigid.ground_restitution=0.9",
+        "log.every_tick=true",
+        "duration=0.8",
+        "world.obstacles=[{ name = \"ball\", shape = { kind = \"sphere\", radius_m = 0.1 }, position_m = [2.0, 0.0, 1.25], dynamic = true, restitution = 0.5 }]",
+    ]);
+    let vz = r
+        .recording
+        .column("obs_ball_vz")
+        .expect("the ball's velocity is logged");
+    let k = (1..vz.len())
+        .find(|&k| vz[k] > vz[k - 1] + 1.0)
+        .expect("the ball bounces");
+    let (v_in, v_out) = (-vz[k - 1], vz[k]);
+    let expect_in = (2.0 * 9.81 * 1.15f64).sqrt();
+    let g_dt = 9.81 / 800.0;
+    assert!(
+        (v_in - expect_in).abs() < 2.0 * g_dt,
+        "impact at {v_in} m/s, expected {expect_in}"
+    );
+    assert!(
+        (v_out - 0.7 * v_in).abs() < 2.0 * g_dt,
+        "rebound {v_out} m/s, e v = {} m/s",
+        0.7 * v_in
     );
 }
 
@@ -211,7 +244,9 @@ fn contact_impulse_on_vehicle(r: &RunReport, mass_kg: f64) -> ([f64; 2], f64, f6
 fn at(r: &RunReport, column: &str, time_s: f64) -> f64 {
     let t = r.recording.column("t").unwrap();
     let k = t.iter().position(|x| *x >= time_s - 1e-12).unwrap();
-    r.recording.column(column).unwrap_or_else(|| panic!("no column {column}"))[k]
+    r.recording
+        .column(column)
+        .unwrap_or_else(|| panic!("no column {column}"))[k]
 }
 
 /// The vehicle's mass and the crate's (density times volume), kg.
@@ -287,10 +322,21 @@ fn a_fixed_crate_stays_put_and_a_resting_dynamic_one_is_logged_at_rest() {
     // stays below 1 mm/s.
     let start = [3.0, 3.0, CRATE_SIDE_M / 2.0, 0.15f64.cos(), 0.0, 0.0, 0.15f64.sin()];
     for (suffix, expect) in ["x", "y", "z", "qw", "qx", "qy", "qz"].iter().zip(start) {
-        let v = fixed.recording.column(&format!("obs_spare__1_{suffix}")).expect("spare logged");
-        let tol = if suffix.starts_with('q') { 0.5 * 1e-3 / CRATE_SIDE_M } else { 1e-3 };
-        let worst = v.iter().map(|x| (x - expect).abs()).fold(0.0, f64::max);
-        assert!(worst < tol, "spare {suffix} off its start by {worst}");
+        let v = fixed
+            .recording
+            .column(&format!("obs_spare__1_{suffix}"))
+            .expect("spare logged");
+        let tol = if suffix.starts_with('q') {
+            0.5 * 1e-3 / CRATE_SIDE_M
+        } else {
+            1e-3
+        };
+        let off = v.iter().map(|x| (x - expect).abs());
+        let worst = off.clone().fold(0.0, f64::max);
+        assert!(
+            off.clone().all(|d| d < tol),
+            "spare {suffix} off its start by {worst} (NaN: not logged)"
+        );
     }
     for suffix in ["vx", "vy", "vz"] {
         let v = fixed.recording.column(&format!("obs_spare__1_{suffix}")).unwrap();
@@ -299,13 +345,20 @@ fn a_fixed_crate_stays_put_and_a_resting_dynamic_one_is_logged_at_rest() {
     // The same run with a free crate takes less momentum from the vehicle than the wall.
     let (free, _) = into_crate(true, &[]);
     let ([j_free, _], _, _) = contact_impulse_on_vehicle(&free, m1);
-    assert!(-j_free < p0 - slack, "the free crate took {} kg m/s, a wall takes {p0}", -j_free);
+    assert!(
+        -j_free < p0 - slack,
+        "the free crate took {} kg m/s, a wall takes {p0}",
+        -j_free
+    );
 }
 
 #[test]
 fn obstacle_columns_follow_the_log_mode_and_are_absent_without_dynamic_obstacles() {
     let (full, _) = into_crate(true, &[]);
-    let (dec, _) = into_crate(true, &["log.mode=\"decimated\"", "log.every_s=0.1", "log.every_tick=false"]);
+    let (dec, _) = into_crate(
+        true,
+        &["log.mode=\"decimated\"", "log.every_s=0.1", "log.every_tick=false"],
+    );
     assert_eq!(full.recording.columns(), dec.recording.columns());
     let t = dec.recording.column("t").unwrap();
     assert_eq!(t.len(), 4, "decimated every 0.1 s over 0.4 s: {t:?}");
@@ -320,7 +373,10 @@ fn obstacle_columns_follow_the_log_mode_and_are_absent_without_dynamic_obstacles
     let hover = |set: &[&str]| {
         let mut all = vec!["duration=0.05", "log.every_tick=true"];
         all.extend_from_slice(set);
-        run_with(&scenario("hover", &all), &mut FixedSpeeds(vec![x_quad_hover_speed(); 4]))
+        run_with(
+            &scenario("hover", &all),
+            &mut FixedSpeeds(vec![x_quad_hover_speed(); 4]),
+        )
     };
     let beside = hover(&[
         "world.obstacles=[{ shape = { kind = \"box\", size_m = [1.0, 1.0, 1.0] }, position_m = [5.0, 5.0, 0.5] }]",
@@ -346,7 +402,12 @@ fn the_replay_draws_a_dynamic_obstacle_at_its_logged_pose() {
     assert_eq!(p, [logged("obs_crate_x"), logged("obs_crate_y"), logged("obs_crate_z")]);
     assert_eq!(
         q,
-        [logged("obs_crate_qw"), logged("obs_crate_qx"), logged("obs_crate_qy"), logged("obs_crate_qz")]
+        [
+            logged("obs_crate_qw"),
+            logged("obs_crate_qx"),
+            logged("obs_crate_qy"),
+            logged("obs_crate_qz")
+        ]
     );
     assert!(p[0] - start.0[0] > 0.1, "drawn at x = {} m, it started at 3 m", p[0]);
     // At the start the logged pose is the scenario's (the renderer's start pose).

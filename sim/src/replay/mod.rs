@@ -23,9 +23,9 @@ use crate::scene::SceneDescription;
 
 pub use args::{OptionError, RenderOutArgs, VideoArgs};
 pub use camera::CameraConfig;
-pub use obstacle_track::ObstacleTrack;
 #[cfg(feature = "render")]
 pub use frame::FrameBuilder;
+pub use obstacle_track::ObstacleTrack;
 pub use output::partial_path;
 #[cfg(feature = "render")]
 pub use video::{LiveMessage, LiveSink, render_live, render_video};

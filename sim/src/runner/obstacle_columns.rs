@@ -118,7 +118,10 @@ mod tests {
         assert_eq!(unique.len(), cols.len(), "columns repeat: {cols:?}");
         assert_eq!(pose_columns("a")[0], "obs_a_x[m]");
         assert_eq!(pose_columns("a")[3], "obs_a_qw");
-        assert_eq!(describe("obs_a_b_vz").unwrap(), "dynamic obstacle `a_b`: world-frame velocity of its centre of mass: vz");
+        assert_eq!(
+            describe("obs_a_b_vz").unwrap(),
+            "dynamic obstacle `a_b`: world-frame velocity of its centre of mass: vz"
+        );
         assert_eq!(describe("obs_a_w"), None);
     }
 }
