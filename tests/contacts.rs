@@ -114,7 +114,7 @@ fn a_vehicle_sliding_on_the_ground_decelerates_at_mu_g() {
 }
 
 #[test]
-#[ignore = "rapier 0.36.1 under-restitutes face contacts: its end-of-step restitution pass is one sequential sweep over a manifold's (here four) points, so a box landing flat leaves at 0.3 to 0.6 of e v (this vehicle: 0.16 of v for e = 0.5), while a ball (one point) leaves at e v; no IntegrationParameters setting, smaller dt or CCD changes it (see the obstacles branch report; dimforge/rapier#919, and box3d#83 for the same mechanism). The ball case is tested below."]
+#[ignore = "rapier 0.36.1 under-restitutes face contacts: its end-of-step restitution pass is one sequential sweep over a manifold's (here four) points, so a plate landing flat leaves at 0.4 to 0.65 of e v (this vehicle: 0.16 of v for e = 0.5), while a ball (one point) leaves at e v; no IntegrationParameters setting, smaller dt or CCD changes it (see the obstacles branch report; dimforge/rapier#919, and box3d#83 for the same mechanism). The ball case is tested below."]
 fn a_vehicle_dropped_on_the_ground_rebounds_at_the_restitution_times_its_impact_speed() {
     // Restitution combines by the mean too: vehicle 0.1, ground 0.9, e = 0.5. Dropped with its
     // bottom 1.23 m above the ground, it hits at 4.913 m/s and leaves at e times that.
