@@ -9,6 +9,7 @@ mod args;
 mod camera;
 #[cfg(feature = "render")]
 mod frame;
+mod obstacle_track;
 mod output;
 #[cfg(feature = "render")]
 mod progress;
@@ -24,6 +25,7 @@ pub use args::{OptionError, RenderOutArgs, VideoArgs};
 pub use camera::CameraConfig;
 #[cfg(feature = "render")]
 pub use frame::FrameBuilder;
+pub use obstacle_track::ObstacleTrack;
 pub use output::partial_path;
 #[cfg(feature = "render")]
 pub use video::{LiveMessage, LiveSink, render_live, render_video};
