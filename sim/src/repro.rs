@@ -11,7 +11,7 @@ use crate::error::SimError;
 use crate::fault_scaling::FaultScale;
 use crate::gains;
 use crate::metrics::Metrics;
-use crate::plots::{self, Series};
+use crate::plots::{self, Marks, Series};
 use crate::runner::{self, Progress, RunOptions, RunReport, Status};
 use crate::scenario::{self, Override, Scenario};
 use crate::summary::write_json;
@@ -169,7 +169,24 @@ fn run_one(key: &str, builtin: &str, controller: &str, rigid: bool, opts: &Repro
     })
 }
 
+/// What the titles of a run's figures say after the figure's name: the scenario, the plant or
+/// airframe file, and the seed (`sensor fault, paper plant, seed 0`).
+fn title_of(key: &str, run: &ReproRun) -> String {
+    let plant = match (&run.config.airframe, run.plant.as_str()) {
+        (Some(a), "rigid") => format!(
+            "rigid-body plant, {}",
+            a.file_name()
+                .map_or_else(|| a.display().to_string(), |f| f.to_string_lossy().into_owned())
+        ),
+        _ => format!("{} plant", run.plant),
+    };
+    format!("{}, {plant}, seed {}", key.replace('_', " "), run.config.seed)
+}
+
 fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec<PathBuf>, SimError> {
+    let Some(first) = runs.first() else {
+        return Ok(Vec::new());
+    };
     let series: Vec<Series<'_>> = runs
         .iter()
         .map(|r| Series {
@@ -177,7 +194,8 @@ fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec
             recording: &r.report.recording,
         })
         .collect();
-    let title = key.replace('_', " ");
+    let title = title_of(key, first);
+    let marks = Marks::of(&first.config);
     let mut files = Vec::new();
     let mut fig = first_fig;
     let mut next = |name: &str| {
@@ -186,20 +204,30 @@ fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec
         p
     };
     let p = next("tracking");
-    plots::tracking(&p, &format!("Tracking, {title}"), &series)?;
+    plots::tracking_with(&p, &format!("Tracking, {title}"), &series, &marks)?;
     files.push(p);
     let p = next("inputs");
-    plots::inputs(&p, &format!("Applied inputs, {title}"), &series)?;
+    plots::inputs_with(&p, &format!("Applied inputs, {title}"), &series, &marks)?;
     files.push(p);
     let proposed = runs.iter().find(|r| r.controller == "proposed");
     if let Some(r) = proposed.filter(|r| !r.config.faults.sensor.is_empty()) {
         let p = next("sensor_fault_estimation");
-        plots::sensor_faults(&p, &format!("Sensor-fault estimation, {title}"), &r.report.recording)?;
+        plots::sensor_faults(
+            &p,
+            &format!("Sensor-fault estimation, {title}"),
+            &r.report.recording,
+            &marks,
+        )?;
         files.push(p);
     }
     if let Some(r) = proposed.filter(|r| !r.config.faults.actuator.is_empty()) {
         let p = next("actuator_fault_estimation");
-        plots::actuator_faults(&p, &format!("Actuator-fault estimation, {title}"), &r.report.recording)?;
+        plots::actuator_faults(
+            &p,
+            &format!("Actuator-fault estimation, {title}"),
+            &r.report.recording,
+            &marks,
+        )?;
         files.push(p);
     }
     Ok(files)
@@ -269,21 +297,21 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
                 .filter(|r| r.scenario == *key && r.plant == "paper")
                 .collect();
             files.extend(draw(&these, *fig, key, &opts.out)?);
-            let rigid: Vec<Series<'_>> = runs
+            let rigid: Vec<&ReproRun> = runs
                 .iter()
                 .filter(|r| r.scenario == *key && r.plant == "rigid")
-                .map(|r| Series {
-                    label: &r.controller,
-                    recording: &r.report.recording,
-                })
                 .collect();
-            if !rigid.is_empty() {
+            if let Some(first) = rigid.first() {
+                let series: Vec<Series<'_>> = rigid
+                    .iter()
+                    .map(|r| Series {
+                        label: &r.controller,
+                        recording: &r.report.recording,
+                    })
+                    .collect();
                 let p = opts.out.join(format!("rigid_tracking_{key}.png"));
-                plots::tracking(
-                    &p,
-                    &format!("Tracking, {}, rigid-body plant", key.replace('_', " ")),
-                    &rigid,
-                )?;
+                let title = format!("Tracking, {}", title_of(key, first));
+                plots::tracking_with(&p, &title, &series, &Marks::of(&first.config))?;
                 files.push(p);
             }
         }
