@@ -210,10 +210,14 @@ pub fn fly_both(out: &Path, overrides: &[Override]) -> Result<FlagshipOutput, Si
             recording: &f.report.recording,
         })
         .collect();
+    let marks = flights
+        .first()
+        .map(|f| plots::Marks::of(&f.scenario))
+        .unwrap_or_default();
     let tracking = out.join("tracking.png");
-    plots::tracking(&tracking, "obstacle gusts: tracking", &series)?;
+    plots::tracking_with(&tracking, "obstacle gusts: tracking", &series, &marks)?;
     let inputs = out.join("inputs.png");
-    plots::inputs(&inputs, "obstacle gusts: applied inputs", &series)?;
+    plots::inputs_with(&inputs, "obstacle gusts: applied inputs", &series, &marks)?;
     let table = table(&flights);
     let md = out.join("metrics.md");
     std::fs::write(&md, &table).map_err(|source| SimError::Output {

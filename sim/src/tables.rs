@@ -254,9 +254,13 @@ pub fn scenario_markdown(s: &ScenarioResults<'_>) -> String {
     out.push_str(&axis_table(s).markdown());
     let _ = writeln!(
         out,
-        "\nVerdict: the controller with the smaller RMSE, \"tie\" when baseline/proposed is within {:.0} % of 1. \
-         {FLAG}: the ratio differs from the paper's by more than {PAPER_RATIO_FLAG}x either way.\n",
-        TIE_BAND * 100.0
+        "\nVerdict: the controller with the smaller RMSE, \"tie\" when baseline/proposed is within {:.0} % of 1.{}\n",
+        TIE_BAND * 100.0,
+        if s.paper.is_some() {
+            format!(" {FLAG}: the ratio differs from the paper's by more than {PAPER_RATIO_FLAG}x either way.")
+        } else {
+            String::new()
+        }
     );
     let _ = writeln!(
         out,

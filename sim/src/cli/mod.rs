@@ -373,8 +373,9 @@ fn run_scenario(
             recording: &report.recording,
         }];
         let title = plot_title(&sc);
-        plots::tracking(&done.dir.file("tracking.png"), &title, &series)?;
-        plots::inputs(&done.dir.file("inputs.png"), &title, &series)?;
+        let marks = plots::Marks::of(&sc);
+        plots::tracking_with(&done.dir.file("tracking.png"), &title, &series, &marks)?;
+        plots::inputs_with(&done.dir.file("inputs.png"), &title, &series, &marks)?;
     }
     let m = &report.metrics;
     println!(

@@ -200,7 +200,7 @@ pub fn compare(opts: &CompareOptions<'_>) -> Result<Flown, SimError> {
         tolerance_m: opts.tolerance_m,
         entries,
     };
-    write(&comparison, &sorted_runs, opts.out)?;
+    write(&comparison, &sorted_runs, opts.out, &plots::Marks::of(&base))?;
     Ok(Flown {
         comparison,
         runs: sorted_runs,
@@ -285,7 +285,7 @@ pub fn markdown(c: &Comparison) -> String {
     t
 }
 
-fn write(c: &Comparison, runs: &[execute::Done], out: &Path) -> Result<(), SimError> {
+fn write(c: &Comparison, runs: &[execute::Done], out: &Path, marks: &plots::Marks) -> Result<(), SimError> {
     crate::output::write_atomic(&out.join("compare.md"), markdown(c).as_bytes())?;
     crate::summary::write_json(&out.join("compare.json"), c)?;
     let series: Vec<Series<'_>> = runs
@@ -297,15 +297,17 @@ fn write(c: &Comparison, runs: &[execute::Done], out: &Path) -> Result<(), SimEr
         })
         .collect();
     if !series.is_empty() {
-        plots::tracking(
+        plots::tracking_with(
             &out.join("tracking.png"),
             &format!("{}: controllers compared", c.scenario),
             &series,
+            marks,
         )?;
-        plots::inputs(
+        plots::inputs_with(
             &out.join("inputs.png"),
             &format!("{}: applied inputs", c.scenario),
             &series,
+            marks,
         )?;
     }
     Ok(())
