@@ -102,6 +102,27 @@ struct RmseFile<'a> {
     /// The same layout for the rigid-body runs (`--plant rigid`).
     #[serde(skip_serializing_if = "Option::is_none")]
     rigid_plant: Option<BTreeMap<&'a str, BTreeMap<&'a str, RunEntry<'a>>>>,
+    /// The tie band of the verdicts ([`tables::TIE_BAND`]).
+    tie_band: f64,
+    /// Per scenario and axis: ratio baseline / proposed, verdict, the paper's ratio, flag.
+    comparison: Comparisons<'a>,
+    /// The same for the rigid-body runs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rigid_comparison: Option<Comparisons<'a>>,
+}
+
+/// `comparison` of `rmse.json`: scenario, then axis.
+type Comparisons<'a> = BTreeMap<&'a str, BTreeMap<&'static str, tables::AxisComparison>>;
+
+/// The comparison of every scenario of `table` flown by both controllers.
+fn comparisons<'a>(table: &BTreeMap<&'a str, BTreeMap<&'a str, RunEntry<'a>>>) -> Comparisons<'a> {
+    table
+        .iter()
+        .filter_map(|(key, runs)| {
+            let (p, b) = (runs.get("proposed")?, runs.get("baseline")?);
+            Some((*key, tables::comparison(key, &p.metrics.rmse, &b.metrics.rmse)))
+        })
+        .collect()
 }
 
 /// Resolves the scenario keys to run; unknown keys are an input error.
@@ -276,6 +297,9 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
         &rmse_path,
         &RmseFile {
             window_s,
+            tie_band: tables::TIE_BAND,
+            comparison: comparisons(&scenarios),
+            rigid_comparison: rigid.then(|| comparisons(&rigid_plant)),
             scenarios,
             rigid_plant: rigid.then_some(rigid_plant),
         },

@@ -86,6 +86,42 @@ pub fn off_paper(ours: f64, paper: f64) -> bool {
     valid(ours) && valid(paper) && (ours / paper).max(paper / ours) > PAPER_RATIO_FLAG
 }
 
+/// One axis of the comparison written to `rmse.json`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AxisComparison {
+    /// Baseline RMSE / proposed RMSE (null when not finite).
+    pub ratio: Option<f64>,
+    /// Who did better, with the [`TIE_BAND`].
+    pub verdict: Verdict,
+    /// The paper's ratio, where its tables have the scenario.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub paper_ratio: Option<f64>,
+    /// The ratio differs from the paper's by more than [`PAPER_RATIO_FLAG`] either way.
+    pub off_paper: bool,
+}
+
+/// The per-axis comparison of (proposed, baseline) RMSE for scenario `key`, against the
+/// paper's ratios where its tables have the scenario.
+pub fn comparison(key: &str, proposed: &AxisErrors, baseline: &AxisErrors) -> BTreeMap<&'static str, AxisComparison> {
+    let paper = paper_tables().remove(key);
+    let (p, b) = (proposed.entries(), baseline.entries());
+    (0..6)
+        .map(|i| {
+            let r = b[i].1 / p[i].1;
+            let paper_ratio = paper
+                .as_ref()
+                .map(|t| t.baseline.entries()[i].1 / t.proposed.entries()[i].1);
+            let c = AxisComparison {
+                ratio: r.is_finite().then_some(r),
+                verdict: Verdict::of_ratio(r),
+                paper_ratio,
+                off_paper: paper_ratio.is_some_and(|pr| off_paper(r, pr)),
+            };
+            (p[i].0, c)
+        })
+        .collect()
+}
+
 /// A Markdown table: every row has exactly the header's number of cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
@@ -354,6 +390,33 @@ mod tests {
         assert_eq!(Verdict::of_ratio(1.06), Verdict::Proposed);
         assert_eq!(Verdict::of_ratio(f64::NAN), Verdict::NotAvailable);
         assert_eq!(Verdict::of_ratio(f64::INFINITY), Verdict::NotAvailable);
+    }
+
+    #[test]
+    fn rmse_json_comparison_uses_the_band_and_the_flag() {
+        let p = AxisErrors {
+            x: 1.0,
+            y: 1.0,
+            z: 1.0,
+            roll: 1.0,
+            pitch: 1.0,
+            yaw: 1.0,
+        };
+        // Table 3's x ratio is 0.00027 / 2.029e-6 = 133.
+        let b = AxisErrors {
+            x: 0.997,
+            y: 0.90,
+            z: 133.0 * 11.0,
+            ..p
+        };
+        let c = comparison("sensor_fault", &p, &b);
+        assert_eq!(c["x"].verdict, Verdict::Tie);
+        assert_eq!(c["y"].verdict, Verdict::Baseline);
+        assert!((c["x"].paper_ratio.unwrap() - 0.00027 / 2.029e-6).abs() < 1e-9);
+        // z: 11 x 133 against the paper's 4.3: flagged; x: 0.997 against 133: flagged too.
+        assert!(c["z"].off_paper && c["x"].off_paper);
+        let free = comparison("fault_free", &p, &b);
+        assert!(free["x"].paper_ratio.is_none() && !free["z"].off_paper);
     }
 
     #[test]
