@@ -214,10 +214,13 @@ pub fn fly_both(out: &Path, overrides: &[Override]) -> Result<FlagshipOutput, Si
         .first()
         .map(|f| plots::Marks::of(&f.scenario))
         .unwrap_or_default();
+    let title = flights
+        .first()
+        .map_or_else(String::new, |f| plots::scenario_title(&f.scenario));
     let tracking = out.join("tracking.png");
-    plots::tracking_with(&tracking, "obstacle gusts: tracking", &series, &marks)?;
+    plots::tracking_with(&tracking, &format!("Tracking, {title}"), &series, &marks)?;
     let inputs = out.join("inputs.png");
-    plots::inputs_with(&inputs, "obstacle gusts: applied inputs", &series, &marks)?;
+    plots::inputs_with(&inputs, &format!("Applied inputs, {title}"), &series, &marks)?;
     let table = table(&flights);
     let md = out.join("metrics.md");
     std::fs::write(&md, &table).map_err(|source| SimError::Output {

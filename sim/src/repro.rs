@@ -190,20 +190,6 @@ fn run_one(key: &str, builtin: &str, controller: &str, rigid: bool, opts: &Repro
     })
 }
 
-/// What the titles of a run's figures say after the figure's name: the scenario, the plant or
-/// airframe file, and the seed (`sensor fault, paper plant, seed 0`).
-fn title_of(key: &str, run: &ReproRun) -> String {
-    let plant = match (&run.config.airframe, run.plant.as_str()) {
-        (Some(a), "rigid") => format!(
-            "rigid-body plant, {}",
-            a.file_name()
-                .map_or_else(|| a.display().to_string(), |f| f.to_string_lossy().into_owned())
-        ),
-        _ => format!("{} plant", run.plant),
-    };
-    format!("{}, {plant}, seed {}", key.replace('_', " "), run.config.seed)
-}
-
 fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec<PathBuf>, SimError> {
     let Some(first) = runs.first() else {
         return Ok(Vec::new());
@@ -215,7 +201,7 @@ fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec
             recording: &r.report.recording,
         })
         .collect();
-    let title = title_of(key, first);
+    let title = plots::scenario_title(&first.config);
     let marks = Marks::of(&first.config);
     let mut files = Vec::new();
     let mut fig = first_fig;
@@ -334,7 +320,7 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
                     })
                     .collect();
                 let p = opts.out.join(format!("rigid_tracking_{key}.png"));
-                let title = format!("Tracking, {}", title_of(key, first));
+                let title = format!("Tracking, {}", plots::scenario_title(&first.config));
                 plots::tracking_with(&p, &title, &series, &Marks::of(&first.config))?;
                 files.push(p);
             }

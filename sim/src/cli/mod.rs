@@ -372,7 +372,7 @@ fn run_scenario(
             label: &report.controller,
             recording: &report.recording,
         }];
-        let title = plot_title(&sc);
+        let title = plots::scenario_title(&sc);
         let marks = plots::Marks::of(&sc);
         plots::tracking_with(&done.dir.file("tracking.png"), &title, &series, &marks)?;
         plots::inputs_with(&done.dir.file("inputs.png"), &title, &series, &marks)?;
@@ -397,20 +397,6 @@ fn run_scenario(
     }
     println!("summary: {}", done.dir.file("summary.json").display());
     run_outcome(report)
-}
-
-/// The title of a run's figures: scenario, airframe (rigid plant) and seed.
-fn plot_title(sc: &scenario::Scenario) -> String {
-    match &sc.airframe {
-        Some(a) if sc.plant.kind == scenario::PlantKind::Rigid => format!(
-            "{} ({}, seed {})",
-            sc.name,
-            a.file_name()
-                .map_or_else(|| a.display().to_string(), |f| f.to_string_lossy().into_owned()),
-            sc.seed
-        ),
-        _ => format!("{} (paper plant, seed {})", sc.name, sc.seed),
-    }
 }
 
 #[cfg(feature = "render")]

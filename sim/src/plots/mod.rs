@@ -18,6 +18,7 @@ use plotters::style::{FontStyle, register_font};
 
 use crate::error::SimError;
 use crate::log::Recording;
+use crate::scenario::{PlantKind, Scenario};
 
 pub mod axis;
 mod clip;
@@ -101,6 +102,21 @@ fn run_lines(runs: &[Series<'_>], name: &str, scale: f64, path: &Path) -> Result
         lines.push(run_line(i, run.label, trace(run.recording, name, scale, path)?));
     }
     Ok(lines)
+}
+
+/// A figure title's description of a run: the scenario, the airframe file (rigid plant) or
+/// `paper plant`, and the seed: `sensor_fault (paper plant, seed 0)`.
+pub fn scenario_title(sc: &Scenario) -> String {
+    match &sc.airframe {
+        Some(a) if sc.plant.kind == PlantKind::Rigid => format!(
+            "{} ({}, seed {})",
+            sc.name,
+            a.file_name()
+                .map_or_else(|| a.display().to_string(), |f| f.to_string_lossy().into_owned()),
+            sc.seed
+        ),
+        _ => format!("{} (paper plant, seed {})", sc.name, sc.seed),
+    }
 }
 
 /// A colour mixed halfway with white.
