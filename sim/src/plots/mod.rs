@@ -441,12 +441,13 @@ mod tests {
         // 100 s of a small signal with a 0.5 s spike 100 times larger (the eq. (39) transient).
         let mut rec = synthetic(0.0);
         let mut spiky = Recording::new(rec.columns().to_vec());
-        let roll = rec.column("roll").unwrap();
         let n = rec.len();
         for k in 0..n {
             let mut row = rec.row(k).to_vec();
             row[0] = k as f64 * 100.0 / n as f64;
-            row[4] = if (1000..1030).contains(&k) { 5.0 } else { roll[k] };
+            if (1000..1030).contains(&k) {
+                row[4] = 5.0; // roll, rad
+            }
             spiky.push(&row);
         }
         rec = spiky;
