@@ -200,7 +200,8 @@ pub fn compare(opts: &CompareOptions<'_>) -> Result<Flown, SimError> {
         tolerance_m: opts.tolerance_m,
         entries,
     };
-    write(&comparison, &sorted_runs, opts.out, &plots::Marks::of(&base))?;
+    let figures = (plots::Marks::of(&base), plots::scenario_title(&base));
+    write(&comparison, &sorted_runs, opts.out, &figures)?;
     Ok(Flown {
         comparison,
         runs: sorted_runs,
@@ -285,7 +286,14 @@ pub fn markdown(c: &Comparison) -> String {
     t
 }
 
-fn write(c: &Comparison, runs: &[execute::Done], out: &Path, marks: &plots::Marks) -> Result<(), SimError> {
+/// Writes `compare.md`, `compare.json` and the overlay figures, with `figures`: the marks and
+/// the title (scenario, airframe, seed) of the figures.
+fn write(
+    c: &Comparison,
+    runs: &[execute::Done],
+    out: &Path,
+    (marks, title): &(plots::Marks, String),
+) -> Result<(), SimError> {
     crate::output::write_atomic(&out.join("compare.md"), markdown(c).as_bytes())?;
     crate::summary::write_json(&out.join("compare.json"), c)?;
     let series: Vec<Series<'_>> = runs
@@ -299,13 +307,13 @@ fn write(c: &Comparison, runs: &[execute::Done], out: &Path, marks: &plots::Mark
     if !series.is_empty() {
         plots::tracking_with(
             &out.join("tracking.png"),
-            &format!("{}: controllers compared", c.scenario),
+            &format!("Controllers compared, {title}"),
             &series,
             marks,
         )?;
         plots::inputs_with(
             &out.join("inputs.png"),
-            &format!("{}: applied inputs", c.scenario),
+            &format!("Applied inputs, {title}"),
             &series,
             marks,
         )?;

@@ -13,8 +13,8 @@ use super::clip::{Clipped, clip};
 use super::{Drawn, FONT, Marks, fail, register_fonts};
 use crate::error::SimError;
 
-/// Height of the legend strip under the title, px.
-const LEGEND_PX: u32 = 34;
+/// Height of one row of the legend strip under the title, px.
+const LEGEND_ROW_PX: u32 = 26;
 /// Fraction of a panel's width given to the full-run chart when a zoom panel is beside it.
 const FULL_FRACTION: f64 = 0.6;
 /// Colour of the fault-onset lines and labels.
@@ -83,7 +83,10 @@ pub fn figure(
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(fail(path))?;
     let body = root.titled(title, (FONT, 26)).map_err(fail(path))?;
-    let (strip, cells) = body.split_vertically(LEGEND_PX);
+    let keys = legend_keys(panels, marks);
+    let layout = legend_layout(&body, &keys, body.dim_in_pixel().0);
+    let rows = layout.iter().map(|p| p.1).max().unwrap_or(0) as u32 + 1;
+    let (strip, cells) = body.split_vertically(rows * LEGEND_ROW_PX + 8);
     let mut drawn = Drawn::default();
     for (area, p) in cells.split_evenly(grid).iter().zip(panels) {
         let full_x = full_range(p.lines.iter().flat_map(|l| l.points.iter().map(|q| q.0)));
@@ -98,65 +101,113 @@ pub fn figure(
             None => chart(&root, area, p, full_x, marks, String::new(), &mut drawn, path)?,
         }
     }
-    legend(&strip, panels, marks, drawn.clipped_samples > 0, path)?;
+    legend(&strip, &keys, &layout, drawn.clipped_samples > 0, path)?;
     root.present().map_err(fail(path))?;
     drawn.onsets_s.sort_by(f64::total_cmp);
     drawn.onsets_s.dedup();
     Ok(drawn)
 }
 
-/// The legend strip: every distinct line label once, by rank, the onset marker, and the edge
-/// markers when some samples were `clipped`.
-fn legend(area: &Area<'_>, panels: &[Panel<'_>], marks: &Marks, clipped: bool, path: &Path) -> Result<(), SimError> {
-    let mut keys: Vec<&Line> = Vec::new();
-    for l in panels.iter().flat_map(|p| &p.lines) {
-        if !keys.iter().any(|k| k.label == l.label) {
-            keys.push(l);
+/// One entry of the legend strip.
+enum Key<'a> {
+    /// A line label (its first line's style).
+    Line(&'a Line),
+    /// The fault-onset marker.
+    Onset,
+    /// The edge triangles of clipped samples.
+    Clipped,
+}
+
+impl Key<'_> {
+    fn label(&self) -> &str {
+        match self {
+            Key::Line(l) => &l.label,
+            Key::Onset => "fault onset (scenario schedule)",
+            Key::Clipped => "beyond the y-range",
         }
     }
-    keys.sort_by_key(|l| l.rank);
-    let text = TextStyle::from((FONT, 15).into_font());
-    let y = LEGEND_PX as i32 / 2;
-    let mut x = 24;
-    let mut item = |label: &str, sample: &dyn Fn(i32) -> Result<(), SimError>| -> Result<(), SimError> {
-        sample(x)?;
-        area.draw(&Text::new(label.to_string(), (x + 38, y - 8), text.clone()))
-            .map_err(fail(path))?;
-        let w = area
-            .estimate_text_size(label, &text)
-            .map_or(8 * label.len() as u32, |s| s.0);
-        x += 38 + w as i32 + 28;
-        Ok(())
-    };
-    for k in keys {
-        let style = k.colour.stroke_width(k.width);
-        item(&k.label, &|x| {
-            let pts = vec![(x, y), (x + 30, y)];
-            match k.dash {
-                Dash::Solid => area.draw(&PathElement::new(pts, style)),
-                Dash::Dashed => area.draw(&DashedPathElement::new(pts, 9, 6, style)),
-                Dash::Dotted => area.draw(&DashedPathElement::new(pts, 2, 4, style)),
-            }
-            .map_err(fail(path))
-        })?;
+}
+
+/// Every distinct line label once, by rank, then the onset marker (when the figure has onsets)
+/// and the edge markers (drawn only when some samples were clipped).
+fn legend_keys<'a>(panels: &'a [Panel<'a>], marks: &Marks) -> Vec<Key<'a>> {
+    let mut lines: Vec<&Line> = Vec::new();
+    for l in panels.iter().flat_map(|p| &p.lines) {
+        if !lines.iter().any(|k| k.label == l.label) {
+            lines.push(l);
+        }
     }
+    lines.sort_by_key(|l| l.rank);
+    let mut keys: Vec<Key<'a>> = lines.into_iter().map(Key::Line).collect();
     if !marks.onsets.is_empty() {
-        item("fault onset (scenario schedule)", &|x| {
-            area.draw(&DashedPathElement::new(
+        keys.push(Key::Onset);
+    }
+    keys.push(Key::Clipped);
+    keys
+}
+
+/// Legend text style.
+fn legend_text() -> TextStyle<'static> {
+    TextStyle::from((FONT, 15).into_font())
+}
+
+/// Position (x px, row) of each key in a strip `width` px wide, wrapping to a new row.
+fn legend_layout(area: &Area<'_>, keys: &[Key<'_>], width: u32) -> Vec<(i32, i32)> {
+    let text = legend_text();
+    let (mut x, mut row) = (24, 0);
+    keys.iter()
+        .map(|k| {
+            let w = area
+                .estimate_text_size(k.label(), &text)
+                .map_or(8 * k.label().len() as i32, |s| s.0 as i32)
+                + 38;
+            if x > 24 && x + w > width as i32 - 10 {
+                (x, row) = (24, row + 1);
+            }
+            let at = (x, row);
+            x += w + 28;
+            at
+        })
+        .collect()
+}
+
+/// Draws the legend strip; the edge-marker key only when some samples were `clipped`.
+fn legend(
+    area: &Area<'_>,
+    keys: &[Key<'_>],
+    layout: &[(i32, i32)],
+    clipped: bool,
+    path: &Path,
+) -> Result<(), SimError> {
+    let text = legend_text();
+    for (k, &(x, row)) in keys.iter().zip(layout) {
+        let y = LEGEND_ROW_PX as i32 / 2 + 4 + row * LEGEND_ROW_PX as i32;
+        let drawn = match k {
+            Key::Line(l) => {
+                let style = l.colour.stroke_width(l.width);
+                let pts = vec![(x, y), (x + 30, y)];
+                match l.dash {
+                    Dash::Solid => area.draw(&PathElement::new(pts, style)),
+                    Dash::Dashed => area.draw(&DashedPathElement::new(pts, 9, 6, style)),
+                    Dash::Dotted => area.draw(&DashedPathElement::new(pts, 2, 4, style)),
+                }
+            }
+            Key::Onset => area.draw(&DashedPathElement::new(
                 vec![(x + 15, y - 10), (x + 15, y + 10)],
                 4,
                 3,
                 ONSET.stroke_width(1),
-            ))
-            .map_err(fail(path))
-        })?;
-    }
-    if clipped {
-        item("beyond the y-range", &|x| {
-            let up = Polygon::new(vec![(x + 8, y - 7), (x + 3, y + 5), (x + 13, y + 5)], BLACK.filled());
-            let down = Polygon::new(vec![(x + 22, y + 5), (x + 17, y - 7), (x + 27, y - 7)], BLACK.filled());
-            area.draw(&up).and_then(|_| area.draw(&down)).map_err(fail(path))
-        })?;
+            )),
+            Key::Clipped if !clipped => continue,
+            Key::Clipped => {
+                let up = Polygon::new(vec![(x + 8, y - 7), (x + 3, y + 5), (x + 13, y + 5)], BLACK.filled());
+                let down = Polygon::new(vec![(x + 22, y + 5), (x + 17, y - 7), (x + 27, y - 7)], BLACK.filled());
+                area.draw(&up).and_then(|_| area.draw(&down))
+            }
+        };
+        drawn.map_err(fail(path))?;
+        area.draw(&Text::new(k.label().to_string(), (x + 38, y - 8), text.clone()))
+            .map_err(fail(path))?;
     }
     Ok(())
 }
