@@ -90,8 +90,21 @@ fn repro_writes_rmse_json_in_the_documented_layout() {
         }
     }
     assert!(v["scenarios"]["sensor_fault"]["proposed"]["fault_estimation_rmse"]["f_s_roll_rate"].is_number());
+    // The comparison: roll ratio 58 (measured) against Table 3's 0.0016 / 0.0009 = 1.8.
+    assert_eq!(v["tie_band"], serde_json::json!(quadsim::tables::TIE_BAND));
+    let roll = &v["comparison"]["sensor_fault"]["roll"];
+    assert_eq!(roll["verdict"], "proposed", "{roll}");
+    assert!(
+        (roll["paper_ratio"].as_f64().unwrap() - 0.0016 / 0.0009).abs() < 1e-9,
+        "{roll}"
+    );
+    assert_eq!(roll["off_paper"], true, "{roll}");
     let tables = std::fs::read_to_string(dir.join("tables.md")).unwrap();
     assert!(tables.contains("Table 3") && tables.contains("| roll |"), "{tables}");
+    assert!(
+        tables.contains("| plant | f_s roll rate [rad/s]") && tables.contains("| paper |"),
+        "{tables}"
+    );
     for f in [
         "fig06_tracking_sensor_fault.png",
         "fig07_inputs_sensor_fault.png",
