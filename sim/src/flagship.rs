@@ -221,10 +221,17 @@ pub fn fly_both_until(
             recording: &f.report.recording,
         })
         .collect();
+    let marks = flights
+        .first()
+        .map(|f| plots::Marks::of(&f.scenario))
+        .unwrap_or_default();
+    let title = flights
+        .first()
+        .map_or_else(String::new, |f| plots::scenario_title(&f.scenario));
     let tracking = out.join("tracking.png");
-    plots::tracking(&tracking, "obstacle gusts: tracking", &series)?;
+    plots::tracking_with(&tracking, &format!("Tracking, {title}"), &series, &marks)?;
     let inputs = out.join("inputs.png");
-    plots::inputs(&inputs, "obstacle gusts: applied inputs", &series)?;
+    plots::inputs_with(&inputs, &format!("Applied inputs, {title}"), &series, &marks)?;
     let table = table(&flights);
     let md = out.join("metrics.md");
     std::fs::write(&md, &table).map_err(|source| SimError::Output {

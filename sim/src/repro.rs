@@ -11,7 +11,7 @@ use crate::error::SimError;
 use crate::fault_scaling::FaultScale;
 use crate::gains;
 use crate::metrics::Metrics;
-use crate::plots::{self, Series};
+use crate::plots::{self, Marks, Series};
 use crate::repro_manifest::{Manifest, ManifestRun, ReproStatus};
 use crate::runner::{self, Progress, RunOptions, RunReport, Status};
 use crate::scenario::{self, Override, Scenario};
@@ -103,6 +103,27 @@ struct RmseFile<'a> {
     /// The same layout for the rigid-body runs (`--plant rigid`).
     #[serde(skip_serializing_if = "Option::is_none")]
     rigid_plant: Option<BTreeMap<&'a str, BTreeMap<&'a str, RunEntry<'a>>>>,
+    /// The tie band of the verdicts ([`tables::TIE_BAND`]).
+    tie_band: f64,
+    /// Per scenario and axis: ratio baseline / proposed, verdict, the paper's ratio, flag.
+    comparison: Comparisons<'a>,
+    /// The same for the rigid-body runs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rigid_comparison: Option<Comparisons<'a>>,
+}
+
+/// `comparison` of `rmse.json`: scenario, then axis.
+type Comparisons<'a> = BTreeMap<&'a str, BTreeMap<&'static str, tables::AxisComparison>>;
+
+/// The comparison of every scenario of `table` flown by both controllers.
+fn comparisons<'a>(table: &BTreeMap<&'a str, BTreeMap<&'a str, RunEntry<'a>>>) -> Comparisons<'a> {
+    table
+        .iter()
+        .filter_map(|(key, runs)| {
+            let (p, b) = (runs.get("proposed")?, runs.get("baseline")?);
+            Some((*key, tables::comparison(key, &p.metrics.rmse, &b.metrics.rmse)))
+        })
+        .collect()
 }
 
 /// Resolves the scenario keys to run; unknown keys are an input error.
@@ -173,6 +194,9 @@ fn run_one(key: &str, builtin: &str, controller: &str, rigid: bool, opts: &Repro
 }
 
 fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec<PathBuf>, SimError> {
+    let Some(first) = runs.first() else {
+        return Ok(Vec::new());
+    };
     let series: Vec<Series<'_>> = runs
         .iter()
         .map(|r| Series {
@@ -180,7 +204,8 @@ fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec
             recording: &r.report.recording,
         })
         .collect();
-    let title = key.replace('_', " ");
+    let title = plots::scenario_title(&first.config);
+    let marks = Marks::of(&first.config);
     let mut files = Vec::new();
     let mut fig = first_fig;
     let mut next = |name: &str| {
@@ -189,20 +214,30 @@ fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec
         p
     };
     let p = next("tracking");
-    plots::tracking(&p, &format!("Tracking, {title}"), &series)?;
+    plots::tracking_with(&p, &format!("Tracking, {title}"), &series, &marks)?;
     files.push(p);
     let p = next("inputs");
-    plots::inputs(&p, &format!("Applied inputs, {title}"), &series)?;
+    plots::inputs_with(&p, &format!("Applied inputs, {title}"), &series, &marks)?;
     files.push(p);
     let proposed = runs.iter().find(|r| r.controller == "proposed");
     if let Some(r) = proposed.filter(|r| !r.config.faults.sensor.is_empty()) {
         let p = next("sensor_fault_estimation");
-        plots::sensor_faults(&p, &format!("Sensor-fault estimation, {title}"), &r.report.recording)?;
+        plots::sensor_faults(
+            &p,
+            &format!("Sensor-fault estimation, {title}"),
+            &r.report.recording,
+            &marks,
+        )?;
         files.push(p);
     }
     if let Some(r) = proposed.filter(|r| !r.config.faults.actuator.is_empty()) {
         let p = next("actuator_fault_estimation");
-        plots::actuator_faults(&p, &format!("Actuator-fault estimation, {title}"), &r.report.recording)?;
+        plots::actuator_faults(
+            &p,
+            &format!("Actuator-fault estimation, {title}"),
+            &r.report.recording,
+            &marks,
+        )?;
         files.push(p);
     }
     Ok(files)
@@ -262,6 +297,9 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
         &rmse_path,
         &RmseFile {
             window_s,
+            tie_band: tables::TIE_BAND,
+            comparison: comparisons(&scenarios),
+            rigid_comparison: rigid.then(|| comparisons(&rigid_plant)),
             scenarios,
             rigid_plant: rigid.then_some(rigid_plant),
         },
@@ -280,21 +318,21 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
                 .filter(|r| r.scenario == *key && r.plant == "paper")
                 .collect();
             files.extend(draw(&these, *fig, key, &opts.out)?);
-            let rigid: Vec<Series<'_>> = runs
+            let rigid: Vec<&ReproRun> = runs
                 .iter()
                 .filter(|r| r.scenario == *key && r.plant == "rigid")
-                .map(|r| Series {
-                    label: &r.controller,
-                    recording: &r.report.recording,
-                })
                 .collect();
-            if !rigid.is_empty() {
+            if let Some(first) = rigid.first() {
+                let series: Vec<Series<'_>> = rigid
+                    .iter()
+                    .map(|r| Series {
+                        label: &r.controller,
+                        recording: &r.report.recording,
+                    })
+                    .collect();
                 let p = opts.out.join(format!("rigid_tracking_{key}.png"));
-                plots::tracking(
-                    &p,
-                    &format!("Tracking, {}, rigid-body plant", key.replace('_', " ")),
-                    &rigid,
-                )?;
+                let title = format!("Tracking, {}", plots::scenario_title(&first.config));
+                plots::tracking_with(&p, &title, &series, &Marks::of(&first.config))?;
                 files.push(p);
             }
         }
