@@ -30,6 +30,7 @@ pub mod design;
 pub mod error;
 pub mod external;
 pub mod filter;
+pub mod frames;
 pub mod geometric;
 pub mod model;
 pub mod observer;
