@@ -111,7 +111,11 @@ pub fn body_z_from_euler_zyx(euler_rad: [f64; 3]) -> Vector3<f64> {
 /// `(2 (x z + w y), 2 (y z - w x), 1 - 2 (x^2 + y^2))`.
 pub fn body_z(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-    Vector3::new(2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y))
+    Vector3::new(
+        2.0 * (x * z + w * y),
+        2.0 * (y * z - w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
 }
 
 /// Cosine of the tilt of Z-Y-X angles: the world z component of the body z axis,
@@ -147,7 +151,6 @@ pub fn quat_from_wxyz(wxyz: [f64; 4]) -> UnitQuaternion<f64> {
         UnitQuaternion::identity()
     }
 }
-
 
 #[cfg(test)]
 mod tests {
@@ -198,10 +201,15 @@ mod tests {
 
         // Euler -> quaternion -> Euler, and Euler -> matrix -> Euler.
         let tol_angle = 64.0 * EPS / cth;
-        for (what, back) in [("quat", euler_zyx_from_quat(&q)), ("matrix", euler_zyx_from_rotation(&r))] {
+        for (what, back) in [
+            ("quat", euler_zyx_from_quat(&q)),
+            ("matrix", euler_zyx_from_rotation(&r)),
+        ] {
             let d = [0, 1, 2].map(|k| angle_diff(back[k], e[k]));
             if max_abs(&d) > tol_angle {
-                return Err(format!("{what} round trip of {e:?}: {back:?}, off by {d:?} > {tol_angle:e}"));
+                return Err(format!(
+                    "{what} round trip of {e:?}: {back:?}, off by {d:?} > {tol_angle:e}"
+                ));
             }
         }
 
@@ -212,7 +220,9 @@ mod tests {
         let d_qr = (rq.matrix() - r.matrix()).amax();
         let d_cr = (rc.matrix() - r.matrix()).amax();
         if d_qr > tol_rot || d_cr > tol_rot {
-            return Err(format!("{e:?}: quat vs matrix {d_qr:e}, composition vs matrix {d_cr:e}"));
+            return Err(format!(
+                "{e:?}: quat vs matrix {d_qr:e}, composition vs matrix {d_cr:e}"
+            ));
         }
 
         // Rotating a vector with the quaternion (q v q*) and with the matrix.
@@ -223,7 +233,9 @@ mod tests {
         let d1 = (by_q - r * v).amax();
         let d2 = (by_q_sandwich - r * v).amax();
         if d1 > tol_v || d2 > tol_v {
-            return Err(format!("rotating {v:?} by {e:?}: q * v off by {d1:e}, q v q* off by {d2:e} > {tol_v:e}"));
+            return Err(format!(
+                "rotating {v:?} by {e:?}: q * v off by {d1:e}, q v q* off by {d2:e} > {tol_v:e}"
+            ));
         }
         // The quaternion product is the composition of rotations.
         let q2 = quat_from_euler_zyx([e[2], -e[0], 0.5 * e[1]]);
@@ -237,7 +249,9 @@ mod tests {
         let bz_q = body_z(&q);
         let bz_r = r * Vector3::z();
         if (bz_e - bz_r).amax() > tol_rot || (bz_q - bz_r).amax() > tol_rot {
-            return Err(format!("body z at {e:?}: euler {bz_e:?}, quat {bz_q:?}, matrix {bz_r:?}"));
+            return Err(format!(
+                "body z at {e:?}: euler {bz_e:?}, quat {bz_q:?}, matrix {bz_r:?}"
+            ));
         }
         if cos_tilt_zyx(e[0], e[1]).to_bits() != bz_e.z.to_bits() {
             return Err(format!("cos tilt {} vs body z {}", cos_tilt_zyx(e[0], e[1]), bz_e.z));
@@ -255,7 +269,9 @@ mod tests {
         let tol_back = 32.0 * EPS * scale / (cth * cth);
         let d_back = max_abs(&[0, 1, 2].map(|k| de_back[k] - de[k]));
         if d_back > tol_back {
-            return Err(format!("Euler rates {de:?} -> body -> {de_back:?} at {e:?}: {d_back:e} > {tol_back:e}"));
+            return Err(format!(
+                "Euler rates {de:?} -> body -> {de_back:?} at {e:?}: {d_back:e} > {tol_back:e}"
+            ));
         }
         let w_back = euler_rates_to_body(e, body_to_euler_rates(e, &w_def));
         let tol_w = 32.0 * EPS * w_def.amax().max(f64::MIN_POSITIVE) / cth;
@@ -336,7 +352,10 @@ mod tests {
             let de = body_to_euler_rates([roll, pitch, 0.1], &w);
             assert!(de.iter().all(|x| x.is_finite()), "{de:?}");
             let yaw_rate = sign * lateral / GIMBAL_LOCK_COS;
-            assert!((de[2] - yaw_rate).abs() <= 4.0 * EPS * yaw_rate.abs(), "{de:?} vs {yaw_rate}");
+            assert!(
+                (de[2] - yaw_rate).abs() <= 4.0 * EPS * yaw_rate.abs(),
+                "{de:?} vs {yaw_rate}"
+            );
             assert!((de[1] - (c * w.y - s * w.z)).abs() <= 4.0 * EPS, "{de:?}");
         }
         // Just outside the guard the exact inverse still holds (|cos| = 1e-8).
@@ -356,11 +375,20 @@ mod tests {
         // A pure roll or pitch tilts by its magnitude; upside down is pi.
         for a in [0.3, -1.2, 2.5] {
             let t = tilt(&quat_from_euler_zyx([a, 0.0, 0.7]));
-            assert!((t - f64::abs(a)).abs() <= 16.0 * EPS / f64::abs(a).sin(), "roll {a}: {t}");
+            assert!(
+                (t - f64::abs(a)).abs() <= 16.0 * EPS / f64::abs(a).sin(),
+                "roll {a}: {t}"
+            );
             let t = tilt(&quat_from_euler_zyx([0.0, a, -0.7]));
-            assert!((t - f64::abs(a)).abs() <= 16.0 * EPS / f64::abs(a).sin(), "pitch {a}: {t}");
+            assert!(
+                (t - f64::abs(a)).abs() <= 16.0 * EPS / f64::abs(a).sin(),
+                "pitch {a}: {t}"
+            );
         }
-        assert!((tilt(&quat_from_euler_zyx([PI, 0.0, 0.0])) - PI).abs() <= 1e-7, "upside down");
+        assert!(
+            (tilt(&quat_from_euler_zyx([PI, 0.0, 0.0])) - PI).abs() <= 1e-7,
+            "upside down"
+        );
         // Roll 0.3, pitch 0.4: cos(tilt) = cos 0.3 cos 0.4.
         let expected = (0.3f64.cos() * 0.4f64.cos()).acos();
         let t = tilt(&quat_from_euler_zyx([0.3, 0.4, 2.0]));

@@ -32,6 +32,7 @@ use crate::authority;
 use crate::checks;
 use crate::controller::Controller;
 use crate::error::ControllerError;
+use crate::frames;
 use crate::types::{AirframeInfo, Command, ControlInput, Reference};
 
 /// Registry name.
@@ -219,8 +220,7 @@ impl GeometricSe3 {
         let m = input.measurement;
         let k = &self.gains;
         let g = af.gravity_m_s2;
-        let [roll, pitch, yaw] = m.euler_rad;
-        let r = Rotation3::from_euler_angles(roll, pitch, yaw);
+        let r = frames::rotation_from_euler_zyx(m.euler_rad);
         let omega = Vector3::from(m.gyro_rad_s);
 
         // 1. Desired acceleration, with the tilt saturation.

@@ -1,5 +1,6 @@
 //! Model terms of the paper's eqs. (2) and (3), used by the observer and the baseline.
 
+use crate::frames;
 use crate::types::AirframeInfo;
 
 /// Rotor speeds (rad/s) that produce the wrench `u` = [U1 (N), U2, U3, U4 (N m)] on the paper's
@@ -40,7 +41,7 @@ pub fn coupling(angles: [f64; 2], rates: [f64; 4], u1_n: f64, omega_m: f64, af: 
     let c3 = (i1 - i2) / i3;
     let c4 = ir / i1;
     let c5 = ir / i2;
-    let bz = angles[0].cos() * angles[1].cos();
+    let bz = frames::cos_tilt_zyx(angles[0], angles[1]);
     let [_, dphi, dtheta, dpsi] = rates;
     [
         (bz - 1.0) * u1_n / af.mass_kg,

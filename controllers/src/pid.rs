@@ -33,6 +33,7 @@ use crate::config::{ControllerConfig, PidConfig};
 use crate::controller::Controller;
 use crate::error::ControllerError;
 use crate::filter::DirtyDerivative;
+use crate::frames;
 use crate::position::attitude_reference;
 use crate::types::{AirframeInfo, Command, ControlInput, Reference};
 
@@ -203,7 +204,7 @@ impl CascadePid {
 
         // 2. Thrust, compensated for the tilt.
         let thrust_ref = mass * collective;
-        let cos_tilt = (phi.cos() * theta.cos()).max(MIN_TILT_COSINE);
+        let cos_tilt = frames::cos_tilt_zyx(phi, theta).max(MIN_TILT_COSINE);
         let u1_raw = thrust_ref / cos_tilt;
         let u1 = u1_raw.clamp(af.limits.u1_min_n, af.limits.u1_max_n);
 
@@ -216,13 +217,7 @@ impl CascadePid {
         let e_att = [phi_d - phi, theta_d - theta, wrap_pi(psi_d - psi)];
         let [dphi, dtheta, dpsi] = std::array::from_fn(|i| kp_att[i] * e_att[i]);
         let dpsi = plus(dpsi, self.cfg.feedforward, reference.yaw_rate_rad_s);
-        let (sphi, cphi) = phi.sin_cos();
-        let (stheta, ctheta) = theta.sin_cos();
-        let body = [
-            dphi - stheta * dpsi,
-            cphi * dtheta + sphi * ctheta * dpsi,
-            -sphi * dtheta + cphi * ctheta * dpsi,
-        ];
+        let body = frames::euler_rates_to_body(meas.euler_rad, [dphi, dtheta, dpsi]);
         let max_rate = self.cfg.attitude.max_rate_rad_s;
         let omega_d: [f64; 3] = std::array::from_fn(|i| body[i].clamp(-max_rate[i], max_rate[i]));
 
@@ -603,7 +598,7 @@ mod tests {
             };
             c.update(&input).expect("command");
             let [roll, pitch, _] = c.attitude_reference().expect("cascade");
-            let tilt = (roll.cos() * pitch.cos()).acos().to_degrees();
+            let tilt = frames::cos_tilt_zyx(roll, pitch).acos().to_degrees();
             assert!(tilt > 29.9 && tilt <= 30.0 + 1e-9, "{target:?}: tilt {tilt} deg");
         }
     }

@@ -173,8 +173,8 @@ mod tests {
         let (m, u1, yaw) = (0.74, 8.0, 0.3);
         let (ax, ay) = (1.2, -0.7);
         let (phi, theta) = attitude_reference(ax, ay, yaw, u1, m);
-        let x_dd = u1 * (phi.cos() * theta.sin() * yaw.cos() + phi.sin() * yaw.sin()) / m;
-        let y_dd = u1 * (phi.cos() * theta.sin() * yaw.sin() - phi.sin() * yaw.cos()) / m;
+        let a = crate::frames::body_z_from_euler_zyx([phi, theta, yaw]) * (u1 / m);
+        let (x_dd, y_dd) = (a.x, a.y);
         assert!((x_dd - ax).abs() < 1e-12 && (y_dd - ay).abs() < 1e-12, "{x_dd} {y_dd}");
     }
 

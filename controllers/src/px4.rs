@@ -55,6 +55,7 @@ use crate::checks;
 use crate::controller::Controller;
 use crate::error::ControllerError;
 use crate::filter::DirtyDerivative;
+use crate::frames;
 use crate::types::{AirframeInfo, Command, ControlInput};
 
 /// Registry name.
@@ -259,7 +260,7 @@ fn body_z_to_attitude(body_z: Vector3<f64>, yaw: f64) -> UnitQuaternion<f64> {
 
 /// Limits the angle between `v` (unit) and the z axis to `max_tilt` rad (PX4 `limitTilt`).
 fn limit_tilt(v: Vector3<f64>, max_tilt: f64) -> Vector3<f64> {
-    let tilt = v.z.clamp(-1.0, 1.0).acos();
+    let tilt = frames::tilt_of_axis(&v);
     if tilt <= max_tilt {
         return v;
     }
@@ -440,8 +441,7 @@ impl Controller for Px4Cascade {
         let m = input.measurement;
         let thr = self.position_velocity(input);
         let qd = body_z_to_attitude(thr, input.reference.yaw_rad);
-        let [roll, pitch, yaw] = m.euler_rad;
-        let q = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+        let q = frames::quat_from_euler_zyx(m.euler_rad);
         let rate_sp = self.attitude(q, qd);
         let tau = self.rate(rate_sp, m.gyro_rad_s, input.dt_s);
         let l = &af.limits;

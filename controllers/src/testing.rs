@@ -9,6 +9,7 @@
 use nalgebra::{Rotation3, Vector3};
 
 use crate::controller::Controller;
+use crate::frames;
 use crate::types::{AirframeInfo, Command, ControlInput, InputLimits, Measurement, Reference, RotorInfo};
 
 /// Control period of the tests, s (400 Hz).
@@ -170,7 +171,7 @@ impl RigidBody {
         Self {
             p: Vector3::from(position),
             v: Vector3::zeros(),
-            r: Rotation3::from_euler_angles(euler[0], euler[1], euler[2]),
+            r: frames::rotation_from_euler_zyx(euler),
             w: Vector3::zeros(),
             applied: None,
         }
@@ -198,11 +199,10 @@ impl RigidBody {
 
     /// Perfect sensors.
     pub fn measure(&self) -> Measurement {
-        let (roll, pitch, yaw) = self.r.euler_angles();
         Measurement {
             position_m: self.p.into(),
             velocity_m_s: self.v.into(),
-            euler_rad: [roll, pitch, yaw],
+            euler_rad: frames::euler_zyx_from_rotation(&self.r),
             gyro_rad_s: self.w.into(),
             accel_m_s2: [0.0; 3],
         }
@@ -210,7 +210,7 @@ impl RigidBody {
 
     /// Angle between body z and world z, rad.
     pub fn tilt(&self) -> f64 {
-        (self.r * Vector3::z()).z.clamp(-1.0, 1.0).acos()
+        frames::tilt_of_axis(&(self.r * Vector3::z()))
     }
 }
 

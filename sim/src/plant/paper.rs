@@ -1,5 +1,6 @@
 //! The paper's plant: equation (1), RK4 with zero-order-hold inputs.
 
+use quadsim_controllers::frames;
 use quadsim_controllers::model::rotor_speeds_plus;
 use quadsim_controllers::{AirframeInfo, Command};
 
@@ -50,6 +51,9 @@ impl PaperPlant {
         }
     }
 
+    /// Eq. (1) as printed. Its translational rows are `U1 / m` times the body z axis
+    /// ([`frames::body_z_from_euler_zyx`]); they stay written out so that the products keep the
+    /// order of the first implementation and the plant's results stay bit for bit the same.
     fn derivative(&self, x: &State, h: &Held) -> State {
         let af = &self.af;
         let [i1, i2, i3] = af.inertia_kg_m2;
@@ -94,31 +98,6 @@ fn axpy(x: &State, k: &State, a: f64) -> State {
     std::array::from_fn(|i| x[i] + a * k[i])
 }
 
-/// Quaternion (w, x, y, z) of Z-Y-X Euler angles.
-pub fn quaternion_from_euler(roll: f64, pitch: f64, yaw: f64) -> [f64; 4] {
-    let (sr, cr) = (0.5 * roll).sin_cos();
-    let (sp, cp) = (0.5 * pitch).sin_cos();
-    let (sy, cy) = (0.5 * yaw).sin_cos();
-    [
-        cr * cp * cy + sr * sp * sy,
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-    ]
-}
-
-/// Body rates (p, q, r) from Euler angles and their rates (Z-Y-X).
-pub fn body_rates(euler: [f64; 3], euler_rate: [f64; 3]) -> [f64; 3] {
-    let (sphi, cphi) = euler[0].sin_cos();
-    let (sth, cth) = euler[1].sin_cos();
-    let [dphi, dth, dpsi] = euler_rate;
-    [
-        dphi - sth * dpsi,
-        cphi * dth + sphi * cth * dpsi,
-        -sphi * dth + cphi * cth * dpsi,
-    ]
-}
-
 impl Plant for PaperPlant {
     fn name(&self) -> &str {
         "paper"
@@ -133,8 +112,8 @@ impl Plant for PaperPlant {
             velocity_m_s: [x[6], x[7], x[8]],
             euler_rad: euler,
             euler_rate_rad_s: rate,
-            body_rate_rad_s: body_rates(euler, rate),
-            quaternion: quaternion_from_euler(euler[0], euler[1], euler[2]),
+            body_rate_rad_s: frames::euler_rates_to_body(euler, rate).into(),
+            quaternion: frames::quat_to_wxyz(&frames::quat_from_euler_zyx(euler)),
             specific_force_m_s2: self.specific_force_m_s2,
         }
     }
@@ -216,12 +195,5 @@ mod tests {
             p.step(&input, 0.0025);
         }
         assert!(p.state().position_m[2].abs() < 1e-9);
-    }
-
-    #[test]
-    fn quaternion_matches_rotation_order() {
-        // A pure yaw of 90 degrees: (cos 45, 0, 0, sin 45).
-        let q = quaternion_from_euler(0.0, 0.0, std::f64::consts::FRAC_PI_2);
-        assert!((q[0] - q[3]).abs() < 1e-12 && q[1].abs() < 1e-12 && q[2].abs() < 1e-12);
     }
 }

@@ -1,6 +1,9 @@
 //! One run's scene at a given time: the vehicle from its logged pose, rotor discs turning at
 //! the logged speeds and coloured by health, obstacles, trail, reference, wind arrow, overlay.
 
+use nalgebra::{UnitQuaternion, Vector3};
+use quadsim_controllers::frames;
+
 use super::camera::CameraConfig;
 use crate::error::SimError;
 use crate::log::Recording;
@@ -8,25 +11,14 @@ use crate::render::{MeshId, MeshSource, Object, Polyline, Renderer, Scene};
 use crate::scene::{SceneDescription, VisualShape};
 use crate::world::ObstacleShape;
 
-/// Unit quaternion product a * b, (w, x, y, z).
-fn qmul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
-    [
-        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
-        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
-        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
-    ]
-}
-
-/// Rotates `v` by the unit quaternion `q`.
-fn qrot(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
-    let p = qmul(qmul(q, [0.0, v[0], v[1], v[2]]), [q[0], -q[1], -q[2], -q[3]]);
-    [p[1], p[2], p[3]]
-}
-
-/// Quaternion of fixed-axis roll, pitch, yaw (URDF rpy = Z-Y-X Euler).
+/// Quaternion `[w, x, y, z]` of fixed-axis roll, pitch, yaw (URDF rpy = Z-Y-X Euler).
 fn q_rpy(rpy: [f64; 3]) -> [f64; 4] {
-    crate::plant::paper::quaternion_from_euler(rpy[0], rpy[1], rpy[2])
+    frames::quat_to_wxyz(&frames::quat_from_euler_zyx(rpy))
+}
+
+/// `v` rotated by `q`.
+fn rotate(q: &UnitQuaternion<f64>, v: [f64; 3]) -> [f64; 3] {
+    (q * Vector3::from(v)).into()
 }
 
 fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -37,7 +29,7 @@ fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 struct Part {
     mesh: MeshId,
     xyz_m: [f64; 3],
-    q: [f64; 4],
+    q: UnitQuaternion<f64>,
     scale: [f64; 3],
     rgba: [f32; 4],
 }
@@ -120,7 +112,7 @@ impl<'a> FrameBuilder<'a> {
             body.push(Part {
                 mesh,
                 xyz_m: v.xyz_m,
-                q: q_rpy(v.rpy_rad),
+                q: frames::quat_from_euler_zyx(v.rpy_rad),
                 scale,
                 rgba: v.rgba,
             });
@@ -203,15 +195,15 @@ impl<'a> FrameBuilder<'a> {
         let row = log.row(self.row.min(rows.saturating_sub(1)));
         let c = &self.cols;
         let p = c.pos.map(|i| row[i]);
-        let q = c.quat.map(|i| row[i]);
+        let q = frames::quat_from_wxyz(c.quat.map(|i| row[i]));
         let dt = (t_s - self.last_t).max(0.0);
         self.last_t = t_s;
         let mut objects = self.statics.clone();
         for part in &self.body {
             objects.push(Object {
                 mesh: part.mesh,
-                position_m: add(p, qrot(q, part.xyz_m)),
-                rotation_wxyz: qmul(q, part.q),
+                position_m: add(p, rotate(&q, part.xyz_m)),
+                rotation_wxyz: frames::quat_to_wxyz(&(q * part.q)),
                 scale: part.scale,
                 rgba: part.rgba,
             });
@@ -221,22 +213,22 @@ impl<'a> FrameBuilder<'a> {
             let health = c.health[k].map_or(1.0, |i| row[i]).clamp(0.0, 1.0) as f32;
             // Healthy green to failed red.
             let rgba = [0.15 + 0.8 * (1.0 - health), 0.2 + 0.6 * health, 0.2, 0.55];
-            let hub = add(p, qrot(q, add(r.position_m, [0.0, 0.0, 0.01])));
+            let hub = add(p, rotate(&q, add(r.position_m, [0.0, 0.0, 0.01])));
             objects.push(Object {
                 mesh: self.disc,
                 position_m: hub,
-                rotation_wxyz: q,
+                rotation_wxyz: frames::quat_to_wxyz(&q),
                 scale: [r.radius_m, r.radius_m, 1.0],
                 rgba,
             });
             // A blade turning at the logged speed (seen through the frame rate, it aliases).
             self.blade_angle[k] = (self.blade_angle[k] + r.spin * w * dt) % std::f64::consts::TAU;
             let a = self.blade_angle[k];
-            let qb = qmul(q, [(0.5 * a).cos(), 0.0, 0.0, (0.5 * a).sin()]);
+            let qb = q * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a);
             objects.push(Object {
                 mesh: self.blade,
-                position_m: add(hub, qrot(q, [0.0, 0.0, 0.005])),
-                rotation_wxyz: qb,
+                position_m: add(hub, rotate(&q, [0.0, 0.0, 0.005])),
+                rotation_wxyz: frames::quat_to_wxyz(&qb),
                 scale: [2.0 * r.radius_m, 0.12 * r.radius_m, 0.004],
                 rgba: [0.1, 0.1, 0.1, 1.0],
             });

@@ -1,5 +1,7 @@
 //! When a run ends early: the vehicle crashed (tilt, world bounds) or the state diverged.
 
+use quadsim_controllers::frames;
+
 use crate::plant::VehicleState;
 use crate::world::WorldConfig;
 
@@ -51,9 +53,7 @@ pub fn divergence(state: &VehicleState, euler_model: bool, t_s: f64) -> Option<S
 
 /// Why the vehicle counts as crashed at `t_s` (tilt or world bounds), if it does.
 pub fn crash_reason(state: &VehicleState, world: &WorldConfig, t_s: f64) -> Option<String> {
-    let [_, x, y, _] = state.quaternion;
-    // Body z in world: its z component is 1 - 2 (x^2 + y^2).
-    let tilt_deg = (1.0 - 2.0 * (x * x + y * y)).clamp(-1.0, 1.0).acos().to_degrees();
+    let tilt_deg = frames::tilt(&frames::quat_from_wxyz(state.quaternion)).to_degrees();
     if tilt_deg > world.crash.max_tilt_deg {
         return Some(format!(
             "tilted {tilt_deg:.1} deg (limit {} deg) at t = {t_s:.3} s",

@@ -19,7 +19,9 @@ use super::{Applied, Contact, Plant, PlantInput, VehicleState};
 use crate::airframe::{Airframe, Rotor};
 use crate::scenario::{InitialState, RigidPlantConfig};
 use crate::world::WorldConfig;
-use convert::{arr3, euler_rates, euler_zyx, rotation_zyx, vec3};
+use convert::{arr3, na_vec3, rotation_zyx, unit_quat, vec3};
+use nalgebra::Vector3;
+use quadsim_controllers::frames;
 
 /// The plant could not be built from the airframe.
 #[derive(Debug, thiserror::Error)]
@@ -106,11 +108,11 @@ impl RigidPlant {
         );
         let mprops = MassProperties::with_inertia_matrix(vec3(af.com_m), af.mass_kg, inertia);
         let rotation = rotation_zyx(init.euler_rad);
-        let body_rates = convert::body_rates(init.euler_rad, init.euler_rate_rad_s);
+        let body_rates = frames::euler_rates_to_body(init.euler_rad, init.euler_rate_rad_s);
         let rb = RigidBodyBuilder::dynamic()
             .pose(Pose::from_parts(vec3(init.position_m), rotation))
             .linvel(vec3(init.velocity_m_s))
-            .angvel(rotation * vec3(body_rates))
+            .angvel(rotation * vec3(body_rates.into()))
             .additional_mass_properties(mprops)
             .can_sleep(false)
             .ccd_enabled(true)
@@ -276,14 +278,6 @@ impl RigidPlant {
     }
 }
 
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
 impl Plant for RigidPlant {
     fn name(&self) -> &str {
         "rigid"
@@ -293,15 +287,16 @@ impl Plant for RigidPlant {
         let rb = &self.world.bodies[self.body];
         let q = *rb.rotation();
         let origin = rb.translation();
-        let omega_body = arr3(q.inverse() * rb.angvel());
-        let euler = euler_zyx(&q);
+        let omega_body = na_vec3(q.inverse() * rb.angvel());
+        let attitude = unit_quat(&q);
+        let euler = frames::euler_zyx_from_quat(&attitude);
         VehicleState {
             position_m: arr3(origin),
             velocity_m_s: arr3(rb.velocity_at_point(origin)),
             euler_rad: euler,
-            euler_rate_rad_s: euler_rates(euler, omega_body),
-            body_rate_rad_s: omega_body,
-            quaternion: [q.w, q.x, q.y, q.z],
+            euler_rate_rad_s: frames::body_to_euler_rates(euler, &omega_body),
+            body_rate_rad_s: omega_body.into(),
+            quaternion: frames::quat_to_wxyz(&attitude),
             specific_force_m_s2: self.specific_force_m_s2,
         }
     }
@@ -350,7 +345,7 @@ impl Plant for RigidPlant {
             let thrust = cond.effectiveness * r.thrust_coeff_n_s2 * w * w;
             let f = r.axis.map(|a| thrust * a);
             let arm = self.arms_m[k];
-            let t = cross(arm, f);
+            let t = Vector3::from(arm).cross(&Vector3::from(f));
             let drag = cond.effectiveness * r.spin.reaction_sign() * r.torque_coeff_nm_s2 * w * w;
             // Reaction to the rotor's angular acceleration, and its angular momentum.
             let spin = r.spin.rotation_sign();
@@ -361,7 +356,7 @@ impl Plant for RigidPlant {
                 momentum[j] += r.inertia_kg_m2 * spin * w * r.axis[j];
             }
         }
-        let gyro = cross(momentum, omega_body);
+        let gyro = Vector3::from(momentum).cross(&Vector3::from(omega_body));
         let fault = input.actuator_fault;
         let disturbance = self.body_inertia_times(input.disturbance_rad_s2);
         for j in 0..3 {
