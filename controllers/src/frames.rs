@@ -3,8 +3,9 @@
 //! # Conventions
 //!
 //! - **World frame**: right-handed, Z up (gravity along -Z), metres.
-//! - **Body frame**: right-handed, fixed to the airframe, Z along the collective thrust. An
-//!   attitude maps body coordinates to world coordinates: `v_world = R v_body` (body to world).
+//! - **Body frame**: right-handed, fixed to the airframe: x forward, y left, z up along the
+//!   collective thrust. An attitude maps body coordinates to world coordinates:
+//!   `v_world = R v_body` (body to world).
 //! - **Z-Y-X Euler angles** `[roll, pitch, yaw]` (phi, theta, psi), rad: starting from the world
 //!   frame, yaw about z, then pitch about the new y, then roll about the newest x, so
 //!   `R = Rz(yaw) Ry(pitch) Rx(roll)`. This is also URDF's fixed-axis `rpy` and nalgebra's
@@ -141,12 +142,13 @@ pub fn quat_to_wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]
 }
 
-/// The unit quaternion of `[w, x, y, z]` (normalised; a zero or non-finite array, as a damaged
-/// log could hold, gives the identity).
+/// The unit quaternion of `[w, x, y, z]`, divided by its norm; an array whose norm is zero or
+/// not finite (as a damaged log could hold) gives the identity.
 pub fn quat_from_wxyz(wxyz: [f64; 4]) -> UnitQuaternion<f64> {
     let q = Quaternion::new(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
-    if q.coords.iter().all(|c| c.is_finite()) {
-        UnitQuaternion::try_new(q, f64::MIN_POSITIVE).unwrap_or_else(UnitQuaternion::identity)
+    let n = q.norm();
+    if n > 0.0 && n.is_finite() {
+        UnitQuaternion::new_unchecked(q / n)
     } else {
         UnitQuaternion::identity()
     }
@@ -400,7 +402,7 @@ mod tests {
 
     #[test]
     fn damaged_quaternion_arrays_give_the_identity_or_normalise() {
-        for bad in [[0.0; 4], [f64::NAN, 0.0, 0.0, 0.0], [f64::INFINITY, 1.0, 0.0, 0.0]] {
+        for bad in [[0.0; 4], [f64::NAN, 0.0, 0.0, 0.0], [f64::INFINITY, 1.0, 0.0, 0.0], [1e300, 1e300, 0.0, 0.0]] {
             assert_eq!(quat_from_wxyz(bad), UnitQuaternion::identity(), "{bad:?}");
         }
         let q = quat_from_wxyz([2.0, 0.0, 0.0, 2.0]);

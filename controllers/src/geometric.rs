@@ -260,8 +260,7 @@ impl GeometricSe3 {
         let torque: [f64; 3] =
             std::array::from_fn(|i| j[i] * (-k.k_r[i] * e_r[i] - k.k_omega[i] * e_omega[i]) + gyro[i]);
 
-        let (rd_roll, rd_pitch, rd_yaw) = rd.euler_angles();
-        self.attitude_ref = [rd_roll, rd_pitch, rd_yaw];
+        self.attitude_ref = frames::euler_zyx_from_rotation(&rd);
         self.e_r = e_r.into();
         self.e_omega = e_omega.into();
         af.limits.saturate([thrust, torque[0], torque[1], torque[2]])

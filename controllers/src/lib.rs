@@ -18,6 +18,10 @@
 //! | [`model`] | eqs. (2), (3) | the model terms that the observer and the baseline use |
 //! | [`pid`] | eqs. (38), (39) | cascade PID (`pid`): position, attitude, body rate, gains scaled by mass and inertia |
 //!
+//! Frame conventions (world Z up, body to world, Z-Y-X Euler angles, quaternions (w, x, y, z),
+//! body and Euler rates, tilt) and their rotation math are defined once in [`frames`], which
+//! the simulator uses too.
+//!
 //! Controllers are built by name through a [`registry::Registry`]: each entry parses its own
 //! parameters and builds for the airframe it flies.
 

@@ -461,9 +461,8 @@ impl Controller for Px4Cascade {
             tau[1] * torque_max[1],
             tau[2] * torque_max[2],
         ];
-        let (r, p, y) = qd.euler_angles();
         self.thr_sp = thr.into();
-        self.attitude_ref = [r, p, y];
+        self.attitude_ref = frames::euler_zyx_from_rotation(&qd.to_rotation_matrix());
         self.rate_sp = rate_sp;
         self.torque_norm = tau;
         Ok(Command::Wrench(l.saturate(u)))

@@ -3,7 +3,8 @@
 
 use std::path::Path;
 
-use nalgebra::{Matrix3, Rotation3};
+use nalgebra::Matrix3;
+use quadsim_controllers::frames;
 
 use super::error::AirframeError;
 use super::model::{Airframe, Collision, Pose, Shape, Visual};
@@ -155,8 +156,7 @@ fn inertia(path: &Path, link: &str, i: &urdf_rs::Inertia, origin: &Pose) -> Resu
         finite(path, &el, name, v)?;
     }
     let local = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
-    let [r, p, y] = origin.rpy_rad;
-    let rot = Rotation3::from_euler_angles(r, p, y).into_inner();
+    let rot = frames::rotation_from_euler_zyx(origin.rpy_rad).into_inner();
     let body = rot * local * rot.transpose();
     let body = (body + body.transpose()) * 0.5;
     if body.cholesky().is_none() {

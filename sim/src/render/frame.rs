@@ -1,6 +1,7 @@
 //! One frame on the GPU: the uniforms, the draw batches, and the shadow and scene passes.
 
-use nalgebra::{Matrix3, Matrix4, Quaternion, UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
+use quadsim_controllers::frames;
 
 use super::pipelines::{FrameUniform, Instance, Pipelines};
 use super::shadow::{self, SHADOW_DEPTH_BIAS_M, SHADOW_MAP_SIZE, SHADOW_NORMAL_OFFSET_TEXELS, ShadowFrame};
@@ -254,13 +255,7 @@ pub(super) fn encode_scene_pass(
 
 /// The instance data of an object.
 fn instance(o: &Object) -> Instance {
-    let [w, x, y, z] = o.rotation_wxyz;
-    let q = Quaternion::new(w, x, y, z);
-    let r = if q.norm() > 0.0 && q.norm().is_finite() {
-        UnitQuaternion::from_quaternion(q).to_rotation_matrix().into_inner()
-    } else {
-        Matrix3::identity()
-    };
+    let r = frames::quat_from_wxyz(o.rotation_wxyz).to_rotation_matrix().into_inner();
     let s = Vector3::from(o.scale);
     let rs = r * Matrix3::from_diagonal(&s);
     let inv_s = s.map(|v| if v.abs() > 1e-12 { 1.0 / v } else { 0.0 });
