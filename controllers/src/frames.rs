@@ -402,7 +402,12 @@ mod tests {
 
     #[test]
     fn damaged_quaternion_arrays_give_the_identity_or_normalise() {
-        for bad in [[0.0; 4], [f64::NAN, 0.0, 0.0, 0.0], [f64::INFINITY, 1.0, 0.0, 0.0], [1e300, 1e300, 0.0, 0.0]] {
+        for bad in [
+            [0.0; 4],
+            [f64::NAN, 0.0, 0.0, 0.0],
+            [f64::INFINITY, 1.0, 0.0, 0.0],
+            [1e300, 1e300, 0.0, 0.0],
+        ] {
             assert_eq!(quat_from_wxyz(bad), UnitQuaternion::identity(), "{bad:?}");
         }
         let q = quat_from_wxyz([2.0, 0.0, 0.0, 2.0]);

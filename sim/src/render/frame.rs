@@ -255,7 +255,9 @@ pub(super) fn encode_scene_pass(
 
 /// The instance data of an object.
 fn instance(o: &Object) -> Instance {
-    let r = frames::quat_from_wxyz(o.rotation_wxyz).to_rotation_matrix().into_inner();
+    let r = frames::quat_from_wxyz(o.rotation_wxyz)
+        .to_rotation_matrix()
+        .into_inner();
     let s = Vector3::from(o.scale);
     let rs = r * Matrix3::from_diagonal(&s);
     let inv_s = s.map(|v| if v.abs() > 1e-12 { 1.0 / v } else { 0.0 });
