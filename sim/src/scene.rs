@@ -64,6 +64,10 @@ pub struct SceneDescription {
     pub controller: String,
     /// Plant name.
     pub plant: String,
+    /// File name of the airframe URDF the plant flies (none: the paper plant, which has no
+    /// URDF; older `scene.json` files lack it).
+    #[serde(default)]
+    pub airframe: Option<String>,
     /// Airframe visuals (meshes that cannot be loaded are replaced by a box).
     pub visuals: Vec<VisualItem>,
     /// Rotors.
@@ -232,6 +236,11 @@ impl SceneDescription {
             scenario: sc.name.clone(),
             controller: controller.to_string(),
             plant: plant.to_string(),
+            airframe: sc
+                .airframe
+                .as_deref()
+                .and_then(Path::file_name)
+                .map(|n| n.to_string_lossy().into_owned()),
             visuals: visuals_of(&af),
             rotors: af
                 .rotors

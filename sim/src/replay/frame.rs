@@ -286,7 +286,10 @@ impl<'a> FrameBuilder<'a> {
         }
         let mut overlay = vec![
             format!("t = {:6.2} s   {}", t_now, self.scene.controller),
-            format!("{}, {} plant", self.scene.scenario, self.scene.plant),
+            match &self.scene.airframe {
+                Some(a) => format!("{}, {} plant, {a}", self.scene.scenario, self.scene.plant),
+                None => format!("{}, {} plant", self.scene.scenario, self.scene.plant),
+            },
             format!("pos ({:.2}, {:.2}, {:.2}) m", p[0], p[1], p[2]),
         ];
         if let Some(w) = wind {
