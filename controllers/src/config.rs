@@ -49,6 +49,7 @@ impl Default for ControllerConfig {
 /// `x_ddot_c = 2.5 (x_d - x) - 7 x_dot`); the defaults kp_out = 2.5/7, kp_in = 7, ki = kd = 0
 /// are exactly that law written in the cascade form.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct PositionLoopConfig {
     /// Outer proportional gains (x, y), 1/s.
@@ -85,6 +86,7 @@ impl Default for PositionLoopConfig {
 
 /// How the derivatives of the attitude reference of eq. (39) are formed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct ReferenceFilterConfig {
     /// Time constant of the first-order dirty derivative of phi_d and theta_d, s
@@ -107,6 +109,7 @@ pub struct ReferenceFilterConfig {
 
 /// Eq. (39) below the thrust floor (see [`ReferenceFilterConfig::low_thrust`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum LowThrust {
     /// Divide by `max(U1, thrust_floor_fraction m g)`: the tilt that the floor thrust would
@@ -131,6 +134,7 @@ impl Default for ReferenceFilterConfig {
 
 /// Sliding surface (27): `s = e_dot + k1 e + k2 int(|e|^(q/p) sgn e)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct SurfaceConfig {
     /// k1 per channel, 1/s.
@@ -156,6 +160,7 @@ impl Default for SurfaceConfig {
 
 /// The proposed controller, eq. (32), with its RBF network (30)-(33) and observer (8)-(14).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct ProposedConfig {
     /// Linear reaching gain lambda per channel (paper-notes: 1).
@@ -210,6 +215,7 @@ impl Default for ProposedConfig {
 
 /// Gaussian RBF network (31) with adaptation (33); paper-notes fills the missing values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct RbfConfig {
     /// Centres c_j; node j sits at r_j = (c_j, c_j) in the (e, e_dot) plane.
@@ -233,6 +239,7 @@ impl Default for RbfConfig {
 /// Adaptive sliding-mode fault observer (8), (9), (14) on the 12-state augmented system (6).
 /// Defaults: the Appendix, eqs. (41), (42), and the Simulations section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct ObserverConfig {
     /// Observer gain L0 (12 x 8, rows), eq. (42).
@@ -313,6 +320,7 @@ impl Default for ObserverConfig {
 /// surface (27), a single reaching law `lambda s + h2 |s|^beta sgn(s)`, a nominal equivalent
 /// control on the measured signals; no RBF, no fault estimation, no compensation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct BaselineConfig {
     /// Linear reaching gain lambda per channel.
@@ -337,6 +345,7 @@ impl Default for BaselineConfig {
 /// (the loops command m/s^2 and rad/s^2); the controller multiplies by the airframe's mass and
 /// inertia, so one set of gains flies airframes from 27 g to several kilograms.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct PidConfig {
     /// Horizontal cascade of eq. (38) for x and y, commanding m/s^2. Keys left out of a
@@ -437,6 +446,7 @@ fn deserialize_pid_position<'de, D: Deserializer<'de>>(d: D) -> Result<PositionL
 /// pushes, and while `|z_dot| > integral_max_speed_m_s` (so a climb to a new altitude does not
 /// charge it; it only integrates the steady offset near hover).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct AltitudePidConfig {
     /// Proportional gain, 1/s^2.
@@ -470,6 +480,7 @@ impl Default for AltitudePidConfig {
 /// Defaults: 7 1/s on roll and pitch (with the 20 1/s rate loop, `s^2 + 20 s + 140`: damping
 /// 0.85); 2 1/s on yaw (with the 4 1/s yaw-rate loop, `s^2 + 4 s + 8`: damping 0.71).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct AttitudePConfig {
     /// Proportional gains (roll, pitch, yaw), 1/s.
@@ -498,6 +509,7 @@ impl Default for AttitudePConfig {
 /// actuator's gain above a few rad/s by tens, and a yaw-rate kp of 8 1/s or more already
 /// oscillates and starves the thrust there; 4 1/s flies every anchor airframe.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct RatePidConfig {
     /// Proportional gains (p, q, r), 1/s.

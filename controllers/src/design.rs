@@ -37,6 +37,7 @@ pub const PAPER_DT_S: f64 = 0.0025;
 /// the paper's gains on the paper's airframe at 400 Hz. Arrays of four are per channel
 /// (z, roll, pitch, yaw).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct DesignParams {
     /// Wanted surface gain k1 (the fast error pole of (27)), 1/s. Paper: 25.

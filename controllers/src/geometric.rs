@@ -56,6 +56,7 @@ const MAX_TILT_CAP_DEG: f64 = 45.0;
 /// Settings of `geometric` (`[controller.geometric]`). Every gain left out is derived from the
 /// airframe by [`GeometricGains::resolve`].
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct GeometricConfig {
     /// Position gain k_x = K_x / m, 1/s^2 (x, y, z).

@@ -41,6 +41,8 @@ pub mod px4;
 pub mod rbf;
 pub mod registry;
 pub mod rotor_dynamics;
+#[cfg(feature = "schema")]
+pub mod schema;
 pub mod surface;
 pub mod synthesis;
 pub mod types;

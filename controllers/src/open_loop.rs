@@ -36,6 +36,7 @@ pub const NAME: &str = "open_loop";
 
 /// What the file's value columns are.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum PlaybackCommand {
     /// U1 (N), U2, U3, U4 (N m).
@@ -47,6 +48,7 @@ pub enum PlaybackCommand {
 
 /// How the command is computed between rows.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Interpolation {
     /// Linear in time.
@@ -58,6 +60,7 @@ pub enum Interpolation {
 
 /// Settings of `open_loop` (`[controller.open_loop]`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct OpenLoopConfig {
     /// The CSV file. A relative path is taken relative to the working directory of the process

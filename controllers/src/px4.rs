@@ -70,6 +70,7 @@ const I_FACTOR_RATE_DEG_S: f64 = 400.0;
 /// Settings of `px4` (`[controller.px4]`), named after PX4's parameters (lower case). Defaults
 /// are PX4's (module documentation); `mpc_thr_hover` defaults to the airframe's `m g / u1_max_n`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct Px4Config {
     /// MPC_XY_P: horizontal position gain, (m/s)/m.

@@ -55,6 +55,7 @@ pub const LYAPUNOV_TOL: f64 = 1e-8;
 
 /// Design parameters of the observer synthesis (normalised; see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct ObserverDesign {
     /// Observer bandwidth omega, rad/s: the time unit of the normalised problem. The error

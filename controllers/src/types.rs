@@ -33,6 +33,7 @@ pub struct Measurement {
 /// (`reference.initial`) only `position_m` and `yaw_rad` are read; the derivatives are not part
 /// of the file format.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Reference {
     /// Desired world-frame position, m.
@@ -55,6 +56,7 @@ pub struct Reference {
 
 /// Limits of the virtual inputs U1..U4 (the paper's input saturation).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct InputLimits {
     /// Minimum total thrust U1, N.
@@ -88,6 +90,7 @@ impl InputLimits {
 
 /// Constants of the airframe that a model-based controller may use.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct AirframeInfo {
     /// Total mass, kg.

@@ -36,6 +36,7 @@ pub const NAME: &str = "external";
 
 /// Settings of `external` (`[controller.external]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct ExternalConfig {
     /// Program and arguments, e.g. `["python3", "assets/controllers/hover.py"]`.
