@@ -27,22 +27,62 @@ pub const DEFAULTS_CONTROL_DT_S: f64 = 0.0025;
 /// Sections whose defaults derive from the airframe and the control step.
 pub const AIRFRAME_DERIVED: [&str; 5] = ["position", "reference", "surface", "proposed", "baseline"];
 
+/// Runs `$body` with `$t` the config type of the built-in section `$section`, or `$none`.
+macro_rules! with_section_type {
+    ($section:expr, $t:ident => $body:expr, $none:expr) => {
+        match $section {
+            "design" => {
+                type $t = DesignParams;
+                $body
+            }
+            "position" => {
+                type $t = PositionLoopConfig;
+                $body
+            }
+            "reference" => {
+                type $t = ReferenceFilterConfig;
+                $body
+            }
+            "surface" => {
+                type $t = SurfaceConfig;
+                $body
+            }
+            "proposed" => {
+                type $t = ProposedConfig;
+                $body
+            }
+            "baseline" => {
+                type $t = BaselineConfig;
+                $body
+            }
+            "pid" => {
+                type $t = PidConfig;
+                $body
+            }
+            "geometric" => {
+                type $t = crate::geometric::GeometricConfig;
+                $body
+            }
+            "px4" => {
+                type $t = crate::px4::Px4Config;
+                $body
+            }
+            "open_loop" => {
+                type $t = crate::open_loop::OpenLoopConfig;
+                $body
+            }
+            "external" => {
+                type $t = crate::external::ExternalConfig;
+                $body
+            }
+            _ => $none,
+        }
+    };
+}
+
 /// The schema of one section of a built-in controller (`None` for a name no built-in reads).
 pub fn section_schema(section: &str, generator: &mut SchemaGenerator) -> Option<Schema> {
-    Some(match section {
-        "design" => generator.subschema_for::<DesignParams>(),
-        "position" => generator.subschema_for::<PositionLoopConfig>(),
-        "reference" => generator.subschema_for::<ReferenceFilterConfig>(),
-        "surface" => generator.subschema_for::<SurfaceConfig>(),
-        "proposed" => generator.subschema_for::<ProposedConfig>(),
-        "baseline" => generator.subschema_for::<BaselineConfig>(),
-        "pid" => generator.subschema_for::<PidConfig>(),
-        "geometric" => generator.subschema_for::<crate::geometric::GeometricConfig>(),
-        "px4" => generator.subschema_for::<crate::px4::Px4Config>(),
-        "open_loop" => generator.subschema_for::<crate::open_loop::OpenLoopConfig>(),
-        "external" => generator.subschema_for::<crate::external::ExternalConfig>(),
-        _ => return None,
-    })
+    with_section_type!(section, T => Some(generator.subschema_for::<T>()), None)
 }
 
 /// The defaults a builder uses for `section`, as JSON (airframe-derived ones for the paper's
@@ -63,6 +103,22 @@ pub fn section_default(section: &str) -> Result<Option<Value>, ControllerError> 
         "baseline" => to(serde_json::to_value(derived()?.baseline)),
         _ => Ok(None),
     }
+}
+
+/// Parses `value` as the section `section` of a built-in controller over its defaults, as the
+/// builder does ([`crate::registry::Params::section`]); errors name `section.<key>`.
+pub fn parse_section(section: &str, value: &Value) -> Result<(), ControllerError> {
+    let mut table = Map::new();
+    table.insert(section.to_string(), value.clone());
+    let p = crate::registry::Params::from_json(Value::Object(table))?;
+    with_section_type!(
+        section,
+        T => p.section::<T>(section, &T::default()).map(|_| ()),
+        Err(ControllerError::InvalidConfig {
+            key: section.to_string(),
+            reason: "no built-in controller reads this section".into(),
+        })
+    )
 }
 
 /// The `[controller]` table of the built-in registry: `kind` (one of the built-in names,

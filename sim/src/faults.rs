@@ -18,7 +18,7 @@ pub const CHANNELS: usize = 15;
 
 /// A measured channel. Order of the measurement vector: position x, y, z (m), velocity x, y, z
 /// (m/s), roll, pitch, yaw (rad), gyro p, q, r (rad/s), accelerometer x, y, z (m/s^2, body).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SensorChannel {
     /// Position x, m.
@@ -62,7 +62,7 @@ impl SensorChannel {
 }
 
 /// A virtual input of the paper (additive actuator faults act there, after saturation).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum InputChannel {
     /// tau_z, m/s^2 (the thrust U1 changes by m times the fault).
@@ -83,7 +83,7 @@ impl InputChannel {
 }
 
 /// A fault on a measured channel.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SensorFault {
     /// The faulty channel.
@@ -98,7 +98,7 @@ pub struct SensorFault {
 }
 
 /// An additive actuator fault on a virtual input (the paper's).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ActuatorFault {
     /// The faulty input.
@@ -113,12 +113,12 @@ pub struct ActuatorFault {
 }
 
 /// What happens to a faulty rotor.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum RotorEffect {
     /// Thrust and drag torque scaled by `1 - fraction` (0 < fraction <= 1).
     LossOfEffectiveness {
-        /// Lost fraction.
+        /// Lost fraction of thrust and drag torque, dimensionless, in (0, 1].
         fraction: f64,
     },
     /// The motor holds a speed: `speed_rad_s`, or its speed at the onset.
@@ -137,7 +137,7 @@ pub enum RotorEffect {
 }
 
 /// A fault of one rotor (rigid plant).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RotorFault {
     /// Rotor number, 1-based, as in the log's `w1..wN` (the airframe's rotor order).
@@ -169,7 +169,7 @@ window_of!(ActuatorFault);
 window_of!(RotorFault);
 
 /// `[faults]`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct FaultsConfig {
     /// Faults on measured channels.

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 /// The shape of a scheduled fault. Time arguments of `sine` are simulation time t (s), as in
 /// the paper's eq. (40) (`0.5 sin(pi t / 2)` for t > 40 s); `ramp` and `drift` start at the
 /// onset. `stuck` and `scale` transform the channel instead of adding to it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Signal {
     /// Adds a constant from the onset.
@@ -23,10 +23,10 @@ pub enum Signal {
     },
     /// Adds `offset + amplitude sin(2 pi frequency t + phase)`.
     Sine {
-        /// Constant part.
+        /// Constant part (unit of the channel).
         #[serde(default)]
         offset: f64,
-        /// Amplitude.
+        /// Amplitude (unit of the channel).
         amplitude: f64,
         /// Frequency, Hz.
         frequency_hz: f64,
@@ -47,7 +47,7 @@ pub enum Signal {
     },
     /// The channel is multiplied by `factor` (a scale-factor error).
     Scale {
-        /// Factor.
+        /// Factor, dimensionless.
         factor: f64,
     },
 }

@@ -176,6 +176,13 @@ enum Command {
     Controllers,
     /// List the built-in scenarios with their descriptions.
     Scenarios,
+    /// Print the JSON Schema of scenario files (docs/scenario.schema.json), or with
+    /// `--markdown` the key reference (docs/scenario-reference.md).
+    Schema {
+        /// Print the Markdown key reference instead of the schema.
+        #[arg(long)]
+        markdown: bool,
+    },
 }
 
 /// Runs the prepared job while a second thread renders it from the rows the run sends (the
@@ -675,6 +682,14 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
                 Failure::Run(e.into())
             }
         }),
+        Some(Command::Schema { markdown }) => {
+            if markdown {
+                print!("{}", scenario::reference::reference_text());
+            } else {
+                print!("{}", scenario::schema_text());
+            }
+            Ok(())
+        }
         Some(Command::Controllers) => {
             for e in registry.entries() {
                 println!("{:<10} {}", e.name, e.description);

@@ -5,8 +5,13 @@
 //! `--set` overrides and `validate` for the range checks.
 
 mod acts;
+pub mod bounds;
 mod builtin;
 mod load;
+pub mod reference;
+mod schema;
+#[cfg(test)]
+mod schema_tests;
 mod shape;
 mod validate;
 mod video;
@@ -20,11 +25,12 @@ pub use crate::faults::{
 
 pub use builtin::{BUILTIN, builtin};
 pub use load::{Override, load, load_str};
+pub use schema::{schema, schema_text};
 pub use validate::{validate, video_fps, video_size};
 pub use video::{CameraKind, DEFAULT_FIXED_EYE_M, DEFAULT_FOV_DEG, VideoConfig};
 
 /// A complete scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// The file the scenario was read from (set by [`load`]; names it in errors).
@@ -117,7 +123,7 @@ impl Default for ControllerSection {
 }
 
 /// The plant kinds.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum PlantKind {
     /// The paper's equation (1), integrated with RK4 at the control step.
@@ -128,7 +134,7 @@ pub enum PlantKind {
 }
 
 /// `[plant]`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlantConfig {
     /// Plant kind.
@@ -138,16 +144,16 @@ pub struct PlantConfig {
 }
 
 /// `[plant.rigid]`: the rigid-body world.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct RigidPlantConfig {
     /// A ground plane at z = 0.
     pub ground: bool,
-    /// Friction coefficient of the ground.
+    /// Coulomb friction coefficient of the ground, dimensionless.
     pub ground_friction: f64,
-    /// Restitution of the ground.
+    /// Restitution coefficient of the ground, dimensionless (0: no bounce, 1: elastic).
     pub ground_restitution: f64,
-    /// Body drag coefficient Cd (quadratic drag `0.5 rho Cd A |v| v` per body axis).
+    /// Body drag coefficient Cd, dimensionless (quadratic drag `0.5 rho Cd A |v| v` per body axis).
     pub drag_coefficient: f64,
     /// Air density, kg/m^3.
     pub air_density_kg_m3: f64,
@@ -172,7 +178,7 @@ impl Default for RigidPlantConfig {
 }
 
 /// `[rates]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Rates {
     /// Control rate, Hz (the paper: Ts = 0.0025 s, 400 Hz). The paper plant integrates at this
@@ -208,7 +214,7 @@ impl Default for Rates {
 }
 
 /// `[initial]`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct InitialState {
     /// World position, m.
@@ -222,7 +228,7 @@ pub struct InitialState {
 }
 
 /// A reference axis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Axis {
     /// x, m.
@@ -236,20 +242,20 @@ pub enum Axis {
 }
 
 /// A step of one reference axis.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ReferenceStep {
     /// When the step happens, s (the new value holds from this time on).
     pub time_s: f64,
     /// Which axis.
     pub axis: Axis,
-    /// New value (m, or rad for yaw).
+    /// New value, m (rad for yaw).
     pub value: f64,
 }
 
 /// A waypoint: the reference reaches this position and yaw at `time_s`, moving linearly from
 /// the previous waypoint (or the initial reference at t = 0).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
     /// When the waypoint becomes the reference, s.
@@ -266,7 +272,7 @@ pub struct Waypoint {
 /// Either a constant setpoint with `steps` and linear `waypoints`, or a smooth `trajectory`
 /// with feed-forward (module [`crate::trajectory`]); a trajectory together with `steps` or
 /// `waypoints` is rejected at load.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReferenceConfig {
     /// Reference before the first step (not used with a `trajectory`).
@@ -522,7 +528,7 @@ mod tests {
 }
 
 /// `[disturbance]`: d_phi, d_theta, d_psi of eq. (1), constant over a window.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct DisturbanceConfig {
     /// Angular accelerations (roll, pitch, yaw), rad/s^2.
@@ -552,7 +558,7 @@ impl DisturbanceConfig {
 }
 
 /// `[metrics]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct MetricsConfig {
     /// Window of the tracking RMSE, s (paper-notes: [40, 100]).
@@ -568,7 +574,7 @@ impl Default for MetricsConfig {
 }
 
 /// `[log]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct LogConfig {
     /// What the run keeps as a time series: every control step (`full`), one row every
@@ -593,7 +599,7 @@ impl Default for LogConfig {
 }
 
 /// `log.mode`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum LogMode {
     /// A row per control step (or per physics tick with `every_tick`).

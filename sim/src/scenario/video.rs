@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// `[video]`. The camera's distance and the reference marker scale with the airframe's size
 /// unless set here.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct VideoConfig {
     /// `chase` (behind the vehicle), `fixed` (at `eye_m`, looking at the vehicle) or `top_down`
@@ -50,7 +50,7 @@ impl Default for VideoConfig {
 
 /// Camera placement of a video. Scenario files and the command line accept the same names:
 /// `chase`, `fixed`, `top_down` (also `top-down` and `top`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum CameraKind {
     /// Behind and above the vehicle, along its heading.

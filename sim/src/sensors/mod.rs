@@ -55,7 +55,7 @@ use crate::limits;
 
 /// `[sensors]` of a scenario. Default: every sensor perfect (zero noise, zero bias, sampled at
 /// every control step).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct SensorsConfig {
     /// `[sensors.gyro]`: body rates, rad/s.
@@ -72,7 +72,7 @@ pub struct SensorsConfig {
 
 /// An IMU channel (3 axes): white noise of the given density, a constant bias, and a bias
 /// random walk. Sampled at every control step.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ImuConfig {
     /// White-noise density N (gyro: rad/s/sqrt(Hz), accel: m/s^2/sqrt(Hz)); the per-sample
@@ -87,7 +87,7 @@ pub struct ImuConfig {
 }
 
 /// Additive white noise with its own sample rate (the measurement is held between samples).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct NoiseConfig {
     /// Standard deviation per axis, in the units of the channel.

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::{Kinematics, YawPolicy, finite, positive};
 
 /// The plane a circle lies in.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Plane {
     /// Horizontal (x, y).
@@ -36,7 +36,7 @@ impl Plane {
 }
 
 /// `[reference.trajectory]` with `kind = "circle"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CircleConfig {
     /// Centre, world frame, m.

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::{Kinematics, YawPolicy, finite, positive};
 
 /// `[reference.trajectory]` with `kind = "figure_eight"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FigureEightConfig {
     /// Centre (the crossing point), world frame, m.

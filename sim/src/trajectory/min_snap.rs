@@ -33,7 +33,7 @@ const COEFFS: usize = ORDER + 1;
 const MIN_DERIVATIVE: usize = 4;
 
 /// A timed waypoint of `min_snap`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MinSnapWaypoint {
     /// When the trajectory passes the waypoint, s.
@@ -43,7 +43,7 @@ pub struct MinSnapWaypoint {
 }
 
 /// `[reference.trajectory]` with `kind = "min_snap"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MinSnapConfig {
     /// At least two waypoints, times strictly increasing in file order.

@@ -49,7 +49,7 @@ impl Kinematics {
 }
 
 /// `[reference.trajectory]`: the kind and its parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum TrajectoryConfig {
     /// A circle at constant speed.

@@ -36,7 +36,7 @@ use crate::check::{self, Checked};
 use crate::limits;
 
 /// `[wind]` of a scenario: `[[wind.layers]]` entries.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct WindConfig {
     /// The layers; the wind is their sum. None: calm.
@@ -44,7 +44,7 @@ pub struct WindConfig {
 }
 
 /// One wind layer. Velocities are world frame (Z up), m/s; times are simulation time, s.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum WindLayer {
     /// Constant wind on `start_s <= t < end_s`.

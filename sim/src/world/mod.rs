@@ -36,7 +36,7 @@ use crate::check::{self, Checked, Invalid};
 use crate::limits;
 
 /// `[world]`: the obstacles and world options of a scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct WorldConfig {
     /// The obstacles (`[[world.obstacles]]`); none by default.
@@ -77,7 +77,7 @@ impl WorldConfig {
 }
 
 /// `[world.crash]`: when a flight counts as a crash.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct CrashConfig {
     /// Contact with a relative normal speed above this is a crash, m/s. Default 3.
@@ -112,7 +112,7 @@ fn default_scale() -> [f64; 3] {
 }
 
 /// One `[[world.obstacles]]` entry.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Obstacle {
     /// Name used in logs and crash reports (default: `obstacle<index>`, see
@@ -132,10 +132,10 @@ pub struct Obstacle {
     /// Density of a dynamic obstacle, kg/m^3. Default 500.
     #[serde(default = "default_density")]
     pub density_kg_m3: f64,
-    /// Coulomb friction coefficient. Default 0.7.
+    /// Coulomb friction coefficient, dimensionless. Default 0.7.
     #[serde(default = "default_friction")]
     pub friction: f64,
-    /// Restitution coefficient. Default 0.2.
+    /// Restitution coefficient, dimensionless (0: no bounce, 1: elastic). Default 0.2.
     #[serde(default = "default_restitution")]
     pub restitution: f64,
     /// Display colour, linear RGB in [0, 1]; the renderer picks one if absent.
@@ -155,7 +155,7 @@ impl Obstacle {
 
 /// The geometry of an obstacle, centred on the obstacle's frame (except meshes, which keep
 /// their file's origin). TOML: `shape = { kind = "box", size_m = [1, 1, 1] }`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ObstacleShape {
     /// A box with full edge lengths along local x, y, z, m.
@@ -179,7 +179,7 @@ pub enum ObstacleShape {
     Mesh {
         /// The file (relative to the scenario's folder until [`WorldConfig::resolve_paths`]).
         path: PathBuf,
-        /// Per-axis scale applied to the file's coordinates. Default [1, 1, 1].
+        /// Per-axis scale applied to the file's coordinates, dimensionless. Default [1, 1, 1].
         #[serde(default = "default_scale")]
         scale: [f64; 3],
     },
