@@ -112,6 +112,8 @@ fn probe_bases() -> Vec<String> {
     let paper_elements = [
         "[[faults.sensor]]\nchannel = \"gyro_p\"\nstart_s = 0.5\nsignal = { shape = \"sine\", amplitude = 0.1, frequency_hz = 1.0 }\n",
         "[[faults.actuator]]\nchannel = \"roll\"\nstart_s = 0.5\nsignal = { shape = \"sine\", amplitude = 0.1, frequency_hz = 1.0 }\n",
+        "[[faults.sensor]]\nchannel = \"roll\"\nstart_s = 0.5\nsignal = { shape = \"ramp\", value = 0.1, duration_s = 1.0 }\n",
+        "[[faults.actuator]]\nchannel = \"roll\"\nstart_s = 0.5\nsignal = { shape = \"ramp\", value = 0.1, duration_s = 1.0 }\n",
         "[[reference.steps]]\ntime_s = 0.5\naxis = \"x\"\nvalue = 1.0\n",
         "[[reference.waypoints]]\ntime_s = 0.5\nposition_m = [1.0, 0.0, 1.0]\n",
         "[reference.trajectory]\nkind = \"circle\"\ncentre_m = [0.0, 0.0, 1.0]\nradius_m = 1.0\nperiod_s = 4.0\n",
@@ -120,9 +122,14 @@ fn probe_bases() -> Vec<String> {
     ];
     let rigid_elements = [
         "[[faults.rotor]]\nrotor = 1\nstart_s = 0.5\neffect = { kind = \"failure\" }\n".to_string(),
+        "[[faults.rotor]]\nrotor = 1\nstart_s = 0.5\neffect = { kind = \"loss_of_effectiveness\", fraction = 0.5 }\n".into(),
+        "[[faults.rotor]]\nrotor = 1\nstart_s = 0.5\neffect = { kind = \"stuck\", speed_rad_s = 100.0 }\n".into(),
+        "[[faults.rotor]]\nrotor = 1\nstart_s = 0.5\neffect = { kind = \"time_constant\", time_constant_s = 0.1 }\n".into(),
         "[[wind.layers]]\nkind = \"constant\"\nvelocity_m_s = [1.0, 0.0, 0.0]\n".into(),
         "[[wind.layers]]\nkind = \"gust\"\nstart_s = 0.1\nduration_s = 0.5\npeak_m_s = [1.0, 0.0, 0.0]\n".into(),
         "[[wind.layers]]\nkind = \"dryden\"\nintensity_m_s = [1.0, 1.0, 1.0]\nscale_length_m = [10.0, 10.0, 10.0]\nairspeed_m_s = 3.0\n".into(),
+        "[[world.obstacles]]\nshape = { kind = \"box\", size_m = [1.0, 1.0, 1.0] }\nposition_m = [3.0, 0.0, 1.0]\n".into(),
+        "[[world.obstacles]]\nshape = { kind = \"cylinder\", radius_m = 0.5, length_m = 1.0 }\nposition_m = [3.0, 0.0, 1.0]\n".into(),
         "[[world.obstacles]]\nshape = { kind = \"sphere\", radius_m = 0.5 }\nposition_m = [3.0, 0.0, 1.0]\n".into(),
         format!(
             "[[world.obstacles]]\nshape = {{ kind = \"mesh\", path = {:?} }}\nposition_m = [3.0, 0.0, 0.0]\n",
