@@ -90,6 +90,9 @@ pub fn unit_of(key: &str, doc: &str) -> String {
     if let Some((_, u)) = SUFFIX_UNITS.iter().find(|(s, _)| name.ends_with(s)) {
         return (*u).to_string();
     }
+    if doc.contains("dimensionless") {
+        return "1".into();
+    }
     let first = doc.split(". ").next().unwrap_or("").trim_end_matches('.');
     let Some((_, tail)) = first.rsplit_once(", ") else {
         return String::new();
@@ -426,7 +429,9 @@ pub fn markdown(root: &Value) -> String {
     );
     for t in tables(root) {
         s.push_str(&format!("\n## {}\n\n", t.heading));
-        if !t.intro.is_empty() {
+        // A doc comment that only names its table (`[rates]`.) says nothing the heading does not.
+        let bare = t.intro.trim_end_matches('.').trim_matches('`');
+        if !t.intro.is_empty() && bare != t.heading.as_str() {
             s.push_str(&format!("{}\n\n", t.intro));
         }
         if t.rows.is_empty() {

@@ -316,3 +316,18 @@ fn a_missing_table_default_is_not_mistaken_for_an_optional_key() {
     assert!(e.to_string().contains("vehicle"), "{e}");
     assert!(Path::new(&root().join("docs")).is_dir());
 }
+
+/// The README's scenario example loads, and its keys are documented.
+#[test]
+fn the_readme_scenario_example_loads() {
+    let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md");
+    let section = readme.split("## Scenario files").nth(1).expect("a scenario section");
+    let example = section
+        .split("```toml\n")
+        .nth(1)
+        .and_then(|b| b.split("```").next())
+        .expect("a toml block");
+    let sc = try_load(example, &[]).unwrap_or_else(|e| panic!("README example: {e}"));
+    assert_eq!(sc.controller.kind, "baseline");
+    assert_eq!(sc.faults.sensor.len(), 1);
+}
