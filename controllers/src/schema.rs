@@ -88,7 +88,8 @@ pub fn section_schema(section: &str, generator: &mut SchemaGenerator) -> Option<
 /// The defaults a builder uses for `section`, as JSON (airframe-derived ones for the paper's
 /// airframe at [`DEFAULTS_CONTROL_DT_S`]).
 pub fn section_default(section: &str) -> Result<Option<Value>, ControllerError> {
-    let derived = || ControllerConfig::for_airframe(&AirframeInfo::paper(), DEFAULTS_CONTROL_DT_S, &DesignParams::default());
+    let derived =
+        || ControllerConfig::for_airframe(&AirframeInfo::paper(), DEFAULTS_CONTROL_DT_S, &DesignParams::default());
     let to = |v: Result<Value, serde_json::Error>| {
         v.map(Some).map_err(|e| ControllerError::InvalidConfig {
             key: section.to_string(),

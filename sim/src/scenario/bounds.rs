@@ -57,12 +57,36 @@ const fn magnitude(key: &'static str, max: f64, source: &'static str) -> Bound {
 /// Every range the loader enforces on a single key (sections in file order).
 pub const BOUNDS: &[Bound] = &[
     positive("duration"),
-    b("rates.control_hz", Some(lim::MIN_RATE_HZ), false, Some(lim::MAX_RATE_HZ), "MIN_RATE_HZ, MAX_RATE_HZ"),
-    b("rates.physics_hz", Some(lim::MIN_RATE_HZ), false, Some(lim::MAX_RATE_HZ), "MIN_RATE_HZ, MAX_RATE_HZ"),
+    b(
+        "rates.control_hz",
+        Some(lim::MIN_RATE_HZ),
+        false,
+        Some(lim::MAX_RATE_HZ),
+        "MIN_RATE_HZ, MAX_RATE_HZ",
+    ),
+    b(
+        "rates.physics_hz",
+        Some(lim::MIN_RATE_HZ),
+        false,
+        Some(lim::MAX_RATE_HZ),
+        "MIN_RATE_HZ, MAX_RATE_HZ",
+    ),
     non_negative_at_most("plant.rigid.ground_friction", lim::MAX_FRICTION, "MAX_FRICTION"),
-    non_negative_at_most("plant.rigid.ground_restitution", lim::MAX_RESTITUTION, "MAX_RESTITUTION"),
-    non_negative_at_most("plant.rigid.drag_coefficient", lim::MAX_DRAG_COEFFICIENT, "MAX_DRAG_COEFFICIENT"),
-    non_negative_at_most("plant.rigid.air_density_kg_m3", lim::MAX_AIR_DENSITY_KG_M3, "MAX_AIR_DENSITY_KG_M3"),
+    non_negative_at_most(
+        "plant.rigid.ground_restitution",
+        lim::MAX_RESTITUTION,
+        "MAX_RESTITUTION",
+    ),
+    non_negative_at_most(
+        "plant.rigid.drag_coefficient",
+        lim::MAX_DRAG_COEFFICIENT,
+        "MAX_DRAG_COEFFICIENT",
+    ),
+    non_negative_at_most(
+        "plant.rigid.air_density_kg_m3",
+        lim::MAX_AIR_DENSITY_KG_M3,
+        "MAX_AIR_DENSITY_KG_M3",
+    ),
     non_negative_at_most("plant.rigid.drag_area_m2[]", lim::MAX_DRAG_AREA_M2, "MAX_DRAG_AREA_M2"),
     positive_at_most("vehicle.mass_kg", lim::MAX_MASS_KG, "MAX_MASS_KG"),
     positive("vehicle.inertia_kg_m2[]"),
@@ -77,17 +101,31 @@ pub const BOUNDS: &[Bound] = &[
     positive("vehicle.limits.u4_max_nm"),
     magnitude("initial.position_m[]", lim::MAX_COORDINATE_M, "MAX_COORDINATE_M"),
     magnitude("initial.velocity_m_s[]", lim::MAX_SPEED_M_S, "MAX_SPEED_M_S"),
-    magnitude("reference.initial.position_m[]", lim::MAX_COORDINATE_M, "MAX_COORDINATE_M"),
+    magnitude(
+        "reference.initial.position_m[]",
+        lim::MAX_COORDINATE_M,
+        "MAX_COORDINATE_M",
+    ),
     non_negative("reference.steps[].time_s"),
     magnitude("reference.steps[].value", lim::MAX_COORDINATE_M, "MAX_COORDINATE_M"),
     non_negative("reference.waypoints[].time_s"),
-    magnitude("reference.waypoints[].position_m[]", lim::MAX_COORDINATE_M, "MAX_COORDINATE_M"),
+    magnitude(
+        "reference.waypoints[].position_m[]",
+        lim::MAX_COORDINATE_M,
+        "MAX_COORDINATE_M",
+    ),
     non_negative("disturbance.start_s"),
     non_negative("metrics.window_s[]"),
     non_negative("faults.sensor[].start_s"),
     non_negative("faults.actuator[].start_s"),
     non_negative("faults.rotor[].start_s"),
-    b("faults.rotor[].rotor", Some(1.0), false, Some(lim::MAX_ROTORS as f64), "MAX_ROTORS"),
+    b(
+        "faults.rotor[].rotor",
+        Some(1.0),
+        false,
+        Some(lim::MAX_ROTORS as f64),
+        "MAX_ROTORS",
+    ),
     positive("faults.sensor[].signal.duration_s"),
     non_negative("faults.sensor[].signal.frequency_hz"),
     positive("faults.actuator[].signal.duration_s"),
@@ -97,10 +135,22 @@ pub const BOUNDS: &[Bound] = &[
     positive("faults.rotor[].effect.time_constant_s"),
     non_negative("wind.layers[].start_s"),
     positive("wind.layers[].duration_s"),
-    non_negative_at_most("wind.layers[].intensity_m_s[]", lim::MAX_WIND_SPEED_M_S, "MAX_WIND_SPEED_M_S"),
+    non_negative_at_most(
+        "wind.layers[].intensity_m_s[]",
+        lim::MAX_WIND_SPEED_M_S,
+        "MAX_WIND_SPEED_M_S",
+    ),
     positive("wind.layers[].scale_length_m[]"),
-    magnitude("wind.layers[].wind_at_6m_m_s", lim::MAX_WIND_SPEED_M_S, "MAX_WIND_SPEED_M_S"),
-    positive_at_most("wind.layers[].airspeed_m_s", lim::MAX_WIND_SPEED_M_S, "MAX_WIND_SPEED_M_S"),
+    magnitude(
+        "wind.layers[].wind_at_6m_m_s",
+        lim::MAX_WIND_SPEED_M_S,
+        "MAX_WIND_SPEED_M_S",
+    ),
+    positive_at_most(
+        "wind.layers[].airspeed_m_s",
+        lim::MAX_WIND_SPEED_M_S,
+        "MAX_WIND_SPEED_M_S",
+    ),
     non_negative("sensors.gyro.noise_density"),
     non_negative("sensors.gyro.bias_random_walk"),
     non_negative("sensors.accel.noise_density"),
@@ -119,8 +169,16 @@ pub const BOUNDS: &[Bound] = &[
     positive_at_most("world.obstacles[].shape.radius_m", lim::MAX_SIZE_M, "MAX_SIZE_M"),
     positive_at_most("world.obstacles[].shape.length_m", lim::MAX_SIZE_M, "MAX_SIZE_M"),
     positive_at_most("world.obstacles[].shape.scale[]", lim::MAX_MESH_SCALE, "MAX_MESH_SCALE"),
-    magnitude("world.obstacles[].position_m[]", lim::MAX_COORDINATE_M, "MAX_COORDINATE_M"),
-    positive_at_most("world.obstacles[].density_kg_m3", lim::MAX_SOLID_DENSITY_KG_M3, "MAX_SOLID_DENSITY_KG_M3"),
+    magnitude(
+        "world.obstacles[].position_m[]",
+        lim::MAX_COORDINATE_M,
+        "MAX_COORDINATE_M",
+    ),
+    positive_at_most(
+        "world.obstacles[].density_kg_m3",
+        lim::MAX_SOLID_DENSITY_KG_M3,
+        "MAX_SOLID_DENSITY_KG_M3",
+    ),
     non_negative_at_most("world.obstacles[].friction", lim::MAX_FRICTION, "MAX_FRICTION"),
     non_negative_at_most("world.obstacles[].restitution", lim::MAX_RESTITUTION, "MAX_RESTITUTION"),
     non_negative_at_most("world.obstacles[].color_rgb[]", 1.0, ""),
@@ -140,12 +198,21 @@ pub const RULES: &[(&str, &str)] = &[
         "duration x tick rate (rates.physics_hz on the rigid plant, rates.control_hz on the paper plant) \
          at most MAX_TICKS = 1e8 ticks",
     ),
-    ("rates.physics_hz", "an integer multiple of rates.control_hz; rigid plant only"),
+    (
+        "rates.physics_hz",
+        "an integer multiple of rates.control_hz; rigid plant only",
+    ),
     ("vehicle.limits.u1_min_n", "at most vehicle.limits.u1_max_n"),
     ("metrics.window_s", "start < end"),
     ("world.bounds_max_m", "greater than world.bounds_min_m on every axis"),
-    ("wind.layers[].velocity_m_s", "vector magnitude at most MAX_WIND_SPEED_M_S = 150 m/s"),
-    ("wind.layers[].peak_m_s", "vector magnitude at most MAX_WIND_SPEED_M_S = 150 m/s"),
+    (
+        "wind.layers[].velocity_m_s",
+        "vector magnitude at most MAX_WIND_SPEED_M_S = 150 m/s",
+    ),
+    (
+        "wind.layers[].peak_m_s",
+        "vector magnitude at most MAX_WIND_SPEED_M_S = 150 m/s",
+    ),
     (
         "wind.layers[].altitude_m",
         "in (0, 304.8] m (1000 ft, dryden::MAX_ALTITUDE_M) when intensity_m_s or scale_length_m is not given",
@@ -243,7 +310,11 @@ pub fn annotate(root: &mut Value) {
             continue;
         };
         if let Some(min) = bound.min {
-            let k = if bound.min_exclusive { "exclusiveMinimum" } else { "minimum" };
+            let k = if bound.min_exclusive {
+                "exclusiveMinimum"
+            } else {
+                "minimum"
+            };
             node.insert(k.into(), number(min));
         }
         if let Some(max) = bound.max {

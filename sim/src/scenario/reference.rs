@@ -213,7 +213,9 @@ fn tag_of(root: &Value, variant: &str) -> Option<(String, String)> {
 /// Values of a string enum at `ptr`, with their descriptions.
 fn enum_values(root: &Value, ptr: &str) -> Vec<(String, String)> {
     let ptr = deref(root, ptr.to_string());
-    let Some(node) = root.pointer(&ptr) else { return Vec::new() };
+    let Some(node) = root.pointer(&ptr) else {
+        return Vec::new();
+    };
     if let Some(e) = node.get("enum").and_then(Value::as_array) {
         return e
             .iter()
@@ -233,7 +235,11 @@ fn enum_values(root: &Value, ptr: &str) -> Vec<(String, String)> {
         if let Some(c) = v.get("const").and_then(Value::as_str) {
             out.push((c.to_string(), desc));
         } else if let Some(e) = v.get("enum").and_then(Value::as_array) {
-            out.extend(e.iter().filter_map(Value::as_str).map(|s| (s.to_string(), desc.clone())));
+            out.extend(
+                e.iter()
+                    .filter_map(Value::as_str)
+                    .map(|s| (s.to_string(), desc.clone())),
+            );
         } else {
             return Vec::new();
         }
@@ -244,21 +250,25 @@ fn enum_values(root: &Value, ptr: &str) -> Vec<(String, String)> {
 /// The TOML type of a leaf schema.
 fn type_name(root: &Value, ptr: &str) -> String {
     let ptr = deref(root, ptr.to_string());
-    let Some(node) = root.pointer(&ptr) else { return String::new() };
+    let Some(node) = root.pointer(&ptr) else {
+        return String::new();
+    };
     let types: Vec<&str> = match node.get("type") {
         Some(Value::String(s)) => vec![s.as_str()],
         Some(Value::Array(a)) => a.iter().filter_map(Value::as_str).filter(|t| *t != "null").collect(),
         _ => Vec::new(),
     };
-    let scalar = |t: &str| match t {
-        "number" => "float",
-        "integer" => "integer",
-        "boolean" => "boolean",
-        "string" => "string",
-        "object" => "table",
-        other => other,
-    }
-    .to_string();
+    let scalar = |t: &str| {
+        match t {
+            "number" => "float",
+            "integer" => "integer",
+            "boolean" => "boolean",
+            "string" => "string",
+            "object" => "table",
+            other => other,
+        }
+        .to_string()
+    };
     match types.as_slice() {
         ["array"] => {
             let item = type_name(root, &format!("{ptr}/items"));
@@ -293,13 +303,19 @@ fn allowed(root: &Value, key: &str, ptr: &str) -> String {
     let bounded = [ptr.clone(), deref(root, format!("{ptr}/items"))];
     for (i, p) in bounded.iter().enumerate() {
         let Some(node) = root.pointer(p) else { continue };
-        let lo = node.get("minimum").and_then(Value::as_f64).map(|x| format!(">= {}", num(x)));
+        let lo = node
+            .get("minimum")
+            .and_then(Value::as_f64)
+            .map(|x| format!(">= {}", num(x)));
         let lo = lo.or_else(|| {
             node.get("exclusiveMinimum")
                 .and_then(Value::as_f64)
                 .map(|x| format!("> {}", num(x)))
         });
-        let hi = node.get("maximum").and_then(Value::as_f64).map(|x| format!("<= {}", num(x)));
+        let hi = node
+            .get("maximum")
+            .and_then(Value::as_f64)
+            .map(|x| format!("<= {}", num(x)));
         let range: Vec<String> = lo.into_iter().chain(hi).collect();
         if range.is_empty() {
             continue;
@@ -317,9 +333,31 @@ fn allowed(root: &Value, key: &str, ptr: &str) -> String {
     parts.join("; ")
 }
 
+/// A sub-table found while walking a table, walked after it.
+struct Pending {
+    /// Its dotted key.
+    key: String,
+    /// Pointer of its schema.
+    target: String,
+    /// Its section heading.
+    heading: String,
+    /// The enclosing default of its keys.
+    default: Option<Value>,
+    /// The variants of a tagged table (empty for a plain one).
+    variants: Vec<String>,
+}
+
 /// Walks the table at `ptr` (dotted `path`, `defaults` from an enclosing default), appending
 /// its section and those of its sub-tables to `out`.
-fn walk(root: &Value, ptr: &str, path: &str, heading: String, intro: String, defaults: Option<&Value>, out: &mut Vec<Table>) {
+fn walk(
+    root: &Value,
+    ptr: &str,
+    path: &str,
+    heading: String,
+    intro: String,
+    defaults: Option<&Value>,
+    out: &mut Vec<Table>,
+) {
     let index = out.len();
     out.push(Table {
         heading,
@@ -327,7 +365,7 @@ fn walk(root: &Value, ptr: &str, path: &str, heading: String, intro: String, def
         rows: Vec::new(),
     });
     let (props, required) = properties(root, ptr);
-    let mut later: Vec<(String, String, String, Option<Value>, Vec<String>)> = Vec::new();
+    let mut later: Vec<Pending> = Vec::new();
     for (name, p) in &props {
         let key = join(path, name);
         let node = root.pointer(p).cloned().unwrap_or(Value::Null);
@@ -352,16 +390,33 @@ fn walk(root: &Value, ptr: &str, path: &str, heading: String, intro: String, def
         let items = deref(root, format!("{target}/items"));
         let tagged = variants(root, &target);
         let (ty, unit, default_text) = if is_table(root, &target) {
-            later.push((key.clone(), target.clone(), format!("[{key}]"), default.clone(), Vec::new()));
+            later.push(Pending {
+                key: key.clone(),
+                target: target.clone(),
+                heading: format!("[{key}]"),
+                default: default.clone(),
+                variants: Vec::new(),
+            });
             ("table".to_string(), String::new(), String::new())
         } else if !tagged.is_empty() {
-            later.push((key.clone(), target.clone(), key.clone(), None, tagged));
+            later.push(Pending {
+                key: key.clone(),
+                target: target.clone(),
+                heading: key.clone(),
+                default: None,
+                variants: tagged,
+            });
             ("table, one of the kinds below".to_string(), String::new(), default_text)
         } else if target_node.get("type").and_then(Value::as_str) == Some("array")
             && (is_table(root, &items) || !variants(root, &items).is_empty())
         {
-            let v = variants(root, &items);
-            later.push((format!("{key}[]"), items.clone(), format!("[[{key}]]"), None, v));
+            later.push(Pending {
+                key: format!("{key}[]"),
+                target: items.clone(),
+                heading: format!("[[{key}]]"),
+                default: None,
+                variants: variants(root, &items),
+            });
             ("array of tables".to_string(), String::new(), default_text)
         } else {
             let unit = unit_of(&key, &meaning);
@@ -372,7 +427,11 @@ fn walk(root: &Value, ptr: &str, path: &str, heading: String, intro: String, def
             }
             (type_name(root, &target), unit, default_text)
         };
-        let allowed = if ty == "table" { String::new() } else { allowed(root, &key, &target) };
+        let allowed = if ty == "table" {
+            String::new()
+        } else {
+            allowed(root, &key, &target)
+        };
         out[index].rows.push(Row {
             key,
             ty,
@@ -384,17 +443,17 @@ fn walk(root: &Value, ptr: &str, path: &str, heading: String, intro: String, def
             meaning,
         });
     }
-    for (key, target, heading, default, tagged) in later {
-        let intro = prose(root.pointer(&target).and_then(|n| n.get("description")));
-        if tagged.is_empty() {
-            walk(root, &target, &key, heading, intro, default.as_ref(), out);
+    for p in later {
+        let intro = prose(root.pointer(&p.target).and_then(|n| n.get("description")));
+        if p.variants.is_empty() {
+            walk(root, &p.target, &p.key, p.heading, intro, p.default.as_ref(), out);
             continue;
         }
-        for v in tagged {
+        for v in p.variants {
             let variant_intro = prose(root.pointer(&v).and_then(|n| n.get("description")));
             let (tag, value) = tag_of(root, &v).unwrap_or_default();
-            let h = format!("{heading} with {tag} = \"{value}\"");
-            walk(root, &v, &key, h, variant_intro, None, out);
+            let h = format!("{} with {tag} = \"{value}\"", p.heading);
+            walk(root, &v, &p.key, h, variant_intro, None, out);
         }
     }
 }
@@ -441,7 +500,11 @@ pub fn markdown(root: &Value) -> String {
         s.push_str("| key | type | unit | default | allowed | meaning |\n|---|---|---|---|---|---|\n");
         for r in &t.rows {
             let code = |x: &str| if x.is_empty() { String::new() } else { format!("`{x}`") };
-            let default = if r.default.starts_with("**") || r.default.starts_with('`') || r.default.is_empty() || r.default == "none" {
+            let default = if r.default.starts_with("**")
+                || r.default.starts_with('`')
+                || r.default.is_empty()
+                || r.default == "none"
+            {
                 r.default.clone()
             } else {
                 code(&r.default)

@@ -31,11 +31,8 @@ fn assert_current(file: &str, generated: &str) {
             .lines()
             .zip(generated.lines())
             .position(|(a, b)| a != b)
-            .map_or_else(|| committed.lines().count().min(generated.lines().count()), |i| i);
-        panic!(
-            "{file} is stale (first difference at line {}): {REGENERATE}",
-            line + 1
-        );
+            .unwrap_or_else(|| committed.lines().count().min(generated.lines().count()));
+        panic!("{file} is stale (first difference at line {}): {REGENERATE}", line + 1);
     }
 }
 
@@ -49,7 +46,11 @@ fn the_committed_schema_and_reference_are_current() {
 /// values are one key.
 fn dotted(table: &Table, prefix: &str, out: &mut Vec<String>) {
     for (k, v) in table {
-        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
         match v {
             toml::Value::Table(t) => {
                 out.push(key.clone());
@@ -107,7 +108,10 @@ fn every_key_of_every_shipped_scenario_is_documented() {
 fn probe_bases() -> Vec<String> {
     let urdf = root().join("urdf/x_quad.urdf");
     let mesh = root().join("assets/meshes/pyramid.obj");
-    let rigid = format!("duration = 1.0\nairframe = {:?}\n[plant]\nkind = \"rigid\"\n", urdf.display().to_string());
+    let rigid = format!(
+        "duration = 1.0\nairframe = {:?}\n[plant]\nkind = \"rigid\"\n",
+        urdf.display().to_string()
+    );
     let mut bases = vec!["duration = 1.0\n".to_string(), rigid.clone()];
     let paper_elements = [
         "[[faults.sensor]]\nchannel = \"gyro_p\"\nstart_s = 0.5\nsignal = { shape = \"sine\", amplitude = 0.1, frequency_hz = 1.0 }\n",
@@ -161,7 +165,11 @@ fn every_documented_key_at_its_default_is_accepted() {
     let bases = probe_bases();
     let mut probed = 0;
     for t in &tables {
-        for row in t.rows.iter().filter(|r| r.default_value.is_some() && !r.ty.starts_with("table")) {
+        for row in t
+            .rows
+            .iter()
+            .filter(|r| r.default_value.is_some() && !r.ty.starts_with("table"))
+        {
             let value = reference::toml_value(row.default_value.as_ref().expect("filtered"));
             if let Some(rest) = row.key.strip_prefix("controller.") {
                 probe_controller_key(rest, row);
@@ -193,7 +201,10 @@ fn with_siblings(tables: &[reference::Table], key: &str, value: &str) -> Vec<Ove
     let mut overrides = Vec::new();
     let mut k = key.to_string();
     while let Some(r) = row(&k).filter(|r| r.required_in_table) {
-        let table = tables.iter().find(|t| t.rows.iter().any(|x| x.key == k)).expect("found");
+        let table = tables
+            .iter()
+            .find(|t| t.rows.iter().any(|x| x.key == k))
+            .expect("found");
         for sibling in table.rows.iter().filter(|s| s.required_in_table && s.key != r.key) {
             let v = reference::toml_value(sibling.default_value.as_ref().expect("required rows have one"));
             overrides.push(set(&sibling.key, &v));
@@ -219,7 +230,16 @@ fn probe_controller_key(rest: &str, row: &Row) {
         value = Value::Object(m);
     }
     if section == "kind" {
-        assert!(try_load(&format!("duration = 1.0\n[controller]\nkind = {}\n", reference::toml_value(&value)), &[]).is_ok());
+        assert!(
+            try_load(
+                &format!(
+                    "duration = 1.0\n[controller]\nkind = {}\n",
+                    reference::toml_value(&value)
+                ),
+                &[]
+            )
+            .is_ok()
+        );
         return;
     }
     quadsim_controllers::schema::parse_section(section, &value)
@@ -240,8 +260,16 @@ fn past(b: &bounds::Bound) -> Vec<f64> {
 
 /// Writes `x` as `key` would take it: a 3-vector for `[]` keys of arrays of values.
 fn probe_value(key: &str, x: f64, integer: bool) -> String {
-    let v = if integer { format!("{}", x as i64) } else { format!("{x:?}") };
-    if key.ends_with("[]") { format!("[{v}, {v}, {v}]").replace("[[", "[") } else { v }
+    let v = if integer {
+        format!("{}", x as i64)
+    } else {
+        format!("{x:?}")
+    };
+    if key.ends_with("[]") {
+        format!("[{v}, {v}, {v}]").replace("[[", "[")
+    } else {
+        v
+    }
 }
 
 /// Every bound of the table is the loader's: a value past it is rejected naming the key, and
@@ -256,7 +284,10 @@ fn every_bound_is_enforced_by_the_loader_and_in_the_schema() {
         let node = root_schema.pointer(&bounds::deref(&root_schema, ptr)).expect("located");
         let integer = node.get("type").and_then(Value::as_str) == Some("integer");
         assert!(
-            node.get("minimum").or(node.get("exclusiveMinimum")).or(node.get("maximum")).is_some(),
+            node.get("minimum")
+                .or(node.get("exclusiveMinimum"))
+                .or(node.get("maximum"))
+                .is_some(),
             "`{}`: no bound in the schema",
             b.key
         );
@@ -265,10 +296,18 @@ fn every_bound_is_enforced_by_the_loader_and_in_the_schema() {
             Some(k) => (k, 2),
             None => (b.key, 1),
         };
-        let pairs = if elements == 2 && key.ends_with("window_s") { 2 } else { 3 };
+        let pairs = if elements == 2 && key.ends_with("window_s") {
+            2
+        } else {
+            3
+        };
         for x in past(b) {
             let v = probe_value(b.key, x, integer);
-            let v = if pairs == 2 { v.replacen(&format!(", {}", probe_value("", x, integer)), "", 1) } else { v };
+            let v = if pairs == 2 {
+                v.replacen(&format!(", {}", probe_value("", x, integer)), "", 1)
+            } else {
+                v
+            };
             let o = with_siblings(&tables, key, &v);
             let named = bases.iter().any(|base| match try_load(base, &o) {
                 Err(ScenarioError::Key { key: k, .. }) => {
@@ -277,7 +316,11 @@ fn every_bound_is_enforced_by_the_loader_and_in_the_schema() {
                 }
                 _ => false,
             });
-            assert!(named, "`{key}` = {v} (past the bound of {}) is not rejected naming it", b.key);
+            assert!(
+                named,
+                "`{key}` = {v} (past the bound of {}) is not rejected naming it",
+                b.key
+            );
         }
     }
 }
@@ -296,7 +339,12 @@ fn keys_name_units_and_the_table_headings_are_unique() {
         .iter()
         .flat_map(|t| &t.rows)
         .filter(|r| !r.key.starts_with("controller.") && r.ty.contains("float"))
-        .filter(|r| r.unit.is_empty() && !["dimensionless", "unit of the channel", "units of the channel"].iter().any(|d| r.meaning.contains(d)))
+        .filter(|r| {
+            r.unit.is_empty()
+                && !["dimensionless", "unit of the channel", "units of the channel"]
+                    .iter()
+                    .any(|d| r.meaning.contains(d))
+        })
         .map(|r| format!("`{}`: {}", r.key, r.meaning))
         .collect();
     assert!(missing.is_empty(), "keys that state no unit:\n{}", missing.join("\n"));
@@ -311,7 +359,10 @@ fn a_missing_table_default_is_not_mistaken_for_an_optional_key() {
         .flat_map(|t| &t.rows)
         .find(|r| r.key == "vehicle.mass_kg")
         .expect("documented");
-    assert!(mass.required_in_table && mass.default.contains("required in it"), "{mass:?}");
+    assert!(
+        mass.required_in_table && mass.default.contains("required in it"),
+        "{mass:?}"
+    );
     let e = try_load("duration = 1.0\n[vehicle]\nmass_kg = 1.0\n", &[]).expect_err("incomplete [vehicle]");
     assert!(e.to_string().contains("vehicle"), "{e}");
     assert!(Path::new(&root().join("docs")).is_dir());
