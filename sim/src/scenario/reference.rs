@@ -43,6 +43,8 @@ pub struct Table {
 /// Units of key suffixes, longest first (the project's naming convention: SI units in names).
 const SUFFIX_UNITS: &[(&str, &str)] = &[
     ("_per_s", "(channel unit)/s"),
+    ("_1_s2", "1/s^2"),
+    ("_1_s", "1/s"),
     ("_rad_s2", "rad/s^2"),
     ("_rad_s", "rad/s"),
     ("_m_s2", "m/s^2"),
@@ -76,8 +78,35 @@ const KEY_UNITS: &[(&str, &str)] = &[
 
 /// Units a doc comment may state at the end of its first sentence (`Simulated time, s.`).
 const DOC_UNITS: &[&str] = &[
-    "s", "m", "m/s", "m/s^2", "Hz", "rad", "rad/s", "rad/s^2", "deg", "degrees", "kg", "N", "N m", "px", "1/s",
-    "1/s^2", "kg m^2", "m^2", "kg/m^3", "N s^2", "N m s^2",
+    "s",
+    "m",
+    "m/s",
+    "m/s^2",
+    "Hz",
+    "rad",
+    "rad/s",
+    "rad/s^2",
+    "deg",
+    "degrees",
+    "kg",
+    "N",
+    "N m",
+    "px",
+    "1/s",
+    "1/s^2",
+    "1/s^3",
+    "kg m^2",
+    "m^2",
+    "kg/m^3",
+    "N s^2",
+    "N m s^2",
+    "deg/s",
+    "(rad/s)/rad",
+    "(m/s)/m",
+    "(m/s^2)/m",
+    "(m/s^2)/(m/s)",
+    "(m/s^2)/(m/s^2)",
+    "normalised",
 ];
 
 /// The unit of a key: [`KEY_UNITS`], else the one its name states, or else the one its doc comment's first sentence ends with
@@ -98,7 +127,9 @@ pub fn unit_of(key: &str, doc: &str) -> String {
         return String::new();
     };
     let tail = tail.split(" (").next().unwrap_or(tail).trim();
-    if DOC_UNITS.contains(&tail) {
+    if tail == "normalised" {
+        "1".into()
+    } else if DOC_UNITS.contains(&tail) {
         tail.to_string()
     } else {
         String::new()
