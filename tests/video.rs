@@ -97,8 +97,18 @@ fn the_vehicle_appears_where_its_logged_pose_projects() {
     let t = 2.5;
     let s = with.scene_at(&r.recording, t);
     // The overlay names the airframe the run flew.
-    let urdf = sc.airframe.as_deref().and_then(|p| p.file_name()).unwrap().to_str().unwrap();
-    assert!(s.overlay.iter().any(|l| l.contains(urdf)), "{urdf} not in {:?}", s.overlay);
+    let urdf = sc
+        .airframe
+        .as_deref()
+        .and_then(|p| p.file_name())
+        .unwrap()
+        .to_str()
+        .unwrap();
+    assert!(
+        s.overlay.iter().any(|l| l.contains(urdf)),
+        "{urdf} not in {:?}",
+        s.overlay
+    );
     let full = renderer.render(&s).unwrap();
     // The same scene without the vehicle, its rotors and the reference marker: the difference
     // is the vehicle.
