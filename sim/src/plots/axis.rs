@@ -12,7 +12,7 @@ const KEEP_FULL: f64 = 1.5;
 pub const TICKS: usize = 8;
 
 /// A y-range from the samples: the [`TAIL`] and 1 - [`TAIL`] quantiles of the finite values,
-/// or their full range when that is at most [`KEEP_FULL`] times wider, widened by a margin.
+/// or their full range when that is at most `KEEP_FULL` times wider, widened by a margin.
 /// Constant data is padded by 10 % (at least 1e-3); no data gives -1..1.
 pub fn robust_range(values: &[f64]) -> (f64, f64) {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();

@@ -118,7 +118,7 @@ fn encode(
     Ok(frames)
 }
 
-/// Renders `views` on one clock into `mp4`, in the panes of a [`Grid`]: side by side for two
+/// Renders `views` on one clock into `mp4`, in the panes of a `Grid`: side by side for two
 /// runs, rows of panes for more.
 pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> Result<VideoReport, SimError> {
     let start = std::time::Instant::now();

@@ -109,7 +109,7 @@ const DOC_UNITS: &[&str] = &[
     "normalised",
 ];
 
-/// The unit of a key: [`KEY_UNITS`], else the one its name states, or else the one its doc comment's first sentence ends with
+/// The unit of a key: `KEY_UNITS`, else the one its name states, or else the one its doc comment's first sentence ends with
 /// (`Frame width, px (even).`); empty if neither does.
 pub fn unit_of(key: &str, doc: &str) -> String {
     if let Some((_, u)) = KEY_UNITS.iter().find(|(k, _)| *k == key) {
