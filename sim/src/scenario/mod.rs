@@ -289,35 +289,35 @@ pub struct ReferenceConfig {
 }
 
 impl ReferenceConfig {
-    /// Checks the trajectory and that it is not combined with steps or waypoints; errors are
-    /// (dotted key, reason).
-    pub fn validate_trajectory(&self) -> Result<(), (String, String)> {
+    /// Checks the trajectory and that it is not combined with steps or waypoints.
+    pub fn validate_trajectory(&self) -> Result<(), crate::check::Invalid> {
+        self.trajectory_follower().map(|_| ())
+    }
+
+    /// The trajectory built (the min-snap problem solved once), after checking it is not
+    /// combined with steps or waypoints; `None` without one.
+    fn trajectory_follower(&self) -> Result<Option<crate::trajectory::Follower>, crate::check::Invalid> {
         let Some(t) = &self.trajectory else {
-            return Ok(());
+            return Ok(None);
         };
         for (key, n) in [
             ("reference.steps", self.steps.len()),
             ("reference.waypoints", self.waypoints.len()),
         ] {
             if n > 0 {
-                return Err((
-                    key.into(),
+                return Err(crate::check::Invalid::new(
+                    key,
                     "cannot be combined with reference.trajectory (the trajectory defines the whole \
-                     reference and its derivatives); remove one of them"
-                        .into(),
+                     reference and its derivatives); remove one of them",
                 ));
             }
         }
-        t.validate("reference.trajectory")
+        t.build("reference.trajectory").map(Some)
     }
 
-    /// The schedule, or the (dotted key, reason) of an invalid trajectory.
-    pub fn try_schedule(&self) -> Result<ReferenceSchedule, (String, String)> {
-        self.validate_trajectory()?;
-        let trajectory = match &self.trajectory {
-            Some(t) => Some(t.build("reference.trajectory")?),
-            None => None,
-        };
+    /// The schedule, or the error of an invalid trajectory (dotted key and reason).
+    pub fn try_schedule(&self) -> Result<ReferenceSchedule, crate::check::Invalid> {
+        let trajectory = self.trajectory_follower()?;
         let mut steps = self.steps.clone();
         steps.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
         let mut waypoints = self.waypoints.clone();
@@ -341,7 +341,7 @@ impl ReferenceConfig {
     pub fn schedule(&self) -> ReferenceSchedule {
         match self.try_schedule() {
             Ok(s) => s,
-            Err((key, reason)) => panic!("invalid {key} (the scenario was not validated): {reason}"),
+            Err(e) => panic!("invalid {} (the scenario was not validated): {}", e.key, e.reason),
         }
     }
 }

@@ -134,12 +134,10 @@ fn initial_and_reference(s: &Scenario) -> Checked {
         finite(format!("reference.waypoints[{i}].yaw_rad"), w.yaw_rad)?;
     }
     r.validate_trajectory()
-        .map_err(|(key, reason)| Invalid::new(key, reason))?;
-    Ok(())
 }
 
 fn video(s: &Scenario) -> Checked {
-    s.video.check().map_err(|(key, reason)| Invalid::new(key, reason))
+    s.video.check()
 }
 
 /// A frame width or height, px: even, from 2 to 3840.

@@ -1,5 +1,6 @@
 //! `[video]`: camera, size and frame rate of a run's video.
 
+use crate::check::{Checked, Invalid};
 use serde::{Deserialize, Serialize};
 
 /// `[video]`. The camera's distance and the reference marker scale with the airframe's size
@@ -65,48 +66,54 @@ pub enum CameraKind {
 }
 
 impl VideoConfig {
-    /// Range checks: `(dotted key, reason)` of the first bad value.
-    pub fn check(&self) -> Result<(), (String, String)> {
+    /// Range checks: the first bad value, with its dotted key.
+    pub fn check(&self) -> Checked {
         for (key, n) in [("video.width", self.width), ("video.height", self.height)] {
             if n < 2 || n % 2 == 1 || n > 3840 {
-                return Err((key.into(), format!("must be even, from 2 to 3840, got {n}")));
+                return Err(Invalid::new(key, format!("must be even, from 2 to 3840, got {n}")));
             }
         }
         if self.fps == 0 || self.fps > 240 {
-            return Err(("video.fps".into(), format!("must be from 1 to 240, got {}", self.fps)));
+            return Err(Invalid::new(
+                "video.fps",
+                format!("must be from 1 to 240, got {}", self.fps),
+            ));
         }
         if !(self.fov_deg >= 1.0 && self.fov_deg <= 170.0) {
-            return Err((
-                "video.fov_deg".into(),
+            return Err(Invalid::new(
+                "video.fov_deg",
                 format!("must be from 1 to 170 degrees, got {}", self.fov_deg),
             ));
         }
         if let Some(d) = self.distance_m {
             if !(d.is_finite() && d > 0.0 && d <= 1e4) {
-                return Err(("video.distance_m".into(), format!("must be in (0, 1e4] m, got {d}")));
+                return Err(Invalid::new(
+                    "video.distance_m",
+                    format!("must be in (0, 1e4] m, got {d}"),
+                ));
             }
             if self.camera == CameraKind::Fixed {
-                return Err((
-                    "video.distance_m".into(),
-                    "the fixed camera does not use it (set video.eye_m)".into(),
+                return Err(Invalid::new(
+                    "video.distance_m",
+                    "the fixed camera does not use it (set video.eye_m)",
                 ));
             }
         }
         for (key, v) in [("video.eye_m", self.eye_m), ("video.look_at_m", self.look_at_m)] {
             if let Some(p) = v.filter(|p| p.iter().any(|c| !c.is_finite() || c.abs() > 1e6)) {
-                return Err((key.into(), format!("must be finite and within 1e6 m, got {p:?}")));
+                return Err(Invalid::new(key, format!("must be finite and within 1e6 m, got {p:?}")));
             }
         }
         if self.eye_m.is_some() && self.camera != CameraKind::Fixed {
-            return Err((
-                "video.eye_m".into(),
-                "only the fixed camera uses it (set video.camera = \"fixed\", or video.distance_m)".into(),
+            return Err(Invalid::new(
+                "video.eye_m",
+                "only the fixed camera uses it (set video.camera = \"fixed\", or video.distance_m)",
             ));
         }
         if let (Some(eye), Some(at)) = (self.eye_m, self.look_at_m)
             && eye == at
         {
-            return Err(("video.look_at_m".into(), "must differ from video.eye_m".into()));
+            return Err(Invalid::new("video.look_at_m", "must differ from video.eye_m"));
         }
         Ok(())
     }
@@ -138,17 +145,17 @@ mod tests {
             distance_m: Some(3.0),
             ..Default::default()
         };
-        assert_eq!(fixed_distance.check().unwrap_err().0, "video.distance_m");
+        assert_eq!(fixed_distance.check().unwrap_err().key, "video.distance_m");
         let chase_eye = VideoConfig {
             eye_m: Some([1.0, 2.0, 3.0]),
             ..Default::default()
         };
-        assert_eq!(chase_eye.check().unwrap_err().0, "video.eye_m");
+        assert_eq!(chase_eye.check().unwrap_err().key, "video.eye_m");
         let fov = VideoConfig {
             fov_deg: 0.0,
             ..Default::default()
         };
-        assert_eq!(fov.check().unwrap_err().0, "video.fov_deg");
+        assert_eq!(fov.check().unwrap_err().key, "video.fov_deg");
         assert!(VideoConfig::default().check().is_ok());
     }
 }

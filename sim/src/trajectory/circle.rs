@@ -9,7 +9,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Kinematics, YawPolicy, finite, positive};
+use super::{Kinematics, YawPolicy};
+use crate::check::{Invalid, finite, finite3, non_negative, positive};
 
 /// The plane a circle lies in.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -81,18 +82,12 @@ pub struct Circle {
 
 impl Circle {
     /// Checks and builds; errors name `prefix.key`.
-    pub fn new(cfg: &CircleConfig, prefix: &str) -> Result<Self, (String, String)> {
-        finite(format!("{prefix}.centre_m"), &cfg.centre_m)?;
+    pub fn new(cfg: &CircleConfig, prefix: &str) -> Result<Self, Invalid> {
+        finite3(&format!("{prefix}.centre_m"), &cfg.centre_m)?;
         positive(format!("{prefix}.radius_m"), cfg.radius_m)?;
         positive(format!("{prefix}.period_s"), cfg.period_s)?;
-        finite(format!("{prefix}.phase_rad"), &[cfg.phase_rad])?;
-        finite(format!("{prefix}.start_s"), &[cfg.start_s])?;
-        if cfg.start_s < 0.0 {
-            return Err((
-                format!("{prefix}.start_s"),
-                format!("must not be negative, got {}", cfg.start_s),
-            ));
-        }
+        finite(format!("{prefix}.phase_rad"), cfg.phase_rad)?;
+        non_negative(format!("{prefix}.start_s"), cfg.start_s)?;
         Ok(Self {
             cfg: cfg.clone(),
             omega_rad_s: std::f64::consts::TAU / cfg.period_s,
@@ -184,13 +179,13 @@ mod tests {
         let mut cfg = circle(Plane::Xy).cfg;
         cfg.radius_m = 0.0;
         assert_eq!(
-            Circle::new(&cfg, "reference.trajectory").unwrap_err().0,
+            Circle::new(&cfg, "reference.trajectory").unwrap_err().key,
             "reference.trajectory.radius_m"
         );
         cfg.radius_m = 1.0;
         cfg.period_s = -1.0;
         assert_eq!(
-            Circle::new(&cfg, "reference.trajectory").unwrap_err().0,
+            Circle::new(&cfg, "reference.trajectory").unwrap_err().key,
             "reference.trajectory.period_s"
         );
     }

@@ -11,7 +11,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Kinematics, YawPolicy, finite, positive};
+use super::{Kinematics, YawPolicy};
+use crate::check::{Invalid, finite3, non_negative, positive};
 
 /// `[reference.trajectory]` with `kind = "figure_eight"`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -59,19 +60,13 @@ fn sine(a: f64, w: f64, tau: f64) -> [f64; 4] {
 
 impl FigureEight {
     /// Checks and builds; errors name `prefix.key`.
-    pub fn new(cfg: &FigureEightConfig, prefix: &str) -> Result<Self, (String, String)> {
-        finite(format!("{prefix}.centre_m"), &cfg.centre_m)?;
+    pub fn new(cfg: &FigureEightConfig, prefix: &str) -> Result<Self, Invalid> {
+        finite3(&format!("{prefix}.centre_m"), &cfg.centre_m)?;
         for (i, a) in cfg.half_size_m.iter().enumerate() {
             positive(format!("{prefix}.half_size_m[{i}]"), *a)?;
         }
         positive(format!("{prefix}.period_s"), cfg.period_s)?;
-        finite(format!("{prefix}.start_s"), &[cfg.start_s])?;
-        if cfg.start_s < 0.0 {
-            return Err((
-                format!("{prefix}.start_s"),
-                format!("must not be negative, got {}", cfg.start_s),
-            ));
-        }
+        non_negative(format!("{prefix}.start_s"), cfg.start_s)?;
         Ok(Self {
             cfg: cfg.clone(),
             omega_rad_s: std::f64::consts::TAU / cfg.period_s,
@@ -149,9 +144,9 @@ mod tests {
     fn bad_sizes_name_their_key() {
         let mut cfg = eight([1.0, 1.0]).cfg;
         cfg.half_size_m[1] = -1.0;
-        assert_eq!(FigureEight::new(&cfg, "r").unwrap_err().0, "r.half_size_m[1]");
+        assert_eq!(FigureEight::new(&cfg, "r").unwrap_err().key, "r.half_size_m[1]");
         cfg.half_size_m[1] = 1.0;
         cfg.period_s = 0.0;
-        assert_eq!(FigureEight::new(&cfg, "r").unwrap_err().0, "r.period_s");
+        assert_eq!(FigureEight::new(&cfg, "r").unwrap_err().key, "r.period_s");
     }
 }

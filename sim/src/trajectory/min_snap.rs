@@ -23,7 +23,8 @@ use nalgebra::DMatrix;
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
-use super::{Kinematics, YawPolicy, finite};
+use super::{Kinematics, YawPolicy};
+use crate::check::{Invalid, finite3, non_negative};
 
 /// Polynomial order of a segment.
 const ORDER: usize = 7;
@@ -99,25 +100,20 @@ fn basis(n: usize, s: f64) -> [f64; COEFFS] {
 
 impl MinSnap {
     /// Checks the waypoints and solves the QP; errors name `prefix.key`.
-    pub fn new(cfg: &MinSnapConfig, prefix: &str) -> Result<Self, (String, String)> {
+    pub fn new(cfg: &MinSnapConfig, prefix: &str) -> Result<Self, Invalid> {
         let w = &cfg.waypoints;
         if w.len() < 2 {
-            return Err((
+            return Err(Invalid::new(
                 format!("{prefix}.waypoints"),
                 format!("needs at least two waypoints, got {}", w.len()),
             ));
         }
         for (i, p) in w.iter().enumerate() {
             let key = format!("{prefix}.waypoints[{i}]");
-            finite(format!("{key}.position_m"), &p.position_m)?;
-            if !(p.time_s.is_finite() && p.time_s >= 0.0) {
-                return Err((
-                    format!("{key}.time_s"),
-                    format!("must be finite and not negative, got {}", p.time_s),
-                ));
-            }
+            finite3(&format!("{key}.position_m"), &p.position_m)?;
+            non_negative(format!("{key}.time_s"), p.time_s)?;
             if i > 0 && p.time_s <= w[i - 1].time_s {
-                return Err((
+                return Err(Invalid::new(
                     format!("{key}.time_s"),
                     format!(
                         "waypoint times must increase strictly, got {} after {}",
@@ -130,9 +126,9 @@ impl MinSnap {
         let times_s: Vec<f64> = w.iter().map(|p| p.time_s).collect();
         let positions: Vec<[f64; 3]> = w.iter().map(|p| p.position_m).collect();
         let coeffs = solve(&times_s, &positions).ok_or_else(|| {
-            (
+            Invalid::new(
                 format!("{prefix}.waypoints"),
-                "the minimum-snap system is singular (waypoint times too close together?)".to_string(),
+                "the minimum-snap system is singular (waypoint times too close together?)",
             )
         })?;
         let ends_m = [positions[0], positions[positions.len() - 1]];
@@ -417,9 +413,9 @@ mod tests {
         let mut cfg = config();
         cfg.waypoints[2].time_s = 4.0;
         let e = MinSnap::new(&cfg, "reference.trajectory").unwrap_err();
-        assert_eq!(e.0, "reference.trajectory.waypoints[2].time_s");
-        assert!(e.1.contains("increase strictly"), "{}", e.1);
+        assert_eq!(e.key, "reference.trajectory.waypoints[2].time_s");
+        assert!(e.reason.contains("increase strictly"), "{}", e.reason);
         cfg.waypoints.truncate(1);
-        assert_eq!(MinSnap::new(&cfg, "r").unwrap_err().0, "r.waypoints");
+        assert_eq!(MinSnap::new(&cfg, "r").unwrap_err().key, "r.waypoints");
     }
 }

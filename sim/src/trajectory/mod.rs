@@ -92,24 +92,19 @@ impl Path {
 }
 
 impl TrajectoryConfig {
-    /// Checks the parameters; errors are (dotted key under `prefix`, reason).
-    pub fn validate(&self, prefix: &str) -> Result<(), (String, String)> {
+    /// Checks the parameters; errors name the dotted key under `prefix`.
+    pub fn validate(&self, prefix: &str) -> Result<(), crate::check::Invalid> {
         self.build(prefix).map(|_| ())
     }
 
     /// Builds the trajectory (solving the min-snap problem); errors as [`Self::validate`].
-    pub fn build(&self, prefix: &str) -> Result<Follower, (String, String)> {
+    pub fn build(&self, prefix: &str) -> Result<Follower, crate::check::Invalid> {
         let (path, yaw) = match self {
             TrajectoryConfig::Circle(c) => (Path::Circle(Circle::new(c, prefix)?), c.yaw()),
             TrajectoryConfig::FigureEight(f) => (Path::FigureEight(FigureEight::new(f, prefix)?), f.yaw()),
             TrajectoryConfig::MinSnap(m) => (Path::MinSnap(MinSnap::new(m, prefix)?), m.yaw()),
         };
-        if !yaw.yaw_rad.is_finite() {
-            return Err((
-                format!("{prefix}.yaw_rad"),
-                format!("must be finite, got {}", yaw.yaw_rad),
-            ));
-        }
+        crate::check::finite(format!("{prefix}.yaw_rad"), yaw.yaw_rad)?;
         Ok(Follower {
             path,
             yaw,
@@ -166,24 +161,6 @@ impl Follower {
             jerk_m_s3: k.jerk_m_s3,
             yaw_rate_rad_s: yaw_rate,
         }
-    }
-}
-
-/// `Err((key, "must be positive and finite, got v"))` unless `v` is.
-pub(crate) fn positive(key: String, v: f64) -> Result<(), (String, String)> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err((key, format!("must be positive and finite, got {v}")))
-    }
-}
-
-/// `Err((key, "must be finite"))` unless every component is.
-pub(crate) fn finite(key: String, v: &[f64]) -> Result<(), (String, String)> {
-    if v.iter().all(|x| x.is_finite()) {
-        Ok(())
-    } else {
-        Err((key, format!("must be finite, got {v:?}")))
     }
 }
 
