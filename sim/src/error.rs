@@ -1,153 +1,59 @@
-//! Errors of the simulator library.
+//! Errors of the application: the core's [`SimError`] (scenario, controller, airframe, plant,
+//! log I/O, run files), plus what only the application does: rendering, video options and plots.
 
 use std::path::PathBuf;
 
-use quadsim_controllers::ControllerError;
+pub use quadsim_core::error::{ScenarioError, SimError};
 use thiserror::Error;
 
-/// A scenario file (or a command-line override of it) is unusable.
+/// Anything that can stop a product of the application (a run folder, compare, repro, a
+/// campaign, a video).
 #[derive(Debug, Error)]
-pub enum ScenarioError {
-    /// The file could not be read.
-    #[error("{path}: cannot read: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML.
-    #[error("{path}: not valid TOML: {message}")]
-    Syntax {
-        /// The file.
-        path: PathBuf,
-        /// Parser message, with line and column.
-        message: String,
-    },
-    /// A key has a wrong type, an invalid value, or is unknown.
-    #[error("{path}: key `{key}`: {reason}")]
-    Key {
-        /// The file.
-        path: PathBuf,
-        /// Dotted key.
-        key: String,
-        /// Why the value is rejected.
-        reason: String,
-    },
-    /// A `--set key=value` argument is malformed.
-    #[error("--set {arg}: {reason}")]
-    Override {
-        /// The argument as given.
-        arg: String,
-        /// What is wrong.
-        reason: String,
-    },
-    /// The name is neither a file nor a built-in scenario.
-    #[error("{name}: no such scenario file, and not a built-in scenario (built-in: {known})")]
-    NotFound {
-        /// What was asked for.
-        name: String,
-        /// Built-in names.
-        known: String,
-    },
-}
-
-/// Anything that can stop the simulator.
-#[derive(Debug, Error)]
-pub enum SimError {
-    /// Bad scenario input.
+#[non_exhaustive]
+pub enum Error {
+    /// An error of the simulation core.
     #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-    /// A controller could not be built.
-    #[error("{path}: {source}")]
-    Controller {
-        /// The scenario file that configured it.
-        path: PathBuf,
-        /// The cause.
-        source: ControllerError,
-    },
-    /// The airframe file is unusable (the message names the file and element).
-    #[error(transparent)]
-    Airframe(#[from] crate::airframe::AirframeError),
-    /// The plant could not be built from the airframe.
-    #[error("{path}: {reason}")]
-    Plant {
-        /// The airframe file.
-        path: PathBuf,
-        /// Why.
-        reason: String,
-    },
-    /// Output could not be written.
-    #[error("{path}: cannot write: {source}")]
-    Output {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
+    Sim(#[from] SimError),
     /// A frame or video could not be rendered or written.
     #[error("{path}: cannot render: {reason}")]
     Render {
         /// The file.
         path: PathBuf,
-        /// The cause.
+        /// The cause, as the renderer or encoder said it.
         reason: String,
-    },
-    /// A file of a run folder (`log.csv`, `scene.json`) is missing, too large, or malformed.
-    #[error("{path}: unusable {what}: {message}")]
-    RunFile {
-        /// The file.
-        path: PathBuf,
-        /// What the file is (`run log`, `scene description`).
-        what: &'static str,
-        /// What is wrong, with the line where there is one.
-        message: String,
     },
     /// A video option (command line or `[video]`) is out of range; the key is the option name.
     #[error("video option {0}")]
-    VideoOption(crate::check::Invalid),
+    VideoOption(quadsim_core::check::Invalid),
     /// A plot could not be drawn.
     #[error("{path}: cannot draw plot: {reason}")]
     Plot {
         /// The file.
         path: PathBuf,
-        /// The cause.
+        /// The cause, as the plotting library said it.
         reason: String,
     },
 }
 
-impl SimError {
+impl Error {
     /// True when the error is the user's input (exit code 2), not a failure while running.
     pub fn is_input_error(&self) -> bool {
-        matches!(
-            self,
-            SimError::Scenario(_)
-                | SimError::Controller { .. }
-                | SimError::Airframe(_)
-                | SimError::Plant { .. }
-                | SimError::RunFile { .. }
-                | SimError::VideoOption(_)
-        )
+        match self {
+            Error::Sim(e) => e.is_input_error(),
+            Error::VideoOption(_) => true,
+            Error::Render { .. } | Error::Plot { .. } => false,
+        }
     }
 }
 
-/// The error of building the rigid plant, blamed on the right file: an obstacle on the scenario
-/// (with its dotted key), anything else on the airframe. The call site in
-/// `runner::build_plant` is `RigidPlant::new(..).map_err(|e| plant_error(scenario, &path, e))`.
-pub fn plant_error(
-    scenario: &crate::scenario::Scenario,
-    airframe: &std::path::Path,
-    e: crate::plant::RigidPlantError,
-) -> SimError {
-    match e {
-        crate::plant::RigidPlantError::Obstacle { key, reason } => SimError::Scenario(ScenarioError::Key {
-            path: scenario.source.clone(),
-            key,
-            reason,
-        }),
-        other => SimError::Plant {
-            path: airframe.to_path_buf(),
-            reason: other.to_string(),
-        },
+impl From<ScenarioError> for Error {
+    fn from(e: ScenarioError) -> Self {
+        Error::Sim(SimError::Scenario(e))
+    }
+}
+
+impl From<quadsim_core::airframe::AirframeError> for Error {
+    fn from(e: quadsim_core::airframe::AirframeError) -> Self {
+        Error::Sim(SimError::Airframe(e))
     }
 }

@@ -5,22 +5,21 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use std::sync::atomic::AtomicBool;
-
-use quadsim_controllers::registry::Registry;
-
-use crate::error::SimError;
-use crate::execute::{self, Job};
+use crate::error::{Error, SimError};
 use crate::plots::{self, Series};
-use crate::runner::{self, Progress, RunReport, Status};
+use crate::runner::{RunReport, Status};
+use crate::session::{Job, Session};
 use crate::scenario::{self, Override, Scenario};
 use crate::scene::SceneDescription;
 
 /// The flagship's built-in scenario.
 pub const SCENARIO: &str = "obstacle_gusts";
 
-/// The controllers compared.
+/// The controllers compared by default (`--controllers` of the main job changes them).
 pub const CONTROLLERS: [&str; 2] = ["proposed", "baseline"];
+
+/// The most controllers the main job flies side by side.
+pub const MAX_CONTROLLERS: usize = 4;
 
 /// One controller's flight.
 pub struct Flight {
@@ -44,23 +43,25 @@ pub struct FlagshipOutput {
     pub files: Vec<PathBuf>,
 }
 
-fn fly(controller: &str, out: &Path, overrides: &[Override], cancel: Option<&AtomicBool>) -> Result<Flight, SimError> {
+/// The flagship scenario for `controller`, with `overrides`.
+fn load(controller: &str, overrides: &[Override]) -> Result<(Scenario, Vec<Override>), Error> {
     let mut o = overrides.to_vec();
     o.push(format!("controller.kind={controller}").parse()?);
     let (sc, _) = scenario::load(SCENARIO, &o)?;
+    Ok((sc, o))
+}
+
+fn fly(session: &Session<'_>, controller: &str, out: &Path, overrides: &[Override]) -> Result<Flight, Error> {
+    let (sc, o) = load(controller, overrides)?;
     let dir = out.join(controller);
-    let registry = Registry::default();
     let job = Job {
         scenario: &sc,
         source: SCENARIO,
         overrides: &o,
-        registry: &registry,
         dir: &dir,
         record: true,
-        progress: Progress::Quiet,
-        cancel,
     };
-    let done = execute::run_job(&job, &mut [])?;
+    let done = session.run_job(&job, &mut [])?;
     Ok(Flight {
         report: done.report,
         scene: done.scene,
@@ -164,10 +165,13 @@ fn recovery_table(flights: &[Flight]) -> String {
 fn table(flights: &[Flight]) -> String {
     let mut t = String::new();
     let window = flights.first().map_or([0.0, 0.0], |f| f.report.metrics.window_s);
+    let names: Vec<&str> = flights.iter().map(|f| f.report.controller.as_str()).collect();
     let _ = writeln!(
         t,
-        "# {SCENARIO}: proposed vs baseline\n\nRMSE over [{}, {}] s (error = reference - true state; m, rad).\n\n| controller | status | x | y | z | roll | pitch | yaw | collisions | real-time factor |\n|---|---|---|---|---|---|---|---|---|---|",
-        window[0], window[1]
+        "# {SCENARIO}: {}\n\nRMSE over [{}, {}] s (error = reference - true state; m, rad).\n\n| controller | status | x | y | z | roll | pitch | yaw | collisions | real-time factor |\n|---|---|---|---|---|---|---|---|---|---|",
+        names.join(" vs "),
+        window[0],
+        window[1]
     );
     for f in flights {
         let r = &f.report;
@@ -196,20 +200,22 @@ fn table(flights: &[Flight]) -> String {
     t
 }
 
-/// Flies both controllers (in parallel threads) and writes everything into `out` except the
-/// video. Each flight's folder is a run folder as `quadsim run` leaves it (resolved
-/// `scenario.toml`, `summary.json` with provenance, `log.csv`, `scene.json`).
-pub fn fly_both(out: &Path, overrides: &[Override]) -> Result<FlagshipOutput, SimError> {
-    fly_both_until(out, overrides, None)
-}
-
-/// [`fly_both`], ending both flights as `interrupted` when `cancel` is set.
-pub fn fly_both_until(
+/// Flies `controllers` (1 to [`MAX_CONTROLLERS`] registry names, in parallel threads) through
+/// `session` and writes everything into `out` except the video. Each flight's folder is a run
+/// folder as `quadsim run` leaves it (resolved `scenario.toml`, `summary.json` with provenance,
+/// `log.csv`, `scene.json`). Every controller's scenario is loaded and built before any flies.
+pub fn fly_all(
+    session: &Session<'_>,
     out: &Path,
     overrides: &[Override],
-    cancel: Option<&AtomicBool>,
-) -> Result<FlagshipOutput, SimError> {
-    let flights = runner::in_threads(&CONTROLLERS, out, |c| fly(c, out, overrides, cancel))?;
+    controllers: &[String],
+) -> Result<FlagshipOutput, Error> {
+    check_controllers(session, controllers)?;
+    for c in controllers {
+        let (sc, _) = load(c, overrides)?;
+        session.build(&sc)?;
+    }
+    let flights = crate::session::in_threads(controllers, out, |c| fly(session, c, out, overrides))?;
     let mut files: Vec<PathBuf> = flights
         .iter()
         .flat_map(|f| ["scenario.toml", "log.csv", "summary.json", "scene.json"].map(|n| f.dir.join(n)))
@@ -240,4 +246,24 @@ pub fn fly_both_until(
     })?;
     files.extend([tracking, inputs, md]);
     Ok(FlagshipOutput { flights, table, files })
+}
+
+/// 1 to [`MAX_CONTROLLERS`] distinct controllers, each known to the session's registry.
+fn check_controllers(session: &Session<'_>, controllers: &[String]) -> Result<(), Error> {
+    let bad = |reason: String| {
+        SimError::Scenario(crate::ScenarioError::Override {
+            arg: format!("--controllers {}", controllers.join(",")),
+            reason,
+        })
+    };
+    if controllers.is_empty() || controllers.len() > MAX_CONTROLLERS {
+        return Err(bad(format!("give 1 to {MAX_CONTROLLERS} controllers, got {}", controllers.len())).into());
+    }
+    for (i, c) in controllers.iter().enumerate() {
+        session.registry.get(c).map_err(|e| bad(e.to_string()))?;
+        if controllers[..i].contains(c) {
+            return Err(bad(format!("`{c}` is listed twice")).into());
+        }
+    }
+    Ok(())
 }

@@ -1,5 +1,4 @@
-//! Airframe-derived controller gains on the simulator side: the configuration a run flies with
-//! ([`build_derived`]) and the report of `quadsim gains AIRFRAME.urdf [--control-hz HZ]
+//! Airframe-derived controller gains on the simulator side: the report of `quadsim gains AIRFRAME.urdf [--control-hz HZ]
 //! [--out FILE]` ([`gains_report`]): the observer gains L0, K1, K2, Gamma for the airframe and
 //! their certificate (`quadsim_controllers::synthesis`).
 
@@ -8,28 +7,20 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use quadsim_controllers::design::{self, DesignParams};
-use quadsim_controllers::{AirframeInfo, Controller, ControllerConfig, model, registry, synthesis};
+use quadsim_controllers::{AirframeInfo, ControllerConfig, model, synthesis};
 
-use crate::error::SimError;
+use crate::error::{Error, SimError};
 use crate::runner;
 use crate::scenario::{self, Override, Scenario};
 
-/// Builds the scenario's controller for the plant constants `info` with the built-in
-/// registry: the proposed and baseline controllers derive their gains from the airframe
-/// (`ControllerConfig::for_airframe` with `[controller.design]`), explicit keys on top. `path`
-/// is unused (the scenario's `source` names it in errors).
-pub fn build_derived(sc: &Scenario, info: &AirframeInfo, _path: &Path) -> Result<Box<dyn Controller>, SimError> {
-    runner::build_controller_for(sc, info, &registry::Registry::default())
-}
-
 /// The constants the rigid plant gives a controller for the URDF at `urdf` (limits from its
 /// mixer), flown at `control_hz`.
-pub fn rigid_airframe_info(urdf: &Path, control_hz: f64) -> Result<AirframeInfo, SimError> {
+pub fn rigid_airframe_info(urdf: &Path, control_hz: f64) -> Result<AirframeInfo, Error> {
     let sc = rigid_scenario(urdf, control_hz)?;
     Ok(runner::build_plant(&sc)?.info)
 }
 
-fn rigid_scenario(urdf: &Path, control_hz: f64) -> Result<Scenario, SimError> {
+fn rigid_scenario(urdf: &Path, control_hz: f64) -> Result<Scenario, Error> {
     let set = [
         "plant.kind=rigid".to_string(),
         "plant.rigid.ground=false".to_string(),
@@ -56,15 +47,15 @@ fn matrix_text(out: &mut String, name: &str, rows: &[[f64; 8]]) {
 /// `quadsim gains`: computes the observer gains for the airframe `urdf` at `control_hz`
 /// (default 400 in the CLI) and returns the report with its certificate; writes it to `out`
 /// too when given. A certificate that fails is an error (its text in the reason).
-pub fn gains_report(urdf: &Path, control_hz: f64, out: Option<&Path>) -> Result<String, SimError> {
+pub fn gains_report(urdf: &Path, control_hz: f64, out: Option<&Path>) -> Result<String, Error> {
     if !(control_hz.is_finite() && control_hz > 0.0) {
-        return Err(SimError::Controller {
+        return Err(Error::from(SimError::Controller {
             path: urdf.to_path_buf(),
             source: quadsim_controllers::ControllerError::InvalidConfig {
                 key: "control_hz".to_string(),
                 reason: format!("must be a positive rate, got {control_hz}"),
             },
-        });
+        }));
     }
     let info = rigid_airframe_info(urdf, control_hz)?;
     let dt = 1.0 / control_hz;

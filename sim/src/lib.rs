@@ -1,72 +1,72 @@
-//! quadsim: a simulator for testing fault-tolerant quadrotor control.
+//! quadsim: a simulator for testing fault-tolerant quadrotor control, the application.
+//!
+//! Three crates, along the line the code has:
+//!
+//! - `quadsim-core` (`sim/core/`): scenarios, airframes, plants, world, wind, sensors,
+//!   faults, trajectories, the steppable `Simulation`, the run loop, logs and metrics. It prints
+//!   nothing and writes no folder; a program that only steps the simulator depends on it alone.
+//! - `quadsim-render` (`sim/render/`, feature `render`): offscreen wgpu rendering and the
+//!   H.264/MP4 and GIF writers, knowing nothing of the physics.
+//! - `quadsim` (this crate): the command line, the [`session::Session`] through which every
+//!   product flies its runs, run folders and summaries, compare, campaigns, repro, tables, the
+//!   main job, gains, plots and replay.
+//!
+//! The core's modules are re-exported here under their own names (`quadsim::scenario`,
+//! `quadsim::runner`, ...), so a downstream crate needs one dependency. [`scenario`] adds the
+//! built-in scenarios to the core's module ([`scenario::load`] resolves their names).
 //!
 //! | module | what |
 //! |---|---|
-//! | [`scenario`] | scenario files (TOML), `--set` overrides, validation |
-//! | [`check`] | the validation vocabulary: `Invalid { key, reason }` and range checks |
-//! | [`limits`] | documented upper bounds on inputs (ticks, rates, magnitudes, file sizes) |
-//! | [`files`] | reading input files: regular files only, with a size cap |
-//! | [`signal`] | time shapes of faults |
-//! | [`faults`] | fault schedules: sensor channels, virtual inputs, rotors |
-//! | [`plant`] | the `Plant` trait and the paper's equation (1) plant |
-//! | [`runner`] | the steppable `Simulation`, row sinks, and the run loop |
-//! | [`execute`] | one run into its output folder (resolved scenario, `running` summary, log, scene) |
-//! | [`output`] | safe output folders: plain names, atomic files, no writes through symlinks |
-//! | [`compare`] | `quadsim compare`: one scenario flown by several controllers, ranked |
+//! | [`session`] | the [`session::Session`] (registry, cancel flag, progress) and one run into its folder |
 //! | [`cli`] | the command line (`quadsim::cli::main_with(registry)` for downstream binaries) |
-//! | [`campaign`] | Monte Carlo campaigns: expansion, sharding, parallel runs, merged tables and reports |
-//! | [`log`] | in-memory recording and CSV log |
-//! | [`metrics`] | tracking RMSE and fault-estimation errors |
-//! | [`flagship`] | the main job: `obstacle_gusts` with both controllers, plots, table, video |
-//! | [`repro`] | `quadsim repro`: the paper's simulations, tables and figures |
-//! | [`plots`] | PNG figures |
-//! | [`summary`] | `summary.json` |
-//! | `replay` | (feature `render`) videos of runs from `scene.json` and `log.csv`, side by side |
+//! | [`output`] | safe output folders: plain names, atomic files, no writes through symlinks |
+//! | [`summary`] | `summary.json`, with provenance |
 //! | [`scene`] | `scene.json`: the static scene of a run, for re-rendering |
-//! | [`airframe`] | URDF airframes: mass, inertia, rotors, geometry |
-//! | [`wind`] | wind layers: constant, "1 - cosine" gusts, Dryden turbulence |
-//! | [`world`] | obstacles, crash criteria and bounds of a scenario; OBJ/STL mesh loading |
-//! | [`sensors`] | sensor models: noise, biases, bias walk, sample-and-hold |
-//! | `render` | offscreen wgpu renderer of scene snapshots to RGBA images (feature `render`) |
-//! | `video` | (feature `render`) H.264/MP4 and GIF writers for rendered frames, MP4 probe |
+//! | [`compare`] | `quadsim compare`: one scenario flown by several controllers, ranked |
+//! | [`campaign`] | Monte Carlo campaigns: expansion, sharding, parallel runs, merged tables and reports |
+//! | [`flagship`] | the main job: `obstacle_gusts` with both controllers, plots, table, video |
+//! | [`repro`] | `quadsim repro`: the paper's simulations as run folders, tables and figures |
+//! | [`tables`] | the repro tables beside the paper's |
+//! | [`gains`] | `quadsim gains`: the gains derived from an airframe |
+//! | [`plots`] | PNG figures |
+//! | [`replay`] | videos of run folders from `scene.json` and `log.csv`, side by side or in a grid |
+//! | [`progress`] | progress on standard error, as a row sink |
+//! | [`error`] | the application's [`Error`] (wraps the core's [`SimError`]) |
 //!
 //! The controllers live in the `quadsim-controllers` crate, re-exported as [`controllers`].
 
-pub mod airframe;
+pub mod builtin;
 pub mod campaign;
-pub mod check;
 pub mod cli;
 pub mod compare;
 pub mod error;
-pub mod execute;
 pub mod fault_scaling;
-pub mod faults;
-pub mod files;
 pub mod flagship;
 pub mod gains;
-pub mod limits;
-pub mod log;
-pub mod metrics;
 pub mod output;
-pub mod plant;
 pub mod plots;
-#[cfg(feature = "render")]
-pub mod render;
+pub mod progress;
 pub mod replay;
 pub mod repro;
 pub mod repro_manifest;
-pub mod runner;
-pub mod scenario;
 pub mod scene;
-pub mod sensors;
-pub mod signal;
+pub mod session;
 pub mod summary;
 pub mod tables;
-pub mod trajectory;
-#[cfg(feature = "render")]
-pub mod video;
-pub mod wind;
-pub mod world;
 
-pub use error::{ScenarioError, SimError};
+pub use error::{Error, ScenarioError, SimError};
 pub use quadsim_controllers as controllers;
+pub use quadsim_core::{
+    airframe, check, faults, files, limits, log, metrics, plant, runner, sensors, signal, trajectory, wind, world,
+};
+#[cfg(feature = "render")]
+pub use quadsim_render as render;
+#[cfg(feature = "render")]
+pub use quadsim_render::video;
+
+/// Scenarios: the core's [`quadsim_core::scenario`] module, with the built-in scenarios of this
+/// crate ([`load`] resolves their names, [`BUILTIN`] lists them).
+pub mod scenario {
+    pub use crate::builtin::{BUILTIN, Builtins, builtin, load};
+    pub use quadsim_core::scenario::*;
+}

@@ -8,11 +8,10 @@
 //! killed run never destroys an earlier result, and an earlier `summary.json` never sits beside
 //! a new log.
 
-use std::fs::{self, File, OpenOptions};
-use std::io::Write;
+use std::fs;
 use std::path::{Path, PathBuf};
 
-use crate::error::SimError;
+use crate::error::{Error, SimError};
 
 /// The files a run writes into its folder (moved to `previous/` by the next run there).
 pub const RUN_FILES: &[&str] = &[
@@ -31,11 +30,11 @@ pub const RUN_FILES: &[&str] = &[
 /// Longest scenario name accepted as a folder name, bytes.
 pub const MAX_NAME_LEN: usize = 128;
 
-fn io_err(path: &Path, source: std::io::Error) -> SimError {
-    SimError::Output {
+fn io_err(path: &Path, source: std::io::Error) -> Error {
+    Error::Sim(SimError::Output {
         path: path.to_path_buf(),
         source,
-    }
+    })
 }
 
 /// Checks that `name` (a scenario `name`) is a plain file name: 1 to [`MAX_NAME_LEN`] bytes
@@ -64,57 +63,17 @@ pub fn check_name(name: &str) -> Result<(), String> {
     }
 }
 
-/// Removes whatever sits at `path` if it is a file or a symlink (never follows the link);
-/// a directory is an error unless `allow_dir`.
-fn remove_entry(path: &Path, allow_dir: bool) -> Result<(), SimError> {
-    match fs::symlink_metadata(path) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(io_err(path, e)),
-        Ok(m) if m.is_dir() && !m.file_type().is_symlink() => {
-            if allow_dir {
-                fs::remove_dir_all(path).map_err(|e| io_err(path, e))
-            } else {
-                Err(io_err(path, std::io::Error::other("is a folder, expected a file")))
-            }
-        }
-        Ok(_) => fs::remove_file(path).map_err(|e| io_err(path, e)),
-    }
-}
+pub use quadsim_core::files::{create_fresh, remove_entry};
 
-/// Creates `path` as a new, empty file: a file or a symlink already there is removed first
-/// (the link itself, not its target), so nothing is written through a planted link.
-pub fn create_fresh(path: &Path) -> Result<File, SimError> {
-    remove_entry(path, false)?;
-    OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(path)
-        .map_err(|e| io_err(path, e))
-}
-
-/// Writes `bytes` to `path` atomically: into a new temporary file in the same folder, then
-/// renamed over `path` (a rename replaces a symlink, it does not follow it). Readers see the
-/// old content or the new, never a part.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
+/// Writes `bytes` to `path` atomically ([`quadsim_core::files::write_atomic`]), creating its
+/// folder first.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    let name = path
-        .file_name()
-        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut f = create_fresh(&tmp)?;
-        f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
-        f.sync_all().map_err(|e| io_err(&tmp, e))?;
-        fs::rename(&tmp, path).map_err(|e| io_err(path, e))
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result
+    Ok(quadsim_core::files::write_atomic(path, bytes)?)
 }
 
 /// A run's output folder, prepared for a new run (see the module documentation).
@@ -126,7 +85,7 @@ pub struct RunDir {
 impl RunDir {
     /// Creates `path` if needed (refusing a symlink or a file there) and moves an earlier run's
     /// files into `previous/`.
-    pub fn prepare(path: &Path) -> Result<Self, SimError> {
+    pub fn prepare(path: &Path) -> Result<Self, Error> {
         match fs::symlink_metadata(path) {
             Ok(m) if m.file_type().is_symlink() => {
                 return Err(io_err(
@@ -175,8 +134,8 @@ impl RunDir {
     }
 
     /// After a run that completed: the earlier run in `previous/` is no longer needed.
-    pub fn completed(&self) -> Result<(), SimError> {
-        remove_entry(&self.previous(), true)
+    pub fn completed(&self) -> Result<(), Error> {
+        Ok(remove_entry(&self.previous(), true)?)
     }
 }
 

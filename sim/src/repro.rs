@@ -1,19 +1,25 @@
 //! `quadsim repro`: the paper's three simulations with the proposed and the baseline
 //! controller, from the built-in scenario files, with `rmse.json`, `tables.md` and the
 //! figures equivalent to the paper's Figs. 4 to 12.
+//!
+//! Each run is an ordinary run folder, `<out>/<scenario key>/<controller>[_rigid]/` (`log.csv`,
+//! `log.columns.json`, `summary.json` with provenance, `scenario.toml`, `scene.json`), flown
+//! through the [`Session`], so `quadsim render` replays it and `quadsim run` of its
+//! `scenario.toml` repeats it bit for bit. The tables, `rmse.json`, `repro.json` and the
+//! figures sit at the top of `<out>`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::error::SimError;
+use crate::error::{Error, SimError};
 use crate::fault_scaling::FaultScale;
-use crate::gains;
 use crate::metrics::Metrics;
 use crate::plots::{self, Marks, Series};
 use crate::repro_manifest::{Manifest, ManifestRun, ReproStatus};
-use crate::runner::{self, Progress, RunOptions, RunReport, Status};
+use crate::runner::{self, RunReport, Status};
+use crate::session::{Job, Session};
 use crate::scenario::{self, Override, Scenario};
 use crate::summary::{FileStamp, write_json};
 use crate::tables;
@@ -74,8 +80,8 @@ pub struct ReproRun {
     pub plant: String,
     /// The run.
     pub report: RunReport,
-    /// Its CSV log.
-    pub csv: PathBuf,
+    /// Its run folder (`log.csv`, `summary.json`, `scenario.toml`, `scene.json`).
+    pub dir: PathBuf,
 }
 
 /// What `repro` produced.
@@ -127,7 +133,7 @@ fn comparisons<'a>(table: &BTreeMap<&'a str, BTreeMap<&'a str, RunEntry<'a>>>) -
 }
 
 /// Resolves the scenario keys to run; unknown keys are an input error.
-fn selected(keys: &[String]) -> Result<Vec<(&'static str, &'static str, u32)>, SimError> {
+fn selected(keys: &[String]) -> Result<Vec<(&'static str, &'static str, u32)>, Error> {
     if keys.is_empty() {
         return Ok(PAPER_SCENARIOS.to_vec());
     }
@@ -138,7 +144,7 @@ fn selected(keys: &[String]) -> Result<Vec<(&'static str, &'static str, u32)>, S
                 .find(|(key, file, _)| key == k || file == k)
                 .copied()
                 .ok_or_else(|| {
-                    SimError::Scenario(crate::ScenarioError::NotFound {
+                    Error::from(crate::ScenarioError::NotFound {
                         name: k.clone(),
                         known: PAPER_SCENARIOS.map(|p| p.0).join(", "),
                     })
@@ -147,7 +153,17 @@ fn selected(keys: &[String]) -> Result<Vec<(&'static str, &'static str, u32)>, S
         .collect()
 }
 
-fn run_one(key: &str, builtin: &str, controller: &str, rigid: bool, opts: &ReproOptions) -> Result<ReproRun, SimError> {
+/// The run folder of one run, relative to the output folder: `<key>/<controller>[_rigid]`.
+pub fn run_folder(key: &str, controller: &str, rigid: bool) -> PathBuf {
+    let suffix = if rigid { "_rigid" } else { "" };
+    Path::new(key).join(format!("{controller}{suffix}"))
+}
+
+fn run_one(
+    session: &Session<'_>,
+    (key, builtin, controller, rigid): (&str, &str, &str, bool),
+    opts: &ReproOptions,
+) -> Result<ReproRun, Error> {
     let mut overrides = opts.overrides.clone();
     overrides.push(format!("controller.kind={controller}").parse()?);
     let airframe = opts.airframe.clone().unwrap_or_else(paper_airframe);
@@ -157,43 +173,35 @@ fn run_one(key: &str, builtin: &str, controller: &str, rigid: bool, opts: &Repro
         }
         overrides.push(format!("airframe={}", airframe.display()).parse()?);
     }
-    let (mut config, path) = scenario::load(builtin, &overrides)?;
-    // The plant holds no fault table: faults scaled below act through `config` in the run.
-    let built = runner::build_plant(&config)?;
+    let (mut config, _) = scenario::load(builtin, &overrides)?;
+    // The plant holds no fault table: faults scaled here act through `config` in the run.
     if rigid && opts.airframe.is_some() {
+        let info = runner::build_plant(&config)?.info;
         let mut o = overrides.clone();
         o.push(format!("airframe={}", paper_airframe().display()).parse()?);
         let reference = runner::build_plant(&scenario::load(builtin, &o)?.0)?.info;
-        FaultScale::between(&reference, &built.info).apply(&mut config);
+        FaultScale::between(&reference, &info).apply(&mut config);
     }
-    let mut ctrl = gains::build_derived(&config, &built.info, &path)?;
-    let suffix = if rigid { "_rigid" } else { "" };
-    let csv = opts.out.join(format!("{key}_{controller}{suffix}.csv"));
-    let resolved = crate::execute::resolved_toml(&config)?;
-    crate::output::write_atomic(&csv.with_extension("toml"), resolved.as_bytes())?;
-    let report = runner::run_on(
-        &config,
-        built,
-        ctrl.as_mut(),
-        RunOptions {
-            csv: Some(&csv),
-            progress: Progress::Quiet,
-            record: true,
-            cancel: None,
-        },
-        &mut [],
-    )?;
+    let dir = opts.out.join(run_folder(key, controller, rigid));
+    let job = Job {
+        scenario: &config,
+        source: builtin,
+        overrides: &overrides,
+        dir: &dir,
+        record: true,
+    };
+    let report = session.run_job(&job, &mut [])?.report;
     Ok(ReproRun {
         scenario: key.to_string(),
         config,
         controller: controller.to_string(),
         plant: report.plant.clone(),
         report,
-        csv,
+        dir,
     })
 }
 
-fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec<PathBuf>, SimError> {
+fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec<PathBuf>, Error> {
     let Some(first) = runs.first() else {
         return Ok(Vec::new());
     };
@@ -243,9 +251,10 @@ fn draw(runs: &[&ReproRun], first_fig: u32, key: &str, out: &Path) -> Result<Vec
     Ok(files)
 }
 
-/// Runs the reproduction: every selected scenario with both controllers (in parallel
-/// threads), then writes the CSVs, `rmse.json`, `tables.md` and the figures into `opts.out`.
-pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
+/// Runs the reproduction through `session`: every selected scenario with both controllers (in
+/// parallel threads, each into its run folder), then writes `rmse.json`, `tables.md`, the
+/// figures and `repro.json` into `opts.out`.
+pub fn repro(session: &Session<'_>, opts: &ReproOptions) -> Result<ReproOutput, Error> {
     let chosen = selected(&opts.scenarios)?;
     std::fs::create_dir_all(&opts.out).map_err(|source| SimError::Output {
         path: opts.out.clone(),
@@ -269,10 +278,11 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
                 .flat_map(move |r| CONTROLLERS.iter().map(move |c| (*k, *b, *c, *r)))
         })
         .collect();
-    let runs = runner::in_threads(&jobs, &opts.out, |(k, b, c, r)| run_one(k, b, c, *r, opts))?;
+    let quiet = session.with_progress(crate::progress::Progress::Quiet);
+    let runs = crate::session::in_threads(&jobs, &opts.out, |job| run_one(&quiet, *job, opts))?;
     let mut files: Vec<PathBuf> = runs
         .iter()
-        .flat_map(|r| [r.csv.clone(), r.csv.with_extension("toml")])
+        .flat_map(|r| crate::session::RUN_FOLDER_FILES.map(|f| r.dir.join(f)))
         .collect();
 
     let window_s = runs.first().map_or([40.0, 100.0], |r| r.report.metrics.window_s);
@@ -337,9 +347,11 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
             }
         }
     }
-    let name = |p: &Path| {
-        p.file_name()
-            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+    let relative = |r: &ReproRun, file: &str| {
+        run_folder(&r.scenario, &r.controller, r.plant == "rigid")
+            .join(file)
+            .to_string_lossy()
+            .into_owned()
     };
     manifest.runs = runs
         .iter()
@@ -348,8 +360,8 @@ pub fn repro(opts: &ReproOptions) -> Result<ReproOutput, SimError> {
             controller: r.controller.clone(),
             plant: r.plant.clone(),
             status: r.report.status,
-            log: name(&r.csv),
-            resolved_scenario: name(&r.csv.with_extension("toml")),
+            log: relative(r, "log.csv"),
+            resolved_scenario: relative(r, "scenario.toml"),
         })
         .collect();
     manifest.status = ReproStatus::Completed;

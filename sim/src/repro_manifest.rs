@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::error::SimError;
+use crate::error::Error;
 use crate::runner::Status;
 use crate::summary::{FileStamp, write_json};
 
@@ -58,7 +58,7 @@ pub struct Manifest {
 
 impl Manifest {
     /// Writes the manifest into `dir` (atomically).
-    pub fn write(&self, dir: &Path) -> Result<(), SimError> {
+    pub fn write(&self, dir: &Path) -> Result<(), Error> {
         write_json(&dir.join(FILE), self)
     }
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::airframe::{Airframe, Shape};
-use crate::error::SimError;
+use crate::error::{Error, SimError};
 use crate::faults::RotorEffect;
 use crate::scenario::Scenario;
 use crate::world::Obstacle;
@@ -221,7 +221,7 @@ fn fault_marks(sc: &Scenario) -> Vec<FaultMark> {
 impl SceneDescription {
     /// The scene of a run of `sc` with `controller`. The paper plant has no URDF: its vehicle
     /// is drawn as the paper airframe (`urdf/paper_quad.urdf`).
-    pub fn of(sc: &Scenario, controller: &str, plant: &str) -> Result<Self, SimError> {
+    pub fn of(sc: &Scenario, controller: &str, plant: &str) -> Result<Self, Error> {
         let path = sc
             .airframe
             .clone()
@@ -259,13 +259,13 @@ impl SceneDescription {
     }
 
     /// Writes `scene.json`.
-    pub fn write(&self, path: &Path) -> Result<(), SimError> {
+    pub fn write(&self, path: &Path) -> Result<(), Error> {
         crate::summary::write_json(path, self)
     }
 
     /// Reads `scene.json`: a regular file of at most [`crate::limits::MAX_SCENE_BYTES`], with
     /// obstacles that pass the scenario's checks (sizes, mesh files).
-    pub fn read(path: &Path) -> Result<Self, SimError> {
+    pub fn read(path: &Path) -> Result<Self, Error> {
         let bad = |message: String| SimError::RunFile {
             path: path.to_path_buf(),
             what: "scene description",

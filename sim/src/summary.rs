@@ -4,7 +4,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::error::SimError;
+use crate::error::{Error, SimError};
 use crate::metrics::Metrics;
 use crate::runner::{RunReport, Status};
 
@@ -135,14 +135,14 @@ impl<'a> Summary<'a> {
     }
 
     /// Writes the summary as pretty JSON (non-finite numbers become null), atomically.
-    pub fn write(&self, path: &Path) -> Result<(), SimError> {
+    pub fn write(&self, path: &Path) -> Result<(), Error> {
         write_json(path, self)
     }
 }
 
 /// Writes any serialisable value as pretty JSON, atomically (see
 /// [`crate::output::write_atomic`]), creating the folder.
-pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), SimError> {
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), Error> {
     let text = serde_json::to_string_pretty(value).map_err(|e| SimError::Output {
         path: path.to_path_buf(),
         source: std::io::Error::other(e),

@@ -7,7 +7,8 @@ use std::path::PathBuf;
 
 use super::execute::{ExecOptions, ExecSummary, execute};
 use super::expand::Plan;
-use super::flight::builtin_controller;
+use super::flight::from_registry;
+use crate::session::Session;
 use super::merge::{MergeOutput, merge};
 use super::{CampaignError, Shard, spec};
 
@@ -101,13 +102,14 @@ pub fn dry_run_table(plan: &Plan, shard: Shard) -> String {
     s
 }
 
-/// Runs `quadsim campaign FILE` (printing the dry-run table or a summary to stdout).
-pub fn run_campaign(args: &CampaignArgs) -> Result<CampaignOutcome, CampaignError> {
+/// Runs `quadsim campaign FILE` (printing the dry-run table or a summary to stdout) with the
+/// controllers of `session`.
+pub fn run_campaign(session: &Session<'_>, args: &CampaignArgs) -> Result<CampaignOutcome, CampaignError> {
     let file = args
         .file
         .as_ref()
         .ok_or_else(|| CampaignError::Usage("quadsim campaign: name a campaign file".into()))?;
-    let plan = Plan::new(spec::load(file)?);
+    let plan = Plan::new(spec::load(file, session.registry)?);
     let shard = Shard::resolve(args.shard, args.shards.or(plan.campaign.shards), |k| {
         std::env::var(k).ok()
     })?;
@@ -139,7 +141,7 @@ pub fn run_campaign(args: &CampaignArgs) -> Result<CampaignOutcome, CampaignErro
             shard,
             resume: args.resume,
             progress: true,
-            factory: &builtin_controller,
+            factory: &from_registry(session.registry),
         },
     )?;
     println!(
@@ -197,9 +199,9 @@ pub fn run_merge(args: &MergeArgs) -> Result<MergeOutput, CampaignError> {
 }
 
 /// Runs whichever of the two the command line asked for.
-pub fn dispatch(cmd: &CampaignCommand) -> Result<(), CampaignError> {
+pub fn dispatch(session: &Session<'_>, cmd: &CampaignCommand) -> Result<(), CampaignError> {
     match &cmd.command {
         Some(CampaignSubcommand::Merge(m)) => run_merge(m).map(|_| ()),
-        None => run_campaign(&cmd.run).map(|_| ()),
+        None => run_campaign(session, &cmd.run).map(|_| ()),
     }
 }

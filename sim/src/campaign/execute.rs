@@ -29,7 +29,7 @@ pub struct ExecOptions<'a> {
     /// Show progress on stderr.
     pub progress: bool,
     /// Builds each run's controller.
-    pub factory: &'a ControllerFactory,
+    pub factory: &'a ControllerFactory<'a>,
 }
 
 /// What an execution did.

@@ -10,22 +10,25 @@ use quadsim_controllers::{AirframeInfo, Controller};
 
 use super::expand::{Plan, RunSpec};
 use super::results::{self, RunResult};
-use crate::error::SimError;
-use crate::runner::{self, Progress, RunOptions};
+use crate::error::Error;
+use crate::runner::{self, RunOptions};
 use crate::scenario::{self, Scenario};
 
 /// Builds the controller of a run (the scenario's `controller.kind`) for the airframe its plant
 /// reports.
-pub type ControllerFactory = dyn Fn(&Scenario, &AirframeInfo) -> Result<Box<dyn Controller>, SimError> + Sync;
+pub type ControllerFactory<'a> = dyn Fn(&Scenario, &AirframeInfo) -> Result<Box<dyn Controller>, Error> + Sync + 'a;
 
-/// The built-in controllers, by `controller.kind`.
-pub fn builtin_controller(sc: &Scenario, info: &AirframeInfo) -> Result<Box<dyn Controller>, SimError> {
-    runner::build_controller_for(sc, info, &Registry::default())
+/// The controllers of `registry`, by `controller.kind`, as a [`ControllerFactory`] (what
+/// `quadsim campaign` flies with: the registry of the session).
+pub fn from_registry(
+    registry: &Registry,
+) -> impl Fn(&Scenario, &AirframeInfo) -> Result<Box<dyn Controller>, Error> + Sync + '_ {
+    move |sc, info| Ok(runner::build_controller_for(sc, info, registry)?)
 }
 
 /// Flies run `spec` and returns its result. Never fails: a scenario or controller that cannot be
 /// built, a run that ends in `error` and a panic anywhere in the run are all recorded.
-pub fn fly(plan: &Plan, spec: &RunSpec, factory: &ControllerFactory) -> RunResult {
+pub fn fly(plan: &Plan, spec: &RunSpec, factory: &ControllerFactory<'_>) -> RunResult {
     let start = Instant::now();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<_, String> {
         let base = &plan.campaign.base;
@@ -34,7 +37,6 @@ pub fn fly(plan: &Plan, spec: &RunSpec, factory: &ControllerFactory) -> RunResul
         let mut ctrl = factory(&sc, &built.info).map_err(|e| e.to_string())?;
         let opts = RunOptions {
             csv: None,
-            progress: Progress::Quiet,
             record: false,
             cancel: None,
         };

@@ -22,6 +22,8 @@
 
 use std::path::{Component, Path, PathBuf};
 
+use quadsim_controllers::registry::Registry;
+use quadsim_core::scenario::Resolver;
 use serde::Deserialize;
 use toml::Value;
 
@@ -220,17 +222,18 @@ fn normalise(path: &Path) -> PathBuf {
     out
 }
 
-/// Reads and checks a campaign file.
-pub fn load(path: &Path) -> Result<Campaign, CampaignError> {
+/// Reads and checks a campaign file; its controllers must be in `registry`.
+pub fn load(path: &Path, registry: &Registry) -> Result<Campaign, CampaignError> {
     let text = std::fs::read_to_string(path).map_err(|source| CampaignError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    load_str(&text, path)
+    load_str(&text, path, registry)
 }
 
-/// Parses and checks campaign text; `path` names it in errors and anchors relative paths.
-pub fn load_str(text: &str, path: &Path) -> Result<Campaign, CampaignError> {
+/// Parses and checks campaign text; `path` names it in errors and anchors relative paths; its
+/// controllers must be in `registry`.
+pub fn load_str(text: &str, path: &Path, registry: &Registry) -> Result<Campaign, CampaignError> {
     let key_error = |key: String, reason: String| CampaignError::Key {
         path: path.to_path_buf(),
         key,
@@ -287,11 +290,7 @@ pub fn load_str(text: &str, path: &Path) -> Result<Campaign, CampaignError> {
         // The controller must exist and accept its parameters on the base scenario's airframe.
         crate::runner::build_plant(&sc)
             .and_then(|built| {
-                crate::runner::build_controller_for(
-                    &sc,
-                    &built.info,
-                    &quadsim_controllers::registry::Registry::default(),
-                )
+                crate::runner::build_controller_for(&sc, &built.info, registry)
             })
             .map_err(|e| key_error(format!("controllers[{i}]"), e.to_string()))?;
         if spec.controllers[..i].contains(c) {
@@ -392,13 +391,11 @@ fn base(name: &str, campaign: &Path) -> Option<Base> {
             text,
         });
     }
-    let (file, text) = scenario::builtin(name)?;
+    let (text, path) = crate::builtin::Builtins.resolve(name)?;
     Some(Base {
         arg: name.to_string(),
-        path: Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/scenarios")
-            .join(file),
-        text: text.to_string(),
+        path,
+        text: text.into_owned(),
     })
 }
 

@@ -13,12 +13,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::{Parser, Subcommand};
 use quadsim_controllers::registry::Registry;
 
-use crate::execute::{self, Job};
+use crate::progress::Progress;
+use crate::session::{self, Job, Session};
 use crate::replay::VideoArgs;
 use crate::repro::{self, ReproOptions};
-use crate::runner::{self, Progress, Status};
+use crate::runner::{self, Status};
 use crate::scenario::{self, Override};
-use crate::{SimError, plots};
+use crate::{Error, SimError, plots};
 
 /// Set by SIGINT or SIGTERM; runs end with status `interrupted` at their next control step.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
@@ -61,6 +62,9 @@ struct MainJobArgs {
     /// Override a key of the flagship scenario (e.g. `duration=10` for a short try).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// Comma-separated controllers to fly side by side (1 to 4 registered names).
+    #[arg(long, value_delimiter = ',', default_value = "proposed,baseline")]
+    controllers: Vec<String>,
     #[command(flatten)]
     video: VideoArgs,
 }
@@ -189,10 +193,10 @@ enum Command {
 /// simulation never waits for the rasterizer). The video options were checked before.
 #[cfg(feature = "render")]
 fn run_and_render(
-    prepared: execute::Prepared<'_>,
+    prepared: session::Prepared<'_>,
     vopts: &crate::replay::VideoOptions,
     mp4: &std::path::Path,
-) -> Result<execute::Done, Failure> {
+) -> Result<session::Done, Failure> {
     let scene = prepared.scene.clone();
     let (tx, rx) = std::sync::mpsc::channel();
     let (done, video) = std::thread::scope(|s| {
@@ -202,7 +206,7 @@ fn run_and_render(
             prepared.run(&mut [&mut sink])
         };
         let video = renderer.join().unwrap_or_else(|_| {
-            Err(SimError::Render {
+            Err(Error::Render {
                 path: mp4.to_path_buf(),
                 reason: "the render thread panicked".into(),
             })
@@ -286,9 +290,9 @@ enum ReproPlant {
     Rigid,
 }
 
-fn overrides(set: &[String]) -> Result<Vec<Override>, SimError> {
+fn overrides(set: &[String]) -> Result<Vec<Override>, Error> {
     set.iter()
-        .map(|s| s.parse::<Override>().map_err(SimError::from))
+        .map(|s| s.parse::<Override>().map_err(Error::from))
         .collect()
 }
 
@@ -302,13 +306,19 @@ enum Failure {
     Interrupted(String),
 }
 
-impl From<SimError> for Failure {
-    fn from(e: SimError) -> Self {
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
         if e.is_input_error() {
             Failure::Input(e.into())
         } else {
             Failure::Run(e.into())
         }
+    }
+}
+
+impl From<SimError> for Failure {
+    fn from(e: SimError) -> Self {
+        Error::from(e).into()
     }
 }
 
@@ -348,12 +358,11 @@ fn run_outcome(report: &runner::RunReport) -> Result<(), Failure> {
 }
 
 fn run_scenario(
-    registry: &Registry,
+    session: &Session<'_>,
     name: &str,
     out: Option<PathBuf>,
     set: &[String],
     no_plots: bool,
-    progress: Progress,
     render: Option<&VideoArgs>,
 ) -> Result<(), Failure> {
     let overrides = overrides(set)?;
@@ -363,16 +372,13 @@ fn run_scenario(
         scenario: &sc,
         source: name,
         overrides: &overrides,
-        registry,
         dir: &out,
         record: !no_plots,
-        progress,
-        cancel: Some(&INTERRUPTED),
     };
     install_signal_handler();
     let done = match render {
-        None => execute::prepare(&job)?.run(&mut [])?,
-        Some(v) => render_with_run(&job, v, &out)?,
+        None => session.run_job(&job, &mut [])?,
+        Some(v) => render_with_run(session, &job, v, &out)?,
     };
     let report = &done.report;
     if !no_plots && !report.recording.is_empty() {
@@ -408,17 +414,27 @@ fn run_scenario(
 }
 
 #[cfg(feature = "render")]
-fn render_with_run(job: &Job<'_>, v: &VideoArgs, out: &std::path::Path) -> Result<execute::Done, Failure> {
+fn render_with_run(
+    session: &Session<'_>,
+    job: &Job<'_>,
+    v: &VideoArgs,
+    out: &std::path::Path,
+) -> Result<session::Done, Failure> {
     let mp4 = out.join("video.mp4");
     let vopts = v
         .options(&job.scenario.video, &mp4)
         .map_err(|e| Failure::Input(e.into()))?;
-    let prepared = execute::prepare(job)?;
+    let prepared = session.prepare(job)?;
     run_and_render(prepared, &vopts, &mp4)
 }
 
 #[cfg(not(feature = "render"))]
-fn render_with_run(_: &Job<'_>, _: &VideoArgs, _: &std::path::Path) -> Result<execute::Done, Failure> {
+fn render_with_run(
+    _: &Session<'_>,
+    _: &Job<'_>,
+    _: &VideoArgs,
+    _: &std::path::Path,
+) -> Result<session::Done, Failure> {
     Err(no_render())
 }
 
@@ -462,6 +478,7 @@ fn render_repro(_: &repro::ReproOutput, _: &std::path::Path, _: &VideoArgs) -> R
 }
 
 fn run_repro(
+    session: &Session<'_>,
     out: PathBuf,
     scenarios: Vec<String>,
     set: &[String],
@@ -479,7 +496,7 @@ fn run_repro(
         rigid,
     };
     eprintln!("quadsim repro: running the paper's scenarios with the proposed and the baseline controller ...");
-    let res = repro::repro(&opts)?;
+    let res = repro::repro(session, &opts)?;
     println!("{}", res.tables);
     for r in &res.runs {
         println!(
@@ -519,13 +536,14 @@ fn run_repro(
 }
 
 /// The main job: the flagship scenario with both controllers, plots, table and video.
-fn main_job(args: &MainJobArgs) -> Result<(), Failure> {
+fn main_job(session: &Session<'_>, args: &MainJobArgs) -> Result<(), Failure> {
     eprintln!(
-        "quadsim: flying {} with the proposed and the baseline controller ...",
-        crate::flagship::SCENARIO
+        "quadsim: flying {} with {} ...",
+        crate::flagship::SCENARIO,
+        controller_list(&args.controllers)
     );
     install_signal_handler();
-    let res = crate::flagship::fly_both_until(&args.out, &overrides(&args.set)?, Some(&INTERRUPTED))?;
+    let res = crate::flagship::fly_all(session, &args.out, &overrides(&args.set)?, &args.controllers)?;
     if INTERRUPTED.load(Ordering::Relaxed) {
         return Err(Failure::Interrupted("interrupted".into()));
     }
@@ -542,7 +560,7 @@ fn main_job(args: &MainJobArgs) -> Result<(), Failure> {
 }
 
 fn run_compare(
-    registry: &Registry,
+    session: &Session<'_>,
     name: &str,
     controllers: &[String],
     out: Option<PathBuf>,
@@ -557,15 +575,16 @@ fn run_compare(
         None => run_folder(&sc, None)?.with_file_name(format!("compare_{}", sc.name)),
     };
     install_signal_handler();
-    let flown = crate::compare::compare(&crate::compare::CompareOptions {
-        scenario: name,
-        overrides: &overrides,
-        controllers,
-        registry,
-        out: &out,
-        tolerance_m,
-        cancel: Some(&INTERRUPTED),
-    })?;
+    let flown = crate::compare::compare(
+        session,
+        &crate::compare::CompareOptions {
+            scenario: name,
+            overrides: &overrides,
+            controllers,
+            out: &out,
+            tolerance_m,
+        },
+    )?;
     println!("{}", crate::compare::markdown(&flown.comparison));
     println!(
         "wrote {}/compare.md, compare.json, tracking.png, inputs.png",
@@ -581,12 +600,11 @@ fn run_compare(
     Ok(())
 }
 
-fn check(registry: &Registry, name: &str, set: &[String], print: bool) -> Result<(), Failure> {
+fn check(session: &Session<'_>, name: &str, set: &[String], print: bool) -> Result<(), Failure> {
     let (sc, path) = scenario::load(name, &overrides(set)?).map_err(SimError::from)?;
-    let built = runner::build_plant(&sc)?;
-    let ctrl = runner::build_controller_for(&sc, &built.info, registry)?;
+    let (built, ctrl) = session.build(&sc)?;
     if print {
-        print!("{}", execute::resolved_toml(&sc)?);
+        print!("{}", session::resolved_toml(&sc)?);
     }
     eprintln!(
         "{}: ok ({}, {} s, {} plant, controller {})",
@@ -599,9 +617,21 @@ fn check(registry: &Registry, name: &str, set: &[String], print: bool) -> Result
     Ok(())
 }
 
+/// "the proposed and the baseline controller" for the default pair, else the names.
+fn controller_list(controllers: &[String]) -> String {
+    if controllers == crate::flagship::CONTROLLERS {
+        "the proposed and the baseline controller".to_string()
+    } else {
+        format!("the controllers {}", controllers.join(", "))
+    }
+}
+
 fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
+    // The one session of the process: every product flies through it, so a downstream
+    // registry reaches all of them.
+    let session = &Session::new(registry).with_cancel(Some(&INTERRUPTED));
     match cli.command {
-        None => main_job(&cli.main),
+        None => main_job(session, &cli.main),
         Some(Command::Run {
             scenario,
             out,
@@ -612,12 +642,11 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
         }) => {
             let progress = if video.quiet { Progress::Quiet } else { Progress::Auto };
             run_scenario(
-                registry,
+                &session.with_progress(progress),
                 &scenario,
                 out,
                 &set,
                 no_plots,
-                progress,
                 render.then_some(&video),
             )
         }
@@ -634,7 +663,7 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             dirs.extend(beside);
             render_dirs(&dirs, &video, &mp4)
         }
-        Some(Command::Check { scenario, set, print }) => check(registry, &scenario, &set, print),
+        Some(Command::Check { scenario, set, print }) => check(session, &scenario, &set, print),
         Some(Command::Repro {
             out,
             scenario,
@@ -645,6 +674,7 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             render,
             video,
         }) => run_repro(
+            session,
             out,
             scenario,
             &set,
@@ -670,7 +700,7 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             render,
             video,
         }) => run_compare(
-            registry,
+            session,
             &scenario,
             &controllers,
             out,
@@ -678,7 +708,7 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             tolerance_m,
             render.then_some(&video),
         ),
-        Some(Command::Campaign(c)) => crate::campaign::cli::dispatch(&c).map_err(|e| {
+        Some(Command::Campaign(c)) => crate::campaign::cli::dispatch(session, &c).map_err(|e| {
             if e.is_input_error() {
                 Failure::Input(e.into())
             } else {

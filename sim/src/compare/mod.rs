@@ -8,18 +8,15 @@ mod score;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
-
-use quadsim_controllers::registry::Registry;
 use serde::Serialize;
 
 pub use score::{Recovery, Scores, score};
 
-use crate::error::SimError;
-use crate::execute::{self, Job};
+use crate::error::Error;
+use crate::session::{self, Job, Session};
 use crate::metrics::AxisErrors;
 use crate::plots::{self, Series};
-use crate::runner::{self, Progress, Status};
+use crate::runner::Status;
 use crate::scenario::{self, Override};
 
 /// What to compare.
@@ -30,14 +27,10 @@ pub struct CompareOptions<'a> {
     pub overrides: &'a [Override],
     /// Registry names of the controllers, 1 to [`MAX_CONTROLLERS`].
     pub controllers: &'a [String],
-    /// The controllers available.
-    pub registry: &'a Registry,
     /// Output folder.
     pub out: &'a Path,
     /// Position error that counts as recovered after a fault onset, m.
     pub tolerance_m: f64,
-    /// Stop early when set.
-    pub cancel: Option<&'a AtomicBool>,
 }
 
 /// The most controllers one comparison flies.
@@ -85,12 +78,12 @@ pub struct Flown {
     /// The comparison table.
     pub comparison: Comparison,
     /// Each run, in the order of `comparison.entries`.
-    pub runs: Vec<execute::Done>,
+    pub runs: Vec<session::Done>,
 }
 
-fn check(opts: &CompareOptions<'_>, path: &Path) -> Result<(), SimError> {
+fn check(session: &Session<'_>, opts: &CompareOptions<'_>, path: &Path) -> Result<(), Error> {
     let bad = |reason: String| {
-        SimError::Scenario(crate::ScenarioError::Key {
+        Error::from(crate::ScenarioError::Key {
             path: path.to_path_buf(),
             key: "--controllers".into(),
             reason,
@@ -101,7 +94,7 @@ fn check(opts: &CompareOptions<'_>, path: &Path) -> Result<(), SimError> {
         return Err(bad(format!("give 1 to {MAX_CONTROLLERS} controllers, got {n}")));
     }
     for (i, c) in opts.controllers.iter().enumerate() {
-        opts.registry.get(c).map_err(|e| bad(e.to_string()))?;
+        session.registry.get(c).map_err(|e| bad(e.to_string()))?;
         if opts.controllers[..i].contains(c) {
             return Err(bad(format!("`{c}` is listed twice")));
         }
@@ -115,10 +108,11 @@ fn check(opts: &CompareOptions<'_>, path: &Path) -> Result<(), SimError> {
     Ok(())
 }
 
-/// Flies every controller (one thread each) and writes the comparison into `opts.out`.
-pub fn compare(opts: &CompareOptions<'_>) -> Result<Flown, SimError> {
+/// Flies every controller (one thread each) through `session` and writes the comparison into
+/// `opts.out`.
+pub fn compare(session: &Session<'_>, opts: &CompareOptions<'_>) -> Result<Flown, Error> {
     let (base, path) = scenario::load(opts.scenario, opts.overrides)?;
-    check(opts, &path)?;
+    check(session, opts, &path)?;
     // Load (and so validate) every controller's scenario before flying any.
     let scenarios = opts
         .controllers
@@ -127,24 +121,20 @@ pub fn compare(opts: &CompareOptions<'_>) -> Result<Flown, SimError> {
             let mut o = opts.overrides.to_vec();
             o.push(format!("controller.kind={c}").parse()?);
             let sc = scenario::load(opts.scenario, &o)?.0;
-            let built = runner::build_plant(&sc)?;
-            runner::build_controller_for(&sc, &built.info, opts.registry)?;
+            session.build(&sc)?;
             Ok((c.clone(), o, sc))
         })
-        .collect::<Result<Vec<_>, SimError>>()?;
-    let runs = runner::in_threads(&scenarios, opts.out, |(c, o, sc)| {
+        .collect::<Result<Vec<_>, Error>>()?;
+    let runs = crate::session::in_threads(&scenarios, opts.out, |(c, o, sc)| {
         let dir = opts.out.join(c);
         let job = Job {
             scenario: sc,
             source: opts.scenario,
             overrides: o,
-            registry: opts.registry,
             dir: &dir,
             record: true,
-            progress: Progress::Quiet,
-            cancel: opts.cancel,
         };
-        execute::run_job(&job, &mut [])
+        session.with_progress(crate::progress::Progress::Quiet).run_job(&job, &mut [])
     })?;
     let window_s = runs
         .first()
@@ -184,7 +174,7 @@ pub fn compare(opts: &CompareOptions<'_>) -> Result<Flown, SimError> {
             .partial_cmp(&key(&entries[b]))
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    let mut runs: Vec<Option<execute::Done>> = runs.into_iter().map(Some).collect();
+    let mut runs: Vec<Option<session::Done>> = runs.into_iter().map(Some).collect();
     let mut sorted_runs = Vec::new();
     let mut sorted = Vec::new();
     for (rank, i) in order.into_iter().enumerate() {
@@ -290,10 +280,10 @@ pub fn markdown(c: &Comparison) -> String {
 /// the title (scenario, airframe, seed) of the figures.
 fn write(
     c: &Comparison,
-    runs: &[execute::Done],
+    runs: &[session::Done],
     out: &Path,
     (marks, title): &(plots::Marks, String),
-) -> Result<(), SimError> {
+) -> Result<(), Error> {
     crate::output::write_atomic(&out.join("compare.md"), markdown(c).as_bytes())?;
     crate::summary::write_json(&out.join("compare.json"), c)?;
     let series: Vec<Series<'_>> = runs

@@ -11,7 +11,7 @@ use plotters::prelude::*;
 use super::axis::{TICKS, TickFormat, full_range, robust_range};
 use super::clip::{Clipped, clip};
 use super::{Drawn, FONT, Marks, fail, register_fonts};
-use crate::error::SimError;
+use crate::error::{Error, SimError};
 
 /// Height of one row of the legend strip under the title, px.
 const LEGEND_ROW_PX: u32 = 26;
@@ -72,7 +72,7 @@ pub fn figure(
     grid: (usize, usize),
     panels: &[Panel<'_>],
     marks: &Marks,
-) -> Result<Drawn, SimError> {
+) -> Result<Drawn, Error> {
     register_fonts(path)?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| SimError::Output {
@@ -178,7 +178,7 @@ fn legend(
     layout: &[(i32, i32)],
     clipped: bool,
     path: &Path,
-) -> Result<(), SimError> {
+) -> Result<(), Error> {
     let text = legend_text();
     for (k, &(x, row)) in keys.iter().zip(layout) {
         let y = LEGEND_ROW_PX as i32 / 2 + 4 + row * LEGEND_ROW_PX as i32;
@@ -224,7 +224,7 @@ fn chart(
     mut caption: String,
     drawn: &mut Drawn,
     path: &Path,
-) -> Result<(), SimError> {
+) -> Result<(), Error> {
     let in_x = |q: &&(f64, f64)| q.0 >= xr.0 && q.0 <= xr.1;
     let ys: Vec<f64> = p
         .lines

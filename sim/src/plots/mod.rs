@@ -16,7 +16,7 @@ use std::sync::OnceLock;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
-use crate::error::SimError;
+use crate::error::Error;
 use crate::log::Recording;
 use crate::scenario::{PlantKind, Scenario};
 
@@ -96,7 +96,7 @@ fn run_line(i: usize, label: &str, points: Vec<(f64, f64)>) -> Line {
 }
 
 /// The lines of every run of `name`, the first run last (on top).
-fn run_lines(runs: &[Series<'_>], name: &str, scale: f64, path: &Path) -> Result<Vec<Line>, SimError> {
+fn run_lines(runs: &[Series<'_>], name: &str, scale: f64, path: &Path) -> Result<Vec<Line>, Error> {
     let mut lines = Vec::new();
     for (i, run) in runs.iter().enumerate().rev() {
         lines.push(run_line(i, run.label, trace(run.recording, name, scale, path)?));
@@ -126,7 +126,7 @@ fn light(c: RGBColor) -> RGBColor {
 }
 
 /// [`tracking_with`] without marks (no onsets, no zoom panels).
-pub fn tracking(path: &Path, title: &str, runs: &[Series<'_>]) -> Result<Drawn, SimError> {
+pub fn tracking(path: &Path, title: &str, runs: &[Series<'_>]) -> Result<Drawn, Error> {
     tracking_with(path, title, runs, &Marks::default())
 }
 
@@ -136,7 +136,7 @@ pub fn tracking(path: &Path, title: &str, runs: &[Series<'_>]) -> Result<Drawn, 
 /// The x, y, z and yaw references are drawn once, from the first run, thin and dashed on top;
 /// the roll and pitch references are computed by each controller, so each run's own is drawn
 /// (light, dotted, under the runs).
-pub fn tracking_with(path: &Path, title: &str, runs: &[Series<'_>], marks: &Marks) -> Result<Drawn, SimError> {
+pub fn tracking_with(path: &Path, title: &str, runs: &[Series<'_>], marks: &Marks) -> Result<Drawn, Error> {
     // Row-major order of the 3x2 grid: x | roll, y | pitch, z | yaw.
     const STATES: [(&str, &str, f64); 6] = [
         ("x", "m", 1.0),
@@ -180,12 +180,12 @@ pub fn tracking_with(path: &Path, title: &str, runs: &[Series<'_>], marks: &Mark
 }
 
 /// [`inputs_with`] without marks.
-pub fn inputs(path: &Path, title: &str, runs: &[Series<'_>]) -> Result<Drawn, SimError> {
+pub fn inputs(path: &Path, title: &str, runs: &[Series<'_>]) -> Result<Drawn, Error> {
     inputs_with(path, title, runs, &Marks::default())
 }
 
 /// Figs. 5, 7, 10: applied inputs U1 (N) and U2, U3, U4 (N m) of each run against time (2x2 grid).
-pub fn inputs_with(path: &Path, title: &str, runs: &[Series<'_>], marks: &Marks) -> Result<Drawn, SimError> {
+pub fn inputs_with(path: &Path, title: &str, runs: &[Series<'_>], marks: &Marks) -> Result<Drawn, Error> {
     const INPUTS: [(&str, &str); 4] = [("U1", "N"), ("U2", "N m"), ("U3", "N m"), ("U4", "N m")];
     let mut panels = Vec::new();
     for (name, unit) in INPUTS {
@@ -200,7 +200,7 @@ pub fn inputs_with(path: &Path, title: &str, runs: &[Series<'_>], marks: &Marks)
 
 /// Figs. 8, 11: sensor-fault estimates `f_s_hat_p`, `f_s_hat_r` against the true faults
 /// `fault_f_s_p`, `fault_f_s_r` (two stacked panels, rad/s).
-pub fn sensor_faults(path: &Path, title: &str, run: &Recording, marks: &Marks) -> Result<Drawn, SimError> {
+pub fn sensor_faults(path: &Path, title: &str, run: &Recording, marks: &Marks) -> Result<Drawn, Error> {
     let faults = [
         ("fault_f_s_p", "f_s_hat_p", "f_s,p", "rad/s"),
         ("fault_f_s_r", "f_s_hat_r", "f_s,r", "rad/s"),
@@ -210,7 +210,7 @@ pub fn sensor_faults(path: &Path, title: &str, run: &Recording, marks: &Marks) -
 
 /// Fig. 12: actuator-fault estimates `u_a_hat_z` (m/s^2) and `u_a_hat_pitch` (N m) against the
 /// true faults `fault_u_a_z`, `fault_u_a_pitch` (two stacked panels).
-pub fn actuator_faults(path: &Path, title: &str, run: &Recording, marks: &Marks) -> Result<Drawn, SimError> {
+pub fn actuator_faults(path: &Path, title: &str, run: &Recording, marks: &Marks) -> Result<Drawn, Error> {
     let faults = [
         ("fault_u_a_z", "u_a_hat_z", "u_a,z", "m/s^2"),
         ("fault_u_a_pitch", "u_a_hat_pitch", "u_a,pitch", "N m"),
@@ -225,7 +225,7 @@ fn estimates(
     run: &Recording,
     faults: [(&str, &str, &str, &str); 2],
     marks: &Marks,
-) -> Result<Drawn, SimError> {
+) -> Result<Drawn, Error> {
     let mut panels = Vec::new();
     for (truth, estimate, name, unit) in faults {
         let lines = vec![
@@ -256,9 +256,9 @@ pub(crate) fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
-/// Maps any drawing error to [`SimError::Plot`] for `path`.
-fn fail<E: Display>(path: &Path) -> impl Fn(E) -> SimError + '_ {
-    move |e| SimError::Plot {
+/// Maps any drawing error to [`Error::Plot`] for `path`.
+fn fail<E: Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
+    move |e| Error::Plot {
         path: path.to_path_buf(),
         reason: e.to_string(),
     }
@@ -268,7 +268,7 @@ fn fail<E: Display>(path: &Path) -> impl Fn(E) -> SimError + '_ {
 /// decimated to at most [`MAX_POINTS`] buckets of consecutive rows, each giving its smallest
 /// and its largest value in time order: extremes survive and a limit cycle whose period
 /// divides the bucket length is not aliased into a smooth line.
-fn trace(rec: &Recording, name: &str, scale: f64, path: &Path) -> Result<Vec<(f64, f64)>, SimError> {
+fn trace(rec: &Recording, name: &str, scale: f64, path: &Path) -> Result<Vec<(f64, f64)>, Error> {
     let column = |name: &str| {
         rec.column(name)
             .ok_or_else(|| fail(path)(format!("the recording has no column `{name}`")))
@@ -306,7 +306,7 @@ fn decimate(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
 }
 
 /// Registers the embedded font, once.
-pub(crate) fn register_fonts(path: &Path) -> Result<(), SimError> {
+pub(crate) fn register_fonts(path: &Path) -> Result<(), Error> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     if *REGISTERED.get_or_init(|| register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok()) {
         Ok(())
@@ -485,7 +485,7 @@ mod tests {
         rec.push(&[0.0, 1.0]);
         let path = std::env::temp_dir().join("quadsim-plots-missing.png");
         match sensor_faults(&path, "Sensor faults", &rec, &Marks::default()) {
-            Err(SimError::Plot { reason, .. }) => assert!(reason.contains("f_s_hat_p"), "{reason}"),
+            Err(Error::Plot { reason, .. }) => assert!(reason.contains("f_s_hat_p"), "{reason}"),
             other => panic!("expected a plot error, got {other:?}"),
         }
         assert!(!path.exists());

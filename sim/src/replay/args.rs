@@ -17,13 +17,23 @@ pub struct OptionError {
     pub reason: String,
 }
 
+/// `--camera`: the names of [`CameraKind::NAMES`] (the canonical ones listed in `--help`).
+fn camera_parser() -> impl clap::builder::TypedValueParser<Value = CameraKind> {
+    use clap::builder::TypedValueParser as _;
+    let names: Vec<clap::builder::PossibleValue> = CameraKind::NAMES
+        .iter()
+        .map(|(_, names)| clap::builder::PossibleValue::new(names[0]).aliases(names[1..].iter().copied()))
+        .collect();
+    clap::builder::PossibleValuesParser::new(names).map(|s| s.parse::<CameraKind>().unwrap_or_default())
+}
+
 /// Video options shared by `run --render`, `render` and the main job; each overrides the
 /// scenario's `[video]` key of the same name.
 #[derive(clap::Args, Debug, Clone, Default, PartialEq)]
 pub struct VideoArgs {
     /// Camera: chase, fixed or top_down (also top-down) (default: the scenario's
     /// `video.camera`, chase).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = camera_parser())]
     pub camera: Option<CameraKind>,
     /// Chase distance behind the vehicle or top-down height above it, m (default: the
     /// scenario's `video.distance_m`, else 4 or 6 airframe spans).

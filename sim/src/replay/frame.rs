@@ -6,7 +6,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use quadsim_controllers::frames;
 
 use super::camera::CameraConfig;
-use crate::error::SimError;
+use crate::error::{Error, SimError};
 use crate::log::Recording;
 use crate::render::{MeshId, MeshSource, Object, Polyline, Renderer, Scene};
 use crate::scene::{SceneDescription, VisualShape};
@@ -49,11 +49,13 @@ struct Cols {
     obstacles: super::ObstacleTrack,
 }
 
-fn col(log: &Recording, name: &str) -> Result<usize, SimError> {
-    log.index(name).ok_or_else(|| SimError::RunFile {
+fn col(log: &Recording, name: &str) -> Result<usize, Error> {
+    log.index(name).ok_or_else(|| {
+        Error::from(SimError::RunFile {
         path: "log.csv".into(),
         what: "run log",
         message: format!("no column `{name}`"),
+        })
     })
 }
 
@@ -85,19 +87,19 @@ impl<'a> FrameBuilder<'a> {
         log: &Recording,
         status: &'a str,
         camera: CameraConfig,
-    ) -> Result<Self, SimError> {
+    ) -> Result<Self, Error> {
         let (cube, cyl, ball) = (
             renderer.add_mesh(MeshSource::UnitBox),
             renderer.add_mesh(MeshSource::UnitCylinder),
             renderer.add_mesh(MeshSource::UnitSphere),
         );
-        let mesh_of = |shape: &VisualShape, renderer: &mut Renderer| -> Result<(MeshId, [f64; 3]), SimError> {
+        let mesh_of = |shape: &VisualShape, renderer: &mut Renderer| -> Result<(MeshId, [f64; 3]), Error> {
             Ok(match shape {
                 VisualShape::Box { size_m } => (cube, *size_m),
                 VisualShape::Cylinder { radius_m, length_m } => (cyl, [*radius_m, *radius_m, *length_m]),
                 VisualShape::Sphere { radius_m } => (ball, [*radius_m; 3]),
                 VisualShape::Mesh { path, scale } => {
-                    let m = crate::world::load_mesh(path).map_err(|e| SimError::Render {
+                    let m = crate::world::load_mesh(path).map_err(|e| Error::Render {
                         path: path.clone(),
                         reason: e.to_string(),
                     })?;

@@ -1,9 +1,9 @@
 //! Where the replay draws each obstacle: a dynamic one at its logged pose (the `obs_<name>_*`
-//! columns of [`crate::runner::obstacle_columns`]), everything else at its start pose. A log
+//! columns of [`crate::log::obstacle_columns`]), everything else at its start pose. A log
 //! without those columns (older runs, or a fixed obstacle) keeps the start pose.
 
 use crate::log::Recording;
-use crate::runner::obstacle_columns::{dynamic_obstacle_names, pose_columns};
+use crate::log::obstacle_columns::{dynamic_obstacle_names, pose_columns};
 use crate::world::Obstacle;
 
 /// Column indices of each obstacle's logged pose (x, y, z, qw, qx, qy, qz), if it has one.

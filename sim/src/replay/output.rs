@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 #[cfg(feature = "render")]
-use crate::error::SimError;
+use crate::error::{Error, SimError};
 
 /// The temporary name of `path` while it is being written: `.NAME.PID.partial` in the same
 /// folder (hidden, and unique per process, so that two renders do not share it).
@@ -40,7 +40,7 @@ impl Partial {
     }
 
     /// Renames the finished file into place (replacing the target atomically).
-    pub(super) fn commit(mut self) -> Result<(), SimError> {
+    pub(super) fn commit(mut self) -> Result<(), Error> {
         std::fs::rename(&self.temp, &self.target).map_err(|source| SimError::Output {
             path: self.target.clone(),
             source,

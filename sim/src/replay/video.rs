@@ -5,14 +5,14 @@ use std::path::Path;
 
 use super::frame::FrameBuilder;
 use super::{RunView, VideoOptions, VideoReport, output, progress};
-use crate::error::SimError;
+use crate::error::{Error, SimError};
 use crate::log::Recording;
 use crate::render::Renderer;
 use crate::scene::SceneDescription;
 use crate::video::{GifWriter, VideoWriter};
 
-fn render_error(path: &Path, e: impl std::fmt::Display) -> SimError {
-    SimError::Render {
+fn render_error(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Render {
         path: path.to_path_buf(),
         reason: e.to_string(),
     }
@@ -27,7 +27,7 @@ struct GifPlan {
 }
 
 impl GifPlan {
-    fn new(opts: &VideoOptions, width: u32, height: u32) -> Result<Self, SimError> {
+    fn new(opts: &VideoOptions, width: u32, height: u32) -> Result<Self, Error> {
         let w = 480u32.min(width) & !1;
         let h = ((u64::from(height) * u64::from(w) / u64::from(width.max(1))) as u32).max(2) & !1;
         let writer = match &opts.gif {
@@ -55,8 +55,8 @@ fn encode(
     mp4: &Path,
     (width, height): (u32, u32),
     total: Option<u64>,
-    produce: impl FnOnce(&std::sync::mpsc::SyncSender<image::RgbaImage>) -> Result<(), SimError>,
-) -> Result<u64, SimError> {
+    produce: impl FnOnce(&std::sync::mpsc::SyncSender<image::RgbaImage>) -> Result<(), Error>,
+) -> Result<u64, Error> {
     if let Some(dir) = mp4.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| SimError::Output {
             path: dir.to_path_buf(),
@@ -80,9 +80,9 @@ fn encode(
     let mut gif = GifPlan::new(&gif_opts, width, height)?;
     let progress = progress::FrameProgress::new(opts.progress, mp4, total);
     let (tx, rx) = std::sync::mpsc::sync_channel::<image::RgbaImage>(4);
-    let frames = std::thread::scope(|scope| -> Result<u64, SimError> {
+    let frames = std::thread::scope(|scope| -> Result<u64, Error> {
         let progress = &progress;
-        let encoder = scope.spawn(move || -> Result<u64, SimError> {
+        let encoder = scope.spawn(move || -> Result<u64, Error> {
             for (k, frame) in rx.iter().enumerate() {
                 video.push(&frame).map_err(|e| render_error(mp4, e))?;
                 if let Some(dir) = &opts.png_frames {
@@ -120,7 +120,7 @@ fn encode(
 
 /// Renders `views` on one clock into `mp4`, in the panes of a `Grid`: side by side for two
 /// runs, rows of panes for more.
-pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> Result<VideoReport, SimError> {
+pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> Result<VideoReport, Error> {
     let start = std::time::Instant::now();
     let grid = Grid::for_panes(views.len());
     let (panel_w, panel_h) = grid.pane_size(opts.width, opts.height);
@@ -276,7 +276,7 @@ pub fn render_live(
     rx: std::sync::mpsc::Receiver<LiveMessage>,
     opts: &VideoOptions,
     mp4: &Path,
-) -> Result<VideoReport, SimError> {
+) -> Result<VideoReport, Error> {
     let start = std::time::Instant::now();
     let Ok(LiveMessage::Columns(columns)) = rx.recv() else {
         return Err(render_error(mp4, "the run sent no log"));

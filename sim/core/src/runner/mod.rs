@@ -13,16 +13,13 @@ use serde::{Deserialize, Serialize};
 
 mod judge;
 mod measure;
-pub mod obstacle_columns;
-mod progress;
 mod row;
 mod simulation;
 mod sink;
 
 pub use judge::{MAX_BODY_RATE_RAD_S, MAX_DISTANCE_M, MAX_EULER_PITCH_RAD, MAX_SPEED_M_S, crash_reason, divergence};
 pub use measure::Measurer;
-pub use progress::Ticker;
-pub use row::{ColumnInfo, ControlSample, Extras, RowInput, RowLayout, describe};
+pub use row::{ControlSample, Extras, RowInput, RowLayout};
 pub use simulation::{Outcome, Simulation};
 pub use sink::RowSink;
 
@@ -64,22 +61,11 @@ impl Status {
     }
 }
 
-/// How progress is shown.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Progress {
-    /// Nothing.
-    Quiet,
-    /// A bar on a terminal, plain lines every 10 % otherwise.
-    Auto,
-}
-
 /// Options of one [`run`].
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 pub struct RunOptions<'a> {
-    /// Write the log here as the run goes.
+    /// Write the log here as the run goes (its folder must exist).
     pub csv: Option<&'a Path>,
-    /// Progress display.
-    pub progress: Progress,
     /// Keep every logged row in memory (`RunReport::recording`), for plots and tests. Metrics
     /// are computed on the fly either way.
     pub record: bool,
@@ -91,7 +77,6 @@ impl Default for RunOptions<'_> {
     fn default() -> Self {
         Self {
             csv: None,
-            progress: Progress::Quiet,
             record: false,
             cancel: None,
         }
@@ -178,14 +163,6 @@ fn controller_error(scenario: &Scenario, source: quadsim_controllers::Controller
     }
 }
 
-/// Builds the built-in controller a scenario names, for its plant's airframe (builds the plant
-/// to learn it: prefer [`build_controller_for`] with the plant you fly). `path` is unused
-/// (the scenario's `source` names it in errors) and kept for older callers.
-pub fn build_controller(scenario: &Scenario, _path: &Path) -> Result<Box<dyn Controller>, SimError> {
-    let built = build_plant(scenario)?;
-    build_controller_for(scenario, &built.info, &Registry::default())
-}
-
 /// A plant ready to fly, with the constants its controller gets and its integration rate.
 pub struct BuiltPlant {
     /// The plant.
@@ -245,30 +222,6 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
     }
 }
 
-/// Runs `f` on every job, one thread each, and returns the results in job order (the first
-/// error wins; a panicking job is an error naming `out`).
-pub fn in_threads<J: Sync, T: Send>(
-    jobs: &[J],
-    out: &Path,
-    f: impl Fn(&J) -> Result<T, SimError> + Sync,
-) -> Result<Vec<T>, SimError> {
-    let f = &f;
-    std::thread::scope(|s| {
-        let handles: Vec<_> = jobs.iter().map(|j| s.spawn(move || f(j))).collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join().unwrap_or_else(|_| {
-                    Err(SimError::Output {
-                        path: out.to_path_buf(),
-                        source: std::io::Error::other("a simulation thread panicked"),
-                    })
-                })
-            })
-            .collect()
-    })
-}
-
 /// Runs `scenario` with `controller` on the scenario's plant (see [`run_on`]).
 pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOptions<'_>) -> Result<RunReport, SimError> {
     run_on(scenario, build_plant(scenario)?, controller, opts, &mut [])
@@ -292,17 +245,12 @@ pub fn run_on(
         None => None,
     };
     let mut recording = Recording::new(sim.columns().to_vec());
-    let label = format!("{} / {}", scenario.name, controller.name());
-    let mut ticker = (opts.progress == Progress::Auto).then(|| Ticker::new(&label, sim.steps().1));
     let mut all: Vec<&mut dyn RowSink> = Vec::with_capacity(sinks.len() + 3);
     if let Some(c) = csv.as_mut() {
         all.push(c);
     }
     if opts.record {
         all.push(&mut recording);
-    }
-    if let Some(t) = ticker.as_mut() {
-        all.push(t);
     }
     for s in sinks.iter_mut() {
         all.push(&mut **s);
@@ -330,9 +278,6 @@ pub fn run_on(
     }
     let outcome = sim.finish(&mut all)?;
     drop(all);
-    if let Some(t) = ticker {
-        t.done();
-    }
     Ok(RunReport {
         status: outcome.status,
         reason: outcome.reason,

@@ -51,7 +51,7 @@ impl Default for VideoConfig {
 
 /// Camera placement of a video. Scenario files and the command line accept the same names:
 /// `chase`, `fixed`, `top_down` (also `top-down` and `top`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum CameraKind {
     /// Behind and above the vehicle, along its heading.
@@ -61,8 +61,29 @@ pub enum CameraKind {
     Fixed,
     /// Straight down onto the vehicle.
     #[serde(alias = "top-down", alias = "top")]
-    #[value(name = "top_down", alias = "top-down", alias = "top")]
     TopDown,
+}
+
+impl CameraKind {
+    /// Every camera with the names it is accepted under, the first one canonical (the same in
+    /// scenario files and on the command line).
+    pub const NAMES: [(CameraKind, &'static [&'static str]); 3] = [
+        (CameraKind::Chase, &["chase"]),
+        (CameraKind::Fixed, &["fixed"]),
+        (CameraKind::TopDown, &["top_down", "top-down", "top"]),
+    ];
+}
+
+impl std::str::FromStr for CameraKind {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::NAMES
+            .iter()
+            .find(|(_, names)| names.contains(&s))
+            .map(|(kind, _)| *kind)
+            .ok_or_else(|| format!("unknown camera `{s}` (chase, fixed or top_down)"))
+    }
 }
 
 impl VideoConfig {
@@ -128,14 +149,14 @@ mod tests {
         for s in ["top_down", "top-down", "top"] {
             let v: VideoConfig = toml::from_str(&format!("camera = \"{s}\"")).unwrap();
             assert_eq!(v.camera, CameraKind::TopDown, "{s}");
-            assert_eq!(
-                <CameraKind as clap::ValueEnum>::from_str(s, false),
-                Ok(CameraKind::TopDown),
-                "{s}"
-            );
+            assert_eq!(s.parse::<CameraKind>(), Ok(CameraKind::TopDown), "{s}");
         }
         assert!(toml::from_str::<VideoConfig>("camera = \"sideways\"").is_err());
-        assert!(<CameraKind as clap::ValueEnum>::from_str("sideways", false).is_err());
+        assert!("sideways".parse::<CameraKind>().is_err());
+        for (kind, names) in CameraKind::NAMES {
+            let serde_name: CameraKind = toml::from_str::<VideoConfig>(&format!("camera = \"{}\"", names[0])).unwrap().camera;
+            assert_eq!(serde_name, kind, "the canonical name is serde's");
+        }
     }
 
     #[test]

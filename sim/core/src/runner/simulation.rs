@@ -1,12 +1,13 @@
 //! A steppable simulation: observation out, command in, one control step at a time.
 //!
-//! ```no_run
-//! # use quadsim::runner::{Simulation, build_plant};
-//! # use quadsim::controllers::Command;
-//! # fn main() -> Result<(), quadsim::SimError> {
-//! let (sc, _) = quadsim::scenario::load("hover", &[])?;
+//! ```
+//! # use quadsim_core::runner::{Simulation, build_plant};
+//! # use quadsim_core::controllers::Command;
+//! # fn main() -> Result<(), quadsim_core::SimError> {
+//! // The paper's plant with its defaults, for half a second.
+//! let sc = quadsim_core::scenario::load_str("duration = 0.5\n", "hover.toml".as_ref(), &[])?;
 //! let mut sim = Simulation::new(&sc, build_plant(&sc)?, Vec::new())?;
-//! let mut recording = quadsim::log::Recording::default();
+//! let mut recording = quadsim_core::log::Recording::default();
 //! while let Some(input) = sim.observe() {
 //!     let hover_n = input.airframe.weight_n();
 //!     sim.apply(Command::Wrench([hover_n, 0.0, 0.0, 0.0]), None, &[], &mut [&mut recording])?;
@@ -136,7 +137,7 @@ impl<'s> Simulation<'s> {
                 rotor_health: !sc.faults.rotor.is_empty(),
             },
         )
-        .with_obstacles(&super::obstacle_columns::dynamic_obstacle_names(
+        .with_obstacles(&crate::log::obstacle_columns::dynamic_obstacle_names(
             if sc.plant.kind == PlantKind::Rigid {
                 &sc.world.obstacles
             } else {
@@ -148,7 +149,7 @@ impl<'s> Simulation<'s> {
         columns.extend(telemetry_names);
         let dt_control_s = 1.0 / control_hz;
         let dt_physics_s = 1.0 / physics_hz;
-        let total_steps = (sc.duration * control_hz).round() as u64;
+        let total_steps = sc.control_steps();
         let log_every_steps = match sc.log.mode {
             LogMode::Full => Some(1),
             LogMode::Decimated => Some(((sc.log.every_s * control_hz).round() as u64).max(1)),

@@ -1,7 +1,6 @@
 //! One frame on the GPU: the uniforms, the draw batches, and the shadow and scene passes.
 
-use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
-use quadsim_controllers::frames;
+use nalgebra::{Matrix3, Matrix4, Quaternion, UnitQuaternion, Vector3, Vector4};
 
 use super::pipelines::{FrameUniform, Instance, Pipelines};
 use super::shadow::{self, SHADOW_DEPTH_BIAS_M, SHADOW_MAP_SIZE, SHADOW_NORMAL_OFFSET_TEXELS, ShadowFrame};
@@ -253,11 +252,21 @@ pub(super) fn encode_scene_pass(
     }
 }
 
+/// The rotation of a `[w, x, y, z]` quaternion (body to world, as everywhere in quadsim),
+/// normalised; the identity for a zero or non-finite one, so a damaged pose draws unrotated.
+fn unit_quaternion(wxyz: [f64; 4]) -> UnitQuaternion<f64> {
+    let q = Quaternion::new(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
+    let n = q.norm();
+    if n > 0.0 && n.is_finite() {
+        UnitQuaternion::new_unchecked(q / n)
+    } else {
+        UnitQuaternion::identity()
+    }
+}
+
 /// The instance data of an object.
 fn instance(o: &Object) -> Instance {
-    let r = frames::quat_from_wxyz(o.rotation_wxyz)
-        .to_rotation_matrix()
-        .into_inner();
+    let r = unit_quaternion(o.rotation_wxyz).to_rotation_matrix().into_inner();
     let s = Vector3::from(o.scale);
     let rs = r * Matrix3::from_diagonal(&s);
     let inv_s = s.map(|v| if v.abs() > 1e-12 { 1.0 / v } else { 0.0 });

@@ -6,7 +6,6 @@
 
 mod acts;
 pub mod bounds;
-mod builtin;
 mod load;
 pub mod reference;
 mod schema;
@@ -23,8 +22,7 @@ pub use crate::faults::{
     ActuatorFault, FaultValues, FaultsConfig, InputChannel, RotorEffect, RotorFault, SensorChannel, SensorFault,
 };
 
-pub use builtin::{BUILTIN, builtin};
-pub use load::{Override, load, load_str};
+pub use load::{NoBuiltins, Override, Resolver, load_str, load_with};
 pub use schema::{schema, schema_text};
 pub use validate::{validate, video_fps, video_size};
 pub use video::{CameraKind, DEFAULT_FIXED_EYE_M, DEFAULT_FOV_DEG, VideoConfig};
@@ -94,6 +92,13 @@ pub struct Scenario {
     /// Video options (`quadsim run --render`, `quadsim render`); the command line overrides them.
     #[serde(default)]
     pub video: VideoConfig,
+}
+
+impl Scenario {
+    /// Control steps of a whole run: `duration * rates.control_hz`, rounded.
+    pub fn control_steps(&self) -> u64 {
+        (self.duration * self.rates.control_hz).round() as u64
+    }
 }
 
 /// `[controller]`: `kind` names a registry entry; every other key of the table belongs to that

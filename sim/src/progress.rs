@@ -6,8 +6,17 @@
 use std::io::IsTerminal;
 use std::time::Instant;
 
-use super::sink::RowSink;
 use crate::error::SimError;
+use crate::runner::RowSink;
+
+/// How progress is shown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress {
+    /// Nothing.
+    Quiet,
+    /// A bar on a terminal, plain lines every 10 % otherwise.
+    Auto,
+}
 
 /// A progress display fed as a [`RowSink`].
 pub struct Ticker {

@@ -1,12 +1,19 @@
-//! Reading input files safely: regular files only (a FIFO must not block, `/dev/zero` must not
-//! be read), with a size cap checked before opening and enforced while reading.
+//! Files in and out, safely.
 //!
-//! Errors are `std::io::Error`s with a clear message (`is a directory, not a file`), so every
-//! loader's existing "`path`: cannot read: ..." variant carries them.
+//! Reading: regular files only (a FIFO must not block, `/dev/zero` must not be read), with a
+//! size cap checked before opening and enforced while reading. Errors are `std::io::Error`s
+//! with a clear message (`is a directory, not a file`), so every loader's existing "`path`:
+//! cannot read: ..." variant carries them.
+//!
+//! Writing ([`create_fresh`], [`write_atomic`], [`write_json`]): never through a planted
+//! symlink, and whole or not at all. These write the file they are given, in a folder that
+//! must exist: laying out output folders is the application's job.
 
 use std::fs::{File, Metadata, OpenOptions};
-use std::io::{Error, ErrorKind, Read};
+use std::io::{Error, ErrorKind, Read, Write};
 use std::path::Path;
+
+use crate::error::SimError;
 
 fn kind_of(meta: &Metadata) -> &'static str {
     let t = meta.file_type();
@@ -89,6 +96,72 @@ pub fn read_text(path: &Path, max_bytes: u64) -> Result<String, Error> {
     String::from_utf8(read_bytes(path, max_bytes)?)
         .map_err(|e| Error::new(ErrorKind::InvalidData, format!("not UTF-8 text: {e}")))
 }
+
+fn io_err(path: &Path, source: Error) -> SimError {
+    SimError::Output {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Removes the file or symlink at `path` (the link itself, not its target); nothing there is
+/// fine. A real folder there is removed with its contents when `allow_dir`, refused otherwise.
+pub fn remove_entry(path: &Path, allow_dir: bool) -> Result<(), SimError> {
+    match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(io_err(path, e)),
+        Ok(m) if m.is_dir() && !m.file_type().is_symlink() => {
+            if allow_dir {
+                std::fs::remove_dir_all(path).map_err(|e| io_err(path, e))
+            } else {
+                Err(io_err(path, Error::other("is a folder, expected a file")))
+            }
+        }
+        Ok(_) => std::fs::remove_file(path).map_err(|e| io_err(path, e)),
+    }
+}
+
+/// Creates `path` as a new, empty file: a file or a symlink already there is removed first
+/// (the link itself, not its target), so nothing is written through a planted link.
+pub fn create_fresh(path: &Path) -> Result<File, SimError> {
+    remove_entry(path, false)?;
+    OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| io_err(path, e))
+}
+
+/// Writes `bytes` to `path` atomically: into a new temporary file in the same folder (which
+/// must exist), then renamed over `path` (a rename replaces a symlink, it does not follow it).
+/// Readers see the old content or the new, never a part.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let mut f = create_fresh(&tmp)?;
+        f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
+        f.sync_all().map_err(|e| io_err(&tmp, e))?;
+        std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Writes `value` as pretty JSON with a final newline, atomically ([`write_atomic`]).
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), SimError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| io_err(path, Error::other(e)))?;
+    write_atomic(path, (text + "\n").as_bytes())
+}
+
 
 #[cfg(test)]
 mod tests {

@@ -123,8 +123,8 @@ mod tests {
             "dynamic obstacle `a_b`: world-frame velocity of its centre of mass: vz"
         );
         assert_eq!(describe("obs_a_w"), None);
-        // `log.columns.json` describes them through the runner's `describe`.
-        let info = crate::runner::describe("obs_x_rate_vx[m/s]");
+        // `log.columns.json` describes them through the log's `describe`.
+        let info = crate::log::describe("obs_x_rate_vx[m/s]");
         assert_eq!((info.name.as_str(), info.unit.as_str()), ("obs_x_rate_vx", "m/s"));
         assert!(info.description.starts_with("dynamic obstacle `x_rate`"), "{info:?}");
     }

@@ -5,11 +5,11 @@ use std::path::{Path, PathBuf};
 use super::*;
 
 fn anchor(name: &str) -> PathBuf {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/anchors/urdf")).join(name)
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/anchors/urdf")).join(name)
 }
 
 fn shipped(name: &str) -> PathBuf {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf")).join(name)
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf")).join(name)
 }
 
 fn yaw_balance(a: &Airframe) -> f64 {

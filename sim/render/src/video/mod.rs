@@ -17,9 +17,9 @@
 //!
 //! ```no_run
 //! use std::path::Path;
-//! use quadsim::video::{VideoWriter, probe_mp4};
+//! use quadsim_render::video::{VideoWriter, probe_mp4};
 //!
-//! # fn main() -> Result<(), quadsim::video::VideoError> {
+//! # fn main() -> Result<(), quadsim_render::video::VideoError> {
 //! let path = Path::new("flight.mp4");
 //! let mut video = VideoWriter::create_mp4(path, 1280, 720, 30)?;
 //! for _ in 0..60 {

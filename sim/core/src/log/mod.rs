@@ -13,10 +13,10 @@ use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
 
-/// Column name without its `[unit]` suffix.
-pub fn base_name(column: &str) -> &str {
-    column.split_once('[').map_or(column, |(n, _)| n)
-}
+mod columns;
+pub mod obstacle_columns;
+
+pub use columns::{ColumnInfo, base_name, describe};
 
 /// Logged rows, row-major.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -165,23 +165,21 @@ pub struct CsvLog {
 }
 
 impl CsvLog {
-    /// Creates the file (and its folder) and writes the header.
+    /// Creates the file (its folder must exist) and writes the header, and the column sidecar
+    /// ([`columns_path`]) beside it.
     pub fn create(path: &Path, columns: &[String]) -> Result<Self, SimError> {
         let err = |source| SimError::Output {
             path: path.to_path_buf(),
             source,
         };
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(err)?;
-        }
         // A large buffer: few write calls (a log is tens of MB). A file or symlink already at
         // `path` is replaced, never written through.
-        let file: File = crate::output::create_fresh(path)?;
+        let file: File = crate::files::create_fresh(path)?;
         let mut out = BufWriter::with_capacity(1 << 20, file);
         let header: Vec<&str> = columns.iter().map(|c| base_name(c)).collect();
         writeln!(out, "{}", header.join(",")).map_err(err)?;
-        let described: Vec<crate::runner::ColumnInfo> = columns.iter().map(|c| crate::runner::describe(c)).collect();
-        crate::summary::write_json(
+        let described: Vec<ColumnInfo> = columns.iter().map(|c| describe(c)).collect();
+        crate::files::write_json(
             &columns_path(path),
             &serde_json::json!({
                 "log": path.file_name().map(|n| n.to_string_lossy().into_owned()),

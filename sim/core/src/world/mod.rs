@@ -270,7 +270,7 @@ mod tests {
     use super::*;
 
     fn meshes_dir() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/meshes")
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/meshes")
     }
 
     const ALL_SHAPES: &str = r#"

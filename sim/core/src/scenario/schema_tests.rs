@@ -7,15 +7,16 @@ use serde_json::Value;
 use toml::Table;
 
 use super::reference::{self, Row};
-use super::{BUILTIN, Override, bounds, load_str, schema};
+use super::{Override, bounds, load_str, schema};
 use crate::error::ScenarioError;
 
 const REGENERATE: &str = "regenerate with `cargo run -- schema > docs/scenario.schema.json && \
                           cargo run -- schema --markdown > docs/scenario-reference.md` \
                           (or run this test with QUADSIM_BLESS=1)";
 
+/// The project root (this crate is `sim/core/`).
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// The committed file equals the generated text; `QUADSIM_BLESS=1` rewrites it instead.
@@ -69,12 +70,10 @@ fn dotted(table: &Table, prefix: &str, out: &mut Vec<String>) {
     }
 }
 
-/// Every scenario the project ships: the built-ins and every file of `assets/scenarios/`.
+/// Every scenario the project ships: every file of `assets/scenarios/` (the application's
+/// built-in scenarios are among them).
 fn shipped() -> Vec<(String, String)> {
-    let mut out: Vec<(String, String)> = BUILTIN
-        .iter()
-        .map(|(n, _, text)| (n.to_string(), text.to_string()))
-        .collect();
+    let mut out: Vec<(String, String)> = Vec::new();
     let dir = root().join("assets/scenarios");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("assets/scenarios exists")
@@ -92,7 +91,7 @@ fn shipped() -> Vec<(String, String)> {
 fn every_key_of_every_shipped_scenario_is_documented() {
     let documented = reference::keys(&schema());
     let shipped = shipped();
-    assert!(shipped.len() >= BUILTIN.len() + 10, "found {} scenarios", shipped.len());
+    assert!(shipped.len() >= 10, "found {} scenarios in assets/scenarios", shipped.len());
     for (name, text) in shipped {
         let table: Table = toml::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
         let mut keys = Vec::new();

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use toml::{Table, Value};
 
-use super::{Scenario, builtin, shape, validate};
+use super::{Scenario, shape, validate};
 use crate::check::Invalid;
 use crate::error::ScenarioError;
 use crate::files;
@@ -273,10 +273,40 @@ pub fn load_str(text: &str, path: &Path, overrides: &[Override]) -> Result<Scena
     Ok(scenario)
 }
 
-/// Loads a scenario from a file, or from the built-in scenarios when `name` is not a file
+/// Where scenario names that are not files come from: the built-in scenarios of a program.
+/// The core has none of its own; the `quadsim` application passes its table, a downstream its
+/// own, and [`NoBuiltins`] accepts files only.
+pub trait Resolver {
+    /// The TOML text of the built-in scenario `name`, and the path it counts as read from
+    /// (relative paths in it, such as its airframe, resolve against that path's folder).
+    fn resolve(&self, name: &str) -> Option<(std::borrow::Cow<'static, str>, PathBuf)>;
+
+    /// The built-in names, for the message when a name is unknown.
+    fn names(&self) -> Vec<String>;
+}
+
+/// A [`Resolver`] without built-in scenarios: only files load.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoBuiltins;
+
+impl Resolver for NoBuiltins {
+    fn resolve(&self, _name: &str) -> Option<(std::borrow::Cow<'static, str>, PathBuf)> {
+        None
+    }
+
+    fn names(&self) -> Vec<String> {
+        Vec::new()
+    }
+}
+
+/// Loads a scenario from a file, or through `builtins` when `name` is not a file
 /// (`paper_sensor_fault`). Returns the scenario and the path it was read from. A file must be
 /// a regular file of at most [`limits::MAX_SCENARIO_BYTES`].
-pub fn load(name: &str, overrides: &[Override]) -> Result<(Scenario, PathBuf), ScenarioError> {
+pub fn load_with(
+    name: &str,
+    overrides: &[Override],
+    builtins: &dyn Resolver,
+) -> Result<(Scenario, PathBuf), ScenarioError> {
     let path = PathBuf::from(name);
     if std::fs::metadata(&path).is_ok() {
         let text = files::read_text(&path, limits::MAX_SCENARIO_BYTES).map_err(|source| ScenarioError::Io {
@@ -285,12 +315,8 @@ pub fn load(name: &str, overrides: &[Override]) -> Result<(Scenario, PathBuf), S
         })?;
         return Ok((load_str(&text, &path, overrides)?, path));
     }
-    if let Some((file, text)) = builtin(name) {
-        // Relative paths in a built-in scenario (its airframe) resolve against the source tree.
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/scenarios")
-            .join(file);
-        return Ok((load_str(text, &path, overrides)?, path));
+    if let Some((text, path)) = builtins.resolve(name) {
+        return Ok((load_str(&text, &path, overrides)?, path));
     }
     if path.extension().is_some() || name.contains('/') {
         return Err(ScenarioError::Io {
@@ -300,7 +326,7 @@ pub fn load(name: &str, overrides: &[Override]) -> Result<(Scenario, PathBuf), S
     }
     Err(ScenarioError::NotFound {
         name: name.to_string(),
-        known: super::BUILTIN.iter().map(|(n, _, _)| *n).collect::<Vec<_>>().join(", "),
+        known: builtins.names().join(", "),
     })
 }
 

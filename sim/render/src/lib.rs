@@ -21,7 +21,7 @@
 //! multisampling is used where the adapter supports it.
 //!
 //! ```no_run
-//! use quadsim::render::{Camera, MeshSource, Object, Renderer, Scene};
+//! use quadsim_render::{Camera, MeshSource, Object, Renderer, Scene};
 //! let mut renderer = Renderer::new(640, 360, false)?;
 //! let cube = renderer.add_mesh(MeshSource::UnitBox);
 //! let scene = Scene {
@@ -46,6 +46,7 @@ mod shadow;
 mod targets;
 #[cfg(test)]
 mod tests;
+pub mod video;
 
 use std::collections::VecDeque;
 
