@@ -12,25 +12,29 @@
 use std::path::Path;
 use std::time::Instant;
 
-use quadsim::runner::{Progress, RunOptions, build_controller, run};
+use quadsim::controllers::registry::Registry;
+use quadsim::runner::{RunOptions, build_controller_for, build_plant, run_on};
 use quadsim::scenario::load;
 
 fn measure(label: &str, scenario: &str, iterations: usize, csv: Option<&Path>, record: bool) {
-    let (sc, path) = load(scenario, &[]).expect("built-in scenario");
+    let (sc, _) = load(scenario, &[]).expect("built-in scenario");
+    let registry = Registry::default();
     let mut times = Vec::with_capacity(iterations);
     let mut steps = 0;
     for _ in 0..iterations {
-        let mut c = build_controller(&sc, &path).expect("controller");
+        let built = build_plant(&sc).expect("plant");
+        let mut c = build_controller_for(&sc, &built.info, &registry).expect("controller");
         let t0 = Instant::now();
-        let r = run(
+        let r = run_on(
             &sc,
+            built,
             c.as_mut(),
             RunOptions {
                 csv,
-                progress: Progress::Quiet,
                 record,
                 cancel: None,
             },
+            &mut [],
         )
         .expect("run");
         times.push(t0.elapsed().as_secs_f64());

@@ -4,9 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use quadsim::gains;
 use quadsim::repro::{self, ReproOptions, ReproRun};
-use quadsim::runner::{Progress, RunOptions, Status, run};
+use quadsim::runner::{RunOptions, Status, run};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -22,7 +21,7 @@ fn paper_quad() -> PathBuf {
 
 /// The rigid runs of `repro --plant rigid --airframe FILE` for the two fault scenarios.
 fn rigid_runs(airframe: &Path, out: &str) -> Vec<ReproRun> {
-    let res = repro::repro(&ReproOptions {
+    let res = repro::repro(&crate::common::session(), &ReproOptions {
         out: temp_dir(out),
         scenarios: vec!["sensor_fault".into(), "actuator_sensor_fault".into()],
         plots: false,
@@ -151,13 +150,12 @@ fn no_built_in_controller_fails_on_the_anchor_airframes() {
                 ],
             );
             let info = quadsim::runner::build_plant(&sc).expect("plant").info;
-            let mut ctrl = gains::build_derived(&sc, &info, &path).expect("controller builds");
+            let mut ctrl = quadsim::runner::build_controller_for(&sc, &info, crate::common::registry()).expect("controller builds");
             let r = run(
                 &sc,
                 ctrl.as_mut(),
                 RunOptions {
                     csv: None,
-                    progress: Progress::Quiet,
                     record: false,
                     cancel: None,
                 },
@@ -262,14 +260,13 @@ fn fly_random(path: &Path, what: &str, tau: f64, dir: &Path, i: usize) -> Result
     let info = quadsim::runner::build_plant(&sc)
         .map_err(|e| format!("{what}: {e}"))?
         .info;
-    let mut ctrl = gains::build_derived(&sc, &info, path).map_err(|e| format!("{what}: {e}"))?;
+    let mut ctrl = quadsim::runner::build_controller_for(&sc, &info, crate::common::registry()).map_err(|e| format!("{what}: {e}"))?;
     let csv = dir.join(format!("random{i}.csv"));
     let r = run(
         &sc,
         ctrl.as_mut(),
         RunOptions {
             csv: Some(&csv),
-            progress: Progress::Quiet,
             record: true,
             cancel: None,
         },
@@ -307,7 +304,7 @@ fn fly_random(path: &Path, what: &str, tau: f64, dir: &Path, i: usize) -> Result
 #[test]
 fn flagship_fault_is_recovered_by_the_proposed_controller_only() {
     let out = temp_dir("flagship_recovery");
-    let res = quadsim::flagship::fly_both(&out, &[]).expect("flagship");
+    let res = quadsim::flagship::fly_both(&crate::common::session(), &out, &[]).expect("flagship");
     let get = |c: &str| {
         let f = res.flights.iter().find(|f| f.report.controller == c).expect("flight");
         quadsim::flagship::recovery(&f.scenario, &f.report).expect("faults")

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use quadsim::campaign::flight::builtin_controller;
+use quadsim::campaign::flight::from_registry;
 use quadsim::campaign::{ExecOptions, Plan, Shard, execute, merge, spec};
 use quadsim::controllers::{Command as Cmd, ControlInput, Controller, ControllerError};
 use quadsim::scenario::Scenario;
@@ -351,13 +351,13 @@ key = "disturbance.start_s"
 grid = [0.0, 1.0, 2.0, 3.0, 4.0]
 "#,
     );
-    let plan = Plan::new(spec::load(&file).unwrap());
+    let plan = Plan::new(spec::load(&file, crate::common::registry()).unwrap());
     // start_s picks the behaviour: 0 the built-in controller, 1 a panic in update, 2 a NaN
     // command, 3 a panic while building the controller, 4 hovering with U1 = m g.
     let factory =
-        |sc: &Scenario, info: &quadsim::controllers::AirframeInfo| -> Result<Box<dyn Controller>, quadsim::SimError> {
+        |sc: &Scenario, info: &quadsim::controllers::AirframeInfo| -> Result<Box<dyn Controller>, quadsim::Error> {
             match sc.disturbance.start_s as u8 {
-                0 => builtin_controller(sc, info),
+                0 => from_registry(crate::common::registry())(sc, info),
                 3 => panic!("deliberate panic in the factory"),
                 4 => Ok(Box::new(Misbehaving { mode: 0 })),
                 m => Ok(Box::new(Misbehaving { mode: m })),
@@ -508,7 +508,7 @@ fn every_shipped_campaign_and_scenario_file_loads() {
     for e in std::fs::read_dir(root.join("assets/campaigns")).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
-            let plan = Plan::new(spec::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display())));
+            let plan = Plan::new(spec::load(&p, crate::common::registry()).unwrap_or_else(|e| panic!("{}: {e}", p.display())));
             assert!(!plan.is_empty(), "{}", p.display());
             campaigns += 1;
         }

@@ -5,8 +5,20 @@ use std::sync::OnceLock;
 
 use quadsim::controllers::registry::Registry;
 use quadsim::controllers::{Command, ControlInput, Controller, ControllerError};
-use quadsim::runner::{Progress, RunOptions, RunReport, build_controller_for, build_plant, run, run_on};
+use quadsim::runner::{RunOptions, RunReport, build_controller_for, build_plant, run, run_on};
 use quadsim::scenario::{Override, Scenario, load};
+use quadsim::session::Session;
+
+/// The built-in controllers, built once per test process.
+pub fn registry() -> &'static Registry {
+    static REGISTRY: OnceLock<Registry> = OnceLock::new();
+    REGISTRY.get_or_init(Registry::default)
+}
+
+/// A quiet session with the built-in controllers and no cancel flag.
+pub fn session() -> Session<'static> {
+    Session::new(registry())
+}
 
 /// Loads a built-in scenario with `key=value` overrides.
 pub fn scenario(name: &str, set: &[&str]) -> Scenario {
@@ -24,7 +36,6 @@ pub fn simulate(sc: &Scenario, csv: Option<&std::path::Path>) -> RunReport {
         c.as_mut(),
         RunOptions {
             csv,
-            progress: Progress::Quiet,
             record: true,
             cancel: None,
         },
@@ -127,7 +138,6 @@ pub fn run_with(sc: &Scenario, c: &mut dyn Controller) -> RunReport {
         c,
         RunOptions {
             csv: None,
-            progress: Progress::Quiet,
             record: true,
             cancel: None,
         },

@@ -62,8 +62,8 @@ fn the_main_jobs_parallel_runs_are_deterministic_and_match_a_run_alone() {
     // and against each controller flown alone, the logs are byte-identical.
     let dir = temp_dir("determinism-main-job");
     let set: Vec<quadsim::scenario::Override> = ["duration=6.0"].iter().map(|s| s.parse().unwrap()).collect();
-    let first = quadsim::flagship::fly_both(&dir.join("1"), &set).expect("main job");
-    quadsim::flagship::fly_both(&dir.join("2"), &set).expect("main job");
+    let first = quadsim::flagship::fly_both(&crate::common::session(), &dir.join("1"), &set).expect("main job");
+    quadsim::flagship::fly_both(&crate::common::session(), &dir.join("2"), &set).expect("main job");
     assert_eq!(first.flights.len(), 2);
     for c in quadsim::flagship::CONTROLLERS {
         let log = |run: &str| std::fs::read(dir.join(run).join(c).join("log.csv")).unwrap();

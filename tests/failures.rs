@@ -2,7 +2,7 @@
 //! far stays readable.
 
 use quadsim::controllers::{Command, ControlInput, Controller, ControllerError};
-use quadsim::runner::{Progress, RunOptions, Status, run};
+use quadsim::runner::{RunOptions, Status, run};
 use quadsim::summary::Summary;
 
 use crate::common::{scenario, temp_dir};
@@ -45,7 +45,6 @@ fn run_faulty(nan: bool) -> (quadsim::runner::RunReport, String, serde_json::Val
         &mut c,
         RunOptions {
             csv: Some(&csv),
-            progress: Progress::Quiet,
             record: false,
             cancel: None,
         },
@@ -106,7 +105,6 @@ fn a_panicking_controller_ends_the_run_with_status_error() {
         &mut Panicky(0),
         RunOptions {
             csv: None,
-            progress: Progress::Quiet,
             record: true,
             cancel: None,
         },

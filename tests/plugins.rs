@@ -6,7 +6,7 @@ use quadsim::controllers::external::{ExternalConfig, ExternalController};
 use quadsim::controllers::geometric::{GeometricConfig, GeometricSe3};
 use quadsim::controllers::px4::{Px4Cascade, Px4Config};
 use quadsim::controllers::{AirframeInfo, Controller, ControllerError};
-use quadsim::runner::{Progress, RunOptions, RunReport, Status, build_plant, run};
+use quadsim::runner::{RunOptions, RunReport, Status, build_plant, run};
 
 use crate::common::scenario;
 
@@ -53,7 +53,6 @@ fn hover(airframe: &str, make: Make) -> Result<RunReport, ControllerError> {
     let mut c = make(&info, 1.0 / sc.rates.control_hz)?;
     let opts = RunOptions {
         csv: None,
-        progress: Progress::Quiet,
         record: true,
         cancel: None,
     };

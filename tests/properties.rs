@@ -15,7 +15,7 @@ use proptest::sample::Index;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use toml::Value;
 
-use quadsim::runner::{Progress, RunOptions, build_plant, run_on};
+use quadsim::runner::{RunOptions, build_plant, run_on};
 use quadsim::scenario::{Scenario, builtin, load_str};
 
 use crate::common::temp_dir;
@@ -148,7 +148,6 @@ fn fly(sc: &Scenario) -> Result<(), String> {
         c.as_mut(),
         RunOptions {
             csv: None,
-            progress: Progress::Quiet,
             record: false,
             cancel: None,
         },

@@ -167,14 +167,15 @@ fn live_rendering_alongside_the_run_gives_the_same_frames_as_rendering_after_it(
     let report = std::thread::scope(|s| {
         let h = s.spawn(|| quadsim::replay::render_live(&scene, rx, &opts, &live));
         let mut sink = quadsim::replay::LiveSink(tx);
-        let mut c = quadsim::runner::build_controller(&sc, std::path::Path::new("hover.toml")).unwrap();
+        let built = quadsim::runner::build_plant(&sc).unwrap();
+        let registry = quadsim::controllers::registry::Registry::default();
+        let mut c = quadsim::runner::build_controller_for(&sc, &built.info, &registry).unwrap();
         let r = quadsim::runner::run_on(
             &sc,
-            quadsim::runner::build_plant(&sc).unwrap(),
+            built,
             c.as_mut(),
             quadsim::runner::RunOptions {
                 csv: None,
-                progress: quadsim::runner::Progress::Quiet,
                 record: true,
                 cancel: None,
             },
@@ -525,7 +526,7 @@ fn render_beside_draws_the_main_jobs_two_runs_side_by_side() {
     }
     let dir = temp_dir("smoke-beside");
     let set: Vec<quadsim::scenario::Override> = vec!["duration=2.0".parse().unwrap()];
-    let job = quadsim::flagship::fly_both(&dir, &set).expect("main job runs");
+    let job = quadsim::flagship::fly_both(&crate::common::session(), &dir, &set).expect("main job runs");
     let (a, b) = (&job.flights[0].dir, &job.flights[1].dir);
     let mut args: Vec<std::ffi::OsString> = vec!["render".into(), a.into(), "--beside".into(), b.into()];
     args.extend(

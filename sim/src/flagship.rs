@@ -200,6 +200,11 @@ fn table(flights: &[Flight]) -> String {
     t
 }
 
+/// Flies the default [`CONTROLLERS`] through `session` (see [`fly_all`]).
+pub fn fly_both(session: &Session<'_>, out: &Path, overrides: &[Override]) -> Result<FlagshipOutput, Error> {
+    fly_all(session, out, overrides, &CONTROLLERS.map(String::from))
+}
+
 /// Flies `controllers` (1 to [`MAX_CONTROLLERS`] registry names, in parallel threads) through
 /// `session` and writes everything into `out` except the video. Each flight's folder is a run
 /// folder as `quadsim run` leaves it (resolved `scenario.toml`, `summary.json` with provenance,

@@ -141,6 +141,8 @@ impl RunDir {
 
 #[cfg(test)]
 mod tests {
+    use std::io::Write;
+
     use super::*;
 
     fn tmp(name: &str) -> PathBuf {

@@ -509,7 +509,8 @@ mod tests {
     /// The resolved scenario (written next to a run's log) reads back to the same trajectory.
     #[test]
     fn a_trajectory_survives_the_resolved_scenario_round_trip() {
-        let (sc, _) = load("figure_eight", &[]).expect("built-in loads");
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/scenarios/figure_eight.toml");
+        let (sc, _) = load_with(file, &[], &NoBuiltins).expect("the shipped file loads");
         assert!(sc.reference.trajectory.is_some());
         let text = toml::to_string(&sc).expect("serializes");
         let back: Scenario = toml::from_str(&text).expect("reads back");
