@@ -595,6 +595,27 @@ fn repro_render_writes_one_side_by_side_video_per_scenario() {
     assert_eq!(frames.len(), 10);
     assert_not_blank(&frames, "repro --render");
     assert!(dir.join("rmse.json").is_file() && dir.join("tables.md").is_file());
+    // Each repro run is an ordinary run folder: `quadsim render` replays the pair from their
+    // `scene.json` and `log.csv` into the same frames that repro drew from memory.
+    let replay = dir.join("replay");
+    std::fs::create_dir_all(&replay).unwrap();
+    let mut args: Vec<std::ffi::OsString> = vec![
+        "render".into(),
+        dir.join("fault_free/proposed").into(),
+        "--beside".into(),
+        dir.join("fault_free/baseline").into(),
+        "--out".into(),
+        replay.join("replay.mp4").into(),
+    ];
+    args.extend(["--width", "128", "--height", "72", "--fps", "5", "--png-frames"].map(Into::into));
+    quadsim(&args);
+    let info = quadsim::video::probe_mp4(&replay.join("replay.mp4")).unwrap();
+    assert_eq!((info.width, info.height, info.frames), (128, 72, 10), "{info:?}");
+    let replayed = frames_in(&replay.join("frames"));
+    assert_eq!(replayed.len(), frames.len());
+    for (k, (a, b)) in frames.iter().zip(&replayed).enumerate() {
+        assert!(a == b, "frame {k}: the replay differs from repro's own video");
+    }
 }
 
 #[test]

@@ -556,7 +556,12 @@ fn main_job(session: &Session<'_>, args: &MainJobArgs) -> Result<(), Failure> {
         gif: true,
         ..args.video.clone()
     };
-    render_dirs(&dirs, &video, &args.out.join("obstacle_gusts.mp4"))
+    if cfg!(feature = "render") {
+        render_dirs(&dirs, &video, &args.out.join("obstacle_gusts.mp4"))
+    } else {
+        eprintln!("no video: this quadsim was built without the `render` feature");
+        Ok(())
+    }
 }
 
 fn run_compare(
