@@ -218,6 +218,7 @@ pub struct MeshId(usize);
 
 /// Errors of the renderer. Device errors are reported here, never as panics.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RenderError {
     /// No adapter of the requested kind.
     #[error(

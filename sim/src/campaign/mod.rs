@@ -47,6 +47,7 @@ pub use spec::CampaignSpec;
 
 /// Anything that can stop a campaign (a run's own failure is not one: it is recorded).
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum CampaignError {
     /// A file could not be read.
     #[error("{path}: cannot read: {source}")]

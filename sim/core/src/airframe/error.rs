@@ -7,6 +7,7 @@ use thiserror::Error;
 
 /// An airframe description is unusable.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum AirframeError {
     /// The file could not be read (missing, unreadable, not UTF-8).
     #[error("{path}: cannot read: {source}")]

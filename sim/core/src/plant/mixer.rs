@@ -92,6 +92,7 @@ impl RotorSpec {
 
 /// Why a set of rotors cannot be mixed.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum MixerError {
     /// A field of a rotor is NaN or infinite.
     #[error("rotor {index}: `{field}` is not finite")]

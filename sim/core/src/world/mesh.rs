@@ -55,6 +55,7 @@ impl TriMesh {
 
 /// Why a mesh file could not be loaded. Every variant names the file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum MeshError {
     /// The file does not exist.
     #[error("mesh file {}: not found", path.display())]

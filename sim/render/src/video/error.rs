@@ -6,6 +6,7 @@ use thiserror::Error;
 
 /// A video file could not be written or read. Every variant names the file.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum VideoError {
     /// A caller's argument is unusable (odd size, wrong frame size, zero fps, ...).
     #[error("{path}: {reason}")]

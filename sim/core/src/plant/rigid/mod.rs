@@ -25,6 +25,7 @@ use quadsim_controllers::frames;
 
 /// The plant could not be built from the airframe.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RigidPlantError {
     /// The rotors cannot be mixed (see the mixer's message).
     #[error("rotor layout: {0}")]
