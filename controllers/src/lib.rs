@@ -9,13 +9,14 @@
 //!
 //! | module | paper | what |
 //! |---|---|---|
-//! | [`observer`] | eqs. (6)-(9), (14) | adaptive sliding-mode observer of gyro and actuator faults |
-//! | [`surface`] | eq. (27) | integral terminal sliding surface |
-//! | [`rbf`] | eqs. (30), (31), (33) | radial-basis-function approximator of the coupling terms |
-//! | [`proposed`] | eq. (32) | the proposed ITSMC fault-tolerant controller |
-//! | [`baseline`] | ref. 33 | the baseline ITSMC without fault estimation |
-//! | [`position`] | eqs. (38), (39) | cascade position loop and attitude reference |
-//! | [`model`] | eqs. (2), (3) | the model terms that the observer and the baseline use |
+//! | [`paper::observer`] | eqs. (6)-(9), (14) | adaptive sliding-mode observer of gyro and actuator faults |
+//! | [`paper::surface`] | eq. (27) | integral terminal sliding surface |
+//! | [`paper::rbf`] | eqs. (30), (31), (33) | radial-basis-function approximator of the coupling terms |
+//! | [`paper::proposed`] | eq. (32) | the proposed ITSMC fault-tolerant controller |
+//! | [`paper::baseline`] | ref. 33 | the baseline ITSMC without fault estimation |
+//! | [`paper::position`] | eqs. (38), (39) | cascade position loop and attitude reference |
+//! | [`paper::model`] | eqs. (2), (3) | the model terms that the observer and the baseline use |
+//! | [`paper::design`], [`paper::synthesis`] | eqs. (41), (42) | gains from the airframe and the control step; observer gains and their certificate |
 //! | [`pid`] | eqs. (38), (39) | cascade PID (`pid`): position, attitude, body rate, gains scaled by mass and inertia |
 //!
 //! Frame conventions (world Z up, body to world, Z-Y-X Euler angles, quaternions (w, x, y, z),
@@ -25,32 +26,34 @@
 //! Controllers are built by name through a [`registry::Registry`]: each entry parses its own
 //! parameters and builds for the airframe it flies.
 
-mod authority;
-pub mod baseline;
-mod checks;
+// The paper's stack.
+pub mod paper;
+
+// The other controllers.
+pub mod geometric;
+pub mod pid;
+pub mod px4;
+
+// Controllers that talk to the outside: a command file, another process.
+pub mod external;
+pub mod open_loop;
+
+// The interface every controller implements, and what the families share.
 pub mod config;
 pub mod controller;
-pub mod design;
 pub mod error;
-pub mod external;
 pub mod filter;
 pub mod frames;
-pub mod geometric;
-pub mod model;
-pub mod observer;
-pub mod open_loop;
-pub mod pid;
-pub mod position;
-pub mod proposed;
-pub mod px4;
-pub mod rbf;
 pub mod registry;
-pub mod rotor_dynamics;
 #[cfg(feature = "schema")]
 pub mod schema;
-pub mod surface;
-pub mod synthesis;
 pub mod types;
+
+mod authority;
+mod checks;
+
+// The paper's modules at their former paths (`quadsim_controllers::proposed`, ...).
+pub use paper::{baseline, design, model, observer, position, proposed, rbf, rotor_dynamics, surface, synthesis};
 
 #[cfg(test)]
 mod testing;

@@ -34,7 +34,7 @@ use crate::controller::Controller;
 use crate::error::ControllerError;
 use crate::filter::DirtyDerivative;
 use crate::frames;
-use crate::position::attitude_reference;
+use crate::paper::position::attitude_reference;
 use crate::types::{AirframeInfo, Command, ControlInput, Reference};
 
 /// Telemetry of the PID controller, with units.

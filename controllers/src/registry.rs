@@ -51,12 +51,12 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use serde_json::{Map, Value};
 
-use crate::baseline::BaselineItsmc;
 use crate::config::ControllerConfig;
 use crate::controller::Controller;
 use crate::error::ControllerError;
+use crate::paper::baseline::BaselineItsmc;
+use crate::paper::proposed::ProposedFtc;
 use crate::pid::{CascadePid, check_airframe};
-use crate::proposed::ProposedFtc;
 use crate::types::AirframeInfo;
 
 /// What a builder knows about the run it builds for.
@@ -220,7 +220,7 @@ fn from_value<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, Cont
 }
 
 /// Sections of `[controller]` that the two ITSMC controllers share (`design` holds the
-/// normalised parameters the gains derive from, [`crate::design::DesignParams`]).
+/// normalised parameters the gains derive from, [`crate::paper::design::DesignParams`]).
 const ITSMC_SHARED: [&str; 4] = ["design", "position", "reference", "surface"];
 
 /// The full configuration of an ITSMC controller: the gains derived from the airframe and the
@@ -231,7 +231,7 @@ fn itsmc_config(p: &Params, kind: &str, ctx: &BuildContext<'_>) -> Result<Contro
     let mut allowed = ITSMC_SHARED.to_vec();
     allowed.push(kind);
     p.only(kind, &allowed)?;
-    let design: crate::design::DesignParams = p.section("design", &Default::default())?;
+    let design: crate::paper::design::DesignParams = p.section("design", &Default::default())?;
     let d = ControllerConfig::for_airframe(ctx.airframe, ctx.control_dt_s, &design)?;
     let cfg = ControllerConfig {
         kind: kind.to_string(),

@@ -16,8 +16,8 @@ use crate::config::{
     BaselineConfig, ControllerConfig, PidConfig, PositionLoopConfig, ProposedConfig, ReferenceFilterConfig,
     SurfaceConfig,
 };
-use crate::design::DesignParams;
 use crate::error::ControllerError;
+use crate::paper::design::DesignParams;
 use crate::registry::BUILTIN;
 use crate::types::AirframeInfo;
 

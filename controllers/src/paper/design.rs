@@ -13,7 +13,7 @@
 //! | u_a_hat saturation | `fraction_i x axis authority_i` (yaw also capped in rad/s^2) | 6.5 m/s^2, 0.32, 0.32, 0.15 N m |
 //! | position loop kp_in | `min(7, min(k1) / 3)` (the cascade stays slower than the attitude loop) | 7 |
 //! | position loop acceleration limit | `min(max_accel, 0.9 sqrt((U1max/m)^2 - g^2))` | 15.26 m/s^2 (does not bind in the paper's runs) |
-//! | observer L0, K1, K2, Gamma | the appendix's stored gains when b and dt are the paper's; otherwise [`crate::synthesis`] | eqs. (41), (42) |
+//! | observer L0, K1, K2, Gamma | the appendix's stored gains when b and dt are the paper's; otherwise [`crate::paper::synthesis`] | eqs. (41), (42) |
 //!
 //! The axis authority is the mixer's real limit: `U1max/m - g` for z, `U2max/I1`, `U3max/I2`,
 //! `U4max/I3` for roll, pitch and yaw ([`AirframeInfo::limits`]). An airframe the model cannot
@@ -26,8 +26,8 @@ use crate::config::{
     BaselineConfig, ControllerConfig, ObserverConfig, PositionLoopConfig, ProposedConfig, SurfaceConfig,
 };
 use crate::error::ControllerError;
-use crate::model;
-use crate::synthesis::{self, ObserverDesign};
+use crate::paper::model;
+use crate::paper::synthesis::{self, ObserverDesign};
 use crate::types::AirframeInfo;
 
 /// The paper's control step, s (Ts = 0.0025 s).
@@ -85,7 +85,7 @@ pub struct DesignParams {
     /// Use the appendix's published observer gains when the airframe's input gains and the
     /// step are the paper's (otherwise, and when false, synthesise).
     pub published_observer_gains: bool,
-    /// The observer synthesis ([`crate::synthesis`]); its bandwidth is capped at
+    /// The observer synthesis ([`crate::paper::synthesis`]); its bandwidth is capped at
     /// `observer_step_bandwidth_product / dt`.
     pub observer: ObserverDesign,
     /// Cap of the observer bandwidth times the step.

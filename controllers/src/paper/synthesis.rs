@@ -424,7 +424,7 @@ pub fn certify(cfg: &ObserverConfig, b: [f64; 4], dt_s: f64) -> Certificate {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model;
+    use crate::paper::model;
     use crate::types::AirframeInfo;
 
     #[test]

@@ -3,10 +3,10 @@
 use crate::config::{BaselineConfig, ControllerConfig};
 use crate::controller::Controller;
 use crate::error::ControllerError;
-use crate::model;
-use crate::position::OuterLoop;
-use crate::proposed::channels;
-use crate::surface::{TerminalSurface, sig_pow};
+use crate::paper::model;
+use crate::paper::position::OuterLoop;
+use crate::paper::proposed::channels;
+use crate::paper::surface::{TerminalSurface, sig_pow};
 use crate::types::{Command, ControlInput};
 
 const TELEMETRY: [&str; 4] = ["s_z[m/s]", "s_roll[rad/s]", "s_pitch[rad/s]", "s_yaw[rad/s]"];

@@ -10,7 +10,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::config::ObserverConfig;
-use crate::model;
+use crate::paper::model;
 use crate::types::AirframeInfo;
 
 type Vec12 = SVector<f64, 12>;

@@ -3,12 +3,12 @@
 use crate::config::{ControllerConfig, ProposedConfig};
 use crate::controller::Controller;
 use crate::error::ControllerError;
-use crate::model;
-use crate::observer::FaultObserver;
-use crate::position::OuterLoop;
-use crate::rbf::RbfNetwork;
-use crate::rotor_dynamics::{YawActuator, YawCompensator};
-use crate::surface::{TerminalSurface, sig_pow_pair};
+use crate::paper::model;
+use crate::paper::observer::FaultObserver;
+use crate::paper::position::OuterLoop;
+use crate::paper::rbf::RbfNetwork;
+use crate::paper::rotor_dynamics::{YawActuator, YawCompensator};
+use crate::paper::surface::{TerminalSurface, sig_pow_pair};
 use crate::types::{Command, ControlInput, Measurement};
 
 /// Telemetry of the proposed controller, with units.
