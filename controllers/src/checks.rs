@@ -1,6 +1,9 @@
 //! Checks shared by the constructors of the alternative controllers (`geometric`, `px4`,
 //! `open_loop`, `external`): what an airframe must offer and what a setting must be.
 
+use std::fmt::Display;
+
+use crate::check::{Checked, Invalid};
 use crate::error::ControllerError;
 use crate::types::AirframeInfo;
 
@@ -93,47 +96,48 @@ pub fn control_dt(name: &str, control_dt_s: f64) -> Result<(), ControllerError> 
     }
 }
 
-/// An `InvalidConfig` error for `key` (dotted, below `controller.`).
-pub fn invalid(key: &str, reason: impl Into<String>) -> ControllerError {
-    ControllerError::InvalidConfig {
-        key: key.into(),
-        reason: reason.into(),
+// The settings' range checks, in the wording this crate's messages have always had ("must be a
+// positive finite number, got 0"; `crate::check` says "must be positive, got 0"), on the
+// vocabulary of `crate::check`: each gives a `Checked`, composes with `check::each`, and becomes
+// a `ControllerError::InvalidConfig` with `?`.
+
+/// `v` is finite and greater than zero.
+pub fn positive_number(key: impl Display, v: f64) -> Checked {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Invalid::new(key, format!("must be a positive finite number, got {v}")))
     }
 }
 
-/// Checks that every value of the optional setting `key` is positive and finite.
-pub fn positive_opt<const N: usize>(key: &str, v: Option<[f64; N]>) -> Result<(), ControllerError> {
-    if let Some(v) = v {
-        for (i, x) in v.iter().enumerate() {
-            if !(x.is_finite() && *x > 0.0) {
-                let key = if N == 1 { key.to_string() } else { format!("{key}[{i}]") };
-                return Err(invalid(&key, format!("must be a positive finite number, got {x}")));
-            }
-        }
+/// `v` is finite and not negative.
+pub fn non_negative_number(key: impl Display, v: f64) -> Checked {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(Invalid::new(
+            key,
+            format!("must be a non-negative finite number, got {v}"),
+        ))
     }
-    Ok(())
 }
 
-/// Checks a scalar setting: finite and within `[lo, hi]` (`lo` excluded when `open_lo`).
-pub fn in_range(key: &str, v: f64, lo: f64, hi: f64, open_lo: bool) -> Result<(), ControllerError> {
+/// `v` is finite.
+pub fn finite_number(key: impl Display, v: f64) -> Checked {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(Invalid::new(key, format!("must be finite, got {v}")))
+    }
+}
+
+/// `v` is finite and within `[lo, hi]` (`lo` excluded when `open_lo`).
+pub fn within(key: impl Display, v: f64, lo: f64, hi: f64, open_lo: bool) -> Checked {
     let ok = v.is_finite() && v <= hi && if open_lo { v > lo } else { v >= lo };
     if ok {
         Ok(())
     } else {
         let bracket = if open_lo { "(" } else { "[" };
-        Err(invalid(key, format!("must lie in {bracket}{lo}, {hi}], got {v}")))
+        Err(Invalid::new(key, format!("must lie in {bracket}{lo}, {hi}], got {v}")))
     }
-}
-
-/// Checks that every value of `v` is finite and non-negative.
-pub fn non_negative(key: &str, v: &[f64]) -> Result<(), ControllerError> {
-    for (i, x) in v.iter().enumerate() {
-        if !(x.is_finite() && *x >= 0.0) {
-            return Err(invalid(
-                &format!("{key}[{i}]"),
-                format!("must be a non-negative finite number, got {x}"),
-            ));
-        }
-    }
-    Ok(())
 }

@@ -2,8 +2,11 @@
 
 use thiserror::Error;
 
+use crate::check::Invalid;
+
 /// A controller could not be built or could not compute a command.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum ControllerError {
     /// No controller is registered under that name.
     #[error("unknown controller `{name}` (known: {known})")]
@@ -48,5 +51,19 @@ pub enum ControllerError {
         line: Option<usize>,
         /// What is wrong.
         reason: String,
+        /// The I/O error behind `reason`, when reading the file failed.
+        #[source]
+        source: Option<std::io::Error>,
     },
+}
+
+/// A setting out of its range is an [`ControllerError::InvalidConfig`] with the same key and
+/// reason ("invalid controller setting `key`: reason").
+impl From<Invalid> for ControllerError {
+    fn from(e: Invalid) -> Self {
+        Self::InvalidConfig {
+            key: e.key,
+            reason: e.reason,
+        }
+    }
 }

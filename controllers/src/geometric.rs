@@ -29,6 +29,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::authority;
+use crate::check;
 use crate::checks;
 use crate::controller::Controller;
 use crate::error::ControllerError;
@@ -102,12 +103,20 @@ impl GeometricGains {
     /// - tilt limit `min(45 deg, acos(1.1 m g / u1_max_n))`: full thrust still lifts 1.1 times the
     ///   weight at the limit.
     pub fn resolve(cfg: &GeometricConfig, af: &AirframeInfo, control_dt_s: f64) -> Result<Self, ControllerError> {
-        checks::positive_opt("geometric.k_x_1_s2", cfg.k_x_1_s2)?;
-        checks::positive_opt("geometric.k_v_1_s", cfg.k_v_1_s)?;
-        checks::positive_opt("geometric.k_r_1_s2", cfg.k_r_1_s2)?;
-        checks::positive_opt("geometric.k_omega_1_s", cfg.k_omega_1_s)?;
+        if let Some(v) = &cfg.k_x_1_s2 {
+            check::each("geometric.k_x_1_s2", v, checks::positive_number)?;
+        }
+        if let Some(v) = &cfg.k_v_1_s {
+            check::each("geometric.k_v_1_s", v, checks::positive_number)?;
+        }
+        if let Some(v) = &cfg.k_r_1_s2 {
+            check::each("geometric.k_r_1_s2", v, checks::positive_number)?;
+        }
+        if let Some(v) = &cfg.k_omega_1_s {
+            check::each("geometric.k_omega_1_s", v, checks::positive_number)?;
+        }
         if let Some(t) = cfg.max_tilt_deg {
-            checks::in_range("geometric.max_tilt_deg", t, 0.0, 80.0, true)?;
+            checks::within("geometric.max_tilt_deg", t, 0.0, 80.0, true)?;
         }
         let l = &af.limits;
         let torque_limit = [l.u2_max_nm, l.u3_max_nm, l.u4_max_nm];

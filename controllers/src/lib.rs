@@ -39,6 +39,7 @@ pub mod external;
 pub mod open_loop;
 
 // The interface every controller implements, and what the families share.
+pub mod check;
 pub mod config;
 pub mod controller;
 pub mod error;
@@ -65,8 +66,8 @@ mod readme_examples;
 #[cfg(test)]
 extern crate self as quadsim_controllers;
 
-pub use config::ControllerConfig;
 pub use controller::Controller;
-pub use design::DesignParams;
 pub use error::ControllerError;
+pub use paper::ItsmcConfig;
+pub use paper::design::DesignParams;
 pub use types::{AirframeInfo, Command, ControlInput, InputLimits, Measurement, Reference, RotorInfo};

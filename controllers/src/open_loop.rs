@@ -93,6 +93,7 @@ fn file_error(path: &str, line: Option<usize>, reason: impl Into<String>) -> Con
         path: path.into(),
         line,
         reason: reason.into(),
+        source: None,
     }
 }
 
@@ -107,8 +108,12 @@ impl OpenLoop {
             });
         }
         let path = cfg.file.display().to_string();
-        let text =
-            std::fs::read_to_string(&cfg.file).map_err(|e| file_error(&path, None, format!("cannot read: {e}")))?;
+        let text = std::fs::read_to_string(&cfg.file).map_err(|e| ControllerError::File {
+            path: path.clone(),
+            line: None,
+            reason: format!("cannot read: {e}"),
+            source: Some(e),
+        })?;
         Self::parse(&text, &path, cfg, af)
     }
 

@@ -51,6 +51,7 @@ use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::authority;
+use crate::check;
 use crate::checks;
 use crate::controller::Controller;
 use crate::error::ControllerError;
@@ -165,7 +166,7 @@ impl Px4Config {
             ("px4.mpc_z_vel_max_dn", self.mpc_z_vel_max_dn),
         ];
         for (key, v) in positive {
-            checks::positive_opt(key, Some([v]))?;
+            checks::positive_number(key, v)?;
         }
         let non_negative = [
             ("px4.mpc_xy_vel_i_acc", self.mpc_xy_vel_i_acc),
@@ -174,22 +175,27 @@ impl Px4Config {
             ("px4.mpc_z_vel_d_acc", self.mpc_z_vel_d_acc),
         ];
         for (key, v) in non_negative {
-            checks::in_range(key, v, 0.0, f64::MAX, false)?;
+            checks::within(key, v, 0.0, f64::MAX, false)?;
         }
-        checks::in_range("px4.mpc_tiltmax_air", self.mpc_tiltmax_air, 0.0, 89.0, true)?;
-        checks::in_range("px4.mpc_thr_max", self.mpc_thr_max, 0.0, 1.0, true)?;
-        checks::in_range("px4.mpc_thr_min", self.mpc_thr_min, 0.0, self.mpc_thr_max, false)?;
+        checks::within("px4.mpc_tiltmax_air", self.mpc_tiltmax_air, 0.0, 89.0, true)?;
+        checks::within("px4.mpc_thr_max", self.mpc_thr_max, 0.0, 1.0, true)?;
+        checks::within("px4.mpc_thr_min", self.mpc_thr_min, 0.0, self.mpc_thr_max, false)?;
         if let Some(h) = self.mpc_thr_hover {
-            checks::in_range("px4.mpc_thr_hover", h, self.mpc_thr_min, self.mpc_thr_max, true)?;
+            checks::within("px4.mpc_thr_hover", h, self.mpc_thr_min, self.mpc_thr_max, true)?;
         }
-        checks::in_range("px4.mc_yaw_weight", self.mc_yaw_weight, 0.0, 1.0, true)?;
-        checks::positive_opt("px4.mc_att_p", Some(self.mc_att_p))?;
-        checks::positive_opt("px4.mc_rate_max", Some(self.mc_rate_max))?;
-        checks::positive_opt("px4.mc_rate_p", Some(self.mc_rate_p))?;
-        checks::positive_opt("px4.mc_rate_k", Some(self.mc_rate_k))?;
-        checks::non_negative("px4.mc_rate_i", &self.mc_rate_i)?;
-        checks::non_negative("px4.mc_rate_d", &self.mc_rate_d)?;
-        checks::non_negative("px4.mc_rate_int_lim", &self.mc_rate_int_lim)
+        checks::within("px4.mc_yaw_weight", self.mc_yaw_weight, 0.0, 1.0, true)?;
+        check::each("px4.mc_att_p", &self.mc_att_p, checks::positive_number)?;
+        check::each("px4.mc_rate_max", &self.mc_rate_max, checks::positive_number)?;
+        check::each("px4.mc_rate_p", &self.mc_rate_p, checks::positive_number)?;
+        check::each("px4.mc_rate_k", &self.mc_rate_k, checks::positive_number)?;
+        check::each("px4.mc_rate_i", &self.mc_rate_i, checks::non_negative_number)?;
+        check::each("px4.mc_rate_d", &self.mc_rate_d, checks::non_negative_number)?;
+        check::each(
+            "px4.mc_rate_int_lim",
+            &self.mc_rate_int_lim,
+            checks::non_negative_number,
+        )?;
+        Ok(())
     }
 }
 

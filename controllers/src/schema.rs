@@ -5,19 +5,21 @@
 //! The schemas are derived (`schemars::JsonSchema`) from the typed configs the builders parse,
 //! so their doc comments and serde attributes are the documentation. Defaults are what the
 //! builders fill in: for the sections shared by the ITSMC controllers (`position`, `reference`,
-//! `surface`, `proposed`, `baseline`) that is [`ControllerConfig::for_airframe`], which depends on
+//! `surface`, `proposed`, `baseline`) that is [`ItsmcConfig::for_airframe`], which depends on
 //! the airframe and the control step, so the schema states them for the paper's airframe at
 //! 400 Hz and says so.
 
 use schemars::{Schema, SchemaGenerator, json_schema};
 use serde_json::{Map, Value};
 
-use crate::config::{
-    BaselineConfig, ControllerConfig, PidConfig, PositionLoopConfig, ProposedConfig, ReferenceFilterConfig,
-    SurfaceConfig,
-};
 use crate::error::ControllerError;
+use crate::paper::ItsmcConfig;
+use crate::paper::baseline::BaselineConfig;
 use crate::paper::design::DesignParams;
+use crate::paper::position::{PositionLoopConfig, ReferenceFilterConfig};
+use crate::paper::proposed::ProposedConfig;
+use crate::paper::surface::SurfaceConfig;
+use crate::pid::PidConfig;
 use crate::registry::BUILTIN;
 use crate::types::AirframeInfo;
 
@@ -88,8 +90,7 @@ pub fn section_schema(section: &str, generator: &mut SchemaGenerator) -> Option<
 /// The defaults a builder uses for `section`, as JSON (airframe-derived ones for the paper's
 /// airframe at [`DEFAULTS_CONTROL_DT_S`]).
 pub fn section_default(section: &str) -> Result<Option<Value>, ControllerError> {
-    let derived =
-        || ControllerConfig::for_airframe(&AirframeInfo::paper(), DEFAULTS_CONTROL_DT_S, &DesignParams::default());
+    let derived = || ItsmcConfig::for_airframe(&AirframeInfo::paper(), DEFAULTS_CONTROL_DT_S, &DesignParams::default());
     let to = |v: Result<Value, serde_json::Error>| {
         v.map(Some).map_err(|e| ControllerError::InvalidConfig {
             key: section.to_string(),
@@ -213,7 +214,7 @@ mod tests {
         );
     }
 
-    fn derive_paper() -> ControllerConfig {
-        ControllerConfig::for_airframe(&AirframeInfo::paper(), DEFAULTS_CONTROL_DT_S, &DesignParams::default()).unwrap()
+    fn derive_paper() -> ItsmcConfig {
+        ItsmcConfig::for_airframe(&AirframeInfo::paper(), DEFAULTS_CONTROL_DT_S, &DesignParams::default()).unwrap()
     }
 }

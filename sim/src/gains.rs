@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use quadsim_controllers::design::{self, DesignParams};
-use quadsim_controllers::{AirframeInfo, Controller, ControllerConfig, model, registry, synthesis};
+use quadsim_controllers::{AirframeInfo, Controller, ItsmcConfig, model, registry, synthesis};
 
 use crate::error::SimError;
 use crate::runner;
@@ -16,7 +16,7 @@ use crate::scenario::{self, Override, Scenario};
 
 /// Builds the scenario's controller for the plant constants `info` with the built-in
 /// registry: the proposed and baseline controllers derive their gains from the airframe
-/// (`ControllerConfig::for_airframe` with `[controller.design]`), explicit keys on top. `path`
+/// (`ItsmcConfig::for_airframe` with `[controller.design]`), explicit keys on top. `path`
 /// is unused (the scenario's `source` names it in errors).
 pub fn build_derived(sc: &Scenario, info: &AirframeInfo, _path: &Path) -> Result<Box<dyn Controller>, SimError> {
     runner::build_controller_for(sc, info, &registry::Registry::default())
@@ -73,7 +73,7 @@ pub fn gains_report(urdf: &Path, control_hz: f64, out: Option<&Path>) -> Result<
         path: urdf.to_path_buf(),
         source,
     };
-    let cfg = ControllerConfig::for_airframe(&info, dt, &DesignParams::default()).map_err(wrap)?;
+    let cfg = ItsmcConfig::for_airframe(&info, dt, &DesignParams::default()).map_err(wrap)?;
     let elapsed = start.elapsed();
     let authority = design::axis_authority(&info).map_err(wrap)?;
     let o = &cfg.proposed.observer;

@@ -25,6 +25,7 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
+use crate::check::Invalid;
 use crate::checks;
 use crate::controller::Controller;
 use crate::error::ControllerError;
@@ -67,13 +68,15 @@ impl ExternalConfig {
     /// Checks the settings; keys in errors are relative to `controller.`.
     pub fn validate(&self) -> Result<(), ControllerError> {
         if self.command.first().is_none_or(|c| c.is_empty()) {
-            return Err(checks::invalid(
+            return Err(Invalid::new(
                 "external.command",
                 "must name a program, e.g. [\"python3\", \"assets/controllers/hover.py\"]",
-            ));
+            )
+            .into());
         }
-        checks::in_range("external.timeout_s", self.timeout_s, 0.0, 3600.0, true)?;
-        checks::in_range("external.startup_timeout_s", self.startup_timeout_s, 0.0, 3600.0, true)
+        checks::within("external.timeout_s", self.timeout_s, 0.0, 3600.0, true)?;
+        checks::within("external.startup_timeout_s", self.startup_timeout_s, 0.0, 3600.0, true)?;
+        Ok(())
     }
 }
 

@@ -1,13 +1,40 @@
 //! The baseline ITSMC (the paper's "compared method", ref. 33, as paper-notes defines it).
 
-use crate::config::{BaselineConfig, ControllerConfig};
+use serde::{Deserialize, Serialize};
+
 use crate::controller::Controller;
 use crate::error::ControllerError;
+use crate::paper::ItsmcConfig;
 use crate::paper::model;
 use crate::paper::position::OuterLoop;
 use crate::paper::proposed::channels;
 use crate::paper::surface::{TerminalSurface, sig_pow};
 use crate::types::{Command, ControlInput};
+
+/// Baseline ITSMC (the paper's "compared method", ref. 33, as defined in paper-notes): the
+/// surface (27), a single reaching law `lambda s + h2 |s|^beta sgn(s)`, a nominal equivalent
+/// control on the measured signals; no RBF, no fault estimation, no compensation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(default, deny_unknown_fields)]
+pub struct BaselineConfig {
+    /// Linear reaching gain lambda per channel.
+    pub lambda: [f64; 4],
+    /// Gain h2 of the |s|^beta reaching term.
+    pub h2: [f64; 4],
+    /// Exponent 0 < beta < 1.
+    pub beta: f64,
+}
+
+impl Default for BaselineConfig {
+    fn default() -> Self {
+        Self {
+            lambda: [1.0; 4],
+            h2: [10.0; 4],
+            beta: 0.6,
+        }
+    }
+}
 
 const TELEMETRY: [&str; 4] = ["s_z[m/s]", "s_roll[rad/s]", "s_pitch[rad/s]", "s_yaw[rad/s]"];
 
@@ -26,7 +53,7 @@ pub struct BaselineItsmc {
 
 impl BaselineItsmc {
     /// Builds the controller from a validated configuration.
-    pub fn new(cfg: &ControllerConfig) -> Self {
+    pub fn new(cfg: &ItsmcConfig) -> Self {
         Self {
             cfg: cfg.baseline.clone(),
             outer: OuterLoop::new(&cfg.position, &cfg.reference),

@@ -1,4 +1,4 @@
-//! Airframe-aware gains: the whole [`ControllerConfig`] of the proposed controller, the baseline
+//! Airframe-aware gains: the whole [`ItsmcConfig`] of the proposed controller, the baseline
 //! and the observer derived from the airframe they fly and the control step, through the
 //! normalised design parameters of [`DesignParams`].
 //!
@@ -22,11 +22,20 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{
-    BaselineConfig, ControllerConfig, ObserverConfig, PositionLoopConfig, ProposedConfig, SurfaceConfig,
-};
+use crate::check::{self, Invalid};
 use crate::error::ControllerError;
+use crate::paper::ItsmcConfig;
+// The name under which the doc of `DesignParams`, and with it the generated scenario reference
+// (docs/scenario-reference.md, docs/scenario.schema.json), still cites `ItsmcConfig::for_airframe`;
+// drop it when those are regenerated with the doc naming `ItsmcConfig`.
+#[cfg(doc)]
+use crate::paper::ItsmcConfig as ControllerConfig;
+use crate::paper::baseline::BaselineConfig;
 use crate::paper::model;
+use crate::paper::observer::ObserverConfig;
+use crate::paper::position::PositionLoopConfig;
+use crate::paper::proposed::ProposedConfig;
+use crate::paper::surface::SurfaceConfig;
 use crate::paper::synthesis::{self, ObserverDesign};
 use crate::types::AirframeInfo;
 
@@ -85,7 +94,7 @@ pub struct DesignParams {
     /// Use the appendix's published observer gains when the airframe's input gains and the
     /// step are the paper's (otherwise, and when false, synthesise).
     pub published_observer_gains: bool,
-    /// The observer synthesis ([`crate::paper::synthesis`]); its bandwidth is capped at
+    /// The observer synthesis ([`crate::synthesis`]); its bandwidth is capped at
     /// `observer_step_bandwidth_product / dt`.
     pub observer: ObserverDesign,
     /// Cap of the observer bandwidth times the step.
@@ -128,25 +137,16 @@ impl Default for DesignParams {
     }
 }
 
-fn invalid(key: &str, reason: String) -> ControllerError {
-    ControllerError::InvalidConfig {
-        key: key.to_string(),
-        reason,
-    }
-}
-
 /// The axis authority in acceleration units: `U1max/m - g` (m/s^2), `U2max/I1`, `U3max/I2`,
 /// `U4max/I3` (rad/s^2); an error names the quantity the airframe lacks.
 pub fn axis_authority(af: &AirframeInfo) -> Result<[f64; 4], ControllerError> {
     let positive = |key: &str, v: f64| {
-        if v.is_finite() && v > 0.0 {
-            Ok(v)
-        } else {
-            Err(invalid(
-                key,
+        check::positive(key, v).map(|()| v).map_err(|e| {
+            Invalid::new(
+                e.key,
                 format!("must be positive and finite for the model-based controllers, got {v}"),
-            ))
-        }
+            )
+        })
     };
     let m = positive("vehicle.mass_kg", af.mass_kg)?;
     let g = positive("vehicle.gravity_m_s2", af.gravity_m_s2)?;
@@ -157,13 +157,14 @@ pub fn axis_authority(af: &AirframeInfo) -> Result<[f64; 4], ControllerError> {
     let u1 = positive("vehicle.limits.u1_max_n", l.u1_max_n)?;
     let climb = u1 / m - g;
     if climb <= 0.0 {
-        return Err(invalid(
+        return Err(Invalid::new(
             "vehicle.limits.u1_max_n",
             format!(
                 "the maximum thrust {u1} N does not exceed the weight {:.6} N: the airframe cannot hover with margin",
                 m * g
             ),
-        ));
+        )
+        .into());
     }
     Ok([
         climb,
@@ -236,10 +237,11 @@ pub fn observer_gains(af: &AirframeInfo, dt_s: f64, design: &DesignParams) -> Re
     if !certified(&gains, b, dt_s) {
         let cert = synthesis::certify(&gains, b, dt_s);
         if !cert.passes() {
-            return Err(invalid(
+            return Err(Invalid::new(
                 "proposed.observer",
                 format!("the observer gains fail their certificate:\n{}", cert.report()),
-            ));
+            )
+            .into());
         }
         remember_certified(&gains, b, dt_s);
     }
@@ -276,21 +278,22 @@ fn remember_certified(gains: &ObserverConfig, b: [f64; 4], dt_s: f64) {
     }
 }
 
-impl ControllerConfig {
+impl ItsmcConfig {
     /// The whole configuration with the gains derived from the airframe `af` at the control
-    /// step `control_dt_s` (see the module docs); `kind` and the `pid` section keep their
+    /// step `control_dt_s` (see the module docs); the `reference` section keeps its
     /// defaults. On the paper's airframe at 400 Hz with default `design` the proposed, baseline
     /// and observer gains equal the published ones.
     pub fn for_airframe(
         af: &AirframeInfo,
         control_dt_s: f64,
         design: &DesignParams,
-    ) -> Result<ControllerConfig, ControllerError> {
+    ) -> Result<ItsmcConfig, ControllerError> {
         if !(control_dt_s.is_finite() && control_dt_s > 0.0) {
-            return Err(invalid(
+            return Err(Invalid::new(
                 "rates.control_hz",
                 format!("control step {control_dt_s} s must be positive"),
-            ));
+            )
+            .into());
         }
         let authority = axis_authority(af)?;
         let [i1, i2, i3] = af.inertia_kg_m2;
@@ -308,8 +311,8 @@ impl ControllerConfig {
         ua_limit[3] = ua_limit[3].min(design.yaw_fault_accel_cap_rad_s2 * i3);
         let u1_per_m = af.limits.u1_max_n / af.mass_kg;
         let horizontal = (u1_per_m * u1_per_m - af.gravity_m_s2 * af.gravity_m_s2).sqrt();
-        let defaults = ControllerConfig::default();
-        let cfg = ControllerConfig {
+        let defaults = ItsmcConfig::default();
+        let cfg = ItsmcConfig {
             position: PositionLoopConfig {
                 kp_out: [design.position_kp_out; 2],
                 kp_in: [design
@@ -358,8 +361,8 @@ mod tests {
 
     #[test]
     fn the_paper_airframe_at_400_hz_gets_the_published_gains() {
-        let got = ControllerConfig::for_airframe(&AirframeInfo::paper(), PAPER_DT_S, &DesignParams::default()).unwrap();
-        let want = ControllerConfig::default();
+        let got = ItsmcConfig::for_airframe(&AirframeInfo::paper(), PAPER_DT_S, &DesignParams::default()).unwrap();
+        let want = ItsmcConfig::default();
         assert_eq!(got.surface, want.surface);
         assert_eq!(got.baseline, want.baseline);
         assert_eq!(got.reference, want.reference);
@@ -385,7 +388,7 @@ mod tests {
     fn another_step_or_airframe_synthesises_observer_gains_that_pass() {
         let d = DesignParams::default();
         let paper = AirframeInfo::paper();
-        let at_200 = ControllerConfig::for_airframe(&paper, 0.005, &d).unwrap();
+        let at_200 = ItsmcConfig::for_airframe(&paper, 0.005, &d).unwrap();
         assert_ne!(at_200.proposed.observer, ObserverConfig::default());
         let mut small = AirframeInfo::paper();
         small.mass_kg = 0.027;
@@ -394,7 +397,7 @@ mod tests {
         small.limits.u2_max_nm = 0.004;
         small.limits.u3_max_nm = 0.004;
         small.limits.u4_max_nm = 0.0005;
-        let c = ControllerConfig::for_airframe(&small, PAPER_DT_S, &d).unwrap();
+        let c = ItsmcConfig::for_airframe(&small, PAPER_DT_S, &d).unwrap();
         let cert = synthesis::certify(&c.proposed.observer, model::input_gains(&small), PAPER_DT_S);
         assert!(cert.passes(), "{}", cert.report());
         // The fault estimates may not exceed what the rotors can do about each axis, and keep
@@ -421,7 +424,7 @@ mod tests {
         for r in &mut af.rotors {
             r.time_constant_s = 0.04;
         }
-        let c = ControllerConfig::for_airframe(&af, PAPER_DT_S, &DesignParams::default()).unwrap();
+        let c = ItsmcConfig::for_airframe(&af, PAPER_DT_S, &DesignParams::default()).unwrap();
         assert!(
             c.surface.k1.iter().all(|k| (k - 12.5).abs() < 1e-12),
             "{:?}",
@@ -433,11 +436,11 @@ mod tests {
     fn an_airframe_without_hover_margin_is_an_error_naming_the_limit() {
         let mut af = AirframeInfo::paper();
         af.limits.u1_max_n = 7.0;
-        let err = ControllerConfig::for_airframe(&af, PAPER_DT_S, &DesignParams::default()).unwrap_err();
+        let err = ItsmcConfig::for_airframe(&af, PAPER_DT_S, &DesignParams::default()).unwrap_err();
         assert!(err.to_string().contains("vehicle.limits.u1_max_n"), "{err}");
         af.limits.u1_max_n = 14.5;
         af.inertia_kg_m2[1] = 0.0;
-        let err = ControllerConfig::for_airframe(&af, PAPER_DT_S, &DesignParams::default()).unwrap_err();
+        let err = ItsmcConfig::for_airframe(&af, PAPER_DT_S, &DesignParams::default()).unwrap_err();
         assert!(err.to_string().contains("inertia_kg_m2[1]"), "{err}");
     }
 }

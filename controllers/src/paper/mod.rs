@@ -6,6 +6,7 @@
 
 pub mod baseline;
 pub mod design;
+mod itsmc;
 pub mod model;
 pub mod observer;
 pub mod position;
@@ -14,3 +15,5 @@ pub mod rbf;
 pub mod rotor_dynamics;
 pub mod surface;
 pub mod synthesis;
+
+pub use itsmc::ItsmcConfig;

@@ -8,10 +8,90 @@
 //! control step.
 
 use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
 
-use crate::config::ObserverConfig;
 use crate::paper::model;
 use crate::types::AirframeInfo;
+
+/// Adaptive sliding-mode fault observer (8), (9), (14) on the 12-state augmented system (6).
+/// Defaults: the Appendix, eqs. (41), (42), and the Simulations section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(default, deny_unknown_fields)]
+pub struct ObserverConfig {
+    /// Observer gain L0 (12 x 8, rows), eq. (42).
+    pub l0: [[f64; 8]; 12],
+    /// K1 (4 x 8, rows) of the adaptive law (14), eq. (41).
+    pub k1: [[f64; 8]; 4],
+    /// K2 (4 x 8, rows) of the switching term (9); the paper prints K2 = K1.
+    pub k2: [[f64; 8]; 4],
+    /// Diagonal of the adaptation gain Gamma of (14).
+    pub gamma: [f64; 4],
+    /// Switching gain kappa of (9).
+    pub kappa: f64,
+    /// Boundary-layer constant delta of (9).
+    pub delta: f64,
+    /// Scale of the sensor-fault states: T_p = tp_scale [0; I4], so the observer state holds
+    /// f_s / tp_scale.
+    pub tp_scale: f64,
+}
+
+/// The paper's L0, eq. (42), in units of 1 (already multiplied by 1e4).
+const PAPER_L0: [[f64; 8]; 12] = {
+    let base: [[f64; 8]; 12] = [
+        [0.0223, 0.0, 0.0, 0.0, 0.0001, 0.0, 0.0, 0.0],
+        [0.0, 0.0224, 0.0, 0.0, 0.0, 0.0001, 0.0, 0.0],
+        [0.0, 0.0, 0.0224, 0.0, 0.0, 0.0, 0.0001, 0.0],
+        [0.0, 0.0, 0.0, 0.0224, 0.0, 0.0, 0.0, 0.0001],
+        [4.2140, 0.0, 0.0, 0.0, 0.0181, 0.0, 0.0, 0.0],
+        [0.0, 4.1982, 0.0, 0.0, 0.0, 0.0173, 0.0, 0.0],
+        [0.0, 0.0, 4.1982, 0.0, 0.0, 0.0, 0.0173, 0.0],
+        [0.0, 0.0, 0.0, 4.1994, 0.0, 0.0, 0.0, 0.0174],
+        [-0.0225, 0.0, 0.0, 0.0, 0.0001, 0.0, 0.0, 0.0],
+        [0.0, -0.022, 0.0, 0.0, 0.0, 0.0001, 0.0, 0.0],
+        [0.0, 0.0, -0.0225, 0.0, 0.0, 0.0, 0.0001, 0.0],
+        [0.0, 0.0, 0.0, -0.0225, 0.0, 0.0, 0.0, 0.0001],
+    ];
+    scale(base, 1e4)
+};
+
+/// The paper's K1 = K2, eq. (41), already multiplied by 1e6.
+const PAPER_K1: [[f64; 8]; 4] = {
+    let base: [[f64; 8]; 4] = [
+        [-0.0148, 0.0, 0.0, 0.0, 0.0009, 0.0, 0.0, 0.0],
+        [0.0, -3.779, 0.0, 0.0, 0.0, 0.2195, 0.0, 0.0],
+        [0.0, 0.0, -3.779, 0.0, 0.0, 0.0, 0.2195, 0.0],
+        [0.0, 0.0, 0.0, -1.8005, 0.0, 0.0, 0.0, 0.1045],
+    ];
+    scale(base, 1e6)
+};
+
+const fn scale<const R: usize>(mut m: [[f64; 8]; R], k: f64) -> [[f64; 8]; R] {
+    let mut i = 0;
+    while i < R {
+        let mut j = 0;
+        while j < 8 {
+            m[i][j] *= k;
+            j += 1;
+        }
+        i += 1;
+    }
+    m
+}
+
+impl Default for ObserverConfig {
+    fn default() -> Self {
+        Self {
+            l0: PAPER_L0,
+            k1: PAPER_K1,
+            k2: PAPER_K1,
+            gamma: [1.0, 0.0017, 0.0017, 0.0017],
+            kappa: 1e-7,
+            delta: 1e-3,
+            tp_scale: 150.0,
+        }
+    }
+}
 
 type Vec12 = SVector<f64, 12>;
 type Vec8 = SVector<f64, 8>;

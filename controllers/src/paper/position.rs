@@ -1,8 +1,99 @@
 //! Cascade position loop (38) and the attitude reference (39).
 
-use crate::config::{LowThrust, PositionLoopConfig, ReferenceFilterConfig};
+use serde::{Deserialize, Serialize};
+
 use crate::filter::DirtyDerivative;
 use crate::types::{AirframeInfo, Measurement, Reference};
+
+/// Cascade PID of eq. (38), for x and y:
+/// `Delta = kp_out (x_d - x) - x_dot`, `x_ddot_c = kp_in Delta + ki_in int(Delta) + kd_in Delta_dot`.
+///
+/// The paper gives only k_p = 2.5 and k_d = 7 (paper-notes: the PD law
+/// `x_ddot_c = 2.5 (x_d - x) - 7 x_dot`); the defaults kp_out = 2.5/7, kp_in = 7, ki = kd = 0
+/// are exactly that law written in the cascade form.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(default, deny_unknown_fields)]
+pub struct PositionLoopConfig {
+    /// Outer proportional gains (x, y), 1/s.
+    pub kp_out: [f64; 2],
+    /// Inner proportional gains (x, y), 1/s.
+    pub kp_in: [f64; 2],
+    /// Inner integral gains (x, y), 1/s^2.
+    pub ki_in: [f64; 2],
+    /// Inner derivative gains (x, y), dimensionless.
+    pub kd_in: [f64; 2],
+    /// Time constant of the dirty derivative of Delta, s.
+    pub derivative_tau_s: f64,
+    /// Limit on the commanded horizontal acceleration per axis, m/s^2.
+    pub max_accel_m_s2: f64,
+    /// Feed the reference's velocity (into Delta) and acceleration (into the command) forward
+    /// when the reference provides them (trajectories, linear waypoints); steps have none, so
+    /// the paper's runs are the same either way.
+    pub feedforward: bool,
+}
+
+impl Default for PositionLoopConfig {
+    fn default() -> Self {
+        Self {
+            kp_out: [2.5 / 7.0; 2],
+            kp_in: [7.0; 2],
+            ki_in: [0.0; 2],
+            kd_in: [0.0; 2],
+            derivative_tau_s: 0.05,
+            max_accel_m_s2: 20.0,
+            feedforward: true,
+        }
+    }
+}
+
+/// How the derivatives of the attitude reference of eq. (39) are formed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(default, deny_unknown_fields)]
+pub struct ReferenceFilterConfig {
+    /// Time constant of the first-order dirty derivative of phi_d and theta_d, s
+    /// (paper-notes: 0.05 s; 0.01 s causes a limit cycle).
+    pub tau_s: f64,
+    /// Also feed the second derivative of phi_d, theta_d forward (a dirty derivative of the
+    /// first). Off by default: the paper's (32) has x_ddot_d, but for steps it is zero.
+    pub feedforward_accel: bool,
+    /// What eq. (39) does when the applied thrust U1 it divides by falls below
+    /// `thrust_floor_fraction * m g` (paper-notes: the paper does not say; dividing by U1 = 0
+    /// sends the references to +-90 deg, and 0/0 gives NaN).
+    pub low_thrust: LowThrust,
+    /// The thrust floor of eq. (39) as a fraction of the weight m g, in (0, 1]. Default 0.5:
+    /// below half the weight the vehicle is not in the near-hover flight that (39) inverts.
+    pub thrust_floor_fraction: f64,
+    /// Tilt limit of the roll and pitch references, deg, in (0, 90): the asin arguments of
+    /// (39) are clipped to +-sin(max_tilt) instead of +-1, so a reference is never +-90 deg.
+    pub max_tilt_deg: f64,
+}
+
+/// Eq. (39) below the thrust floor (see [`ReferenceFilterConfig::low_thrust`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum LowThrust {
+    /// Divide by `max(U1, thrust_floor_fraction m g)`: the tilt that the floor thrust would
+    /// need (bounded, continuous in U1).
+    Floor,
+    /// Keep the last roll and pitch references computed with U1 at or above the floor (level
+    /// before the first one).
+    Hold,
+}
+
+impl Default for ReferenceFilterConfig {
+    fn default() -> Self {
+        Self {
+            tau_s: 0.05,
+            feedforward_accel: false,
+            low_thrust: LowThrust::Floor,
+            thrust_floor_fraction: 0.5,
+            max_tilt_deg: 60.0,
+        }
+    }
+}
 
 /// References of the four inner channels (z, roll, pitch, yaw) with their first and second
 /// time derivatives (m, rad and their rates).

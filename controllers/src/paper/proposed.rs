@@ -1,15 +1,72 @@
 //! The proposed integral terminal sliding mode fault-tolerant controller, eq. (32).
 
-use crate::config::{ControllerConfig, ProposedConfig};
+use serde::{Deserialize, Serialize};
+
 use crate::controller::Controller;
 use crate::error::ControllerError;
+use crate::paper::ItsmcConfig;
 use crate::paper::model;
-use crate::paper::observer::FaultObserver;
+use crate::paper::observer::{FaultObserver, ObserverConfig};
 use crate::paper::position::OuterLoop;
-use crate::paper::rbf::RbfNetwork;
+use crate::paper::rbf::{RbfConfig, RbfNetwork};
 use crate::paper::rotor_dynamics::{YawActuator, YawCompensator};
 use crate::paper::surface::{TerminalSurface, sig_pow_pair};
 use crate::types::{Command, ControlInput, Measurement};
+
+/// The proposed controller, eq. (32), with its RBF network (30)-(33) and observer (8)-(14).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(default, deny_unknown_fields)]
+pub struct ProposedConfig {
+    /// Linear reaching gain lambda per channel (paper-notes: 1).
+    pub lambda: [f64; 4],
+    /// Gain h1 of the |s|^alpha reaching term.
+    pub h1: [f64; 4],
+    /// Exponent alpha > 1.
+    pub alpha: f64,
+    /// Gain h2 of the |s|^beta reaching term.
+    pub h2: [f64; 4],
+    /// Exponent 0 < beta < 1.
+    pub beta: f64,
+    /// Subtract the estimated gyro fault from the measured rates (26).
+    pub compensate_sensor_faults: bool,
+    /// Subtract the estimated actuator fault in (32).
+    pub compensate_actuator_faults: bool,
+    /// On rotors with a motor lag, pre-filter the yaw torque with the inverse of the yaw
+    /// actuator (motor lag and rotor-acceleration reaction, module `rotor_dynamics`) and give
+    /// the observer the total applied yaw torque. No effect with ideal motors (paper plant).
+    pub compensate_rotor_dynamics: bool,
+    /// Saturation of the sensor-fault estimates used by the control law, per rate output
+    /// (z_dot in m/s, then p, q, r in rad/s). The paper bounds p, q by 5 and r by 0.25; the
+    /// z_dot bound is ours.
+    pub fs_limit: [f64; 4],
+    /// Saturation of the actuator-fault estimates used by the control law (tau_z in m/s^2,
+    /// U2..U4 in N m).
+    pub ua_limit: [f64; 4],
+    /// RBF network.
+    pub rbf: RbfConfig,
+    /// Fault observer.
+    pub observer: ObserverConfig,
+}
+
+impl Default for ProposedConfig {
+    fn default() -> Self {
+        Self {
+            lambda: [1.0; 4],
+            h1: [1.0; 4],
+            alpha: 1.2,
+            h2: [10.0; 4],
+            beta: 0.6,
+            compensate_sensor_faults: true,
+            compensate_actuator_faults: true,
+            compensate_rotor_dynamics: true,
+            fs_limit: [5.0, 5.0, 5.0, 0.25],
+            ua_limit: [6.5, 0.32, 0.32, 0.15],
+            rbf: RbfConfig::default(),
+            observer: ObserverConfig::default(),
+        }
+    }
+}
 
 /// Telemetry of the proposed controller, with units.
 const TELEMETRY: [&str; 16] = [
@@ -66,7 +123,7 @@ pub struct ProposedFtc {
 
 impl ProposedFtc {
     /// Builds the controller from a validated configuration.
-    pub fn new(cfg: &ControllerConfig) -> Self {
+    pub fn new(cfg: &ItsmcConfig) -> Self {
         Self {
             cfg: cfg.proposed.clone(),
             outer: OuterLoop::new(&cfg.position, &cfg.reference),
@@ -239,7 +296,7 @@ mod tests {
 
     #[test]
     fn reset_returns_to_the_initial_state() {
-        let cfg = ControllerConfig::default();
+        let cfg = ItsmcConfig::default();
         let fresh = commands(&mut ProposedFtc::new(&cfg), 400);
         let mut used = ProposedFtc::new(&cfg);
         commands(&mut used, 1000);
@@ -277,7 +334,7 @@ mod tests {
             yaw_rad: 0.1,
             ..Default::default()
         };
-        let mut c = ProposedFtc::new(&ControllerConfig::default());
+        let mut c = ProposedFtc::new(&ItsmcConfig::default());
         let mut clamped = [false; 4];
         for k in 0..2000u64 {
             let t = k as f64 / 400.0;

@@ -1,6 +1,29 @@
 //! Gaussian radial-basis-function network of eqs. (30), (31) with the adaptive law (33).
 
-use crate::config::RbfConfig;
+use serde::{Deserialize, Serialize};
+
+/// Gaussian RBF network (31) with adaptation (33); paper-notes fills the missing values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(default, deny_unknown_fields)]
+pub struct RbfConfig {
+    /// Centres c_j; node j sits at r_j = (c_j, c_j) in the (e, e_dot) plane.
+    pub centers: Vec<f64>,
+    /// Width sigma_j^2 (same for every node).
+    pub sigma_sq: f64,
+    /// Adaptation gain gamma_i per channel.
+    pub gamma: [f64; 4],
+}
+
+impl Default for RbfConfig {
+    fn default() -> Self {
+        Self {
+            centers: vec![-1.0, -0.5, 0.0, 0.5, 1.0],
+            sigma_sq: 7.5,
+            gamma: [2.0; 4],
+        }
+    }
+}
 
 /// Per-channel RBF approximator `g_i ~ W_i^T X_i(mu)`, `mu = (e_i, e_dot_i)`, node j centred at
 /// `(c_j, c_j)`, `X_ij = exp(-|mu - r_j|^2 / sigma^2)`, adapted by `W_dot = -gamma s X`.

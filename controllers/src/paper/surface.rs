@@ -1,6 +1,32 @@
 //! The integral terminal sliding surface of eq. (27).
 
-use crate::config::SurfaceConfig;
+use serde::{Deserialize, Serialize};
+
+/// Sliding surface (27): `s = e_dot + k1 e + k2 int(|e|^(q/p) sgn e)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(default, deny_unknown_fields)]
+pub struct SurfaceConfig {
+    /// k1 per channel, 1/s.
+    pub k1: [f64; 4],
+    /// k2 per channel.
+    pub k2: [f64; 4],
+    /// Numerator q of the terminal exponent (odd, q < p).
+    pub q: u32,
+    /// Denominator p of the terminal exponent (odd).
+    pub p: u32,
+}
+
+impl Default for SurfaceConfig {
+    fn default() -> Self {
+        Self {
+            k1: [25.0; 4],
+            k2: [0.1; 4],
+            q: 3,
+            p: 15,
+        }
+    }
+}
 
 /// `|x|^a sgn(x)` (the paper's `x^[a]`).
 #[inline]

@@ -42,8 +42,8 @@ use std::sync::{Mutex, OnceLock};
 
 use nalgebra::{DMatrix, SMatrix};
 
-use crate::config::ObserverConfig;
 use crate::error::ControllerError;
+use crate::paper::observer::ObserverConfig;
 
 type M4 = SMatrix<f64, 4, 4>;
 type M2 = SMatrix<f64, 2, 2>;

@@ -51,13 +51,14 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use serde_json::{Map, Value};
 
-use crate::config::ControllerConfig;
+use crate::check::Invalid;
 use crate::controller::Controller;
 use crate::error::ControllerError;
-use crate::paper::baseline::BaselineItsmc;
-use crate::paper::proposed::ProposedFtc;
-use crate::pid::{CascadePid, check_airframe};
 use crate::types::AirframeInfo;
+
+mod builtin;
+
+pub use builtin::BUILTIN;
 
 /// What a builder knows about the run it builds for.
 #[derive(Debug, Clone, Copy)]
@@ -183,10 +184,7 @@ fn dedup(mut v: Vec<&str>) -> Vec<&str> {
 }
 
 fn invalid(key: &str, reason: impl Into<String>) -> ControllerError {
-    ControllerError::InvalidConfig {
-        key: key.to_string(),
-        reason: reason.into(),
-    }
+    Invalid::new(key, reason).into()
 }
 
 /// Overlays `top` on `base`: objects merge recursively, everything else replaces.
@@ -218,138 +216,6 @@ fn from_value<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, Cont
         invalid(&key, e.into_inner().to_string())
     })
 }
-
-/// Sections of `[controller]` that the two ITSMC controllers share (`design` holds the
-/// normalised parameters the gains derive from, [`crate::paper::design::DesignParams`]).
-const ITSMC_SHARED: [&str; 4] = ["design", "position", "reference", "surface"];
-
-/// The full configuration of an ITSMC controller: the gains derived from the airframe and the
-/// control step ([`ControllerConfig::for_airframe`] with `[controller.design]`), then the
-/// scenario's explicit keys of its own section and the shared ones on top, key by key;
-/// validated.
-fn itsmc_config(p: &Params, kind: &str, ctx: &BuildContext<'_>) -> Result<ControllerConfig, ControllerError> {
-    let mut allowed = ITSMC_SHARED.to_vec();
-    allowed.push(kind);
-    p.only(kind, &allowed)?;
-    let design: crate::paper::design::DesignParams = p.section("design", &Default::default())?;
-    let d = ControllerConfig::for_airframe(ctx.airframe, ctx.control_dt_s, &design)?;
-    let cfg = ControllerConfig {
-        kind: kind.to_string(),
-        position: p.section("position", &d.position)?,
-        reference: p.section("reference", &d.reference)?,
-        surface: p.section("surface", &d.surface)?,
-        proposed: p.section("proposed", &d.proposed)?,
-        baseline: p.section("baseline", &d.baseline)?,
-        pid: d.pid,
-    };
-    cfg.validate()?;
-    Ok(cfg)
-}
-
-fn build_proposed(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
-    Ok(Box::new(ProposedFtc::new(&itsmc_config(p, "proposed", ctx)?)))
-}
-
-fn build_baseline(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
-    Ok(Box::new(BaselineItsmc::new(&itsmc_config(p, "baseline", ctx)?)))
-}
-
-fn build_pid(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
-    p.only("pid", &["pid"])?;
-    let cfg = ControllerConfig {
-        kind: "pid".into(),
-        pid: p.section("pid", &crate::config::PidConfig::default())?,
-        ..ControllerConfig::default()
-    };
-    cfg.pid.validate()?;
-    check_airframe(ctx.airframe)?;
-    Ok(Box::new(CascadePid::new(&cfg)))
-}
-
-/// Builders of the controllers whose settings are the single section `[controller.<name>]`.
-macro_rules! section_builder {
-    ($fn_name:ident, $name:literal, $cfg:ty, $ctrl:ty) => {
-        fn $fn_name(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
-            p.only($name, &[$name])?;
-            let cfg: $cfg = p.section($name, &<$cfg>::default())?;
-            Ok(Box::new(<$ctrl>::new(&cfg, ctx.airframe, ctx.control_dt_s)?))
-        }
-    };
-}
-
-section_builder!(
-    build_geometric,
-    "geometric",
-    crate::geometric::GeometricConfig,
-    crate::geometric::GeometricSe3
-);
-section_builder!(build_px4, "px4", crate::px4::Px4Config, crate::px4::Px4Cascade);
-section_builder!(
-    build_external,
-    "external",
-    crate::external::ExternalConfig,
-    crate::external::ExternalController
-);
-
-fn build_open_loop(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
-    p.only("open_loop", &["open_loop"])?;
-    let mut cfg: crate::open_loop::OpenLoopConfig = p.section("open_loop", &Default::default())?;
-    // The command file is relative to the scenario's folder.
-    if cfg.file.is_relative() {
-        cfg.file = ctx.base_dir.join(&cfg.file);
-    }
-    Ok(Box::new(crate::open_loop::OpenLoop::new(
-        &cfg,
-        ctx.airframe,
-        ctx.control_dt_s,
-    )?))
-}
-
-/// The built-in controllers.
-pub const BUILTIN: &[Entry] = &[
-    Entry {
-        name: "proposed",
-        description: "the paper's observer-based ITSMC fault-tolerant controller, eq. (32)",
-        sections: &["design", "position", "reference", "surface", "proposed"],
-        build: build_proposed,
-    },
-    Entry {
-        name: "baseline",
-        description: "ITSMC without fault estimation (the paper's compared method)",
-        sections: &["design", "position", "reference", "surface", "baseline"],
-        build: build_baseline,
-    },
-    Entry {
-        name: "pid",
-        description: "cascade PID (position, attitude, body rate) with gains scaled by the airframe's mass and inertia",
-        sections: &["pid"],
-        build: build_pid,
-    },
-    Entry {
-        name: "geometric",
-        description: "geometric tracking on SE(3) (Lee, Leok and McClamroch 2010), gains from the airframe's authority",
-        sections: &["geometric"],
-        build: build_geometric,
-    },
-    Entry {
-        name: "px4",
-        description: "PX4-style multicopter cascade (P position, PID velocity, quaternion P attitude, PID rates), PX4 defaults",
-        sections: &["px4"],
-        build: build_px4,
-    },
-    Entry {
-        name: "open_loop",
-        description: "plays rotor speeds or wrenches from a CSV file (system identification, replaying a log)",
-        sections: &["open_loop"],
-        build: build_open_loop,
-    },
-    Entry {
-        name: "external",
-        description: "a controller in another process (Python, MATLAB, ...) over the lock-step protocol of docs/controller-protocol.md",
-        sections: &["external"],
-        build: build_external,
-    },
-];
 
 /// A set of named controllers; [`Registry::default`] holds the built-ins, and
 /// [`Registry::with`] adds one, so alternative controllers can be flown side by side.
@@ -433,6 +299,7 @@ impl Registry {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::pid::{CascadePid, check_airframe};
     use serde_json::json;
 
     fn ctx(af: &AirframeInfo) -> BuildContext<'_> {
@@ -486,6 +353,7 @@ mod tests {
         // A builder called directly still refuses what it does not read.
         let p = Params::from_json(json!({ "surface": {} })).unwrap();
         let af = AirframeInfo::paper();
+        let build_pid = BUILTIN.iter().find(|e| e.name == "pid").expect("built in").build;
         let e = build_pid(&p, &ctx(&af)).err().expect("must fail").to_string();
         assert!(e.contains("surface") && e.contains("`pid`"), "{e}");
     }
@@ -503,12 +371,12 @@ mod tests {
     #[test]
     fn explicit_keys_override_defaults_and_the_rest_stay() {
         let p = Params::from_json(json!({ "proposed": { "h2": [5.0, 5.0, 5.0, 5.0] } })).unwrap();
-        let c: crate::config::ProposedConfig = p.section("proposed", &Default::default()).unwrap();
+        let c: crate::paper::proposed::ProposedConfig = p.section("proposed", &Default::default()).unwrap();
         assert_eq!(c.h2, [5.0; 4]);
-        assert_eq!(c.h1, crate::config::ProposedConfig::default().h1);
+        assert_eq!(c.h1, crate::paper::proposed::ProposedConfig::default().h1);
         // Integers are accepted for floats, as TOML writes them.
         let p = Params::from_json(json!({ "pid": { "max_tilt_deg": 20 } })).unwrap();
-        let c: crate::config::PidConfig = p.section("pid", &Default::default()).unwrap();
+        let c: crate::pid::PidConfig = p.section("pid", &Default::default()).unwrap();
         assert_eq!(c.max_tilt_deg, 20.0);
     }
 
@@ -516,8 +384,10 @@ mod tests {
     fn a_registered_entry_is_built_by_name() {
         fn hold(_: &Params, c: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
             let af = c.airframe.clone();
-            let mut cfg = ControllerConfig::default();
-            cfg.pid.max_tilt_deg = 10.0;
+            let cfg = crate::pid::PidConfig {
+                max_tilt_deg: 10.0,
+                ..Default::default()
+            };
             check_airframe(&af)?;
             Ok(Box::new(CascadePid::new(&cfg)))
         }

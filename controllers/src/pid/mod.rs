@@ -29,7 +29,10 @@
 //! direction their error pushes); the altitude integral also stops while `|z_dot|` exceeds
 //! `integral_max_speed_m_s`.
 
-use crate::config::{ControllerConfig, PidConfig};
+mod config;
+
+pub use config::{AltitudePidConfig, AttitudePConfig, PidConfig, RatePidConfig};
+
 use crate::controller::Controller;
 use crate::error::ControllerError;
 use crate::filter::DirtyDerivative;
@@ -121,8 +124,8 @@ pub struct CascadePid {
 
 impl CascadePid {
     /// Builds the controller from a validated configuration.
-    pub fn new(cfg: &ControllerConfig) -> Self {
-        let p = &cfg.pid;
+    pub fn new(cfg: &PidConfig) -> Self {
+        let p = cfg;
         let pos_dd = DirtyDerivative::new(p.position.derivative_tau_s);
         let rate_dd = DirtyDerivative::new(p.rate.derivative_tau_s);
         Self {
@@ -312,7 +315,6 @@ impl Controller for CascadePid {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::ControllerConfig;
     // The shared test plant; its motor lag is zero on these airframes (ideal rotors), so it
     // applies each wrench exactly, as these tests assume.
     use crate::testing::{CONTROL_DT, RigidBody, SUBSTEPS, crazyflie, kilo_quad};
@@ -369,7 +371,7 @@ mod tests {
         reference: Reference,
         duration_s: f64,
     ) -> Vec<Sample> {
-        let mut c = CascadePid::new(&ControllerConfig::default());
+        let mut c = CascadePid::new(&PidConfig::default());
         let mut body = start;
         let steps = (duration_s / CONTROL_DT).round() as u64;
         let mut out = Vec::with_capacity(steps as usize);
@@ -563,7 +565,7 @@ mod tests {
                 airframe: af,
                 applied_wrench: None,
             };
-            let Ok(Command::Wrench(u)) = CascadePid::new(&ControllerConfig::default()).update(&input) else {
+            let Ok(Command::Wrench(u)) = CascadePid::new(&PidConfig::default()).update(&input) else {
                 panic!("wrench expected")
             };
             let i = af.inertia_kg_m2;
@@ -579,7 +581,7 @@ mod tests {
     #[test]
     fn attitude_reference_respects_the_tilt_limit() {
         let af = kilo_quad();
-        let mut c = CascadePid::new(&ControllerConfig::default());
+        let mut c = CascadePid::new(&PidConfig::default());
         for (k, target) in [[100.0, 0.0], [-50.0, 80.0], [3.0, -200.0]].into_iter().enumerate() {
             let m = Measurement {
                 euler_rad: [0.0, 0.0, 0.4],
@@ -604,11 +606,11 @@ mod tests {
     }
 
     /// Every gain non-zero, so that every integral and filter carries state.
-    fn busy_config() -> ControllerConfig {
-        let mut cfg = ControllerConfig::default();
-        cfg.pid.position.ki_in = [0.3; 2];
-        cfg.pid.position.kd_in = [0.1; 2];
-        cfg.pid.rate.kd = [0.05; 3];
+    fn busy_config() -> PidConfig {
+        let mut cfg = PidConfig::default();
+        cfg.position.ki_in = [0.3; 2];
+        cfg.position.kd_in = [0.1; 2];
+        cfg.rate.kd = [0.05; 3];
         cfg
     }
 
@@ -649,7 +651,7 @@ mod tests {
     fn feedforward_changes_nothing_without_derivatives() {
         let on = busy_config();
         let mut off = busy_config();
-        off.pid.feedforward = false;
+        off.feedforward = false;
         assert_eq!(
             commands(&mut CascadePid::new(&on), 400),
             commands(&mut CascadePid::new(&off), 400)
@@ -675,8 +677,10 @@ mod tests {
                 ..Default::default()
             };
             for ff in [true, false] {
-                let mut cfg = ControllerConfig::default();
-                cfg.pid.feedforward = ff;
+                let cfg = PidConfig {
+                    feedforward: ff,
+                    ..PidConfig::default()
+                };
                 let mut c = CascadePid::new(&cfg);
                 let input = ControlInput {
                     time_s: 0.0,
@@ -689,7 +693,7 @@ mod tests {
                 };
                 c.update(&input).expect("command");
                 // Without feed-forward the loops damp the reference velocity as an error.
-                let (kp_in, kd_z) = (cfg.pid.position.kp_in, cfg.pid.altitude.kd);
+                let (kp_in, kd_z) = (cfg.position.kp_in, cfg.altitude.kd);
                 let v = reference.velocity_m_s;
                 let want = if ff {
                     reference.acceleration_m_s2
@@ -708,7 +712,7 @@ mod tests {
 
     #[test]
     fn reset_returns_to_the_initial_state() {
-        for cfg in [ControllerConfig::default(), busy_config()] {
+        for cfg in [PidConfig::default(), busy_config()] {
             let fresh = commands(&mut CascadePid::new(&cfg), 400);
             let mut used = CascadePid::new(&cfg);
             commands(&mut used, 1000);
@@ -775,7 +779,7 @@ mod tests {
         let outer = BTreeMap::from([("position", inner)]);
         let de: serde::de::value::MapDeserializer<'_, _, serde::de::value::Error> = outer.into_deserializer();
         let cfg = PidConfig::deserialize(de).expect("deserializes");
-        let expected = crate::config::PositionLoopConfig {
+        let expected = crate::paper::position::PositionLoopConfig {
             kp_out: [2.0, 2.0],
             ..PidConfig::default_position()
         };
