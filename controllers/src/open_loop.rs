@@ -38,6 +38,7 @@ pub const NAME: &str = "open_loop";
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum PlaybackCommand {
     /// U1 (N), U2, U3, U4 (N m).
     #[default]
@@ -50,6 +51,7 @@ pub enum PlaybackCommand {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum Interpolation {
     /// Linear in time.
     #[default]

@@ -22,6 +22,7 @@ const STDERR_DRAIN: Duration = Duration::from_millis(500);
 
 /// Why a read of one line failed.
 #[derive(Debug)]
+#[non_exhaustive]
 pub enum ReadError {
     /// No complete line within the timeout.
     Timeout,

@@ -47,6 +47,7 @@ pub const STEP_FIELDS: [&str; 27] = [
 
 /// The kind of command the child answers with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum CommandKind {
     /// Four numbers: U1 (N), U2, U3, U4 (N m).
     Wrench,
@@ -211,6 +212,7 @@ pub fn write_step(out: &mut Vec<u8>, input: &ControlInput<'_>) {
 
 /// What a step answer holds.
 #[derive(Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Answer {
     /// The numbers, in `values`.
     Values,

@@ -74,6 +74,7 @@ pub struct ReferenceFilterConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum LowThrust {
     /// Divide by `max(U1, thrust_floor_fraction m g)`: the tilt that the floor thrust would
     /// need (bounded, continuous in U1).

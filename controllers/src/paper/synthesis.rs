@@ -42,6 +42,8 @@ use std::sync::{Mutex, OnceLock};
 
 use nalgebra::{DMatrix, SMatrix};
 
+use crate::check::Invalid;
+use crate::checks::positive_number;
 use crate::error::ControllerError;
 use crate::paper::observer::ObserverConfig;
 
@@ -94,12 +96,7 @@ impl ObserverDesign {
             ("design.observer.gamma", self.gamma),
         ];
         for (key, v) in fields {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ControllerError::InvalidConfig {
-                    key: key.to_string(),
-                    reason: format!("must be a positive finite number, got {v}"),
-                });
-            }
+            positive_number(key, v)?;
         }
         Ok(())
     }
@@ -150,10 +147,7 @@ fn dare_filter(a: &M4, c: &M24, q: &M4, r: &M2) -> Option<(M4, usize)> {
 }
 
 fn synthesis_error(reason: String) -> ControllerError {
-    ControllerError::InvalidConfig {
-        key: "proposed.observer".to_string(),
-        reason,
-    }
+    Invalid::new("proposed.observer", reason).into()
 }
 
 /// Synthesises L0, K1 (= K2) and Gamma for input gains `b` = (1, 1/I1, 1/I2, 1/I3) at the

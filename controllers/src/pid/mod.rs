@@ -33,6 +33,7 @@ mod config;
 
 pub use config::{AltitudePidConfig, AttitudePConfig, PidConfig, RatePidConfig};
 
+use crate::check;
 use crate::controller::Controller;
 use crate::error::ControllerError;
 use crate::filter::DirtyDerivative;
@@ -88,8 +89,10 @@ pub fn check_airframe(af: &AirframeInfo) -> Result<(), ControllerError> {
         name: "pid".into(),
         reason,
     };
-    let positive = |v: f64| v.is_finite() && v > 0.0;
-    if !positive(af.mass_kg) || !af.inertia_kg_m2.iter().all(|&i| positive(i)) || !positive(af.gravity_m_s2) {
+    let physical = check::positive("mass_kg", af.mass_kg)
+        .and_then(|()| check::positive3("inertia_kg_m2", &af.inertia_kg_m2))
+        .and_then(|()| check::positive("gravity_m_s2", af.gravity_m_s2));
+    if physical.is_err() {
         return Err(fail(format!(
             "needs positive finite mass, inertia and gravity, got m = {} kg, I = {:?} kg m^2, g = {} m/s^2",
             af.mass_kg, af.inertia_kg_m2, af.gravity_m_s2

@@ -5,6 +5,7 @@
 //! `a = kp (p_d - p) - kd v` for position, `alpha = kp_att (angle_d - angle) - kd_att rate`
 //! for attitude, with the roll and pitch references of a small-angle thrust-vector mapping.
 
+use quadsim::controllers::check::{self, Checked, Invalid};
 use quadsim::controllers::registry::{BuildContext, Entry, Params};
 use quadsim::controllers::{Command, ControlInput, Controller, ControllerError};
 use serde::{Deserialize, Serialize};
@@ -72,28 +73,22 @@ impl Controller for PdHover {
     }
 }
 
+/// `[controller.pd_hover]` `key` is positive and finite: the rule of [`check::positive`], in this
+/// plugin's own words. A [`Checked`] error becomes a [`ControllerError`] with `?`.
+fn positive(key: &str, v: f64) -> Checked {
+    let key = format!("pd_hover.{key}");
+    check::positive(&key, v).map_err(|_| Invalid::new(key, format!("must be a positive finite number, got {v}")))
+}
+
 fn build(params: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
     params.only("pd_hover", &["pd_hover"])?;
     let p: PdHoverParams = params.section("pd_hover", &PdHoverParams::default())?;
-    let bad = |key: &str, v: f64| ControllerError::InvalidConfig {
-        key: format!("pd_hover.{key}"),
-        reason: format!("must be a positive finite number, got {v}"),
-    };
-    for (key, v) in [
-        ("position_wn_rad_s", p.position_wn_rad_s),
-        ("attitude_wn_rad_s", p.attitude_wn_rad_s),
-        ("damping", p.damping),
-        ("max_tilt_rad", p.max_tilt_rad),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(bad(key, v));
-        }
-    }
+    positive("position_wn_rad_s", p.position_wn_rad_s)?;
+    positive("attitude_wn_rad_s", p.attitude_wn_rad_s)?;
+    positive("damping", p.damping)?;
+    positive("max_tilt_rad", p.max_tilt_rad)?;
     if ctx.airframe.mass_kg <= 0.0 || ctx.airframe.inertia_kg_m2.iter().any(|i| *i <= 0.0) {
-        return Err(ControllerError::InvalidConfig {
-            key: String::new(),
-            reason: "pd_hover needs a positive mass and inertia".into(),
-        });
+        return Err(Invalid::new("", "pd_hover needs a positive mass and inertia").into());
     }
     Ok(Box::new(PdHover { p }))
 }
