@@ -38,6 +38,7 @@ pub const NAME: &str = "open_loop";
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum PlaybackCommand {
     /// U1 (N), U2, U3, U4 (N m).
     #[default]
@@ -50,6 +51,7 @@ pub enum PlaybackCommand {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum Interpolation {
     /// Linear in time.
     #[default]
@@ -93,6 +95,7 @@ fn file_error(path: &str, line: Option<usize>, reason: impl Into<String>) -> Con
         path: path.into(),
         line,
         reason: reason.into(),
+        source: None,
     }
 }
 
@@ -107,8 +110,12 @@ impl OpenLoop {
             });
         }
         let path = cfg.file.display().to_string();
-        let text =
-            std::fs::read_to_string(&cfg.file).map_err(|e| file_error(&path, None, format!("cannot read: {e}")))?;
+        let text = std::fs::read_to_string(&cfg.file).map_err(|e| ControllerError::File {
+            path: path.clone(),
+            line: None,
+            reason: format!("cannot read: {e}"),
+            source: Some(e),
+        })?;
         Self::parse(&text, &path, cfg, af)
     }
 

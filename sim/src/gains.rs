@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use quadsim_controllers::design::{self, DesignParams};
-use quadsim_controllers::{AirframeInfo, ControllerConfig, model, synthesis};
+use quadsim_controllers::{AirframeInfo, ItsmcConfig, model, synthesis};
 
 use crate::error::{Error, SimError};
 use crate::runner;
@@ -64,7 +64,7 @@ pub fn gains_report(urdf: &Path, control_hz: f64, out: Option<&Path>) -> Result<
         path: urdf.to_path_buf(),
         source,
     };
-    let cfg = ControllerConfig::for_airframe(&info, dt, &DesignParams::default()).map_err(wrap)?;
+    let cfg = ItsmcConfig::for_airframe(&info, dt, &DesignParams::default()).map_err(wrap)?;
     let elapsed = start.elapsed();
     let authority = design::axis_authority(&info).map_err(wrap)?;
     let o = &cfg.proposed.observer;

@@ -42,8 +42,10 @@ use std::sync::{Mutex, OnceLock};
 
 use nalgebra::{DMatrix, SMatrix};
 
-use crate::config::ObserverConfig;
+use crate::check::Invalid;
+use crate::checks::positive_number;
 use crate::error::ControllerError;
+use crate::paper::observer::ObserverConfig;
 
 type M4 = SMatrix<f64, 4, 4>;
 type M2 = SMatrix<f64, 2, 2>;
@@ -94,12 +96,7 @@ impl ObserverDesign {
             ("design.observer.gamma", self.gamma),
         ];
         for (key, v) in fields {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ControllerError::InvalidConfig {
-                    key: key.to_string(),
-                    reason: format!("must be a positive finite number, got {v}"),
-                });
-            }
+            positive_number(key, v)?;
         }
         Ok(())
     }
@@ -150,10 +147,7 @@ fn dare_filter(a: &M4, c: &M24, q: &M4, r: &M2) -> Option<(M4, usize)> {
 }
 
 fn synthesis_error(reason: String) -> ControllerError {
-    ControllerError::InvalidConfig {
-        key: "proposed.observer".to_string(),
-        reason,
-    }
+    Invalid::new("proposed.observer", reason).into()
 }
 
 /// Synthesises L0, K1 (= K2) and Gamma for input gains `b` = (1, 1/I1, 1/I2, 1/I3) at the
@@ -424,7 +418,7 @@ pub fn certify(cfg: &ObserverConfig, b: [f64; 4], dt_s: f64) -> Certificate {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model;
+    use crate::paper::model;
     use crate::types::AirframeInfo;
 
     #[test]
