@@ -25,11 +25,8 @@ use serde::{Deserialize, Serialize};
 use crate::check::{self, Invalid};
 use crate::error::ControllerError;
 use crate::paper::ItsmcConfig;
-// The name under which the doc of `DesignParams`, and with it the generated scenario reference
-// (docs/scenario-reference.md, docs/scenario.schema.json), still cites `ItsmcConfig::for_airframe`;
-// drop it when those are regenerated with the doc naming `ItsmcConfig`.
 #[cfg(doc)]
-use crate::paper::ItsmcConfig as ControllerConfig;
+use crate::paper::ItsmcConfig;
 use crate::paper::baseline::BaselineConfig;
 use crate::paper::model;
 use crate::paper::observer::ObserverConfig;
@@ -42,7 +39,7 @@ use crate::types::AirframeInfo;
 /// The paper's control step, s (Ts = 0.0025 s).
 pub const PAPER_DT_S: f64 = 0.0025;
 
-/// Normalised design parameters of [`ControllerConfig::for_airframe`]. The defaults reproduce
+/// Normalised design parameters of [`ItsmcConfig::for_airframe`]. The defaults reproduce
 /// the paper's gains on the paper's airframe at 400 Hz. Arrays of four are per channel
 /// (z, roll, pitch, yaw).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
