@@ -21,14 +21,17 @@ fn paper_quad() -> PathBuf {
 
 /// The rigid runs of `repro --plant rigid --airframe FILE` for the two fault scenarios.
 fn rigid_runs(airframe: &Path, out: &str) -> Vec<ReproRun> {
-    let res = repro::repro(&crate::common::session(), &ReproOptions {
-        out: temp_dir(out),
-        scenarios: vec!["sensor_fault".into(), "actuator_sensor_fault".into()],
-        plots: false,
-        overrides: Vec::new(),
-        rigid: true,
-        airframe: Some(airframe.to_path_buf()),
-    })
+    let res = repro::repro(
+        &crate::common::session(),
+        &ReproOptions {
+            out: temp_dir(out),
+            scenarios: vec!["sensor_fault".into(), "actuator_sensor_fault".into()],
+            plots: false,
+            overrides: Vec::new(),
+            rigid: true,
+            airframe: Some(airframe.to_path_buf()),
+        },
+    )
     .unwrap_or_else(|e| panic!("{}: {e}", airframe.display()));
     res.runs.into_iter().filter(|r| r.plant == "rigid").collect()
 }
@@ -150,7 +153,8 @@ fn no_built_in_controller_fails_on_the_anchor_airframes() {
                 ],
             );
             let info = quadsim::runner::build_plant(&sc).expect("plant").info;
-            let mut ctrl = quadsim::runner::build_controller_for(&sc, &info, crate::common::registry()).expect("controller builds");
+            let mut ctrl = quadsim::runner::build_controller_for(&sc, &info, crate::common::registry())
+                .expect("controller builds");
             let r = run(
                 &sc,
                 ctrl.as_mut(),
@@ -260,7 +264,8 @@ fn fly_random(path: &Path, what: &str, tau: f64, dir: &Path, i: usize) -> Result
     let info = quadsim::runner::build_plant(&sc)
         .map_err(|e| format!("{what}: {e}"))?
         .info;
-    let mut ctrl = quadsim::runner::build_controller_for(&sc, &info, crate::common::registry()).map_err(|e| format!("{what}: {e}"))?;
+    let mut ctrl = quadsim::runner::build_controller_for(&sc, &info, crate::common::registry())
+        .map_err(|e| format!("{what}: {e}"))?;
     let csv = dir.join(format!("random{i}.csv"));
     let r = run(
         &sc,

@@ -508,7 +508,8 @@ fn every_shipped_campaign_and_scenario_file_loads() {
     for e in std::fs::read_dir(root.join("assets/campaigns")).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
-            let plan = Plan::new(spec::load(&p, crate::common::registry()).unwrap_or_else(|e| panic!("{}: {e}", p.display())));
+            let plan =
+                Plan::new(spec::load(&p, crate::common::registry()).unwrap_or_else(|e| panic!("{}: {e}", p.display())));
             assert!(!plan.is_empty(), "{}", p.display());
             campaigns += 1;
         }

@@ -24,11 +24,7 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "paper_actuator_sensor_fault.toml",
         include_str!("../../assets/scenarios/paper_actuator_sensor_fault.toml"),
     ),
-    (
-        "hover",
-        "hover.toml",
-        include_str!("../../assets/scenarios/hover.toml"),
-    ),
+    ("hover", "hover.toml", include_str!("../../assets/scenarios/hover.toml")),
     (
         "step_response",
         "step_response.toml",
@@ -78,7 +74,9 @@ pub struct Builtins;
 impl Resolver for Builtins {
     fn resolve(&self, name: &str) -> Option<(Cow<'static, str>, PathBuf)> {
         let (file, text) = builtin(name)?;
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios").join(file);
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/scenarios")
+            .join(file);
         Some((Cow::Borrowed(text), path))
     }
 

@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, SimError};
 use crate::plots::{self, Series};
 use crate::runner::{RunReport, Status};
-use crate::session::{Job, Session};
 use crate::scenario::{self, Override, Scenario};
 use crate::scene::SceneDescription;
+use crate::session::{Job, Session};
 
 /// The flagship's built-in scenario.
 pub const SCENARIO: &str = "obstacle_gusts";
@@ -262,7 +262,11 @@ fn check_controllers(session: &Session<'_>, controllers: &[String]) -> Result<()
         })
     };
     if controllers.is_empty() || controllers.len() > MAX_CONTROLLERS {
-        return Err(bad(format!("give 1 to {MAX_CONTROLLERS} controllers, got {}", controllers.len())).into());
+        return Err(bad(format!(
+            "give 1 to {MAX_CONTROLLERS} controllers, got {}",
+            controllers.len()
+        ))
+        .into());
     }
     for (i, c) in controllers.iter().enumerate() {
         session.registry.get(c).map_err(|e| bad(e.to_string()))?;

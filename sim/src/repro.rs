@@ -19,8 +19,8 @@ use crate::metrics::Metrics;
 use crate::plots::{self, Marks, Series};
 use crate::repro_manifest::{Manifest, ManifestRun, ReproStatus};
 use crate::runner::{self, RunReport, Status};
-use crate::session::{Job, Session};
 use crate::scenario::{self, Override, Scenario};
+use crate::session::{Job, Session};
 use crate::summary::{FileStamp, write_json};
 use crate::tables;
 

@@ -22,7 +22,13 @@ use crate::summary::{FileStamp, Provenance, Summary};
 
 /// The files [`Session::run_job`] writes into a run folder (the log ones unless `log.mode =
 /// "summary"`).
-pub const RUN_FOLDER_FILES: [&str; 5] = ["scenario.toml", "log.csv", "log.columns.json", "summary.json", "scene.json"];
+pub const RUN_FOLDER_FILES: [&str; 5] = [
+    "scenario.toml",
+    "log.csv",
+    "log.columns.json",
+    "summary.json",
+    "scene.json",
+];
 
 /// What every run of a process is flown with.
 #[derive(Debug, Clone, Copy)]

@@ -25,8 +25,6 @@ use serde::{Deserialize, Serialize};
 use crate::check::{self, Invalid};
 use crate::error::ControllerError;
 use crate::paper::ItsmcConfig;
-#[cfg(doc)]
-use crate::paper::ItsmcConfig;
 use crate::paper::baseline::BaselineConfig;
 use crate::paper::model;
 use crate::paper::observer::ObserverConfig;

@@ -74,7 +74,10 @@ fn the_plugin_is_listed_beside_the_builtins() {
 
 /// Runs `custom-quadsim` with `args`; returns (exit code, stdout, stderr).
 fn custom(args: &[&std::ffi::OsStr]) -> (Option<i32>, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_custom-quadsim")).args(args).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_custom-quadsim"))
+        .args(args)
+        .output()
+        .unwrap();
     (
         out.status.code(),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -166,9 +169,18 @@ fn the_main_job_flies_the_plugin_beside_a_builtin() {
     assert_eq!(code, Some(0), "{err}");
     assert!(table.contains("| pd_hover |") && table.contains("| pid |"), "{table}");
     assert_eq!(json(&dir.join("pd_hover/summary.json"))["controller"], "pd_hover");
-    assert!(std::fs::read_to_string(dir.join("metrics.md")).unwrap().contains("pid vs pd_hover"));
+    assert!(
+        std::fs::read_to_string(dir.join("metrics.md"))
+            .unwrap()
+            .contains("pid vs pd_hover")
+    );
     // An unknown name is refused before anything flies.
-    let (code, _, err) = custom(&["--controllers".as_ref(), "pid,nope".as_ref(), "--out".as_ref(), dir.join("x").as_os_str()]);
+    let (code, _, err) = custom(&[
+        "--controllers".as_ref(),
+        "pid,nope".as_ref(),
+        "--out".as_ref(),
+        dir.join("x").as_os_str(),
+    ]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("nope") && err.contains("pd_hover"), "{err}");
 }

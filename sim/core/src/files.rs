@@ -162,7 +162,6 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Sim
     write_atomic(path, (text + "\n").as_bytes())
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

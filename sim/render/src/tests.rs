@@ -32,9 +32,7 @@ fn renderer(width: u32, height: u32) -> Option<Renderer> {
 }
 
 fn golden_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("sim/src/render/golden")
-        .join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("src/golden").join(name)
 }
 
 const RED: [f32; 4] = [0.9, 0.1, 0.1, 1.0];

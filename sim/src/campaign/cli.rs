@@ -8,9 +8,9 @@ use std::path::PathBuf;
 use super::execute::{ExecOptions, ExecSummary, execute};
 use super::expand::Plan;
 use super::flight::from_registry;
-use crate::session::Session;
 use super::merge::{MergeOutput, merge};
 use super::{CampaignError, Shard, spec};
+use crate::session::Session;
 
 /// `quadsim campaign ...`.
 #[derive(Debug, clap::Args)]

@@ -224,7 +224,14 @@ mod tests {
 
     fn plan(text: &str) -> Plan {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/campaigns");
-        Plan::new(super::super::spec::load_str(text, &dir.join("t.toml"), &quadsim_controllers::registry::Registry::default()).unwrap())
+        Plan::new(
+            super::super::spec::load_str(
+                text,
+                &dir.join("t.toml"),
+                &quadsim_controllers::registry::Registry::default(),
+            )
+            .unwrap(),
+        )
     }
 
     const TEXT: &str = r#"

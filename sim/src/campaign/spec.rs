@@ -289,9 +289,7 @@ pub fn load_str(text: &str, path: &Path, registry: &Registry) -> Result<Campaign
         let sc = probe(&[o]).map_err(|e| key_error(format!("controllers[{i}]"), e.to_string()))?;
         // The controller must exist and accept its parameters on the base scenario's airframe.
         crate::runner::build_plant(&sc)
-            .and_then(|built| {
-                crate::runner::build_controller_for(&sc, &built.info, registry)
-            })
+            .and_then(|built| crate::runner::build_controller_for(&sc, &built.info, registry))
             .map_err(|e| key_error(format!("controllers[{i}]"), e.to_string()))?;
         if spec.controllers[..i].contains(c) {
             return Err(key_error(format!("controllers[{i}]"), format!("`{c}` is listed twice")));

@@ -14,11 +14,11 @@ use clap::{Parser, Subcommand};
 use quadsim_controllers::registry::Registry;
 
 use crate::progress::Progress;
-use crate::session::{self, Job, Session};
 use crate::replay::VideoArgs;
 use crate::repro::{self, ReproOptions};
 use crate::runner::{self, Status};
 use crate::scenario::{self, Override};
+use crate::session::{self, Job, Session};
 use crate::{Error, SimError, plots};
 
 /// Set by SIGINT or SIGTERM; runs end with status `interrupted` at their next control step.
@@ -291,9 +291,7 @@ enum ReproPlant {
 }
 
 fn overrides(set: &[String]) -> Result<Vec<Override>, Error> {
-    set.iter()
-        .map(|s| s.parse::<Override>().map_err(Error::from))
-        .collect()
+    set.iter().map(|s| s.parse::<Override>().map_err(Error::from)).collect()
 }
 
 /// Failure of a command: an input error (exit 2), a crashed vehicle or diverged state (exit 3:
@@ -429,12 +427,7 @@ fn render_with_run(
 }
 
 #[cfg(not(feature = "render"))]
-fn render_with_run(
-    _: &Session<'_>,
-    _: &Job<'_>,
-    _: &VideoArgs,
-    _: &std::path::Path,
-) -> Result<session::Done, Failure> {
+fn render_with_run(_: &Session<'_>, _: &Job<'_>, _: &VideoArgs, _: &std::path::Path) -> Result<session::Done, Failure> {
     Err(no_render())
 }
 

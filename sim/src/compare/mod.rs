@@ -6,18 +6,18 @@
 
 mod score;
 
+use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use serde::Serialize;
 
 pub use score::{Recovery, Scores, score};
 
 use crate::error::Error;
-use crate::session::{self, Job, Session};
 use crate::metrics::AxisErrors;
 use crate::plots::{self, Series};
 use crate::runner::Status;
 use crate::scenario::{self, Override};
+use crate::session::{self, Job, Session};
 
 /// What to compare.
 pub struct CompareOptions<'a> {
@@ -134,7 +134,9 @@ pub fn compare(session: &Session<'_>, opts: &CompareOptions<'_>) -> Result<Flown
             dir: &dir,
             record: true,
         };
-        session.with_progress(crate::progress::Progress::Quiet).run_job(&job, &mut [])
+        session
+            .with_progress(crate::progress::Progress::Quiet)
+            .run_job(&job, &mut [])
     })?;
     let window_s = runs
         .first()

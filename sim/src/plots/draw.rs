@@ -172,13 +172,7 @@ fn legend_layout(area: &Area<'_>, keys: &[Key<'_>], width: u32) -> Vec<(i32, i32
 }
 
 /// Draws the legend strip; the edge-marker key only when some samples were `clipped`.
-fn legend(
-    area: &Area<'_>,
-    keys: &[Key<'_>],
-    layout: &[(i32, i32)],
-    clipped: bool,
-    path: &Path,
-) -> Result<(), Error> {
+fn legend(area: &Area<'_>, keys: &[Key<'_>], layout: &[(i32, i32)], clipped: bool, path: &Path) -> Result<(), Error> {
     let text = legend_text();
     for (k, &(x, row)) in keys.iter().zip(layout) {
         let y = LEGEND_ROW_PX as i32 / 2 + 4 + row * LEGEND_ROW_PX as i32;

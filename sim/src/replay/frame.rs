@@ -52,9 +52,9 @@ struct Cols {
 fn col(log: &Recording, name: &str) -> Result<usize, Error> {
     log.index(name).ok_or_else(|| {
         Error::from(SimError::RunFile {
-        path: "log.csv".into(),
-        what: "run log",
-        message: format!("no column `{name}`"),
+            path: "log.csv".into(),
+            what: "run log",
+            message: format!("no column `{name}`"),
         })
     })
 }

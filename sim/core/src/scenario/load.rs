@@ -357,7 +357,11 @@ obstacles = [
 
     fn load_with(sets: &[&str]) -> Result<Scenario, ScenarioError> {
         let o: Vec<Override> = sets.iter().map(|s| s.parse().unwrap()).collect();
-        load_str(TEXT, Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/t.toml")), &o)
+        load_str(
+            TEXT,
+            Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/t.toml")),
+            &o,
+        )
     }
 
     #[test]

@@ -507,14 +507,14 @@ pub fn markdown(root: &Value) -> String {
     let mut s = String::from(
         "# Scenario key reference\n\n\
          <!-- Generated from the scenario types by `quadsim schema --markdown` \
-         (sim/src/scenario/reference.rs); do not edit by hand. -->\n\n\
+         (sim/core/src/scenario/reference.rs); do not edit by hand. -->\n\n\
          Every key a scenario file accepts, generated from the types the loader reads (the same \
          source as the JSON Schema [`scenario.schema.json`](scenario.schema.json)). Keys are \
          dotted as `--set` takes them; `[]` stands for an element of an array \
          (`--set 'faults.rotor[0].start_s=6'`). Unknown keys are errors. The unit column is the \
          unit the key's name states (`_m_s` is m/s, `_hz` Hz, ...); where a name states none, the \
          meaning says it. \"allowed\" lists the values and the ranges the loader checks (with \
-         the constant of `sim/src/limits.rs` where one applies); `quadsim check` reports the \
+         the constant of `sim/core/src/limits.rs` where one applies); `quadsim check` reports the \
          first violation with its key.\n",
     );
     for t in tables(root) {

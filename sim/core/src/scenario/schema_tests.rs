@@ -91,7 +91,11 @@ fn shipped() -> Vec<(String, String)> {
 fn every_key_of_every_shipped_scenario_is_documented() {
     let documented = reference::keys(&schema());
     let shipped = shipped();
-    assert!(shipped.len() >= 10, "found {} scenarios in assets/scenarios", shipped.len());
+    assert!(
+        shipped.len() >= 10,
+        "found {} scenarios in assets/scenarios",
+        shipped.len()
+    );
     for (name, text) in shipped {
         let table: Table = toml::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
         let mut keys = Vec::new();

@@ -154,7 +154,9 @@ mod tests {
         assert!(toml::from_str::<VideoConfig>("camera = \"sideways\"").is_err());
         assert!("sideways".parse::<CameraKind>().is_err());
         for (kind, names) in CameraKind::NAMES {
-            let serde_name: CameraKind = toml::from_str::<VideoConfig>(&format!("camera = \"{}\"", names[0])).unwrap().camera;
+            let serde_name: CameraKind = toml::from_str::<VideoConfig>(&format!("camera = \"{}\"", names[0]))
+                .unwrap()
+                .camera;
             assert_eq!(serde_name, kind, "the canonical name is serde's");
         }
     }

@@ -317,7 +317,9 @@ mod tests {
     use super::*;
 
     fn asset(name: &str) -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/meshes").join(name)
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../assets/meshes")
+            .join(name)
     }
 
     /// A path in the temp folder unique to this process and test.
