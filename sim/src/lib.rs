@@ -65,7 +65,7 @@ pub use quadsim_render as render;
 pub use quadsim_render::video;
 
 /// Scenarios: the core's [`quadsim_core::scenario`] module, with the built-in scenarios of this
-/// crate ([`load`] resolves their names, [`BUILTIN`] lists them).
+/// crate ([`crate::builtin::load`] resolves their names, [`crate::builtin::BUILTIN`] lists them).
 pub mod scenario {
     pub use crate::builtin::{BUILTIN, Builtins, builtin, load};
     pub use quadsim_core::scenario::*;

@@ -470,24 +470,7 @@ fn render_repro(_: &repro::ReproOutput, _: &std::path::Path, _: &VideoArgs) -> R
     Err(no_render())
 }
 
-fn run_repro(
-    session: &Session<'_>,
-    out: PathBuf,
-    scenarios: Vec<String>,
-    set: &[String],
-    no_plots: bool,
-    rigid: bool,
-    airframe: Option<PathBuf>,
-    render: Option<&VideoArgs>,
-) -> Result<(), Failure> {
-    let opts = ReproOptions {
-        airframe,
-        out,
-        scenarios,
-        plots: !no_plots,
-        overrides: overrides(set)?,
-        rigid,
-    };
+fn run_repro(session: &Session<'_>, opts: ReproOptions, render: Option<&VideoArgs>) -> Result<(), Failure> {
     eprintln!("quadsim repro: running the paper's scenarios with the proposed and the baseline controller ...");
     let res = repro::repro(session, &opts)?;
     println!("{}", res.tables);
@@ -673,12 +656,14 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             video,
         }) => run_repro(
             session,
-            out,
-            scenario,
-            &set,
-            no_plots,
-            plant == ReproPlant::Rigid,
-            airframe,
+            ReproOptions {
+                airframe,
+                out,
+                scenarios: scenario,
+                plots: !no_plots,
+                overrides: overrides(&set)?,
+                rigid: plant == ReproPlant::Rigid,
+            },
             render.then_some(&video),
         ),
         Some(Command::Gains {

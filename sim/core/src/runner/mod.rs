@@ -62,7 +62,7 @@ impl Status {
 }
 
 /// Options of one [`run`].
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct RunOptions<'a> {
     /// Write the log here as the run goes (its folder must exist).
     pub csv: Option<&'a Path>,
@@ -71,16 +71,6 @@ pub struct RunOptions<'a> {
     pub record: bool,
     /// Stop the run (status `interrupted`) once this flag is set, e.g. by a signal handler.
     pub cancel: Option<&'a AtomicBool>,
-}
-
-impl Default for RunOptions<'_> {
-    fn default() -> Self {
-        Self {
-            csv: None,
-            record: false,
-            cancel: None,
-        }
-    }
 }
 
 /// The outcome of one run.

@@ -31,7 +31,7 @@ pub use video::{CameraKind, DEFAULT_FIXED_EYE_M, DEFAULT_FOV_DEG, VideoConfig};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
-    /// The file the scenario was read from (set by [`load`]; names it in errors).
+    /// The file the scenario was read from (set by [`load_str`] and [`load_with`]; names it in errors).
     #[serde(skip)]
     pub source: std::path::PathBuf,
     /// Short name (default: the file stem); used for output folders.
