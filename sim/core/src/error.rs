@@ -113,24 +113,3 @@ impl SimError {
         )
     }
 }
-
-/// The error of building the rigid plant, blamed on the right file: an obstacle on the scenario
-/// (with its dotted key), anything else on the airframe. The call site in
-/// `runner::build_plant` is `RigidPlant::new(..).map_err(|e| plant_error(scenario, &path, e))`.
-pub fn plant_error(
-    scenario: &crate::scenario::Scenario,
-    airframe: &std::path::Path,
-    e: crate::plant::RigidPlantError,
-) -> SimError {
-    match e {
-        crate::plant::RigidPlantError::Obstacle { key, reason } => SimError::Scenario(ScenarioError::Key {
-            path: scenario.source.clone(),
-            key,
-            reason,
-        }),
-        source => SimError::Plant {
-            path: airframe.to_path_buf(),
-            source,
-        },
-    }
-}

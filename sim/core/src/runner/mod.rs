@@ -194,7 +194,7 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
                 scenario.vehicle.gravity_m_s2,
                 1.0 / physics_hz,
             )
-            .map_err(|e| crate::error::plant_error(scenario, &path, e))?;
+            .map_err(|e| plant_error(scenario, &path, e))?;
             if scenario.plant.rigid.start_at_hover_speed {
                 let mut w = vec![0.0; af.rotors.len()];
                 plant
@@ -209,6 +209,26 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
                 physics_hz,
             })
         }
+    }
+}
+
+/// The error of building the rigid plant, blamed on the right file: an obstacle on the scenario
+/// (with its dotted key), anything else on the airframe.
+fn plant_error(
+    scenario: &crate::scenario::Scenario,
+    airframe: &std::path::Path,
+    e: crate::plant::RigidPlantError,
+) -> SimError {
+    match e {
+        crate::plant::RigidPlantError::Obstacle { key, reason } => SimError::Scenario(crate::ScenarioError::Key {
+            path: scenario.source.clone(),
+            key,
+            reason,
+        }),
+        source => SimError::Plant {
+            path: airframe.to_path_buf(),
+            source,
+        },
     }
 }
 
