@@ -15,12 +15,12 @@ pub enum Error {
     #[error(transparent)]
     Sim(#[from] SimError),
     /// A frame or video could not be rendered or written.
-    #[error("{path}: cannot render: {reason}")]
+    #[error("{path}: cannot render: {source}")]
     Render {
         /// The file.
         path: PathBuf,
-        /// The cause, as the renderer or encoder said it.
-        reason: String,
+        /// The cause: the renderer's, the encoder's, a mesh's, or what went wrong around them.
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// A video option (command line or `[video]`) is out of range; the key is the option name.
     #[error("video option {0}")]

@@ -208,7 +208,7 @@ fn run_and_render(
         let video = renderer.join().unwrap_or_else(|_| {
             Err(Error::Render {
                 path: mp4.to_path_buf(),
-                reason: "the render thread panicked".into(),
+                source: "the render thread panicked".into(),
             })
         });
         (done, video)

@@ -101,7 +101,7 @@ impl<'a> FrameBuilder<'a> {
                 VisualShape::Mesh { path, scale } => {
                     let m = crate::world::load_mesh(path).map_err(|e| Error::Render {
                         path: path.clone(),
-                        reason: e.to_string(),
+                        source: Box::new(e),
                     })?;
                     let id = renderer.add_mesh(MeshSource::Triangles {
                         vertices: m.vertices.iter().map(|v| v.map(|x| x as f32)).collect(),

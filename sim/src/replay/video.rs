@@ -11,10 +11,10 @@ use crate::render::Renderer;
 use crate::scene::SceneDescription;
 use crate::video::{GifWriter, VideoWriter};
 
-fn render_error(path: &Path, e: impl std::fmt::Display) -> Error {
+fn render_error(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Error {
     Error::Render {
         path: path.to_path_buf(),
-        reason: e.to_string(),
+        source: e.into(),
     }
 }
 
