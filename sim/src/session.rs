@@ -101,12 +101,6 @@ impl<'a> Session<'a> {
         report
     }
 
-    /// Flies `sc` without a log or folder, for its outcome and metrics (campaigns).
-    pub fn fly_metrics(&self, sc: &Scenario) -> Result<RunReport, SimError> {
-        let (built, mut ctrl) = self.build(sc)?;
-        self.run_on(sc, built, ctrl.as_mut(), None, false, &mut [])
-    }
-
     /// Builds the plant and the controller (for the airframe the plant reports), then prepares
     /// the folder: `scenario.toml`, `summary.json` with status `running`, `scene.json`. Bad
     /// input fails here, before the folder is touched.

@@ -39,6 +39,8 @@
 //! # Ok::<(), quadsim_core::SimError>(())
 //! ```
 
+#![warn(missing_docs, missing_debug_implementations)]
+
 pub mod airframe;
 pub mod check;
 pub mod error;

@@ -91,6 +91,14 @@ pub struct MetricsAccumulator {
     window_s: [f64; 2],
 }
 
+impl std::fmt::Debug for MetricsAccumulator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MetricsAccumulator")
+            .field("window_s", &self.window_s)
+            .finish_non_exhaustive()
+    }
+}
+
 impl MetricsAccumulator {
     /// An accumulator for rows with these `columns` of a run of `scenario`.
     pub fn new(columns: &[String], scenario: &Scenario) -> Self {

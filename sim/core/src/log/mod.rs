@@ -164,6 +164,14 @@ pub struct CsvLog {
     line: String,
 }
 
+impl std::fmt::Debug for CsvLog {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CsvLog")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
+    }
+}
+
 impl CsvLog {
     /// Creates the file (its folder must exist) and writes the header, and the column sidecar
     /// ([`columns_path`]) beside it.

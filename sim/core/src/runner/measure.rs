@@ -14,6 +14,14 @@ pub struct Measurer<'a> {
     gyro_is_euler_rate: bool,
 }
 
+impl std::fmt::Debug for Measurer<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Measurer")
+            .field("gyro_is_euler_rate", &self.gyro_is_euler_rate)
+            .finish_non_exhaustive()
+    }
+}
+
 impl<'a> Measurer<'a> {
     /// Sensors read at the control period `dt_s`, with their noise seeded by `seed`.
     /// `gyro_is_euler_rate`: the paper plant's gyro reads Euler-angle rates (its model

@@ -164,6 +164,16 @@ pub struct BuiltPlant {
     pub physics_hz: f64,
 }
 
+impl std::fmt::Debug for BuiltPlant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BuiltPlant")
+            .field("plant", &self.plant.name())
+            .field("info", &self.info)
+            .field("physics_hz", &self.physics_hz)
+            .finish()
+    }
+}
+
 /// Builds the plant a scenario asks for (loading its airframe for the rigid plant).
 pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
     match scenario.plant.kind {

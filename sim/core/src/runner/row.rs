@@ -72,6 +72,7 @@ pub struct Extras {
 }
 
 /// Everything a physics-tick row is made of.
+#[derive(Debug)]
 pub struct RowInput<'a> {
     /// Time, s.
     pub t: f64,

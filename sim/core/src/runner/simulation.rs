@@ -102,6 +102,17 @@ pub struct Simulation<'s> {
     columns_sent: bool,
 }
 
+impl std::fmt::Debug for Simulation<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("scenario", &self.sc.name)
+            .field("plant", &self.plant.name())
+            .field("physics_hz", &self.physics_hz)
+            .field("ticks_per_control", &self.ticks_per_control)
+            .finish_non_exhaustive()
+    }
+}
+
 impl<'s> Simulation<'s> {
     /// A run of `sc` on `built`, logging the controller telemetry `telemetry_names` after the
     /// simulator's own columns. The scenario is validated first (as `scenario::load` does).

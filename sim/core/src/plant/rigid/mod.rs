@@ -76,6 +76,15 @@ pub struct RigidPlant {
     specific_force_m_s2: [f64; 3],
 }
 
+impl std::fmt::Debug for RigidPlant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RigidPlant")
+            .field("rotors", &self.rotors.len())
+            .field("com_m", &self.com_m)
+            .finish_non_exhaustive()
+    }
+}
+
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
     if n == 0 { 0.0 } else { s / n as f64 }
