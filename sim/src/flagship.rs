@@ -215,7 +215,14 @@ pub fn fly_all(
     overrides: &[Override],
     controllers: &[String],
 ) -> Result<FlagshipOutput, Error> {
-    check_controllers(session, controllers)?;
+    session
+        .check_controllers(controllers, MAX_CONTROLLERS)
+        .map_err(|reason| {
+            SimError::Scenario(crate::ScenarioError::Override {
+                arg: format!("--controllers {}", controllers.join(",")),
+                reason,
+            })
+        })?;
     for c in controllers {
         let (sc, _) = load(c, overrides)?;
         session.build(&sc)?;
@@ -251,28 +258,4 @@ pub fn fly_all(
     })?;
     files.extend([tracking, inputs, md]);
     Ok(FlagshipOutput { flights, table, files })
-}
-
-/// 1 to [`MAX_CONTROLLERS`] distinct controllers, each known to the session's registry.
-fn check_controllers(session: &Session<'_>, controllers: &[String]) -> Result<(), Error> {
-    let bad = |reason: String| {
-        SimError::Scenario(crate::ScenarioError::Override {
-            arg: format!("--controllers {}", controllers.join(",")),
-            reason,
-        })
-    };
-    if controllers.is_empty() || controllers.len() > MAX_CONTROLLERS {
-        return Err(bad(format!(
-            "give 1 to {MAX_CONTROLLERS} controllers, got {}",
-            controllers.len()
-        ))
-        .into());
-    }
-    for (i, c) in controllers.iter().enumerate() {
-        session.registry.get(c).map_err(|e| bad(e.to_string()))?;
-        if controllers[..i].contains(c) {
-            return Err(bad(format!("`{c}` is listed twice")).into());
-        }
-    }
-    Ok(())
 }

@@ -69,6 +69,21 @@ impl<'a> Session<'a> {
         Ok((built, ctrl))
     }
 
+    /// Checks a list of controllers to fly side by side: 1 to `max` distinct names, each in the
+    /// registry; the reason otherwise.
+    pub fn check_controllers(&self, names: &[String], max: usize) -> Result<(), String> {
+        if names.is_empty() || names.len() > max {
+            return Err(format!("give 1 to {max} controllers, got {}", names.len()));
+        }
+        for (i, c) in names.iter().enumerate() {
+            self.registry.get(c).map_err(|e| e.to_string())?;
+            if names[..i].contains(c) {
+                return Err(format!("`{c}` is listed twice"));
+            }
+        }
+        Ok(())
+    }
+
     /// Flies `sc` with `ctrl` on `built`: the core's [`runner::run_on`] with this session's cancel
     /// flag and progress display (`csv` and `record` as in [`RunOptions`]).
     pub fn run_on(

@@ -89,16 +89,9 @@ fn check(session: &Session<'_>, opts: &CompareOptions<'_>, path: &Path) -> Resul
             reason,
         })
     };
-    let n = opts.controllers.len();
-    if n == 0 || n > MAX_CONTROLLERS {
-        return Err(bad(format!("give 1 to {MAX_CONTROLLERS} controllers, got {n}")));
-    }
-    for (i, c) in opts.controllers.iter().enumerate() {
-        session.registry.get(c).map_err(|e| bad(e.to_string()))?;
-        if opts.controllers[..i].contains(c) {
-            return Err(bad(format!("`{c}` is listed twice")));
-        }
-    }
+    session
+        .check_controllers(opts.controllers, MAX_CONTROLLERS)
+        .map_err(bad)?;
     if !(opts.tolerance_m.is_finite() && opts.tolerance_m > 0.0) {
         return Err(bad(format!(
             "the recovery tolerance must be positive, got {}",
