@@ -22,6 +22,14 @@ pub enum Error {
         /// The cause: the renderer's, the encoder's, a mesh's, or what went wrong around them.
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+    /// A command-line option is unusable (`--controllers`).
+    #[error("{option}: {reason}")]
+    Option {
+        /// The option as given (`--controllers pid,pid`).
+        option: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A video option (command line or `[video]`) is out of range; the key is the option name.
     #[error("video option {0}")]
     VideoOption(quadsim_core::check::Invalid),
@@ -40,7 +48,7 @@ impl Error {
     pub fn is_input_error(&self) -> bool {
         match self {
             Error::Sim(e) => e.is_input_error(),
-            Error::VideoOption(_) => true,
+            Error::VideoOption(_) | Error::Option { .. } => true,
             Error::Render { .. } | Error::Plot { .. } => false,
         }
     }

@@ -217,11 +217,9 @@ pub fn fly_all(
 ) -> Result<FlagshipOutput, Error> {
     session
         .check_controllers(controllers, MAX_CONTROLLERS)
-        .map_err(|reason| {
-            SimError::Scenario(crate::ScenarioError::Override {
-                arg: format!("--controllers {}", controllers.join(",")),
-                reason,
-            })
+        .map_err(|reason| Error::Option {
+            option: format!("--controllers {}", controllers.join(",")),
+            reason,
         })?;
     for c in controllers {
         let (sc, _) = load(c, overrides)?;

@@ -182,5 +182,9 @@ fn the_main_job_flies_the_plugin_beside_a_builtin() {
         dir.join("x").as_os_str(),
     ]);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("nope") && err.contains("pd_hover"), "{err}");
+    assert!(
+        err.contains("--controllers pid,nope: unknown controller `nope`"),
+        "{err}"
+    );
+    assert!(err.contains("pd_hover") && !err.contains("--set"), "{err}");
 }
