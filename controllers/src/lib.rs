@@ -39,6 +39,7 @@ pub mod external;
 pub mod open_loop;
 
 // The interface every controller implements, and what the families share.
+pub mod allocation;
 pub mod check;
 pub mod config;
 pub mod controller;
@@ -70,4 +71,4 @@ pub use controller::Controller;
 pub use error::ControllerError;
 pub use paper::ItsmcConfig;
 pub use paper::design::DesignParams;
-pub use types::{AirframeInfo, Command, ControlInput, InputLimits, Measurement, Reference, RotorInfo};
+pub use types::{Actuation, AirframeInfo, Command, ControlInput, InputLimits, Measurement, Reference, RotorInfo};

@@ -36,6 +36,7 @@ pub fn crazyflie() -> AirframeInfo {
             u4_max_nm: 2e-4,
         },
         rotors: Vec::new(),
+        actuation: Default::default(),
     }
     .with_plus_rotors()
 }
@@ -58,6 +59,7 @@ pub fn kilo_quad() -> AirframeInfo {
             u4_max_nm: 0.2,
         },
         rotors: Vec::new(),
+        actuation: Default::default(),
     }
     .with_plus_rotors()
 }
@@ -105,6 +107,7 @@ fn x_quad_from(
             u4_max_nm: 4.0 * km / kf * f_max / 2.0,
         },
         rotors,
+        actuation: Default::default(),
     }
 }
 

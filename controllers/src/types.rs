@@ -114,6 +114,21 @@ pub struct AirframeInfo {
     /// ([`AirframeInfo::with_plus_rotors`]), the rigid plant the URDF's rotors.
     #[serde(skip)]
     pub rotors: Vec<RotorInfo>,
+    /// How a wrench command reaches the vehicle (filled by the plant, like `rotors`).
+    #[serde(skip)]
+    pub actuation: Actuation,
+}
+
+/// How a [`Command::Wrench`] reaches the vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Actuation {
+    /// The wrench acts as commanded after the box clamp of [`AirframeInfo::limits`] (the paper
+    /// plant, eq. (1)).
+    #[default]
+    Box,
+    /// The wrench is mixed onto [`AirframeInfo::rotors`], each within its speeds (the rigid
+    /// plant): not every wrench inside the box can be made.
+    Rotors,
 }
 
 /// One rotor as a controller sees it (body frame, positions relative to the centre of mass).
@@ -185,6 +200,7 @@ impl AirframeInfo {
                 u4_max_nm: 78.6,
             },
             rotors: Vec::new(),
+            actuation: Actuation::Box,
         }
         .with_plus_rotors()
     }

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::allocation::OutputStage;
 use crate::controller::Controller;
 use crate::error::ControllerError;
 use crate::paper::ItsmcConfig;
@@ -24,6 +25,10 @@ pub struct BaselineConfig {
     pub h2: [f64; 4],
     /// Exponent 0 < beta < 1.
     pub beta: f64,
+    /// Saturate the wrench against the rotors' speeds with roll/pitch torque first, then
+    /// thrust, then yaw ([`crate::allocation`]); false: the paper's box clamp only. The same
+    /// output stage as the proposed controller's, so that the two differ only in their laws.
+    pub attitude_priority: bool,
 }
 
 impl Default for BaselineConfig {
@@ -32,6 +37,7 @@ impl Default for BaselineConfig {
             lambda: [1.0; 4],
             h2: [10.0; 4],
             beta: 0.6,
+            attitude_priority: true,
         }
     }
 }
@@ -49,6 +55,7 @@ pub struct BaselineItsmc {
     last_wrench: Option<[f64; 4]>,
     s: [f64; 4],
     attitude_ref: [f64; 3],
+    output: OutputStage,
 }
 
 impl BaselineItsmc {
@@ -61,6 +68,7 @@ impl BaselineItsmc {
             last_wrench: None,
             s: [0.0; 4],
             attitude_ref: [0.0; 3],
+            output: OutputStage::default(),
         }
     }
 }
@@ -99,7 +107,9 @@ impl Controller for BaselineItsmc {
             (r.accel[i] - g[i] + k1[i] * e_dot[i] + k2[i] * sv.e_pow[i] + reach) / b[i]
         });
         self.s = sv.s;
-        let wrench = af.limits.saturate(model::wrench_from_virtual(u, af));
+        let wrench = self
+            .output
+            .saturate(af, self.cfg.attitude_priority, model::wrench_from_virtual(u, af));
         self.surface.integrate(&sv, dt);
         self.last_wrench = Some(wrench);
         Ok(Command::Wrench(wrench))
@@ -111,6 +121,7 @@ impl Controller for BaselineItsmc {
         self.last_wrench = None;
         self.s = [0.0; 4];
         self.attitude_ref = [0.0; 3];
+        self.output.reset();
     }
 
     fn telemetry_names(&self) -> Vec<String> {

@@ -338,6 +338,7 @@ impl ItsmcConfig {
                 lambda: design.lambda,
                 h2: design.h2,
                 beta: design.beta,
+                ..defaults.baseline.clone()
             },
             ..defaults
         };

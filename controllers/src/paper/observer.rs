@@ -184,6 +184,15 @@ impl FaultObserver {
         std::array::from_fn(|j| self.x_hat[j])
     }
 
+    /// Starts the state estimate at the measured outputs `y` (the fault estimates at zero), so
+    /// that a flight that does not begin at rest at the origin starts without an output error.
+    /// The paper's runs start at zero, where this equals the all-zero start of paper-notes.
+    pub fn start_at(&mut self, y: &[f64; 8]) {
+        self.x_hat = Vec12::zeros();
+        self.x_hat.fixed_rows_mut::<8>(0).copy_from_slice(y);
+        self.ua_hat = Vec4::zeros();
+    }
+
     /// Zeroes every estimate.
     pub fn reset(&mut self) {
         self.x_hat = Vec12::zeros();

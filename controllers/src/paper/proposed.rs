@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::allocation::OutputStage;
 use crate::controller::Controller;
 use crate::error::ControllerError;
 use crate::paper::ItsmcConfig;
@@ -47,6 +48,9 @@ pub struct ProposedConfig {
     pub rbf: RbfConfig,
     /// Fault observer.
     pub observer: ObserverConfig,
+    /// Saturate the wrench against the rotors' speeds with roll/pitch torque first, then
+    /// thrust, then yaw ([`crate::allocation`]); false: the paper's box clamp only.
+    pub attitude_priority: bool,
 }
 
 impl Default for ProposedConfig {
@@ -64,6 +68,7 @@ impl Default for ProposedConfig {
             ua_limit: [6.5, 0.32, 0.32, 0.15],
             rbf: RbfConfig::default(),
             observer: ObserverConfig::default(),
+            attitude_priority: true,
         }
     }
 }
@@ -119,6 +124,7 @@ pub struct ProposedFtc {
     yaw: Option<Option<YawCompensator>>,
     /// The saturated wrench the law asked for at the last step (before the yaw pre-filter).
     last_desired: Option<[f64; 4]>,
+    output: OutputStage,
 }
 
 impl ProposedFtc {
@@ -136,6 +142,7 @@ impl ProposedFtc {
             attitude_ref: [0.0; 3],
             yaw: None,
             last_desired: None,
+            output: OutputStage::default(),
         }
     }
 
@@ -165,6 +172,11 @@ impl ProposedFtc {
         };
         // Observer step (8), (14) over the last interval, with its measurement and applied
         // input: the estimates below are those "of the previous step" (paper-notes' order).
+        if self.last_outputs.is_none() {
+            let (x1, rates) = channels(meas);
+            self.observer
+                .start_at(&[x1[0], x1[1], x1[2], x1[3], rates[0], rates[1], rates[2], rates[3]]);
+        }
         if let (Some(y), Some(u)) = (self.last_outputs, applied) {
             let omega_m = model::residual_rotor_speed(u, af);
             self.observer
@@ -206,11 +218,12 @@ impl ProposedFtc {
         }
         self.s = sv.s;
 
-        let desired = af.limits.saturate(model::wrench_from_virtual(u, af));
+        let priority = self.cfg.attitude_priority;
+        let desired = self.output.saturate(af, priority, model::wrench_from_virtual(u, af));
         let mut wrench = desired;
         if let Some(Some(c)) = self.yaw.as_mut() {
             wrench[3] = c.command(desired[3], dt);
-            wrench = af.limits.saturate(wrench);
+            wrench = self.output.saturate(af, priority, wrench);
         }
         self.last_desired = Some(desired);
         self.last_outputs = Some([x1[0], x1[1], x1[2], x1[3], rates[0], rates[1], rates[2], rates[3]]);
@@ -242,6 +255,7 @@ impl Controller for ProposedFtc {
         self.attitude_ref = [0.0; 3];
         self.yaw = None;
         self.last_desired = None;
+        self.output.reset();
     }
 
     fn telemetry_names(&self) -> Vec<String> {

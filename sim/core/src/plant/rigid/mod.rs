@@ -203,6 +203,7 @@ impl RigidPlant {
                     inertia_kg_m2: r.inertia_kg_m2,
                 })
                 .collect(),
+            actuation: quadsim_controllers::types::Actuation::Rotors,
         };
         let n = af.rotors.len();
         let plant = Self {

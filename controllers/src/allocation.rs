@@ -1,0 +1,267 @@
+//! Attitude-priority saturation of a wrench command against what the rotors can make.
+//!
+//! A box clamp of `[U1, U2, U3, U4]` (the paper's input saturation) lets a controller ask for
+//! full thrust and full roll torque at once, which no set of rotor speeds produces; the mixer
+//! behind it then keeps the thrust and drops the torque. After an upset or during a fall the
+//! altitude loop asks for full thrust exactly when the attitude loop needs its torque, and the
+//! vehicle is lost. [`Allocation::saturate`] instead keeps, in this order:
+//!
+//! 1. the roll/pitch torque, scaled by the largest `c` in [0, 1] (direction kept) for which
+//!    some total thrust within the box limits makes it with every rotor within its speeds;
+//! 2. the thrust, the nearest to the one asked for among those that make `c` (U2, U3);
+//! 3. the yaw torque, scaled by the largest `k` in [0, 1] that still fits.
+//!
+//! A wrench the rotors can make is returned unchanged (after the box clamp). The rotors are
+//! mixed along the minimum-norm pseudo-inverse in `w^2` space, as the rigid plant's mixer
+//! does, so a returned wrench is one the plant produces without further saturation.
+
+use nalgebra::{DMatrix, Matrix4xX};
+
+use crate::types::{Actuation, AirframeInfo, InputLimits};
+
+/// Bisection steps for the attitude scale (2^-40 of the torque asked for).
+const BISECTION_STEPS: u32 = 40;
+/// Relative rank tolerance of the allocation matrix.
+const RANK_TOL: f64 = 1e-10;
+
+/// One rotor as the allocation sees it.
+#[derive(Debug, Clone, Copy)]
+struct Row {
+    /// `w^2` per unit of U1, U2, U3, U4 ((rad/s)^2 per N or N m).
+    per_unit: [f64; 4],
+    /// Smallest and largest `w^2`, (rad/s)^2.
+    lo: f64,
+    hi: f64,
+    /// Feasibility tolerance, (rad/s)^2.
+    tol: f64,
+}
+
+/// The rotors of an airframe as limits on its wrench (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Allocation {
+    rows: Vec<Row>,
+    limits: InputLimits,
+}
+
+impl Allocation {
+    /// The allocation of `af`'s rotors, or `None` when it has no rotors or they cannot make
+    /// every wrench direction (allocation matrix of rank below 4): the caller then keeps the
+    /// box clamp of [`InputLimits::saturate`].
+    pub fn of(af: &AirframeInfo) -> Option<Self> {
+        if af.rotors.len() < 4 {
+            return None;
+        }
+        let cols: Vec<[f64; 4]> = af.rotors.iter().map(|r| r.allocation_column()).collect();
+        let b = Matrix4xX::from_fn(cols.len(), |r, c| cols[c][r]);
+        let b = DMatrix::from_column_slice(4, cols.len(), b.as_slice());
+        let svd = b.svd(true, true);
+        let s_max = svd.singular_values.max();
+        if !(s_max.is_finite() && s_max > 0.0) || svd.rank(RANK_TOL * s_max) < 4 {
+            return None;
+        }
+        let p = svd.pseudo_inverse(RANK_TOL * s_max).ok()?;
+        let rows = af
+            .rotors
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let hi = r.max_speed_rad_s * r.max_speed_rad_s;
+                Row {
+                    per_unit: std::array::from_fn(|j| p[(i, j)]),
+                    lo: r.min_speed_rad_s * r.min_speed_rad_s,
+                    hi,
+                    tol: 1e-12 * hi.max(1.0),
+                }
+            })
+            .collect();
+        Some(Self {
+            rows,
+            limits: af.limits,
+        })
+    }
+
+    /// The range of total thrust (N) for which `c` times the roll/pitch torque `(u2, u3)` is
+    /// made with every rotor within its speeds and the thrust within the box; empty (`lo > hi`)
+    /// when there is none.
+    fn thrust_range(&self, c: f64, u2: f64, u3: f64) -> (f64, f64) {
+        let (mut lo, mut hi) = (self.limits.u1_min_n, self.limits.u1_max_n);
+        for r in &self.rows {
+            let a = c * (r.per_unit[1] * u2 + r.per_unit[2] * u3);
+            let t = r.per_unit[0];
+            if t.abs() <= f64::EPSILON * (r.per_unit[1].abs() + r.per_unit[2].abs() + 1.0) {
+                // The thrust does not move this rotor: the torque alone must fit.
+                if a < r.lo - r.tol || a > r.hi + r.tol {
+                    return (1.0, 0.0);
+                }
+                continue;
+            }
+            let (a_lo, a_hi) = ((r.lo - r.tol - a) / t, (r.hi + r.tol - a) / t);
+            let (a_lo, a_hi) = if t > 0.0 { (a_lo, a_hi) } else { (a_hi, a_lo) };
+            lo = lo.max(a_lo);
+            hi = hi.min(a_hi);
+        }
+        (lo, hi)
+    }
+
+    /// The wrench [U1 (N), U2, U3, U4 (N m)] the rotors can make that is nearest to `wrench` in
+    /// the priority of the module docs. Non-finite components are treated as 0.
+    pub fn saturate(&self, wrench: [f64; 4]) -> [f64; 4] {
+        let w = self
+            .limits
+            .saturate(wrench.map(|v| if v.is_finite() { v } else { 0.0 }));
+        let (u2, u3) = (w[1], w[2]);
+        let fits = |c: f64| {
+            let (lo, hi) = self.thrust_range(c, u2, u3);
+            lo <= hi
+        };
+        let c = if fits(1.0) {
+            1.0
+        } else if !fits(0.0) {
+            0.0
+        } else {
+            let (mut ok, mut bad) = (0.0, 1.0);
+            for _ in 0..BISECTION_STEPS {
+                let mid = 0.5 * (ok + bad);
+                if fits(mid) { ok = mid } else { bad = mid }
+            }
+            ok
+        };
+        let (lo, hi) = self.thrust_range(c, u2, u3);
+        let thrust = if lo <= hi { w[0].clamp(lo, hi) } else { w[0] };
+        // The yaw scale on top: per rotor, the largest k in [0, 1] that keeps w^2 in range.
+        let k = self.rows.iter().fold(1.0f64, |k, r| {
+            let base = r.per_unit[0] * thrust + c * (r.per_unit[1] * u2 + r.per_unit[2] * u3);
+            let dy = r.per_unit[3] * w[3];
+            let room = if dy > 0.0 {
+                (r.hi + r.tol - base) / dy
+            } else if dy < 0.0 {
+                (r.lo - r.tol - base) / dy
+            } else {
+                1.0
+            };
+            k.min(room.max(0.0))
+        });
+        [thrust, c * u2, c * u3, k.min(1.0) * w[3]]
+    }
+}
+
+/// The output stage of a wrench controller: an [`Allocation`] made at the first step from the
+/// airframe flown when its wrench is mixed onto rotors ([`Actuation::Rotors`]), or the box
+/// clamp (the paper plant, an airframe without usable rotors, or the priority off).
+#[derive(Debug, Clone, Default)]
+pub struct OutputStage {
+    allocation: Option<Option<Allocation>>,
+}
+
+impl OutputStage {
+    /// Saturates `wrench` for `af`: with `attitude_priority` on rotors by
+    /// [`Allocation::saturate`], else by [`InputLimits::saturate`].
+    pub fn saturate(&mut self, af: &AirframeInfo, attitude_priority: bool, wrench: [f64; 4]) -> [f64; 4] {
+        let alloc = self.allocation.get_or_insert_with(|| {
+            if attitude_priority && af.actuation == Actuation::Rotors {
+                Allocation::of(af)
+            } else {
+                None
+            }
+        });
+        match alloc {
+            Some(a) => a.saturate(wrench),
+            None => af.limits.saturate(wrench),
+        }
+    }
+
+    /// Forgets the allocation (made again at the next step).
+    pub fn reset(&mut self) {
+        self.allocation = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn speeds_squared(a: &Allocation, w: [f64; 4]) -> Vec<f64> {
+        a.rows
+            .iter()
+            .map(|r| (0..4).map(|j| r.per_unit[j] * w[j]).sum())
+            .collect()
+    }
+
+    fn feasible(a: &Allocation, w: [f64; 4]) -> bool {
+        speeds_squared(a, w)
+            .iter()
+            .zip(&a.rows)
+            .all(|(x, r)| *x >= r.lo - 1e-9 * r.hi && *x <= r.hi * (1.0 + 1e-9))
+    }
+
+    #[test]
+    fn a_wrench_the_rotors_make_is_kept_exactly() {
+        let af = AirframeInfo::paper();
+        let a = Allocation::of(&af).expect("four rotors");
+        let w = [af.weight_n(), 0.05, -0.04, 0.001];
+        assert!(feasible(&a, w));
+        assert_eq!(a.saturate(w), w);
+    }
+
+    #[test]
+    fn full_thrust_gives_way_to_the_roll_torque() {
+        // The paper's '+' frame: each rotor makes at most 3.625 N, L = 0.1 m. Full thrust
+        // (14.5 N) leaves no torque. With no yaw torque F1 + F3 = F2 + F4 = U1 / 2, and the roll
+        // torque 0.2 N m puts F4 = U1 / 4 + 1 N: the most thrust that keeps it is
+        // 4 (3.625 - 1) = 10.5 N.
+        let af = AirframeInfo::paper();
+        let a = Allocation::of(&af).unwrap();
+        let out = a.saturate([14.5, 0.2, 0.0, 0.0]);
+        assert!((out[1] - 0.2).abs() < 1e-12, "{out:?}");
+        assert!((out[0] - 10.5).abs() < 1e-9, "{out:?}");
+        assert!(feasible(&a, out));
+        // The box clamp keeps the thrust and the mixer would then drop the torque.
+        assert_eq!(af.limits.saturate([14.5, 0.2, 0.0, 0.0]), [14.5, 0.2, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn too_much_torque_is_scaled_in_its_direction_and_yaw_goes_first() {
+        let af = AirframeInfo::paper();
+        let a = Allocation::of(&af).unwrap();
+        // Roll + pitch at the box limit with a hover thrust: feasible as a pair? 0.35 N m each
+        // needs F4 - F2 = F1 - F3 = 3.5 N; with the hover thrust 7.26 N it fits. A large yaw
+        // torque on top does not, and is scaled down alone.
+        let out = a.saturate([af.weight_n(), 0.35, 0.35, 1.0]);
+        assert!(feasible(&a, out), "{out:?}");
+        assert_eq!(&out[..3], &[af.weight_n(), 0.35, 0.35]);
+        assert!(out[3] > 0.0 && out[3] < 1.0, "{out:?}");
+        // A low thrust is raised to make room for the torque: F2 = U1 / 4 - 1.75 N >= 0 needs
+        // U1 >= 7 N.
+        let out = a.saturate([0.5, 0.35, -0.175, 0.0]);
+        assert!(feasible(&a, out), "{out:?}");
+        assert_eq!(&out[1..], &[0.35, -0.175, 0.0]);
+        assert!((out[0] - 7.0).abs() < 1e-9, "{out:?}");
+    }
+
+    #[test]
+    fn a_torque_beyond_the_rotors_is_scaled_in_its_direction() {
+        // With the box opened, roll 0.8 N m needs F4 - F2 = 8 N > 3.625 N: the largest share
+        // is 3.625 / 8 of it, pitch scaled alike.
+        let mut af = AirframeInfo::paper();
+        af.limits.u2_max_nm = 1.0;
+        af.limits.u3_max_nm = 1.0;
+        let a = Allocation::of(&af).unwrap();
+        let out = a.saturate([af.weight_n(), 0.8, -0.2, 0.0]);
+        assert!(feasible(&a, out), "{out:?}");
+        assert!((out[1] - 0.8 * 3.625 / 8.0).abs() < 1e-9, "{out:?}");
+        assert!((out[1] / out[2] + 4.0).abs() < 1e-9, "{out:?}");
+    }
+
+    #[test]
+    fn no_rotors_means_no_allocation() {
+        let mut af = AirframeInfo::paper();
+        af.rotors.clear();
+        assert!(Allocation::of(&af).is_none());
+        // Coaxial rotors at the centre: no roll or pitch authority.
+        let mut af = AirframeInfo::paper();
+        for r in &mut af.rotors {
+            r.position_m = [0.0; 3];
+        }
+        assert!(Allocation::of(&af).is_none());
+    }
+}
