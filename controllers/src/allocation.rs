@@ -11,7 +11,9 @@
 //! 2. the thrust, the nearest to the one asked for among those that make `c` (U2, U3);
 //! 3. the yaw torque, scaled by the largest `k` in [0, 1] that still fits.
 //!
-//! A wrench the rotors can make is returned unchanged (after the box clamp). The rotors are
+//! The thrust is clamped to its box limits first; the torques are bounded by the rotors alone
+//! (the torque box a rigid plant reports is a symmetric approximation at half its maximum
+//! thrust). A wrench the rotors can make is returned unchanged. The rotors are
 //! mixed along the minimum-norm pseudo-inverse in `w^2` space, as the rigid plant's mixer
 //! does, so a returned wrench is one the plant produces without further saturation.
 
@@ -106,9 +108,10 @@ impl Allocation {
     /// The wrench [U1 (N), U2, U3, U4 (N m)] the rotors can make that is nearest to `wrench` in
     /// the priority of the module docs. Non-finite components are treated as 0.
     pub fn saturate(&self, wrench: [f64; 4]) -> [f64; 4] {
-        let w = self
-            .limits
-            .saturate(wrench.map(|v| if v.is_finite() { v } else { 0.0 }));
+        // The thrust keeps its box; the torques are bounded by the rotors alone (the box a
+        // rigid plant reports is a symmetric approximation at half the maximum thrust).
+        let mut w = wrench.map(|v| if v.is_finite() { v } else { 0.0 });
+        w[0] = w[0].clamp(self.limits.u1_min_n, self.limits.u1_max_n);
         let (u2, u3) = (w[1], w[2]);
         let fits = |c: f64| {
             let (lo, hi) = self.thrust_range(c, u2, u3);
@@ -142,6 +145,30 @@ impl Allocation {
             k.min(room.max(0.0))
         });
         [thrust, c * u2, c * u3, k.min(1.0) * w[3]]
+    }
+}
+
+impl Allocation {
+    /// The largest torque (N m) about body x, y, z that the rotors make along the allocation
+    /// while the total thrust is `thrust_n` and the other two torques are zero: the smaller of
+    /// the two signs, 0 when `thrust_n` alone is out of the rotors' range.
+    pub fn pure_torque_limits_nm(&self, thrust_n: f64) -> [f64; 3] {
+        std::array::from_fn(|axis| {
+            let j = axis + 1;
+            let mut limit = f64::INFINITY;
+            for r in &self.rows {
+                let base = r.per_unit[0] * thrust_n;
+                if base < r.lo - r.tol || base > r.hi + r.tol {
+                    return 0.0;
+                }
+                let d = r.per_unit[j].abs();
+                if d > 0.0 {
+                    // Both signs: one moves this rotor up by d T, the other down.
+                    limit = limit.min((r.hi - base).max(0.0) / d).min((base - r.lo).max(0.0) / d);
+                }
+            }
+            if limit.is_finite() { limit } else { 0.0 }
+        })
     }
 }
 

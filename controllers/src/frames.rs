@@ -154,6 +154,17 @@ pub fn quat_from_wxyz(wxyz: [f64; 4]) -> UnitQuaternion<f64> {
     }
 }
 
+/// An angle difference (rad) wrapped into [-pi, pi): the shortest way round. Angles already
+/// in [-pi, pi) are returned unchanged, bit for bit.
+pub fn wrap_pi(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if (-PI..PI).contains(&a) {
+        a
+    } else {
+        (a + PI).rem_euclid(TAU) - PI
+    }
+}
+
 #[cfg(test)]
 mod tests {
     //! Round trips of every conversion, checked against independent nalgebra constructions.

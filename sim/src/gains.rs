@@ -86,6 +86,12 @@ pub fn gains_report(urdf: &Path, control_hz: f64, out: Option<&Path>) -> Result<
         "axis authority: z {:.4} m/s^2, roll {:.4}, pitch {:.4}, yaw {:.4} rad/s^2",
         authority[0], authority[1], authority[2], authority[3]
     );
+    let hover = design::hover_torque_authority(&info);
+    let _ = writeln!(
+        s,
+        "hover torque authority (rotor thrusts adding up to m g): roll {:.6}, pitch {:.6}, yaw {:.6} N m",
+        hover[0], hover[1], hover[2]
+    );
     let _ = writeln!(s, "control step: {dt} s ({control_hz} Hz)");
     let _ = writeln!(
         s,

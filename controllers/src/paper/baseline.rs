@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::allocation::OutputStage;
 use crate::controller::Controller;
 use crate::error::ControllerError;
+use crate::frames::wrap_pi;
 use crate::paper::ItsmcConfig;
 use crate::paper::model;
 use crate::paper::position::OuterLoop;
@@ -89,7 +90,9 @@ impl Controller for BaselineItsmc {
         let r = self.outer.update(meas, input.reference, last[0], af, dt);
         self.attitude_ref = [r.value[1], r.value[2], r.value[3]];
         let (x1, rates) = channels(meas);
-        let e: [f64; 4] = std::array::from_fn(|i| r.value[i] - x1[i]);
+        let mut e: [f64; 4] = std::array::from_fn(|i| r.value[i] - x1[i]);
+        // The yaw error the short way round (the measured yaw wraps at +-pi).
+        e[3] = wrap_pi(e[3]);
         let e_dot: [f64; 4] = std::array::from_fn(|i| r.rate[i] - rates[i]);
         let sv = self.surface.evaluate(e, e_dot);
         let g = model::coupling(

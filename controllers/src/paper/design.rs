@@ -10,8 +10,9 @@
 //! | quantity | rule | paper airframe at 400 Hz |
 //! |---|---|---|
 //! | surface k1 | `min(bandwidth, lag_bandwidth_product / tau_motor, step_bandwidth_product / dt)` | 25 (ideal motors; 0.1 / dt = 40) |
-//! | u_a_hat saturation | `fraction_i x axis authority_i` (yaw also capped in rad/s^2) | 6.5 m/s^2, 0.32, 0.32, 0.15 N m |
+//! | u_a_hat saturation | `fraction_i x axis authority_i` (torques: the box limit on the paper plant, the hover torque authority on rotors; yaw also capped in rad/s^2) | 6.5 m/s^2, 0.32, 0.32, 0.15 N m |
 //! | position loop kp_in | `min(7, min(k1) / 3)` (the cascade stays slower than the attitude loop) | 7 |
+//! | attitude-reference tilt limit | `min(35 deg, acos(m g / (0.8 U1max)))` | 35 deg (does not bind: the references stay within 27 deg) |
 //! | position loop acceleration limit | `min(max_accel, 0.9 sqrt((U1max/m)^2 - g^2))` | 15.26 m/s^2 (does not bind in the paper's runs) |
 //! | observer L0, K1, K2, Gamma | the appendix's stored gains when b and dt are the paper's; otherwise [`crate::paper::synthesis`] | eqs. (41), (42) |
 //!
@@ -28,11 +29,15 @@ use crate::paper::ItsmcConfig;
 use crate::paper::baseline::BaselineConfig;
 use crate::paper::model;
 use crate::paper::observer::ObserverConfig;
-use crate::paper::position::PositionLoopConfig;
+use crate::paper::position::{PositionLoopConfig, ReferenceFilterConfig};
 use crate::paper::proposed::ProposedConfig;
 use crate::paper::surface::SurfaceConfig;
 use crate::paper::synthesis::{self, ObserverDesign};
-use crate::types::AirframeInfo;
+use crate::types::{Actuation, AirframeInfo};
+
+/// Share of the maximum thrust that holding the altitude at the tilt limit of the attitude
+/// reference may take (the rest is left for the torques).
+const TILT_THRUST_SHARE: f64 = 0.8;
 
 /// The paper's control step, s (Ts = 0.0025 s).
 pub const PAPER_DT_S: f64 = 0.0025;
@@ -169,12 +174,19 @@ pub fn axis_authority(af: &AirframeInfo) -> Result<[f64; 4], ControllerError> {
     ])
 }
 
-/// The largest torque (N m) about body x, y, z that the rotors can make while their thrusts
-/// add up to the weight m g (each rotor between zero and its maximum thrust): the torque
-/// authority in hover, a fractional-knapsack linear programme solved greedily per axis and
-/// sign (the smaller of the two signs). Zero when the rotors cannot lift the weight.
+/// The largest torque (N m) about body x, y, z that the rotors make while their thrusts add up
+/// to the weight m g and the other two torques are zero: the torque authority in hover, the
+/// smaller of the two signs. Along the airframe's allocation (the minimum-norm mixing of
+/// [`crate::allocation`], the rigid plant's mixer): for four rotors the only way to make that
+/// wrench; with more rotors it is what the mixer reaches, not the most the rotors could make
+/// with another distribution. Without a usable allocation (fewer than four rotors, or no
+/// authority about some axis): a fractional-knapsack bound per axis and sign with the other
+/// torques free. Zero when the rotors cannot lift the weight.
 pub fn hover_torque_authority(af: &AirframeInfo) -> [f64; 3] {
     let weight = af.weight_n();
+    if let Some(a) = crate::allocation::Allocation::of(af) {
+        return a.pure_torque_limits_nm(weight);
+    }
     let per_thrust: Vec<([f64; 3], f64)> = af
         .rotors
         .iter()
@@ -276,7 +288,7 @@ fn remember_certified(gains: &ObserverConfig, b: [f64; 4], dt_s: f64) {
 impl ItsmcConfig {
     /// The whole configuration with the gains derived from the airframe `af` at the control
     /// step `control_dt_s` (see the module docs); the `reference` section keeps its
-    /// defaults. On the paper's airframe at 400 Hz with default `design` the proposed, baseline
+    /// defaults but for the tilt limit, lowered where the thrust asks it. On the paper's airframe at 400 Hz with default `design` the proposed, baseline
     /// and observer gains equal the published ones.
     pub fn for_airframe(
         af: &AirframeInfo,
@@ -301,13 +313,33 @@ impl ItsmcConfig {
             k
         });
         let scale = [1.0, i1, i2, i3];
-        let mut ua_limit: [f64; 4] =
-            std::array::from_fn(|i| design.actuator_fault_fraction[i] * authority[i] * scale[i]);
+        // The torque a fault may take and still be compensated: the box limit where the wrench
+        // acts as commanded (paper plant); where it is mixed onto rotors, what they make about
+        // each axis while their thrusts still carry the weight (the allocation gives torque
+        // priority, so the box the plant reports is not the bound).
+        let hover = hover_torque_authority(af);
+        let mut ua_limit: [f64; 4] = std::array::from_fn(|i| {
+            let f = design.actuator_fault_fraction[i];
+            match af.actuation {
+                Actuation::Rotors if i > 0 => f * hover[i - 1],
+                _ => f * authority[i] * scale[i],
+            }
+        });
         ua_limit[3] = ua_limit[3].min(design.yaw_fault_accel_cap_rad_s2 * i3);
         let u1_per_m = af.limits.u1_max_n / af.mass_kg;
         let horizontal = (u1_per_m * u1_per_m - af.gravity_m_s2 * af.gravity_m_s2).sqrt();
         let defaults = ItsmcConfig::default();
+        // Holding the altitude at tilt t takes m g / cos t: at most 80 % of the maximum thrust,
+        // so that the rest stays for the torques.
+        let tilt_for_thrust_deg = (af.weight_n() / (TILT_THRUST_SHARE * af.limits.u1_max_n))
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees();
         let cfg = ItsmcConfig {
+            reference: ReferenceFilterConfig {
+                max_tilt_deg: defaults.reference.max_tilt_deg.min(tilt_for_thrust_deg),
+                ..defaults.reference.clone()
+            },
             position: PositionLoopConfig {
                 kp_out: [design.position_kp_out; 2],
                 kp_in: [design
@@ -404,14 +436,23 @@ mod tests {
 
     #[test]
     fn hover_authority_of_the_paper_plus_layout() {
-        // Pitch: rotor 1 (at -x) at its 3.625 N maximum and the rest of m g on the zero-arm
-        // rotors 2 and 4 (rotor 3 at zero): 3.625 N x 0.1 m = 0.3625 N m.
+        // Pitch: F1 = m g / 4 + U3 / (2 L) may not pass 3.625 N, F3 = m g / 4 - U3 / (2 L) not
+        // go below 0 (rotors 2 and 4 stay at m g / 4, the yaw torque at zero):
+        // U3 <= 2 L min(3.625 - m g / 4, m g / 4).
+        let weight = 0.74 * 9.81;
+        let expect = 0.2 * (3.625 - weight / 4.0f64).min(weight / 4.0);
         let a = hover_torque_authority(&AirframeInfo::paper());
-        assert!((a[1] - 0.3625).abs() < 1e-9, "{a:?}");
-        assert!((a[0] - 0.3625).abs() < 1e-9, "{a:?}");
-        // Yaw: c/b (F_cw - F_ccw) with both cw rotors at 3.625 N and 0.0094 N left on a ccw one.
+        assert!((a[1] - expect).abs() < 1e-9, "{a:?} vs {expect}");
+        assert!((a[0] - expect).abs() < 1e-9, "{a:?}");
+        // Yaw: c/b (F_cw - F_ccw) = 4 (c/b) delta with F_ccw = m g / 4 - delta >= 0.
         let cb = 3.2320e-7 / 2.9842e-5;
-        assert!((a[2] - cb * (7.25 - (0.74 * 9.81 - 7.25))).abs() < 1e-9, "{a:?}");
+        let yaw = 4.0 * cb * (weight / 4.0f64).min(3.625 - weight / 4.0);
+        assert!((a[2] - yaw).abs() < 1e-9, "{a:?} vs {yaw}");
+        // Without rotors: the knapsack bound, which lets the yaw torque float.
+        let mut bare = AirframeInfo::paper();
+        bare.rotors.truncate(3);
+        let k = hover_torque_authority(&bare);
+        assert!(k.iter().all(|v| v.is_finite()), "{k:?}");
     }
 
     #[test]

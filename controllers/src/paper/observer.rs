@@ -7,6 +7,7 @@
 //! outputs. Observer (8), switching term (9), adaptive law (14), all forward Euler at the
 //! control step.
 
+use crate::frames::wrap_pi;
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
@@ -146,7 +147,9 @@ impl FaultObserver {
     /// * `u`: the applied (saturated) virtual inputs `[tau_z (m/s^2), U2, U3, U4 (N m)]`;
     /// * `thrust_n`: the applied U1, and `omega_m` the residual rotor speed (rad/s), for g(X_hat).
     pub fn update(&mut self, y: &[f64; 8], u: [f64; 4], thrust_n: f64, omega_m: f64, af: &AirframeInfo, dt_s: f64) {
-        let e_y = self.output_estimate() - Vec8::from(*y);
+        let mut e_y = self.output_estimate() - Vec8::from(*y);
+        // The yaw output the short way round: the measured yaw wraps at +-pi.
+        e_y[3] = wrap_pi(e_y[3]);
         let k2e = self.k2 * e_y;
         let v = k2e * (-self.kappa / (k2e.norm() + self.delta));
         let b = model::input_gains(af);
@@ -165,6 +168,7 @@ impl FaultObserver {
         }
         let ua_dot = -(self.gamma.component_mul(&(self.k1 * e_y)));
         self.x_hat += x_dot * dt_s;
+        self.x_hat[3] = wrap_pi(self.x_hat[3]);
         self.ua_hat += ua_dot * dt_s;
     }
 

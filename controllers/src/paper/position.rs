@@ -67,6 +67,12 @@ pub struct ReferenceFilterConfig {
     pub thrust_floor_fraction: f64,
     /// Tilt limit of the roll and pitch references, deg, in (0, 90): the asin arguments of
     /// (39) are clipped to +-sin(max_tilt) instead of +-1, so a reference is never +-90 deg.
+    /// Default 35 (ours; the paper's references stay within 27 deg): beyond it the small-angle
+    /// model of (3) and the inversion (39) lose their meaning, and after an upset or under a
+    /// torque fault that takes most of the authority the position loop would ask for tilts
+    /// the attitude loop cannot follow. [`crate::paper::ItsmcConfig::for_airframe`] lowers it
+    /// further where holding the altitude at that tilt would need more than 80 % of the
+    /// maximum thrust.
     pub max_tilt_deg: f64,
 }
 
@@ -91,7 +97,7 @@ impl Default for ReferenceFilterConfig {
             feedforward_accel: false,
             low_thrust: LowThrust::Floor,
             thrust_floor_fraction: 0.5,
-            max_tilt_deg: 60.0,
+            max_tilt_deg: 35.0,
         }
     }
 }

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::allocation::OutputStage;
 use crate::controller::Controller;
 use crate::error::ControllerError;
+use crate::frames::wrap_pi;
 use crate::paper::ItsmcConfig;
 use crate::paper::model;
 use crate::paper::observer::{FaultObserver, ObserverConfig};
@@ -200,7 +201,9 @@ impl ProposedFtc {
         };
 
         let (x1, rates) = channels(meas);
-        let e: [f64; 4] = std::array::from_fn(|i| r.value[i] - x1[i]);
+        let mut e: [f64; 4] = std::array::from_fn(|i| r.value[i] - x1[i]);
+        // The yaw error the short way round (the measured yaw wraps at +-pi).
+        e[3] = wrap_pi(e[3]);
         // (26): the corrected rate is the measured rate minus the estimated sensor fault.
         let e_dot: [f64; 4] = std::array::from_fn(|i| r.rate[i] - (rates[i] - fs[i]));
         let sv = self.surface.evaluate(e, e_dot);

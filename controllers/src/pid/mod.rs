@@ -38,6 +38,7 @@ use crate::controller::Controller;
 use crate::error::ControllerError;
 use crate::filter::DirtyDerivative;
 use crate::frames;
+use crate::frames::wrap_pi;
 use crate::paper::position::attitude_reference;
 use crate::types::{AirframeInfo, Command, ControlInput, Reference};
 
@@ -63,12 +64,6 @@ const MIN_COLLECTIVE_FRACTION: f64 = 0.1;
 
 /// Smallest `cos(phi) cos(theta)` the thrust compensation divides by.
 const MIN_TILT_COSINE: f64 = 0.5;
-
-/// Wraps an angle to [-pi, pi).
-fn wrap_pi(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    (a + PI).rem_euclid(TAU) - PI
-}
 
 /// `x + term` when feed-forward is on and the term is non-zero, else `x` unchanged (so that a
 /// reference without derivatives gives bit-identical commands, signed zeros included).

@@ -16,6 +16,7 @@ mod figure_eight;
 mod min_snap;
 
 use quadsim_controllers::Reference;
+use quadsim_controllers::frames::wrap_pi;
 use serde::{Deserialize, Serialize};
 
 pub use circle::{Circle, CircleConfig, Plane};
@@ -119,12 +120,6 @@ pub struct Follower {
     path: Path,
     yaw: YawPolicy,
     last_yaw: Option<f64>,
-}
-
-/// Wraps an angle to [-pi, pi).
-fn wrap_pi(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    (a + PI).rem_euclid(TAU) - PI
 }
 
 impl Follower {
