@@ -36,6 +36,9 @@ struct Row {
     hi: f64,
     /// Feasibility tolerance, (rad/s)^2.
     tol: f64,
+    /// Spin sign times the body-z component of the axis: the rotor's share of the paper's
+    /// residual rotor speed Omega_m.
+    spin_z: f64,
 }
 
 /// The rotors of an airframe as limits on its wrench (see the module docs).
@@ -73,6 +76,7 @@ impl Allocation {
                     lo: r.min_speed_rad_s * r.min_speed_rad_s,
                     hi,
                     tol: 1e-12 * hi.max(1.0),
+                    spin_z: r.spin_sign * r.axis[2],
                 }
             })
             .collect();
@@ -149,6 +153,21 @@ impl Allocation {
 }
 
 impl Allocation {
+    /// The paper's residual rotor speed `Omega_m` (rad/s) for the wrench `wrench`, on this
+    /// layout: the rotors' speeds along the allocation (negative `w^2` read as 0), summed
+    /// with the sign of their reaction torque about body z (`-Omega1 + Omega2 - Omega3 + Omega4`
+    /// on the paper's '+' frame, eq. (2)). `I_r Omega_m` is the rotors' angular momentum about
+    /// -z that the gyroscopic terms of (1) act through.
+    pub fn residual_rotor_speed_rad_s(&self, wrench: [f64; 4]) -> f64 {
+        self.rows
+            .iter()
+            .map(|r| {
+                let x: f64 = (0..4).map(|j| r.per_unit[j] * wrench[j]).sum();
+                r.spin_z * x.max(0.0).sqrt()
+            })
+            .sum()
+    }
+
     /// The largest torque (N m) about body x, y, z that the rotors make along the allocation
     /// while the total thrust is `thrust_n` and the other two torques are zero: the smaller of
     /// the two signs, 0 when `thrust_n` alone is out of the rotors' range.
@@ -172,29 +191,43 @@ impl Allocation {
     }
 }
 
-/// The output stage of a wrench controller: an [`Allocation`] made at the first step from the
-/// airframe flown when its wrench is mixed onto rotors ([`Actuation::Rotors`]), or the box
-/// clamp (the paper plant, an airframe without usable rotors, or the priority off).
+/// The output stage of a wrench controller and its view of the rotors: an [`Allocation`] made
+/// at the first step from the airframe flown (none without usable rotors).
 #[derive(Debug, Clone, Default)]
 pub struct OutputStage {
     allocation: Option<Option<Allocation>>,
 }
 
 impl OutputStage {
-    /// Saturates `wrench` for `af`: with `attitude_priority` on rotors by
-    /// [`Allocation::saturate`], else by [`InputLimits::saturate`].
+    fn allocation(&mut self, af: &AirframeInfo) -> Option<&Allocation> {
+        self.allocation.get_or_insert_with(|| Allocation::of(af)).as_ref()
+    }
+
+    /// Saturates `wrench` for `af`: with `attitude_priority` where the wrench is mixed onto
+    /// rotors ([`Actuation::Rotors`]) by [`Allocation::saturate`], else by the box clamp
+    /// [`InputLimits::saturate`] (the paper plant, an airframe without usable rotors, or the
+    /// priority off).
     pub fn saturate(&mut self, af: &AirframeInfo, attitude_priority: bool, wrench: [f64; 4]) -> [f64; 4] {
-        let alloc = self.allocation.get_or_insert_with(|| {
-            if attitude_priority && af.actuation == Actuation::Rotors {
-                Allocation::of(af)
-            } else {
-                None
-            }
-        });
-        match alloc {
-            Some(a) => a.saturate(wrench),
-            None => af.limits.saturate(wrench),
+        if attitude_priority
+            && af.actuation == Actuation::Rotors
+            && let Some(a) = self.allocation(af)
+        {
+            return a.saturate(wrench);
         }
+        af.limits.saturate(wrench)
+    }
+
+    /// The residual rotor speed Omega_m (rad/s) of `wrench`: where the wrench is mixed onto
+    /// rotors, on `af`'s own layout ([`Allocation::residual_rotor_speed_rad_s`]); on the paper
+    /// plant (which computes it so) or without usable rotors, by the '+' inversion of eq. (2)
+    /// ([`crate::paper::model::residual_rotor_speed`]).
+    pub fn residual_rotor_speed_rad_s(&mut self, af: &AirframeInfo, wrench: [f64; 4]) -> f64 {
+        if af.actuation == Actuation::Rotors
+            && let Some(a) = self.allocation(af)
+        {
+            return a.residual_rotor_speed_rad_s(wrench);
+        }
+        crate::paper::model::residual_rotor_speed(wrench, af)
     }
 
     /// Forgets the allocation (made again at the next step).
@@ -290,5 +323,32 @@ mod tests {
             r.position_m = [0.0; 3];
         }
         assert!(Allocation::of(&af).is_none());
+    }
+
+    #[test]
+    fn residual_rotor_speed_follows_the_layout() {
+        // The '+' frame: the allocation's speeds are those of the inversion of eq. (2).
+        let af = AirframeInfo::paper();
+        let a = Allocation::of(&af).unwrap();
+        let u = [8.0, 0.05, -0.03, 0.002];
+        let plus = crate::paper::model::residual_rotor_speed(u, &af);
+        assert!(
+            (a.residual_rotor_speed_rad_s(u) - plus).abs() < 1e-9 * plus.abs().max(1.0),
+            "{plus}"
+        );
+        // An X frame under a pure roll torque: the two rotors that speed up spin opposite ways
+        // (front-right ccw, back-right cw), so Omega_m stays 0, where the '+' formula reads
+        // the same wrench as a yaw-free pitch-and-roll mix on rotors 1..4 and gives a residue.
+        let x = crate::testing::x_quad();
+        let ax = Allocation::of(&x).unwrap();
+        let roll = [x.weight_n(), 0.5, 0.0, 0.0];
+        assert!(
+            ax.residual_rotor_speed_rad_s(roll).abs() < 1e-9,
+            "{}",
+            ax.residual_rotor_speed_rad_s(roll)
+        );
+        assert!(crate::paper::model::residual_rotor_speed(roll, &x).abs() > 1.0);
+        // A pure yaw torque speeds up the clockwise pair: Omega_m > 0, as on the '+' frame.
+        assert!(ax.residual_rotor_speed_rad_s([x.weight_n(), 0.0, 0.0, 0.05]) > 0.0);
     }
 }

@@ -95,9 +95,9 @@ impl GeometricGains {
     ///   natural frequency `wn_i = min(sqrt(alpha_i / 0.5), 1 / (4 tau), 1 / (10 dt))` is set by the
     ///   angular-acceleration authority `alpha_i = limit_i / J_i` (a 30 degree error uses it all),
     ///   the motor time constant tau (`AirframeInfo::motor_time_constant_s`, ignored when 0) and the
-    ///   control period dt; for yaw also `2 wn_z <= z0 / 2`, half the rotor-reaction limit `z0`
-    ///   of the yaw-rate gain (`authority::yaw_rate_gain_limit_1_s`: with rotor
-    ///   inertia, yaw torque made from drag first reacts the wrong way);
+    ///   control period dt; for yaw also `2 wn_z` within the yaw-rate gain limit of the rotors'
+    ///   yaw actuator (`authority::yaw_rate_gain_limit_1_s`: rotor inertia amplifies fast yaw
+    ///   commands; 45 deg of phase margin with the sampling delay);
     /// - position: critically damped, `k_x = wn_p^2`, `k_v = 2 wn_p`, `wn_p = 0.25 min(wn_roll,
     ///   wn_pitch)`;
     /// - tilt limit `min(45 deg, acos(1.1 m g / u1_max_n))`: full thrust still lifts 1.1 times the
@@ -131,8 +131,8 @@ impl GeometricGains {
             }
             wn
         });
-        // Yaw: k_Omega_z = 2 wn_z within half the rotor-reaction limit.
-        let yaw_limit = authority::YAW_RATE_GAIN_MARGIN * authority::yaw_rate_gain_limit_1_s(af);
+        // Yaw: k_Omega_z = 2 wn_z within the yaw actuator's gain limit.
+        let yaw_limit = authority::yaw_rate_gain_limit_1_s(af, control_dt_s);
         wn_att[2] = wn_att[2].min(yaw_limit / 2.0);
         let wn_pos = POSITION_BANDWIDTH_RATIO * wn_att[0].min(wn_att[1]);
         let default_tilt = (MIN_THRUST_MARGIN * af.weight_n() / l.u1_max_n)

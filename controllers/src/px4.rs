@@ -24,11 +24,13 @@
 //!    `max(0, 1 - (e / 400 deg/s)^2)`, the integral limited to `MC_*R_INT_LIM` and stopped in
 //!    the direction of a saturated output; PX4 has no gyroscopic term.
 //!
-//! **Yaw and rotor inertia.** When the rotors have inertia, yaw torque made from drag first
-//! reacts the wrong way (a right-half-plane zero, `authority::yaw_rate_gain_limit_1_s`);
-//! if PX4's yaw-rate gain `MC_YAWRATE_K MC_YAWRATE_P u4_max / J_z` exceeds half that limit on an
-//! airframe, the yaw-rate PID is scaled down to it and the yaw attitude gain kept at a quarter of
-//! the resulting rate gain (on the shared anchors this binds for `racer`, not for `cf2x`).
+//! **Yaw and rotor inertia.** When the rotors have inertia, accelerating them adds its reaction
+//! to the change of drag torque (same sign), so fast yaw commands are amplified up to
+//! `T_r / tau` times (`authority::yaw_rate_gain_limit_1_s`: the gain that keeps 45 deg of
+//! phase margin with the sampling delay); if PX4's yaw-rate gain
+//! `MC_YAWRATE_K MC_YAWRATE_P u4_max / J_z` exceeds that limit on an airframe, the yaw-rate PID
+//! is scaled down to it and the yaw attitude gain kept at a quarter of the resulting rate gain
+//! (this binds for `racer`, not for `cf2x`).
 //!
 //! **Scaling by the airframe.** PX4's thrust and torque setpoints are normalised; here thrust 1
 //! is `limits.u1_max_n` and torque 1 about axis i is the airframe's torque limit
@@ -221,7 +223,7 @@ pub struct Px4Cascade {
     cfg: Px4Config,
     /// Hover thrust, normalised.
     hover: f64,
-    /// Scale of the yaw-rate PID gains (1 unless the rotor-reaction limit binds).
+    /// Scale of the yaw-rate PID gains (1 unless the yaw actuator's gain limit binds).
     yaw_rate_scale: f64,
     /// Effective yaw attitude gain `MC_YAW_P / MC_YAW_WEIGHT`, capped, (rad/s)/rad.
     yaw_att_gain: f64,
@@ -300,9 +302,9 @@ impl Px4Cascade {
             });
         }
         // Yaw: PX4's yaw-rate gain, in 1/s, is MC_YAWRATE_K MC_YAWRATE_P u4_max / J_z; keep it
-        // within half the rotor-reaction limit, and the yaw attitude loop a quarter of it.
+        // within the limit of the rotors' yaw actuator, and the yaw attitude loop a quarter of it.
         let yaw_k = cfg.mc_rate_k[2] * cfg.mc_rate_p[2] * af.limits.u4_max_nm / af.inertia_kg_m2[2];
-        let yaw_limit = authority::YAW_RATE_GAIN_MARGIN * authority::yaw_rate_gain_limit_1_s(af);
+        let yaw_limit = authority::yaw_rate_gain_limit_1_s(af, control_dt_s);
         let yaw_rate_scale = (yaw_limit / yaw_k).min(1.0);
         let yaw_att_gain = if yaw_rate_scale < 1.0 {
             (cfg.mc_att_p[2] / cfg.mc_yaw_weight).min(0.25 * yaw_k * yaw_rate_scale)

@@ -99,7 +99,7 @@ impl Controller for BaselineItsmc {
             [x1[1], x1[2]],
             rates,
             last[0],
-            model::residual_rotor_speed(last, af),
+            self.output.residual_rotor_speed_rad_s(af, last),
             af,
         );
         let b = model::input_gains(af);

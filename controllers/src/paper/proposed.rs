@@ -179,7 +179,7 @@ impl ProposedFtc {
                 .start_at(&[x1[0], x1[1], x1[2], x1[3], rates[0], rates[1], rates[2], rates[3]]);
         }
         if let (Some(y), Some(u)) = (self.last_outputs, applied) {
-            let omega_m = model::residual_rotor_speed(u, af);
+            let omega_m = self.output.residual_rotor_speed_rad_s(af, u);
             self.observer
                 .update(&y, model::virtual_inputs(u, af), u[0], omega_m, af, dt);
         }

@@ -33,9 +33,15 @@ impl YawActuator {
     /// The yaw actuator of `af` linearised at hover, or None when the motors are ideal
     /// (time constant 0), the airframe has no rotors, or a coefficient is not positive.
     pub fn of(af: &AirframeInfo) -> Option<Self> {
+        Self::at_hover(af).filter(|a| a.motor_lag_s > 0.0)
+    }
+
+    /// [`YawActuator::of`] also for ideal motors (a time constant of 0): None only without
+    /// rotors or with a coefficient that is not positive.
+    pub fn at_hover(af: &AirframeInfo) -> Option<Self> {
         let tau = af.motor_time_constant_s();
         let n = af.rotor_count();
-        if !(tau > 0.0 && tau.is_finite()) || n == 0 {
+        if !(tau >= 0.0 && tau.is_finite()) || n == 0 {
             return None;
         }
         let share = af.weight_n() / n as f64;
