@@ -114,6 +114,19 @@ pub const AIRFRAMES: [&str; 6] = [
     "../shared/anchors/urdf/hb.urdf",
 ];
 
+/// A public airframe of `../shared/anchors/urdf/` (`name` without `.urdf`), or None with a
+/// line on stderr saying the check is skipped: the anchors sit outside the repository and a
+/// plain clone has none.
+pub fn anchor(name: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../shared/anchors/urdf/{name}.urdf"));
+    if p.is_file() {
+        Some(p)
+    } else {
+        eprintln!("skipped: {} is not present (the public anchors are an extra check)", p.display());
+        None
+    }
+}
+
 /// An airframe path of [`AIRFRAMES`] made absolute.
 pub fn airframe_path(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)

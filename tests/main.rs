@@ -11,6 +11,7 @@ mod determinism;
 mod environment;
 mod failures;
 mod faults;
+mod ftc_envelope;
 mod hardening;
 mod metrics;
 mod paper;

@@ -7,8 +7,11 @@
 //! vehicle is lost. [`Allocation::saturate`] instead keeps, in this order:
 //!
 //! 1. the roll/pitch torque, scaled by the largest `c` in [0, 1] (direction kept) for which
-//!    some total thrust within the box limits makes it with every rotor within its speeds;
-//! 2. the thrust, the nearest to the one asked for among those that make `c` (U2, U3);
+//!    some total thrust within the box limits and the bounds of step 2 makes it with every
+//!    rotor within its speeds;
+//! 2. the thrust, the nearest to the one asked for among those that make `c` (U2, U3): it
+//!    gives way down to the weight m g, never below the one asked for nor above it (no "air
+//!    mode"), so near hover the torque is scaled as the plant's mixer would;
 //! 3. the yaw torque, scaled by the largest `k` in [0, 1] that still fits.
 //!
 //! The thrust is clamped to its box limits first; the torques are bounded by the rotors alone
@@ -46,6 +49,8 @@ struct Row {
 pub struct Allocation {
     rows: Vec<Row>,
     limits: InputLimits,
+    /// Weight m g, N: the thrust gives way to the torque down to it.
+    weight_n: f64,
 }
 
 impl Allocation {
@@ -83,6 +88,7 @@ impl Allocation {
         Some(Self {
             rows,
             limits: af.limits,
+            weight_n: af.weight_n(),
         })
     }
 
@@ -117,9 +123,16 @@ impl Allocation {
         let mut w = wrench.map(|v| if v.is_finite() { v } else { 0.0 });
         w[0] = w[0].clamp(self.limits.u1_min_n, self.limits.u1_max_n);
         let (u2, u3) = (w[1], w[2]);
+        // The thrust may give way to the torque down to the weight, never below the one asked
+        // for nor above it (no "air mode": raising it would climb whenever a rotor sits at its
+        // minimum). Near hover the torque is thus scaled as the plant's mixer would; where the
+        // altitude loop asks for more than the weight (after an upset, in a fall) the torque
+        // takes what it needs of the excess.
+        let cap = w[0];
+        let floor = cap.min(self.weight_n);
         let fits = |c: f64| {
             let (lo, hi) = self.thrust_range(c, u2, u3);
-            lo <= hi
+            lo.max(floor) <= hi.min(cap)
         };
         let c = if fits(1.0) {
             1.0
@@ -134,7 +147,13 @@ impl Allocation {
             ok
         };
         let (lo, hi) = self.thrust_range(c, u2, u3);
-        let thrust = if lo <= hi { w[0].clamp(lo, hi) } else { w[0] };
+        let thrust = if lo.max(floor) <= hi.min(cap) {
+            w[0].min(hi)
+        } else {
+            // Not even the thrust alone fits (it is outside the rotors' range): the nearest
+            // thrust they make, without torque.
+            w[0].clamp(lo.min(hi), hi.max(lo))
+        };
         // The yaw scale on top: per rotor, the largest k in [0, 1] that keeps w^2 in range.
         let k = self.rows.iter().fold(1.0f64, |k, r| {
             let base = r.per_unit[0] * thrust + c * (r.per_unit[1] * u2 + r.per_unit[2] * u3);
@@ -290,25 +309,29 @@ mod tests {
         assert!(feasible(&a, out), "{out:?}");
         assert_eq!(&out[..3], &[af.weight_n(), 0.35, 0.35]);
         assert!(out[3] > 0.0 && out[3] < 1.0, "{out:?}");
-        // A low thrust is raised to make room for the torque: F2 = U1 / 4 - 1.75 N >= 0 needs
-        // U1 >= 7 N.
+        // A low thrust is not raised to make room for the torque: F2 = U1 / 4 - U2 / (2 L)
+        // >= 0 at U1 = 0.5 N keeps U2 <= 0.025 N m, and pitch is scaled alike (direction kept).
         let out = a.saturate([0.5, 0.35, -0.175, 0.0]);
         assert!(feasible(&a, out), "{out:?}");
-        assert_eq!(&out[1..], &[0.35, -0.175, 0.0]);
-        assert!((out[0] - 7.0).abs() < 1e-9, "{out:?}");
+        assert_eq!(out[0], 0.5);
+        assert!((out[1] - 0.025).abs() < 1e-9, "{out:?}");
+        assert!((out[1] / out[2] + 2.0).abs() < 1e-9, "{out:?}");
     }
 
     #[test]
     fn a_torque_beyond_the_rotors_is_scaled_in_its_direction() {
-        // With the box opened, roll 0.8 N m needs F4 - F2 = 8 N > 3.625 N: the largest share
-        // is 3.625 / 8 of it, pitch scaled alike.
+        // With the box opened, roll 0.8 N m at the hover thrust (which does not give way: it
+        // is the weight) puts F4 = m g / 4 + 4 c N: the largest share is
+        // c = (3.625 - m g / 4) / 4, pitch scaled alike.
         let mut af = AirframeInfo::paper();
         af.limits.u2_max_nm = 1.0;
         af.limits.u3_max_nm = 1.0;
         let a = Allocation::of(&af).unwrap();
         let out = a.saturate([af.weight_n(), 0.8, -0.2, 0.0]);
         assert!(feasible(&a, out), "{out:?}");
-        assert!((out[1] - 0.8 * 3.625 / 8.0).abs() < 1e-9, "{out:?}");
+        let c = (3.625 - af.weight_n() / 4.0) / 4.0;
+        assert!((out[1] - 0.8 * c).abs() < 1e-9, "{out:?}");
+        assert_eq!(out[0], af.weight_n());
         assert!((out[1] / out[2] + 4.0).abs() < 1e-9, "{out:?}");
     }
 

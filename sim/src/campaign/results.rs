@@ -155,7 +155,8 @@ pub fn file_name(id: u64) -> String {
 }
 
 /// The result of a run, from what the simulator reported (`Err`: the run could not start or
-/// panicked, with the reason). A non-finite metric turns the run into an `error`.
+/// panicked, with the reason). A non-finite metric turns a completed run into an `error`; a run
+/// that ended early (a crash before the metric window, say) keeps its status, the metric null.
 pub fn record(plan: &Plan, spec: &RunSpec, outcome: Result<&RunReport, String>, wall_s: f64) -> RunResult {
     let c = &plan.campaign;
     let (mut status, mut reason, metrics) = match outcome {
@@ -174,7 +175,7 @@ pub fn record(plan: &Plan, spec: &RunSpec, outcome: Result<&RunReport, String>, 
         .iter()
         .zip(&metrics)
         .find_map(|(n, v)| v.filter(|v| !v.is_finite()).map(|v| (n, v)))
-        && status != "error"
+        && status == status_name(Status::Completed)
     {
         status = "error".to_string();
         reason = Some(format!(
