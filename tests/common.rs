@@ -122,7 +122,10 @@ pub fn anchor(name: &str) -> Option<PathBuf> {
     if p.is_file() {
         Some(p)
     } else {
-        eprintln!("skipped: {} is not present (the public anchors are an extra check)", p.display());
+        eprintln!(
+            "skipped: {} is not present (the public anchors are an extra check)",
+            p.display()
+        );
         None
     }
 }

@@ -82,7 +82,9 @@ fn last_outside(r: &RunReport) -> f64 {
 }
 
 fn name(p: &std::path::Path) -> String {
-    p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 fn assert_recovers(start: &str, override_: &str) {
@@ -109,10 +111,7 @@ fn the_proposed_controller_recovers_from_an_8_rad_s_roll_rate_on_every_airframe(
 fn the_flagship_roll_fault_at_83_percent_of_hover_authority_is_survived_and_the_baseline_is_not() {
     for af in airframes() {
         // The hover roll authority of the airframe as the rigid plant gives it to controllers.
-        let probe = scenario(
-            "hover",
-            &["plant.kind=rigid", &format!("airframe={}", af.display())],
-        );
+        let probe = scenario("hover", &["plant.kind=rigid", &format!("airframe={}", af.display())]);
         let info = build_plant(&probe).expect("plant").info;
         let fault = FLAGSHIP_SHARE * hover_torque_authority(&info)[0];
         let set = format!(

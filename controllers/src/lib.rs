@@ -55,7 +55,9 @@ mod authority;
 mod checks;
 
 // The paper's modules at their former paths (`quadsim_controllers::proposed`, ...).
-pub use paper::{baseline, design, model, observer, position, proposed, rbf, rotor_dynamics, surface, synthesis};
+pub use paper::{
+    baseline, design, envelope, model, observer, position, proposed, rbf, rotor_dynamics, surface, synthesis,
+};
 
 #[cfg(test)]
 mod testing;

@@ -105,6 +105,7 @@ pub fn gains_report(urdf: &Path, control_hz: f64, out: Option<&Path>) -> Result<
     );
     let _ = writeln!(s, "surface k1: {:?} 1/s", cfg.surface.k1);
     let _ = writeln!(s, "actuator-fault estimate limits: {:?}", cfg.proposed.ua_limit);
+    s.push_str(&quadsim_controllers::envelope::Envelope::of(&cfg, &info).report());
     matrix_text(&mut s, "L0", &o.l0);
     matrix_text(&mut s, "K1", &o.k1);
     matrix_text(&mut s, "K2", &o.k2);

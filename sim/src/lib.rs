@@ -39,6 +39,7 @@ pub mod builtin;
 pub mod campaign;
 pub mod cli;
 pub mod compare;
+pub mod envelope;
 pub mod error;
 pub mod fault_scaling;
 pub mod flagship;

@@ -6,6 +6,7 @@
 
 pub mod baseline;
 pub mod design;
+pub mod envelope;
 mod itsmc;
 pub mod model;
 pub mod observer;

@@ -17,8 +17,8 @@ const ITSMC_SHARED: [&str; 4] = ["design", "position", "reference", "surface"];
 /// The full configuration of an ITSMC controller: the gains derived from the airframe and the
 /// control step ([`ItsmcConfig::for_airframe`] with `[controller.design]`), then the
 /// scenario's explicit keys of its own section and the shared ones on top, key by key;
-/// validated.
-fn itsmc_config(p: &Params, kind: &str, ctx: &BuildContext<'_>) -> Result<ItsmcConfig, ControllerError> {
+/// validated. `kind` is `proposed` or `baseline` (the section of its own it may have).
+pub fn itsmc_config(p: &Params, kind: &str, ctx: &BuildContext<'_>) -> Result<ItsmcConfig, ControllerError> {
     let mut allowed = ITSMC_SHARED.to_vec();
     allowed.push(kind);
     p.only(kind, &allowed)?;

@@ -58,7 +58,7 @@ use crate::types::AirframeInfo;
 
 mod builtin;
 
-pub use builtin::BUILTIN;
+pub use builtin::{BUILTIN, itsmc_config};
 
 /// What a builder knows about the run it builds for.
 #[derive(Debug, Clone, Copy)]

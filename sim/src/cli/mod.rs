@@ -595,6 +595,9 @@ fn check(session: &Session<'_>, name: &str, set: &[String], print: bool) -> Resu
         built.plant.name(),
         ctrl.name()
     );
+    for w in crate::envelope::warnings(&sc, &built.info) {
+        eprintln!("{}: warning: {w}", path.display());
+    }
     Ok(())
 }
 
