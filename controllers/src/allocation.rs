@@ -14,9 +14,8 @@
 //!    mode"), so near hover the torque is scaled as the plant's mixer would;
 //! 3. the yaw torque, scaled by the largest `k` in [0, 1] that still fits.
 //!
-//! The thrust is clamped to its box limits first; the torques are bounded by the rotors alone
-//! (the torque box a rigid plant reports is a symmetric approximation at half its maximum
-//! thrust). A wrench the rotors can make is returned unchanged. The rotors are
+//! The box clamp of [`InputLimits::saturate`] comes first; a wrench inside it that the rotors
+//! can make is returned unchanged. The rotors are
 //! mixed along the minimum-norm pseudo-inverse in `w^2` space, as the rigid plant's mixer
 //! does, so a returned wrench is one the plant produces without further saturation.
 
@@ -118,10 +117,9 @@ impl Allocation {
     /// The wrench [U1 (N), U2, U3, U4 (N m)] the rotors can make that is nearest to `wrench` in
     /// the priority of the module docs. Non-finite components are treated as 0.
     pub fn saturate(&self, wrench: [f64; 4]) -> [f64; 4] {
-        // The thrust keeps its box; the torques are bounded by the rotors alone (the box a
-        // rigid plant reports is a symmetric approximation at half the maximum thrust).
-        let mut w = wrench.map(|v| if v.is_finite() { v } else { 0.0 });
-        w[0] = w[0].clamp(self.limits.u1_min_n, self.limits.u1_max_n);
+        let w = self
+            .limits
+            .saturate(wrench.map(|v| if v.is_finite() { v } else { 0.0 }));
         let (u2, u3) = (w[1], w[2]);
         // The thrust may give way to the torque down to the weight, never below the one asked
         // for nor above it (no "air mode": raising it would climb whenever a rotor sits at its

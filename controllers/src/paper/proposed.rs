@@ -221,13 +221,14 @@ impl ProposedFtc {
         }
         self.s = sv.s;
 
-        let priority = self.cfg.attitude_priority;
-        let desired = self.output.saturate(af, priority, model::wrench_from_virtual(u, af));
+        // The box clamp, the yaw pre-filter on the law's yaw torque, then the output stage
+        // once (the pre-filter sees what the law asked for, not what the rotors had left).
+        let desired = af.limits.saturate(model::wrench_from_virtual(u, af));
         let mut wrench = desired;
         if let Some(Some(c)) = self.yaw.as_mut() {
             wrench[3] = c.command(desired[3], dt);
-            wrench = self.output.saturate(af, priority, wrench);
         }
+        let wrench = self.output.saturate(af, self.cfg.attitude_priority, wrench);
         self.last_desired = Some(desired);
         self.last_outputs = Some([x1[0], x1[1], x1[2], x1[3], rates[0], rates[1], rates[2], rates[3]]);
         for i in 0..4 {
