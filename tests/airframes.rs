@@ -11,8 +11,8 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::common::{scenario, temp_dir};
 
-fn anchor(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../shared/anchors/urdf/{name}.urdf"))
+fn own(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("urdf/{name}.urdf"))
 }
 
 fn paper_quad() -> PathBuf {
@@ -128,22 +128,22 @@ fn paper_airframe_rigid_repro_proposed_wins() {
 
 #[test]
 fn cf2x_rigid_repro_proposed_wins() {
-    check_airframe(&anchor("cf2x"), "airframes_cf2x");
+    check_airframe(&own("cf2x"), "airframes_cf2x");
 }
 
 #[test]
 fn racer_rigid_repro_proposed_wins() {
-    check_airframe(&anchor("racer"), "airframes_racer");
+    check_airframe(&own("racer"), "airframes_racer");
 }
 
-/// No NaN from any built-in controller on the anchor airframes in the flagship's world
+/// No NaN from any built-in controller on every airframe (own files and the anchors when present) in the flagship's world
 /// (obstacles, gusts, turbulence, gyro and rotor faults), with airframe-derived gains; 3 s
 /// cover the t = 0.128 s at which the proposed controller used to fail on cf2x.
 #[test]
-fn no_built_in_controller_fails_on_the_anchor_airframes() {
-    for af in ["cf2x", "cf2p", "racer", "hb"] {
+fn no_built_in_controller_fails_on_any_airframe() {
+    for path in crate::common::airframes() {
+        let af = path.display();
         for c in ["proposed", "baseline", "pid"] {
-            let path = anchor(af);
             let sc = scenario(
                 "obstacle_gusts",
                 &[

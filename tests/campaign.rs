@@ -210,8 +210,7 @@ samples = {samples}
 controllers = ["pid"]
 [[axes]]
 key = "airframe"
-choice = ["urdf/paper_quad.urdf", "urdf/x_quad.urdf", "../shared/anchors/urdf/cf2x.urdf",
-          "../shared/anchors/urdf/cf2p.urdf", "../shared/anchors/urdf/hb.urdf", "../shared/anchors/urdf/racer.urdf"]
+choice = ["urdf/paper_quad.urdf", "urdf/x_quad.urdf", "urdf/cf2x.urdf", "urdf/racer.urdf", "urdf/hex.urdf"]
 [[axes]]
 key = "duration"
 uniform = [3.0, 4.0]

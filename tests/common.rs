@@ -104,15 +104,26 @@ fn remove_folders_of_ended_runs() {
     }
 }
 
-/// Every airframe a user flies: the project's `urdf/` files and the public anchors.
-pub const AIRFRAMES: [&str; 6] = [
+/// The project's own airframe files (`urdf/`): the paper's '+' quad, an X quad, the Crazyflie
+/// and the racer (gym-pybullet-drones convention) and a hexarotor.
+pub const OWN_AIRFRAMES: [&str; 5] = [
     "urdf/x_quad.urdf",
     "urdf/paper_quad.urdf",
-    "../shared/anchors/urdf/cf2x.urdf",
-    "../shared/anchors/urdf/cf2p.urdf",
-    "../shared/anchors/urdf/racer.urdf",
-    "../shared/anchors/urdf/hb.urdf",
+    "urdf/cf2x.urdf",
+    "urdf/racer.urdf",
+    "urdf/hex.urdf",
 ];
+
+/// The public anchors flown as an extra check when `../shared/anchors/urdf/` is present.
+pub const ANCHOR_AIRFRAMES: [&str; 4] = ["cf2x", "cf2p", "racer", "hb"];
+
+/// Every airframe a user flies: the project's own files and the public anchors that are
+/// present (each missing one says it is skipped).
+pub fn airframes() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = OWN_AIRFRAMES.iter().map(|f| airframe_path(f)).collect();
+    v.extend(ANCHOR_AIRFRAMES.iter().filter_map(|n| anchor(n)));
+    v
+}
 
 /// A public airframe of `../shared/anchors/urdf/` (`name` without `.urdf`), or None with a
 /// line on stderr saying the check is skipped: the anchors sit outside the repository and a
@@ -130,7 +141,7 @@ pub fn anchor(name: &str) -> Option<PathBuf> {
     }
 }
 
-/// An airframe path of [`AIRFRAMES`] made absolute.
+/// A path relative to the repository root made absolute.
 pub fn airframe_path(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
 }

@@ -9,24 +9,10 @@
 //!   roll authority, back within 0.3 m by 8 s after the fault's onset at 2 s, where the
 //!   baseline, which does not estimate the fault, crashes or ends farther away.
 
-use std::path::PathBuf;
-
 use quadsim::controllers::design::hover_torque_authority;
 use quadsim::runner::{RunReport, Status, build_plant};
 
-use crate::common::{airframe_path, scenario, simulate};
-
-/// The project's own airframes, each a different layout or scale.
-const OWN: [&str; 5] = [
-    "urdf/paper_quad.urdf",
-    "urdf/x_quad.urdf",
-    "urdf/cf2x.urdf",
-    "urdf/racer.urdf",
-    "urdf/hex.urdf",
-];
-
-/// The public anchors of `../shared/anchors/urdf/` this test also flies when present.
-const ANCHORS: [&str; 4] = ["cf2x", "cf2p", "racer", "hb"];
+use crate::common::{airframes, scenario, simulate};
 
 /// The set point, m.
 const HOLD_M: [f64; 3] = [0.0, 0.0, 2.0];
@@ -34,12 +20,6 @@ const HOLD_M: [f64; 3] = [0.0, 0.0, 2.0];
 const BAND_M: f64 = 0.3;
 /// Share of the hover roll authority that the flagship's fault takes on the paper airframe.
 const FLAGSHIP_SHARE: f64 = 0.83;
-
-fn airframes() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = OWN.iter().map(|f| airframe_path(f)).collect();
-    v.extend(ANCHORS.iter().filter_map(|n| crate::common::anchor(n)));
-    v
-}
 
 /// Hover at [`HOLD_M`] in the rigid world without ground, rotors at hover speed, with
 /// `controller` and the extra overrides.

@@ -9,13 +9,13 @@ use quadsim::plant::{Plant, PlantInput, RigidPlant};
 use quadsim::scenario::{InitialState, RigidPlantConfig};
 use quadsim::world::WorldConfig;
 
-use crate::common::{AIRFRAMES, airframe_path};
+use crate::common::airframes;
 
 /// Physics tick, s (the scenarios' default 1 kHz).
 const DT: f64 = 1e-3;
 
-fn airframe(rel: &str) -> Airframe {
-    load(&airframe_path(rel)).unwrap_or_else(|e| panic!("{rel}: {e}"))
+fn airframe(path: &std::path::Path) -> Airframe {
+    load(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 /// No ground, no body drag: only what the rotors do acts on the body (and gravity `g`).
@@ -123,8 +123,9 @@ fn spinning_rotors_under_a_body_rate_give_the_gyroscopic_torque_h_cross_omega() 
     // rate by about 1 rad in 0.25 s (Omega = |h| / I = 4 rad/s): a sign error reverses the
     // precession, a missing term leaves none. rapier's first-order step errs by about
     // N (Omega dt)^2 = 0.4 % of the change: 2 % is allowed.
-    for rel in AIRFRAMES {
-        let mut af = airframe(rel);
+    for path in airframes() {
+        let rel = path.display();
+        let mut af = airframe(&path);
         let w = af.hover_speed_rad_s();
         let inertia = af.inertia_kg_m2;
         let i_min = (0..3).map(|k| inertia[k][k]).fold(f64::INFINITY, f64::min);
@@ -171,8 +172,9 @@ fn accelerating_rotors_spin_the_body_the_other_way_by_their_momentum() {
     // Angular momentum is conserved: rotors spun up from rest to w leave the body with
     // I omega = -h(w). Only the counter-clockwise rotors spin (their drag torque is the same
     // in a twin plant with massless rotors, which is subtracted); after 10 time constants.
-    for rel in AIRFRAMES {
-        let af = airframe(rel);
+    for path in airframes() {
+        let rel = path.display();
+        let af = airframe(&path);
         let mut massless = af.clone();
         for r in &mut massless.rotors {
             r.inertia_kg_m2 = 0.0;
@@ -209,8 +211,9 @@ fn accelerating_rotors_spin_the_body_the_other_way_by_their_momentum() {
 
 #[test]
 fn motors_follow_a_step_with_the_urdf_time_constant_and_stop_at_their_speed_limits() {
-    for rel in AIRFRAMES {
-        let af = airframe(rel);
+    for path in airframes() {
+        let rel = path.display();
+        let af = airframe(&path);
         let n_rotors = af.rotors.len();
         let w_max = af
             .rotors
@@ -268,7 +271,7 @@ fn motors_follow_a_step_with_the_urdf_time_constant_and_stop_at_their_speed_limi
 #[test]
 fn x_quad_time_constant_and_minimum_speed_are_those_of_the_file() {
     // The time constant is read from the URDF (0.03 s): at t = tau the motor is at 1 - 1/e.
-    let af = airframe("urdf/x_quad.urdf");
+    let af = airframe(&crate::common::airframe_path("urdf/x_quad.urdf"));
     assert!(af.rotors.iter().all(|r| r.time_constant_s == 0.03));
     let mut plant = free_plant(&af, &at_rest(), 9.81);
     let cmd = Command::RotorSpeeds(vec![600.0; 4]);
@@ -306,7 +309,7 @@ fn a_stronger_drag_torque_on_one_rotor_yaws_against_its_spin_through_the_motor_l
     // accelerations cancel pairwise). With w_k = W (1 - exp(-k dt / tau)) after tick k, the
     // yaw rate after n ticks is -(km / Izz) dt sum w_k^2. Without the motor lag it would be
     // 29 % larger over these 0.2 s; with the wrong Izz 0.018 it would be 17 % smaller.
-    let mut af = airframe("urdf/x_quad.urdf");
+    let mut af = airframe(&crate::common::airframe_path("urdf/x_quad.urdf"));
     let izz = af.inertia_kg_m2[2][2];
     assert_eq!(izz, 0.0149, "x_quad.urdf izz");
     let km = af.rotors[0].torque_coeff_nm_s2;
@@ -331,8 +334,9 @@ fn a_vehicle_placed_below_the_ground_is_lifted_to_rest_on_it() {
     // Lifted: the lowest point of its collision shapes is at z = 0, and it is then at rest
     // there (rotors off): it does not sink, fall through or jump. The same vehicle dropped
     // from 5 cm above comes to rest at the same height.
-    for rel in AIRFRAMES {
-        let af = airframe(rel);
+    for path in airframes() {
+        let rel = path.display();
+        let af = airframe(&path);
         let cfg = RigidPlantConfig {
             drag_coefficient: 0.0,
             ..Default::default()
@@ -369,7 +373,7 @@ fn a_vehicle_placed_below_the_ground_is_lifted_to_rest_on_it() {
         );
     }
     // x_quad: its collision box's bottom is 0.02 m below the base link.
-    let af = airframe("urdf/x_quad.urdf");
+    let af = airframe(&crate::common::airframe_path("urdf/x_quad.urdf"));
     let init = InitialState {
         position_m: [0.0, 0.0, -0.3],
         ..at_rest()
@@ -392,7 +396,7 @@ fn the_applied_wrench_is_that_of_the_rotor_speeds_on_a_healthy_airframe() {
     // vehicle: the reported wrench is the healthy one, U1 = 4 kf W^2 = m g (README: rotor
     // health is not in it, the observer estimates it), while the body feels 3.5 kf W^2 and
     // the rotor-1 roll/pitch moment it lost.
-    let af = airframe("urdf/x_quad.urdf");
+    let af = airframe(&crate::common::airframe_path("urdf/x_quad.urdf"));
     let kf = af.rotors[0].thrust_coeff_n_s2;
     let w = (9.81 / 4.0 / kf).sqrt();
     let mut plant = free_plant(&af, &at_rest(), 9.81);

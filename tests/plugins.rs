@@ -21,7 +21,12 @@ fn airframes() -> Vec<String> {
         .map(|p| p.display().to_string())
         .collect();
     out.sort();
-    out.extend(["cf2x", "cf2p", "racer", "hb"].map(|a| format!("{root}/../shared/anchors/urdf/{a}.urdf")));
+    out.extend(
+        crate::common::ANCHOR_AIRFRAMES
+            .iter()
+            .filter_map(|a| crate::common::anchor(a))
+            .map(|p| p.display().to_string()),
+    );
     out
 }
 

@@ -4,12 +4,6 @@ use quadsim::runner::{RunReport, Status};
 
 use crate::common::{FixedSpeeds, run_with, scenario, simulate, temp_dir};
 
-const ANCHORS: [&str; 4] = ["cf2x", "cf2p", "racer", "hb"];
-
-fn anchor(name: &str) -> String {
-    format!("{}/../shared/anchors/urdf/{name}.urdf", env!("CARGO_MANIFEST_DIR"))
-}
-
 fn urdf(name: &str) -> String {
     format!("{}/urdf/{name}.urdf", env!("CARGO_MANIFEST_DIR"))
 }
@@ -69,9 +63,10 @@ fn rotors_off_fall_as_g_t_squared_over_two() {
 }
 
 #[test]
-fn every_anchor_urdf_hovers_under_the_pid_defaults() {
-    for name in ANCHORS {
-        let set = format!("airframe={}", anchor(name));
+fn every_airframe_hovers_under_the_pid_defaults() {
+    for path in crate::common::airframes() {
+        let name = path.display();
+        let set = format!("airframe={name}");
         let sc = scenario("hover", &[&set]);
         let r = simulate(&sc, None);
         assert_eq!(r.status, Status::Completed, "{name}: {:?}", r.reason);

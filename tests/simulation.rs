@@ -56,7 +56,7 @@ fn a_physics_rate_that_is_not_a_multiple_of_the_control_rate_is_rejected_with_a_
 #[test]
 fn keys_the_paper_plant_ignores_are_errors() {
     for (set, key) in [
-        ("airframe=../shared/anchors/urdf/cf2x.urdf", "airframe"),
+        ("airframe=urdf/cf2x.urdf", "airframe"),
         ("rates.physics_hz=800", "rates.physics_hz"),
         ("plant.rigid.ground=false", "plant.rigid"),
     ] {

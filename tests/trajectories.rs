@@ -17,7 +17,7 @@ use quadsim::scenario::Scenario;
 
 use crate::common::{airframe_path, scenario, simulate};
 
-const AIRFRAMES: [&str; 2] = ["urdf/x_quad.urdf", "../shared/anchors/urdf/cf2x.urdf"];
+const AIRFRAMES: [&str; 2] = ["urdf/x_quad.urdf", "urdf/cf2x.urdf"];
 
 /// 3-D position RMSE over the scenario's metric window, m.
 fn position_rmse(sc: &Scenario) -> f64 {
