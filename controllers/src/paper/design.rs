@@ -372,7 +372,6 @@ impl ItsmcConfig {
                 beta: design.beta,
                 ..defaults.baseline.clone()
             },
-            ..defaults
         };
         cfg.validate()?;
         Ok(cfg)
