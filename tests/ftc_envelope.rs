@@ -113,3 +113,35 @@ fn the_flagship_roll_fault_at_83_percent_of_hover_authority_is_survived_and_the_
         );
     }
 }
+
+/// The yaw-rate gain limit had the sign of the rotor-inertia zero wrong and capped `px4`'s yaw
+/// loop far below what the actuator allows: after rotor 1 lost 50 % of its thrust, cf2x spun
+/// at 5.8 rad/s and the racer at 4.1 rad/s (mean |r| over 10 to 20 s). Both keep
+/// thrust-to-weight above 2, so rotor 1 can still make its share at twice the hover w^2 and a
+/// yaw equilibrium exists: the yaw rate now stays below 0.5 rad/s.
+#[test]
+fn px4_holds_its_heading_after_a_50_percent_rotor_loss_on_small_and_fast_airframes() {
+    for af in ["urdf/cf2x.urdf", "urdf/racer.urdf"] {
+        let path = crate::common::airframe_path(af);
+        let sc = scenario(
+            "assets/scenarios/rotor_loss_flight.toml",
+            &[
+                &format!("airframe={}", path.display()),
+                "controller.kind=px4",
+                "faults.rotor=[{ rotor = 1, start_s = 6.0, effect = { kind = \"loss_of_effectiveness\", fraction = 0.5 } }]",
+            ],
+        );
+        let r = simulate(&sc, None);
+        assert_eq!(r.status, Status::Completed, "{af}: {:?}", r.reason);
+        let t = r.recording.column("t").expect("t");
+        let yaw_rate = r.recording.column("r").expect("r");
+        let late: Vec<f64> = t
+            .iter()
+            .zip(&yaw_rate)
+            .filter(|(t, _)| **t > 10.0)
+            .map(|(_, r)| r.abs())
+            .collect();
+        let mean = late.iter().sum::<f64>() / late.len() as f64;
+        assert!(mean < 0.5, "{af}: mean |yaw rate| {mean:.2} rad/s over 10 to 20 s");
+    }
+}

@@ -225,6 +225,55 @@ mod tests {
         obs
     }
 
+    /// A vehicle at rest 2 m up, rolled 0.5 rad and yawed past pi (-3 rad), with no fault:
+    /// started at the first measurement the observer sees no output error and estimates no
+    /// fault; started at zero (the paper's start) it reads the offset as faults.
+    #[test]
+    fn starting_at_the_measurement_reads_no_fault_from_an_offset_state() {
+        let af = AirframeInfo::paper();
+        let dt = 0.0025;
+        // Level-equivalent hover: the roll offset is held by the model's own terms being zero
+        // at zero rates; the thrust keeps the model's vertical channel at rest.
+        let y = [2.0, 0.5, 0.0, -3.0, 0.0, 0.0, 0.0, 0.0];
+        let thrust = af.weight_n() / crate::frames::cos_tilt_zyx(0.5, 0.0);
+        let u = [thrust / af.mass_kg - af.gravity_m_s2, 0.0, 0.0, 0.0];
+        let run = |start: bool| {
+            let mut obs = FaultObserver::new(&ObserverConfig::default());
+            if start {
+                obs.start_at(&y);
+            }
+            for _ in 0..40 {
+                obs.update(&y, u, thrust, 0.0, &af, dt);
+            }
+            let ua = obs.actuator_fault();
+            let fs = obs.sensor_fault();
+            ua.iter().chain(&fs).fold(0.0f64, |m, v| m.max(v.abs()))
+        };
+        assert!(run(true) < 1e-9, "{}", run(true));
+        assert!(run(false) > 1e-2, "{}", run(false));
+        // Across the +-pi seam the yaw output error is the short way round: a measurement of
+        // +3.1 rad after an estimate of -3.1 rad is 2 pi - 6.2 = 0.083 rad away (the same
+        // update as from 0 to -0.083 rad), not 6.2.
+        let step = |from: f64, to: f64| {
+            let mut obs = FaultObserver::new(&ObserverConfig::default());
+            obs.start_at(&[0.0, 0.0, 0.0, from, 0.0, 0.0, 0.0, 0.0]);
+            obs.update(
+                &[0.0, 0.0, 0.0, to, 0.0, 0.0, 0.0, 0.0],
+                [0.0; 4],
+                af.weight_n(),
+                0.0,
+                &af,
+                dt,
+            );
+            obs
+        };
+        let seam = step(-3.1, 3.1);
+        let plain = step(0.0, 6.2 - std::f64::consts::TAU);
+        let (a, b) = (seam.actuator_fault()[3], plain.actuator_fault()[3]);
+        assert!((a - b).abs() <= 1e-9 * b.abs(), "{a} vs {b}");
+        assert!(seam.state()[3].abs() <= std::f64::consts::PI);
+    }
+
     #[test]
     fn converges_to_a_constant_actuator_fault() {
         let ua = [2.5, 0.05, 0.2, 0.01];
