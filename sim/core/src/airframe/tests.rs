@@ -19,6 +19,20 @@ fn yaw_balance(a: &Airframe) -> f64 {
         .sum()
 }
 
+/// Loads a gym-pybullet-drones-convention file and checks what the convention fixes: four
+/// rotors, the mass, a hover speed below the maximum, yaw balance, the prop0/prop1 spins.
+fn gym_file(path: &Path, mass: f64) -> Airframe {
+    let file = path.display();
+    let a = load(path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(a.rotors.len(), 4, "{file}");
+    assert_eq!(a.mass_kg, mass, "{file}");
+    assert!(a.hover_speed_rad_s() < a.rotors[0].max_speed_rad_s, "{file}");
+    assert!(yaw_balance(&a).abs() < 1e-18, "{file}");
+    assert_eq!(a.rotors[0].spin, Spin::Ccw);
+    assert_eq!(a.rotors[1].spin, Spin::Cw);
+    a
+}
+
 #[test]
 fn anchors_load() {
     for (file, mass) in [
@@ -35,13 +49,7 @@ fn anchors_load() {
             );
             continue;
         }
-        let a = load(&path).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(a.rotors.len(), 4, "{file}");
-        assert_eq!(a.mass_kg, mass, "{file}");
-        assert!(a.hover_speed_rad_s() < a.rotors[0].max_speed_rad_s, "{file}");
-        assert!(yaw_balance(&a).abs() < 1e-18, "{file}");
-        assert_eq!(a.rotors[0].spin, Spin::Ccw);
-        assert_eq!(a.rotors[1].spin, Spin::Cw);
+        let a = gym_file(&path, mass);
         assert!(
             a.visuals.iter().any(|v| matches!(v.shape, Shape::Mesh { .. })),
             "{file}"
@@ -53,13 +61,7 @@ fn anchors_load() {
 #[test]
 fn shipped_gym_convention_files_load() {
     for (file, mass) in [("cf2x.urdf", 0.027), ("racer.urdf", 0.830)] {
-        let a = load(&shipped(file)).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(a.rotors.len(), 4, "{file}");
-        assert_eq!(a.mass_kg, mass, "{file}");
-        assert!(a.hover_speed_rad_s() < a.rotors[0].max_speed_rad_s, "{file}");
-        assert!(yaw_balance(&a).abs() < 1e-18, "{file}");
-        assert_eq!(a.rotors[0].spin, Spin::Ccw);
-        assert_eq!(a.rotors[1].spin, Spin::Cw);
+        gym_file(&shipped(file), mass);
     }
 }
 
