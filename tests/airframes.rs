@@ -303,7 +303,7 @@ fn fly_random(path: &Path, what: &str, tau: f64, dir: &Path, i: usize) -> Result
     Ok(())
 }
 
-/// The main job shows recovery: the roll-torque fault of `obstacle_gusts` flips the baseline,
+/// The main job shows recovery: the roll-torque fault of `obstacle_gusts` makes the baseline crash,
 /// while the proposed controller flies on and returns to its pre-fault tracking error (plus
 /// 0.1 m) within 5 s, as `metrics.md` reports.
 #[test]
