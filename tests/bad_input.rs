@@ -110,6 +110,45 @@ fn bad_override_names_the_key() {
     );
 }
 
+/// `quadsim check paper_fault_free --set ARG`: exit code and stderr.
+fn check_with(arg: &str) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args(["check", "paper_fault_free", "--set", arg])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!err.contains("panicked"), "{err}");
+    (out.status.code(), err)
+}
+
+#[test]
+fn an_override_is_one_value_not_two_keys() {
+    for arg in ["name=\"x\"\nduration=1", "name=x\nduration=1", "name=x\rduration=1"] {
+        let (code, err) = check_with(arg);
+        assert_eq!(code, Some(2), "{arg:?}: {err}");
+        assert!(err.contains("--set") || err.contains("override"), "{arg:?}: {err}");
+        assert!(err.contains("one TOML value"), "{arg:?}: {err}");
+    }
+    // A multi-line array is still one value.
+    let (code, err) = check_with("disturbance.angular_accel_rad_s2=[0.1,\n0.1,\n0.1]");
+    assert_eq!(code, Some(0), "{err}");
+}
+
+#[test]
+fn a_duration_below_one_control_step_is_an_error() {
+    for d in ["1e-300", "0.001"] {
+        let (code, err) = check_with(&format!("duration={d}"));
+        assert_eq!(code, Some(2), "{d}: {err}");
+        assert!(
+            err.contains("duration") && err.contains("one control step"),
+            "{d}: {err}"
+        );
+    }
+    // One step (2.5 ms at 400 Hz) is enough.
+    let (code, err) = check_with("duration=0.0025");
+    assert_eq!(code, Some(0), "{err}");
+}
+
 #[test]
 fn missing_file() {
     let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))

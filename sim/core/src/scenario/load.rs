@@ -57,10 +57,19 @@ impl std::str::FromStr for Override {
             return Err(bad("empty key segment"));
         }
         let raw = raw.trim();
-        let value = toml::from_str::<Table>(&format!("v = {raw}"))
-            .ok()
-            .and_then(|mut t| t.remove("v"))
-            .unwrap_or_else(|| Value::String(raw.to_string()));
+        // A value is one TOML value: `x\nduration=1` must not set a second key.
+        let value = match toml::from_str::<Table>(&format!("v = {raw}")) {
+            Ok(mut t) if t.len() == 1 => t.remove("v").unwrap_or_else(|| Value::String(raw.to_string())),
+            Ok(_) => {
+                return Err(bad(
+                    "the value is more than one TOML value (a line break starts another key); quote a string that holds one",
+                ));
+            }
+            Err(_) if raw.contains(['\n', '\r']) => {
+                return Err(bad("the value has a line break and is not one TOML value"));
+            }
+            Err(_) => Value::String(raw.to_string()),
+        };
         Ok(Self {
             arg: arg.to_string(),
             key,

@@ -21,6 +21,17 @@ fn tick_rate(s: &Scenario) -> (&'static str, f64) {
 /// [`lim::MAX_TICKS`] ticks.
 fn run_length(s: &Scenario) -> Checked {
     positive("duration", s.duration)?;
+    if s.rates.control_hz.is_finite() && s.rates.control_hz > 0.0 && s.control_steps() == 0 {
+        return Err(Invalid::new(
+            "duration",
+            format!(
+                "{} s is shorter than one control step ({} s at rates.control_hz = {} Hz): a run needs at least one",
+                s.duration,
+                1.0 / s.rates.control_hz,
+                s.rates.control_hz
+            ),
+        ));
+    }
     for (key, hz) in [
         ("rates.control_hz", s.rates.control_hz),
         ("rates.physics_hz", s.rates.rigid_physics_hz()),
