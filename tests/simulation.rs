@@ -242,10 +242,12 @@ fn an_earlier_run_is_kept_until_a_new_run_completes() {
     assert!(!dir.join("previous").exists());
 }
 
+/// Starts a long run, sends `kill -<signal>` once it is under way, and checks the exit code
+/// (128 + the signal number), the summary (`interrupted`, its reason naming the signal) and
+/// that the log reads up to where the run stopped.
 #[cfg(unix)]
-#[test]
-fn sigint_ends_a_run_as_interrupted_with_a_readable_log() {
-    let dir = temp_dir("sigint");
+fn interrupt(signal: &str, code: i32, name: &str) {
+    let dir = temp_dir(&format!("signal{code}"));
     let mut child = Process::new(env!("CARGO_BIN_EXE_quadsim"))
         .args([
             "run",
@@ -270,17 +272,31 @@ fn sigint_ends_a_run_as_interrupted_with_a_readable_log() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(running["status"], "running");
     let kill = Process::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(kill.success());
     let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130));
+    assert_eq!(status.code(), Some(code), "{signal}");
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["status"], "interrupted");
+    let reason = s["reason"].as_str().unwrap_or_default();
+    assert!(reason.contains(name), "{signal}: reason {reason:?}");
     let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
     let t = column(&log, "t");
     assert!(!t.is_empty() && *t.last().unwrap() < 3000.0);
     assert!((s["simulated_s"].as_f64().unwrap() - t.last().unwrap()).abs() < 0.01);
+}
+
+#[cfg(unix)]
+#[test]
+fn sigint_ends_a_run_as_interrupted_with_a_readable_log() {
+    interrupt("-INT", 130, "SIGINT");
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_ends_a_run_with_143_and_says_so() {
+    interrupt("-TERM", 143, "SIGTERM");
 }

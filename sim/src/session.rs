@@ -7,7 +7,7 @@
 //! reaches every product.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 use quadsim_controllers::Controller;
 use quadsim_controllers::registry::Registry;
@@ -37,6 +37,9 @@ pub struct Session<'a> {
     pub registry: &'a Registry,
     /// Stop runs early (status `interrupted`) once set, e.g. by a signal handler.
     pub cancel: Option<&'a AtomicBool>,
+    /// The number of the signal that set `cancel` (0: not a signal), named in the reason of an
+    /// interrupted run's summary.
+    pub cancel_signal: Option<&'a AtomicI32>,
     /// Progress display of each run.
     pub progress: Progress,
 }
@@ -47,6 +50,7 @@ impl<'a> Session<'a> {
         Self {
             registry,
             cancel: None,
+            cancel_signal: None,
             progress: Progress::Quiet,
         }
     }
@@ -54,6 +58,11 @@ impl<'a> Session<'a> {
     /// The same session, stopped by `cancel`.
     pub fn with_cancel(self, cancel: Option<&'a AtomicBool>) -> Self {
         Self { cancel, ..self }
+    }
+
+    /// The same session, with the signal number behind `cancel` (see [`Session::cancel_signal`]).
+    pub fn with_cancel_signal(self, cancel_signal: Option<&'a AtomicI32>) -> Self {
+        Self { cancel_signal, ..self }
     }
 
     /// The same session, showing progress as `progress` says.
@@ -240,7 +249,17 @@ impl Prepared<'_> {
         let sc = job.scenario;
         let csv = dir.file("log.csv");
         let csv = (sc.log.mode != crate::scenario::LogMode::Summary).then_some(csv.as_path());
-        let report = session.run_on(sc, built, ctrl.as_mut(), csv, job.record, sinks)?;
+        let mut report = session.run_on(sc, built, ctrl.as_mut(), csv, job.record, sinks)?;
+        if report.status == Status::Interrupted
+            && let Some(name) = session
+                .cancel_signal
+                .and_then(|s| signal_name(s.load(Ordering::SeqCst)))
+        {
+            report.reason = Some(match report.reason.take() {
+                Some(r) => format!("{r}, by {name}"),
+                None => format!("by {name}"),
+            });
+        }
         Summary::of(&report, sc.seed)
             .with_provenance(&provenance)
             .write(&dir.file("summary.json"))?;
@@ -278,4 +297,15 @@ pub fn in_threads<J: Sync, T: Send>(
             })
             .collect()
     })
+}
+
+/// The name of a stop signal by its number (SIGINT, SIGTERM, SIGHUP, SIGQUIT).
+fn signal_name(sig: i32) -> Option<&'static str> {
+    match sig {
+        1 => Some("SIGHUP"),
+        2 => Some("SIGINT"),
+        3 => Some("SIGQUIT"),
+        15 => Some("SIGTERM"),
+        _ => None,
+    }
 }

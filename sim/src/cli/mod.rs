@@ -3,12 +3,13 @@
 //!
 //! Exit codes: 0 success; 1 a run failed (status `error`) or output could not be written; 2 bad
 //! input (scenario, override, airframe, controller configuration, command line); 3 the vehicle
-//! crashed or the state diverged (log and summary complete); 130 interrupted by SIGINT or
-//! SIGTERM (log readable, summary says `interrupted`).
+//! crashed or the state diverged (log and summary complete); 128 + the signal's number when
+//! interrupted, 130 by SIGINT, 143 by SIGTERM (log readable, summary says `interrupted` and its
+//! reason names the signal).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 use clap::{Parser, Subcommand};
 use quadsim_controllers::registry::Registry;
@@ -24,16 +25,34 @@ use crate::{Error, SimError, plots};
 /// Set by SIGINT or SIGTERM; runs end with status `interrupted` at their next control step.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-/// Installs the SIGINT/SIGTERM handler once (a second signal exits at once with 130).
+/// The number of the signal that set [`INTERRUPTED`] (0: none yet).
+static SIGNAL: AtomicI32 = AtomicI32::new(0);
+
+/// Installs the SIGINT/SIGTERM handlers once: the first signal stops the runs (exit code
+/// 128 + its number once they have ended), a second one exits at once with that code.
 fn install_signal_handler() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
-        let _ = ctrlc::set_handler(|| {
-            if INTERRUPTED.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-        });
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            // SAFETY: the handler only touches atomics and calls `_exit`, both async-signal-safe.
+            let _ = unsafe {
+                signal_hook::low_level::register(sig, move || {
+                    if INTERRUPTED.swap(true, Ordering::SeqCst) {
+                        signal_hook::low_level::exit(128 + sig);
+                    }
+                    SIGNAL.store(sig, Ordering::SeqCst);
+                })
+            };
+        }
     });
+}
+
+/// 128 + the number of the signal that interrupted the process (130, SIGINT's, if unknown).
+fn interrupted_exit_code() -> i32 {
+    match SIGNAL.load(Ordering::SeqCst) {
+        0 => 130,
+        sig => 128 + sig,
+    }
 }
 
 #[derive(Parser)]
@@ -613,7 +632,9 @@ fn controller_list(controllers: &[String]) -> String {
 fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
     // The one session of the process: every product flies through it, so a downstream
     // registry reaches all of them.
-    let session = &Session::new(registry).with_cancel(Some(&INTERRUPTED));
+    let session = &Session::new(registry)
+        .with_cancel(Some(&INTERRUPTED))
+        .with_cancel_signal(Some(&SIGNAL));
     match cli.command {
         None => main_job(session, &cli.main),
         Some(Command::Run {
@@ -735,7 +756,7 @@ pub fn main_with(registry: Registry) -> ExitCode {
         Failure::Input(e) => (2, e),
         Failure::Run(e) => (1, e.context("quadsim failed")),
         Failure::Crashed(reason) => (3, anyhow::anyhow!("the run ended early: {reason}")),
-        Failure::Interrupted(reason) => (130, anyhow::anyhow!("{reason}")),
+        Failure::Interrupted(reason) => (interrupted_exit_code(), anyhow::anyhow!("{reason}")),
     }) {
         Ok(()) => ExitCode::SUCCESS,
         Err((code, e)) => {
@@ -750,7 +771,7 @@ pub fn main_with(registry: Registry) -> ExitCode {
                 }
             }
             eprintln!("error: {text}");
-            ExitCode::from(code)
+            ExitCode::from(u8::try_from(code).unwrap_or(1))
         }
     }
 }
