@@ -270,3 +270,32 @@ fn odd_video_width() {
         "even",
     );
 }
+
+/// A command whose standard output is a pipe the reader has closed (`quadsim scenarios |
+/// head -1`) ends quietly with exit 0, as Unix tools do, instead of panicking.
+#[test]
+fn a_closed_stdout_pipe_ends_every_printing_command_quietly() {
+    let commands: [&[&str]; 7] = [
+        &["schema"],
+        &["schema", "--markdown"],
+        &["scenarios"],
+        &["controllers"],
+        &["gains", "urdf/cf2x.urdf"],
+        &["check", "hover", "--print"],
+        &["campaign", "assets/campaigns/envelope_cf2x.toml", "--dry-run"],
+    ];
+    for args in commands {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Close the read end at once: every write of the command meets a closed pipe.
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+    }
+}

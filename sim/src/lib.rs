@@ -35,6 +35,21 @@
 //!
 //! The controllers live in the `quadsim-controllers` crate, re-exported as [`controllers`].
 
+/// `print!` to standard output that ends the process quietly (exit 0) when the reader has gone
+/// (`quadsim scenarios | head -1`), as Unix tools do, instead of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::stdout::write(format_args!($($arg)*))
+    };
+}
+
+/// `println!` with the closed-pipe behaviour of [`out!`].
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::stdout::write(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 pub mod builtin;
 pub mod campaign;
 pub mod cli;
@@ -52,6 +67,7 @@ pub mod repro;
 pub mod repro_manifest;
 pub mod scene;
 pub mod session;
+mod stdout;
 pub mod summary;
 pub mod tables;
 

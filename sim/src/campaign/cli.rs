@@ -115,7 +115,7 @@ pub fn run_campaign(session: &Session<'_>, args: &CampaignArgs) -> Result<Campai
     })?;
     if args.dry_run {
         let table = dry_run_table(&plan, shard);
-        print!("{table}");
+        out!("{table}");
         let n = (0..plan.len()).filter(|&i| shard.owns(i)).count() as u64;
         eprintln!(
             "campaign {}: {} runs ({} cases x {} controllers), {n} in shard {shard}",
@@ -144,7 +144,7 @@ pub fn run_campaign(session: &Session<'_>, args: &CampaignArgs) -> Result<Campai
             factory: &from_registry(session.registry),
         },
     )?;
-    println!(
+    outln!(
         "campaign {}: shard {shard}: {} runs flown in {:.1} s ({:.0} runs/min; {} crashed, {} errors), {} skipped as finished; results in {}",
         plan.campaign.name,
         summary.ran,
@@ -160,7 +160,7 @@ pub fn run_campaign(session: &Session<'_>, args: &CampaignArgs) -> Result<Campai
         print_merge(&m);
         Some(Box::new(m))
     } else {
-        println!(
+        outln!(
             "not every run of the campaign is in {} yet: when all shards are done, run `quadsim campaign merge DIR...`",
             out.display()
         );
@@ -170,7 +170,7 @@ pub fn run_campaign(session: &Session<'_>, args: &CampaignArgs) -> Result<Campai
 }
 
 fn print_merge(m: &MergeOutput) {
-    println!(
+    outln!(
         "table: {} ({} runs{})",
         m.csv.display(),
         m.table.rows.len(),
@@ -181,9 +181,9 @@ fn print_merge(m: &MergeOutput) {
         }
     );
     if let Some(p) = &m.parquet {
-        println!("table: {}", p.display());
+        outln!("table: {}", p.display());
     }
-    println!("report: {}", m.report.display());
+    outln!("report: {}", m.report.display());
 }
 
 /// Runs `quadsim campaign merge DIR...`.

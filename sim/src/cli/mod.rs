@@ -234,7 +234,7 @@ fn run_and_render(
     });
     let done = done?;
     let r = video?;
-    println!(
+    outln!(
         "video: {} ({} frames of {}x{} at {} frames/s, rendered alongside the run in {:.1} s on {})",
         mp4.display(),
         r.frames,
@@ -275,7 +275,7 @@ fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result
         .collect();
     eprintln!("rendering {} ...", mp4.display());
     let r = crate::replay::render_video(&views, &opts, mp4)?;
-    println!(
+    outln!(
         "video: {} ({} frames of {}x{} at {} frames/s, {:.1} s on {})",
         mp4.display(),
         r.frames,
@@ -286,7 +286,7 @@ fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result
         r.adapter
     );
     if let Some(g) = &opts.gif {
-        println!("gif: {}", g.display());
+        outln!("gif: {}", g.display());
     }
     Ok(())
 }
@@ -409,7 +409,7 @@ fn run_scenario(
         plots::inputs_with(&done.dir.file("inputs.png"), &title, &series, &marks)?;
     }
     let m = &report.metrics;
-    println!(
+    outln!(
         "{}: {} after {:.2} s simulated in {:.3} s ({:.0}x real time)",
         sc.name,
         report.status.as_str(),
@@ -418,15 +418,22 @@ fn run_scenario(
         report.simulated_s / report.wall_s.max(1e-12)
     );
     if report.status == Status::Completed {
-        println!(
+        outln!(
             "RMSE over [{}, {}] s: x {:.3e} m, y {:.3e} m, z {:.3e} m, roll {:.3e} rad, pitch {:.3e} rad, yaw {:.3e} rad",
-            m.window_s[0], m.window_s[1], m.rmse.x, m.rmse.y, m.rmse.z, m.rmse.roll, m.rmse.pitch, m.rmse.yaw
+            m.window_s[0],
+            m.window_s[1],
+            m.rmse.x,
+            m.rmse.y,
+            m.rmse.z,
+            m.rmse.roll,
+            m.rmse.pitch,
+            m.rmse.yaw
         );
     }
     if sc.log.mode != scenario::LogMode::Summary {
-        println!("log: {}", done.dir.file("log.csv").display());
+        outln!("log: {}", done.dir.file("log.csv").display());
     }
-    println!("summary: {}", done.dir.file("summary.json").display());
+    outln!("summary: {}", done.dir.file("summary.json").display());
     run_outcome(report)
 }
 
@@ -479,7 +486,7 @@ fn render_repro(res: &repro::ReproOutput, out: &std::path::Path, v: &VideoArgs) 
         let opts = v.options(&base, &mp4).map_err(|e| Failure::Input(e.into()))?;
         eprintln!("rendering {} ...", mp4.display());
         let rep = crate::replay::render_video(&views, &opts, &mp4)?;
-        println!("video: {} ({} frames, {:.1} s)", mp4.display(), rep.frames, rep.wall_s);
+        outln!("video: {} ({} frames, {:.1} s)", mp4.display(), rep.frames, rep.wall_s);
     }
     Ok(())
 }
@@ -492,9 +499,9 @@ fn render_repro(_: &repro::ReproOutput, _: &std::path::Path, _: &VideoArgs) -> R
 fn run_repro(session: &Session<'_>, opts: ReproOptions, render: Option<&VideoArgs>) -> Result<(), Failure> {
     eprintln!("quadsim repro: running the paper's scenarios with the proposed and the baseline controller ...");
     let res = repro::repro(session, &opts)?;
-    println!("{}", res.tables);
+    outln!("{}", res.tables);
     for r in &res.runs {
-        println!(
+        outln!(
             "{:<22} {:<9} {:<6} {:?}, {:.0}x real time",
             r.scenario,
             r.controller,
@@ -503,7 +510,7 @@ fn run_repro(session: &Session<'_>, opts: ReproOptions, render: Option<&VideoArg
             r.report.simulated_s / r.report.wall_s.max(1e-12)
         );
     }
-    println!("wrote {} files to {}", res.files.len(), opts.out.display());
+    outln!("wrote {} files to {}", res.files.len(), opts.out.display());
     if let Some(v) = render {
         render_repro(&res, &opts.out, v)?;
     }
@@ -542,9 +549,9 @@ fn main_job(session: &Session<'_>, args: &MainJobArgs) -> Result<(), Failure> {
     if INTERRUPTED.load(Ordering::Relaxed) {
         return Err(Failure::Interrupted("interrupted".into()));
     }
-    println!("{}", res.table);
+    outln!("{}", res.table);
     for f in &res.files {
-        println!("wrote {}", f.display());
+        outln!("wrote {}", f.display());
     }
     let dirs: Vec<PathBuf> = res.flights.iter().map(|f| f.dir.clone()).collect();
     let video = VideoArgs {
@@ -585,8 +592,8 @@ fn run_compare(
             tolerance_m,
         },
     )?;
-    println!("{}", crate::compare::markdown(&flown.comparison));
-    println!(
+    outln!("{}", crate::compare::markdown(&flown.comparison));
+    outln!(
         "wrote {}/compare.md, compare.json, tracking.png, inputs.png",
         out.display()
     );
@@ -604,7 +611,7 @@ fn check(session: &Session<'_>, name: &str, set: &[String], print: bool) -> Resu
     let (sc, path) = scenario::load(name, &overrides(set)?).map_err(SimError::from)?;
     let (built, ctrl) = session.build(&sc)?;
     if print {
-        print!("{}", session::resolved_toml(&sc)?);
+        out!("{}", session::resolved_toml(&sc)?);
     }
     eprintln!(
         "{}: ok ({}, {} s, {} plant, controller {})",
@@ -695,7 +702,7 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             control_hz,
             out,
         }) => {
-            print!("{}", crate::gains::gains_report(&airframe, control_hz, out.as_deref())?);
+            out!("{}", crate::gains::gains_report(&airframe, control_hz, out.as_deref())?);
             Ok(())
         }
         Some(Command::Compare {
@@ -724,15 +731,15 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
         }),
         Some(Command::Schema { markdown }) => {
             if markdown {
-                print!("{}", scenario::reference::reference_text());
+                out!("{}", scenario::reference::reference_text());
             } else {
-                print!("{}", scenario::schema_text());
+                out!("{}", scenario::schema_text());
             }
             Ok(())
         }
         Some(Command::Controllers) => {
             for e in registry.entries() {
-                println!("{:<10} {}", e.name, e.description);
+                outln!("{:<10} {}", e.name, e.description);
             }
             Ok(())
         }
@@ -741,7 +748,7 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
                 let description = scenario::load_str(text, std::path::Path::new(file), &[])
                     .map(|s| s.description)
                     .unwrap_or_default();
-                println!("{name:<28} assets/scenarios/{file}\n    {description}");
+                outln!("{name:<28} assets/scenarios/{file}\n    {description}");
             }
             Ok(())
         }
