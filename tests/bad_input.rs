@@ -299,3 +299,51 @@ fn a_closed_stdout_pipe_ends_every_printing_command_quietly() {
         assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
     }
 }
+
+/// Runs quadsim with `args`, failing the test instead of hanging if it takes over 20 s.
+fn run_bounded(args: &[&str]) -> (Option<i32>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed().as_secs() > 20 {
+            let _ = child.kill();
+            panic!("{args:?} did not end within 20 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    (out.status.code(), err)
+}
+
+/// A FIFO or a device given where a file is read (a campaign file, an open-loop command file)
+/// is refused with the path and what it is, exit 2, without blocking or reading it.
+#[cfg(unix)]
+#[test]
+fn fifos_and_devices_are_refused_where_files_are_read() {
+    let dir = temp_dir("fifo_inputs");
+    let fifo = dir.join("input.fifo");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let fifo_s = fifo.to_str().unwrap();
+    for (file, what) in [(fifo_s, "FIFO"), ("/dev/zero", "device")] {
+        let (code, err) = run_bounded(&["campaign", file, "--dry-run"]);
+        assert_eq!(code, Some(2), "{file}: {err}");
+        assert!(err.contains(file) && err.contains(what), "{file}: {err}");
+        let (code, err) = run_bounded(&[
+            "check",
+            "hover",
+            "--set",
+            "controller.kind=open_loop",
+            "--set",
+            &format!("controller.open_loop.file={file}"),
+        ]);
+        assert_eq!(code, Some(2), "{file}: {err}");
+        assert!(err.contains(file) && err.contains("regular file"), "{file}: {err}");
+    }
+}

@@ -110,7 +110,7 @@ impl OpenLoop {
             });
         }
         let path = cfg.file.display().to_string();
-        let text = std::fs::read_to_string(&cfg.file).map_err(|e| ControllerError::File {
+        let text = read_regular(&cfg.file).map_err(|e| ControllerError::File {
             path: path.clone(),
             line: None,
             reason: format!("cannot read: {e}"),
@@ -292,6 +292,40 @@ impl Controller for OpenLoop {
             PlaybackCommand::RotorSpeeds => Command::RotorSpeeds(self.row.clone()),
         })
     }
+}
+
+/// Largest command file read, bytes (a day of 1 kHz rows of five numbers).
+const MAX_FILE_BYTES: u64 = 64 << 20;
+
+/// Reads a regular UTF-8 file of at most [`MAX_FILE_BYTES`]: a FIFO, a device or a directory
+/// is refused before it is opened (it would block or never end), a larger file before it is
+/// read.
+fn read_regular(path: &std::path::Path) -> std::io::Result<String> {
+    use std::io::{Error, ErrorKind, Read};
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(Error::new(ErrorKind::InvalidInput, "not a regular file"));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(Error::new(
+            ErrorKind::InvalidData,
+            format!(
+                "file is too large: {} bytes, at most {MAX_FILE_BYTES} are read",
+                meta.len()
+            ),
+        ));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(MAX_FILE_BYTES + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(Error::new(
+            ErrorKind::InvalidData,
+            "file grew past the size limit while read",
+        ));
+    }
+    Ok(text)
 }
 
 #[cfg(test)]

@@ -69,6 +69,8 @@ pub const MAX_LOG_BYTES: u64 = 4 << 30;
 pub const MAX_SCENE_BYTES: u64 = 64 << 20;
 /// Size of a run folder's `summary.json` read by `quadsim render` for its status, bytes.
 pub const MAX_SUMMARY_BYTES: u64 = 1 << 20;
+/// Largest campaign description (`campaign.json`: the expanded runs of a campaign) read, bytes.
+pub const MAX_CAMPAIGN_JSON_BYTES: u64 = 512 << 20;
 
 /// Segments of a `--set` key (`a.b.c` has 3), and nesting of arrays and tables in a value.
 pub const MAX_KEY_DEPTH: usize = 32;

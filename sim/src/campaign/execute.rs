@@ -81,7 +81,8 @@ pub fn read_results(out: &Path) -> Result<Vec<RunResult>, CampaignError> {
         if !(name.starts_with('r') && name.ends_with(".json")) {
             continue;
         }
-        let Ok(text) = std::fs::read_to_string(path.path()) else {
+        // A record is a small regular file; anything else there is not a record.
+        let Ok(text) = crate::files::read_text(&path.path(), crate::limits::MAX_SUMMARY_BYTES) else {
             continue;
         };
         if let Ok(r) = serde_json::from_str::<RunResult>(&text) {
@@ -96,7 +97,7 @@ pub fn read_results(out: &Path) -> Result<Vec<RunResult>, CampaignError> {
 fn claim_folder(out: &Path, info: &CampaignInfo) -> Result<(), CampaignError> {
     std::fs::create_dir_all(out.join("runs")).map_err(write_error(out))?;
     let path = out.join("campaign.json");
-    if let Ok(text) = std::fs::read_to_string(&path)
+    if let Ok(text) = crate::files::read_text(&path, crate::limits::MAX_CAMPAIGN_JSON_BYTES)
         && let Ok(there) = serde_json::from_str::<CampaignInfo>(&text)
         && there.fingerprint != info.fingerprint
     {

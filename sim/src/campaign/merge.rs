@@ -56,9 +56,11 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Table, CampaignError> {
     let mut rows: BTreeMap<u64, RunResult> = BTreeMap::new();
     for dir in dirs {
         let path = dir.join("campaign.json");
-        let text = std::fs::read_to_string(&path).map_err(|source| CampaignError::Io {
-            path: path.clone(),
-            source,
+        let text = crate::files::read_text(&path, crate::limits::MAX_CAMPAIGN_JSON_BYTES).map_err(|source| {
+            CampaignError::Io {
+                path: path.clone(),
+                source,
+            }
         })?;
         let this: CampaignInfo = serde_json::from_str(&text).map_err(|e| CampaignError::Folder {
             path: path.clone(),

@@ -224,10 +224,13 @@ fn normalise(path: &Path) -> PathBuf {
 
 /// Reads and checks a campaign file; its controllers must be in `registry`.
 pub fn load(path: &Path, registry: &Registry) -> Result<Campaign, CampaignError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CampaignError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    // A regular file of a scenario's size at most (a FIFO must not block, /dev/zero must
+    // not be read into memory).
+    let text =
+        crate::files::read_text(path, crate::limits::MAX_SCENARIO_BYTES).map_err(|source| CampaignError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     load_str(&text, path, registry)
 }
 
@@ -382,7 +385,7 @@ pub fn override_of(key: &str, value: Value) -> Result<Override, String> {
 fn base(name: &str, campaign: &Path) -> Option<Base> {
     let file = normalise(&campaign.parent().unwrap_or(Path::new("")).join(name));
     if file.is_file() {
-        let text = std::fs::read_to_string(&file).ok()?;
+        let text = crate::files::read_text(&file, crate::limits::MAX_SCENARIO_BYTES).ok()?;
         return Some(Base {
             arg: file.display().to_string(),
             path: file,
