@@ -347,3 +347,44 @@ fn fifos_and_devices_are_refused_where_files_are_read() {
         assert!(err.contains(file) && err.contains("regular file"), "{file}: {err}");
     }
 }
+
+/// A controller whose telemetry names would break the log's CSV header (a line break, a
+/// comma, a quote, a name equal to a column such as `t` or `x`, a name given twice) is refused
+/// before the run with the name and the reason; a plain name is accepted.
+#[test]
+fn telemetry_names_that_would_corrupt_the_log_header_are_refused() {
+    use quadsim::controllers::{Command as Cmd, ControlInput, Controller, ControllerError};
+    struct Named(Vec<String>);
+    impl Controller for Named {
+        fn name(&self) -> &str {
+            "named"
+        }
+        fn update(&mut self, input: &ControlInput<'_>) -> Result<Cmd, ControllerError> {
+            Ok(Cmd::Wrench([input.airframe.weight_n(), 0.0, 0.0, 0.0]))
+        }
+        fn telemetry_names(&self) -> Vec<String> {
+            self.0.clone()
+        }
+        fn write_telemetry(&self, out: &mut [f64]) {
+            out.fill(0.0);
+        }
+    }
+    let sc = crate::common::scenario("paper_fault_free", &["duration=0.1"]);
+    let run = |names: &[&str]| {
+        let mut c = Named(names.iter().map(|s| s.to_string()).collect());
+        quadsim::runner::run(&sc, &mut c, quadsim::runner::RunOptions::default())
+    };
+    for (names, why) in [
+        (&["a\nb"][..], "control character"),
+        (&["a,b"][..], "comma"),
+        (&["say \"hi\""][..], "quote"),
+        (&["t"][..], "already a column"),
+        (&["x"][..], "already a column"),
+        (&["e", "e"][..], "given twice"),
+        (&[""][..], "empty"),
+    ] {
+        let err = run(names).expect_err("refused").to_string();
+        assert!(err.contains("telemetry") && err.contains(why), "{names:?}: {err}");
+    }
+    assert!(run(&["my_gain[1/s]"]).is_ok());
+}

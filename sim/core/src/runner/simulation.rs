@@ -156,6 +156,13 @@ impl<'s> Simulation<'s> {
             },
         ));
         let mut columns = layout.columns().to_vec();
+        check_telemetry_names(&columns, &telemetry_names).map_err(|reason| SimError::Controller {
+            path: sc.source.clone(),
+            source: quadsim_controllers::ControllerError::InvalidConfig {
+                key: "telemetry".into(),
+                reason,
+            },
+        })?;
         let n_telemetry = telemetry_names.len();
         columns.extend(telemetry_names);
         let dt_control_s = 1.0 / control_hz;
@@ -497,4 +504,33 @@ impl<'s> Simulation<'s> {
             contacts: self.contacts,
         })
     }
+}
+
+/// Telemetry names become CSV header cells beside the log's own columns: each must be
+/// non-empty, at most 256 bytes, free of commas, quotes and control characters (a line break
+/// would start a row), and clash with no column nor another name.
+///
+/// Names are compared by their CSV header cell (the name before its `[unit]`).
+fn check_telemetry_names(columns: &[String], names: &[String]) -> Result<(), String> {
+    use crate::log::base_name;
+    let mut seen = std::collections::HashSet::new();
+    for n in names {
+        let why = if n.is_empty() {
+            Some("is empty".to_string())
+        } else if n.len() > 256 {
+            Some(format!("is {} bytes long (at most 256)", n.len()))
+        } else if n.chars().any(|c| c == ',' || c == '"' || c.is_control()) {
+            Some("holds a comma, a quote or a control character (a CSV header cell cannot)".to_string())
+        } else if columns.iter().any(|c| base_name(c) == base_name(n)) {
+            Some("is already a column of the log".to_string())
+        } else if !seen.insert(base_name(n)) {
+            Some("is given twice".to_string())
+        } else {
+            None
+        };
+        if let Some(why) = why {
+            return Err(format!("the controller's telemetry name {n:?} {why}"));
+        }
+    }
+    Ok(())
 }
