@@ -19,7 +19,7 @@
 //! mixed along the minimum-norm pseudo-inverse in `w^2` space, as the rigid plant's mixer
 //! does, so a returned wrench is one the plant produces without further saturation.
 
-use nalgebra::{DMatrix, Matrix4xX};
+use nalgebra::DMatrix;
 
 use crate::types::{Actuation, AirframeInfo, InputLimits};
 
@@ -61,9 +61,7 @@ impl Allocation {
             return None;
         }
         let cols: Vec<[f64; 4]> = af.rotors.iter().map(|r| r.allocation_column()).collect();
-        let b = Matrix4xX::from_fn(cols.len(), |r, c| cols[c][r]);
-        let b = DMatrix::from_column_slice(4, cols.len(), b.as_slice());
-        let svd = b.svd(true, true);
+        let svd = DMatrix::from_fn(4, cols.len(), |r, c| cols[c][r]).svd(true, true);
         let s_max = svd.singular_values.max();
         if !(s_max.is_finite() && s_max > 0.0) || svd.rank(RANK_TOL * s_max) < 4 {
             return None;
