@@ -524,3 +524,55 @@ fn every_shipped_campaign_and_scenario_file_loads() {
         }
     }
 }
+
+/// A folder is never taken over: a damaged `campaign.json` is refused and left as it is, and
+/// `--resume` into a folder that holds files but no `campaign.json` is refused and gets
+/// nothing written into it (exit 2 both, naming the folder).
+#[test]
+fn resume_and_claim_refuse_folders_that_are_not_this_campaigns() {
+    let dir = temp_dir("campaign_claim");
+    let file = write(&dir, "c.toml", PAPER);
+    let run = |out: &Path, resume: bool| {
+        let mut args = vec![
+            "campaign",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            "1",
+        ];
+        if resume {
+            args.push("--resume");
+        }
+        Command::new(env!("CARGO_BIN_EXE_quadsim"))
+            .args(&args)
+            .output()
+            .unwrap()
+    };
+    let damaged = dir.join("damaged");
+    std::fs::create_dir_all(&damaged).unwrap();
+    std::fs::write(damaged.join("campaign.json"), "{ not json").unwrap();
+    for resume in [false, true] {
+        let out = run(&damaged, resume);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("damaged") && err.contains("campaign.json"), "{err}");
+        assert_eq!(
+            std::fs::read_to_string(damaged.join("campaign.json")).unwrap(),
+            "{ not json"
+        );
+        assert!(!damaged.join("runs").exists());
+    }
+    let other = dir.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("notes.txt"), "mine").unwrap();
+    let out = run(&other, true);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("nothing of this campaign to resume"), "{err}");
+    let entries: Vec<_> = std::fs::read_dir(&other)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(entries, ["notes.txt"]);
+}

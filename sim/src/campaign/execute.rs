@@ -93,27 +93,55 @@ pub fn read_results(out: &Path) -> Result<Vec<RunResult>, CampaignError> {
     Ok(out)
 }
 
-/// Writes `campaign.json` into `out`, or checks that the one there is this campaign's.
-fn claim_folder(out: &Path, info: &CampaignInfo) -> Result<(), CampaignError> {
-    std::fs::create_dir_all(out.join("runs")).map_err(write_error(out))?;
+/// Writes `campaign.json` into `out`, or checks that the one there is this campaign's. A
+/// folder is never taken over: a `campaign.json` that does not read as a campaign description
+/// is refused (not replaced), and `--resume` into a folder that holds files but no
+/// `campaign.json` is refused (it is not this campaign's). Nothing is written when refused.
+fn claim_folder(out: &Path, info: &CampaignInfo, resume: bool) -> Result<(), CampaignError> {
     let path = out.join("campaign.json");
-    if let Ok(text) = crate::files::read_text(&path, crate::limits::MAX_CAMPAIGN_JSON_BYTES)
-        && let Ok(there) = serde_json::from_str::<CampaignInfo>(&text)
-        && there.fingerprint != info.fingerprint
-    {
-        return Err(CampaignError::Folder {
-            path: out.to_path_buf(),
-            reason: format!(
+    let refuse = |reason: String| CampaignError::Folder {
+        path: out.to_path_buf(),
+        reason,
+    };
+    if std::fs::symlink_metadata(&path).is_ok() {
+        let there = crate::files::read_text(&path, crate::limits::MAX_CAMPAIGN_JSON_BYTES)
+            .map_err(|e| e.to_string())
+            .and_then(|text| serde_json::from_str::<CampaignInfo>(&text).map_err(|e| e.to_string()))
+            .map_err(|why| {
+                refuse(format!(
+                    "holds a campaign.json that is not a campaign description ({why}); it is left as it is: choose another --out"
+                ))
+            })?;
+        if there.fingerprint != info.fingerprint {
+            return Err(refuse(format!(
                 "holds results of another campaign (`{}`, fingerprint {}; this one is {}); choose another --out",
                 there.name, there.fingerprint, info.fingerprint
-            ),
-        });
+            )));
+        }
+    } else if resume && holds_foreign_files(out) {
+        return Err(refuse(
+            "has no campaign.json but holds other files: there is nothing of this campaign to resume; choose another --out"
+                .into(),
+        ));
     }
+    std::fs::create_dir_all(out.join("runs")).map_err(write_error(out))?;
     let json = serde_json::to_string_pretty(info).map_err(|e| CampaignError::Data {
         path: path.clone(),
         reason: e.to_string(),
     })?;
     write_atomic(&path, json.as_bytes())
+}
+
+/// True when `out` holds an entry other than what a campaign's shards write there (`runs/`,
+/// `campaign.json` and the `.name.pid.tmp` files of atomic writes in flight, from a shard
+/// starting at the same moment).
+fn holds_foreign_files(out: &Path) -> bool {
+    std::fs::read_dir(out).is_ok_and(|d| {
+        d.flatten().any(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            !(name == "runs" || name == "campaign.json" || (name.starts_with('.') && name.ends_with(".tmp")))
+        })
+    })
 }
 
 /// Executes the runs of `opts.shard` that are not finished yet.
@@ -123,7 +151,7 @@ pub fn execute(plan: &Plan, opts: &ExecOptions<'_>) -> Result<ExecSummary, Campa
     }
     let start = Instant::now();
     let info = CampaignInfo::of(plan);
-    claim_folder(&opts.out, &info)?;
+    claim_folder(&opts.out, &info, opts.resume)?;
     let done = finished(&opts.out, &info.fingerprint)?;
     let owned: Vec<u64> = (0..plan.len()).filter(|&id| opts.shard.owns(id)).collect();
     let already = owned.iter().filter(|id| done.contains(id)).count() as u64;
