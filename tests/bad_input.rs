@@ -388,3 +388,23 @@ fn telemetry_names_that_would_corrupt_the_log_header_are_refused() {
     }
     assert!(run(&["my_gain[1/s]"]).is_ok());
 }
+
+/// An empty `open_loop.file` is reported as that key, not as the scenario's folder (which it
+/// used to be joined to and read as).
+#[test]
+fn an_empty_open_loop_file_names_the_key() {
+    let (code, err) = run_bounded(&[
+        "check",
+        "hover",
+        "--set",
+        "controller.kind=open_loop",
+        "--set",
+        "controller.open_loop.file=\"\"",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("open_loop.file") && err.contains("must name a CSV file"),
+        "{err}"
+    );
+    assert!(!err.contains("not a regular file"), "{err}");
+}

@@ -79,8 +79,9 @@ section_builder!(
 fn build_open_loop(p: &Params, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, ControllerError> {
     p.only("open_loop", &["open_loop"])?;
     let mut cfg: crate::open_loop::OpenLoopConfig = p.section("open_loop", &Default::default())?;
-    // The command file is relative to the scenario's folder.
-    if cfg.file.is_relative() {
+    // The command file is relative to the scenario's folder (an empty name stays empty, so
+    // that the error names `open_loop.file`, not the folder).
+    if cfg.file.is_relative() && !cfg.file.as_os_str().is_empty() {
         cfg.file = ctx.base_dir.join(&cfg.file);
     }
     Ok(Box::new(crate::open_loop::OpenLoop::new(
