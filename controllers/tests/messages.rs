@@ -1,5 +1,7 @@
 //! The error messages of rejected settings, byte for byte: `messages.txt` holds what the
-//! built-in controllers said before their checks moved onto `quadsim_controllers::check`.
+//! built-in controllers said before their checks moved onto `quadsim_controllers::check`, but
+//! for one line changed on purpose since: an empty `open_loop.file` is named as that key, not
+//! read as the scenario's folder (issue 19).
 
 use std::path::Path;
 
