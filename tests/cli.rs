@@ -201,3 +201,22 @@ fn a_repro_folder_says_it_is_complete_and_each_runs_resolved_scenario_repeats_it
         );
     }
 }
+
+#[test]
+fn scenarios_lists_every_builtin_with_its_description() {
+    let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .arg("scenarios")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 2 * quadsim::scenario::BUILTIN.len(), "{text}");
+    for pair in lines.chunks(2) {
+        assert!(!pair[1].trim().is_empty(), "{} has a blank description", pair[0]);
+    }
+    // The bases the shipped campaigns fly are built-ins too.
+    for name in ["rotor_loss_flight", "upset_recovery"] {
+        assert!(text.lines().any(|l| l.starts_with(name)), "{name} missing:\n{text}");
+    }
+}

@@ -102,15 +102,20 @@ def serve(make, name):
     if hello.get("protocol") != PROTOCOL or hello.get("version") != VERSION:
         sys.exit("%s: unsupported protocol %r version %r" % (name, hello.get("protocol"), hello.get("version")))
     ctrl = make(hello)
+    echo = getattr(ctrl, "echo_step", False)
     ready = {"type": "ready", "protocol": PROTOCOL, "version": VERSION, "command": "wrench",
              "telemetry": ctrl.telemetry, "name": name}
+    if echo:
+        ready["echo_step"] = True
     stdout.write((json.dumps(ready) + "\n").encode())
     stdout.flush()
     loads, step, write, flush = json.loads, ctrl.step, stdout.write, stdout.flush
-    fmt = "[" + ",".join(["%r"] * (4 + len(ctrl.telemetry))) + "]\n"
+    fmt = "[" + ",".join(["%r"] * (echo + 4 + len(ctrl.telemetry))) + "]\n"
     for line in stdin:
         if line[0] == 0x5B:  # '[': a step
-            write((fmt % step(loads(line))).encode())
+            s = loads(line)
+            # With echo_step, the answer starts with the index of the step it answers.
+            write((fmt % (((int(s[0]),) if echo else ()) + step(s))).encode())
             flush()
         elif loads(line).get("type") == "reset":
             ctrl.reset()

@@ -7,7 +7,8 @@ poles of hover.py's PD (a double pole at -wp, wp = 0.25 min(wn_roll, wn_pitch)) 
 at -0.3 wp for the integral: kd = 2.3 wp, kp = 1.6 wp^2, ki = 0.3 wp^3. A constant force error
 (a wrong mass, a steady wind) then leaves no offset. The integral
 stops while the tilt or the thrust is saturated (conditional anti-windup) and on a `reset`.
-Attitude, thrust and the protocol are those of hover.py.
+Attitude, thrust and the protocol are those of hover.py, with `echo_step` (each answer starts
+with the index of the step it answers).
 """
 import math
 import os
@@ -19,6 +20,8 @@ from hover import Hover, serve  # noqa: E402
 
 class Pid(Hover):
     telemetry = ["roll_d[rad]", "pitch_d[rad]", "int_x[m s]", "int_y[m s]", "int_z[m s]"]
+    # Answers start with their step's index, so that the simulator catches a desync.
+    echo_step = True
 
     def __init__(self, hello):
         super().__init__(hello)

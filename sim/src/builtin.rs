@@ -55,7 +55,27 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "figure_eight.toml",
         include_str!("../../assets/scenarios/figure_eight.toml"),
     ),
+    (
+        "rotor_loss_flight",
+        "rotor_loss_flight.toml",
+        include_str!("../../assets/scenarios/rotor_loss_flight.toml"),
+    ),
+    (
+        "upset_recovery",
+        "upset_recovery.toml",
+        include_str!("../../assets/scenarios/upset_recovery.toml"),
+    ),
 ];
+
+/// The `description` of a built-in scenario's TOML text (empty when it has none).
+pub fn description(text: &str) -> Result<String, toml::de::Error> {
+    let table: toml::Table = toml::from_str(text)?;
+    Ok(table
+        .get("description")
+        .and_then(toml::Value::as_str)
+        .unwrap_or_default()
+        .to_string())
+}
 
 /// The TOML text and file name of a built-in scenario, by name (`paper_sensor_fault`) or file
 /// name (`paper_sensor_fault.toml`).
@@ -89,4 +109,28 @@ impl Resolver for Builtins {
 /// (`paper_sensor_fault`): [`load_with`] and [`Builtins`].
 pub fn load(name: &str, overrides: &[Override]) -> Result<(Scenario, PathBuf), ScenarioError> {
     load_with(name, overrides, &Builtins)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_parses_and_has_a_description() {
+        for (name, _, text) in BUILTIN {
+            let d = description(text).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(!d.trim().is_empty(), "{name} has no description");
+        }
+    }
+
+    #[test]
+    fn every_scenario_file_shipped_is_a_builtin() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let file = entry.unwrap().file_name().into_string().unwrap();
+            if file.ends_with(".toml") {
+                assert!(builtin(&file).is_some(), "{file} is shipped but not a built-in");
+            }
+        }
+    }
 }

@@ -9,7 +9,7 @@ use std::time::Instant;
 use quadsim_controllers::design::{self, DesignParams};
 use quadsim_controllers::{AirframeInfo, ItsmcConfig, model, synthesis};
 
-use crate::error::{Error, SimError};
+use crate::error::{Error, ScenarioError, SimError};
 use crate::runner;
 use crate::scenario::{self, Override, Scenario};
 
@@ -33,7 +33,15 @@ fn rigid_scenario(urdf: &Path, control_hz: f64) -> Result<Scenario, Error> {
         format!("airframe={}", urdf.display()),
     ];
     let o: Vec<Override> = set.iter().map(|s| s.parse()).collect::<Result<_, _>>()?;
-    Ok(scenario::load("hover", &o)?.0)
+    // The airframe is the user's file, the scenario around it is not: an airframe error names
+    // the airframe, never the built-in scenario it was loaded into.
+    scenario::load("hover", &o).map(|(sc, _)| sc).map_err(|e| match e {
+        ScenarioError::Key { key, reason, .. } if key == "airframe" => Error::Option {
+            option: format!("airframe {}", urdf.display()),
+            reason,
+        },
+        e => e.into(),
+    })
 }
 
 fn matrix_text(out: &mut String, name: &str, rows: &[[f64; 8]]) {
@@ -165,7 +173,10 @@ mod tests {
                 .to_string()
                 .contains("control_hz")
         );
-        let err = gains_report(Path::new("/nonexistent/x.urdf"), 400.0, None).unwrap_err();
-        assert!(err.to_string().contains("/nonexistent/x.urdf"), "{err}");
+        for bad in ["/nonexistent/x.urdf", "/dev/zero", "/"] {
+            let err = gains_report(Path::new(bad), 400.0, None).unwrap_err().to_string();
+            assert!(err.contains(bad), "{err}");
+            assert!(!err.contains("hover.toml"), "names a file the user never gave: {err}");
+        }
     }
 }

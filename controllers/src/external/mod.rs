@@ -95,6 +95,13 @@ pub struct ExternalController {
     out: Vec<u8>,
     line: Vec<u8>,
     values: Vec<f64>,
+    /// Answers start with the step index they answer (`ready.echo_step`).
+    echo_step: bool,
+    /// The step of the last answer, for messages.
+    last_answered: Option<u64>,
+    /// `timeout_s` and `startup_timeout_s`, s, for messages.
+    timeout_s: f64,
+    startup_timeout_s: f64,
     /// Set once the child failed: every later update returns it.
     failed: Option<String>,
 }
@@ -126,10 +133,22 @@ impl ExternalController {
             out: Vec::with_capacity(1024),
             line: Vec::with_capacity(1024),
             values: Vec::with_capacity(64),
+            echo_step: false,
+            last_answered: None,
+            timeout_s: cfg.timeout_s,
+            startup_timeout_s: cfg.startup_timeout_s,
             failed: None,
         };
         let hello = protocol::hello(af, control_dt_s, &cfg.params);
         if let Err(e) = c.child.send(&hello) {
+            if e.kind() == std::io::ErrorKind::TimedOut {
+                return Err(c.die(format!(
+                    "cannot send the handshake ({} bytes): the child did not read it within \
+                     startup_timeout_s = {} s",
+                    hello.len(),
+                    c.startup_timeout_s
+                )));
+            }
             let how = c
                 .child
                 .finish()
@@ -157,6 +176,7 @@ impl ExternalController {
         }
         c.telemetry = vec![0.0; ready.telemetry.len()];
         c.telemetry_names = ready.telemetry;
+        c.echo_step = ready.echo_step;
         if let Err(e) = c.child.set_timeout(Duration::from_secs_f64(cfg.timeout_s)) {
             return Err(c.die(format!("cannot set the timeout: {e}")));
         }
@@ -198,7 +218,13 @@ impl ExternalController {
         }
     }
 
+    /// The name of value `i` of an answer (0-based), for messages.
     fn value_name(&self, i: usize) -> String {
+        let i = match (self.echo_step, i) {
+            (true, 0) => return "step".into(),
+            (true, i) => i - 1,
+            (false, i) => i,
+        };
         if i < self.width {
             match self.kind {
                 CommandKind::Wrench => ["u1_n", "u2_nm", "u3_nm", "u4_nm"][i].to_string(),
@@ -250,8 +276,31 @@ impl Controller for ExternalController {
         if let Some(msg) = &self.failed {
             return Err(fail(&self.label, msg.clone()));
         }
+        // Lock step: nothing may be waiting before a step is sent. A second answer to the last
+        // step would otherwise be read as the answer to this one, and every later one shifted.
+        match self.child.unread() {
+            Ok([]) => {}
+            Ok(extra) => {
+                let extra = protocol::excerpt(String::from_utf8_lossy(extra).lines().next().unwrap_or("").trim());
+                let after = self.last_answered.map_or("after the handshake".to_string(), |k| {
+                    format!("after its answer to step {k}")
+                });
+                return Err(self.die(format!(
+                    "the child wrote a line nobody asked for, {after} and before step {} was sent \
+                     (one answer per step): {extra}",
+                    input.step
+                )));
+            }
+            Err(e) => return Err(self.read_failure(e, &format!("step {}", input.step))),
+        }
         protocol::write_step(&mut self.out, input);
         if let Err(e) = self.child.send(&self.out) {
+            if e.kind() == std::io::ErrorKind::TimedOut {
+                return Err(self.die(format!(
+                    "cannot send step {}: the child has not read its input for timeout_s = {} s",
+                    input.step, self.timeout_s
+                )));
+            }
             let status = self.child.finish();
             let how = status.map_or(String::new(), |s| format!(" (the child exited, {s})"));
             return Err(self.fail_with(format!("cannot send step {}: {e}{how}", input.step)));
@@ -262,7 +311,8 @@ impl Controller for ExternalController {
         if let Err(e) = read {
             return Err(self.read_failure(e, &format!("step {} (t = {} s)", input.step, input.time_s)));
         }
-        let expected = self.width + self.telemetry.len();
+        let skip = usize::from(self.echo_step);
+        let expected = skip + self.width + self.telemetry.len();
         let mut values = std::mem::take(&mut self.values);
         let parsed = protocol::parse_answer(&self.line, expected, &|i| self.value_name(i), &mut values);
         self.values = values;
@@ -271,8 +321,9 @@ impl Controller for ExternalController {
             Ok(Answer::Error(msg)) => return Err(self.die(format!("the child reported at step {}: {msg}", input.step))),
             Err(reason) => {
                 let reason = if reason.contains("values; expected") {
+                    let echo = if self.echo_step { "the step index, " } else { "" };
                     format!(
-                        "{reason} ({} command values and {} telemetry values)",
+                        "{reason} ({echo}{} command values and {} telemetry values)",
                         self.width,
                         self.telemetry.len()
                     )
@@ -282,10 +333,18 @@ impl Controller for ExternalController {
                 return Err(self.die(format!("bad answer to step {}: {reason}", input.step)));
             }
         }
-        self.telemetry.copy_from_slice(&self.values[self.width..]);
+        if self.echo_step && self.values[0] != input.step as f64 {
+            return Err(self.die(format!(
+                "the answer to step {} arrived while step {} was waiting for its answer",
+                self.values[0], input.step
+            )));
+        }
+        self.last_answered = Some(input.step);
+        let values = &self.values[skip..];
+        self.telemetry.copy_from_slice(&values[self.width..]);
         Ok(match self.kind {
-            CommandKind::Wrench => Command::Wrench([self.values[0], self.values[1], self.values[2], self.values[3]]),
-            CommandKind::RotorSpeeds => Command::RotorSpeeds(self.values[..self.width].to_vec()),
+            CommandKind::Wrench => Command::Wrench([values[0], values[1], values[2], values[3]]),
+            CommandKind::RotorSpeeds => Command::RotorSpeeds(values[..self.width].to_vec()),
         })
     }
 

@@ -1,11 +1,13 @@
-//! The child process of an external controller: spawned with its stdin and stdout on one Unix
-//! stream socket (so that reads can time out), its stderr on a pipe drained by a thread into a
-//! bounded tail; killed and reaped on drop.
+//! The child process of an external controller: spawned in a process group of its own, with its
+//! stdin and stdout on one Unix stream socket (so that reads and writes can time out), its stderr
+//! on a pipe drained by a thread into a bounded tail. Ending it ends the whole group (the child
+//! and anything it started), then reaps the child; so on drop.
 
 use std::collections::VecDeque;
 use std::io::{BufRead, BufReader, ErrorKind, Read, Write};
-use std::os::fd::OwnedFd;
+use std::os::fd::{AsRawFd, OwnedFd};
 use std::os::unix::net::UnixStream;
+use std::os::unix::process::CommandExt;
 use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
@@ -41,6 +43,8 @@ pub struct ChildProcess {
     stderr_done: Option<Receiver<()>>,
     stderr_thread: Option<JoinHandle<()>>,
     timeout: Duration,
+    /// The child's exit status once it is reaped (after its group was ended).
+    reaped: Option<ExitStatus>,
 }
 
 impl std::fmt::Debug for ChildProcess {
@@ -62,7 +66,9 @@ impl ChildProcess {
             cmd.args(&command[1..])
                 .stdin(Stdio::from(OwnedFd::from(theirs)))
                 .stdout(Stdio::from(OwnedFd::from(theirs_out)))
-                .stderr(Stdio::piped());
+                .stderr(Stdio::piped())
+                // Its own group (id = its pid), so that what it starts is ended with it.
+                .process_group(0);
             if let Some(dir) = working_dir {
                 cmd.current_dir(dir);
             }
@@ -90,6 +96,7 @@ impl ChildProcess {
         };
         let reader = BufReader::with_capacity(64 * 1024, ours.try_clone()?);
         ours.set_read_timeout(Some(timeout))?;
+        ours.set_write_timeout(Some(timeout))?;
         Ok(Self {
             child,
             writer: ours,
@@ -98,6 +105,7 @@ impl ChildProcess {
             stderr_done: Some(done_rx),
             stderr_thread: Some(thread),
             timeout,
+            reaped: None,
         })
     }
 
@@ -106,15 +114,58 @@ impl ChildProcess {
         self.child.id()
     }
 
-    /// Sets the timeout of later reads.
+    /// Sets the timeout of later reads and writes.
     pub fn set_timeout(&mut self, timeout: Duration) -> std::io::Result<()> {
         self.timeout = timeout;
-        self.writer.set_read_timeout(Some(timeout))
+        self.writer.set_read_timeout(Some(timeout))?;
+        self.writer.set_write_timeout(Some(timeout))
     }
 
-    /// Writes `bytes` whole to the child's stdin.
+    /// Writes `bytes` whole to the child's stdin within the timeout (a child that stops reading
+    /// fills the socket's buffer; the write then fails with [`ErrorKind::TimedOut`]).
     pub fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
-        self.writer.write_all(bytes)
+        let start = Instant::now();
+        let mut rest = bytes;
+        while !rest.is_empty() {
+            match self.writer.write(rest) {
+                Ok(0) => return Err(ErrorKind::WriteZero.into()),
+                Ok(n) => rest = &rest[n..],
+                Err(e) if e.kind() == ErrorKind::Interrupted => {}
+                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
+                    if start.elapsed() >= self.timeout {
+                        return Err(ErrorKind::TimedOut.into());
+                    }
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(())
+    }
+
+    /// The start of what the child has written and nobody asked for yet (empty when nothing
+    /// is waiting): in lock step, nothing may be waiting between an answer and the next step.
+    /// Does not block; an end of stream is not data.
+    pub fn unread(&mut self) -> Result<&[u8], ReadError> {
+        if self.reader.buffer().is_empty() {
+            let mut fd = libc::pollfd {
+                fd: self.writer.as_raw_fd(),
+                events: libc::POLLIN,
+                revents: 0,
+            };
+            // SAFETY: one valid pollfd, a zero timeout.
+            let ready = unsafe { libc::poll(&mut fd, 1, 0) };
+            if ready <= 0 || fd.revents & libc::POLLIN == 0 {
+                return Ok(&[]);
+            }
+            // Readable: data, or the end of the stream (then the buffer stays empty). It does not
+            // block.
+            match self.reader.fill_buf() {
+                Ok(_) => {}
+                Err(e) if e.kind() == ErrorKind::ConnectionReset => return Ok(&[]),
+                Err(e) => return Err(ReadError::Io(e)),
+            }
+        }
+        Ok(self.reader.buffer())
     }
 
     /// Reads one line (with its newline) into `line`, cleared first, within the timeout.
@@ -152,26 +203,25 @@ impl ChildProcess {
         result
     }
 
-    /// Ends the child: closes its stdin, gives it [`EXIT_GRACE`] to exit, then kills it; reaps
-    /// it and waits a little for the rest of its stderr. Returns its exit status when known.
+    /// Ends the child: closes its stdin, gives it [`EXIT_GRACE`] to exit, then kills its whole
+    /// process group (the child if it is still running, and whatever it started); reaps it and
+    /// waits a little for the rest of its stderr. Returns its exit status when known.
     pub fn finish(&mut self) -> Option<ExitStatus> {
         let _ = self.writer.shutdown(std::net::Shutdown::Both);
         let deadline = Instant::now() + EXIT_GRACE;
-        let mut status = None;
-        while Instant::now() < deadline {
-            match self.child.try_wait() {
-                Ok(Some(s)) => {
-                    status = Some(s);
-                    break;
-                }
-                Ok(None) => std::thread::sleep(Duration::from_millis(2)),
-                Err(_) => break,
-            }
+        // The child is waited for without being reaped: its pid, the group's id, stays reserved
+        // until the group is killed, so the signal cannot reach an unrelated process.
+        while self.reaped.is_none() && Instant::now() < deadline && !self.exited_unreaped() {
+            std::thread::sleep(Duration::from_millis(2));
         }
-        if status.is_none() {
-            let _ = self.child.kill();
-            status = self.child.wait().ok();
+        if self.reaped.is_none() {
+            self.kill_group();
         }
+        let status = match self.reaped {
+            Some(s) => Some(s),
+            None => self.child.wait().ok(),
+        };
+        self.reaped = status;
         if let Some(rx) = self.stderr_done.take() {
             match rx.recv_timeout(STDERR_DRAIN) {
                 Ok(()) | Err(RecvTimeoutError::Disconnected) => {
@@ -186,15 +236,53 @@ impl ChildProcess {
         status
     }
 
-    /// Kills the child at once (a timed-out child gets no grace), then [`ChildProcess::finish`].
+    /// Kills the child's group at once (a timed-out child gets no grace), then
+    /// [`ChildProcess::finish`].
     pub fn kill(&mut self) -> Option<ExitStatus> {
-        let _ = self.child.kill();
+        if self.reaped.is_none() {
+            self.kill_group();
+        }
         self.finish()
     }
 
-    /// Has the child exited? Its status if so (reaped).
+    /// SIGKILL to the child's process group (its id is the child's pid, not yet reaped).
+    fn kill_group(&mut self) {
+        let Ok(pgid) = libc::pid_t::try_from(self.child.id()) else {
+            let _ = self.child.kill();
+            return;
+        };
+        // SAFETY: killpg has no memory effects; the group is the child's own (process_group(0)),
+        // and the child is not reaped yet, so the id is still the group's.
+        if unsafe { libc::killpg(pgid, libc::SIGKILL) } != 0 {
+            let _ = self.child.kill();
+        }
+    }
+
+    /// Has the child exited (it is left unreaped, a zombie)?
+    fn exited_unreaped(&self) -> bool {
+        let pid = self.child.id() as libc::id_t;
+        // SAFETY: a zeroed siginfo_t is valid for waitid to fill.
+        let mut info: libc::siginfo_t = unsafe { std::mem::zeroed() };
+        // SAFETY: waitid on our own child with WNOWAIT only reports, it reaps nothing.
+        let r = unsafe {
+            libc::waitid(
+                libc::P_PID,
+                pid,
+                &mut info,
+                libc::WEXITED | libc::WNOHANG | libc::WNOWAIT,
+            )
+        };
+        // SAFETY: si_pid is the field waitid sets (0 when no child changed state).
+        r == 0 && unsafe { info.si_pid() } != 0
+    }
+
+    /// Has the child exited? Its status if so (the group ended and the child reaped).
     pub fn exited(&mut self) -> Option<ExitStatus> {
-        self.child.try_wait().ok().flatten()
+        if self.reaped.is_none() && self.exited_unreaped() {
+            self.kill_group();
+            self.reaped = self.child.wait().ok();
+        }
+        self.reaped
     }
 
     /// The last [`STDERR_TAIL_BYTES`] of the child's stderr, lossily decoded.

@@ -64,6 +64,9 @@ pub struct Ready {
     pub telemetry: Vec<String>,
     /// The child's name for itself, for messages.
     pub name: String,
+    /// Each answer starts with the index of the step it answers (`echo_step: true`), so that
+    /// an answer to another step is an error naming both.
+    pub echo_step: bool,
 }
 
 #[derive(Deserialize)]
@@ -78,6 +81,8 @@ struct ReadyWire {
     telemetry: Vec<String>,
     #[serde(default)]
     name: String,
+    #[serde(default)]
+    echo_step: bool,
 }
 
 /// The handshake line (with its newline) for `af` at `control_dt_s`, with the user's `params`.
@@ -161,6 +166,7 @@ pub fn parse_ready(line: &[u8]) -> Result<Ready, String> {
         command,
         telemetry: wire.telemetry,
         name: wire.name,
+        echo_step: wire.echo_step,
     })
 }
 

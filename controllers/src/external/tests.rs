@@ -117,18 +117,23 @@ fn input<'a>(k: u64, m: &'a Measurement, r: &'a Reference, af: &'a AirframeInfo)
 /// A fake client: does the handshake (telemetry `t1[1]`), writes `starting fake` to stderr, then
 /// runs `body` for each step line `line` (the step index in `k`).
 fn fake(body: &str) -> ExternalConfig {
+    fake_with("", body)
+}
+
+/// [`fake`] with more keys in `ready` (`extra`, a Python dict's items with a leading comma).
+fn fake_with(extra: &str, body: &str) -> ExternalConfig {
     let script = format!(
         "import json, sys, time, math\n\
          h = json.loads(sys.stdin.readline())\n\
          sys.stderr.write('starting fake\\n'); sys.stderr.flush()\n\
          print(json.dumps({{'type': 'ready', 'protocol': 'quadsim-controller', 'version': 1, \
-         'command': 'wrench', 'telemetry': ['t1[1]']}}), flush=True)\n\
+         'command': 'wrench', 'telemetry': ['t1[1]']{extra}}}), flush=True)\n\
          for line in sys.stdin:\n\
          \x20   k = int(json.loads(line)[0])\n\
          \x20   u = [h['airframe']['mass_kg'] * 9.81, 0.0, 0.0, 0.0, 0.5]\n\
-         {}\n\
+         {body}\n\
          \x20   print(json.dumps(u), flush=True)\n",
-        body.lines().map(|l| format!("    {l}")).collect::<Vec<_>>().join("\n")
+        body = body.lines().map(|l| format!("    {l}")).collect::<Vec<_>>().join("\n")
     );
     ExternalConfig {
         command: vec!["python3".into(), "-c".into(), script],
@@ -210,6 +215,92 @@ fn protocol_violations_are_clear_errors() {
         }
         assert!(err.contains("tail of its stderr:\nstarting fake"), "{what}: {err}");
         assert!(reaped(pid), "{what}: child {pid} not reaped");
+    }
+}
+
+/// Two answers to one step: the second is not taken as the answer to the next step (which
+/// would shift every later command by one step); the error names both steps.
+#[test]
+fn an_answer_nobody_asked_for_is_an_error() {
+    let body =
+        "if k == 3:\n    sys.stdout.write(json.dumps(u) + '\\n' + json.dumps(u) + '\\n'); sys.stdout.flush(); continue";
+    let (err, pid, k) = run_until_error(&fake(body));
+    assert_eq!(k, 4, "{err}");
+    assert!(
+        err.contains("a line nobody asked for, after its answer to step 3 and before step 4 was sent"),
+        "{err}"
+    );
+    assert!(reaped(pid));
+}
+
+/// With `echo_step`, each answer names its step; an answer to another step is an error naming
+/// both, even when it came in time.
+#[test]
+fn an_answer_to_another_step_is_an_error() {
+    let body = "u = [k] + u\nif k == 3:\n    u[0] = 2";
+    let (err, _, k) = run_until_error(&fake_with(", 'echo_step': True", body));
+    assert_eq!(k, 3, "{err}");
+    assert!(
+        err.contains("the answer to step 2 arrived while step 3 was waiting"),
+        "{err}"
+    );
+    // Without the index the answer is one value short, and the message says what is missing.
+    let (err, _, _) = run_until_error(&fake_with(", 'echo_step': True", "if k == 1:\n    pass"));
+    assert!(err.contains("bad answer to step 0"), "{err}");
+    assert!(
+        err.contains("(the step index, 4 command values and 1 telemetry values)"),
+        "{err}"
+    );
+}
+
+/// A child that does not read: the handshake's write has a deadline too (a large `params`
+/// table fills the socket's buffer, and the simulator would wait for ever).
+#[test]
+fn a_child_that_does_not_read_times_out_on_the_write() {
+    let af = crate::testing::x_quad();
+    let mut params = serde_json::Map::new();
+    params.insert("blob".into(), serde_json::Value::String("x".repeat(8 << 20)));
+    let cfg = ExternalConfig {
+        command: vec!["python3".into(), "-c".into(), "import time; time.sleep(60)".into()],
+        startup_timeout_s: 1.0,
+        params,
+        ..Default::default()
+    };
+    let start = Instant::now();
+    let err = ExternalController::new(&cfg, &af, CONTROL_DT).unwrap_err().to_string();
+    eprintln!("after {:?}: {err}", start.elapsed());
+    assert!(err.contains("did not read it within startup_timeout_s = 1 s"), "{err}");
+}
+
+/// What the child starts is ended with it: the child runs in a process group of its own, and
+/// the whole group is killed at the end (a grandchild holding stdout open no longer outlives
+/// the run).
+#[test]
+fn the_childs_own_children_end_with_it() {
+    let af = crate::testing::x_quad();
+    let cfg = fake("if k == 0:\n    import subprocess\n    g = subprocess.Popen(['sleep', '60'])\nu[4] = float(g.pid)");
+    let mut c = ExternalController::new(&cfg, &af, CONTROL_DT).expect("starts");
+    let (m, r) = (Measurement::default(), hover_at([0.0; 3]));
+    c.update(&input(0, &m, &r, &af)).expect("answers");
+    let mut t = [0.0];
+    c.write_telemetry(&mut t);
+    let grandchild = t[0] as u32;
+    assert!(grandchild > 0 && !gone(grandchild), "the grandchild {grandchild} runs");
+    drop(c);
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while !gone(grandchild) && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(gone(grandchild), "the grandchild {grandchild} outlived the controller");
+}
+
+/// Linux: the process has ended (no /proc entry, or a zombie waiting for its new parent).
+fn gone(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Err(_) => true,
+        Ok(stat) => stat
+            .rsplit_once(')')
+            .is_some_and(|(_, rest)| rest.trim_start().starts_with('Z')),
     }
 }
 

@@ -17,6 +17,8 @@
 //! A run's values therefore depend on the campaign and the run id alone: any order, any shard
 //! count, the same runs.
 
+use std::sync::{Arc, Mutex, PoisonError};
+
 use toml::Value;
 
 use super::spec::{AxisKind, Campaign, override_of};
@@ -61,7 +63,14 @@ pub struct Plan {
     /// The campaign.
     pub campaign: Campaign,
     grid_sizes: Vec<u64>,
+    /// The Latin-hypercube strata of the grid point last asked for (one permutation per axis):
+    /// runs come in id order, so one point's permutations serve all its samples and expanding
+    /// a campaign is linear in its runs, not quadratic in its samples.
+    strata: Arc<Mutex<Option<(u64, Strata)>>>,
 }
+
+/// One Latin-hypercube permutation of `0..samples` per axis, at one grid point.
+type Strata = Arc<Vec<Vec<u64>>>;
 
 impl Plan {
     /// Expands a checked campaign.
@@ -74,7 +83,29 @@ impl Plan {
                 _ => None,
             })
             .collect();
-        Self { campaign, grid_sizes }
+        Self {
+            campaign,
+            grid_sizes,
+            strata: Arc::default(),
+        }
+    }
+
+    /// The Latin-hypercube permutations of every axis at grid point `point`.
+    fn strata_at(&self, point: u64) -> Strata {
+        let mut slot = self.strata.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((p, perms)) = slot.as_ref()
+            && *p == point
+        {
+            return Arc::clone(perms);
+        }
+        let c = &self.campaign;
+        let perms: Strata = Arc::new(
+            (0..c.axes.len())
+                .map(|i| lhs_permutation(c.seed, point, i as u64 + 1, c.samples))
+                .collect(),
+        );
+        *slot = Some((point, Arc::clone(&perms)));
+        perms
     }
 
     /// Grid points (1 without grid axes).
@@ -112,6 +143,7 @@ impl Plan {
             rest /= n;
         }
         let mut grid = grid_index.into_iter();
+        let strata = c.latin_hypercube.then(|| self.strata_at(point));
         let values = c
             .axes
             .iter()
@@ -119,8 +151,10 @@ impl Plan {
             .map(|(i, axis)| {
                 let word = i as u64 + 1;
                 let mut u = unit(hash(&[c.seed, case, word]));
-                if c.latin_hypercube && !matches!(axis.kind, AxisKind::Grid(_)) {
-                    let stratum = lhs_permutation(c.seed, point, word, c.samples)[sample as usize];
+                if let Some(strata) = strata.as_ref()
+                    && !matches!(axis.kind, AxisKind::Grid(_))
+                {
+                    let stratum = strata[i][sample as usize];
                     u = (stratum as f64 + u) / c.samples as f64;
                 }
                 let clamp = |v: f64| axis.clamp.map_or(v, |[lo, hi]| v.clamp(lo, hi));

@@ -745,9 +745,11 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
         }
         Some(Command::Scenarios) => {
             for (name, file, text) in scenario::BUILTIN {
-                let description = scenario::load_str(text, std::path::Path::new(file), &[])
-                    .map(|s| s.description)
-                    .unwrap_or_default();
+                let description = crate::builtin::description(text).map_err(|e| {
+                    Failure::Run(anyhow::anyhow!(
+                        "built-in scenario {name} (assets/scenarios/{file}): {e}"
+                    ))
+                })?;
                 outln!("{name:<28} assets/scenarios/{file}\n    {description}");
             }
             Ok(())
