@@ -433,6 +433,36 @@ fn bad_campaign_files_exit_2_naming_file_and_key() {
             "seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\nsampels = 3\n",
             "sampels",
         ),
+        // Every value known before flying is checked before flying, and named by its place.
+        (
+            "seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"duration\"\ngrid = [1.0, 2.0, -1.0]\n",
+            "axes[0].grid[2]",
+        ),
+        (
+            "seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"duration\"\nuniform = [-5.0, 2.0]\n",
+            "axes[0].uniform",
+        ),
+        (
+            "seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"duration\"\nnormal = [3.0, 0.5]\nclamp = [-1.0, 5.0]\n",
+            "axes[0].clamp",
+        ),
+        (
+            "seed = 1\nscenario = \"rotor_loss_flight\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"faults.rotor[0].rotor\"\nchoice = [1, 2, 3, 4, 5]\n",
+            "axes[0].choice[4]",
+        ),
+        // The campaign sets the controller and the seed of each run itself.
+        (
+            "seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"controller.kind\"\nchoice = [\"proposed\", \"baseline\"]\n",
+            "axes[0].key",
+        ),
+        (
+            "seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\nset = [\"controller.kind=\\\"px4\\\"\"]\n",
+            "set[0]",
+        ),
+        (
+            "seed = 1\nscenario = \"hover\"\ncontrollers = [\"pid\"]\n[[axes]]\nkey = \"seed\"\ngrid = [1, 2]\n",
+            "axes[0].key",
+        ),
     ] {
         let file = write(&dir, "bad.toml", text);
         let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
@@ -441,8 +471,59 @@ fn bad_campaign_files_exit_2_naming_file_and_key() {
             .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{err}");
-        assert!(err.contains("bad.toml") && err.contains(key), "{key}: {err}");
+        assert!(
+            err.contains("bad.toml") && err.contains(&format!("`{key}`")),
+            "{key}: {err}"
+        );
     }
+}
+
+/// A run record of the campaign whose width disagrees with `campaign.json` (edited by hand,
+/// or a campaign.json whose metrics were changed) is refused by `merge`, naming the record,
+/// instead of writing a ragged table (or panicking).
+#[test]
+fn merge_refuses_records_of_another_width() {
+    let dir = temp_dir("campaign-ragged");
+    let file = write(&dir, "h.toml", &hover_campaign(2));
+    let out = dir.join("out");
+    let run = quadsim(
+        &[
+            "campaign",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            "2",
+        ],
+        &[],
+    );
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let merge = |what: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+            .args(["campaign", "merge", out.to_str().unwrap(), "--out"])
+            .arg(dir.join(format!("merged-{what}")))
+            .output()
+            .unwrap();
+        (o.status.code(), String::from_utf8_lossy(&o.stderr).to_string())
+    };
+    assert_eq!(merge("as-is").0, Some(0));
+    let info_path = out.join("campaign.json");
+    let original = std::fs::read_to_string(&info_path).unwrap();
+    let mut info: serde_json::Value = serde_json::from_str(&original).unwrap();
+    info["metrics"].as_array_mut().unwrap().pop();
+    std::fs::write(&info_path, serde_json::to_string(&info).unwrap()).unwrap();
+    let (code, err) = merge("fewer-metrics");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("r00000000.json") && err.contains("disagree"), "{err}");
+    std::fs::write(&info_path, &original).unwrap();
+    let record = out.join("runs/r00000001.json");
+    let mut r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&record).unwrap()).unwrap();
+    r["values"].as_array_mut().unwrap().push("1.0".into());
+    std::fs::write(&record, serde_json::to_string(&r).unwrap()).unwrap();
+    let (code, err) = merge("wider-record");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("r00000001.json") && err.contains("3 axis values"), "{err}");
+    assert!(!dir.join("merged-wider-record/results.csv").exists());
 }
 
 /// Splits a command line of plain and single-quoted words (what `report::command` writes).

@@ -261,6 +261,8 @@ fn quadsim_render_re_renders_a_finished_run_from_its_folder() {
         &["--width", "160"][..],
         &["--width", "160", "--msaa", "3"][..],
         &["--width", "161", "--force"][..],
+        // Below the encoder's 16 x 16 macroblock: an option error, not the encoder's.
+        &["--width", "8", "--force"][..],
     ] {
         let out = render(extra);
         assert_eq!(
@@ -270,7 +272,40 @@ fn quadsim_render_re_renders_a_finished_run_from_its_folder() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
+    let small = String::from_utf8_lossy(&render(&["--width", "2", "--force"]).stderr).to_string();
+    assert!(small.contains("width") && small.contains("from 16 to 3840"), "{small}");
     assert_eq!(std::fs::read(dir.join("video.mp4")).unwrap(), first);
+    // A log cut short (a run killed while writing, a copy that stopped): the logged part is
+    // shown, and the user is told what is missing, naming the file.
+    let cut = temp_dir("cli-render-cut");
+    for f in ["scene.json", "summary.json"] {
+        std::fs::copy(dir.join(f), cut.join(f)).unwrap();
+    }
+    let log = std::fs::read(dir.join("log.csv")).unwrap();
+    std::fs::write(cut.join("log.csv"), &log[..log.len() / 2]).unwrap();
+    let out = std::process::Command::new(bin)
+        .arg("render")
+        .arg(&cut)
+        .args(["--width", "160", "--height", "90", "--fps", "5", "--quiet"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("log.csv: the log is truncated: its last line is incomplete (left out)")
+            && err.contains("but summary.json says the run flew 1 s"),
+        "{err}"
+    );
+    // A log with a header and no rows (a run that failed at once) is an error naming it.
+    std::fs::write(cut.join("log.csv"), log.split(|b| *b == b'\n').next().unwrap()).unwrap();
+    let out = std::process::Command::new(bin)
+        .args(["render", "--force"])
+        .arg(&cut)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("log.csv") && err.contains("no rows"), "{err}");
     // --beside writes its own file and leaves both folders' videos as they were.
     let other = temp_dir("cli-render-other");
     let run = std::process::Command::new(bin)

@@ -187,21 +187,22 @@ fn serde_name<T: Serialize>(v: &T) -> String {
 
 fn fault_marks(sc: &Scenario) -> Vec<FaultMark> {
     let mut marks = Vec::new();
-    for f in &sc.faults.sensor {
+    // Faults that change nothing (the no-fault point of a study) have no onset to mark.
+    for f in sc.faults.sensor.iter().filter(|f| !f.signal.is_null()) {
         marks.push(FaultMark {
             label: format!("{} sensor fault", serde_name(&f.channel)),
             onset_s: f.start_s,
             end_s: f.end_s,
         });
     }
-    for f in &sc.faults.actuator {
+    for f in sc.faults.actuator.iter().filter(|f| !f.signal.is_null()) {
         marks.push(FaultMark {
             label: format!("{} input fault", serde_name(&f.channel)),
             onset_s: f.start_s,
             end_s: f.end_s,
         });
     }
-    for f in &sc.faults.rotor {
+    for f in sc.faults.rotor.iter().filter(|f| !f.effect.is_null()) {
         let what = match f.effect {
             RotorEffect::LossOfEffectiveness { fraction } => format!("loses {:.0} %", 100.0 * fraction),
             RotorEffect::Stuck { .. } => "stuck".to_string(),

@@ -116,9 +116,10 @@ pub struct ActuatorFault {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum RotorEffect {
-    /// Thrust and drag torque scaled by `1 - fraction` (0 < fraction <= 1).
+    /// Thrust and drag torque scaled by `1 - fraction` (0 <= fraction <= 1; 0 is the no-fault
+    /// point of a study).
     LossOfEffectiveness {
-        /// Lost fraction of thrust and drag torque, dimensionless, in (0, 1].
+        /// Lost fraction of thrust and drag torque, dimensionless, in [0, 1].
         fraction: f64,
     },
     /// The motor holds a speed: `speed_rad_s`, or its speed at the onset.
@@ -134,6 +135,13 @@ pub enum RotorEffect {
         /// New time constant, s.
         time_constant_s: f64,
     },
+}
+
+impl RotorEffect {
+    /// True when the effect changes nothing (a loss of 0 %): see [`crate::signal::Signal::is_null`].
+    pub fn is_null(&self) -> bool {
+        matches!(*self, RotorEffect::LossOfEffectiveness { fraction } if fraction == 0.0)
+    }
 }
 
 /// A fault of one rotor (rigid plant).
@@ -317,10 +325,10 @@ impl FaultsConfig {
             }
             let effect = format!("{key}.effect");
             match f.effect {
-                RotorEffect::LossOfEffectiveness { fraction } if !(fraction > 0.0 && fraction <= 1.0) => {
+                RotorEffect::LossOfEffectiveness { fraction } if !(0.0..=1.0).contains(&fraction) => {
                     return Err(Invalid::new(
                         format!("{effect}.fraction"),
-                        format!("must be in (0, 1], got {fraction}"),
+                        format!("must be in [0, 1], got {fraction}"),
                     ));
                 }
                 RotorEffect::Stuck { speed_rad_s: Some(w) } => check::non_negative(format!("{effect}.speed_rad_s"), w)?,

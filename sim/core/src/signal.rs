@@ -58,6 +58,19 @@ impl Signal {
         !matches!(self, Signal::Stuck { .. } | Signal::Scale { .. })
     }
 
+    /// True when the signal changes nothing (a zero step, ramp, sine or drift, a scale of 1):
+    /// the no-fault point of a study, flown like any fault but left out of fault onsets and
+    /// recovery tables.
+    pub fn is_null(&self) -> bool {
+        match *self {
+            Signal::Step { value } | Signal::Ramp { value, .. } => value == 0.0,
+            Signal::Sine { offset, amplitude, .. } => offset == 0.0 && amplitude == 0.0,
+            Signal::Drift { rate_per_s } => rate_per_s == 0.0,
+            Signal::Scale { factor } => factor == 1.0,
+            Signal::Stuck { .. } => false,
+        }
+    }
+
     /// The additive value at `t_s` of a signal whose onset is `onset_s` (0 for stuck, scale).
     pub fn value(&self, t_s: f64, onset_s: f64) -> f64 {
         match *self {

@@ -87,6 +87,22 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Table, CampaignError> {
             .into_iter()
             .filter(|r| r.campaign == this.fingerprint && r.run < this.runs)
         {
+            // A record of this campaign with another width (edited, or a campaign.json whose
+            // axes or metrics were changed by hand) would make a ragged table.
+            if r.values.len() != this.axes.len() || r.metrics.len() != this.metrics.len() {
+                return Err(CampaignError::Folder {
+                    path: dir.join("runs").join(super::results::file_name(r.run)),
+                    reason: format!(
+                        "holds {} axis values and {} metrics, but {} describes {} axes and {} metrics: \
+                         the record and the campaign description disagree",
+                        r.values.len(),
+                        r.metrics.len(),
+                        path.display(),
+                        this.axes.len(),
+                        this.metrics.len()
+                    ),
+                });
+            }
             rows.entry(r.run).or_insert(r);
         }
     }

@@ -140,12 +140,54 @@ impl Axis {
     }
 
     /// A value the axis can take (to check the key against the base scenario).
-    fn example(&self) -> Value {
+    /// The values this axis is known to take before any draw, each with the key of the
+    /// campaign file that gives it (relative to the axis): every grid and choice value, the
+    /// ends of a uniform or log-uniform range (clamped), a normal's mean (clamped) and the
+    /// clamp's bounds where draws can reach them.
+    fn probes(&self) -> Vec<(String, Value)> {
+        let clamp = |v: f64| self.clamp.map_or(v, |[lo, hi]| v.clamp(lo, hi));
+        let end = |name: &str, v: f64| {
+            let c = clamp(v);
+            let field = if c == v { name.to_string() } else { "clamp".to_string() };
+            (field, Value::Float(c))
+        };
         match &self.kind {
-            AxisKind::Grid(v) | AxisKind::Choice(v) => v[0].clone(),
-            AxisKind::Uniform(lo, hi) | AxisKind::LogUniform(lo, hi) => Value::Float(0.5 * (lo + hi)),
-            AxisKind::Normal(mean, _) => Value::Float(*mean),
+            AxisKind::Grid(v) => v
+                .iter()
+                .enumerate()
+                .map(|(j, x)| (format!("grid[{j}]"), x.clone()))
+                .collect(),
+            AxisKind::Choice(v) => v
+                .iter()
+                .enumerate()
+                .map(|(j, x)| (format!("choice[{j}]"), x.clone()))
+                .collect(),
+            AxisKind::Uniform(lo, hi) => vec![end("uniform", *lo), end("uniform", *hi)],
+            AxisKind::LogUniform(lo, hi) => vec![end("log_uniform", *lo), end("log_uniform", *hi)],
+            AxisKind::Normal(mean, _) => {
+                let mut p = vec![end("normal", *mean)];
+                if let Some([lo, hi]) = self.clamp {
+                    p.extend([
+                        ("clamp".to_string(), Value::Float(lo)),
+                        ("clamp".to_string(), Value::Float(hi)),
+                    ]);
+                }
+                p
+            }
         }
+    }
+}
+
+/// Keys a campaign sets itself, so that neither `set` nor an axis may: the controller of a run
+/// comes from `controllers`, its seed from the campaign's seed and the case (common random
+/// numbers across controllers).
+fn reserved(key: &str) -> Option<&'static str> {
+    match key {
+        "controller.kind" => Some("the controllers are swept with `controllers`, not with `controller.kind`"),
+        "seed" => {
+            Some("each run's seed derives from the campaign's `seed` and its case (draw more `samples` for more seeds)")
+        }
+        _ => None,
     }
 }
 
@@ -267,8 +309,13 @@ pub fn load_str(text: &str, path: &Path, registry: &Registry) -> Result<Campaign
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            s.parse::<Override>()
-                .map_err(|e| key_error(format!("set[{i}]"), e.to_string()))
+            let o = s
+                .parse::<Override>()
+                .map_err(|e| key_error(format!("set[{i}]"), e.to_string()))?;
+            match reserved(&o.key.join(".")) {
+                Some(why) => Err(key_error(format!("set[{i}]"), why.to_string())),
+                None => Ok(o),
+            }
         })
         .collect::<Result<Vec<_>, _>>()?;
     let scenario_error = |source| CampaignError::Scenario {
@@ -301,8 +348,22 @@ pub fn load_str(text: &str, path: &Path, registry: &Registry) -> Result<Campaign
     let mut axes = Vec::new();
     for (i, a) in spec.axes.iter().enumerate() {
         let axis = axis(a).map_err(|(k, reason)| key_error(format!("axes[{i}].{k}"), reason))?;
-        let o = override_of(&axis.key, axis.example()).map_err(|e| key_error(format!("axes[{i}].key"), e))?;
-        probe(&[o]).map_err(|e| key_error(format!("axes[{i}].key"), e.to_string()))?;
+        if let Some(why) = reserved(&axis.key) {
+            return Err(key_error(format!("axes[{i}].key"), why.to_string()));
+        }
+        // Every value known up front is tried on the base scenario before anything flies: a
+        // bad one is an error naming its place in the campaign file, not a run that fails.
+        for (field, v) in axis.probes() {
+            let o = override_of(&axis.key, v.clone()).map_err(|e| key_error(format!("axes[{i}].key"), e))?;
+            let bad_value = |e: String| key_error(format!("axes[{i}].{field}"), format!("{} = {v}: {e}", axis.key));
+            let sc = probe(&[o]).map_err(|e| match e {
+                // The key itself does not reach into the scenario.
+                crate::ScenarioError::Override { .. } => key_error(format!("axes[{i}].key"), e.to_string()),
+                e => bad_value(e.to_string()),
+            })?;
+            // What only the airframe can tell (a rotor it does not have, an airframe file).
+            crate::runner::build_plant(&sc).map_err(|e| bad_value(e.to_string()))?;
+        }
         if axes.iter().any(|b: &Axis| b.key == axis.key) {
             return Err(key_error(
                 format!("axes[{i}].key"),

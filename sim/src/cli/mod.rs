@@ -253,14 +253,19 @@ fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result
     let mut loaded = Vec::new();
     for d in dirs {
         let scene = crate::scene::SceneDescription::read(&d.join("scene.json"))?;
-        let log = crate::log::read_csv(&d.join("log.csv"))?;
-        let status = crate::files::read_text(&d.join("summary.json"), crate::limits::MAX_SUMMARY_BYTES)
+        let csv = d.join("log.csv");
+        let (log, cut) = crate::log::read_csv_partial(&csv)?;
+        let summary = crate::files::read_text(&d.join("summary.json"), crate::limits::MAX_SUMMARY_BYTES)
             .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .map_or_else(
-                || "unknown".to_string(),
-                |v| v["status"].as_str().unwrap_or("unknown").to_string(),
-            );
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+        let status = summary
+            .as_ref()
+            .and_then(|v| v["status"].as_str())
+            .unwrap_or("unknown")
+            .to_string();
+        if let Some(w) = truncation_warning(&csv, &log, cut, summary.as_ref()) {
+            eprintln!("warning: {w}");
+        }
         loaded.push((scene, log, status));
     }
     let base = loaded.first().map(|(s, _, _)| s.video.clone()).unwrap_or_default();
@@ -289,6 +294,39 @@ fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result
         outln!("gif: {}", g.display());
     }
     Ok(())
+}
+
+/// What to tell the user about a log that ends before its run did: a partial last line was
+/// dropped (`cut`), or the last row is well before the time `summary.json` says was flown.
+#[cfg(feature = "render")]
+fn truncation_warning(
+    csv: &std::path::Path,
+    log: &crate::log::Recording,
+    cut: bool,
+    summary: Option<&serde_json::Value>,
+) -> Option<String> {
+    let t = log.column("t")?;
+    let last = *t.last()?;
+    // One row period (the last two rows), so that the last row a step before the end is whole.
+    let period = if t.len() >= 2 { last - t[t.len() - 2] } else { 0.0 };
+    let flown = summary.and_then(|v| v["simulated_s"].as_f64());
+    let short = flown.filter(|f| *f > last + 1.5 * period + 1e-9);
+    if !cut && short.is_none() {
+        return None;
+    }
+    let partial = if cut {
+        "its last line is incomplete (left out); "
+    } else {
+        ""
+    };
+    let why = match short {
+        Some(f) => format!("{partial}it ends at t = {last} s, but summary.json says the run flew {f} s"),
+        None => format!("{partial}it ends at t = {last} s"),
+    };
+    Some(format!(
+        "{}: the log is truncated: {why}; the video shows the logged {last} s",
+        csv.display()
+    ))
 }
 
 #[cfg(not(feature = "render"))]

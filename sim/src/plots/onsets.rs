@@ -49,19 +49,27 @@ fn name<T: Serialize>(v: &T) -> String {
 }
 
 /// Every fault onset of the schedule, in time order; faults starting at the same instant
-/// share one onset.
+/// share one onset. Faults that change nothing (zero magnitude) have none.
 pub fn fault_onsets(faults: &FaultsConfig) -> Vec<Onset> {
     let mut all: Vec<(f64, String)> = faults
         .sensor
         .iter()
+        .filter(|f| !f.signal.is_null())
         .map(|f| (f.start_s, name(&f.channel)))
         .chain(
             faults
                 .actuator
                 .iter()
+                .filter(|f| !f.signal.is_null())
                 .map(|f| (f.start_s, format!("u_a {}", name(&f.channel)))),
         )
-        .chain(faults.rotor.iter().map(|f| (f.start_s, format!("rotor {}", f.rotor))))
+        .chain(
+            faults
+                .rotor
+                .iter()
+                .filter(|f| !f.effect.is_null())
+                .map(|f| (f.start_s, format!("rotor {}", f.rotor))),
+        )
         .filter(|(t, _)| t.is_finite())
         .collect();
     all.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -103,6 +111,24 @@ mod tests {
         assert_eq!(times, [40.0, 55.0, 80.0]);
         let (free, _) = scenario::load("paper_fault_free", &[]).unwrap();
         assert!(fault_onsets(&free.faults).is_empty());
+    }
+
+    /// A zero-magnitude fault (the no-fault point of a study) is accepted, flown, and has no
+    /// onset: nothing to recover from.
+    #[test]
+    fn faults_of_zero_magnitude_have_no_onset() {
+        let set = |s: &[&str]| -> Vec<crate::scenario::Override> { s.iter().map(|a| a.parse().unwrap()).collect() };
+        let (sc, _) = scenario::load(
+            "paper_actuator_sensor_fault",
+            &set(&["faults.actuator[0].signal.value=0.0"]),
+        )
+        .unwrap();
+        let times: Vec<f64> = fault_onsets(&sc.faults).iter().map(|o| o.t_s).collect();
+        assert_eq!(times, [40.0, 80.0]);
+        let (sc, _) = scenario::load("rotor_loss_flight", &set(&["faults.rotor[0].effect.fraction=0.0"])).unwrap();
+        assert!(fault_onsets(&sc.faults).is_empty(), "{:?}", fault_onsets(&sc.faults));
+        let (sc, _) = scenario::load("rotor_loss_flight", &set(&["faults.rotor[0].effect.fraction=0.2"])).unwrap();
+        assert_eq!(fault_onsets(&sc.faults).len(), 1);
     }
 
     #[test]

@@ -66,19 +66,17 @@ pub struct VideoOptions {
 }
 
 impl VideoOptions {
-    /// Checks the options a caller could get wrong: even sizes from 2 to 3840 px, 1 to 240
+    /// Checks the options a caller could get wrong: even sizes from 16 to 3840 px, 1 to 240
     /// frames/s, 1 or 4 MSAA samples, a field of view from 1 to 170 degrees, a positive
     /// camera distance.
     pub fn validate(&self) -> Result<(), OptionError> {
         let bad = |key: &'static str, reason: String| Err(OptionError { key, reason });
-        for (key, n) in [("width", self.width), ("height", self.height)] {
-            if n < 2 || n % 2 == 1 || n > 3840 {
-                return bad(key, format!("must be even, from 2 to 3840 px, got {n}"));
-            }
-        }
-        if self.fps == 0 || self.fps > 240 {
-            return bad("fps", format!("must be from 1 to 240, got {}", self.fps));
-        }
+        let option = |key: &'static str, r: Result<(), quadsim_core::check::Invalid>| {
+            r.map_err(|e| OptionError { key, reason: e.reason })
+        };
+        option("width", crate::scenario::video_size("width", self.width))?;
+        option("height", crate::scenario::video_size("height", self.height))?;
+        option("fps", crate::scenario::video_fps("fps", self.fps))?;
         if self.msaa != 1 && self.msaa != 4 {
             return bad("msaa", format!("must be 1 or 4 samples per pixel, got {}", self.msaa));
         }

@@ -112,6 +112,12 @@ fn parse_row(
 /// `t` column that is not finite and non-decreasing. A malformed last line without a newline
 /// (a run killed while writing) is dropped.
 pub fn read_csv(path: &Path) -> Result<Recording, SimError> {
+    read_csv_partial(path).map(|(rec, _)| rec)
+}
+
+/// [`read_csv`], and whether a partial last line was dropped (the log was cut while written),
+/// so that a caller can say so.
+pub fn read_csv_partial(path: &Path) -> Result<(Recording, bool), SimError> {
     let bad = |message: String| SimError::RunFile {
         path: path.to_path_buf(),
         what: "run log",
@@ -130,6 +136,7 @@ pub fn read_csv(path: &Path) -> Result<Recording, SimError> {
     let mut last_t = f64::NEG_INFINITY;
     let mut row = Vec::with_capacity(width);
     let mut number = 1;
+    let mut dropped = false;
     while let Some(line) = lines.next() {
         number += 1;
         let last = lines.peek().is_none();
@@ -138,7 +145,10 @@ pub fn read_csv(path: &Path) -> Result<Recording, SimError> {
                 last_t = t.unwrap_or(last_t);
                 rec.push(&row);
             }
-            Err(_) if last && unterminated => break,
+            Err(_) if last && unterminated => {
+                dropped = true;
+                break;
+            }
             Err(reason) => return Err(bad(format!("line {number}: {reason}"))),
         }
     }
@@ -147,7 +157,7 @@ pub fn read_csv(path: &Path) -> Result<Recording, SimError> {
             "a header but no rows: the run ended before its first logged step, so there is nothing to render".into(),
         ));
     }
-    Ok(rec)
+    Ok((rec, dropped))
 }
 
 /// The sidecar that documents the columns of the CSV log at `csv` (`log.csv` ->

@@ -130,7 +130,7 @@ pub const BOUNDS: &[Bound] = &[
     non_negative("faults.sensor[].signal.frequency_hz"),
     positive("faults.actuator[].signal.duration_s"),
     non_negative("faults.actuator[].signal.frequency_hz"),
-    positive_at_most("faults.rotor[].effect.fraction", 1.0, ""),
+    non_negative_at_most("faults.rotor[].effect.fraction", 1.0, ""),
     non_negative("faults.rotor[].effect.speed_rad_s"),
     positive("faults.rotor[].effect.time_constant_s"),
     non_negative("wind.layers[].start_s"),

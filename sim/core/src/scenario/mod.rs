@@ -24,7 +24,7 @@ pub use crate::faults::{
 
 pub use load::{NoBuiltins, Override, Resolver, load_str, load_with};
 pub use schema::{schema, schema_text};
-pub use validate::{validate, video_fps, video_size};
+pub use validate::{MAX_VIDEO_SIZE_PX, MIN_VIDEO_SIZE_PX, validate, video_fps, video_size};
 pub use video::{CameraKind, DEFAULT_FIXED_EYE_M, DEFAULT_FOV_DEG, VideoConfig};
 
 /// A complete scenario.

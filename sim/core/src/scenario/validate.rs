@@ -151,10 +151,21 @@ fn video(s: &Scenario) -> Checked {
     s.video.check()
 }
 
-/// A frame width or height, px: even, from 2 to 3840.
+/// The smallest frame width or height, px: the H.264 encoder's (one 16 x 16 macroblock).
+pub const MIN_VIDEO_SIZE_PX: u32 = 16;
+/// The largest frame width or height, px.
+pub const MAX_VIDEO_SIZE_PX: u32 = 3840;
+
+/// A frame width or height, px: even, from [`MIN_VIDEO_SIZE_PX`] to [`MAX_VIDEO_SIZE_PX`].
 pub fn video_size(key: &str, n: u32) -> Checked {
-    if n < 2 || n % 2 == 1 || n > 3840 {
-        return Err(Invalid::new(key, format!("must be even, from 2 to 3840, got {n}")));
+    if !(MIN_VIDEO_SIZE_PX..=MAX_VIDEO_SIZE_PX).contains(&n) || n % 2 == 1 {
+        return Err(Invalid::new(
+            key,
+            format!(
+                "must be even, from {MIN_VIDEO_SIZE_PX} to {MAX_VIDEO_SIZE_PX} px (the H.264 encoder's \
+                 smallest frame is 16 x 16), got {n}"
+            ),
+        ));
     }
     Ok(())
 }

@@ -89,17 +89,9 @@ impl std::str::FromStr for CameraKind {
 impl VideoConfig {
     /// Range checks: the first bad value, with its dotted key.
     pub fn check(&self) -> Checked {
-        for (key, n) in [("video.width", self.width), ("video.height", self.height)] {
-            if n < 2 || n % 2 == 1 || n > 3840 {
-                return Err(Invalid::new(key, format!("must be even, from 2 to 3840, got {n}")));
-            }
-        }
-        if self.fps == 0 || self.fps > 240 {
-            return Err(Invalid::new(
-                "video.fps",
-                format!("must be from 1 to 240, got {}", self.fps),
-            ));
-        }
+        super::video_size("video.width", self.width)?;
+        super::video_size("video.height", self.height)?;
+        super::video_fps("video.fps", self.fps)?;
         if !(self.fov_deg >= 1.0 && self.fov_deg <= 170.0) {
             return Err(Invalid::new(
                 "video.fov_deg",
