@@ -56,12 +56,11 @@ key = "faults.sensor[0].signal.amplitude"
 uniform = [0.1, 0.6]
 "#;
 
+/// The header and rows of a CSV file, read with a real CSV parser, as one list.
 fn csv_rows(path: &Path) -> Vec<Vec<String>> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect()
+    let (header, mut rows) = crate::common::read_csv(path);
+    rows.insert(0, header);
+    rows
 }
 
 #[test]
@@ -126,6 +125,38 @@ fn one_shard_and_four_shard_processes_give_identical_tables() {
         std::fs::read_to_string(merged.join("results.csv")).unwrap(),
     );
     assert_eq!(a, b, "1 shard and 4 shards differ");
+    // Two shards into one shared folder (a cluster's common output directory), at the same
+    // time: each flies its own runs and counts only those, and the folder merges to the same
+    // table.
+    let shared = dir.join("shared");
+    let s = shared.to_str().unwrap().to_string();
+    let handles: Vec<_> = (0..2)
+        .map(|i| {
+            let (file, s) = (file.to_string(), s.clone());
+            std::thread::spawn(move || {
+                let shard = format!("{i}/2");
+                quadsim(&["campaign", &file, "--out", &s, "--jobs", "1", "--shard", &shard], &[])
+            })
+        })
+        .collect();
+    for (i, h) in handles.into_iter().enumerate() {
+        let out = h.join().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            text.contains(&format!("shard {i}/2: 8 runs flown")),
+            "shared folder, shard {i}: {text}"
+        );
+    }
+    let merged_shared = dir.join("merged_shared");
+    quadsim(
+        &["campaign", "merge", &s, "--out", merged_shared.to_str().unwrap()],
+        &[],
+    );
+    assert_eq!(
+        a,
+        std::fs::read_to_string(merged_shared.join("results.csv")).unwrap(),
+        "two shards in one folder differ from one shard"
+    );
     #[cfg(feature = "parquet")]
     assert_eq!(
         std::fs::read(one.join("results.parquet")).unwrap(),
@@ -476,6 +507,103 @@ fn bad_campaign_files_exit_2_naming_file_and_key() {
             "{key}: {err}"
         );
     }
+}
+
+/// An axis of arrays (a start position) puts commas into its cells: the table quotes them,
+/// so that a CSV reader sees every row as wide as the header, and the cell reads back as the
+/// TOML value the run flew.
+#[test]
+fn array_valued_axes_are_quoted_in_the_table() {
+    let dir = temp_dir("campaign-quoting");
+    let file = write(
+        &dir,
+        "q.toml",
+        "seed = 3\nscenario = \"paper_fault_free\"\nset = [\"duration=0.5\"]\nsamples = 4\ncontrollers = [\"proposed\"]\n\
+         [[axes]]\nkey = \"initial.position_m\"\nchoice = [[0.0, 0.0, 0.0], [0.1, -0.2, 0.3]]\n",
+    );
+    let out = dir.join("out");
+    quadsim(
+        &[
+            "campaign",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            "2",
+        ],
+        &[],
+    );
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let (header, rows) = crate::common::parse_csv(&text, "results.csv");
+    let col = header.iter().position(|h| h == "initial.position_m").unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        let v: toml::Value = toml::from_str(&format!("v = {}", r[col])).unwrap();
+        let v: Vec<f64> = v["v"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_float().unwrap())
+            .collect();
+        assert!(v == [0.0, 0.0, 0.0] || v == [0.1, -0.2, 0.3], "{v:?}");
+    }
+    assert!(
+        text.contains("\"[0.1, -0.2, 0.3]\"") || text.contains("\"[0.0, 0.0, 0.0]\""),
+        "{text}"
+    );
+}
+
+/// Folders of two campaigns are never mixed: `merge` refuses them together, and `--resume`
+/// refuses a folder that holds another campaign's results (both exit 2, naming the folder, and
+/// change nothing).
+#[test]
+fn merge_and_resume_refuse_another_campaigns_folder() {
+    let dir = temp_dir("campaign-mix");
+    let text = |seed: u64| {
+        format!(
+            "seed = {seed}\nscenario = \"paper_fault_free\"\nset = [\"duration=0.5\"]\nsamples = 1\ncontrollers = [\"proposed\"]\n"
+        )
+    };
+    let (a, b) = (write(&dir, "a.toml", &text(1)), write(&dir, "b.toml", &text(2)));
+    let (out_a, out_b) = (dir.join("out_a"), dir.join("out_b"));
+    quadsim(
+        &["campaign", a.to_str().unwrap(), "--out", out_a.to_str().unwrap()],
+        &[],
+    );
+    quadsim(
+        &["campaign", b.to_str().unwrap(), "--out", out_b.to_str().unwrap()],
+        &[],
+    );
+    let before = result_files(&out_b);
+    let mixed = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args([
+            "campaign",
+            "merge",
+            out_a.to_str().unwrap(),
+            out_b.to_str().unwrap(),
+            "--out",
+        ])
+        .arg(dir.join("merged"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&mixed.stderr);
+    assert_eq!(mixed.status.code(), Some(2), "{err}");
+    assert!(err.contains("out_b") && err.contains("holds campaign"), "{err}");
+    assert!(!dir.join("merged/results.csv").exists());
+    let resumed = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args([
+            "campaign",
+            a.to_str().unwrap(),
+            "--resume",
+            "--out",
+            out_b.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&resumed.stderr);
+    assert_eq!(resumed.status.code(), Some(2), "{err}");
+    assert!(err.contains("out_b") && err.contains("another campaign"), "{err}");
+    assert_eq!(result_files(&out_b), before, "the other campaign's folder changed");
 }
 
 /// A run record of the campaign whose width disagrees with `campaign.json` (edited by hand,

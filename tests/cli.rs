@@ -21,7 +21,8 @@ fn run_writes_log_and_summary() {
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
-    let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
+    let (header, _) = crate::common::parse_csv(&log, "log.csv");
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
     for col in [
         "t",
         "x",

@@ -176,3 +176,45 @@ pub fn run_with(sc: &Scenario, c: &mut dyn Controller) -> RunReport {
 pub fn x_quad_hover_speed() -> f64 {
     (9.81 / 4.0 / 8.5e-6f64).sqrt()
 }
+
+/// A CSV text read with a real CSV parser (the `csv` crate: quoting, embedded commas): its
+/// header and rows, every row as wide as the header (a ragged row is a test failure, naming
+/// `what`).
+pub fn parse_csv(text: &str, what: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut reader = csv::ReaderBuilder::new().flexible(false).from_reader(text.as_bytes());
+    let header = reader
+        .headers()
+        .unwrap_or_else(|e| panic!("{what}: header: {e}"))
+        .iter()
+        .map(String::from)
+        .collect();
+    let rows = reader
+        .records()
+        .enumerate()
+        .map(|(i, r)| {
+            r.unwrap_or_else(|e| panic!("{what}: row {}: {e}", i + 1))
+                .iter()
+                .map(String::from)
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+/// [`parse_csv`] of a file.
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    parse_csv(&text, &path.display().to_string())
+}
+
+/// Column `name` of a CSV text as numbers.
+pub fn csv_column(text: &str, name: &str) -> Vec<f64> {
+    let (header, rows) = parse_csv(text, name);
+    let i = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    rows.iter()
+        .map(|r| r[i].parse().unwrap_or_else(|e| panic!("{name}: `{}`: {e}", r[i])))
+        .collect()
+}

@@ -63,12 +63,10 @@ fn nan_command_ends_the_run_with_a_readable_log() {
     let reason = report.reason.clone().unwrap();
     assert!(reason.contains("non-finite") && reason.contains("t = 1 s"), "{reason}");
     // 400 complete rows (t = 0 .. 0.9975 s) plus the header; every row has every column.
-    let lines: Vec<&str> = log.lines().collect();
-    assert_eq!(lines.len(), 401);
-    let width = lines[0].split(',').count();
-    for l in &lines[1..] {
-        assert_eq!(l.split(',').count(), width);
-        assert!(l.split(',').all(|v| v.parse::<f64>().is_ok_and(f64::is_finite)), "{l}");
+    let (_, rows) = crate::common::parse_csv(&log, "log.csv");
+    assert_eq!(rows.len(), 400);
+    for r in &rows {
+        assert!(r.iter().all(|v| v.parse::<f64>().is_ok_and(f64::is_finite)), "{r:?}");
     }
     assert_eq!(summary["status"], "error");
     assert!(summary["reason"].as_str().unwrap().contains("non-finite"));

@@ -434,3 +434,126 @@ fn the_applied_wrench_is_that_of_the_rotor_speeds_on_a_healthy_airframe() {
         "body rates {rate:?}, expected {expect:?} after one tick"
     );
 }
+
+/// x_quad with every rotor axis tilted by `tilt_rad` about its arm (alternately inward and
+/// outward, as on fully actuated or yaw-enhanced frames), ideal motors (time constant 0) and
+/// massless rotors (inertia 0), so that one tick from rest shows the rotors' wrench alone.
+fn tilted_x_quad(tilt_rad: f64) -> Airframe {
+    let text = std::fs::read_to_string(crate::common::airframe_path("urdf/x_quad.urdf")).unwrap();
+    let mut out = String::new();
+    for line in text.lines() {
+        if !line.contains("<quadsim_rotor ") {
+            out.push_str(line);
+            out.push('\n');
+            continue;
+        }
+        let xyz: Vec<f64> = line
+            .split("xyz=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect();
+        // The tangential direction of the arm and the tilt about the arm, alternating.
+        let arm = (xyz[0].hypot(xyz[1]), xyz[1].atan2(xyz[0]));
+        let index = out.matches("<quadsim_rotor ").count();
+        let s = if index.is_multiple_of(2) { 1.0 } else { -1.0 };
+        let axis = [
+            -arm.1.sin() * s * tilt_rad.sin(),
+            arm.1.cos() * s * tilt_rad.sin(),
+            tilt_rad.cos(),
+        ];
+        let line = line
+            .replace(
+                "axis=\"0 0 1\"",
+                &format!("axis=\"{} {} {}\"", axis[0], axis[1], axis[2]),
+            )
+            .replace("time_constant=\"0.03\"", "time_constant=\"0\"")
+            .replace("inertia=\"3e-5\"", "inertia=\"0\"");
+        assert!(
+            line.contains("time_constant=\"0\"") && line.contains(&format!("{}", axis[2])),
+            "{line}"
+        );
+        out.push_str(&line);
+        out.push('\n');
+    }
+    let dir = crate::common::temp_dir("tilted-x-quad");
+    let path = dir.join("tilted_x_quad.urdf");
+    std::fs::write(&path, out).unwrap();
+    airframe(&path)
+}
+
+/// The mixer (wrench command -> rotor speeds) and the physics agree on a frame whose rotors are
+/// not vertical (this test found that the first tick of a run applied its forces about the
+/// colliders' centre instead of the centre of mass, before rapier's first mass update): a commanded wrench [U1, tau_x, tau_y, tau_z] within the rotors' authority
+/// gives, one tick later from rest, the body-z specific force U1 / m and the body rates
+/// I^-1 tau dt (each rotor's thrust along its own axis, with the moment of that tilted force
+/// about the centre of mass, 1 cm below the hubs, and its drag reaction along the axis). The
+/// tilted thrusts also push sideways, which no wrench describes: that force is checked too.
+#[test]
+fn a_commanded_wrench_is_what_the_body_feels_on_a_frame_with_tilted_rotors() {
+    for tilt_deg in [0.0f64, 10.0, 20.0] {
+        let af = tilted_x_quad(tilt_deg.to_radians());
+        assert!(
+            af.rotors
+                .iter()
+                .all(|r| (r.axis[2] - tilt_deg.to_radians().cos()).abs() < 1e-9)
+        );
+        let u = [1.2 * af.mass_kg * 9.81, 0.05, -0.04, 0.01];
+        let mut plant = free_plant(&af, &at_rest(), 9.81);
+        step(&mut plant, &Command::Wrench(u));
+        let speeds = plant.applied().rotor_speeds_rad_s.clone();
+        assert!(
+            speeds
+                .iter()
+                .zip(&af.rotors)
+                .all(|(w, r)| *w > 0.0 && *w < r.max_speed_rad_s),
+            "{tilt_deg} deg: the test wrench saturates a rotor: {speeds:?}"
+        );
+        let s = plant.state();
+        let f = s.specific_force_m_s2;
+        assert!(
+            (f[2] * af.mass_kg - u[0]).abs() < 1e-6 * u[0],
+            "{tilt_deg} deg: body-z force {} N, commanded {} N",
+            f[2] * af.mass_kg,
+            u[0]
+        );
+        let i = af.inertia_kg_m2;
+        eprintln!(
+            "{tilt_deg} deg: commanded {u:?}, applied (allocation of the speeds) {:?}, physics torque {:?}",
+            plant.applied().wrench,
+            (0..3).map(|k| s.body_rate_rad_s[k] * i[k][k] / DT).collect::<Vec<_>>()
+        );
+        for k in 0..3 {
+            let expect = u[k + 1] / i[k][k] * DT;
+            let got = s.body_rate_rad_s[k];
+            assert!(
+                (got - expect).abs() < 1e-4 * expect.abs(),
+                "{tilt_deg} deg: body rate {k} {got} rad/s after one tick, commanded torque gives {expect}"
+            );
+        }
+        // The sideways force: sum of kf w^2 times each axis's horizontal part.
+        let side: Vec<f64> = (0..2)
+            .map(|k| {
+                af.rotors
+                    .iter()
+                    .zip(&speeds)
+                    .map(|(r, w)| r.thrust_coeff_n_s2 * w * w * r.axis[k])
+                    .sum()
+            })
+            .collect();
+        // 2e-5 of U1: the specific force is reported in the body frame after the tick, in which
+        // the body has turned by about |I^-1 tau| dt^2 = 6e-6 rad.
+        for k in 0..2 {
+            assert!(
+                (f[k] * af.mass_kg - side[k]).abs() < 2e-5 * u[0],
+                "{tilt_deg} deg: side force {k}: {} N, rotors give {} N",
+                f[k] * af.mass_kg,
+                side[k]
+            );
+        }
+    }
+}

@@ -8,13 +8,7 @@ use quadsim::runner::{RunOptions, Simulation, Status, build_plant, run};
 use crate::common::{scenario, simulate, temp_dir};
 
 fn column(log: &str, name: &str) -> Vec<f64> {
-    let mut lines = log.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let i = header
-        .iter()
-        .position(|h| *h == name)
-        .unwrap_or_else(|| panic!("no {name}"));
-    lines.map(|l| l.split(',').nth(i).unwrap().parse().unwrap()).collect()
+    crate::common::csv_column(log, name)
 }
 
 #[test]

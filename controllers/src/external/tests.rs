@@ -304,18 +304,29 @@ fn gone(pid: u32) -> bool {
     }
 }
 
-/// No answer within `timeout_s`: the error says so within about the timeout, and the child is
-/// killed and reaped.
+/// No answer within `timeout_s`: the error says so after the timeout (not before, and not a
+/// multiple of it later), and the child is killed and reaped.
 #[test]
 fn a_silent_child_times_out() {
+    let cfg = fake("if k == 2:\n    time.sleep(30)");
+    let af = crate::testing::x_quad();
+    let mut c = ExternalController::new(&cfg, &af, CONTROL_DT).expect("handshake succeeds");
+    let pid = c.child_id();
+    let (m, r) = (Measurement::default(), hover_at([0.0; 3]));
+    for k in 0..2 {
+        c.update(&input(k, &m, &r, &af)).expect("answers steps 0 and 1");
+    }
     let start = Instant::now();
-    let (err, pid, k) = run_until_error(&fake("if k == 2:\n    time.sleep(30)"));
+    let err = c.update(&input(2, &m, &r, &af)).expect_err("times out").to_string();
     let elapsed = start.elapsed();
     eprintln!("timeout after {elapsed:?}: {err}");
-    assert_eq!(k, 2);
     assert!(err.contains("no answer to step 2"), "{err}");
-    // Start-up (python3) plus one 0.5 s timeout, plus the grace to end the child.
-    assert!(elapsed < Duration::from_secs(5), "{elapsed:?}");
+    // timeout_s = 0.5 s, then the kill (no grace for a timed-out child) and the reaping: well
+    // under 1.5 s on a loaded machine, where a deadline of twice the setting would not be.
+    assert!(
+        elapsed >= Duration::from_millis(500) && elapsed < Duration::from_millis(1500),
+        "{elapsed:?} for timeout_s = 0.5 s"
+    );
     assert!(reaped(pid), "child {pid} not reaped");
 }
 

@@ -274,6 +274,31 @@ mod tests {
         assert!(seam.state()[3].abs() <= std::f64::consts::PI);
     }
 
+    /// Eq. (14) itself: after one step from an output error e_y (estimate minus measurement),
+    /// u_a_hat = -Gamma K1 e_y dt, with the configured Gamma and K1 recomputed by hand here. A
+    /// gain that is halved, or a K1 row that is dropped, fails this at once (the convergence
+    /// tests below only see where the estimate ends).
+    #[test]
+    fn one_step_of_the_adaptive_law_is_minus_gamma_k1_e_dt() {
+        let cfg = ObserverConfig::default();
+        let af = AirframeInfo::paper();
+        let dt = 0.0025;
+        let y = [0.01, -0.02, 0.03, 0.015, -0.05, 0.2, -0.1, 0.05];
+        let mut obs = FaultObserver::new(&cfg);
+        obs.start_at(&[0.0; 8]);
+        obs.update(&y, [0.0; 4], af.weight_n(), 0.0, &af, dt);
+        for (j, got) in obs.actuator_fault().into_iter().enumerate() {
+            // e_y = 0 - y.
+            let k1e: f64 = (0..8).map(|c| cfg.k1[j][c] * -y[c]).sum();
+            let expect = -cfg.gamma[j] * k1e * dt;
+            assert!(expect != 0.0, "channel {j}: the test error does not reach K1");
+            assert!(
+                (got - expect).abs() <= 1e-12 * expect.abs(),
+                "channel {j}: u_a_hat {got} after one step, eq. (14) gives {expect}"
+            );
+        }
+    }
+
     #[test]
     fn converges_to_a_constant_actuator_fault() {
         let ua = [2.5, 0.05, 0.2, 0.01];

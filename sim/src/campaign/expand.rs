@@ -312,6 +312,8 @@ clamp = [0.0, 5.0]
         assert!(forward.iter().eq(backward.iter().rev()));
         let other = plan(&TEXT.replace("seed = 7", "seed = 8"));
         assert_ne!(other.run(0).values, p.run(0).values);
+        // The scenario seed of every run follows the campaign's seed too.
+        assert!((0..p.len()).all(|i| other.run(i).seed != p.run(i).seed));
     }
 
     #[test]

@@ -158,6 +158,11 @@ impl RigidPlant {
                 .build();
             names.push((world.colliders.insert(ground), "ground".to_string()));
         }
+        // rapier updates a body's mass properties (its centre of mass among them) when it steps;
+        // until then the body's centre is its colliders'. The forces of the first tick are
+        // applied at the centre of mass, so it must be right before the first step (and after the lift above).
+        let colliders = &world.colliders;
+        world.bodies[body].recompute_mass_properties_from_colliders(colliders);
         let inserted = obstacles::insert(&mut world, &obstacles.obstacles)?;
         names.extend(inserted.names);
         let mut obstacle_poses = Vec::new();
