@@ -274,7 +274,12 @@ fn run_folder_files_have_their_own_errors() {
     std::fs::write(&log, format!("{header}\n")).unwrap();
     let (code, err) = quadsim(&["render", dir.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("log.csv") && err.contains("no rows"), "{err}");
+    // Without the `render` feature, `render` says that before it reads anything.
+    if cfg!(feature = "render") {
+        assert!(err.contains("log.csv") && err.contains("no rows"), "{err}");
+    } else {
+        assert!(err.contains("without the `render` feature"), "{err}");
+    }
     assert!(!err.contains("TOML"), "{err}");
 
     std::fs::write(&log, format!("{header}\n1,2,oops\n")).unwrap();

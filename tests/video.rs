@@ -62,7 +62,9 @@ fn a_run_renders_to_an_mp4_of_duration_times_fps_frames() {
     assert_eq!((info.width, info.height, info.frames), (320, 180, 20));
     assert!((info.duration_s - 2.0).abs() < 1e-3, "{info:?}");
     assert!(std::fs::metadata(dir.join("v.gif")).unwrap().len() > 1000);
-    if let Ok(out) = std::process::Command::new("ffprobe")
+    // An independent decoder counts the frames (FFmpeg's ffprobe): required in CI, which
+    // installs it; elsewhere the check says it is skipped.
+    let probe = std::process::Command::new("ffprobe")
         .args([
             "-v",
             "error",
@@ -75,10 +77,16 @@ fn a_run_renders_to_an_mp4_of_duration_times_fps_frames() {
             "csv=p=0",
         ])
         .arg(&mp4)
-        .output()
-    {
-        let n = String::from_utf8_lossy(&out.stdout).trim().to_string();
-        assert_eq!(n, "20", "ffprobe: {n} {}", String::from_utf8_lossy(&out.stderr));
+        .output();
+    match probe {
+        Ok(out) => {
+            let n = String::from_utf8_lossy(&out.stdout).trim().to_string();
+            assert_eq!(n, "20", "ffprobe: {n} {}", String::from_utf8_lossy(&out.stderr));
+        }
+        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!("CI=true and no ffprobe ({e}): .ci/run installs it")
+        }
+        Err(e) => eprintln!("skipped: the ffprobe frame count (ffprobe: {e})"),
     }
 }
 
