@@ -344,3 +344,47 @@ fn msaa_3_is_an_input_error() {
         "simulated before checking the video options"
     );
 }
+
+/// A visual mesh the airframe names but that is not there never stops `check`, `gains` or a
+/// run: each says so as a warning naming the file and the mesh, and flies; an `arm` of a
+/// gym-pybullet-drones file that disagrees with its rotors is a warning with both values.
+#[test]
+fn airframe_notes_are_warnings_that_stop_nothing() {
+    let dir = crate::common::temp_dir("airframe-notes");
+    let text = std::fs::read_to_string(root().join("urdf/x_quad.urdf")).unwrap();
+    let urdf = dir.join("no_mesh.urdf");
+    std::fs::write(
+        &urdf,
+        text.replace(
+            r#"<box size="0.5 0.025 0.012"/>"#,
+            r#"<mesh filename="meshes/arm.stl"/>"#,
+        ),
+    )
+    .unwrap();
+    let airframe = format!("airframe={}", urdf.display());
+    for args in [
+        vec!["check", "hover", "--set", &airframe],
+        vec!["gains", urdf.to_str().unwrap()],
+    ] {
+        let (code, err) = quadsim(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        assert_eq!(
+            err.lines().filter(|l| l.contains("meshes/arm.stl")).count(),
+            1,
+            "{args:?}: once: {err}"
+        );
+        assert!(
+            err.contains("no_mesh.urdf: warning:") && err.contains("drawn as a box"),
+            "{args:?}: {err}"
+        );
+    }
+    let cf = std::fs::read_to_string(root().join("urdf/cf2x.urdf")).unwrap();
+    let wrong = dir.join("cf_arm.urdf");
+    std::fs::write(&wrong, cf.replace(r#"arm="0.0397""#, r#"arm="0.2""#)).unwrap();
+    let (code, err) = quadsim(&["gains", wrong.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains(r#"arm="0.2" m disagrees"#) && err.contains("0.0395"),
+        "{err}"
+    );
+}

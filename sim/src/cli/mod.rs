@@ -659,10 +659,28 @@ fn check(session: &Session<'_>, name: &str, set: &[String], print: bool) -> Resu
         built.plant.name(),
         ctrl.name()
     );
+    // What the airframe file says that is not flown (each listed once).
+    if let Some(urdf) = sc
+        .airframe
+        .as_ref()
+        .filter(|_| sc.plant.kind == scenario::PlantKind::Rigid)
+    {
+        airframe_warnings(urdf);
+    }
     for w in crate::envelope::warnings(&sc, &built.info) {
         eprintln!("{}: warning: {w}", path.display());
     }
     Ok(())
+}
+
+/// Prints the notes of the airframe file `urdf` ([`crate::airframe::Airframe::notes`]) as
+/// warnings naming it (nothing when it does not load: the caller reports that).
+fn airframe_warnings(urdf: &std::path::Path) {
+    if let Ok(af) = crate::airframe::load(urdf) {
+        for n in &af.notes {
+            eprintln!("{}: warning: {n}", urdf.display());
+        }
+    }
 }
 
 /// "the proposed and the baseline controller" for the default pair, else the names.
@@ -741,6 +759,7 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             out,
         }) => {
             out!("{}", crate::gains::gains_report(&airframe, control_hz, out.as_deref())?);
+            airframe_warnings(&airframe);
             Ok(())
         }
         Some(Command::Compare {

@@ -22,6 +22,11 @@ pub struct Airframe {
     pub collision: Vec<Collision>,
     /// Visual shapes of the base link, in the base link frame.
     pub visuals: Vec<Visual>,
+    /// What the loader noticed and did not use, or replaced (a visual mesh it cannot find, a
+    /// gym-pybullet-drones `arm` that disagrees with the rotor positions, `<properties>`
+    /// attributes quadsim does not model): warnings for `quadsim check` and `gains`, each a
+    /// sentence naming the element and attribute.
+    pub notes: Vec<String>,
 }
 
 impl Airframe {

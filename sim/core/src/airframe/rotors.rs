@@ -52,6 +52,7 @@ pub(super) fn read(
     path: &Path,
     mass_kg: f64,
     base_izz: f64,
+    notes: &mut Vec<String>,
 ) -> Result<Vec<Rotor>, AirframeError> {
     let root = doc.root_element();
     let own: Vec<roxmltree::Node> = root.children().filter(|n| n.has_tag_name("quadsim_rotor")).collect();
@@ -74,7 +75,11 @@ pub(super) fn read(
             ),
         }),
         (false, None) => own.iter().map(|n| quadsim_rotor(*n, path)).collect(),
-        (true, Some(p)) => gym_rotors(p, robot, path, mass_kg, base_izz),
+        (true, Some(p)) => {
+            let rotors = gym_rotors(p, robot, path, mass_kg, base_izz)?;
+            notes.extend(gym_notes(p, &rotors, path)?);
+            Ok(rotors)
+        }
         (true, None) => Err(AirframeError::NoRotors {
             path: path.to_path_buf(),
         }),
@@ -218,6 +223,46 @@ fn quadsim_rotor(node: roxmltree::Node, path: &Path) -> Result<Rotor, AirframeEr
         max_speed_rad_s: max,
         inertia_kg_m2: inertia,
     })
+}
+
+/// The `<properties>` attributes quadsim reads (`arm` only to check it).
+const GYM_USED: [&str; 5] = ["arm", "kf", "km", "thrust2weight", "name"];
+/// How far `arm` may be from the rotors' mean distance to the body axis, relative.
+pub const ARM_TOLERANCE: f64 = 0.05;
+
+/// What a gym-pybullet-drones file says that quadsim does not use: an `arm` that disagrees with
+/// the rotor positions by more than [`ARM_TOLERANCE`] (the positions are flown), and the
+/// attributes of models quadsim does not have (ground effect, downwash, drag, `max_speed_kmh`),
+/// listed once.
+fn gym_notes(props: roxmltree::Node, rotors: &[Rotor], path: &Path) -> Result<Vec<String>, AirframeError> {
+    let el = "<properties>";
+    let mut notes = Vec::new();
+    if let Some(arm) = number(props, el, "arm", path)? {
+        let mean = rotors
+            .iter()
+            .map(|r| r.position_m[0].hypot(r.position_m[1]))
+            .sum::<f64>()
+            / rotors.len() as f64;
+        if (arm - mean).abs() > ARM_TOLERANCE * arm.abs().max(mean) {
+            notes.push(format!(
+                "{el} arm=\"{arm}\" m disagrees with the rotor positions of prop0_link..prop3_link \
+                 ({mean:.6} m from the body axis on average): the positions are flown, `arm` is not used"
+            ));
+        }
+    }
+    let ignored: Vec<String> = props
+        .attributes()
+        .filter(|a| !GYM_USED.contains(&a.name()))
+        .map(|a| format!("{}=\"{}\"", a.name(), a.value()))
+        .collect();
+    if !ignored.is_empty() {
+        notes.push(format!(
+            "{el} attributes not modelled by quadsim, ignored: {} (ground effect, downwash, \
+             body drag and the speed limit come from quadsim's own models and the scenario)",
+            ignored.join(" ")
+        ));
+    }
+    Ok(notes)
 }
 
 /// gym-pybullet-drones: `<properties kf km thrust2weight ...>` (kf, km per RPM^2) and the

@@ -159,9 +159,10 @@ fn bad_inputs() {
     );
     let (e, m) = err(&urdf("1", "0.004", true, "").replace("</robot>", "</robo>"));
     assert!(matches!(e, AirframeError::Xml { .. }) && m.contains("robo"), "{m}");
+    // A collision mesh shapes the physics: one that cannot be read is an error.
     let mesh = urdf("1", "0.004", true, "").replace(
         "</inertial>",
-        r#"</inertial><visual><geometry><mesh filename="package://q/m.obj"/></geometry></visual>"#,
+        r#"</inertial><collision><geometry><mesh filename="package://q/m.obj"/></geometry></collision>"#,
     );
     let (e, m) = err(&mesh);
     assert!(
@@ -172,4 +173,58 @@ fn bad_inputs() {
     assert!(matches!(e, AirframeError::Mesh { .. }) && m.contains("nope.obj"), "{m}");
     let missing = load(Path::new("/nonexistent/missing.urdf")).unwrap_err();
     assert!(matches!(missing, AirframeError::Io { .. }) && missing.to_string().contains("missing.urdf"));
+}
+
+/// A visual mesh only changes the picture: one that cannot be found (or a URL) loads with a
+/// note naming the link and the file, and the visual stays a mesh the scene draws as a box.
+#[test]
+fn a_missing_visual_mesh_is_a_note_not_an_error() {
+    for file in ["nope.obj", "package://q/m.obj"] {
+        let text = urdf("1", "0.004", true, "").replace(
+            "</inertial>",
+            &format!(r#"</inertial><visual><geometry><mesh filename="{file}"/></geometry></visual>"#),
+        );
+        let a = load_str(&text, Path::new("/tmp/visual_case.urdf")).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(a.notes.len(), 1, "{:?}", a.notes);
+        let n = &a.notes[0];
+        assert!(
+            n.contains("base_link") && n.contains(file) && n.contains("drawn as a box"),
+            "{n}"
+        );
+        assert!(matches!(a.visuals[0].shape, Shape::Mesh { .. }));
+    }
+}
+
+/// gym-pybullet-drones files: an `arm` that disagrees with the rotor positions is a note
+/// naming both values (the positions are flown), and the attributes quadsim does not model
+/// are listed once; a file whose `arm` agrees says nothing about it.
+#[test]
+fn gym_arm_and_ignored_properties_are_noted() {
+    let text = std::fs::read_to_string(shipped("cf2x.urdf")).unwrap();
+    let a = load_str(&text, &shipped("cf2x.urdf")).unwrap();
+    assert!(!a.notes.iter().any(|n| n.contains("arm=")), "{:?}", a.notes);
+    let ignored: Vec<&String> = a.notes.iter().filter(|n| n.contains("not modelled")).collect();
+    assert_eq!(ignored.len(), 1, "{:?}", a.notes);
+    for attr in [
+        "gnd_eff_coeff",
+        "prop_radius",
+        "drag_coeff_xy",
+        "dw_coeff_1",
+        "max_speed_kmh",
+    ] {
+        assert!(ignored[0].contains(attr), "{attr}: {}", ignored[0]);
+    }
+    for used in ["kf=", "km=", "thrust2weight="] {
+        assert!(!ignored[0].contains(used), "{used}: {}", ignored[0]);
+    }
+    let wrong = load_str(&text.replace(r#"arm="0.0397""#, r#"arm="0.1""#), &shipped("cf2x.urdf")).unwrap();
+    let arm: Vec<&String> = wrong.notes.iter().filter(|n| n.contains("arm=")).collect();
+    assert_eq!(arm.len(), 1, "{:?}", wrong.notes);
+    assert!(
+        arm[0].contains("arm=\"0.1\"") && arm[0].contains("0.0395"),
+        "{}",
+        arm[0]
+    );
+    // The positions are flown, whatever `arm` says.
+    assert_eq!(wrong.rotors, a.rotors);
 }

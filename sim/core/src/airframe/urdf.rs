@@ -74,19 +74,38 @@ pub fn load_str(text: &str, path: &Path) -> Result<Airframe, AirframeError> {
         });
     }
     let mut visuals = Vec::new();
+    let mut notes = Vec::new();
     for v in &base.visual {
         let rgba = match v.material.as_ref().and_then(|m| m.color.as_ref()) {
             Some(c) => Some(vec_n(path, &link_el, "<visual><material><color rgba>", c.rgba.0)?),
             None => None,
         };
+        // A visual mesh that cannot be found only changes the picture: the renderer draws a box
+        // the size of the rotor layout (with the arms it always adds) instead, and says so.
+        let shape = match shape(path, base_dir, &base.name, &v.geometry) {
+            Err(AirframeError::Mesh { filename, reason, .. }) => {
+                notes.push(format!(
+                    "link `{}` <visual><mesh filename=\"{filename}\">: {reason}; the body is drawn as a box with arms instead",
+                    base.name
+                ));
+                Shape::Mesh {
+                    path: base_dir.join(&filename),
+                    scale: [1.0; 3],
+                }
+            }
+            other => other?,
+        };
         visuals.push(Visual {
-            shape: shape(path, base_dir, &base.name, &v.geometry)?,
+            shape,
             pose: pose(path, &link_el, "<visual><origin>", &v.origin)?,
             rgba,
         });
     }
 
-    let rotors = rotors::read(&doc, &robot, path, mass_kg, inertia_kg_m2[2][2])?;
+    let rotors = rotors::read(&doc, &robot, path, mass_kg, inertia_kg_m2[2][2], &mut notes)?;
+    // Each note once (two visuals of one missing mesh say it once).
+    let mut seen = std::collections::HashSet::new();
+    notes.retain(|n| seen.insert(n.clone()));
     Ok(Airframe {
         name: robot.name.clone(),
         mass_kg,
@@ -95,6 +114,7 @@ pub fn load_str(text: &str, path: &Path) -> Result<Airframe, AirframeError> {
         rotors,
         collision,
         visuals,
+        notes,
     })
 }
 
