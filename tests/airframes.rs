@@ -303,9 +303,10 @@ fn fly_random(path: &Path, what: &str, tau: f64, dir: &Path, i: usize) -> Result
     Ok(())
 }
 
-/// The main job shows recovery: the roll-torque fault of `obstacle_gusts` makes the baseline crash,
-/// while the proposed controller flies on and returns to its pre-fault tracking error (plus
-/// 0.1 m) within 5 s, as `metrics.md` reports.
+/// The main job shows recovery: after the roll-torque fault of `obstacle_gusts` (the last
+/// onset, at 21 s) the proposed controller flies on and its position error is back within the
+/// band (0.1 m above its pre-fault level) within 5 s, as `metrics.md` reports, while the
+/// baseline crashes.
 #[test]
 fn flagship_fault_is_recovered_by_the_proposed_controller_only() {
     let out = temp_dir("flagship_recovery");
@@ -315,8 +316,11 @@ fn flagship_fault_is_recovered_by_the_proposed_controller_only() {
         quadsim::flagship::recovery(&f.scenario, &f.report).expect("faults")
     };
     let (p, b) = (get("proposed"), get("baseline"));
-    assert_eq!(p.outcome, "recovered", "{p:?}");
-    assert!(p.recovery_s.expect("recovered") < 5.0, "{p:?}");
+    assert_eq!(p.outcome, "completed", "{p:?}");
+    let last = p.last().expect("a fault");
+    assert!((last.onset_s - 21.0).abs() < 1e-9, "{p:?}");
+    assert!(last.recovery_s.expect("recovered") < 5.0, "{p:?}");
     assert!(b.outcome.starts_with("crashed"), "{b:?}");
+    assert_eq!(b.last().and_then(|f| f.recovery_s), None, "{b:?}");
     assert!(res.table.contains("Fault recovery"), "{}", res.table);
 }

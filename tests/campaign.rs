@@ -308,6 +308,32 @@ fn a_killed_campaign_resumes_to_the_same_table_without_repeating_a_run() {
         .unwrap();
     assert_eq!(refused.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--resume"));
+    // SIGINT stops it cleanly: exit 130, a line that says how to go on, and the runs in flight
+    // are not recorded as results (every record is a finished run).
+    let child = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args(["campaign", file, "--out", killed.to_str().unwrap(), "--jobs", "1", "--resume", "--quiet"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    while result_files(&killed).len() < k + 3 {
+        assert!(start.elapsed() < Duration::from_secs(300), "no progress after the kill");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    // SAFETY: kill(2) on our own child.
+    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+    let stopped = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&stopped.stderr);
+    assert_eq!(stopped.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted by SIGINT") && err.contains("--resume"), "{err}");
+    assert!(err.contains(&format!("quadsim campaign {file} --out {}", killed.display())), "{err}");
+    let records = result_files(&killed);
+    assert!(records.len() < total as usize, "the campaign finished before SIGINT");
+    for (name, json, _) in &records {
+        let r: serde_json::Value = serde_json::from_slice(json).unwrap();
+        assert_ne!(r["status"], "interrupted", "{name} records a run cut short");
+    }
+    let k = records.len();
     let out = quadsim(
         &[
             "campaign",
@@ -403,6 +429,7 @@ grid = [0.0, 1.0, 2.0, 3.0, 4.0]
             resume: false,
             progress: false,
             factory: &factory,
+            cancel: None,
         },
     )
     .unwrap();
@@ -784,4 +811,104 @@ fn resume_and_claim_refuse_folders_that_are_not_this_campaigns() {
         .map(|e| e.unwrap().file_name())
         .collect();
     assert_eq!(entries, ["notes.txt"]);
+}
+
+/// The recovery metrics follow the one definition of recovery (README): a 20 % rotor loss the
+/// proposed controller rides out is recovered (recovery time, a peak deviation, no crash);
+/// a rotor failure the PID cannot fly is not (recovered 0, null recovery time, the time from
+/// the failure to the crash); a zero-magnitude loss is no fault at all (null recovery columns).
+/// Every number of the merged table is bit-exact with the run records.
+#[test]
+fn recovery_metrics_and_the_table_match_the_records_exactly() {
+    let dir = temp_dir("campaign-recovery");
+    let file = write(
+        &dir,
+        "r.toml",
+        r#"
+seed = 11
+scenario = "rotor_loss_flight"
+set = ["duration=10", "metrics.window_s=[2.0, 10.0]", "faults.rotor[0].start_s=3.0"]
+samples = 1
+controllers = ["proposed", "pid"]
+metrics = ["recovery_s", "recovered", "peak_deviation_m", "time_to_crash_s", "effort_torque_rms_n_m", "rmse_position_m", "flown_s"]
+[[axes]]
+key = "faults.rotor[0].effect"
+grid = [{ kind = "loss_of_effectiveness", fraction = 0.2 }, { kind = "loss_of_effectiveness", fraction = 0.0 }, { kind = "failure" }]
+"#,
+    );
+    let out = dir.join("out");
+    quadsim(
+        &[
+            "campaign",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            "2",
+        ],
+        &[],
+    );
+    let rows = csv_rows(&out.join("results.csv"));
+    let col = |name: &str| rows[0].iter().position(|c| c == name).unwrap();
+    let cell = |run: usize, name: &str| rows[run + 1][col(name)].clone();
+    let num = |run: usize, name: &str| cell(run, name).parse::<f64>().ok();
+    // Runs: (0.2 loss, proposed), (0.2 loss, pid), (no loss, proposed), (no loss, pid),
+    // (failure, proposed), (failure, pid).
+    assert_eq!(rows.len(), 7, "{rows:?}");
+    assert_eq!(cell(0, "status"), "completed");
+    assert_eq!(num(0, "recovered"), Some(1.0));
+    assert!(
+        num(0, "recovery_s").is_some_and(|v| (0.0..7.0).contains(&v)),
+        "{:?}",
+        rows[1]
+    );
+    assert!(num(0, "peak_deviation_m").is_some_and(|v| v > 0.0), "{:?}", rows[1]);
+    assert_eq!(cell(0, "time_to_crash_s"), "");
+    assert!(num(0, "effort_torque_rms_n_m").is_some_and(|v| v > 0.0));
+    for run in [2, 3] {
+        for m in ["recovery_s", "recovered", "peak_deviation_m"] {
+            assert_eq!(
+                cell(run, m),
+                "",
+                "run {run}, {m}: a zero loss is no fault: {:?}",
+                rows[run + 1]
+            );
+        }
+    }
+    // The PID on three rotors: crashes some time after the failure at 3 s.
+    assert_eq!(cell(5, "status"), "crashed", "{:?}", rows[6]);
+    assert_eq!(num(5, "recovered"), Some(0.0));
+    assert_eq!(cell(5, "recovery_s"), "");
+    let crash = num(5, "time_to_crash_s").expect("time to crash");
+    assert!(
+        (crash - (num(5, "flown_s").unwrap() - 3.0)).abs() < 1e-9 && crash > 0.0,
+        "{crash}"
+    );
+    // Bit-exact: every metric of the table is the double of its run record.
+    for run in 0..6 {
+        let record: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join(format!("runs/r{run:08}.json"))).unwrap()).unwrap();
+        let names: Vec<&str> = record_metric_names(&out);
+        for (i, name) in names.iter().enumerate() {
+            let from_record = record["metrics"][i].as_f64();
+            let from_table = num(run, name);
+            assert_eq!(
+                from_record.map(f64::to_bits),
+                from_table.map(f64::to_bits),
+                "run {run}, {name}: record {from_record:?}, table {from_table:?}"
+            );
+        }
+    }
+}
+
+/// The metric names of a campaign folder, in record order (`campaign.json`).
+fn record_metric_names(out: &Path) -> Vec<&'static str> {
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("campaign.json")).unwrap()).unwrap();
+    info["metrics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| &*m.as_str().unwrap().to_string().leak())
+        .collect()
 }

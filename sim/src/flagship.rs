@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, SimError};
 use crate::plots::{self, Series};
+use crate::recovery::FaultRecovery;
 use crate::runner::{RunReport, Status};
 use crate::scenario::{self, Override, Scenario};
 use crate::scene::SceneDescription;
@@ -70,71 +71,37 @@ fn fly(session: &Session<'_>, controller: &str, out: &Path, overrides: &[Overrid
     })
 }
 
-/// Position error (m) below which a flight counts as recovered after a fault: the largest
-/// error of the 5 s before the fault plus this margin.
-pub const RECOVERY_MARGIN_M: f64 = 0.1;
-
-/// Length of the span after the fault in which its peak deviation is sought, s.
-pub const PEAK_SPAN_S: f64 = 5.0;
-
-/// How a flight came through the fault it is meant to reject: the first actuator fault of the
-/// scenario (else the first rotor fault, else the first sensor fault).
+/// How a flight came through its faults ([`crate::recovery`]'s definition, with the scenario's
+/// band), and how it ended.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recovery {
-    /// Onset of the fault, s.
-    pub fault_s: f64,
-    /// Largest position error |p - p_ref| in the 5 s before it, m.
-    pub before_m: f64,
-    /// Largest position error in the [`PEAK_SPAN_S`] after it, m.
-    pub deviation_m: f64,
-    /// Time from the fault until the error, past that peak, is back at or below
-    /// `before_m + RECOVERY_MARGIN_M`, s (None: not within the flight).
-    pub recovery_s: Option<f64>,
-    /// `recovered`, `not recovered`, `crashed at t = ... s`, or `error`.
+    /// Recovery after each fault onset, in time order.
+    pub faults: Vec<FaultRecovery>,
+    /// `completed`, `crashed at t = ... s`, `diverged at t = ... s`, `interrupted` or `error`.
     pub outcome: String,
 }
 
-/// The [`Recovery`] of a flight from its recording (None without faults or recording).
+impl Recovery {
+    /// The recovery after the fault with the latest onset (the one the flight ends with).
+    pub fn last(&self) -> Option<&FaultRecovery> {
+        self.faults.last()
+    }
+}
+
+/// The [`Recovery`] of a flight from its recording (None without fault onsets).
 pub fn recovery(sc: &Scenario, r: &RunReport) -> Option<Recovery> {
-    let f = &sc.faults;
-    let first = |v: &mut dyn Iterator<Item = f64>| v.fold(f64::INFINITY, f64::min);
-    let fault_s = [
-        first(&mut f.actuator.iter().map(|x| x.start_s)),
-        first(&mut f.rotor.iter().map(|x| x.start_s)),
-        first(&mut f.sensor.iter().map(|x| x.start_s)),
-    ]
-    .into_iter()
-    .find(|t| t.is_finite())?;
-    let col = |n: &str| r.recording.column(n);
-    let (t, x, y, z) = (col("t")?, col("x")?, col("y")?, col("z")?);
-    let (rx, ry, rz) = (col("ref_x")?, col("ref_y")?, col("ref_z")?);
-    let err: Vec<f64> = (0..t.len())
-        .map(|k| ((x[k] - rx[k]).powi(2) + (y[k] - ry[k]).powi(2) + (z[k] - rz[k]).powi(2)).sqrt())
-        .collect();
-    let t = &t;
-    let in_span = |lo: f64, hi: f64| (0..t.len()).filter(move |&k| t[k] >= lo && t[k] < hi);
-    let before_m = in_span(fault_s - 5.0, fault_s).map(|k| err[k]).fold(0.0, f64::max);
-    let peak = in_span(fault_s, fault_s + PEAK_SPAN_S).max_by(|&a, &b| err[a].total_cmp(&err[b]));
-    let deviation_m = peak.map_or(0.0, |k| err[k]);
-    let tol = before_m + RECOVERY_MARGIN_M;
-    let recovery_s = peak
-        .and_then(|p| (p..t.len()).find(|&k| err[k] <= tol))
-        .map(|k| t[k] - fault_s);
+    let faults = crate::recovery::of_run(sc, &r.recording);
+    if faults.is_empty() {
+        return None;
+    }
     let outcome = match r.status {
         Status::Crashed => format!("crashed at t = {:.2} s", r.simulated_s),
         Status::Diverged => format!("diverged at t = {:.2} s", r.simulated_s),
         Status::Interrupted => "interrupted".to_string(),
         Status::Error | Status::Running => "error".to_string(),
-        Status::Completed if recovery_s.is_some() => "recovered".to_string(),
-        Status::Completed => "not recovered".to_string(),
+        Status::Completed => "completed".to_string(),
     };
-    Some(Recovery {
-        fault_s,
-        before_m,
-        deviation_m,
-        recovery_s,
-        outcome,
-    })
+    Some(Recovery { faults, outcome })
 }
 
 fn recovery_table(flights: &[Flight]) -> String {
@@ -143,21 +110,27 @@ fn recovery_table(flights: &[Flight]) -> String {
         .iter()
         .filter_map(|f| recovery(&f.scenario, &f.report).map(|r| (f.report.controller.clone(), r)))
         .collect();
-    let Some((_, first)) = rows.first() else {
+    let Some(sc) = flights.first().map(|f| &f.scenario) else {
         return t;
     };
+    if rows.is_empty() {
+        return t;
+    }
+    let m = &sc.metrics;
     let _ = writeln!(
         t,
-        "\n## Fault recovery\n\nFault at t = {:.2} s (the first actuator fault). Position error |p - p_ref|: its largest value in the 5 s before the fault, its peak in the {PEAK_SPAN_S} s after, and the time until it is back at or below the value before plus {RECOVERY_MARGIN_M} m.\n\n| controller | error before (m) | peak error after (m) | recovery time (s) | outcome |\n|---|---|---|---|---|",
-        first.fault_s
+        "\n## Fault recovery\n\nPosition error |p - p_ref| after each fault onset: its largest value over the {} s before the onset (pre-fault), its peak until the next fault (or the end), and the time until it is back within {} m of the pre-fault value for good (`-`: not recovered before the next fault, the end or the crash; `metrics.recovery_band_m`, `metrics.pre_fault_s`).\n\n| controller | fault | onset (s) | pre-fault error (m) | peak error (m) | recovery time (s) | flight |\n|---|---|---|---|---|---|---|",
+        m.pre_fault_s, m.recovery_band_m
     );
     for (c, r) in &rows {
-        let rec = r.recovery_s.map_or("-".to_string(), |v| format!("{v:.2}"));
-        let _ = writeln!(
-            t,
-            "| {c} | {:.3} | {:.3} | {rec} | {} |",
-            r.before_m, r.deviation_m, r.outcome
-        );
+        for f in &r.faults {
+            let rec = f.recovery_s.map_or("-".to_string(), |v| format!("{v:.2}"));
+            let _ = writeln!(
+                t,
+                "| {c} | {} | {:.2} | {:.3} | {:.3} | {rec} | {} |",
+                f.fault, f.onset_s, f.pre_fault_m, f.peak_deviation_m, r.outcome
+            );
+        }
     }
     t
 }

@@ -23,6 +23,7 @@
 //! | [`summary`] | `summary.json`, with provenance |
 //! | [`scene`] | `scene.json`: the static scene of a run, for re-rendering |
 //! | [`compare`] | `quadsim compare`: one scenario flown by several controllers, ranked |
+//! | [`recovery`] | recovery after a fault, one definition for `metrics.md`, `compare` and campaigns |
 //! | [`campaign`] | Monte Carlo campaigns: expansion, sharding, parallel runs, merged tables and reports |
 //! | [`flagship`] | the main job: `obstacle_gusts` with both controllers, plots, table, video |
 //! | [`repro`] | `quadsim repro`: the paper's simulations as run folders, tables and figures |
@@ -62,6 +63,7 @@ pub mod gains;
 pub mod output;
 pub mod plots;
 pub mod progress;
+pub mod recovery;
 pub mod replay;
 pub mod repro;
 pub mod repro_manifest;

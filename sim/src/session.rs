@@ -300,7 +300,7 @@ pub fn in_threads<J: Sync, T: Send>(
 }
 
 /// The name of a stop signal by its number (SIGINT, SIGTERM, SIGHUP, SIGQUIT).
-fn signal_name(sig: i32) -> Option<&'static str> {
+pub fn signal_name(sig: i32) -> Option<&'static str> {
     match sig {
         1 => Some("SIGHUP"),
         2 => Some("SIGINT"),

@@ -470,6 +470,7 @@ mod tests {
             f_s_yaw_rate: Some(1.4e-3),
             u_a_z: None,
             u_a_pitch: Some(8e-4),
+            ..Default::default()
         };
         ScenarioResults {
             key: "sensor_fault",

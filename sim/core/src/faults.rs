@@ -258,20 +258,20 @@ impl FaultsConfig {
         }
     }
 
-    /// Earliest onset of a sensor fault on `channel`, s.
+    /// Earliest onset of a sensor fault on `channel` that changes something, s.
     pub fn sensor_onset(&self, channel: SensorChannel) -> Option<f64> {
         self.sensor
             .iter()
-            .filter(|f| f.channel == channel)
+            .filter(|f| f.channel == channel && !f.signal.is_null())
             .map(|f| f.start_s)
             .reduce(f64::min)
     }
 
-    /// Earliest onset of an actuator fault on `channel`, s.
+    /// Earliest onset of an actuator fault on `channel` that changes something, s.
     pub fn actuator_onset(&self, channel: InputChannel) -> Option<f64> {
         self.actuator
             .iter()
-            .filter(|f| f.channel == channel)
+            .filter(|f| f.channel == channel && !f.signal.is_null())
             .map(|f| f.start_s)
             .reduce(f64::min)
     }

@@ -14,6 +14,10 @@ pub const MAX_RATE_HZ: f64 = 1e6;
 /// duration of a run, and so the frames of its video.
 pub const MIN_RATE_HZ: f64 = 1.0;
 
+/// The longest run the bounds above allow, s ([`MAX_TICKS`] at [`MIN_RATE_HZ`]); a bound for
+/// durations such as `metrics.pre_fault_s`.
+pub const MAX_DURATION_S: f64 = MAX_TICKS / MIN_RATE_HZ;
+
 /// Wind speed, m/s: constant wind and gust peaks (vector magnitude), Dryden intensities, the
 /// wind at 6 m and the airspeed. The strongest measured surface gust is 113 m/s.
 pub const MAX_WIND_SPEED_M_S: f64 = 150.0;

@@ -41,17 +41,26 @@ impl AxisErrors {
     }
 }
 
-/// RMSE of the fault estimates (None when the controller estimates no faults).
+/// RMSE of the fault estimates on every channel the observer estimates (None when the
+/// controller estimates no faults). The paper's tables use the roll-rate and yaw-rate gyro
+/// faults and the thrust and pitch actuator faults.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct FaultEstimationErrors {
     /// Roll-rate gyro fault, rad/s.
     pub f_s_roll_rate: Option<f64>,
+    /// Pitch-rate gyro fault, rad/s.
+    pub f_s_pitch_rate: Option<f64>,
     /// Yaw-rate gyro fault, rad/s.
     pub f_s_yaw_rate: Option<f64>,
     /// Thrust-channel actuator fault, m/s^2.
     pub u_a_z: Option<f64>,
+    /// Roll-torque actuator fault, N m.
+    pub u_a_roll: Option<f64>,
     /// Pitch-torque actuator fault, N m.
     pub u_a_pitch: Option<f64>,
+    /// Yaw-torque actuator fault, N m.
+    pub u_a_yaw: Option<f64>,
 }
 
 /// All metrics of one run.
@@ -132,6 +141,21 @@ impl MetricsAccumulator {
                 "fault_u_a_pitch",
                 window(faults.actuator_onset(InputChannel::Pitch)),
             ),
+            (
+                "f_s_hat_q",
+                "fault_f_s_q",
+                window(faults.sensor_onset(SensorChannel::GyroQ)),
+            ),
+            (
+                "u_a_hat_roll",
+                "fault_u_a_roll",
+                window(faults.actuator_onset(InputChannel::Roll)),
+            ),
+            (
+                "u_a_hat_yaw",
+                "fault_u_a_yaw",
+                window(faults.actuator_onset(InputChannel::Yaw)),
+            ),
         ];
         let acc = AXES
             .iter()
@@ -185,6 +209,9 @@ impl MetricsAccumulator {
                 f_s_yaw_rate: v[13],
                 u_a_z: v[14],
                 u_a_pitch: v[15],
+                f_s_pitch_rate: v[16],
+                u_a_roll: v[17],
+                u_a_yaw: v[18],
             },
         }
     }

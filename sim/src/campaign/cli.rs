@@ -56,6 +56,9 @@ pub struct CampaignArgs {
     /// Print the expanded runs (of this shard) and exit.
     #[arg(long)]
     pub dry_run: bool,
+    /// No progress display (the summary lines are still printed).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `quadsim campaign merge`.
@@ -140,10 +143,28 @@ pub fn run_campaign(session: &Session<'_>, args: &CampaignArgs) -> Result<Campai
             jobs,
             shard,
             resume: args.resume,
-            progress: true,
+            progress: !args.quiet,
             factory: &from_registry(session.registry),
+            cancel: session.cancel,
         },
     )?;
+    if summary.interrupted {
+        let by = session
+            .cancel_signal
+            .and_then(|s| crate::session::signal_name(s.load(std::sync::atomic::Ordering::SeqCst)))
+            .map_or(String::new(), |s| format!(" by {s}"));
+        let finished = summary.skipped + summary.ran;
+        return Err(CampaignError::Interrupted(format!(
+            "campaign {} interrupted{by}: {finished} of the {} runs of shard {shard} are finished in {} (the runs in flight \
+             were dropped); to go on: quadsim campaign {} --out {} --resume{}",
+            plan.campaign.name,
+            summary.owned,
+            out.display(),
+            file.display(),
+            out.display(),
+            args.shard.map_or(String::new(), |s| format!(" --shard {s}")),
+        )));
+    }
     outln!(
         "campaign {}: shard {shard}: {} runs flown in {:.1} s ({:.0} runs/min; {} crashed, {} errors), {} skipped as finished; results in {}",
         plan.campaign.name,

@@ -6,7 +6,7 @@
 use std::collections::BTreeSet;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
@@ -30,6 +30,9 @@ pub struct ExecOptions<'a> {
     pub progress: bool,
     /// Builds each run's controller.
     pub factory: &'a ControllerFactory<'a>,
+    /// Set to stop: no run is started after it, the runs in flight end (`interrupted`) and are
+    /// not recorded (a `--resume` flies them again).
+    pub cancel: Option<&'a AtomicBool>,
 }
 
 /// What an execution did.
@@ -51,6 +54,8 @@ pub struct ExecSummary {
     pub wall_s: f64,
     /// True when every run of the campaign has a result in `out` (ready to merge).
     pub complete: bool,
+    /// True when [`ExecOptions::cancel`] stopped it before every pending run was flown.
+    pub interrupted: bool,
 }
 
 /// The runs of `out/runs` that belong to `fingerprint` (ids).
@@ -169,6 +174,7 @@ pub fn execute(plan: &Plan, opts: &ExecOptions<'_>) -> Result<ExecSummary, Campa
     let next = AtomicUsize::new(0);
     let (tx, rx) = mpsc::channel::<Result<String, CampaignError>>();
     let workers = opts.jobs.min(pending.len().max(1));
+    let cancelled = || opts.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     let mut counts = (0u64, 0u64, 0u64);
     let mut first_error = None;
     std::thread::scope(|s| {
@@ -177,9 +183,16 @@ pub fn execute(plan: &Plan, opts: &ExecOptions<'_>) -> Result<ExecSummary, Campa
             let (next, pending, runs_dir) = (&next, &pending, &runs_dir);
             s.spawn(move || {
                 loop {
+                    if cancelled() {
+                        break;
+                    }
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&id) = pending.get(i) else { break };
-                    let result = flight::fly(plan, &plan.run(id), opts.factory);
+                    let result = flight::fly(plan, &plan.run(id), opts.factory, opts.cancel);
+                    // A run cut short by the cancel is not a result: resume flies it again.
+                    if result.status == results::status_name(crate::runner::Status::Interrupted) {
+                        break;
+                    }
                     let path = runs_dir.join(results::file_name(id));
                     let written = serde_json::to_vec(&result)
                         .map_err(|e| CampaignError::Data {
@@ -228,6 +241,7 @@ pub fn execute(plan: &Plan, opts: &ExecOptions<'_>) -> Result<ExecSummary, Campa
         errors: counts.2,
         wall_s: start.elapsed().as_secs_f64(),
         complete,
+        interrupted: cancelled() && counts.0 < pending.len() as u64,
     })
 }
 

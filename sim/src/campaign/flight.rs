@@ -1,6 +1,7 @@
 //! The one call into the simulator per campaign run: scenario from the base text and the run's
-//! overrides, controller, then `runner::run_on` with no log, no recording and no progress (the
-//! campaign keeps the metrics only). Kept in one place: the run loop and the controller
+//! overrides, controller, then `runner::run_on` with no log and no progress; the recording is
+//! kept only until the run is measured (recovery after each fault, control effort: see
+//! [`results::Measured`]), then dropped (the campaign keeps the metrics only). Kept in one place: the run loop and the controller
 //! registry are being reworked, and only this file needs to follow.
 
 use std::time::Instant;
@@ -28,7 +29,13 @@ pub fn from_registry(
 
 /// Flies run `spec` and returns its result. Never fails: a scenario or controller that cannot be
 /// built, a run that ends in `error` and a panic anywhere in the run are all recorded.
-pub fn fly(plan: &Plan, spec: &RunSpec, factory: &ControllerFactory<'_>) -> RunResult {
+/// `cancel` ends the run early (status `interrupted`).
+pub fn fly(
+    plan: &Plan,
+    spec: &RunSpec,
+    factory: &ControllerFactory<'_>,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
+) -> RunResult {
     let start = Instant::now();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<_, String> {
         let base = &plan.campaign.base;
@@ -37,12 +44,16 @@ pub fn fly(plan: &Plan, spec: &RunSpec, factory: &ControllerFactory<'_>) -> RunR
         let mut ctrl = factory(&sc, &built.info).map_err(|e| e.to_string())?;
         let opts = RunOptions {
             csv: None,
-            record: false,
-            cancel: None,
+            record: true,
+            cancel,
         };
-        runner::run_on(&sc, built, ctrl.as_mut(), opts, &mut []).map_err(|e| e.to_string())
+        let report = runner::run_on(&sc, built, ctrl.as_mut(), opts, &mut []).map_err(|e| e.to_string())?;
+        Ok((sc, report))
     }));
     let outcome = outcome.unwrap_or_else(|p| Err(format!("panicked: {}", runner::panic_message(&p))));
     let wall_s = start.elapsed().as_secs_f64();
-    results::record(plan, spec, outcome.as_ref().map_err(Clone::clone), wall_s)
+    match &outcome {
+        Ok((sc, report)) => results::record(plan, spec, Ok(&results::Measured::new(sc, report)), wall_s),
+        Err(why) => results::record(plan, spec, Err(why.clone()), wall_s),
+    }
 }

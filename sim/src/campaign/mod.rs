@@ -111,6 +111,10 @@ pub enum CampaignError {
         /// Why.
         reason: String,
     },
+    /// The campaign was stopped (a signal) before every run of its shard was flown; the
+    /// message says how to resume it.
+    #[error("{0}")]
+    Interrupted(String),
 }
 
 impl CampaignError {

@@ -4,7 +4,47 @@
 use serde::{Deserialize, Serialize};
 
 use super::expand::{Plan, RunSpec};
+use crate::compare::{RecoveryBand, Scores};
+use crate::recovery::FaultRecovery;
 use crate::runner::{RunReport, Status};
+use crate::scenario::Scenario;
+
+/// What a campaign measures a run on: its report, and what its recording gave before it was
+/// dropped (the recovery after each fault onset, the control effort).
+#[derive(Debug)]
+pub struct Measured<'a> {
+    /// The run's report (its recording may be empty).
+    pub report: &'a RunReport,
+    /// Recovery after each fault onset ([`crate::recovery`]).
+    pub recoveries: Vec<FaultRecovery>,
+    /// Deviation and effort over the metric window ([`crate::compare::score`]).
+    pub scores: Scores,
+}
+
+impl<'a> Measured<'a> {
+    /// Measures a run of `sc` from its report (with its recording).
+    pub fn new(sc: &Scenario, report: &'a RunReport) -> Self {
+        let onsets: Vec<(String, f64)> = crate::plots::fault_onsets(&sc.faults)
+            .into_iter()
+            .map(|o| (o.label, o.t_s))
+            .collect();
+        let band = RecoveryBand {
+            band_m: sc.metrics.recovery_band_m,
+            pre_fault_s: sc.metrics.pre_fault_s,
+        };
+        let scores = crate::compare::score(&report.recording, report.metrics.window_s, &onsets, band);
+        Self {
+            report,
+            recoveries: scores.recoveries.clone(),
+            scores,
+        }
+    }
+
+    /// The first fault onset, s.
+    fn first_onset_s(&self) -> Option<f64> {
+        self.recoveries.first().map(|r| r.onset_s)
+    }
+}
 
 /// A metric column.
 #[derive(Debug, Clone, Copy)]
@@ -13,14 +53,14 @@ pub struct Metric {
     pub name: &'static str,
     /// What it is.
     pub doc: &'static str,
-    get: fn(&RunReport) -> Option<f64>,
+    get: fn(&Measured<'_>) -> Option<f64>,
 }
 
 impl Metric {
     /// Its value in a run (None: not defined for that run, e.g. a fault estimate of a
     /// controller that estimates none).
-    pub fn of(&self, r: &RunReport) -> Option<f64> {
-        (self.get)(r)
+    pub fn of(&self, m: &Measured<'_>) -> Option<f64> {
+        (self.get)(m)
     }
 }
 
@@ -33,83 +73,142 @@ pub const METRICS: &[Metric] = &[
     Metric {
         name: "rmse_position_m",
         doc: "norm of the x, y, z tracking RMSE over the metric window, m",
-        get: |r| Some(norm3(r.metrics.rmse.x, r.metrics.rmse.y, r.metrics.rmse.z)),
+        get: |m| {
+            Some(norm3(
+                m.report.metrics.rmse.x,
+                m.report.metrics.rmse.y,
+                m.report.metrics.rmse.z,
+            ))
+        },
     },
     Metric {
         name: "rmse_x_m",
         doc: "x tracking RMSE over the metric window, m",
-        get: |r| Some(r.metrics.rmse.x),
+        get: |m| Some(m.report.metrics.rmse.x),
     },
     Metric {
         name: "rmse_y_m",
         doc: "y tracking RMSE, m",
-        get: |r| Some(r.metrics.rmse.y),
+        get: |m| Some(m.report.metrics.rmse.y),
     },
     Metric {
         name: "rmse_z_m",
         doc: "z tracking RMSE, m",
-        get: |r| Some(r.metrics.rmse.z),
+        get: |m| Some(m.report.metrics.rmse.z),
     },
     Metric {
         name: "rmse_roll_rad",
         doc: "roll tracking RMSE, rad",
-        get: |r| Some(r.metrics.rmse.roll),
+        get: |m| Some(m.report.metrics.rmse.roll),
     },
     Metric {
         name: "rmse_pitch_rad",
         doc: "pitch tracking RMSE, rad",
-        get: |r| Some(r.metrics.rmse.pitch),
+        get: |m| Some(m.report.metrics.rmse.pitch),
     },
     Metric {
         name: "rmse_yaw_rad",
         doc: "yaw tracking RMSE, rad",
-        get: |r| Some(r.metrics.rmse.yaw),
+        get: |m| Some(m.report.metrics.rmse.yaw),
     },
     Metric {
         name: "rmse_full_position_m",
         doc: "norm of the x, y, z tracking RMSE over the whole run, m",
-        get: |r| {
+        get: |m| {
             Some(norm3(
-                r.metrics.rmse_full.x,
-                r.metrics.rmse_full.y,
-                r.metrics.rmse_full.z,
+                m.report.metrics.rmse_full.x,
+                m.report.metrics.rmse_full.y,
+                m.report.metrics.rmse_full.z,
             ))
         },
     },
     Metric {
         name: "fe_gyro_p_rad_s",
         doc: "RMSE of the roll-rate gyro fault estimate, rad/s",
-        get: |r| r.metrics.fault_estimation_rmse.f_s_roll_rate,
+        get: |m| m.report.metrics.fault_estimation_rmse.f_s_roll_rate,
+    },
+    Metric {
+        name: "fe_gyro_q_rad_s",
+        doc: "RMSE of the pitch-rate gyro fault estimate, rad/s",
+        get: |m| m.report.metrics.fault_estimation_rmse.f_s_pitch_rate,
     },
     Metric {
         name: "fe_gyro_r_rad_s",
         doc: "RMSE of the yaw-rate gyro fault estimate, rad/s",
-        get: |r| r.metrics.fault_estimation_rmse.f_s_yaw_rate,
+        get: |m| m.report.metrics.fault_estimation_rmse.f_s_yaw_rate,
     },
     Metric {
         name: "fe_u_z_m_s2",
         doc: "RMSE of the thrust-channel actuator fault estimate, m/s^2",
-        get: |r| r.metrics.fault_estimation_rmse.u_a_z,
+        get: |m| m.report.metrics.fault_estimation_rmse.u_a_z,
+    },
+    Metric {
+        name: "fe_u_roll_n_m",
+        doc: "RMSE of the roll-torque actuator fault estimate, N m",
+        get: |m| m.report.metrics.fault_estimation_rmse.u_a_roll,
     },
     Metric {
         name: "fe_u_pitch_n_m",
         doc: "RMSE of the pitch-torque actuator fault estimate, N m",
-        get: |r| r.metrics.fault_estimation_rmse.u_a_pitch,
+        get: |m| m.report.metrics.fault_estimation_rmse.u_a_pitch,
+    },
+    Metric {
+        name: "fe_u_yaw_n_m",
+        doc: "RMSE of the yaw-torque actuator fault estimate, N m",
+        get: |m| m.report.metrics.fault_estimation_rmse.u_a_yaw,
+    },
+    Metric {
+        name: "recovery_s",
+        doc: "the longest recovery time after a fault onset (README, recovery), s; null without faults or when not recovered from one",
+        get: |m| {
+            if m.recoveries.iter().any(|r| r.recovery_s.is_none()) {
+                return None;
+            }
+            m.recoveries.iter().filter_map(|r| r.recovery_s).reduce(f64::max)
+        },
+    },
+    Metric {
+        name: "recovered",
+        doc: "1 when the position error came back within the band after every fault onset, else 0; null without faults",
+        get: |m| {
+            (!m.recoveries.is_empty()).then(|| f64::from(u8::from(m.recoveries.iter().all(|r| r.recovery_s.is_some()))))
+        },
+    },
+    Metric {
+        name: "peak_deviation_m",
+        doc: "the largest position error after the first fault onset, m; null without faults",
+        get: |m| m.recoveries.iter().map(|r| r.peak_deviation_m).reduce(f64::max),
+    },
+    Metric {
+        name: "time_to_crash_s",
+        doc: "time from the first fault onset (the start, without faults) to a crash, s; null when it did not crash",
+        get: |m| (m.report.status == Status::Crashed).then(|| m.report.simulated_s - m.first_onset_s().unwrap_or(0.0)),
+    },
+    Metric {
+        name: "effort_torque_rms_n_m",
+        doc: "RMS of the applied torque norm |(U2, U3, U4)| over the metric window, N m (control effort)",
+        // Null when the window has no rows (a crash before it, or no recording).
+        get: |m| Some(m.scores.torque_rms_nm).filter(|v| v.is_finite()),
+    },
+    Metric {
+        name: "effort_thrust_std_n",
+        doc: "standard deviation of the applied thrust U1 over the metric window, N (control effort)",
+        get: |m| Some(m.scores.thrust_std_n).filter(|v| v.is_finite()),
     },
     Metric {
         name: "contacts",
         doc: "contacts of the vehicle with the ground or obstacles",
-        get: |r| Some(r.contacts.len() as f64),
+        get: |m| Some(m.report.contacts.len() as f64),
     },
     Metric {
         name: "max_impact_m_s",
         doc: "highest impact speed of a contact, m/s (0 without contacts)",
-        get: |r| Some(r.contacts.iter().map(|c| c.impact_speed_m_s).fold(0.0, f64::max)),
+        get: |m| Some(m.report.contacts.iter().map(|c| c.impact_speed_m_s).fold(0.0, f64::max)),
     },
     Metric {
         name: "flown_s",
         doc: "simulated time until the run ended, s",
-        get: |r| Some(r.simulated_s),
+        get: |m| Some(m.report.simulated_s),
     },
 ];
 
@@ -157,15 +256,15 @@ pub fn file_name(id: u64) -> String {
 /// The result of a run, from what the simulator reported (`Err`: the run could not start or
 /// panicked, with the reason). A non-finite metric turns a completed run into an `error`; a run
 /// that ended early (a crash before the metric window, say) keeps its status, the metric null.
-pub fn record(plan: &Plan, spec: &RunSpec, outcome: Result<&RunReport, String>, wall_s: f64) -> RunResult {
+pub fn record(plan: &Plan, spec: &RunSpec, outcome: Result<&Measured<'_>, String>, wall_s: f64) -> RunResult {
     let c = &plan.campaign;
     let (mut status, mut reason, metrics) = match outcome {
-        Ok(r) => (
-            status_name(r.status).to_string(),
-            r.reason.clone(),
+        Ok(m) => (
+            status_name(m.report.status).to_string(),
+            m.report.reason.clone(),
             c.metrics
                 .iter()
-                .map(|m| metric(m).and_then(|m| m.of(r)))
+                .map(|name| metric(name).and_then(|x| x.of(m)))
                 .collect::<Vec<_>>(),
         ),
         Err(why) => ("error".to_string(), Some(why), vec![None; c.metrics.len()]),

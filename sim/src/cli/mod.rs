@@ -184,9 +184,10 @@ enum Command {
         /// Override a scenario key for every run.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Position error that counts as recovered after a fault onset, m.
-        #[arg(long, default_value_t = 0.1)]
-        tolerance_m: f64,
+        /// Recovery band: the position error must come back within this much of its pre-fault
+        /// level after a fault, m (default: the scenario's `metrics.recovery_band_m`, 0.1)
+        #[arg(long, value_name = "M", alias = "tolerance-m", allow_negative_numbers = true)]
+        band_m: Option<f64>,
         /// Render every run side by side on one clock (video.mp4 in the output folder).
         #[arg(long)]
         render: bool,
@@ -610,7 +611,7 @@ fn run_compare(
     controllers: &[String],
     out: Option<PathBuf>,
     set: &[String],
-    tolerance_m: f64,
+    band_m: Option<f64>,
     render: Option<&VideoArgs>,
 ) -> Result<(), Failure> {
     let overrides = overrides(set)?;
@@ -627,7 +628,7 @@ fn run_compare(
             overrides: &overrides,
             controllers,
             out: &out,
-            tolerance_m,
+            band_m,
         },
     )?;
     outln!("{}", crate::compare::markdown(&flown.comparison));
@@ -767,7 +768,7 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             controllers,
             out,
             set,
-            tolerance_m,
+            band_m,
             render,
             video,
         }) => run_compare(
@@ -776,16 +777,23 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             &controllers,
             out,
             &set,
-            tolerance_m,
+            band_m,
             render.then_some(&video),
         ),
-        Some(Command::Campaign(c)) => crate::campaign::cli::dispatch(session, &c).map_err(|e| {
-            if e.is_input_error() {
-                Failure::Input(e.into())
-            } else {
-                Failure::Run(e.into())
+        Some(Command::Campaign(c)) => {
+            if c.command.is_none() && !c.run.dry_run {
+                install_signal_handler();
             }
-        }),
+            crate::campaign::cli::dispatch(session, &c).map_err(|e| {
+                if let crate::campaign::CampaignError::Interrupted(why) = &e {
+                    Failure::Interrupted(why.clone())
+                } else if e.is_input_error() {
+                    Failure::Input(e.into())
+                } else {
+                    Failure::Run(e.into())
+                }
+            })
+        }
         Some(Command::Schema { markdown }) => {
             if markdown {
                 out!("{}", scenario::reference::reference_text());

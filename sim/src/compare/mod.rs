@@ -10,7 +10,7 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-pub use score::{Recovery, Scores, score};
+pub use score::{RecoveryBand, Scores, score};
 
 use crate::error::Error;
 use crate::metrics::AxisErrors;
@@ -29,8 +29,9 @@ pub struct CompareOptions<'a> {
     pub controllers: &'a [String],
     /// Output folder.
     pub out: &'a Path,
-    /// Position error that counts as recovered after a fault onset, m.
-    pub tolerance_m: f64,
+    /// Recovery band above the pre-fault error, m (None: the scenario's
+    /// `metrics.recovery_band_m`).
+    pub band_m: Option<f64>,
 }
 
 /// The most controllers one comparison flies.
@@ -67,8 +68,8 @@ pub struct Comparison {
     pub scenario: String,
     /// Metric window, s.
     pub window_s: [f64; 2],
-    /// Recovery tolerance, m.
-    pub tolerance_m: f64,
+    /// How recovery was measured ([`crate::recovery`]).
+    pub recovery: RecoveryBand,
     /// One row per controller, best first.
     pub entries: Vec<Entry>,
 }
@@ -82,21 +83,21 @@ pub struct Flown {
 }
 
 fn check(session: &Session<'_>, opts: &CompareOptions<'_>, path: &Path) -> Result<(), Error> {
-    let bad = |reason: String| {
+    let bad = |key: &str, reason: String| {
         Error::from(crate::ScenarioError::Key {
             path: path.to_path_buf(),
-            key: "--controllers".into(),
+            key: key.into(),
             reason,
         })
     };
     session
         .check_controllers(opts.controllers, MAX_CONTROLLERS)
-        .map_err(bad)?;
-    if !(opts.tolerance_m.is_finite() && opts.tolerance_m > 0.0) {
-        return Err(bad(format!(
-            "the recovery tolerance must be positive, got {}",
-            opts.tolerance_m
-        )));
+        .map_err(|r| bad("--controllers", r))?;
+    if let Some(b) = opts.band_m.filter(|b| !(b.is_finite() && *b > 0.0)) {
+        return Err(bad(
+            "--band-m",
+            format!("the recovery band must be a positive length in m, got {b}"),
+        ));
     }
     Ok(())
 }
@@ -134,6 +135,10 @@ pub fn compare(session: &Session<'_>, opts: &CompareOptions<'_>) -> Result<Flown
     let window_s = runs
         .first()
         .map_or(base.metrics.window_s, |r| r.report.metrics.window_s);
+    let band = RecoveryBand {
+        band_m: opts.band_m.unwrap_or(base.metrics.recovery_band_m),
+        pre_fault_s: base.metrics.pre_fault_s,
+    };
     let mut entries: Vec<Entry> = runs
         .iter()
         .map(|d| {
@@ -145,7 +150,7 @@ pub fn compare(session: &Session<'_>, opts: &CompareOptions<'_>) -> Result<Flown
                 reason: d.report.reason.clone(),
                 rmse: d.report.metrics.rmse,
                 scores: {
-                    let mut s = score(&d.report.recording, window_s, &onsets, opts.tolerance_m);
+                    let mut s = score(&d.report.recording, window_s, &onsets, band);
                     // The rigid plant reports the wrench of the rotors' actual (lagging) speeds,
                     // which differs from any command while the motors move: not a saturation.
                     if d.report.plant != "paper" {
@@ -182,7 +187,7 @@ pub fn compare(session: &Session<'_>, opts: &CompareOptions<'_>) -> Result<Flown
     let comparison = Comparison {
         scenario: base.name.clone(),
         window_s,
-        tolerance_m: opts.tolerance_m,
+        recovery: band,
         entries,
     };
     let figures = (plots::Marks::of(&base), plots::scenario_title(&base));
@@ -204,8 +209,9 @@ pub fn markdown(c: &Comparison) -> String {
         t,
         "# {}: controllers compared\n\nSame scenario, seed, wind and faults for every controller. RMSE and deviations over \
          [{}, {}] s (error = reference - true state; m, rad). Recovery: time after a fault onset until the position error \
-         stays within {} m.\n",
-        c.scenario, c.window_s[0], c.window_s[1], c.tolerance_m
+         is back within {} m of its pre-fault level (its largest value over the {} s before the onset) and stays there \
+         until the next fault or the end.\n",
+        c.scenario, c.window_s[0], c.window_s[1], c.recovery.band_m, c.recovery.pre_fault_s
     );
     let _ = writeln!(
         t,
@@ -235,23 +241,24 @@ pub fn markdown(c: &Comparison) -> String {
             e.collisions
         );
     }
-    let faults: Vec<&Recovery> = c
+    let faults: Vec<&crate::recovery::FaultRecovery> = c
         .entries
         .first()
         .map_or(Vec::new(), |e| e.scores.recoveries.iter().collect());
     if !faults.is_empty() {
         let _ = writeln!(
             t,
-            "\n## Fault recovery\n\n| controller | fault | onset [s] | peak deviation [m] | recovery [s] |\n|---|---|---|---|---|"
+            "\n## Fault recovery\n\n| controller | fault | onset [s] | pre-fault error [m] | peak deviation [m] | recovery [s] |\n|---|---|---|---|---|---|"
         );
         for e in &c.entries {
             for r in &e.scores.recoveries {
                 let _ = writeln!(
                     t,
-                    "| {} | {} | {:.2} | {:.3} | {} |",
+                    "| {} | {} | {:.2} | {:.3} | {:.3} | {} |",
                     e.controller,
                     r.fault,
                     r.onset_s,
+                    r.pre_fault_m,
                     r.peak_deviation_m,
                     r.recovery_s
                         .map_or_else(|| "not recovered".into(), |v| fmt_opt(Some(v), 2))

@@ -1,24 +1,10 @@
-//! What a comparison measures on one run's log: deviation, recovery after each fault onset,
-//! control effort and saturation, from the recorded rows.
+//! What a comparison measures on one run's log: deviation, recovery after each fault onset
+//! ([`crate::recovery`]'s definition), control effort and saturation, from the recorded rows.
 
 use serde::Serialize;
 
 use crate::log::Recording;
-
-/// Recovery after one fault onset.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Recovery {
-    /// The fault (e.g. `rotor 2: loss_of_effectiveness`).
-    pub fault: String,
-    /// Its onset, s.
-    pub onset_s: f64,
-    /// Largest position error between the onset and the next onset (or the end), m.
-    pub peak_deviation_m: f64,
-    /// Time from the onset until the position error is back within the tolerance for good
-    /// (until the next onset or the end), s; 0 when it never left it; `None` when it never came
-    /// back.
-    pub recovery_s: Option<f64>,
-}
+use crate::recovery::{self, FaultRecovery};
 
 /// The scores of one run over a window.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -36,25 +22,7 @@ pub struct Scores {
     /// applied wrench follows the lagging rotor speeds.
     pub saturated_fraction: Option<f64>,
     /// Recovery after each fault onset (in time order).
-    pub recoveries: Vec<Recovery>,
-}
-
-/// Position error norm of each row, with the row's time.
-fn errors(log: &Recording) -> Option<(Vec<f64>, Vec<f64>)> {
-    let t = log.column("t")?;
-    let cols: Vec<Vec<f64>> = ["x", "y", "z", "ref_x", "ref_y", "ref_z"]
-        .iter()
-        .map(|c| log.column(c))
-        .collect::<Option<_>>()?;
-    let e = (0..t.len())
-        .map(|k| {
-            (0..3)
-                .map(|i| (cols[i + 3][k] - cols[i][k]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .collect();
-    Some((t, e))
+    pub recoveries: Vec<FaultRecovery>,
 }
 
 fn rms(values: impl Iterator<Item = f64>) -> f64 {
@@ -67,11 +35,20 @@ fn cut(cmd: f64, applied: f64) -> bool {
     (cmd - applied).abs() > 1e-9 * cmd.abs().max(applied.abs()).max(1e-12)
 }
 
+/// How recovery is measured: the band above the pre-fault error, m, and the time before an
+/// onset that sets the pre-fault error, s (`metrics.recovery_band_m`, `metrics.pre_fault_s`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RecoveryBand {
+    /// Band above the pre-fault error, m.
+    pub band_m: f64,
+    /// Time before the onset over which the pre-fault error is taken, s.
+    pub pre_fault_s: f64,
+}
+
 /// Scores `log` over `window_s`; `onsets` are the faults (label, onset) to time recoveries
-/// after, with `tolerance_m` the position error that counts as recovered. A log without the
-/// position columns scores NaN.
-pub fn score(log: &Recording, window_s: [f64; 2], onsets: &[(String, f64)], tolerance_m: f64) -> Scores {
-    let Some((t, e)) = errors(log) else {
+/// after, with `band`. A log without the position columns scores NaN.
+pub fn score(log: &Recording, window_s: [f64; 2], onsets: &[(String, f64)], band: RecoveryBand) -> Scores {
+    let Some((t, e)) = recovery::position_errors(log) else {
         return Scores {
             position_rmse_m: f64::NAN,
             max_deviation_m: f64::NAN,
@@ -97,34 +74,7 @@ pub fn score(log: &Recording, window_s: [f64; 2], onsets: &[(String, f64)], tole
         .iter()
         .filter(|&&k| (0..4).any(|i| cut(cmd[i][k], applied[i][k])))
         .count();
-    let mut sorted: Vec<&(String, f64)> = onsets.iter().collect();
-    sorted.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let recoveries = sorted
-        .iter()
-        .enumerate()
-        .map(|(i, (label, onset))| {
-            // Until the next fault that starts later (simultaneous onsets share a span).
-            let end = sorted[i + 1..]
-                .iter()
-                .map(|n| n.1)
-                .find(|&o| o > *onset)
-                .unwrap_or(f64::INFINITY);
-            let span: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= *onset && t[k] < end).collect();
-            let peak = span.iter().map(|&k| e[k]).fold(0.0, f64::max);
-            let last_out = span.iter().rev().find(|&&k| e[k] > tolerance_m);
-            let recovery_s = match last_out {
-                None => Some(0.0),
-                Some(&k) if span.last() == Some(&k) => None,
-                Some(&k) => Some(t[k + 1] - onset),
-            };
-            Recovery {
-                fault: label.clone(),
-                onset_s: *onset,
-                peak_deviation_m: peak,
-                recovery_s,
-            }
-        })
-        .collect();
+    let recoveries = recovery::recoveries(&t, &e, onsets, band.band_m, band.pre_fault_s);
     Scores {
         position_rmse_m: rms(inside.iter().map(|&k| e[k])),
         max_deviation_m: inside.iter().map(|&k| e[k]).fold(0.0, f64::max),
@@ -154,8 +104,15 @@ mod tests {
         r
     }
 
+    fn band(band_m: f64) -> RecoveryBand {
+        RecoveryBand {
+            band_m,
+            pre_fault_s: 1.0,
+        }
+    }
+
     #[test]
-    fn recovery_is_the_time_the_error_is_back_within_tolerance_for_good() {
+    fn recovery_is_the_time_the_error_is_back_within_the_band_for_good() {
         // Error 0 until 1 s, 0.5 m from 1 s to 2 s, back to 0.05 m from 2 s.
         let samples: Vec<(f64, f64)> = (0..400)
             .map(|k| {
@@ -172,7 +129,7 @@ mod tests {
                 )
             })
             .collect();
-        let s = score(&log(&samples, 10.0, 10.0), [0.0, 4.0], &[("f".into(), 1.0)], 0.1);
+        let s = score(&log(&samples, 10.0, 10.0), [0.0, 4.0], &[("f".into(), 1.0)], band(0.1));
         let r = &s.recoveries[0];
         assert!((r.recovery_s.unwrap() - 1.0).abs() < 1e-9, "{r:?}");
         assert_eq!(r.peak_deviation_m, 0.5);
@@ -182,18 +139,18 @@ mod tests {
         assert!((s.position_rmse_m - expected).abs() < 1e-12);
         assert_eq!(s.saturated_fraction, Some(0.0));
         // Never back: None. Never out: 0.
-        let s = score(&log(&samples, 10.0, 10.0), [0.0, 4.0], &[("f".into(), 1.0)], 0.01);
+        let s = score(&log(&samples, 10.0, 10.0), [0.0, 4.0], &[("f".into(), 1.0)], band(0.01));
         assert_eq!(s.recoveries[0].recovery_s, None);
-        let s = score(&log(&samples, 10.0, 10.0), [0.0, 4.0], &[("f".into(), 1.0)], 1.0);
+        let s = score(&log(&samples, 10.0, 10.0), [0.0, 4.0], &[("f".into(), 1.0)], band(1.0));
         assert_eq!(s.recoveries[0].recovery_s, Some(0.0));
     }
 
     #[test]
     fn a_cut_command_counts_as_saturated() {
         let samples: Vec<(f64, f64)> = (0..10).map(|k| (k as f64, 0.0)).collect();
-        let s = score(&log(&samples, 12.0, 10.0), [0.0, 9.0], &[], 0.1);
+        let s = score(&log(&samples, 12.0, 10.0), [0.0, 9.0], &[], band(0.1));
         assert_eq!(s.saturated_fraction, Some(1.0));
-        let s = score(&log(&samples, f64::NAN, 10.0), [0.0, 9.0], &[], 0.1);
+        let s = score(&log(&samples, f64::NAN, 10.0), [0.0, 9.0], &[], band(0.1));
         assert_eq!(s.saturated_fraction, None);
     }
 }

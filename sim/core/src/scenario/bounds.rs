@@ -116,6 +116,8 @@ pub const BOUNDS: &[Bound] = &[
     ),
     non_negative("disturbance.start_s"),
     non_negative("metrics.window_s[]"),
+    positive_at_most("metrics.recovery_band_m", lim::MAX_SIZE_M, "MAX_SIZE_M"),
+    non_negative_at_most("metrics.pre_fault_s", lim::MAX_DURATION_S, "MAX_DURATION_S"),
     non_negative("faults.sensor[].start_s"),
     non_negative("faults.actuator[].start_s"),
     non_negative("faults.rotor[].start_s"),

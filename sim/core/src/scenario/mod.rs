@@ -569,12 +569,21 @@ impl DisturbanceConfig {
 pub struct MetricsConfig {
     /// Window of the tracking RMSE, s (paper-notes: [40, 100]).
     pub window_s: [f64; 2],
+    /// Recovery after a fault (the main job's `metrics.md`, `compare`, campaigns): the
+    /// position error must come back within this band above its pre-fault level, and stay
+    /// there, m.
+    pub recovery_band_m: f64,
+    /// The pre-fault level of the position error: its largest value over this time before the
+    /// fault's onset, s.
+    pub pre_fault_s: f64,
 }
 
 impl Default for MetricsConfig {
     fn default() -> Self {
         Self {
             window_s: [40.0, 100.0],
+            recovery_band_m: 0.1,
+            pre_fault_s: 5.0,
         }
     }
 }

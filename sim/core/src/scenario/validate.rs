@@ -238,5 +238,12 @@ pub fn validate(s: &Scenario) -> Checked {
             format!("need 0 <= start < end, got [{w0}, {w1}]"),
         ));
     }
+    positive_at_most(
+        "metrics.recovery_band_m",
+        s.metrics.recovery_band_m,
+        lim::MAX_SIZE_M,
+        "m",
+    )?;
+    non_negative_at_most("metrics.pre_fault_s", s.metrics.pre_fault_s, lim::MAX_DURATION_S, "s")?;
     controller(s)
 }
