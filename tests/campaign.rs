@@ -311,7 +311,16 @@ fn a_killed_campaign_resumes_to_the_same_table_without_repeating_a_run() {
     // SIGINT stops it cleanly: exit 130, a line that says how to go on, and the runs in flight
     // are not recorded as results (every record is a finished run).
     let child = Command::new(env!("CARGO_BIN_EXE_quadsim"))
-        .args(["campaign", file, "--out", killed.to_str().unwrap(), "--jobs", "1", "--resume", "--quiet"])
+        .args([
+            "campaign",
+            file,
+            "--out",
+            killed.to_str().unwrap(),
+            "--jobs",
+            "1",
+            "--resume",
+            "--quiet",
+        ])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -325,8 +334,14 @@ fn a_killed_campaign_resumes_to_the_same_table_without_repeating_a_run() {
     let stopped = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&stopped.stderr);
     assert_eq!(stopped.status.code(), Some(130), "{err}");
-    assert!(err.contains("interrupted by SIGINT") && err.contains("--resume"), "{err}");
-    assert!(err.contains(&format!("quadsim campaign {file} --out {}", killed.display())), "{err}");
+    assert!(
+        err.contains("interrupted by SIGINT") && err.contains("--resume"),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!("quadsim campaign {file} --out {}", killed.display())),
+        "{err}"
+    );
     let records = result_files(&killed);
     assert!(records.len() < total as usize, "the campaign finished before SIGINT");
     for (name, json, _) in &records {

@@ -132,15 +132,36 @@ impl OpenLoop {
                 reason: "is empty, so rotor speeds cannot be played".into(),
             });
         }
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim()))
-            .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-        let (header_line, header) = lines
+        // A CSV file (the csv crate: quoted fields, any line ending), `#` comment lines and
+        // blank lines skipped, fields trimmed. (The csv crate's own comment option is not used:
+        // it leaves comment lines out of the positions, and the errors name physical lines.)
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        // A record's position may point at the line break before it (CRLF, blank lines): its
+        // line is that of its first byte after the breaks.
+        let line_of = |p: &csv::Position| {
+            let bytes = text.as_bytes();
+            let mut end = usize::try_from(p.byte()).unwrap_or(usize::MAX).min(bytes.len());
+            while end < bytes.len() && matches!(bytes[end], b'\r' | b'\n') {
+                end += 1;
+            }
+            bytes[..end].iter().filter(|&&b| b == b'\n').count() + 1
+        };
+        let mut lines = reader
+            .records()
+            .map(|r| {
+                r.map(|r| (r.position().map_or(0, line_of), r))
+                    .map_err(|e| file_error(path, e.position().map(line_of), format!("is not valid CSV: {e}")))
+            })
+            .filter(|r| !matches!(r, Ok((_, rec)) if rec.get(0).is_some_and(|f| f.starts_with('#'))));
+        let (header_line, header_record) = lines
             .next()
-            .ok_or_else(|| file_error(path, None, "has no header line"))?;
-        let names: Vec<&str> = header.split(',').map(str::trim).collect();
+            .ok_or_else(|| file_error(path, None, "has no header line"))??;
+        let names: Vec<&str> = header_record.iter().collect();
+        let header = names.join(",");
         let picks: Vec<usize> = match &cfg.columns {
             Some(wanted) => {
                 if wanted.len() != width + 1 {
@@ -183,8 +204,9 @@ impl OpenLoop {
         };
         let mut times = Vec::new();
         let mut values = Vec::new();
-        for (line_no, line) in lines {
-            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        for line in lines {
+            let (line_no, record) = line?;
+            let fields: Vec<&str> = record.iter().collect();
             if fields.len() != names.len() {
                 return Err(file_error(
                     path,
@@ -345,6 +367,23 @@ mod tests {
 
     fn parse(text: &str, c: &OpenLoopConfig) -> Result<OpenLoop, ControllerError> {
         OpenLoop::parse(text, "test.csv", c, &x_quad())
+    }
+
+    /// The file is read as CSV, not split on commas: quoted names (a column name with a comma
+    /// in it, as spreadsheets write them), CRLF line ends and comment lines all read, and the
+    /// line numbers of errors count every physical line.
+    #[test]
+    fn quoted_fields_and_crlf_read_as_csv() {
+        let mut c = cfg(PlaybackCommand::Wrench, Interpolation::Hold);
+        c.columns = Some(vec!["t".into(), "U1, N".into(), "U2".into(), "U3".into(), "U4".into()]);
+        let text = "# a comment\r\n\"t\",\"U1, N\",U2,U3,U4\r\n0,9.81,0,0,0\r\n1,10,0,0,0\r\n";
+        let p = parse(text, &c).expect("a CSV file with quoted names and CRLF reads");
+        assert_eq!(p.times, [0.0, 1.0]);
+        let bad = parse(&format!("{text}2,oops,0,0,0\r\n"), &c).unwrap_err().to_string();
+        assert!(
+            bad.contains("test.csv:5:") && bad.contains("oops") && bad.contains("U1, N"),
+            "{bad}"
+        );
     }
 
     /// A `px4` flight's commands, written to a CSV and played back with zero-order hold at the

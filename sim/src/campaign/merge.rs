@@ -3,7 +3,6 @@
 //! sorted by run id, written as CSV and (feature `parquet`) Parquet, with `report.md`.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::execute::read_results;
@@ -113,51 +112,38 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Table, CampaignError> {
     })
 }
 
-/// A CSV field, quoted when it holds a comma, a quote or a line break.
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
 /// A float as the shortest text that reads back to the same value.
 pub(crate) fn number(v: f64) -> String {
     ryu::Buffer::new().format(v).to_string()
 }
 
-/// The table as CSV text (metrics that do not apply are empty fields).
+/// The table as CSV text, written by the csv crate (a field with a comma, a quote or a line
+/// break is quoted); numbers as the shortest text that reads back to the same double, and
+/// metrics that do not apply as empty fields.
 pub fn csv_text(t: &Table) -> String {
-    let mut s = t.columns().iter().map(|c| csv_field(c)).collect::<Vec<_>>().join(",");
-    s.push('\n');
+    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
+    // Writing into memory cannot fail: the results are ignored.
+    let _ = w.write_record(t.columns());
     for r in &t.rows {
-        let _ = write!(
-            s,
-            "{},{},{},{},{},{}",
-            r.run,
-            r.case,
-            csv_field(&r.controller),
-            r.seed,
-            r.status,
-            csv_field(r.reason.as_deref().unwrap_or(""))
-        );
+        let mut fields: Vec<String> = vec![
+            r.run.to_string(),
+            r.case.to_string(),
+            r.controller.clone(),
+            r.seed.to_string(),
+            r.status.clone(),
+            r.reason.clone().unwrap_or_default(),
+        ];
         for (i, v) in r.values.iter().enumerate() {
-            s.push(',');
-            match t.axis_value(r, i) {
-                Some(x) if !t.info.axes[i].integer => s.push_str(&number(x)),
-                _ => s.push_str(&csv_field(v)),
-            }
+            fields.push(match t.axis_value(r, i) {
+                Some(x) if !t.info.axes[i].integer => number(x),
+                _ => v.clone(),
+            });
         }
-        for m in &r.metrics {
-            s.push(',');
-            if let Some(v) = m {
-                s.push_str(&number(*v));
-            }
-        }
-        s.push('\n');
+        fields.extend(r.metrics.iter().map(|m| m.map(number).unwrap_or_default()));
+        let _ = w.write_record(&fields);
     }
-    s
+    let bytes = w.into_inner().unwrap_or_default();
+    String::from_utf8(bytes).unwrap_or_default()
 }
 
 /// What a merge wrote.

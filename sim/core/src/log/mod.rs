@@ -8,7 +8,6 @@
 //! unit and meaning.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
@@ -82,14 +81,14 @@ impl Recording {
 /// One data line of a log into `row`; returns its time when the log has a `t` column (finite,
 /// not before `last_t`).
 fn parse_row(
-    line: &str,
+    record: &csv::StringRecord,
     width: usize,
     t_col: Option<usize>,
     last_t: f64,
     row: &mut Vec<f64>,
 ) -> Result<Option<f64>, String> {
     row.clear();
-    for v in line.split(',') {
+    for v in record {
         row.push(v.parse::<f64>().map_err(|e| format!("`{v}`: {e}"))?);
     }
     if row.len() != width {
@@ -128,19 +127,29 @@ pub fn read_csv_partial(path: &Path) -> Result<(Recording, bool), SimError> {
     // A run killed while writing leaves a partial last line (no newline): it is dropped if it
     // does not parse, so that the rows before it can still be rendered.
     let unterminated = !text.ends_with('\n');
-    let mut lines = text.lines().peekable();
-    let header = lines.next().ok_or_else(|| bad("empty file (no header row)".into()))?;
-    let mut rec = Recording::new(header.split(',').map(String::from).collect());
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let mut records = reader.records().peekable();
+    let header = match records.next() {
+        Some(Ok(h)) if !(h.len() == 1 && h[0].is_empty()) => h,
+        Some(Err(e)) => return Err(bad(format!("line 1 (the header): {e}"))),
+        _ => return Err(bad("empty file (no header row)".into())),
+    };
+    let mut rec = Recording::new(header.iter().map(String::from).collect());
     let width = rec.columns().len();
     let t_col = rec.index("t");
     let mut last_t = f64::NEG_INFINITY;
     let mut row = Vec::with_capacity(width);
-    let mut number = 1;
     let mut dropped = false;
-    while let Some(line) = lines.next() {
-        number += 1;
-        let last = lines.peek().is_none();
-        match parse_row(line, width, t_col, last_t, &mut row) {
+    while let Some(record) = records.next() {
+        let last = records.peek().is_none();
+        let parsed = record.map_err(|e| e.to_string()).and_then(|r| {
+            let number = r.position().map_or(0, |p| p.line());
+            parse_row(&r, width, t_col, last_t, &mut row).map_err(|e| format!("line {number}: {e}"))
+        });
+        match parsed {
             Ok(t) => {
                 last_t = t.unwrap_or(last_t);
                 rec.push(&row);
@@ -149,7 +158,7 @@ pub fn read_csv_partial(path: &Path) -> Result<(Recording, bool), SimError> {
                 dropped = true;
                 break;
             }
-            Err(reason) => return Err(bad(format!("line {number}: {reason}"))),
+            Err(reason) => return Err(bad(reason)),
         }
     }
     if rec.is_empty() {
@@ -158,6 +167,14 @@ pub fn read_csv_partial(path: &Path) -> Result<(Recording, bool), SimError> {
         ));
     }
     Ok((rec, dropped))
+}
+
+/// The I/O error inside a CSV error (the CSV writer's other errors are I/O too).
+fn csv_io(e: csv::Error) -> std::io::Error {
+    match e.into_kind() {
+        csv::ErrorKind::Io(io) => io,
+        other => std::io::Error::other(format!("{other:?}")),
+    }
 }
 
 /// The sidecar that documents the columns of the CSV log at `csv` (`log.csv` ->
@@ -169,9 +186,8 @@ pub fn columns_path(csv: &Path) -> PathBuf {
 /// A CSV log written row by row.
 pub struct CsvLog {
     path: PathBuf,
-    out: BufWriter<File>,
+    out: csv::Writer<File>,
     buf: ryu::Buffer,
-    line: String,
 }
 
 impl std::fmt::Debug for CsvLog {
@@ -193,9 +209,9 @@ impl CsvLog {
         // A large buffer: few write calls (a log is tens of MB). A file or symlink already at
         // `path` is replaced, never written through.
         let file: File = crate::files::create_fresh(path)?;
-        let mut out = BufWriter::with_capacity(1 << 20, file);
+        let mut out = csv::WriterBuilder::new().buffer_capacity(1 << 20).from_writer(file);
         let header: Vec<&str> = columns.iter().map(|c| base_name(c)).collect();
-        writeln!(out, "{}", header.join(",")).map_err(err)?;
+        out.write_record(&header).map_err(|e| err(csv_io(e)))?;
         let described: Vec<ColumnInfo> = columns.iter().map(|c| describe(c)).collect();
         crate::files::write_json(
             &columns_path(path),
@@ -209,34 +225,34 @@ impl CsvLog {
             path: path.to_path_buf(),
             out,
             buf: ryu::Buffer::new(),
-            line: String::with_capacity(2048),
         })
     }
 
-    /// Appends one row.
+    /// Appends one row: each value as the shortest text that reads back to the same double
+    /// (ryu), `NaN`, `inf` or `-inf` otherwise.
     pub fn write_row(&mut self, row: &[f64]) -> Result<(), SimError> {
-        let line = &mut self.line;
-        line.clear();
-        for (i, v) in row.iter().enumerate() {
-            if i > 0 {
-                line.push(',');
-            }
-            if v.to_bits() == 0 {
-                // +0.0 and 1.0 are frequent (faults, references, rotor health): no formatting.
-                line.push('0');
-            } else if *v == 1.0 {
-                line.push('1');
-            } else if v.is_finite() {
-                line.push_str(self.buf.format_finite(*v));
-            } else {
-                line.push_str(&v.to_string());
-            }
-        }
-        line.push('\n');
-        self.out.write_all(line.as_bytes()).map_err(|source| SimError::Output {
+        let err = |e: csv::Error| SimError::Output {
             path: self.path.clone(),
-            source,
-        })
+            source: csv_io(e),
+        };
+        for v in row {
+            let field: &str = if v.to_bits() == 0 {
+                // +0.0 and 1.0 are frequent (faults, references, rotor health): no formatting.
+                "0"
+            } else if *v == 1.0 {
+                "1"
+            } else if v.is_finite() {
+                self.buf.format_finite(*v)
+            } else if v.is_nan() {
+                "NaN"
+            } else if *v > 0.0 {
+                "inf"
+            } else {
+                "-inf"
+            };
+            self.out.write_field(field).map_err(err)?;
+        }
+        self.out.write_record(None::<&[u8]>).map_err(err)
     }
 
     /// Flushes the file.
