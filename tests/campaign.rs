@@ -57,6 +57,21 @@ uniform = [0.1, 0.6]
 "#;
 
 /// The header and rows of a CSV file, read with a real CSV parser, as one list.
+/// Flies the campaign `file` into `out` with two workers (it must succeed).
+fn fly_campaign(file: &Path, out: &Path) -> Output {
+    quadsim(
+        &[
+            "campaign",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            "2",
+        ],
+        &[],
+    )
+}
+
 fn csv_rows(path: &Path) -> Vec<Vec<String>> {
     let (header, mut rows) = crate::common::read_csv(path);
     rows.insert(0, header);
@@ -564,17 +579,7 @@ fn array_valued_axes_are_quoted_in_the_table() {
          [[axes]]\nkey = \"initial.position_m\"\nchoice = [[0.0, 0.0, 0.0], [0.1, -0.2, 0.3]]\n",
     );
     let out = dir.join("out");
-    quadsim(
-        &[
-            "campaign",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--jobs",
-            "2",
-        ],
-        &[],
-    );
+    fly_campaign(&file, &out);
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let (header, rows) = crate::common::parse_csv(&text, "results.csv");
     let col = header.iter().position(|h| h == "initial.position_m").unwrap();
@@ -852,17 +857,7 @@ grid = [{ kind = "loss_of_effectiveness", fraction = 0.2 }, { kind = "loss_of_ef
 "#,
     );
     let out = dir.join("out");
-    quadsim(
-        &[
-            "campaign",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--jobs",
-            "2",
-        ],
-        &[],
-    );
+    fly_campaign(&file, &out);
     let rows = csv_rows(&out.join("results.csv"));
     let col = |name: &str| rows[0].iter().position(|c| c == name).unwrap();
     let cell = |run: usize, name: &str| rows[run + 1][col(name)].clone();

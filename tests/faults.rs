@@ -124,6 +124,21 @@ fn a_stuck_gyro_and_a_scaled_accelerometer_reach_the_controller_not_the_truth() 
     assert!((mean(&fault_az) + 0.5 * mean(&true_az)).abs() < 1e-9);
 }
 
+/// x_quad (the hover scenario's airframe) at 2 m with its rotors at hover speed, no ground,
+/// for 0.6 s, with the rotor faults `faults` (a `faults.rotor=[...]` override).
+fn free_hover(faults: &str) -> quadsim::scenario::Scenario {
+    scenario(
+        "hover",
+        &[
+            "initial.position_m=[0.0, 0.0, 2.0]",
+            "plant.rigid.start_at_hover_speed=true",
+            "plant.rigid.ground=false",
+            "duration=0.6",
+            faults,
+        ],
+    )
+}
+
 /// x_quad's constants (urdf/x_quad.urdf): km (N m s^2), Izz (kg m^2).
 const X_QUAD_KM: f64 = 1.36e-7;
 const X_QUAD_IZZ: f64 = 0.0149;
@@ -152,17 +167,7 @@ fn a_rotor_loss_yaws_the_vehicle_by_exactly_the_reaction_torque_it_removes() {
         let fault = format!(
             "faults.rotor=[{{ rotor = {rotor}, start_s = 0.5, effect = {{ kind = \"loss_of_effectiveness\", fraction = 0.5 }} }}]"
         );
-        let sc = scenario(
-            "hover",
-            &[
-                "initial.position_m=[0.0, 0.0, 2.0]",
-                "plant.rigid.start_at_hover_speed=true",
-                "plant.rigid.ground=false",
-                "duration=0.6",
-                &fault,
-            ],
-        );
-        let r = crate::common::run_with(&sc, &mut crate::common::FixedSpeeds(vec![w; 4]));
+        let r = crate::common::run_with(&free_hover(&fault), &mut crate::common::FixedSpeeds(vec![w; 4]));
         let before = window(&r, "r", 0.0, 0.5);
         assert!(before.iter().all(|v| v.abs() < 1e-9), "yaw rate before the loss");
         let measured = slope(&r, "r", 0.51, 0.55);
@@ -213,19 +218,9 @@ impl quadsim::controllers::Controller for SpeedStep {
 /// time constant 0.03 s), with rotor 1 faulted from 0.1 s.
 fn speed_step_with(effect: &str) -> quadsim::runner::RunReport {
     let fault = format!("faults.rotor=[{{ rotor = 1, start_s = 0.1, effect = {effect} }}]");
-    let sc = scenario(
-        "hover",
-        &[
-            "initial.position_m=[0.0, 0.0, 2.0]",
-            "plant.rigid.start_at_hover_speed=true",
-            "plant.rigid.ground=false",
-            "duration=0.6",
-            &fault,
-        ],
-    );
     let w = crate::common::x_quad_hover_speed();
     crate::common::run_with(
-        &sc,
+        &free_hover(&fault),
         &mut SpeedStep {
             before: w,
             after: w + 60.0,
