@@ -74,6 +74,32 @@ fn compare_rejects_unknown_and_repeated_controllers() {
     }
 }
 
+/// A recovery band that is not a positive length is an error naming the option (`--band-m`,
+/// or its old name `--tolerance-m`), not `--controllers`; nothing is flown or written.
+#[test]
+fn compare_rejects_a_bad_recovery_band_naming_the_option() {
+    for (option, value) in [
+        ("--band-m", "-1"),
+        ("--tolerance-m", "-1"),
+        ("--band-m", "0"),
+        ("--band-m", "nan"),
+    ] {
+        let dir = temp_dir("compare-band");
+        let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+            .args(["compare", "hover", "--controllers", "pid", option, value, "--out"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{option} {value}: {err}");
+        assert!(
+            err.contains("--band-m") && !err.contains("--controllers"),
+            "{option} {value}: {err}"
+        );
+        assert!(!dir.join("compare.md").exists());
+    }
+}
+
 #[test]
 fn compare_reports_every_controllers_outcome_on_the_flagship_crashes_included() {
     let dir = temp_dir("compare-flagship");
