@@ -1,10 +1,15 @@
 //! The one call into the simulator per campaign run: scenario from the base text and the run's
-//! overrides, controller, then `runner::run_on` with no log and no progress; the recording is
-//! kept only until the run is measured (recovery after each fault, control effort: see
-//! [`results::Measured`]), then dropped (the campaign keeps the metrics only). Kept in one place: the run loop and the controller
+//! overrides, controller, then `runner::run_on` with no log, no recording and no progress (the
+//! campaign keeps the metrics only). When a kept metric needs the time series (recovery after
+//! each fault, control effort: see [`results::Measured`]), a sink keeps the few columns they
+//! read ([`Rows`]) until the run is measured. Kept in one place: the run loop and the controller
 //! registry are being reworked, and only this file needs to follow.
 
 use std::time::Instant;
+
+use crate::error::SimError;
+use crate::log::{Recording, base_name};
+use crate::runner::RowSink;
 
 use quadsim_controllers::registry::Registry;
 use quadsim_controllers::{AirframeInfo, Controller};
@@ -44,16 +49,53 @@ pub fn fly(
         let mut ctrl = factory(&sc, &built.info).map_err(|e| e.to_string())?;
         let opts = RunOptions {
             csv: None,
-            record: true,
+            record: false,
             cancel,
         };
-        let report = runner::run_on(&sc, built, ctrl.as_mut(), opts, &mut []).map_err(|e| e.to_string())?;
-        Ok((sc, report))
+        let mut rows = Rows::default();
+        let report = if plan.campaign.metrics.iter().any(|m| results::needs_rows(m)) {
+            runner::run_on(&sc, built, ctrl.as_mut(), opts, &mut [&mut rows])
+        } else {
+            runner::run_on(&sc, built, ctrl.as_mut(), opts, &mut [])
+        }
+        .map_err(|e| e.to_string())?;
+        Ok((sc, report, rows.recording))
     }));
     let outcome = outcome.unwrap_or_else(|p| Err(format!("panicked: {}", runner::panic_message(&p))));
     let wall_s = start.elapsed().as_secs_f64();
     match &outcome {
-        Ok((sc, report)) => results::record(plan, spec, Ok(&results::Measured::new(sc, report)), wall_s),
+        Ok((sc, report, rows)) => results::record(plan, spec, Ok(&results::Measured::new(sc, report, rows)), wall_s),
         Err(why) => results::record(plan, spec, Err(why.clone()), wall_s),
+    }
+}
+
+/// The columns recovery and control effort read (position, reference, applied wrench, time).
+pub const MEASURED_COLUMNS: [&str; 11] = ["t", "x", "y", "z", "ref_x", "ref_y", "ref_z", "U1", "U2", "U3", "U4"];
+
+/// A sink that keeps [`MEASURED_COLUMNS`] of each row (a tenth of a full recording).
+#[derive(Debug, Default)]
+pub struct Rows {
+    picks: Vec<usize>,
+    row: Vec<f64>,
+    /// The kept columns.
+    pub recording: Recording,
+}
+
+impl RowSink for Rows {
+    fn columns(&mut self, columns: &[String]) -> Result<(), SimError> {
+        let found: Vec<(usize, &str)> = MEASURED_COLUMNS
+            .iter()
+            .filter_map(|want| columns.iter().position(|c| base_name(c) == *want).map(|i| (i, *want)))
+            .collect();
+        self.picks = found.iter().map(|(i, _)| *i).collect();
+        self.recording = Recording::new(found.iter().map(|(_, n)| n.to_string()).collect());
+        Ok(())
+    }
+
+    fn row(&mut self, row: &[f64]) -> Result<(), SimError> {
+        self.row.clear();
+        self.row.extend(self.picks.iter().map(|&i| row[i]));
+        self.recording.push(&self.row);
+        Ok(())
     }
 }

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::expand::{Plan, RunSpec};
 use crate::compare::{RecoveryBand, Scores};
+use crate::log::Recording;
 use crate::recovery::FaultRecovery;
 use crate::runner::{RunReport, Status};
 use crate::scenario::Scenario;
@@ -22,8 +23,9 @@ pub struct Measured<'a> {
 }
 
 impl<'a> Measured<'a> {
-    /// Measures a run of `sc` from its report (with its recording).
-    pub fn new(sc: &Scenario, report: &'a RunReport) -> Self {
+    /// Measures a run of `sc` from its report and `rows`, the run's time series (the columns
+    /// of [`super::flight::MEASURED_COLUMNS`]; empty when no kept metric needs them).
+    pub fn new(sc: &Scenario, report: &'a RunReport, rows: &Recording) -> Self {
         let onsets: Vec<(String, f64)> = crate::plots::fault_onsets(&sc.faults)
             .into_iter()
             .map(|o| (o.label, o.t_s))
@@ -32,7 +34,7 @@ impl<'a> Measured<'a> {
             band_m: sc.metrics.recovery_band_m,
             pre_fault_s: sc.metrics.pre_fault_s,
         };
-        let scores = crate::compare::score(&report.recording, report.metrics.window_s, &onsets, band);
+        let scores = crate::compare::score(rows, report.metrics.window_s, &onsets, band);
         Self {
             report,
             recoveries: scores.recoveries.clone(),
@@ -211,6 +213,22 @@ pub const METRICS: &[Metric] = &[
         get: |m| Some(m.report.simulated_s),
     },
 ];
+
+/// The metrics computed from the run's time series (recovery, peak deviation, crash time,
+/// effort); the others come from the run's report alone.
+const FROM_ROWS: [&str; 6] = [
+    "recovery_s",
+    "recovered",
+    "peak_deviation_m",
+    "time_to_crash_s",
+    "effort_torque_rms_n_m",
+    "effort_thrust_std_n",
+];
+
+/// True when metric `name` needs the run's time series.
+pub fn needs_rows(name: &str) -> bool {
+    FROM_ROWS.contains(&name)
+}
 
 /// The catalog entry named `name`.
 pub fn metric(name: &str) -> Option<&'static Metric> {
