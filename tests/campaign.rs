@@ -894,6 +894,24 @@ grid = [{ kind = "loss_of_effectiveness", fraction = 0.2 }, { kind = "loss_of_ef
         (crash - (num(5, "flown_s").unwrap() - 3.0)).abs() < 1e-9 && crash > 0.0,
         "{crash}"
     );
+    // Without logged rows (`log.mode = "summary"`) there is nothing to time a recovery on:
+    // the recovery columns are null, never "recovered at once".
+    let summary_only = write(
+        &dir,
+        "s.toml",
+        &std::fs::read_to_string(&file)
+            .unwrap()
+            .replace(r#"set = ["#, r#"set = ["log.mode=\"summary\"", "#),
+    );
+    let out_s = dir.join("out_summary");
+    fly_campaign(&summary_only, &out_s);
+    let srows = csv_rows(&out_s.join("results.csv"));
+    let scol = |name: &str| srows[0].iter().position(|c| c == name).unwrap();
+    for r in &srows[1..] {
+        for m in ["recovery_s", "recovered", "peak_deviation_m"] {
+            assert_eq!(r[scol(m)], "", "{m} without rows: {r:?}");
+        }
+    }
     // Bit-exact: every metric of the table is the double of its run record.
     for run in 0..6 {
         let record: serde_json::Value =

@@ -35,9 +35,16 @@ impl<'a> Measured<'a> {
             pre_fault_s: sc.metrics.pre_fault_s,
         };
         let scores = crate::compare::score(rows, report.metrics.window_s, &onsets, band);
+        // No rows (`log.mode = "summary"`, or a run that logged none): nothing to time a
+        // recovery on, so the recovery metrics are null rather than "recovered at once".
+        let recoveries = if rows.is_empty() {
+            Vec::new()
+        } else {
+            scores.recoveries.clone()
+        };
         Self {
             report,
-            recoveries: scores.recoveries.clone(),
+            recoveries,
             scores,
         }
     }
