@@ -140,3 +140,120 @@ fn compare_reports_every_controllers_outcome_on_the_flagship_crashes_included() 
         assert!(md.contains(name), "{name} missing from compare.md");
     }
 }
+
+/// Two Python controllers and a built-in one in one call (`external:LABEL=COMMAND`): each is
+/// labelled as given in the table, the JSON and its folder; a plain `external` takes its child's
+/// `ready.name`. Then `compare --runs` of the same folders ranks them with the same numbers.
+#[test]
+fn compare_flies_several_external_controllers_and_ranks_run_folders() {
+    let dir = temp_dir("compare-external");
+    let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args([
+            "compare",
+            "hover",
+            "--set",
+            "duration=3",
+            "--set",
+            "metrics.window_s=[1.0, 3.0]",
+            "--set",
+            r#"controller.external.command=["python3", "assets/controllers/hover.py"]"#,
+            "--controllers",
+            "pid,external:se3=controllers/examples/se3.py,external:pid_py=assets/controllers/pid.py,external",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let read = |p: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p.join("compare.json")).unwrap()).unwrap()
+    };
+    let c = read(&dir);
+    let mut labels: Vec<&str> = c["entries"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["controller"].as_str().unwrap())
+        .collect();
+    labels.sort_unstable();
+    assert_eq!(labels, ["hover.py", "pid", "pid_py", "se3"]);
+    for l in &labels {
+        assert!(dir.join(l).join("log.csv").exists(), "{l}");
+        assert_eq!(
+            c["entries"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|e| e["controller"] == *l)
+                .unwrap()["status"],
+            "completed"
+        );
+    }
+    // The run folder of se3.py names it as its child does.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("se3/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["controller"], "se3.py");
+
+    let ranked = temp_dir("compare-runs");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_quadsim"));
+    cmd.args(["compare", "--runs"]);
+    for l in ["pid", "se3", "pid_py", "hover.py"] {
+        cmd.arg(dir.join(l));
+    }
+    let out = cmd.arg("--out").arg(&ranked).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = read(&ranked);
+    let rows = |v: &serde_json::Value| -> Vec<(u64, f64)> {
+        v["entries"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| {
+                (
+                    e["rank"].as_u64().unwrap(),
+                    e["scores"]["position_rmse_m"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    assert_eq!(
+        rows(&r),
+        rows(&c),
+        "ranking the folders gives the live comparison's table"
+    );
+    for f in ["compare.md", "tracking.png", "inputs.png"] {
+        assert!(ranked.join(f).exists(), "{f}");
+    }
+}
+
+/// `compare --runs` refuses folders of different scenarios and a folder that is not a run,
+/// naming them.
+#[test]
+fn compare_runs_refuses_mixed_scenarios_and_missing_files() {
+    let root = temp_dir("compare-runs-bad");
+    for (name, scenario) in [("a", "hover"), ("b", "step_response")] {
+        let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+            .args(["run", scenario, "--set", "duration=0.5", "--no-plots", "--out"])
+            .arg(root.join(name))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let run = |dirs: &[&str]| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_quadsim"));
+        cmd.args(["compare", "--runs"]);
+        for d in dirs {
+            cmd.arg(root.join(d));
+        }
+        cmd.arg("--out").arg(root.join("out")).output().unwrap()
+    };
+    let out = run(&["a", "b"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("only runs of one scenario"), "{err}");
+    let out = run(&["a", "missing"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("missing") && err.contains("summary.json"), "{err}");
+    assert!(!root.join("out/compare.md").exists());
+}

@@ -118,3 +118,53 @@ fn min_snap_is_tracked_and_feedforward_cuts_the_error() {
         assert!(ff < no_ff / 3.0, "{airframe}: feed-forward {ff} m vs {no_ff} m without");
     }
 }
+
+/// RotorPy 3.0.0's `SE3Control` on its Crazyflie, stock gains, true state, aerodynamics off:
+/// 3-D position RMSE over laps 2 and 3, m (`benches/reference/rotorpy_se3.py`, run on
+/// 2026-12-24: figure eight 0.0293, circle 0.0070; with RotorPy's rotor drag on: 0.0187 and
+/// 0.0303).
+const ROTORPY_SE3_RMSE_M: [(&str, f64); 2] = [("figure_eight", 0.0293), ("circle", 0.0070)];
+
+/// 3-D position RMSE of `name` flown by `set` on `airframe`, m.
+fn rmse_of(name: &str, airframe: &str, set: &[&str]) -> f64 {
+    let af = format!("airframe={}", airframe_path(airframe).display());
+    let mut all: Vec<&str> = vec![&af];
+    all.extend_from_slice(set);
+    position_rmse(&scenario(name, &all))
+}
+
+/// `geometric` feeds the trajectory forward (velocity, acceleration, and the body rates from the
+/// jerk): on the figure eight and the 2 m circle at 1 m/s it tracks within 2x of RotorPy's SE(3)
+/// controller on the same trajectory (it does far better: the feedback gains are the
+/// airframe's, the drive left is the attitude loop's lag behind the snap), and at least 20x
+/// better than with the feed-forward off (the loop's own lag, 0.5-0.9 m). The Python example
+/// `controllers/examples/se3.py` is the same law over protocol version 2 (quaternion and
+/// setpoint derivatives): its RMSE equals the built-in's to rounding.
+#[test]
+fn geometric_and_the_python_se3_example_track_with_feed_forward() {
+    let se3 = r#"controller.external.command=["python3", "controllers/examples/se3.py"]"#;
+    for (name, reference) in ROTORPY_SE3_RMSE_M {
+        for airframe in AIRFRAMES {
+            let on = rmse_of(name, airframe, &["controller.kind=geometric"]);
+            let off = rmse_of(
+                name,
+                airframe,
+                &["controller.kind=geometric", "controller.geometric.feedforward=false"],
+            );
+            eprintln!("{name} on {airframe}: geometric {on:.4} m with feed-forward, {off:.4} m without");
+            assert!(
+                on < 2.0 * reference,
+                "{name} {airframe}: {on} m vs RotorPy {reference} m"
+            );
+            assert!(
+                on < off / 20.0,
+                "{name} {airframe}: {on} m vs {off} m without feed-forward"
+            );
+            if airframe == AIRFRAMES[0] {
+                let py = rmse_of(name, airframe, &["controller.kind=external", se3]);
+                eprintln!("  se3.py: {py:.6} m");
+                assert!((py - on).abs() < 1e-9, "{name}: se3.py {py} m vs geometric {on} m");
+            }
+        }
+    }
+}

@@ -85,7 +85,7 @@ fn main() {
             airframe: &af,
             applied_wrench: Some([7.2594, 0.001, -0.001, 0.0]),
         };
-        protocol::write_step(&mut out, &input);
+        protocol::write_step(&mut out, &input, protocol::VERSION);
         protocol::parse_answer(answer, 6, &|i| format!("v{i}"), &mut values).expect("parses");
     }
     let ns = start.elapsed().as_secs_f64() * 1e9 / n as f64;

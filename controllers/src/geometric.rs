@@ -11,8 +11,13 @@
 //! 2. thrust `f = m A . R e3`, clamped into `[u1_min_n, u1_max_n]`;
 //! 3. desired attitude `b3d = A / |A|`, `b2d = b3d x b1c / |b3d x b1c|` with
 //!    `b1c = (cos psi_d, sin psi_d, 0)`, `b1d = b2d x b3d`, `R_d = [b1d b2d b3d]`;
-//! 4. `e_R = vee(R_d^T R - R^T R_d) / 2`, `e_Omega = Omega - R^T R_d Omega_d`;
-//! 5. `M = J (-k_R e_R - k_Omega e_Omega) + Omega x J Omega - J (hat(Omega) R^T R_d Omega_d -
+//! 4. desired body rates `Omega_d` from the reference jerk `j_d` and yaw rate (differential
+//!    flatness, D. Mellinger and V. Kumar, ICRA 2011): with `A = (f / m) b3d`,
+//!    `d b3d / dt = (Omega_d,y b1d - Omega_d,x b2d)`, so `Omega_d,x = -j_d . b2d / |A|`,
+//!    `Omega_d,y = j_d . b1d / |A|`; `Omega_d,z = -b1d . d b2d / dt`, the derivative of the
+//!    construction of step 3 with `d b1c / dt = psi_d' (-sin psi_d, cos psi_d, 0)`;
+//! 5. `e_R = vee(R_d^T R - R^T R_d) / 2`, `e_Omega = Omega - R^T R_d Omega_d`;
+//! 6. `M = J (-k_R e_R - k_Omega e_Omega) + Omega x J Omega - J (hat(Omega) R^T R_d Omega_d -
 //!    R^T R_d Omega_dot_d)`, clamped into the torque limits.
 //!
 //! The gains are per unit mass and per unit inertia (`k_x = K_x / m`, `k_R = K_R / J`, ...), per
@@ -20,10 +25,12 @@
 //! below their roll authority), so that the defaults can be derived from the airframe (see
 //! [`GeometricGains::resolve`]).
 //!
-//! **Feed-forward.** [`GeometricSe3::track`] takes the full flat output (position, velocity,
-//! acceleration, yaw). [`Controller::update`] has only today's [`crate::Reference`] (position and
-//! yaw), so it sets `v_d = a_d = 0`; `Omega_d` and `Omega_dot_d` (which need the jerk and snap of
-//! the trajectory) are always zero.
+//! **Feed-forward** (`feedforward = true`, the default). [`Controller::update`] passes the
+//! reference's velocity, acceleration, jerk and yaw rate (a trajectory's derivatives; zero for a
+//! setpoint, which then leaves every command bit-identical) as `v_d`, `a_d`, and through step 4
+//! `Omega_d`. `Omega_dot_d` would need the snap, which [`crate::Reference`] does not carry: it
+//! is zero. The jerk is the reference's own, so `Omega_d` ignores the derivative of the feedback
+//! part of `A` (as Mellinger and Kumar do).
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -71,6 +78,9 @@ pub struct GeometricConfig {
     pub k_omega_1_s: Option<[f64; 3]>,
     /// Largest tilt of the desired thrust direction, deg.
     pub max_tilt_deg: Option<f64>,
+    /// Use the reference's velocity, acceleration, jerk and yaw rate as feed-forward (module
+    /// docs). Default true; without derivatives (setpoints) it changes nothing.
+    pub feedforward: Option<bool>,
 }
 
 /// The gains `geometric` flies with, after the defaults are derived.
@@ -86,6 +96,8 @@ pub struct GeometricGains {
     pub k_omega: [f64; 3],
     /// Tilt limit, rad.
     pub max_tilt_rad: f64,
+    /// Feed-forward of the reference's derivatives.
+    pub feedforward: bool,
 }
 
 impl GeometricGains {
@@ -145,6 +157,7 @@ impl GeometricGains {
             k_r: cfg.k_r_1_s2.unwrap_or(wn_att.map(|w| w * w)),
             k_omega: cfg.k_omega_1_s.unwrap_or(wn_att.map(|w| 2.0 * w)),
             max_tilt_rad: cfg.max_tilt_deg.map_or(default_tilt, f64::to_radians),
+            feedforward: cfg.feedforward.unwrap_or(true),
         })
     }
 }
@@ -161,17 +174,39 @@ pub struct FlatTarget {
     pub velocity_m_s: [f64; 3],
     /// Acceleration, m/s^2.
     pub acceleration_m_s2: [f64; 3],
+    /// Jerk, m/s^3.
+    pub jerk_m_s3: [f64; 3],
     /// Heading, rad.
     pub yaw_rad: f64,
+    /// Heading rate, rad/s.
+    pub yaw_rate_rad_s: f64,
+}
+
+impl FlatTarget {
+    /// The reference with its derivatives (`feedforward`) or position and yaw only.
+    pub fn of(r: &Reference, feedforward: bool) -> Self {
+        if feedforward {
+            Self::from(r)
+        } else {
+            Self {
+                position_m: r.position_m,
+                yaw_rad: r.yaw_rad,
+                ..Self::default()
+            }
+        }
+    }
 }
 
 impl From<&Reference> for FlatTarget {
-    /// Today's reference: position and yaw, derivatives zero.
+    /// The reference with every derivative it carries.
     fn from(r: &Reference) -> Self {
         Self {
             position_m: r.position_m,
+            velocity_m_s: r.velocity_m_s,
+            acceleration_m_s2: r.acceleration_m_s2,
+            jerk_m_s3: r.jerk_m_s3,
             yaw_rad: r.yaw_rad,
-            ..Self::default()
+            yaw_rate_rad_s: r.yaw_rate_rad_s,
         }
     }
 }
@@ -196,6 +231,31 @@ pub struct GeometricSe3 {
     attitude_ref: [f64; 3],
     e_r: [f64; 3],
     e_omega: [f64; 3],
+}
+
+/// The desired body rates `Omega_d` (rad/s, in the desired body frame) of step 4 for the
+/// desired acceleration `a` (gravity included, m/s^2), the heading vector `b1c` and the desired
+/// axes, or `None` when the target has no jerk and no yaw rate.
+fn desired_rates(
+    target: &FlatTarget,
+    a: &Vector3<f64>,
+    b1c: &Vector3<f64>,
+    [b1d, b2d, b3d]: [Vector3<f64>; 3],
+) -> Option<Vector3<f64>> {
+    if target.jerk_m_s3 == [0.0; 3] && target.yaw_rate_rad_s == 0.0 {
+        return None;
+    }
+    let jerk = Vector3::from(target.jerk_m_s3);
+    let a_norm = a.norm();
+    let (p, q) = (-jerk.dot(&b2d) / a_norm, jerk.dot(&b1d) / a_norm);
+    // d b3d / dt, then d (b3d x b1c) / dt; Omega_z = -b1d . d b2d / dt = -b1d . c' / |c|.
+    let b3d_dot = q * b1d - p * b2d;
+    let psi = target.yaw_rad;
+    let b1c_dot = target.yaw_rate_rad_s * Vector3::new(-psi.sin(), psi.cos(), 0.0);
+    let c = b3d.cross(b1c);
+    let c_dot = b3d_dot.cross(b1c) + b3d.cross(&b1c_dot);
+    let r = -b1d.dot(&c_dot) / c.norm();
+    Some(Vector3::new(p, q, r))
 }
 
 /// `vee` of a skew-symmetric matrix.
@@ -258,15 +318,28 @@ impl GeometricSe3 {
         let b1d = b2d.cross(&b3d);
         let rd = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[b1d, b2d, b3d]));
 
-        // 4. Errors on SO(3) (Omega_d = 0).
+        // 4. Desired body rates (zero for a setpoint: the rest is then bit-identical to the
+        // controller without them).
+        let omega_d = desired_rates(target, &a, &b1c, [b1d, b2d, b3d]);
+
+        // 5. Errors on SO(3).
         let rm = r.matrix();
         let rdm = rd.matrix();
         let e_r = 0.5 * vee(&(rdm.transpose() * rm - rm.transpose() * rdm));
-        let e_omega = omega;
+        let (e_omega, omega_d_body) = match omega_d {
+            Some(w) => {
+                let w_body = rm.transpose() * rdm * w;
+                (omega - w_body, Some(w_body))
+            }
+            None => (omega, None),
+        };
 
-        // 5. Moment.
+        // 6. Moment (Omega_dot_d = 0).
         let j = Vector3::from(af.inertia_kg_m2);
-        let gyro = omega.cross(&j.component_mul(&omega));
+        let mut gyro = omega.cross(&j.component_mul(&omega));
+        if let Some(w_body) = omega_d_body {
+            gyro -= j.component_mul(&omega.cross(&w_body));
+        }
         let torque: [f64; 3] =
             std::array::from_fn(|i| j[i] * (-k.k_r[i] * e_r[i] - k.k_omega[i] * e_omega[i]) + gyro[i]);
 
@@ -283,7 +356,7 @@ impl Controller for GeometricSe3 {
     }
 
     fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControllerError> {
-        let target = FlatTarget::from(input.reference);
+        let target = FlatTarget::of(input.reference, self.gains.feedforward);
         Ok(Command::Wrench(self.track(input, &target)))
     }
 
@@ -345,15 +418,9 @@ mod tests {
         }
     }
 
-    /// Lemniscate x = A sin(w t), y = (A / 2) sin(2 w t) at 1 m altitude, period 8 s.
+    /// The flat target of [`crate::testing::figure_eight`].
     fn figure_eight(t: f64) -> FlatTarget {
-        let (a, w) = (1.0, std::f64::consts::TAU / 8.0);
-        FlatTarget {
-            position_m: [a * (w * t).sin(), 0.5 * a * (2.0 * w * t).sin(), 1.0],
-            velocity_m_s: [a * w * (w * t).cos(), a * w * (2.0 * w * t).cos(), 0.0],
-            acceleration_m_s2: [-a * w * w * (w * t).sin(), -2.0 * a * w * w * (2.0 * w * t).sin(), 0.0],
-            yaw_rad: 0.0,
-        }
+        FlatTarget::from(&crate::testing::figure_eight(t))
     }
 
     /// The largest steady-state distance between the figure-eight and the linear loop
@@ -454,6 +521,37 @@ mod tests {
                 "{name}: {err_plain} m without feed-forward, predicted {predicted} m"
             );
         }
+    }
+
+    /// `Controller::update` feeds the reference's derivatives forward: a reference that carries
+    /// them flies bit for bit as `track` with the full flat target, and `feedforward = false`
+    /// flies as a reference without them.
+    #[test]
+    fn update_feeds_the_reference_forward() {
+        let af = crate::testing::cf2x();
+        let start = RigidBody::at_rest(figure_eight(0.0).position_m, [0.0; 3]);
+        let full = |t: f64| crate::testing::figure_eight(t);
+        let mut ff = WithFeedForward(controller(&af));
+        let by_track = fly_with(&mut ff, &af, &af, start.clone(), |t| hover_at(full(t).position_m), 4.0);
+        let by_update = fly_with(&mut controller(&af), &af, &af, start.clone(), full, 4.0);
+        let off = GeometricConfig {
+            feedforward: Some(false),
+            ..Default::default()
+        };
+        let mut c_off = GeometricSe3::new(&off, &af, CONTROL_DT).expect("builds");
+        let without = fly_with(&mut c_off, &af, &af, start.clone(), full, 4.0);
+        let plain = fly_with(
+            &mut controller(&af),
+            &af,
+            &af,
+            start,
+            |t| hover_at(full(t).position_m),
+            4.0,
+        );
+        let path = |r: &[Sample]| r.iter().map(|s| s.body.p).collect::<Vec<_>>();
+        assert_eq!(path(&by_track), path(&by_update));
+        assert_eq!(path(&without), path(&plain));
+        assert_ne!(path(&by_update), path(&plain));
     }
 
     /// The defaults follow the airframe: slower motors give a slower attitude loop, and the

@@ -45,7 +45,15 @@
 //! lowers MC_ROLL_P to 4.0 together with an attitude reference model, `MC_REF_W_N`, that this
 //! cascade does not have), `MC_YAW_WEIGHT = 0.4` from `mc_att_control_params.yaml`. Not
 //! modelled: the attitude reference model, the 2 Hz yaw-torque low-pass (`MC_YAW_TQ_CUTOFF`),
-//! the rate feed-forward (`MC_*RATE_FF`, default 0), airmode and the control allocator. The rate
+//! the rate feed-forward (`MC_*RATE_FF`, default 0), airmode and the control allocator.
+//!
+//! **Trajectory feed-forward** (`feedforward = true`, the default), as PX4's position
+//! controller takes a trajectory setpoint: the reference velocity is added to the position
+//! loop's velocity setpoint before its limits (`_vel_sp += vel_sp_position`), the reference
+//! acceleration to the velocity loop's output (`_acc_sp += acc_sp_velocity`), and the reference
+//! yaw rate, as the world z axis in the body frame times `yawspeed`, to the rate setpoint before
+//! its limits (`AttitudeControl::update`). PX4 does not feed the jerk forward; neither does
+//! this. Zero derivatives (setpoints) leave every command bit-identical. The rate
 //! D term's gyro-derivative filter uses 30 Hz (PX4's `IMU_DGYRO_CUTOFF` default as we know it,
 //! not read from the stored source).
 
@@ -123,6 +131,8 @@ pub struct Px4Config {
     pub mc_rate_int_lim: [f64; 3],
     /// MC_ROLLRATE_K, MC_PITCHRATE_K, MC_YAWRATE_K: overall rate-loop gains.
     pub mc_rate_k: [f64; 3],
+    /// Feed the reference's velocity, acceleration and yaw rate forward (module docs).
+    pub feedforward: bool,
 }
 
 impl Default for Px4Config {
@@ -151,6 +161,7 @@ impl Default for Px4Config {
             mc_rate_d: [0.003, 0.003, 0.0],
             mc_rate_int_lim: [0.3, 0.3, 0.3],
             mc_rate_k: [1.0; 3],
+            feedforward: true,
         }
     }
 }
@@ -199,6 +210,11 @@ impl Px4Config {
         )?;
         Ok(())
     }
+}
+
+/// `v + d`, per component, leaving a component bit-identical where `d` is zero.
+fn plus(v: Vector3<f64>, d: [f64; 3]) -> Vector3<f64> {
+    Vector3::from_fn(|k, _| if d[k] != 0.0 { v[k] + d[k] } else { v[k] })
 }
 
 /// Telemetry of `px4`, with units.
@@ -339,6 +355,9 @@ impl Px4Cascade {
         let vel = Vector3::from(m.velocity_m_s);
         let e_p = Vector3::from(r.position_m) - pos;
         let mut v_sp = Vector3::new(c.mpc_xy_p * e_p.x, c.mpc_xy_p * e_p.y, c.mpc_z_p * e_p.z);
+        if c.feedforward {
+            v_sp = plus(v_sp, r.velocity_m_s);
+        }
         let v_h = v_sp.x.hypot(v_sp.y);
         if v_h > c.mpc_xy_vel_max {
             v_sp.x *= c.mpc_xy_vel_max / v_h;
@@ -350,9 +369,11 @@ impl Px4Cascade {
         let i_gain = [c.mpc_xy_vel_i_acc, c.mpc_xy_vel_i_acc, c.mpc_z_vel_i_acc];
         let d = [c.mpc_xy_vel_d_acc, c.mpc_xy_vel_d_acc, c.mpc_z_vel_d_acc];
         let mut vel_err: [f64; 3] = std::array::from_fn(|k| v_sp[k] - vel[k]);
+        let a_ff = if c.feedforward { r.acceleration_m_s2 } else { [0.0; 3] };
         let acc: [f64; 3] = std::array::from_fn(|k| {
             let v_dot = self.vel_rate[k].update(vel[k], dt);
-            p[k] * vel_err[k] + self.vel_int[k] - d[k] * v_dot
+            let a = p[k] * vel_err[k] + self.vel_int[k] - d[k] * v_dot;
+            if a_ff[k] != 0.0 { a + a_ff[k] } else { a }
         });
 
         // Acceleration to thrust (PX4 `_accelerationControl`).
@@ -386,8 +407,9 @@ impl Px4Cascade {
         thr
     }
 
-    /// Step 5: body-rate setpoint (rad/s) tracking `qd` from `q`.
-    fn attitude(&self, q: UnitQuaternion<f64>, qd: UnitQuaternion<f64>) -> [f64; 3] {
+    /// Step 5: body-rate setpoint (rad/s) tracking `qd` from `q`, with the yaw-rate
+    /// feed-forward `yaw_rate_rad_s` about the world z axis.
+    fn attitude(&self, q: UnitQuaternion<f64>, qd: UnitQuaternion<f64>, yaw_rate_rad_s: f64) -> [f64; 3] {
         let c = &self.cfg;
         let e_z = q * Vector3::z();
         let e_z_d = qd * Vector3::z();
@@ -408,9 +430,16 @@ impl Px4Cascade {
         let qe = canonical((q.inverse() * qd_weighted).into_inner());
         let eq = 2.0 * qe.imag();
         let gains = [c.mc_att_p[0], c.mc_att_p[1], self.yaw_att_gain];
+        let ff = if c.feedforward && yaw_rate_rad_s != 0.0 {
+            q.inverse() * Vector3::z() * yaw_rate_rad_s
+        } else {
+            Vector3::zeros()
+        };
         std::array::from_fn(|i| {
             let limit = c.mc_rate_max[i].to_radians();
-            (gains[i] * eq[i]).clamp(-limit, limit)
+            let w = gains[i] * eq[i];
+            let w = if ff[i] != 0.0 { w + ff[i] } else { w };
+            w.clamp(-limit, limit)
         })
     }
 
@@ -451,7 +480,7 @@ impl Controller for Px4Cascade {
         let thr = self.position_velocity(input);
         let qd = body_z_to_attitude(thr, input.reference.yaw_rad);
         let q = frames::quat_from_euler_zyx(m.euler_rad);
-        let rate_sp = self.attitude(q, qd);
+        let rate_sp = self.attitude(q, qd, input.reference.yaw_rate_rad_s);
         let tau = self.rate(rate_sp, m.gyro_rad_s, input.dt_s);
         let l = &af.limits;
         let torque_max = [l.u2_max_nm, l.u3_max_nm, l.u4_max_nm];
@@ -604,18 +633,80 @@ mod tests {
     /// With MC_YAW_WEIGHT < 1 a combined tilt and yaw error is resolved tilt first: the rate
     /// setpoint's yaw share is smaller than with full weight.
     #[test]
+    fn yaw_rate_is_fed_forward_about_the_world_z_axis() {
+        let af = crate::testing::x_quad();
+        let c = controller(&af);
+        // Level and on target: the rate setpoint is the yaw rate itself.
+        let q = UnitQuaternion::identity();
+        assert_eq!(c.attitude(q, q, 0.5), [0.0, 0.0, 0.5]);
+        // Rolled 0.4 rad: world z is (0, sin 0.4, cos 0.4) in the body frame.
+        let q = UnitQuaternion::from_euler_angles(0.4, 0.0, 0.0);
+        let w = c.attitude(q, q, 0.5);
+        let expected = [0.0, 0.5 * 0.4f64.sin(), 0.5 * 0.4f64.cos()];
+        for k in 0..3 {
+            assert!((w[k] - expected[k]).abs() < 1e-12, "{w:?} vs {expected:?}");
+        }
+        let off = Px4Config {
+            feedforward: false,
+            ..Default::default()
+        };
+        let c = Px4Cascade::new(&off, &af, CONTROL_DT).expect("builds");
+        assert_eq!(c.attitude(q, q, 0.5), [0.0; 3]);
+    }
+
+    /// On the figure eight the velocity and acceleration feed-forward leave PX4's own lag: its
+    /// velocity D term acts on the measured acceleration, taking back `D a_d`, which the
+    /// position and velocity gains turn into a position error of about `D a / (P_xy P_vel)`
+    /// (a = 1.23 m/s^2 peak on the y axis): the largest error stays within twice that (the
+    /// rest is the attitude lag), and at least 4 times below the error without feed-forward.
+    #[test]
+    fn feeds_the_trajectory_forward() {
+        use crate::testing::{Sample, figure_eight, fly_with, max_after};
+        let c = Px4Config::default();
+        let a_max = 2.0 * (std::f64::consts::TAU / 8.0).powi(2);
+        let bound = 2.0 * c.mpc_xy_vel_d_acc * a_max / (c.mpc_xy_p * c.mpc_xy_vel_p_acc);
+        let err = |run: &[Sample]| {
+            max_after(run, 16.0, |s| {
+                (s.body.p - nalgebra::Vector3::from(figure_eight(s.t).position_m)).norm()
+            })
+        };
+        for (name, af) in crate::testing::x_airframes() {
+            let start = RigidBody::at_rest(figure_eight(0.0).position_m, [0.0; 3]);
+            let with = err(&fly_with(
+                &mut controller(&af),
+                &af,
+                &af,
+                start.clone(),
+                figure_eight,
+                24.0,
+            ));
+            let without = err(&fly_with(
+                &mut controller(&af),
+                &af,
+                &af,
+                start,
+                |t| crate::testing::hover_at(figure_eight(t).position_m),
+                24.0,
+            ));
+            eprintln!("{name}: max error {with:.3} m with feed-forward (bound {bound:.3} m), {without:.3} m without");
+            assert!(with < bound, "{name}: {with} m, bound {bound} m");
+            assert!(with < without / 4.0, "{name}: {with} m vs {without} m");
+        }
+    }
+
+    #[test]
     fn yaw_is_deprioritised() {
         let af = crate::testing::x_quad();
         let c = controller(&af);
         let q = UnitQuaternion::identity();
         let qd = UnitQuaternion::from_euler_angles(0.3, 0.0, 0.8);
-        let weighted = c.attitude(q, qd);
+        let weighted = c.attitude(q, qd, 0.0);
         let cfg = Px4Config {
             mc_yaw_weight: 1.0,
             ..Default::default()
         };
         let full = Px4Cascade::new(&cfg, &af, CONTROL_DT).expect("builds");
-        let unweighted = full.attitude(q, qd);
+        let unweighted = full.attitude(q, qd, 0.0);
         eprintln!("rate setpoint, yaw weight 0.4: {weighted:?}; 1.0: {unweighted:?}");
         // The yaw gain is divided by the weight, so pure yaw errors are tracked at MC_YAW_P; here
         // the mixed error gives a roll-dominated command either way, and a different split.
@@ -623,7 +714,7 @@ mod tests {
         assert!((weighted[2] - unweighted[2]).abs() > 1e-3);
         // A pure yaw error is tracked at MC_YAW_P whatever the weight (PX4's compensation).
         let qd = UnitQuaternion::from_euler_angles(0.0, 0.0, 0.1);
-        let w = c.attitude(q, qd)[2];
+        let w = c.attitude(q, qd, 0.0)[2];
         let expected = 2.8 * 2.0 * (0.4f64 * 0.05).sin() / 0.4;
         assert!((w - expected).abs() < 1e-9, "{w} vs {expected}");
     }

@@ -131,6 +131,21 @@ pub fn x_airframes() -> [(&'static str, AirframeInfo); 2] {
     [("cf2x", cf2x()), ("x_quad", x_quad())]
 }
 
+/// The lemniscate x = sin(w t), y = sin(2 w t) / 2 at 1 m altitude, w = 2 pi / 8 s, zero yaw,
+/// with its velocity, acceleration and jerk.
+pub fn figure_eight(t: f64) -> Reference {
+    let w = std::f64::consts::TAU / 8.0;
+    let (s1, c1, s2, c2) = ((w * t).sin(), (w * t).cos(), (2.0 * w * t).sin(), (2.0 * w * t).cos());
+    Reference {
+        position_m: [s1, 0.5 * s2, 1.0],
+        yaw_rad: 0.0,
+        velocity_m_s: [w * c1, w * c2, 0.0],
+        acceleration_m_s2: [-w * w * s1, -2.0 * w * w * s2, 0.0],
+        jerk_m_s3: [-w.powi(3) * c1, -4.0 * w.powi(3) * c2, 0.0],
+        yaw_rate_rad_s: 0.0,
+    }
+}
+
 /// Hover setpoint at `p` with zero yaw.
 pub fn hover_at(p: [f64; 3]) -> Reference {
     Reference {

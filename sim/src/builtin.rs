@@ -56,6 +56,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         include_str!("../../assets/scenarios/figure_eight.toml"),
     ),
     (
+        "circle",
+        "circle.toml",
+        include_str!("../../assets/scenarios/circle.toml"),
+    ),
+    (
         "rotor_loss_flight",
         "rotor_loss_flight.toml",
         include_str!("../../assets/scenarios/rotor_loss_flight.toml"),

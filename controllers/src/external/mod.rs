@@ -97,6 +97,15 @@ pub struct ExternalController {
     values: Vec<f64>,
     /// Answers start with the step index they answer (`ready.echo_step`).
     echo_step: bool,
+    /// The protocol version the child chose in `ready` (the step line it reads).
+    version: u64,
+    /// The child's `ready.name` made fit for labels and file names, or [`NAME`].
+    display_name: String,
+    /// Where `roll_d[rad]`, `pitch_d[rad]` and `yaw_d[rad]` are in the telemetry: the attitude
+    /// reference (roll and pitch both needed; yaw defaults to the setpoint's).
+    attitude_at: Option<[Option<usize>; 3]>,
+    /// The attitude reference of the last answer, rad.
+    attitude_ref: [f64; 3],
     /// The step of the last answer, for messages.
     last_answered: Option<u64>,
     /// `timeout_s` and `startup_timeout_s`, s, for messages.
@@ -134,6 +143,10 @@ impl ExternalController {
             line: Vec::with_capacity(1024),
             values: Vec::with_capacity(64),
             echo_step: false,
+            version: 1,
+            display_name: NAME.to_string(),
+            attitude_at: None,
+            attitude_ref: [0.0; 3],
             last_answered: None,
             timeout_s: cfg.timeout_s,
             startup_timeout_s: cfg.startup_timeout_s,
@@ -176,7 +189,14 @@ impl ExternalController {
         }
         c.telemetry = vec![0.0; ready.telemetry.len()];
         c.telemetry_names = ready.telemetry;
+        let at = |name: &str| c.telemetry_names.iter().position(|n| n == name);
+        c.attitude_at = match (at(ATTITUDE_NAMES[0]), at(ATTITUDE_NAMES[1])) {
+            (Some(r), Some(p)) => Some([Some(r), Some(p), at(ATTITUDE_NAMES[2])]),
+            _ => None,
+        };
         c.echo_step = ready.echo_step;
+        c.version = ready.version;
+        c.display_name = display_name(&ready.name);
         if let Err(e) = c.child.set_timeout(Duration::from_secs_f64(cfg.timeout_s)) {
             return Err(c.die(format!("cannot set the timeout: {e}")));
         }
@@ -266,10 +286,35 @@ fn fail(label: &str, reason: String) -> ControllerError {
     }
 }
 
+/// The child's `ready.name` as a label that is also a file name: at most 40 characters of
+/// ASCII letters, digits, `.`, `-` and `_` (others become `_`), not starting with `.`; [`NAME`]
+/// when nothing is left.
+pub fn display_name(name: &str) -> String {
+    let cleaned: String = name
+        .trim()
+        .chars()
+        .take(40)
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let cleaned = cleaned.trim_start_matches('.');
+    if cleaned.chars().all(|c| c == '_') {
+        NAME.to_string()
+    } else {
+        cleaned.to_string()
+    }
+}
+
 #[cfg(unix)]
 impl Controller for ExternalController {
+    /// The child's `ready.name` ([`display_name`]), `external` when it gave none.
     fn name(&self) -> &str {
-        NAME
+        &self.display_name
     }
 
     fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControllerError> {
@@ -293,7 +338,7 @@ impl Controller for ExternalController {
             }
             Err(e) => return Err(self.read_failure(e, &format!("step {}", input.step))),
         }
-        protocol::write_step(&mut self.out, input);
+        protocol::write_step(&mut self.out, input, self.version);
         if let Err(e) = self.child.send(&self.out) {
             if e.kind() == std::io::ErrorKind::TimedOut {
                 return Err(self.die(format!(
@@ -342,6 +387,10 @@ impl Controller for ExternalController {
         self.last_answered = Some(input.step);
         let values = &self.values[skip..];
         self.telemetry.copy_from_slice(&values[self.width..]);
+        if let Some(at) = self.attitude_at {
+            let yaw = input.reference.yaw_rad;
+            self.attitude_ref = [0, 1, 2].map(|k| at[k].map_or(yaw, |i| self.telemetry[i]));
+        }
         Ok(match self.kind {
             CommandKind::Wrench => Command::Wrench([values[0], values[1], values[2], values[3]]),
             CommandKind::RotorSpeeds => Command::RotorSpeeds(values[..self.width].to_vec()),
@@ -364,7 +413,17 @@ impl Controller for ExternalController {
     fn write_telemetry(&self, out: &mut [f64]) {
         out[..self.telemetry.len()].copy_from_slice(&self.telemetry);
     }
+
+    /// The telemetry `roll_d[rad]`, `pitch_d[rad]` (and `yaw_d[rad]`, else the setpoint's yaw),
+    /// when the child reports both; otherwise none.
+    fn attitude_reference(&self) -> Option<[f64; 3]> {
+        self.attitude_at.map(|_| self.attitude_ref)
+    }
 }
+
+/// Telemetry names that carry the child's attitude reference (the built-in controllers'
+/// names): the attitude errors and plots use it.
+pub const ATTITUDE_NAMES: [&str; 3] = ["roll_d[rad]", "pitch_d[rad]", "yaw_d[rad]"];
 
 #[cfg(all(test, unix))]
 mod tests;

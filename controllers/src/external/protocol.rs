@@ -1,21 +1,28 @@
-//! Messages of the external-controller protocol, version [`VERSION`] (see
+//! Messages of the external-controller protocol, versions 1 and [`VERSION`] (see
 //! `docs/controller-protocol.md`): JSON lines, the handshake as objects, the per-step traffic as
-//! flat arrays of numbers.
+//! flat arrays of numbers. Version 2 appends the attitude quaternion and the setpoint's
+//! derivatives to version 1's step line ([`STEP_FIELDS`]); the child chooses its version in
+//! `ready`.
 
 use std::io::Write;
 
 use serde::Deserialize;
 use serde_json::{Map, Value, json};
 
+use crate::frames;
 use crate::types::{AirframeInfo, ControlInput};
 
 /// Protocol name, in both handshake messages.
 pub const PROTOCOL: &str = "quadsim-controller";
-/// Protocol version.
-pub const VERSION: u64 = 1;
+/// The newest protocol version this simulator speaks.
+pub const VERSION: u64 = 2;
+/// Every version this simulator speaks (the hello's `versions`); the hello's `version` stays 1
+/// so that version-1 clients, which check it, keep working.
+pub const VERSIONS: [u64; 2] = [1, VERSION];
 
-/// Names of the numbers of a step message, in order.
-pub const STEP_FIELDS: [&str; 27] = [
+/// Names of the numbers of a version-2 step message, in order: version 1's
+/// ([`step_fields_v1`]), then the attitude quaternion and the setpoint's derivatives.
+pub const STEP_FIELDS: [&str; 41] = [
     "step",
     "time_s",
     "dt_s",
@@ -43,7 +50,29 @@ pub const STEP_FIELDS: [&str; 27] = [
     "u2_applied_nm",
     "u3_applied_nm",
     "u4_applied_nm",
+    "qw",
+    "qx",
+    "qy",
+    "qz",
+    "vx_ref_m_s",
+    "vy_ref_m_s",
+    "vz_ref_m_s",
+    "ax_ref_m_s2",
+    "ay_ref_m_s2",
+    "az_ref_m_s2",
+    "jx_ref_m_s3",
+    "jy_ref_m_s3",
+    "jz_ref_m_s3",
+    "yaw_rate_ref_rad_s",
 ];
+
+/// Number of the numbers of a version-1 step message.
+pub const STEP_FIELDS_V1_LEN: usize = 27;
+
+/// Names of the numbers of a version-1 step message, in order.
+pub fn step_fields_v1() -> &'static [&'static str] {
+    &STEP_FIELDS[..STEP_FIELDS_V1_LEN]
+}
 
 /// The kind of command the child answers with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,7 +91,9 @@ pub struct Ready {
     pub command: CommandKind,
     /// Telemetry names (with units in brackets), in the order of the step answers.
     pub telemetry: Vec<String>,
-    /// The child's name for itself, for messages.
+    /// The protocol version the child speaks, 1 or 2 (the step line it reads).
+    pub version: u64,
+    /// The child's name for itself: its label in plots, tables, overlays and file names.
     pub name: String,
     /// Each answer starts with the index of the step it answers (`echo_step: true`), so that
     /// an answer to another step is an error naming both.
@@ -109,7 +140,8 @@ pub fn hello(af: &AirframeInfo, control_dt_s: f64, params: &Map<String, Value>) 
     let msg = json!({
         "type": "hello",
         "protocol": PROTOCOL,
-        "version": VERSION,
+        "version": 1,
+        "versions": VERSIONS,
         "control_dt_s": control_dt_s,
         "control_rate_hz": 1.0 / control_dt_s,
         "airframe": {
@@ -129,7 +161,8 @@ pub fn hello(af: &AirframeInfo, control_dt_s: f64, params: &Map<String, Value>) 
             },
             "rotors": rotors,
         },
-        "step_fields": STEP_FIELDS,
+        "step_fields": step_fields_v1(),
+        "step_fields_v2": &STEP_FIELDS[..],
         "params": params,
     });
     let mut line = serde_json::to_vec(&msg).expect("a JSON value serialises");
@@ -147,9 +180,9 @@ pub fn parse_ready(line: &[u8]) -> Result<Ready, String> {
     if wire.kind != "ready" {
         return Err(format!("handshake answer has type `{}`, expected `ready`", wire.kind));
     }
-    if wire.protocol != PROTOCOL || wire.version != VERSION {
+    if wire.protocol != PROTOCOL || !VERSIONS.contains(&wire.version) {
         return Err(format!(
-            "child speaks {} version {}; this simulator speaks {PROTOCOL} version {VERSION}",
+            "child speaks {} version {}; this simulator speaks {PROTOCOL} versions 1 and {VERSION}",
             wire.protocol, wire.version
         ));
     }
@@ -165,6 +198,7 @@ pub fn parse_ready(line: &[u8]) -> Result<Ready, String> {
     Ok(Ready {
         command,
         telemetry: wire.telemetry,
+        version: wire.version,
         name: wire.name,
         echo_step: wire.echo_step,
     })
@@ -182,8 +216,9 @@ fn push_f64(out: &mut Vec<u8>, buf: &mut ryu::Buffer, v: f64) {
     }
 }
 
-/// Writes the step line (with its newline) of `input` into `out` (cleared first).
-pub fn write_step(out: &mut Vec<u8>, input: &ControlInput<'_>) {
+/// Writes the step line (with its newline) of `input` into `out` (cleared first), in protocol
+/// `version` (1 or 2: version 2 appends the quaternion and the setpoint's derivatives).
+pub fn write_step(out: &mut Vec<u8>, input: &ControlInput<'_>, version: u64) {
     out.clear();
     out.push(b'[');
     // Step indices are exact in an f64 far beyond any run; written as integers.
@@ -207,11 +242,25 @@ pub fn write_step(out: &mut Vec<u8>, input: &ControlInput<'_>) {
         &[r.yaw_rad, valid],
         &applied,
     ];
-    for g in groups {
-        for &v in g {
-            out.push(b',');
-            push_f64(out, &mut buf, v);
+    let mut push_all = |groups: &[&[f64]]| {
+        for g in groups {
+            for &v in *g {
+                out.push(b',');
+                push_f64(out, &mut buf, v);
+            }
         }
+    };
+    push_all(&groups);
+    if version >= 2 {
+        // The measured attitude as a quaternion (w, x, y, z), body to world, as the log.
+        let q = frames::quat_to_wxyz(&frames::quat_from_euler_zyx(m.euler_rad));
+        push_all(&[
+            &q,
+            &r.velocity_m_s,
+            &r.acceleration_m_s2,
+            &r.jerk_m_s3,
+            &[r.yaw_rate_rad_s],
+        ]);
     }
     out.extend_from_slice(b"]\n");
 }
@@ -307,7 +356,10 @@ mod tests {
         let r = Reference {
             position_m: [4.0, 5.0, 6.0],
             yaw_rad: 0.7,
-            ..Default::default()
+            velocity_m_s: [0.1, 0.2, 0.3],
+            acceleration_m_s2: [-1.0, -2.0, -3.0],
+            jerk_m_s3: [10.0, 20.0, 30.0],
+            yaw_rate_rad_s: 0.05,
         };
         let af = AirframeInfo::paper();
         let input = ControlInput {
@@ -319,18 +371,60 @@ mod tests {
             airframe: &af,
             applied_wrench: Some([7.0, 0.01, -0.02, 0.0]),
         };
+        let v1_values = [
+            1.0, 0.0025, 0.0025, 1.0, 2.0, 3.0, 0.5, -0.25, 0.0, 0.1, -0.2, 0.3, 1e-7, 0.0, -2.5, 0.0, 0.0, 9.81, 4.0,
+            5.0, 6.0, 0.7, 1.0, 7.0, 0.01, -0.02, 0.0,
+        ];
         let mut out = Vec::new();
-        write_step(&mut out, &input);
+        write_step(&mut out, &input, 1);
+        let v: Vec<f64> = serde_json::from_slice(&out).expect("valid JSON");
+        assert_eq!(v.len(), step_fields_v1().len());
+        assert_eq!(v, v1_values);
+        assert_eq!(*out.last().expect("line"), b'\n');
+
+        // Version 2: the same numbers, then the quaternion and the derivatives.
+        write_step(&mut out, &input, 2);
         let v: Vec<f64> = serde_json::from_slice(&out).expect("valid JSON");
         assert_eq!(v.len(), STEP_FIELDS.len());
+        assert_eq!(v[..STEP_FIELDS_V1_LEN], v1_values);
         assert_eq!(
-            v,
-            [
-                1.0, 0.0025, 0.0025, 1.0, 2.0, 3.0, 0.5, -0.25, 0.0, 0.1, -0.2, 0.3, 1e-7, 0.0, -2.5, 0.0, 0.0, 9.81,
-                4.0, 5.0, 6.0, 0.7, 1.0, 7.0, 0.01, -0.02, 0.0
-            ]
+            v[STEP_FIELDS_V1_LEN + 4..],
+            [0.1, 0.2, 0.3, -1.0, -2.0, -3.0, 10.0, 20.0, 30.0, 0.05]
         );
-        assert_eq!(*out.last().expect("line"), b'\n');
+        // The quaternion is the Euler angles' attitude: it rotates body z onto the same axis.
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(v[27], v[28], v[29], v[30]));
+        let expected = frames::rotation_from_euler_zyx(m.euler_rad);
+        assert!((q.to_rotation_matrix().matrix() - expected.matrix()).norm() < 1e-15);
+        // Z-Y-X Euler (roll 0.1, pitch -0.2, yaw 0.3) as a quaternion, by hand:
+        let (cr, sr) = (0.05f64.cos(), 0.05f64.sin());
+        let (cp, sp) = ((-0.1f64).cos(), (-0.1f64).sin());
+        let (cy, sy) = (0.15f64.cos(), 0.15f64.sin());
+        let by_hand = [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ];
+        for k in 0..4 {
+            assert!(
+                (v[27 + k] - by_hand[k]).abs() < 1e-15,
+                "q[{k}] = {} vs {}",
+                v[27 + k],
+                by_hand[k]
+            );
+        }
+        assert_eq!(STEP_FIELDS[27], "qw");
+        assert_eq!(STEP_FIELDS[40], "yaw_rate_ref_rad_s");
+    }
+
+    #[test]
+    fn ready_chooses_the_version() {
+        let ready =
+            |v: u64| format!(r#"{{"type":"ready","protocol":"quadsim-controller","version":{v},"command":"wrench"}}"#);
+        assert_eq!(parse_ready(ready(1).as_bytes()).expect("v1").version, 1);
+        assert_eq!(parse_ready(ready(2).as_bytes()).expect("v2").version, 2);
+        let err = parse_ready(ready(3).as_bytes()).expect_err("v3");
+        assert!(err.contains("version 3") && err.contains("versions 1 and 2"), "{err}");
     }
 
     #[test]
@@ -338,10 +432,13 @@ mod tests {
         let af = AirframeInfo::paper();
         let line = hello(&af, 0.0025, &Map::new());
         let v: Value = serde_json::from_slice(&line).expect("JSON");
+        // `version` stays 1 for version-1 clients; `versions` says what this simulator speaks.
         assert_eq!(v["version"], 1);
+        assert_eq!(v["versions"], json!([1, 2]));
         assert_eq!(v["airframe"]["rotors"].as_array().expect("rotors").len(), 4);
         assert_eq!(v["airframe"]["mass_kg"], 0.74);
-        assert_eq!(v["step_fields"].as_array().expect("fields").len(), STEP_FIELDS.len());
+        assert_eq!(v["step_fields"].as_array().expect("fields").len(), STEP_FIELDS_V1_LEN);
+        assert_eq!(v["step_fields_v2"].as_array().expect("fields").len(), STEP_FIELDS.len());
         assert_eq!(v["control_rate_hz"], 400.0);
     }
 
@@ -378,8 +475,8 @@ mod tests {
         let r = parse_ready(ok).expect("ready");
         assert_eq!(r.command, CommandKind::Wrench);
         assert_eq!(r.telemetry, ["a[m]"]);
-        let v2 = br#"{"type":"ready","protocol":"quadsim-controller","version":2,"command":"wrench"}"#;
-        assert!(parse_ready(v2).expect_err("version").contains("version 2"));
+        let v9 = br#"{"type":"ready","protocol":"quadsim-controller","version":9,"command":"wrench"}"#;
+        assert!(parse_ready(v9).expect_err("version").contains("version 9"));
         let bad = br#"{"type":"ready","protocol":"quadsim-controller","version":1,"command":"thrust"}"#;
         assert!(parse_ready(bad).expect_err("command").contains("`thrust`"));
     }

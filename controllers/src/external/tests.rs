@@ -448,11 +448,11 @@ fn the_documented_exchange_is_real() {
         ..Default::default()
     };
     let mut step0 = Vec::new();
-    protocol::write_step(&mut step0, &input(0, &m0, &r, &af));
+    protocol::write_step(&mut step0, &input(0, &m0, &r, &af), 1);
     let mut step1 = Vec::new();
     let mut in1 = input(1, &m1, &r, &af);
     in1.applied_wrench = Some([7.2594, 0.0, 0.0, 0.0]);
-    protocol::write_step(&mut step1, &in1);
+    protocol::write_step(&mut step1, &in1, 1);
     let expected_sent = [
         hello,
         String::from_utf8(step0).expect("utf-8"),

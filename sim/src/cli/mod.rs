@@ -171,13 +171,22 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Fly one scenario with several controllers (same seed, wind and faults) and rank them.
+    /// Fly one scenario with several controllers (same seed, wind and faults) and rank them, or
+    /// rank run folders flown before (`--runs DIR DIR ...`).
     Compare {
         /// Scenario file or built-in name.
-        scenario: String,
-        /// Comma-separated controller names (1 to 6), e.g. `proposed,baseline,pid`.
-        #[arg(long, value_delimiter = ',', required = true)]
+        #[arg(required_unless_present = "runs")]
+        scenario: Option<String>,
+        /// Comma-separated controllers (1 to 6): registered names (`proposed,baseline,pid`) or
+        /// external programs with a label, `external:LABEL=COMMAND` (COMMAND split at spaces; a
+        /// first word ending in `.py` runs under python3), e.g.
+        /// `geometric,external:se3=controllers/examples/se3.py`.
+        #[arg(long, value_delimiter = ',', required_unless_present = "runs")]
         controllers: Vec<String>,
+        /// Rank these run folders (each with summary.json, scene.json, log.csv) instead of
+        /// flying: the runs of one scenario, from `quadsim run` or an earlier comparison.
+        #[arg(long, num_args = 1.., value_name = "DIR", conflicts_with_all = ["scenario", "controllers", "set"])]
+        runs: Vec<PathBuf>,
         /// Output folder (default: renders/compare_<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -615,7 +624,19 @@ fn run_compare(
     render: Option<&VideoArgs>,
 ) -> Result<(), Failure> {
     let overrides = overrides(set)?;
-    let (sc, _) = scenario::load(name, &overrides).map_err(SimError::from)?;
+    let (sc, path) = scenario::load(name, &overrides).map_err(SimError::from)?;
+    let controllers = controllers
+        .iter()
+        .map(|c| crate::compare::ControllerSpec::parse(c))
+        .collect::<Result<Vec<_>, String>>()
+        .map_err(|reason| {
+            SimError::from(crate::ScenarioError::Key {
+                path,
+                key: "--controllers".into(),
+                reason,
+            })
+        })?;
+    let controllers = &controllers[..];
     let out = match out {
         Some(o) => o,
         None => run_folder(&sc, None)?.with_file_name(format!("compare_{}", sc.name)),
@@ -642,6 +663,28 @@ fn run_compare(
     }
     if INTERRUPTED.load(Ordering::Relaxed) {
         return Err(Failure::Interrupted("interrupted".into()));
+    }
+    Ok(())
+}
+
+/// `quadsim compare --runs DIR...`: ranks run folders flown before, and renders them side by
+/// side with `render`.
+fn compare_runs(
+    dirs: &[PathBuf],
+    out: Option<PathBuf>,
+    band_m: Option<f64>,
+    render: Option<&VideoArgs>,
+) -> Result<(), Failure> {
+    let out = out.unwrap_or_else(|| PathBuf::from("renders/compare_runs"));
+    let comparison = crate::compare::compare_runs(dirs, &out, band_m)?;
+    outln!("{}", crate::compare::markdown(&comparison));
+    outln!(
+        "wrote {}/compare.md, compare.json, tracking.png, inputs.png",
+        out.display()
+    );
+    if let Some(v) = render {
+        let dirs: Vec<PathBuf> = comparison.entries.iter().map(|e| e.dir.clone()).collect();
+        render_dirs(&dirs, v, &out.join("video.mp4"))?;
     }
     Ok(())
 }
@@ -766,20 +809,24 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
         Some(Command::Compare {
             scenario,
             controllers,
+            runs,
             out,
             set,
             band_m,
             render,
             video,
-        }) => run_compare(
-            session,
-            &scenario,
-            &controllers,
-            out,
-            &set,
-            band_m,
-            render.then_some(&video),
-        ),
+        }) => match scenario {
+            Some(scenario) if runs.is_empty() => run_compare(
+                session,
+                &scenario,
+                &controllers,
+                out,
+                &set,
+                band_m,
+                render.then_some(&video),
+            ),
+            _ => compare_runs(&runs, out, band_m, render.then_some(&video)),
+        },
         Some(Command::Campaign(c)) => {
             if c.command.is_none() && !c.run.dry_run {
                 install_signal_handler();

@@ -1,16 +1,22 @@
 //! `quadsim compare`: one scenario (same seed, wind, faults) flown by several controllers in
 //! parallel, ranked in a table (markdown and JSON) with overlay figures.
 //!
-//! Each controller's run goes to `<out>/<controller>/` as a normal run folder; `<out>` gets
-//! `compare.md`, `compare.json`, `tracking.png` and `inputs.png`.
+//! Each controller's run goes to `<out>/<label>/` as a normal run folder; `<out>` gets
+//! `compare.md`, `compare.json`, `tracking.png` and `inputs.png`. A controller is a registered
+//! name or an external program with its label ([`ControllerSpec`]); a plain `external` is
+//! labelled by its child's `ready.name`. [`compare_runs`] ranks run folders flown before.
 
+mod runs;
 mod score;
+mod spec;
 
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+pub use runs::compare_runs;
 pub use score::{RecoveryBand, Scores, score};
+pub use spec::ControllerSpec;
 
 use crate::error::Error;
 use crate::metrics::AxisErrors;
@@ -25,8 +31,8 @@ pub struct CompareOptions<'a> {
     pub scenario: &'a str,
     /// Overrides applied to every run.
     pub overrides: &'a [Override],
-    /// Registry names of the controllers, 1 to [`MAX_CONTROLLERS`].
-    pub controllers: &'a [String],
+    /// The controllers, 1 to [`MAX_CONTROLLERS`].
+    pub controllers: &'a [ControllerSpec],
     /// Output folder.
     pub out: &'a Path,
     /// Recovery band above the pre-fault error, m (None: the scenario's
@@ -43,7 +49,8 @@ pub struct Entry {
     /// Rank by position RMSE among the runs that completed (1 = best); runs that did not
     /// complete rank after them, in the order given.
     pub rank: usize,
-    /// Controller name.
+    /// Controller label: its name, the label given with an external program, or the child's
+    /// `ready.name`.
     pub controller: String,
     /// How the run ended.
     pub status: Status,
@@ -90,9 +97,24 @@ fn check(session: &Session<'_>, opts: &CompareOptions<'_>, path: &Path) -> Resul
             reason,
         })
     };
-    session
-        .check_controllers(opts.controllers, MAX_CONTROLLERS)
-        .map_err(|r| bad("--controllers", r))?;
+    let n = opts.controllers.len();
+    if n == 0 || n > MAX_CONTROLLERS {
+        return Err(bad(
+            "--controllers",
+            format!("give 1 to {MAX_CONTROLLERS} controllers, got {n}"),
+        ));
+    }
+    for (i, c) in opts.controllers.iter().enumerate() {
+        session
+            .check_controllers(std::slice::from_ref(&c.kind), 1)
+            .map_err(|r| bad("--controllers", r))?;
+        if c.label.is_some() && opts.controllers[..i].iter().any(|o| o.label == c.label) {
+            return Err(bad(
+                "--controllers",
+                format!("`{}` is listed twice", c.label.as_deref().unwrap_or_default()),
+            ));
+        }
+    }
     if let Some(b) = opts.band_m.filter(|b| !(b.is_finite() && *b > 0.0)) {
         return Err(bad(
             "--band-m",
@@ -107,18 +129,25 @@ fn check(session: &Session<'_>, opts: &CompareOptions<'_>, path: &Path) -> Resul
 pub fn compare(session: &Session<'_>, opts: &CompareOptions<'_>) -> Result<Flown, Error> {
     let (base, path) = scenario::load(opts.scenario, opts.overrides)?;
     check(session, opts, &path)?;
-    // Load (and so validate) every controller's scenario before flying any.
-    let scenarios = opts
+    // Load (and so validate) every controller's scenario before flying any; a plain `external`
+    // takes its child's name as its label.
+    let mut labels = Vec::new();
+    let mut scenarios = opts
         .controllers
         .iter()
         .map(|c| {
             let mut o = opts.overrides.to_vec();
-            o.push(format!("controller.kind={c}").parse()?);
+            o.extend(c.overrides()?);
             let sc = scenario::load(opts.scenario, &o)?.0;
-            session.build(&sc)?;
-            Ok((c.clone(), o, sc))
+            let (_, ctrl) = session.build(&sc)?;
+            labels.push(c.label.clone().unwrap_or_else(|| ctrl.name().to_string()));
+            Ok((String::new(), o, sc))
         })
         .collect::<Result<Vec<_>, Error>>()?;
+    spec::distinct(&mut labels);
+    for (s, l) in scenarios.iter_mut().zip(labels) {
+        s.0 = l;
+    }
     let runs = crate::session::in_threads(&scenarios, opts.out, |(c, o, sc)| {
         let dir = opts.out.join(c);
         let job = Job {
@@ -139,31 +168,85 @@ pub fn compare(session: &Session<'_>, opts: &CompareOptions<'_>) -> Result<Flown
         band_m: opts.band_m.unwrap_or(base.metrics.recovery_band_m),
         pre_fault_s: base.metrics.pre_fault_s,
     };
-    let mut entries: Vec<Entry> = runs
+    let entries: Vec<Entry> = runs
         .iter()
-        .map(|d| {
-            let onsets: Vec<(String, f64)> = d.scene.faults.iter().map(|f| (f.label.clone(), f.onset_s)).collect();
-            Entry {
-                rank: 0,
-                controller: d.report.controller.clone(),
-                status: d.report.status,
-                reason: d.report.reason.clone(),
-                rmse: d.report.metrics.rmse,
-                scores: {
-                    let mut s = score(&d.report.recording, window_s, &onsets, band);
-                    // The rigid plant reports the wrench of the rotors' actual (lagging) speeds,
-                    // which differs from any command while the motors move: not a saturation.
-                    if d.report.plant != "paper" {
-                        s.saturated_fraction = None;
-                    }
-                    s
+        .zip(&scenarios)
+        .map(|(d, (label, _, _))| {
+            Entry::of(
+                Flight {
+                    controller: label,
+                    status: d.report.status,
+                    reason: d.report.reason.as_deref(),
+                    rmse: d.report.metrics.rmse,
+                    recording: &d.report.recording,
+                    faults: &d.scene.faults,
+                    plant: &d.report.plant,
+                    collisions: d.report.contacts.len(),
+                    simulated_s: d.report.simulated_s,
+                    dir: d.dir.path(),
                 },
-                collisions: d.report.contacts.len(),
-                simulated_s: d.report.simulated_s,
-                dir: d.dir.path().to_path_buf(),
-            }
+                window_s,
+                band,
+            )
         })
         .collect();
+    let (comparison, sorted_runs) = ranked(base.name.clone(), window_s, band, entries, runs);
+    let figures = (plots::Marks::of(&base), plots::scenario_title(&base));
+    let labels: Vec<&str> = comparison.entries.iter().map(|e| e.controller.as_str()).collect();
+    let recordings: Vec<&crate::log::Recording> = sorted_runs.iter().map(|d| &d.report.recording).collect();
+    write(&comparison, &labels, &recordings, opts.out, &figures)?;
+    Ok(Flown {
+        comparison,
+        runs: sorted_runs,
+    })
+}
+
+/// What one run of a comparison contributes to its row.
+struct Flight<'a> {
+    controller: &'a str,
+    status: Status,
+    reason: Option<&'a str>,
+    rmse: AxisErrors,
+    recording: &'a crate::log::Recording,
+    faults: &'a [crate::scene::FaultMark],
+    plant: &'a str,
+    collisions: usize,
+    simulated_s: f64,
+    dir: &'a Path,
+}
+
+impl Entry {
+    /// The row of `f`, scored over `window_s` with `band` (rank 0 until ranked).
+    fn of(f: Flight<'_>, window_s: [f64; 2], band: RecoveryBand) -> Self {
+        let onsets: Vec<(String, f64)> = f.faults.iter().map(|m| (m.label.clone(), m.onset_s)).collect();
+        let mut scores = score(f.recording, window_s, &onsets, band);
+        // The rigid plant reports the wrench of the rotors' actual (lagging) speeds, which
+        // differs from any command while the motors move: not a saturation.
+        if f.plant != "paper" {
+            scores.saturated_fraction = None;
+        }
+        Entry {
+            rank: 0,
+            controller: f.controller.to_string(),
+            status: f.status,
+            reason: f.reason.map(str::to_string),
+            rmse: f.rmse,
+            scores,
+            collisions: f.collisions,
+            simulated_s: f.simulated_s,
+            dir: f.dir.to_path_buf(),
+        }
+    }
+}
+
+/// The comparison of `entries` ranked best first, and `runs` (one per entry) in the same order.
+fn ranked<T>(
+    scenario: String,
+    window_s: [f64; 2],
+    band: RecoveryBand,
+    entries: Vec<Entry>,
+    runs: Vec<T>,
+) -> (Comparison, Vec<T>) {
     let key = |e: &Entry| {
         let ok = e.status == Status::Completed && e.scores.position_rmse_m.is_finite();
         (!ok, if ok { e.scores.position_rmse_m } else { 0.0 })
@@ -174,7 +257,7 @@ pub fn compare(session: &Session<'_>, opts: &CompareOptions<'_>) -> Result<Flown
             .partial_cmp(&key(&entries[b]))
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    let mut runs: Vec<Option<session::Done>> = runs.into_iter().map(Some).collect();
+    let mut runs: Vec<Option<T>> = runs.into_iter().map(Some).collect();
     let mut sorted_runs = Vec::new();
     let mut sorted = Vec::new();
     for (rank, i) in order.into_iter().enumerate() {
@@ -183,19 +266,13 @@ pub fn compare(session: &Session<'_>, opts: &CompareOptions<'_>) -> Result<Flown
         sorted.push(e);
         sorted_runs.extend(runs[i].take());
     }
-    entries = sorted;
     let comparison = Comparison {
-        scenario: base.name.clone(),
+        scenario,
         window_s,
         recovery: band,
-        entries,
+        entries: sorted,
     };
-    let figures = (plots::Marks::of(&base), plots::scenario_title(&base));
-    write(&comparison, &sorted_runs, opts.out, &figures)?;
-    Ok(Flown {
-        comparison,
-        runs: sorted_runs,
-    })
+    (comparison, sorted_runs)
 }
 
 fn fmt_opt(v: Option<f64>, digits: usize) -> String {
@@ -278,23 +355,23 @@ pub fn markdown(c: &Comparison) -> String {
     t
 }
 
-/// Writes `compare.md`, `compare.json` and the overlay figures, with `figures`: the marks and
-/// the title (scenario, airframe, seed) of the figures.
+/// Writes `compare.md`, `compare.json` and the overlay figures of the `recordings` (labelled
+/// `labels`, in the order of the entries), with `figures`: the marks and the title (scenario,
+/// airframe, seed) of the figures.
 fn write(
     c: &Comparison,
-    runs: &[session::Done],
+    labels: &[&str],
+    recordings: &[&crate::log::Recording],
     out: &Path,
     (marks, title): &(plots::Marks, String),
 ) -> Result<(), Error> {
     crate::output::write_atomic(&out.join("compare.md"), markdown(c).as_bytes())?;
     crate::summary::write_json(&out.join("compare.json"), c)?;
-    let series: Vec<Series<'_>> = runs
+    let series: Vec<Series<'_>> = labels
         .iter()
-        .filter(|d| !d.report.recording.is_empty())
-        .map(|d| Series {
-            label: &d.report.controller,
-            recording: &d.report.recording,
-        })
+        .zip(recordings)
+        .filter(|(_, r)| !r.is_empty())
+        .map(|(label, recording)| Series { label, recording })
         .collect();
     if !series.is_empty() {
         plots::tracking_with(
