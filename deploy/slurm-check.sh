@@ -16,8 +16,8 @@
 #
 # It prints one verdict line, `slurm-check: PASS ...` (exit 0) or `slurm-check: FAIL ...` (exit 1).
 # Everything it writes goes under one `mktemp -d` folder, removed after a PASS (kept after a
-# FAIL, or always with SLURM_CHECK_KEEP=1). The binary must be readable at the same path on the
-# compute node (true on this machine; on a cluster, a shared file system).
+# FAIL, or always with SLURM_CHECK_KEEP=1); TMPDIR chooses where (on a Slurm with other nodes,
+# a shared file system, like the binary, which the tasks run at the same path).
 set -euo pipefail
 
 usage="usage: $0 QUADSIM_BINARY   (with a Slurm up: deploy/slurm-local.sh)"
@@ -40,6 +40,8 @@ TIMEOUT=${SLURM_CHECK_TIMEOUT:-300}
 OUT=$(mktemp -d "${TMPDIR:-/tmp}/quadsim-slurm-check.XXXXXX")
 JOB=""
 T0=$SECONDS
+# A command failing where no check expected it: still one verdict line.
+trap 'echo "slurm-check: FAIL: unexpected error at line $LINENO of $0 (everything is kept in $OUT)" >&2' ERR
 
 fail() {
     echo "slurm-check: FAIL: $* (everything is kept in $OUT)" >&2
@@ -105,7 +107,7 @@ done
 T_ARRAY=$((SECONDS - T_SUBMIT))
 
 # 3. Every task completed with exit code 0, and each flew its own shard.
-states=$(task_states)
+states=$(task_states || true)
 ok=$(grep -c 'JobState=COMPLETED ExitCode=0:0$' <<<"$states" || true)
 if [ "$ok" != "$TASKS" ]; then
     echo "$states" >&2
@@ -113,7 +115,7 @@ if [ "$ok" != "$TASKS" ]; then
     fail "$ok of the $TASKS tasks of array $JOB completed with exit code 0 (states above)"
 fi
 # The summary line of each task: "campaign NAME: shard I/N: R runs flown in ...".
-shards=$(cat "$OUT"/slurm-"$JOB"_*.log | sed -nE 's/^campaign [^:]+: shard ([0-9]+\/[0-9]+): ([0-9]+) runs flown.*/\1 \2/p' | sort)
+shards=$({ cat "$OUT"/slurm-"$JOB"_*.log 2>/dev/null || true; } | sed -nE 's/^campaign [^:]+: shard ([0-9]+\/[0-9]+): ([0-9]+) runs flown.*/\1 \2/p' | sort)
 expected=$(for i in $(seq 0 $((TASKS - 1))); do echo "$i/$TASKS"; done)
 if [ "$(cut -d ' ' -f 1 <<<"$shards")" != "$expected" ]; then
     show_logs

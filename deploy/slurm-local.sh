@@ -157,6 +157,7 @@ start() {
     fi
 
     # munge: one key shared by the controller and the node (the same machine here).
+    id munge >/dev/null 2>&1 || die "no user munge (is the munge package installed?)"
     mkdir -p /etc/munge /run/munge /var/lib/munge /var/log/munge
     if [ ! -s /etc/munge/munge.key ]; then
         dd if=/dev/urandom bs=1 count=1024 of=/etc/munge/munge.key 2>/dev/null
