@@ -37,14 +37,12 @@ CAMPAIGN=$ROOT/deploy/slurm_check.toml
 TASKS=4
 TIMEOUT=${SLURM_CHECK_TIMEOUT:-300}
 
-OUT=$(mktemp -d "${TMPDIR:-/tmp}/quadsim-slurm-check.XXXXXX")
-JOB=""
 T0=$SECONDS
-# A command failing where no check expected it: still one verdict line.
-trap 'echo "slurm-check: FAIL: unexpected error at line $LINENO of $0 (everything is kept in $OUT)" >&2' ERR
+JOB=""
+OUT=""
 
 fail() {
-    echo "slurm-check: FAIL: $* (everything is kept in $OUT)" >&2
+    echo "slurm-check: FAIL: $*${OUT:+ (everything is kept in $OUT)}" >&2
     exit 1
 }
 
@@ -77,6 +75,9 @@ task_states() {
 }
 
 timeout 20 sinfo -h >/dev/null 2>&1 || fail "no Slurm answers (sinfo failed): start one with deploy/slurm-local.sh"
+OUT=$(mktemp -d "${TMPDIR:-/tmp}/quadsim-slurm-check.XXXXXX")
+# A command failing where no check expected it: still one verdict line.
+trap 'echo "slurm-check: FAIL: unexpected error at line $LINENO of $0 (everything is kept in $OUT)" >&2' ERR
 
 # 1. The array. The directives of the sbatch file are kept except those a 2-core test node
 # cannot give (4 CPUs per task) and the log location (into $OUT); --chdir: the repository, as
