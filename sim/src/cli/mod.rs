@@ -453,8 +453,19 @@ fn run_scenario(
         }];
         let title = plots::scenario_title(&sc);
         let marks = plots::Marks::of(&sc);
-        plots::tracking_with(&done.dir.file("tracking.png"), &title, &series, &marks)?;
-        plots::inputs_with(&done.dir.file("inputs.png"), &title, &series, &marks)?;
+        // The two figures side by side, one per core.
+        let (tracking, inputs) = (done.dir.file("tracking.png"), done.dir.file("inputs.png"));
+        std::thread::scope(|s| {
+            let t = s.spawn(|| plots::tracking_with(&tracking, &title, &series, &marks).map(|_| ()));
+            let i = plots::inputs_with(&inputs, &title, &series, &marks).map(|_| ());
+            let t = t.join().unwrap_or_else(|_| {
+                Err(crate::error::Error::Plot {
+                    path: tracking.clone(),
+                    reason: "the plotting thread panicked".into(),
+                })
+            });
+            i.and(t)
+        })?;
     }
     let m = &report.metrics;
     outln!(

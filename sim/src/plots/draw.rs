@@ -80,7 +80,41 @@ pub fn figure(
             source,
         })?;
     }
-    let root = BitMapBackend::new(path, size).into_drawing_area();
+    let mut pixels = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    let drawn = {
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
+        draw_figure(&root, path, title, grid, panels, marks)?
+    };
+    let png = encode_png(&pixels, size).map_err(fail(path))?;
+    crate::output::write_atomic(path, &png)?;
+    Ok(drawn)
+}
+
+/// `rgb` (rows of `size.0` RGB pixels) as a PNG: fast compression with adaptive filters, as
+/// small as the default setting's files were before (0.5-1 MB for the paper figures) in a third
+/// of its time; the default compression makes 5x smaller files for 150 ms more per run.
+fn encode_png(rgb: &[u8], size: (u32, u32)) -> Result<Vec<u8>, image::ImageError> {
+    use image::ImageEncoder;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    let mut out = Vec::with_capacity(rgb.len() / 8);
+    PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Adaptive).write_image(
+        rgb,
+        size.0,
+        size.1,
+        image::ColorType::Rgb8,
+    )?;
+    Ok(out)
+}
+
+/// Draws the figure onto `root` (see [`figure`]).
+fn draw_figure(
+    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    path: &Path,
+    title: &str,
+    grid: (usize, usize),
+    panels: &[Panel<'_>],
+    marks: &Marks,
+) -> Result<Drawn, Error> {
     root.fill(&WHITE).map_err(fail(path))?;
     let body = root.titled(title, (FONT, 26)).map_err(fail(path))?;
     let keys = legend_keys(panels, marks);
@@ -94,11 +128,11 @@ pub fn figure(
             Some([a, b]) => {
                 let w = area.dim_in_pixel().0;
                 let (left, right) = area.split_horizontally((f64::from(w) * FULL_FRACTION) as u32);
-                chart(&root, &left, p, full_x, marks, String::new(), &mut drawn, path)?;
+                chart(root, &left, p, full_x, marks, String::new(), &mut drawn, path)?;
                 let caption = format!("zoom: t in [{a}, {b}] s");
-                chart(&root, &right, p, (a, b), marks, caption, &mut drawn, path)?;
+                chart(root, &right, p, (a, b), marks, caption, &mut drawn, path)?;
             }
-            None => chart(&root, area, p, full_x, marks, String::new(), &mut drawn, path)?,
+            None => chart(root, area, p, full_x, marks, String::new(), &mut drawn, path)?,
         }
     }
     legend(&strip, &keys, &layout, drawn.clipped_samples > 0, path)?;
@@ -300,6 +334,13 @@ fn chart(
     for (l, c) in p.lines.iter().zip(&clipped) {
         let style = l.colour.stroke_width(l.width);
         for piece in &c.pieces {
+            // One bucket (its lowest and highest point) per pixel column the piece spans: more
+            // points than that draw the same pixels over and over.
+            let columns = match (piece.first(), piece.last()) {
+                (Some(a), Some(b)) => (chart.backend_coord(b).0 - chart.backend_coord(a).0).unsigned_abs() as usize + 1,
+                _ => 1,
+            };
+            let piece = &super::decimate(piece, columns);
             let points = piece.iter().copied();
             match l.dash {
                 // One path per segment: plotters fills a wide path as one polygon whose joins

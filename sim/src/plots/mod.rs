@@ -285,7 +285,7 @@ fn trace(rec: &Recording, name: &str, scale: f64, path: &Path) -> Result<Vec<(f6
 
 /// At most `buckets` min/max pairs of `points` (see [`trace`]); short inputs are returned as
 /// they are.
-fn decimate(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
+pub(super) fn decimate(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
     if points.len() <= 2 * buckets {
         return points.to_vec();
     }
