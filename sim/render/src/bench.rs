@@ -1,9 +1,65 @@
 //! A frame-rate benchmark of the renderer on a fixed scene (for the README's figures and the
-//! ignored `bench_render_sizes` test).
+//! ignored `bench_render_sizes` test), and the bare wgpu loop that video pipelines are
+//! measured against ([`bare_loop`]).
 
-use std::time::Instant;
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
 
-use super::{Camera, MeshSource, Object, Polyline, RenderError, Renderer, Scene};
+use super::{Camera, FRAME_RING, MeshSource, Object, Polyline, RenderError, Renderer, Scene, targets};
+
+impl Renderer {
+    /// Records and submits `scene`'s passes as [`Renderer::submit`] does, and nothing after
+    /// them: no copy of the image, no readback, no overlay.
+    fn draw_only(&mut self, scene: &Scene) -> Result<wgpu::SubmissionIndex, RenderError> {
+        self.gpu.take_async_error("rendering")?;
+        let (encoder, scopes) = self.record(scene)?;
+        let submission = self.gpu.queue.submit([encoder.finish()]);
+        self.gpu.check(scopes, "rendering")?;
+        Ok(submission)
+    }
+
+    /// Waits until the device has finished `submission`.
+    fn wait_for(&self, submission: wgpu::SubmissionIndex) -> Result<(), RenderError> {
+        self.gpu
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(submission),
+                timeout: None,
+            })
+            .map(|_| ())
+            .map_err(targets::gpu_error)
+    }
+}
+
+/// A bare wgpu loop: draws `scenes` in order with `renderer`'s adapter, pipelines and targets,
+/// each frame's shadow and scene passes recorded and submitted exactly as
+/// [`Renderer::submit`] does, with nothing after them (no copy of the image to a buffer, no
+/// readback, no overlay, no encoder). Like `submit`, it keeps up to [`FRAME_RING`] frames in
+/// flight. Returns the number of frames and the time until the last one was drawn: the
+/// baseline a video pipeline (the same scenes, then readback, overlay, composition and
+/// encoding) is measured against.
+pub fn bare_loop<'a>(
+    renderer: &mut Renderer,
+    scenes: impl IntoIterator<Item = &'a Scene>,
+) -> Result<(u64, Duration), RenderError> {
+    let start = Instant::now();
+    let mut in_flight = VecDeque::new();
+    let mut frames = 0;
+    for scene in scenes {
+        if in_flight.len() >= FRAME_RING
+            && let Some(oldest) = in_flight.pop_front()
+        {
+            renderer.wait_for(oldest)?;
+        }
+        in_flight.push_back(renderer.draw_only(scene)?);
+        frames += 1;
+    }
+    if let Some(last) = in_flight.pop_back() {
+        renderer.wait_for(last)?;
+    }
+    renderer.gpu.take_async_error("rendering")?;
+    Ok((frames, start.elapsed()))
+}
 
 /// Frames per second of [`Renderer::render`] (render and readback) measured by
 /// [`bench_frames`].

@@ -6,7 +6,8 @@
 //! picture. It draws a sky gradient, a 60 m ground square at z = 0 with a 1 m grid (10 m lines
 //! darker), the objects with Lambert + ambient lighting from a fixed sun, the polylines as
 //! screen-space quads of the requested width in pixels, and the overlay text top-left (white on
-//! a dark box, a built-in 5x8 bitmap font drawn on the CPU after readback, so it is exact).
+//! a dark box, DejaVu Sans drawn on the CPU after readback, sized to the image, so it is the
+//! same on every adapter).
 //! Objects with alpha below 1 (rotor discs) are blended, drawn after the opaque ones from far
 //! to near. With [`Renderer::set_shadows`] (off by default), opaque objects cast shadows from
 //! the sun onto the ground and onto each other: a
@@ -56,7 +57,7 @@ use nalgebra::{Matrix4, Point3, Vector3, Vector4};
 use wgpu::util::DeviceExt;
 
 #[doc(hidden)]
-pub use bench::{BenchResult, bench_frames};
+pub use bench::{BenchResult, bare_loop, bench_frames};
 use device::Gpu;
 pub use device::quiet_runtime_dir;
 use pipelines::{FrameUniform, Pipelines};
@@ -279,6 +280,16 @@ pub enum RenderError {
         /// Its mesh.
         mesh: MeshId,
     },
+    /// [`Renderer::finish_next_into`] was given a target the image does not fit in.
+    #[error("a {size:?} image at {origin:?} does not fit in a {target:?} target")]
+    OutsideTarget {
+        /// The renderer's image size.
+        size: (u32, u32),
+        /// Where its top-left pixel was to go.
+        origin: (u32, u32),
+        /// The target's size.
+        target: (u32, u32),
+    },
 }
 
 /// Multisampling when supported.
@@ -319,6 +330,8 @@ pub struct Renderer {
     meshes: Vec<GpuMesh>,
     /// Whether opaque objects cast shadows.
     shadows: bool,
+    /// The overlay's text at this image size, with its glyph cache.
+    overlay: font::Overlay,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -385,6 +398,7 @@ impl Renderer {
             line_vertices,
             meshes: Vec::new(),
             shadows: false,
+            overlay: font::Overlay::new(width, height),
         })
     }
 
@@ -504,6 +518,13 @@ impl Renderer {
         }
     }
 
+    /// Queues `scene` for rendering without waiting for anything. At most [`FRAME_RING`]
+    /// frames can be in flight: take the oldest with [`Renderer::finish_next_into`] (or
+    /// [`Renderer::finish_next`]) first, or this fails with [`RenderError::FramesInFlight`].
+    pub fn queue(&mut self, scene: &Scene) -> Result<(), RenderError> {
+        self.submit_frame(scene)
+    }
+
     /// Frames submitted and not yet taken.
     pub fn frames_in_flight(&self) -> usize {
         self.in_flight.len()
@@ -511,19 +532,51 @@ impl Renderer {
 
     /// Waits for the oldest frame in flight and returns it (`None` when nothing is in flight).
     pub fn finish_next(&mut self) -> Result<Option<image::RgbaImage>, RenderError> {
-        let Some(frame) = self.in_flight.pop_front() else {
+        if self.in_flight.is_empty() {
             return Ok(None);
+        }
+        let (width, height) = self.size();
+        let mut image = image::RgbaImage::new(width, height);
+        self.finish_next_into(&mut image, (0, 0))?;
+        Ok(Some(image))
+    }
+
+    /// Waits for the oldest frame in flight and writes it, overlay included, into `target`
+    /// with its top-left pixel at `origin` (the rest of `target` is left alone), straight
+    /// from the readback buffer. Returns `false` when nothing is in flight.
+    ///
+    /// # Errors
+    ///
+    /// [`RenderError::OutsideTarget`] if the image does not fit there (the frame stays in
+    /// flight); [`RenderError::Gpu`] if the device failed (what else was in flight is dropped).
+    pub fn finish_next_into(&mut self, target: &mut image::RgbaImage, origin: (u32, u32)) -> Result<bool, RenderError> {
+        let size = self.size();
+        let fits = |o: u32, s: u32, t: u32| o.checked_add(s).is_some_and(|end| end <= t);
+        if !fits(origin.0, size.0, target.width()) || !fits(origin.1, size.1, target.height()) {
+            return Err(RenderError::OutsideTarget {
+                size,
+                origin,
+                target: target.dimensions(),
+            });
+        }
+        let Some(frame) = self.in_flight.pop_front() else {
+            return Ok(false);
         };
-        let result = self.read_back(&frame);
+        let result = self.read_back(&frame, target, origin);
         if result.is_err() {
             // The device is unusable: drop what else is queued.
             self.in_flight.clear();
         }
-        result.map(Some)
+        result.map(|()| true)
     }
 
-    /// Waits for `frame`'s readback, copies it out and draws its overlay.
-    fn read_back(&self, frame: &InFlight) -> Result<image::RgbaImage, RenderError> {
+    /// Waits for `frame`'s readback, copies it into `target` at `origin` and draws its overlay.
+    fn read_back(
+        &mut self,
+        frame: &InFlight,
+        target: &mut image::RgbaImage,
+        origin: (u32, u32),
+    ) -> Result<(), RenderError> {
         self.gpu
             .device
             .poll(wgpu::PollType::Wait {
@@ -536,14 +589,52 @@ impl Renderer {
             .recv()
             .map_err(targets::gpu_error)?
             .map_err(targets::gpu_error)?;
-        let mut image = self.targets.read(&self.ring[frame.slot])?;
+        let stride = 4 * target.width() as usize;
+        self.targets.read_into(&self.ring[frame.slot], target, stride, origin)?;
         self.gpu.take_async_error(targets::READBACK)?;
-        font::draw_overlay(&mut image, &frame.overlay);
-        Ok(image)
+        let (width, height) = self.size();
+        let mut pane = font::Pane {
+            pixels: target,
+            stride,
+            x: origin.0,
+            y: origin.1,
+            width,
+            height,
+        };
+        self.overlay.draw(&mut pane, &frame.overlay);
+        Ok(())
     }
 
     /// Encodes and submits one frame into a free readback buffer.
     fn submit_frame(&mut self, scene: &Scene) -> Result<(), RenderError> {
+        self.gpu.take_async_error("rendering")?;
+        let slot = (0..self.ring.len())
+            .find(|s| self.in_flight.iter().all(|f| f.slot != *s))
+            .ok_or(RenderError::FramesInFlight {
+                count: self.in_flight.len(),
+            })?;
+        let (mut encoder, scopes) = self.record(scene)?;
+        let buffer = &self.ring[slot];
+        self.targets.copy_to(&mut encoder, buffer);
+        let submission = self.gpu.queue.submit([encoder.finish()]);
+        let (sender, mapped) = std::sync::mpsc::channel();
+        buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = sender.send(r);
+        });
+        self.gpu.check(scopes, "rendering")?;
+        self.in_flight.push_back(InFlight {
+            slot,
+            submission,
+            mapped,
+            overlay: scene.overlay.clone(),
+        });
+        Ok(())
+    }
+
+    /// Checks `scene`, uploads its uniforms, instances and line vertices, and records its
+    /// shadow and scene passes (not submitted). The error scopes are open until
+    /// [`device::Gpu::check`] closes them.
+    fn record(&mut self, scene: &Scene) -> Result<(wgpu::CommandEncoder, [wgpu::ErrorScopeGuard; 2]), RenderError> {
         let camera = &scene.camera;
         let invalid = || RenderError::InvalidCamera(*camera);
         let view = camera.view().ok_or_else(invalid)?;
@@ -555,13 +646,6 @@ impl Renderer {
                 return Err(RenderError::UnknownMesh { index, mesh: o.mesh });
             }
         }
-        self.gpu.take_async_error("rendering")?;
-        let slot = (0..self.ring.len())
-            .find(|s| self.in_flight.iter().all(|f| f.slot != *s))
-            .ok_or(RenderError::FramesInFlight {
-                count: self.in_flight.len(),
-            })?;
-
         let meshes = &self.meshes;
         let bounds = scene.objects.iter().map(|o| (o.position_m, frame::radius_m(o, meshes)));
         let casters = scene
@@ -601,20 +685,6 @@ impl Renderer {
             line_vertices: lines.len() as u32,
         };
         frame::encode_scene_pass(&mut encoder, &target, &inputs, &batches.draws);
-        let buffer = &self.ring[slot];
-        self.targets.copy_to(&mut encoder, buffer);
-        let submission = queue.submit([encoder.finish()]);
-        let (sender, mapped) = std::sync::mpsc::channel();
-        buffer.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = sender.send(r);
-        });
-        self.gpu.check(scopes, "rendering")?;
-        self.in_flight.push_back(InFlight {
-            slot,
-            submission,
-            mapped,
-            overlay: scene.overlay.clone(),
-        });
-        Ok(())
+        Ok((encoder, scopes))
     }
 }

@@ -148,22 +148,36 @@ impl Targets {
         );
     }
 
-    /// Copies a mapped readback buffer into an image (stripping the row padding) and unmaps it.
-    pub(super) fn read(&self, buffer: &wgpu::Buffer) -> Result<image::RgbaImage, RenderError> {
+    /// Copies a mapped readback buffer into `dst` (row-major RGBA, `stride` bytes per row) with
+    /// the image's top-left pixel at `(x, y)`, stripping the row padding, and unmaps it. The
+    /// caller checked that the image fits.
+    pub(super) fn read_into(
+        &self,
+        buffer: &wgpu::Buffer,
+        dst: &mut [u8],
+        stride: usize,
+        (x, y): (u32, u32),
+    ) -> Result<(), RenderError> {
         let row = 4 * self.width as usize;
-        let mut pixels = Vec::with_capacity(row * self.height as usize);
-        {
-            let mapped = buffer.get_mapped_range(..).map_err(gpu_error)?;
-            if self.padded_row_bytes as usize == row {
-                pixels.extend_from_slice(&mapped[..row * self.height as usize]);
-            } else {
-                for chunk in mapped.chunks(self.padded_row_bytes as usize).take(self.height as usize) {
-                    pixels.extend_from_slice(&chunk[..row]);
-                }
+        let result = buffer.get_mapped_range(..).map_err(gpu_error).and_then(|mapped| {
+            let rows = mapped.chunks(self.padded_row_bytes as usize).take(self.height as usize);
+            let mut copied = 0;
+            for (k, src) in rows.enumerate() {
+                let start = (y as usize + k) * stride + 4 * x as usize;
+                let out = dst
+                    .get_mut(start..start + row)
+                    .ok_or_else(|| gpu_error("image outside its target"))?;
+                out.copy_from_slice(src.get(..row).ok_or_else(|| gpu_error("short readback"))?);
+                copied += 1;
             }
-        }
+            if copied == self.height {
+                Ok(())
+            } else {
+                Err(gpu_error("short readback"))
+            }
+        });
         buffer.unmap();
-        image::RgbaImage::from_raw(self.width, self.height, pixels).ok_or_else(|| gpu_error("short readback"))
+        result
     }
 }
 

@@ -449,3 +449,54 @@ fn submitted_frames_equal_rendered_frames_in_order() {
     }
     assert_ne!(one_by_one[0], one_by_one[6], "the frames must differ from each other");
 }
+
+/// `finish_next_into` writes the frame (overlay included) at its origin and nothing else, and
+/// refuses a target it does not fit in without losing the frame.
+#[test]
+fn finished_frames_go_into_their_place_in_a_larger_target() {
+    let Some(mut r) = renderer(160, 90) else { return };
+    let mut scene = golden_scene(&mut r);
+    scene.overlay = vec!["t = 1.00 s".into()];
+    let alone = r.render(&scene).expect("render");
+    let grey = image::Rgba([7, 8, 9, 255]);
+    let mut target = RgbaImage::from_pixel(400, 300, grey);
+    r.queue(&scene).expect("queue");
+    for origin in [(241, 0), (0, 211), (u32::MAX, 0)] {
+        assert!(matches!(
+            r.finish_next_into(&mut target, origin),
+            Err(RenderError::OutsideTarget { .. })
+        ));
+        assert_eq!(r.frames_in_flight(), 1);
+    }
+    assert!(r.finish_next_into(&mut target, (240, 50)).expect("finish"));
+    for (x, y, p) in target.enumerate_pixels() {
+        if (240..400).contains(&x) && (50..140).contains(&y) {
+            assert_eq!(p, alone.get_pixel(x - 240, y - 50), "({x}, {y})");
+        } else {
+            assert_eq!(*p, grey, "({x}, {y}) outside the frame changed");
+        }
+    }
+    assert!(!r.finish_next_into(&mut target, (0, 0)).expect("nothing in flight"));
+    // The ring holds FRAME_RING frames; one more is refused until one is taken.
+    for _ in 0..FRAME_RING {
+        r.queue(&scene).expect("queue");
+    }
+    assert!(matches!(r.queue(&scene), Err(RenderError::FramesInFlight { .. })));
+    while r.finish_next_into(&mut target, (0, 0)).expect("finish") {}
+}
+
+/// The bare loop draws every scene and reports the renderer's errors.
+#[test]
+fn the_bare_loop_draws_every_scene() {
+    let Some(mut r) = renderer(160, 90) else { return };
+    let scene = bench_scene(&mut r);
+    let scenes = vec![scene.clone(); 7];
+    let (frames, elapsed) = bare_loop(&mut r, &scenes).expect("bare loop");
+    assert_eq!(frames, 7);
+    assert!(elapsed > std::time::Duration::ZERO);
+    let mut bad = scene;
+    bad.camera.target_m = bad.camera.eye_m;
+    assert!(matches!(bare_loop(&mut r, [&bad]), Err(RenderError::InvalidCamera(_))));
+    // The renderer still works afterwards.
+    assert_eq!(r.render(&scenes[0]).expect("render").dimensions(), (160, 90));
+}
