@@ -4,8 +4,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use image::imageops::{self, FilterType};
-
+use super::downscale::resize_area;
 use super::error::VideoError;
 
 /// Highest accepted input frame rate: GIF delays are whole centiseconds.
@@ -16,7 +15,7 @@ const QUANT_SPEED: i32 = 10;
 
 /// Writes an endlessly looping GIF.
 ///
-/// Frames may have any size: each kept frame is resized (triangle filter) to the GIF's size,
+/// Frames may have any size: each kept frame is resized (area average) to the GIF's size,
 /// then quantized to its own 256-colour palette (`gif::Frame::from_rgba_speed`). With
 /// [`every`](Self::every) only every n-th pushed frame is kept, so the GIF plays at `fps / n`
 /// frames per second in real time. Alpha is 1-bit in GIF: fully transparent pixels stay
@@ -124,7 +123,8 @@ impl GifWriter {
         let mut pixels = if frame.dimensions() == (self.width, self.height) {
             frame.as_raw().clone()
         } else {
-            imageops::resize(frame, self.width, self.height, FilterType::Triangle).into_raw()
+            resize_area(frame.as_raw(), frame.dimensions(), (self.width, self.height))
+                .ok_or_else(|| VideoError::invalid(&self.path, format!("frame {index} has a bad size")))?
         };
         // Sizes were checked to fit u16 in `create`.
         let mut gif_frame =

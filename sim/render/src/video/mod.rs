@@ -32,6 +32,7 @@
 //! ```
 
 mod bench;
+mod downscale;
 mod error;
 mod gif_file;
 mod mp4_file;
