@@ -120,6 +120,10 @@ enum Command {
         output: crate::replay::RenderOutArgs,
         #[command(flatten)]
         video: VideoArgs,
+        /// Time the video against a bare wgpu loop drawing the same scenes on the same adapter
+        /// (before and after it) and print both frame rates, their CPU times and the ratio.
+        #[arg(long)]
+        bench: bool,
     },
     /// Validate a scenario without running it.
     Check {
@@ -251,6 +255,13 @@ fn run_and_render(
 /// Renders runs (folders with scene.json and log.csv) side by side into `mp4`.
 #[cfg(feature = "render")]
 fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result<(), Failure> {
+    render_or_bench_dirs(dirs, v, mp4, false)
+}
+
+/// [`render_dirs`], or with `bench` the video timed against a bare wgpu loop
+/// ([`crate::replay::bench_video`]).
+#[cfg(feature = "render")]
+fn render_or_bench_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path, bench: bool) -> Result<(), Failure> {
     let mut loaded = Vec::new();
     for d in dirs {
         let scene = crate::scene::SceneDescription::read(&d.join("scene.json"))?;
@@ -279,6 +290,9 @@ fn render_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path) -> Result
             status: status.clone(),
         })
         .collect();
+    if bench {
+        return print_bench(&crate::replay::bench_video(&views, &opts, mp4)?, &opts);
+    }
     eprintln!("rendering {} ...", mp4.display());
     let r = crate::replay::render_video(&views, &opts, mp4)?;
     outln!(
@@ -337,8 +351,50 @@ fn no_render() -> Failure {
     ))
 }
 
+/// Prints what `quadsim render --bench` measured.
+#[cfg(feature = "render")]
+fn print_bench(b: &crate::replay::VideoBench, opts: &crate::replay::VideoOptions) -> Result<(), Failure> {
+    let cpu = |p: &crate::replay::Phase| match p.cpu_s {
+        Some(c) => format!(", CPU {c:.1} s = {:.1} ms/frame", 1e3 * c / b.frames.max(1) as f64),
+        None => String::new(),
+    };
+    outln!(
+        "bench: {} frames of {} pane(s) of {}x{} on {}, load average {}",
+        b.frames,
+        b.panes,
+        b.pane.0,
+        b.pane.1,
+        b.adapter,
+        std::fs::read_to_string("/proc/loadavg").map_or_else(|_| "unknown".into(), |l| l.trim().to_string())
+    );
+    for (name, p) in [("bare loop (before)", &b.bare[0]), ("bare loop (after) ", &b.bare[1])] {
+        outln!(
+            "  {name}: {:6.1} frames/s ({:.1} s{})",
+            p.fps(b.frames),
+            p.wall_s,
+            cpu(p)
+        );
+    }
+    outln!(
+        "  video {}x{}{}: {:6.1} frames/s ({:.1} s{})",
+        opts.width,
+        opts.height,
+        if opts.gif.is_some() { " + GIF" } else { "" },
+        b.video.fps(b.frames),
+        b.video.wall_s,
+        cpu(&b.video)
+    );
+    outln!("  ratio video / bare loop: {:.2}x", b.ratio());
+    Ok(())
+}
+
 #[cfg(not(feature = "render"))]
 fn render_dirs(_: &[PathBuf], _: &VideoArgs, _: &std::path::Path) -> Result<(), Failure> {
+    Err(no_render())
+}
+
+#[cfg(not(feature = "render"))]
+fn render_or_bench_dirs(_: &[PathBuf], _: &VideoArgs, _: &std::path::Path, _: bool) -> Result<(), Failure> {
     Err(no_render())
 }
 
@@ -724,13 +780,14 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             beside,
             output,
             video,
+            bench,
         }) => {
             let mp4 = output
                 .target(&run_dir, beside.as_deref())
                 .map_err(|e| Failure::Input(e.into()))?;
             let mut dirs = vec![run_dir.clone()];
             dirs.extend(beside);
-            render_dirs(&dirs, &video, &mp4)
+            render_or_bench_dirs(&dirs, &video, &mp4, bench)
         }
         Some(Command::Check { scenario, set, print }) => check(session, &scenario, &set, print),
         Some(Command::Repro {

@@ -6,9 +6,13 @@
 //! feature too, so that a command line parses the same either way.
 
 mod args;
+#[cfg(feature = "render")]
+mod bench;
 mod camera;
 #[cfg(feature = "render")]
 mod frame;
+#[cfg(feature = "render")]
+mod layout;
 mod obstacle_track;
 mod output;
 #[cfg(feature = "render")]
@@ -22,6 +26,8 @@ use crate::log::Recording;
 use crate::scene::SceneDescription;
 
 pub use args::{OptionError, RenderOutArgs, VideoArgs};
+#[cfg(feature = "render")]
+pub use bench::{Phase, VideoBench, bench_video};
 pub use camera::CameraConfig;
 #[cfg(feature = "render")]
 pub use frame::FrameBuilder;

@@ -3,15 +3,23 @@
 
 use std::path::Path;
 
+use std::sync::mpsc::{Receiver, SyncSender};
+
+use image::RgbaImage;
+
 use super::frame::FrameBuilder;
+use super::layout::{Composer, Grid};
 use super::{RunView, VideoOptions, VideoReport, output, progress};
 use crate::error::{Error, SimError};
 use crate::log::Recording;
-use crate::render::Renderer;
+use crate::render::{FRAME_RING, Renderer, Scene};
 use crate::scene::SceneDescription;
 use crate::video::{GifWriter, VideoWriter};
 
-fn render_error(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Error {
+/// Frames the encoder thread hands back for reuse, at most.
+const SPARE_FRAMES: usize = 8;
+
+pub(super) fn render_error(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Error {
     Error::Render {
         path: path.to_path_buf(),
         source: e.into(),
@@ -23,7 +31,6 @@ struct GifPlan {
     writer: Option<GifWriter>,
     every: usize,
     frames: usize,
-    size: (u32, u32),
 }
 
 impl GifPlan {
@@ -38,13 +45,13 @@ impl GifPlan {
             writer,
             every: (opts.fps / 10).max(1) as usize,
             frames: 20 * opts.fps as usize,
-            size: (w, h),
         })
     }
 }
 
 /// Encodes the frames that `produce` sends (in a second thread, so that rendering and encoding
-/// overlap) into `mp4`, with the PNG frames and GIF `opts` asks for. Returns the frame count.
+/// overlap) into `mp4`, with the PNG frames and GIF `opts` asks for, and hands each frame back
+/// through the receiver given to `produce` for reuse. Returns the frame count.
 ///
 /// The MP4 and the GIF are written to temporary files in their folders
 /// ([`partial_path`]) and renamed into place only when complete: a failed or interrupted
@@ -55,7 +62,7 @@ fn encode(
     mp4: &Path,
     (width, height): (u32, u32),
     total: Option<u64>,
-    produce: impl FnOnce(&std::sync::mpsc::SyncSender<image::RgbaImage>) -> Result<(), Error>,
+    produce: impl FnOnce(&SyncSender<RgbaImage>, Receiver<RgbaImage>) -> Result<(), Error>,
 ) -> Result<u64, Error> {
     if let Some(dir) = mp4.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| SimError::Output {
@@ -79,7 +86,8 @@ fn encode(
         VideoWriter::create_mp4(partial_mp4.path(), width, height, opts.fps).map_err(|e| render_error(mp4, e))?;
     let mut gif = GifPlan::new(&gif_opts, width, height)?;
     let progress = progress::FrameProgress::new(opts.progress, mp4, total);
-    let (tx, rx) = std::sync::mpsc::sync_channel::<image::RgbaImage>(4);
+    let (tx, rx) = std::sync::mpsc::sync_channel::<RgbaImage>(4);
+    let (give_back, spare) = std::sync::mpsc::sync_channel::<RgbaImage>(SPARE_FRAMES);
     let frames = std::thread::scope(|scope| -> Result<u64, Error> {
         let progress = &progress;
         let encoder = scope.spawn(move || -> Result<u64, Error> {
@@ -90,18 +98,19 @@ fn encode(
                     frame.save(&p).map_err(|e| render_error(&p, e))?;
                 }
                 if let Some(g) = gif.writer.as_mut().filter(|_| k < gif.frames && k % gif.every == 0) {
-                    let (w, h) = gif.size;
-                    let small = image::imageops::resize(&frame, w, h, image::imageops::FilterType::Triangle);
-                    g.push(&small).map_err(|e| render_error(mp4, e))?;
+                    // The writer shrinks the frame to its size.
+                    g.push(&frame).map_err(|e| render_error(mp4, e))?;
                 }
                 progress.frame_done();
+                // A full pool only means the producer has enough frames: drop this one.
+                let _ = give_back.try_send(frame);
             }
             if let Some(g) = gif.writer {
                 g.finish().map_err(|e| render_error(mp4, e))?;
             }
             video.finish().map_err(|e| render_error(mp4, e))
         });
-        let produced = produce(&tx);
+        let produced = produce(&tx, spare);
         drop(tx);
         let encoded = encoder
             .join()
@@ -122,42 +131,28 @@ fn encode(
 /// runs, rows of panes for more.
 pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> Result<VideoReport, Error> {
     let start = std::time::Instant::now();
-    let grid = Grid::for_panes(views.len());
-    let (panel_w, panel_h) = grid.pane_size(opts.width, opts.height);
+    let (grid, (panel_w, panel_h)) = layout(views.len(), opts);
     let (width, height) = (panel_w * grid.cols, panel_h * grid.rows);
-    let mut renderer =
-        Renderer::with_samples(panel_w, panel_h, opts.allow_gpu, opts.msaa).map_err(|e| render_error(mp4, e))?;
-    renderer.set_shadows(opts.shadows);
+    let mut renderer = open_renderer((panel_w, panel_h), opts, mp4)?;
     let adapter = renderer.adapter_info();
-    let mut builders: Vec<FrameBuilder<'_>> = views
-        .iter()
-        .map(|v| FrameBuilder::new(&mut renderer, v.scene, v.log, &v.status, opts.camera))
-        .collect::<Result<_, _>>()?;
-    let duration = views
-        .iter()
-        .filter_map(|v| v.log.column("t").and_then(|t| t.last().copied()))
-        .fold(0.0, f64::max);
-    let frames = (duration * f64::from(opts.fps)).floor() as u64 + 1;
-    let frames = encode(opts, mp4, (width, height), Some(frames), |tx| {
-        let mut composer = Composer::new(width, height, grid, views.len());
-        let mut send = |panel: image::RgbaImage| composer.accept(panel).is_none_or(|frame| tx.send(frame).is_ok());
+    let mut builders = builders(&mut renderer, views, opts)?;
+    let frames = frame_count(views, opts.fps);
+    let frames = encode(opts, mp4, (width, height), Some(frames), |tx, spare| {
+        let mut panes = Panes {
+            renderer: &mut renderer,
+            composer: Composer::new(grid, (panel_w, panel_h), views.len(), spare),
+            tx,
+            mp4,
+        };
         for k in 0..frames {
             let t = k as f64 / f64::from(opts.fps);
             for (b, v) in builders.iter_mut().zip(views) {
-                let done = renderer
-                    .submit(&b.scene_at(v.log, t))
-                    .map_err(|e| render_error(mp4, e))?;
-                if !done.is_none_or(&mut send) {
+                if !panes.push(&b.scene_at(v.log, t))? {
                     return Ok(()); // the encoder stopped: its error is reported
                 }
             }
         }
-        while let Some(panel) = renderer.finish_next().map_err(|e| render_error(mp4, e))? {
-            if !send(panel) {
-                break;
-            }
-        }
-        Ok(())
+        panes.drain()
     })?;
     Ok(VideoReport {
         frames,
@@ -166,81 +161,87 @@ pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> R
     })
 }
 
-/// How the panes of several runs tile one frame: `cols` x `rows`, filled row by row.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Grid {
-    /// Panes across.
-    pub cols: u32,
-    /// Panes down.
-    pub rows: u32,
+/// The grid of `panes` runs in a frame of `opts`' size, and the size of each pane.
+pub(super) fn layout(panes: usize, opts: &VideoOptions) -> (Grid, (u32, u32)) {
+    let grid = Grid::for_panes(panes, opts.width, opts.height);
+    (grid, grid.pane_size(opts.width, opts.height))
 }
 
-impl Grid {
-    /// The grid for `n` panes: one row for up to two (a side-by-side pair), otherwise
-    /// `ceil(sqrt(n))` columns and as many rows as needed (3 and 4 runs: 2 x 2; 5 and 6: 3 x 2).
-    pub fn for_panes(n: usize) -> Self {
-        let n = n.max(1) as u32;
-        let cols = if n <= 2 {
-            n
+/// A renderer of `pane`-sized images with `opts`' adapter, multisampling and shadows.
+pub(super) fn open_renderer(pane: (u32, u32), opts: &VideoOptions, mp4: &Path) -> Result<Renderer, Error> {
+    let mut renderer =
+        Renderer::with_samples(pane.0, pane.1, opts.allow_gpu, opts.msaa).map_err(|e| render_error(mp4, e))?;
+    renderer.set_shadows(opts.shadows);
+    Ok(renderer)
+}
+
+/// One frame builder per run, their meshes uploaded to `renderer`.
+pub(super) fn builders<'v>(
+    renderer: &mut Renderer,
+    views: &'v [RunView<'_>],
+    opts: &VideoOptions,
+) -> Result<Vec<FrameBuilder<'v>>, Error> {
+    views
+        .iter()
+        .map(|v| FrameBuilder::new(renderer, v.scene, v.log, &v.status, opts.camera))
+        .collect()
+}
+
+/// Frames of a video of `views` at `fps`: up to the end of the longest log.
+pub(super) fn frame_count(views: &[RunView<'_>], fps: u32) -> u64 {
+    let duration = views
+        .iter()
+        .filter_map(|v| v.log.column("t").and_then(|t| t.last().copied()))
+        .fold(0.0, f64::max);
+    (duration * f64::from(fps)).floor() as u64 + 1
+}
+
+/// The renderer's panes on their way into frames: each is read back straight into its place
+/// in the frame being composed, and complete frames go to the encoder.
+struct Panes<'r, 't> {
+    renderer: &'r mut Renderer,
+    composer: Composer,
+    tx: &'t SyncSender<RgbaImage>,
+    mp4: &'t Path,
+}
+
+impl Panes<'_, '_> {
+    /// Queues `scene`; once the renderer's ring is full, takes the oldest pane. `false` when
+    /// the encoder has stopped.
+    fn push(&mut self, scene: &Scene) -> Result<bool, Error> {
+        self.renderer.queue(scene).map_err(|e| render_error(self.mp4, e))?;
+        if self.renderer.frames_in_flight() >= FRAME_RING {
+            self.take()
         } else {
-            n.isqrt() + u32::from(n.isqrt().pow(2) < n)
-        };
-        Self {
-            cols,
-            rows: n.div_ceil(cols),
+            Ok(true)
         }
     }
 
-    /// Each pane's size in a `width` x `height` frame, px, even (the encoder needs even
-    /// sides), at least 2.
-    pub fn pane_size(&self, width: u32, height: u32) -> (u32, u32) {
-        (((width / self.cols) & !1).max(2), ((height / self.rows) & !1).max(2))
-    }
-
-    /// Top-left corner of pane `i`, px.
-    pub fn origin(&self, i: usize, pane: (u32, u32)) -> (i64, i64) {
-        let i = i as u32;
-        (i64::from(pane.0 * (i % self.cols)), i64::from(pane.1 * (i / self.cols)))
-    }
-}
-
-/// Assembles panels, arriving in order (panel 0 of frame 0, panel 1 of frame 0, ...), into
-/// frames laid out on a [`Grid`]; panes of the grid without a run stay black.
-struct Composer {
-    width: u32,
-    height: u32,
-    grid: Grid,
-    panels: usize,
-    received: usize,
-    frame: Option<image::RgbaImage>,
-}
-
-impl Composer {
-    fn new(width: u32, height: u32, grid: Grid, panels: usize) -> Self {
-        Self {
-            width,
-            height,
-            grid,
-            panels: panels.max(1),
-            received: 0,
-            frame: None,
+    /// Moves the oldest pane in flight into its frame, and sends the frame when complete.
+    /// `false` when the encoder has stopped.
+    fn take(&mut self) -> Result<bool, Error> {
+        let (frame, origin) = self.composer.slot();
+        let took = self
+            .renderer
+            .finish_next_into(frame, origin)
+            .map_err(|e| render_error(self.mp4, e))?;
+        if !took {
+            return Ok(true);
+        }
+        match self.composer.advance() {
+            Some(frame) => Ok(self.tx.send(frame).is_ok()),
+            None => Ok(true),
         }
     }
 
-    /// Takes the next panel; returns the frame when it is complete.
-    fn accept(&mut self, panel: image::RgbaImage) -> Option<image::RgbaImage> {
-        let i = self.received % self.panels;
-        self.received += 1;
-        if self.panels == 1 {
-            return Some(panel);
+    /// Takes every pane still in flight.
+    fn drain(&mut self) -> Result<(), Error> {
+        while self.renderer.frames_in_flight() > 0 {
+            if !self.take()? {
+                break;
+            }
         }
-        let (width, height) = (self.width, self.height);
-        let frame = self
-            .frame
-            .get_or_insert_with(|| image::RgbaImage::from_pixel(width, height, image::Rgba([0, 0, 0, 255])));
-        let (x, y) = self.grid.origin(i, panel.dimensions());
-        image::imageops::replace(frame, &panel, x, y);
-        if i + 1 == self.panels { self.frame.take() } else { None }
+        Ok(())
     }
 }
 
@@ -289,7 +290,14 @@ pub fn render_live(
     let adapter = renderer.adapter_info();
     let mut builder = FrameBuilder::new(&mut renderer, scene, &log, "", opts.camera)?;
     let t_col = log.index("t").unwrap_or(0);
-    let frames = encode(opts, mp4, (width, opts.height), None, |tx| {
+    let frames = encode(opts, mp4, (width, opts.height), None, |tx, spare| {
+        let grid = Grid { cols: 1, rows: 1 };
+        let mut panes = Panes {
+            renderer: &mut renderer,
+            composer: Composer::new(grid, (width, opts.height), 1, spare),
+            tx,
+            mp4,
+        };
         let mut k = 0u64;
         let mut open = true;
         while open {
@@ -309,74 +317,17 @@ pub fn render_live(
             };
             while k as f64 / f64::from(opts.fps) <= last_t {
                 let scene = builder.scene_at(&log, k as f64 / f64::from(opts.fps));
-                let done = renderer.submit(&scene).map_err(|e| render_error(mp4, e))?;
-                if done.is_some_and(|frame| tx.send(frame).is_err()) {
+                if !panes.push(&scene)? {
                     return Ok(());
                 }
                 k += 1;
             }
         }
-        while let Some(frame) = renderer.finish_next().map_err(|e| render_error(mp4, e))? {
-            if tx.send(frame).is_err() {
-                break;
-            }
-        }
-        Ok(())
+        panes.drain()
     })?;
     Ok(VideoReport {
         frames,
         adapter,
         wall_s: start.elapsed().as_secs_f64(),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn panes_tile_the_frame_without_overlap_and_with_room_for_every_run() {
-        let expected = [
-            (1, (1, 1)),
-            (2, (2, 1)),
-            (3, (2, 2)),
-            (4, (2, 2)),
-            (5, (3, 2)),
-            (6, (3, 2)),
-            (7, (3, 3)),
-            (9, (3, 3)),
-            (10, (4, 3)),
-        ];
-        for (n, (cols, rows)) in expected {
-            let g = Grid::for_panes(n);
-            assert_eq!((g.cols, g.rows), (cols, rows), "{n} panes");
-            let pane = g.pane_size(1280, 720);
-            assert!(pane.0.is_multiple_of(2) && pane.1.is_multiple_of(2), "{pane:?}");
-            // Every pane inside the frame, none overlapping the next.
-            let (w, h) = (pane.0 * g.cols, pane.1 * g.rows);
-            assert!(w <= 1280 && h <= 720);
-            let mut corners: Vec<(i64, i64)> = (0..n).map(|i| g.origin(i, pane)).collect();
-            for &(x, y) in &corners {
-                assert!(x + i64::from(pane.0) <= i64::from(w) && y + i64::from(pane.1) <= i64::from(h));
-            }
-            corners.sort_unstable();
-            corners.dedup();
-            assert_eq!(corners.len(), n, "{n} panes share a corner");
-        }
-    }
-
-    #[test]
-    fn the_composer_puts_each_run_in_its_pane_and_leaves_empty_panes_black() {
-        let grid = Grid::for_panes(3);
-        let pane = grid.pane_size(8, 6);
-        assert_eq!(pane, (4, 2));
-        let mut c = Composer::new(pane.0 * grid.cols, pane.1 * grid.rows, grid, 3);
-        let shade = |v: u8| image::RgbaImage::from_pixel(pane.0, pane.1, image::Rgba([v, v, v, 255]));
-        assert!(c.accept(shade(10)).is_none());
-        assert!(c.accept(shade(20)).is_none());
-        let frame = c.accept(shade(30)).expect("the third pane completes the frame");
-        assert_eq!(frame.dimensions(), (8, 4));
-        let at = |x, y| frame.get_pixel(x, y)[0];
-        assert_eq!((at(0, 0), at(4, 0), at(0, 2), at(4, 2)), (10, 20, 30, 0));
-    }
 }
