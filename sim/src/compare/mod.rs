@@ -14,7 +14,7 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-pub use runs::compare_runs;
+pub use runs::{MAX_RUNS, compare_runs};
 pub use score::{RecoveryBand, Scores, score};
 pub use spec::ControllerSpec;
 
