@@ -76,8 +76,8 @@ pub struct ObstaclePose {
     pub velocity_m_s: [f64; 3],
 }
 
-/// A vehicle model stepped by the runner.
-pub trait Plant {
+/// A vehicle model stepped by the runner. `Send`, so that worlds can be stepped on threads.
+pub trait Plant: Send {
     /// Short name (`paper`, `rigid`).
     fn name(&self) -> &str;
     /// Current true state.

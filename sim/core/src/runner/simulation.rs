@@ -254,6 +254,25 @@ impl<'s> Simulation<'s> {
         &self.state
     }
 
+    /// The scenario this run flies.
+    pub fn scenario(&self) -> &Scenario {
+        self.sc
+    }
+
+    /// The true faults at the current control instant, privileged (a controller never sees
+    /// them): the effective error of each measured channel (in [`crate::faults::SensorChannel`]
+    /// order, zero before the first [`Simulation::observe`] of the step), the additive actuator
+    /// faults on (tau_z m/s^2, U2, U3, U4 N m), and each rotor's condition (empty without rotor
+    /// faults).
+    pub fn true_faults(&self) -> ([f64; CHANNELS], [f64; 4], &[RotorCondition]) {
+        let sensor = self.pending.as_ref().map_or([0.0; CHANNELS], |p| p.sensor_faults);
+        (
+            sensor,
+            self.sc.faults.actuator_at(self.time_s()),
+            &self.rotor_conditions,
+        )
+    }
+
     /// True once the run has ended (its time is up, or it crashed, diverged or was stopped).
     pub fn is_finished(&self) -> bool {
         self.ended.is_some() || self.n >= self.total_ticks
@@ -482,11 +501,18 @@ impl<'s> Simulation<'s> {
 
     /// Ends the run (if its time is not up: as it stands) and flushes the sinks.
     pub fn finish(mut self, sinks: &mut [&mut dyn RowSink]) -> Result<Outcome, SimError> {
+        self.close(sinks)
+    }
+
+    /// [`Simulation::finish`] for a caller that keeps the simulation (a binding that owns it
+    /// beside its scenario): ends the run as it stands and flushes the sinks; the simulation
+    /// takes no further steps.
+    pub fn close(&mut self, sinks: &mut [&mut dyn RowSink]) -> Result<Outcome, SimError> {
         self.send_columns(sinks)?;
         for s in sinks.iter_mut() {
             s.finish()?;
         }
-        let (status, reason) = match self.ended.take() {
+        let (status, reason) = match self.ended.clone() {
             Some((s, r)) => (s, Some(r)),
             None if self.n >= self.total_ticks => (Status::Completed, None),
             None => (
@@ -494,6 +520,7 @@ impl<'s> Simulation<'s> {
                 Some(format!("stopped by the caller at t = {} s", self.time_s())),
             ),
         };
+        self.end(status, reason.clone().unwrap_or_default());
         Ok(Outcome {
             status,
             reason,
@@ -501,7 +528,7 @@ impl<'s> Simulation<'s> {
             simulated_s: self.time_s(),
             steps: self.k,
             metrics: self.metrics.finish(),
-            contacts: self.contacts,
+            contacts: self.contacts.clone(),
         })
     }
 }

@@ -1,0 +1,15 @@
+"""quadsim: a 3D simulator for testing fault-tolerant quadrotor control, from Python.
+
+- ``quadsim.Simulation``: one world (a scenario file, a built-in name or TOML text, with
+  ``--set``-style overrides) stepped by commands or flown by a controller.
+- ``quadsim.Controller``: a registered controller (``sim.controller("proposed")``).
+- ``quadsim.scenarios()`` / ``quadsim.controllers()``: the built-in names.
+- Gymnasium environments, registered on import: ``quadsim/Hover-v0``,
+  ``quadsim/Waypoints-v0``, ``quadsim/FaultRecovery-v0`` (see ``quadsim.envs``).
+
+Units are SI and angles radians throughout.
+"""
+
+from quadsim._quadsim import Controller, Simulation, __version__, controllers, scenarios
+
+__all__ = ["Controller", "Simulation", "__version__", "controllers", "scenarios"]
