@@ -10,6 +10,10 @@
 Units are SI and angles radians throughout.
 """
 
-from quadsim._quadsim import Controller, Simulation, __version__, controllers, scenarios
+from quadsim._quadsim import Controller, Simulation, Worlds, __version__, controllers, scenarios
 
-__all__ = ["Controller", "Simulation", "__version__", "controllers", "scenarios"]
+__all__ = ["Controller", "Simulation", "Worlds", "__version__", "controllers", "envs", "scenarios"]
+
+from quadsim import envs as envs  # noqa: E402
+
+envs.register()

@@ -6,6 +6,7 @@
 //! |---|---|
 //! | [`simulation`] | `quadsim.Simulation`: one world stepped from Python |
 //! | [`controller`] | `quadsim.Controller` (a registered controller) and Python callables as controllers |
+//! | [`env`] | the Gymnasium environments' tasks, actions and batched worlds |
 //! | [`observation`] | the observation dicts (the controller's view, the privileged truth) |
 //! | [`airframe`] | the airframe constants as a dict |
 //! | [`scenario_source`] | scenarios from files, built-in names or TOML text; overrides from Python |
@@ -16,6 +17,7 @@ use pyo3::prelude::*;
 
 pub mod airframe;
 pub mod controller;
+pub mod env;
 pub mod error;
 pub mod observation;
 pub mod scenario_source;
@@ -46,6 +48,7 @@ fn _quadsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<simulation::Simulation>()?;
     m.add_class::<controller::Controller>()?;
+    m.add_class::<env::batch::Worlds>()?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(controllers, m)?)?;
     Ok(())

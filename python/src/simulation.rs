@@ -401,6 +401,23 @@ impl Simulation {
         self.world.sim().columns().to_vec()
     }
 
+    /// Each log column's name, SI unit and meaning (what `log.columns.json` holds).
+    fn column_info<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.world
+            .sim()
+            .columns()
+            .iter()
+            .map(|c| {
+                let info = quadsim::log::describe(c);
+                let d = PyDict::new(py);
+                d.set_item("name", info.name)?;
+                d.set_item("unit", info.unit)?;
+                d.set_item("description", info.description)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
     /// The airframe constants the controllers get (SI units).
     #[getter]
     fn airframe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -418,8 +435,8 @@ impl Simulation {
         })
     }
 
-    /// Every logged row as a dict of float64 arrays keyed by the log's column names (with
-    /// units, as `log.csv`). Needs `record=True` (the default).
+    /// Every logged row as a dict of float64 arrays keyed by the column names of `log.csv`'s
+    /// header (`x`, `meas_p`; units in `column_info()`). Needs `record=True` (the default).
     fn log<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
             let rec = self
@@ -436,7 +453,7 @@ impl Simulation {
                 }
             }
             for (name, col) in cols.iter().zip(data) {
-                d.set_item(name, numpy::PyArray1::from_vec(py, col))?;
+                d.set_item(quadsim::log::base_name(name), numpy::PyArray1::from_vec(py, col))?;
             }
             Ok(d)
         })

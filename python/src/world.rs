@@ -5,6 +5,7 @@
 use quadsim::SimError;
 use quadsim::controllers::{Command, ControlInput};
 use quadsim::log::Recording;
+use quadsim::plant::VehicleState;
 use quadsim::runner::{Outcome, RowSink, Simulation, Status, build_plant};
 use quadsim::scenario::{Override, Scenario};
 
@@ -87,6 +88,14 @@ impl World {
     /// Calls `f` with the current observation (`None` once the run has ended).
     pub fn with_input<R>(&mut self, f: impl FnOnce(Option<&ControlInput<'_>>) -> R) -> R {
         self.cell.with_dependent_mut(|_, sim| f(sim.observe().as_ref()))
+    }
+
+    /// Calls `f` with the current observation and the true state it was measured from.
+    pub fn with_input_and_state<R>(&mut self, f: impl FnOnce(Option<&ControlInput<'_>>, &VehicleState) -> R) -> R {
+        self.cell.with_dependent_mut(|_, sim| {
+            let state = *sim.state();
+            f(sim.observe().as_ref(), &state)
+        })
     }
 
     /// Observes, then applies what `decide` answers for that observation (a command, the

@@ -70,6 +70,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "upset_recovery.toml",
         include_str!("../../assets/scenarios/upset_recovery.toml"),
     ),
+    (
+        "waypoints",
+        "waypoints.toml",
+        include_str!("../../assets/scenarios/waypoints.toml"),
+    ),
 ];
 
 /// The `description` of a built-in scenario's TOML text (empty when it has none).

@@ -259,6 +259,11 @@ impl<'s> Simulation<'s> {
         self.sc
     }
 
+    /// Contacts of the vehicle with other bodies so far, in time order.
+    pub fn contacts(&self) -> &[Contact] {
+        &self.contacts
+    }
+
     /// The true faults at the current control instant, privileged (a controller never sees
     /// them): the effective error of each measured channel (in [`crate::faults::SensorChannel`]
     /// order, zero before the first [`Simulation::observe`] of the step), the additive actuator
