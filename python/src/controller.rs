@@ -155,9 +155,6 @@ impl<'py> PyControllerAdapter<'py> {
             }
             out.copy_from_slice(&t);
         }
-        if !cmd.is_finite() {
-            return Err(bad(format!("a non-finite command at t = {} s: {cmd:?}", input.time_s)));
-        }
         Ok((cmd, attitude))
     }
 }

@@ -43,6 +43,13 @@ fn controllers() -> Vec<String> {
         .collect()
 }
 
+/// Panics inside the guard every entry point uses: a test that a Rust panic reaches Python as
+/// `RuntimeError`, never as PyO3's `PanicException`.
+#[pyfunction]
+fn _panic_for_test() -> PyResult<()> {
+    error::guard(|| panic!("a deliberate panic (the test of the panic guard)"))
+}
+
 #[pymodule]
 fn _quadsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -51,5 +58,6 @@ fn _quadsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::batch::Worlds>()?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(controllers, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     Ok(())
 }

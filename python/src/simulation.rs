@@ -261,7 +261,8 @@ impl Simulation {
     /// U4 N m], or a dict with `wrench` or `rotor_speeds` and optionally `attitude` (roll,
     /// pitch, yaw tracked, rad) and `telemetry` (one number per name of its `telemetry_names`).
     /// A controller that raises ends the episode with status `error` and the exception
-    /// propagates. Returns `done`.
+    /// propagates; one that returns a non-finite command ends it with status `error` (the
+    /// simulator's judgement, as on the command line) and `run` returns. Returns `done`.
     #[pyo3(signature = (controller, steps = None))]
     fn run(&mut self, py: Python<'_>, controller: &Bound<'_, PyAny>, steps: Option<u64>) -> PyResult<bool> {
         guard(|| {
@@ -420,8 +421,14 @@ impl Simulation {
 
     /// The airframe constants the controllers get (SI units).
     #[getter]
-    fn airframe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        crate::airframe::airframe_dict(py, self.world.sim().airframe())
+    fn airframe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::airframe::airframe_dict(py, self.world.sim().airframe(), self.dt_s())
+    }
+
+    /// The `hello` message an external controller would get for this episode (protocol
+    /// version 1 and 2 fields), so that a protocol controller can be flown in-process.
+    fn hello<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::airframe::hello(py, self.world.sim().airframe(), self.dt_s())
     }
 
     /// The same metrics as `summary.json` (status, reason, steps, tracking and estimation

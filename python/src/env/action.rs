@@ -51,8 +51,9 @@ pub struct ActionMap {
     hover_rad_s: Vec<f64>,
     speed_range_rad_s: Vec<(f64, f64)>,
     inertia_kg_m2: [f64; 3],
-    /// Rate-loop gain, 1/s: a quarter of the motor's bandwidth 1/tau (the rate loop must be
-    /// slower than the rotors that make its torque), at most a tenth of the control rate.
+    /// Rate-loop gain, 1/s: half the motor's bandwidth 1/tau (the rate loop must be slower than
+    /// the rotors that make its torque; the rate damping 2 wn of `hover.py` with wn = 1/(4 tau)),
+    /// at most a tenth of the control rate.
     rate_gain_per_s: f64,
 }
 
@@ -79,7 +80,7 @@ impl ActionMap {
             .sum();
         let hover = if lift > 0.0 { (weight_n / lift).sqrt() } else { 0.0 };
         let tau = info.motor_time_constant_s();
-        let bandwidth = if tau > 0.0 { 0.25 / tau } else { f64::INFINITY };
+        let bandwidth = if tau > 0.0 { 0.5 / tau } else { f64::INFINITY };
         Self {
             kind,
             weight_n,

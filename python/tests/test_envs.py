@@ -1,0 +1,122 @@
+"""The Gymnasium environments and their vector form."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import quadsim  # noqa: F401  (registers the environments)
+from conftest import URDF
+
+IDS = ["quadsim/Hover-v0", "quadsim/Waypoints-v0", "quadsim/FaultRecovery-v0"]
+
+
+@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("action", ["rotor_speeds", "wrench", "thrust_rates"])
+def test_check_env(env_id, action):
+    env = gym.make(env_id, action=action)
+    with warnings.catch_warnings():
+        # Observations are unbounded (a position error can be anything): Box(-inf, inf).
+        warnings.filterwarnings("ignore", message=".*infinity.*")
+        check_env(env.unwrapped, skip_render_check=True)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_same_seed_same_episode_bit_for_bit(env_id):
+    def episode(seed):
+        env = gym.make(env_id)
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        rng = np.random.default_rng(0)
+        for _ in range(300):
+            obs, r, te, tr, _ = env.step(rng.uniform(-0.2, 0.2, env.action_space.shape).astype(np.float32))
+            out.append(np.append(obs, r))
+            if te or tr:
+                break
+        return out
+
+    a, b, c = episode(3), episode(3), episode(4)
+    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not np.array_equal(a[0], c[0])
+
+
+@pytest.mark.parametrize("urdf", ["x_quad.urdf", "cf2x.urdf", "hex.urdf"])
+def test_zero_action_is_hover_on_every_airframe(urdf):
+    # Action 0 is the hover point of the airframe it flies: started level at the setpoint, the
+    # vehicle stays within a few centimetres for a second (no controller: only the hover speed).
+    env = gym.make("quadsim/Hover-v0", airframe=str(URDF / urdf), offset_m=0.0, tilt_rad=0.0)
+    obs, _ = env.reset(seed=0)
+    for _ in range(400):
+        obs, r, te, tr, info = env.step(np.zeros(env.action_space.shape, np.float32))
+        assert not (te or tr), info
+    assert np.linalg.norm(obs[:3]) < 0.05, obs[:3]
+    assert env.action_space.shape == ((6,) if urdf == "hex.urdf" else (4,))
+
+
+def test_leaving_the_box_terminates_and_time_up_truncates():
+    env = gym.make("quadsim/Hover-v0", action="wrench", episode_s=1.0, offset_m=0.0, tilt_rad=0.0)
+    env.reset(seed=0)
+    # Full thrust: up and out of the 2 m box.
+    for k in range(400):
+        obs, r, te, tr, info = env.step(np.array([1, 0, 0, 0], np.float32))
+        if te or tr:
+            break
+    assert te and not tr and info["status"] == "interrupted", info
+    env.reset(seed=0)
+    for k in range(400):
+        obs, r, te, tr, info = env.step(np.zeros(4, np.float32))
+    assert tr and not te and info["status"] == "completed" and info["time_s"] == pytest.approx(1.0)
+
+
+def test_a_collision_ends_a_waypoints_episode():
+    env = gym.make("quadsim/Waypoints-v0", action="wrench", box_m=50.0)
+    env.reset(seed=0)
+    # Pitch forward hard at full thrust: into the pillars or the ground.
+    for _ in range(4000):
+        obs, r, te, tr, info = env.step(np.array([0.3, 0.0, 0.05, 0.0], np.float32))
+        if te or tr:
+            break
+    assert te and info["status"] == "crashed", info
+
+
+def test_vector_env_steps_worlds_with_next_step_autoreset():
+    n = 8
+    venv = gym.make_vec("quadsim/Hover-v0", num_envs=n, vectorization_mode="vector_entry_point", episode_s=0.1)
+    obs, _ = venv.reset(seed=11)
+    assert obs.shape == (n, 18) and obs.dtype == np.float32
+    single = gym.make("quadsim/Hover-v0", episode_s=0.1)
+    o, _ = single.reset(seed=13)
+    # World i of the vector is seeded with seed + i, as the single environment with that seed.
+    assert np.array_equal(o, obs[2])
+    zeros = np.zeros((n, 4), np.float32)
+    steps = 40  # 0.1 s at 400 Hz
+    for _ in range(steps):
+        obs, r, te, tr, _ = venv.step(zeros)
+    assert tr.all() and not te.any()
+    # The next step resets (reward 0, flags false) and returns the new episodes' first
+    # observations.
+    obs, r, te, tr, _ = venv.step(zeros)
+    assert not tr.any() and np.all(r == 0.0)
+
+
+def test_vector_env_results_do_not_depend_on_the_thread_count():
+    def run(threads):
+        w = quadsim.Worlds("fault_recovery", "hover", 6, seed=2, threads=threads, action="wrench", episode_s=0.5)
+        rng = np.random.default_rng(1)
+        out = []
+        for _ in range(300):
+            out.append(w.step(rng.uniform(-0.1, 0.1, (6, 4)).astype(np.float32)))
+        return out
+
+    a, b = run(1), run(2)
+    for x, y in zip(a, b):
+        for u, v in zip(x, y):
+            assert np.array_equal(u, v)
+
+
+def test_pettingzoo_parallel_env_is_left_for_several_vehicles():
+    # Several vehicles in one world is its own issue; until it lands there is no multi-agent
+    # environment, and the package says so rather than offering independent worlds as agents.
+    assert not hasattr(quadsim.envs, "ParallelEnv")
