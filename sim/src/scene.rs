@@ -254,6 +254,7 @@ impl SceneDescription {
                 .collect(),
             obstacles: sc.world.obstacles.clone(),
             faults: fault_marks(sc),
+            // The fast plant has no ground (it can fall through z = 0).
             ground: sc.plant.kind == crate::scenario::PlantKind::Rigid && sc.plant.rigid.ground,
             video: sc.video.clone(),
         })

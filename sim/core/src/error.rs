@@ -80,6 +80,14 @@ pub enum SimError {
         /// Why.
         source: crate::plant::RigidPlantError,
     },
+    /// The fast plant could not be built from the airframe.
+    #[error("{path}: {source}")]
+    FastPlant {
+        /// The airframe file.
+        path: PathBuf,
+        /// Why.
+        source: crate::plant::FastPlantError,
+    },
     /// Output (a log, its sidecar) could not be written.
     #[error("{path}: cannot write: {source}")]
     Output {
@@ -109,6 +117,7 @@ impl SimError {
                 | SimError::Controller { .. }
                 | SimError::Airframe(_)
                 | SimError::Plant { .. }
+                | SimError::FastPlant { .. }
                 | SimError::RunFile { .. }
         )
     }

@@ -774,7 +774,7 @@ fn check(session: &Session<'_>, name: &str, set: &[String], print: bool) -> Resu
     if let Some(urdf) = sc
         .airframe
         .as_ref()
-        .filter(|_| sc.plant.kind == scenario::PlantKind::Rigid)
+        .filter(|_| matches!(sc.plant.kind, scenario::PlantKind::Rigid | scenario::PlantKind::Fast))
     {
         airframe_warnings(urdf);
     }

@@ -104,11 +104,11 @@ fn run_lines(runs: &[Series<'_>], name: &str, scale: f64, path: &Path) -> Result
     Ok(lines)
 }
 
-/// A figure title's description of a run: the scenario, the airframe file (rigid plant) or
+/// A figure title's description of a run: the scenario, the airframe file (rigid, fast plant) or
 /// `paper plant`, and the seed: `sensor_fault (paper plant, seed 0)`.
 pub fn scenario_title(sc: &Scenario) -> String {
     match &sc.airframe {
-        Some(a) if sc.plant.kind == PlantKind::Rigid => format!(
+        Some(a) if matches!(sc.plant.kind, PlantKind::Rigid | PlantKind::Fast) => format!(
             "{} ({}, seed {})",
             sc.name,
             a.file_name()

@@ -1,10 +1,14 @@
-//! Plants: what the controller flies. The paper's equation (1) now; the rigid-body world is a
-//! second implementation of the same trait.
+//! Plants: what the controller flies. The paper's equation (1); the rigid-body world (a URDF
+//! airframe in rapier, with ground and obstacles); and the fast plant, the same airframe and
+//! force model ([`force_model`]) integrated without rapier and without contacts.
 
+mod fast;
+pub mod force_model;
 pub mod mixer;
 pub(crate) mod paper;
 mod rigid;
 
+pub use fast::{FastPlant, FastPlantError};
 pub use paper::PaperPlant;
 pub use rigid::{RigidPlant, RigidPlantError};
 
@@ -38,10 +42,10 @@ pub struct PlantInput<'a> {
     pub actuator_fault: [f64; 4],
     /// Angular-acceleration disturbance (roll, pitch, yaw), rad/s^2.
     pub disturbance_rad_s2: [f64; 3],
-    /// Wind velocity at the vehicle, world frame, m/s (rigid plant: drag acts on the
+    /// Wind velocity at the vehicle, world frame, m/s (rigid and fast plants: drag acts on the
     /// air-relative velocity).
     pub wind_m_s: [f64; 3],
-    /// Rotor faults, one per rotor (empty: all healthy). Rigid plant only.
+    /// Rotor faults, one per rotor (empty: all healthy). Rigid and fast plants only.
     pub rotors: &'a [crate::faults::RotorCondition],
 }
 
@@ -78,7 +82,7 @@ pub struct ObstaclePose {
 
 /// A vehicle model stepped by the runner.
 pub trait Plant {
-    /// Short name (`paper`, `rigid`).
+    /// Short name (`paper`, `rigid`, `fast`).
     fn name(&self) -> &str;
     /// Current true state.
     fn state(&self) -> VehicleState;

@@ -26,7 +26,7 @@ pub use sink::RowSink;
 use crate::error::SimError;
 use crate::log::{CsvLog, Recording};
 use crate::metrics::Metrics;
-use crate::plant::{Contact, PaperPlant, Plant, RigidPlant};
+use crate::plant::{Contact, FastPlant, PaperPlant, Plant, RigidPlant};
 use crate::scenario::{PlantKind, Scenario};
 
 /// How a run ended.
@@ -158,7 +158,7 @@ pub struct BuiltPlant {
     /// The plant.
     pub plant: Box<dyn Plant>,
     /// Airframe constants for the controller (`[vehicle]` with the '+' rotors of eq. (2) on the
-    /// paper plant, from the URDF and the mixer on the rigid plant).
+    /// paper plant, from the URDF and the mixer on the rigid and the fast plant).
     pub info: AirframeInfo,
     /// Ticks per second of `Plant::step` (the control rate on the paper plant).
     pub physics_hz: f64,
@@ -174,7 +174,25 @@ impl std::fmt::Debug for BuiltPlant {
     }
 }
 
-/// Builds the plant a scenario asks for (loading its airframe for the rigid plant).
+/// Loads the scenario's airframe (rigid and fast plants) and checks its rotor faults against
+/// its rotor count.
+fn load_airframe(scenario: &Scenario) -> Result<(std::path::PathBuf, crate::airframe::Airframe), SimError> {
+    let path = scenario.airframe.clone().unwrap_or_default();
+    let af = crate::airframe::load(&path)?;
+    scenario
+        .faults
+        .validate(Some(af.rotors.len()))
+        .map_err(|crate::check::Invalid { key, reason }| {
+            SimError::Scenario(crate::ScenarioError::Key {
+                path: scenario.source.clone(),
+                key,
+                reason,
+            })
+        })?;
+    Ok((path, af))
+}
+
+/// Builds the plant a scenario asks for (loading its airframe for the rigid and fast plants).
 pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
     match scenario.plant.kind {
         PlantKind::Paper => Ok(BuiltPlant {
@@ -182,19 +200,29 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
             info: scenario.vehicle.clone().with_plus_rotors(),
             physics_hz: scenario.rates.control_hz,
         }),
+        PlantKind::Fast => {
+            let (path, af) = load_airframe(scenario)?;
+            let physics_hz = scenario.rates.rigid_physics_hz();
+            let mut plant = FastPlant::new(
+                &af,
+                &scenario.plant.rigid,
+                &scenario.initial,
+                scenario.vehicle.gravity_m_s2,
+                1.0 / physics_hz,
+            )
+            .map_err(|source| SimError::FastPlant { path, source })?;
+            if scenario.plant.rigid.start_at_hover_speed {
+                plant.start_at_hover_speed(scenario.vehicle.gravity_m_s2);
+            }
+            let info = plant.controller_info().clone();
+            Ok(BuiltPlant {
+                plant: Box::new(plant),
+                info,
+                physics_hz,
+            })
+        }
         PlantKind::Rigid => {
-            let path = scenario.airframe.clone().unwrap_or_default();
-            let af = crate::airframe::load(&path)?;
-            scenario
-                .faults
-                .validate(Some(af.rotors.len()))
-                .map_err(|crate::check::Invalid { key, reason }| {
-                    SimError::Scenario(crate::ScenarioError::Key {
-                        path: scenario.source.clone(),
-                        key,
-                        reason,
-                    })
-                })?;
+            let (path, af) = load_airframe(scenario)?;
             let physics_hz = scenario.rates.rigid_physics_hz();
             let mut plant = RigidPlant::new(
                 &af,
@@ -206,11 +234,7 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
             )
             .map_err(|e| plant_error(scenario, &path, e))?;
             if scenario.plant.rigid.start_at_hover_speed {
-                let mut w = vec![0.0; af.rotors.len()];
-                plant
-                    .mixer()
-                    .mix([af.mass_kg * scenario.vehicle.gravity_m_s2, 0.0, 0.0, 0.0], &mut w);
-                plant.set_rotor_speeds(&w);
+                plant.start_at_hover_speed(scenario.vehicle.gravity_m_s2);
             }
             let info = plant.controller_info().clone();
             Ok(BuiltPlant {

@@ -204,6 +204,7 @@ impl<'s> Simulation<'s> {
             contacts: Vec::new(),
             row: vec![0.0; columns.len()],
             telemetry: vec![0.0; n_telemetry],
+            // The fast plant has no ground or obstacles to crash into (divergence still applies).
             judge_crashes: sc.world.crash.enabled && sc.plant.kind == PlantKind::Rigid,
             ended: None,
             columns_sent: false,

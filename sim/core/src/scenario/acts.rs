@@ -25,7 +25,7 @@ pub(super) fn check(s: &Scenario) -> Check {
     }
     match s.plant.kind {
         PlantKind::Paper => paper_only(s),
-        PlantKind::Rigid => {
+        PlantKind::Rigid | PlantKind::Fast => {
             let p = r.rigid_physics_hz();
             if !(p.is_finite() && p > 0.0) {
                 return fail("rates.physics_hz", format!("must be a positive number, got {p}"));
@@ -50,6 +50,9 @@ pub(super) fn check(s: &Scenario) -> Check {
                     "rates.physics_hz",
                     format!("{m} physics ticks per control step is more than {MAX_TICKS_PER_CONTROL}"),
                 );
+            }
+            if s.plant.kind == PlantKind::Fast {
+                fast_only(s)?;
             }
             rigid_only(s)
         }
@@ -83,7 +86,20 @@ fn paper_only(s: &Scenario) -> Check {
     Ok(())
 }
 
-/// Keys of the paper plant that the rigid plant does not read.
+/// Keys of the rigid-body world's ground that the fast plant (no world) does not read.
+fn fast_only(s: &Scenario) -> Check {
+    let d = RigidPlantConfig::default();
+    let why = "the fast plant (plant.kind = \"fast\") has no ground; set plant.kind = \"rigid\"";
+    if s.plant.rigid.ground_friction != d.ground_friction {
+        return fail("plant.rigid.ground_friction", why);
+    }
+    if s.plant.rigid.ground_restitution != d.ground_restitution {
+        return fail("plant.rigid.ground_restitution", why);
+    }
+    Ok(())
+}
+
+/// Keys of the paper plant that the rigid and the fast plant do not read.
 fn rigid_only(s: &Scenario) -> Check {
     let paper = AirframeInfo::default();
     let v = &s.vehicle;

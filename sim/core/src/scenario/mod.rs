@@ -134,8 +134,15 @@ pub enum PlantKind {
     /// The paper's equation (1), integrated with RK4 at the control step.
     #[default]
     Paper,
-    /// A URDF airframe flying as a rapier rigid body, per-rotor forces (`airframe` key).
+    /// A URDF airframe flying as a rapier rigid body, per-rotor forces (`airframe` key), with
+    /// the ground and the obstacles of `[world]`.
     Rigid,
+    /// The rigid plant's airframe and force model (`airframe` key, the force options of
+    /// `[plant.rigid]`, at `rates.physics_hz`) integrated without rapier, for throughput: no
+    /// world, so no ground (the vehicle falls through z = 0; the divergence checks still apply)
+    /// and no contacts (`world.obstacles` is refused, crashes are not judged). Agrees with the
+    /// rigid plant when nothing touches.
+    Fast,
 }
 
 /// `[plant]`.
@@ -144,7 +151,8 @@ pub enum PlantKind {
 pub struct PlantConfig {
     /// Plant kind.
     pub kind: PlantKind,
-    /// Options of the rigid plant.
+    /// Options of the rigid plant (the fast plant reads the force options: drag and
+    /// `start_at_hover_speed`).
     pub rigid: RigidPlantConfig,
 }
 
@@ -152,11 +160,12 @@ pub struct PlantConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct RigidPlantConfig {
-    /// A ground plane at z = 0.
+    /// A ground plane at z = 0 (rigid plant; the fast plant has none).
     pub ground: bool,
-    /// Coulomb friction coefficient of the ground, dimensionless.
+    /// Coulomb friction coefficient of the ground, dimensionless (rigid plant).
     pub ground_friction: f64,
-    /// Restitution coefficient of the ground, dimensionless (0: no bounce, 1: elastic).
+    /// Restitution coefficient of the ground, dimensionless (0: no bounce, 1: elastic; rigid
+    /// plant).
     pub ground_restitution: f64,
     /// Body drag coefficient Cd, dimensionless (quadratic drag `0.5 rho Cd A |v| v` per body axis).
     pub drag_coefficient: f64,
@@ -189,7 +198,7 @@ pub struct Rates {
     /// Control rate, Hz (the paper: Ts = 0.0025 s, 400 Hz). The paper plant integrates at this
     /// rate too.
     pub control_hz: f64,
-    /// Physics rate of the rigid plant, Hz: an integer multiple of `control_hz`, so that every
+    /// Physics rate of the rigid and the fast plant, Hz: an integer multiple of `control_hz`, so that every
     /// control step lasts the same whole number of physics ticks. Default: the smallest multiple
     /// of `control_hz` that is at least [`Rates::MIN_DEFAULT_PHYSICS_HZ`] (800 Hz at 400 Hz).
     /// The paper plant integrates at the control rate: setting it there is an error.
@@ -200,7 +209,7 @@ impl Rates {
     /// The default physics rate is the smallest multiple of the control rate at or above this, Hz.
     pub const MIN_DEFAULT_PHYSICS_HZ: f64 = 800.0;
 
-    /// The physics rate of the rigid plant, Hz (see [`Rates::physics_hz`]).
+    /// The physics rate of the rigid and the fast plant, Hz (see [`Rates::physics_hz`]).
     pub fn rigid_physics_hz(&self) -> f64 {
         self.physics_hz.unwrap_or_else(|| {
             let m = (Self::MIN_DEFAULT_PHYSICS_HZ / self.control_hz).ceil().max(1.0);

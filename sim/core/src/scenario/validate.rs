@@ -12,7 +12,7 @@ use crate::limits as lim;
 /// with its key.
 fn tick_rate(s: &Scenario) -> (&'static str, f64) {
     match s.plant.kind {
-        PlantKind::Rigid => ("rates.physics_hz", s.rates.rigid_physics_hz()),
+        PlantKind::Rigid | PlantKind::Fast => ("rates.physics_hz", s.rates.rigid_physics_hz()),
         PlantKind::Paper => ("rates.control_hz", s.rates.control_hz),
     }
 }
@@ -56,9 +56,14 @@ fn run_length(s: &Scenario) -> Checked {
 
 fn rigid_plant(s: &Scenario) -> Checked {
     if s.airframe.is_none() {
+        let kind = if s.plant.kind == PlantKind::Fast {
+            "fast"
+        } else {
+            "rigid"
+        };
         return Err(Invalid::new(
             "airframe",
-            "required when plant.kind = \"rigid\" (a URDF file)",
+            format!("required when plant.kind = \"{kind}\" (a URDF file)"),
         ));
     }
     let r = &s.plant.rigid;
@@ -179,6 +184,13 @@ pub fn video_fps(key: &str, fps: u32) -> Checked {
 }
 
 fn needs_rigid(s: &Scenario) -> Checked {
+    if s.plant.kind == PlantKind::Fast && !s.world.obstacles.is_empty() {
+        return Err(Invalid::new(
+            "world.obstacles",
+            "the fast plant (plant.kind = \"fast\") has no contacts: it would fly through obstacles; \
+             remove them or set plant.kind = \"rigid\"",
+        ));
+    }
     if s.plant.kind != PlantKind::Paper {
         return Ok(());
     }
@@ -211,14 +223,14 @@ fn controller(s: &Scenario) -> Checked {
 pub fn validate(s: &Scenario) -> Checked {
     run_length(s)?;
     super::acts::check(s)?;
-    if s.plant.kind == PlantKind::Rigid {
+    if matches!(s.plant.kind, PlantKind::Rigid | PlantKind::Fast) {
         rigid_plant(s)?;
     }
     vehicle(s)?;
     initial_and_reference(s)?;
     // The rigid plant's rotor count is known once its airframe is loaded (checked again then).
     let rotors = match s.plant.kind {
-        PlantKind::Rigid => crate::faults::RotorCount::Unknown,
+        PlantKind::Rigid | PlantKind::Fast => crate::faults::RotorCount::Unknown,
         PlantKind::Paper => crate::faults::RotorCount::PaperPlant,
     };
     s.faults.validate_for(rotors)?;

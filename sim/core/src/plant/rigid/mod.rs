@@ -1,26 +1,26 @@
 //! The rigid-body plant: a URDF airframe flying as one rapier (f64) rigid body, driven by
 //! per-rotor thrust and drag torque with first-order motor dynamics.
 //!
-//! Per physics tick: command -> mixer (wrench to rotor speeds, or rotor speeds directly) ->
-//! motor lag -> rotor thrusts at their positions, reaction torques, rotor gyroscopic torques,
-//! body drag from the air-relative velocity, the paper's additive actuator faults as a body
-//! wrench, the angular-acceleration disturbance as `I d` -> one rapier step. Gravity is -Z
-//! (world Z up). rapier stays inside this module; the rest of the simulator sees arrays.
+//! Per physics tick: the wrench of the shared force model ([`super::force_model`]: mixer, motor
+//! lag, rotor thrusts at their positions, reaction torques, rotor gyroscopic torques, body drag
+//! from the air-relative velocity, the paper's additive actuator faults as a body wrench, the
+//! angular-acceleration disturbance as `I d`) -> one rapier step. Gravity is -Z (world Z up).
+//! rapier stays inside this module; the rest of the simulator sees arrays.
 
 mod convert;
 mod obstacles;
 mod shapes;
 
-use quadsim_controllers::{AirframeInfo, Command, InputLimits};
+use quadsim_controllers::AirframeInfo;
 use rapier3d_f64::prelude::*;
 
-use super::mixer::{Mixer, RotorSpec};
+use super::force_model::{ForceModel, ForceModelError};
+use super::mixer::Mixer;
 use super::{Applied, Contact, ObstaclePose, Plant, PlantInput, VehicleState};
-use crate::airframe::{Airframe, Rotor};
+use crate::airframe::Airframe;
 use crate::scenario::{InitialState, RigidPlantConfig};
 use crate::world::WorldConfig;
 use convert::{arr3, na_vec3, rotation_zyx, unit_quat, vec3};
-use nalgebra::Vector3;
 use quadsim_controllers::frames;
 
 /// The plant could not be built from the airframe.
@@ -43,22 +43,21 @@ pub enum RigidPlantError {
     },
 }
 
+impl From<ForceModelError> for RigidPlantError {
+    fn from(e: ForceModelError) -> Self {
+        match e {
+            ForceModelError::Mixer(m) => Self::Mixer(m),
+            ForceModelError::Shape(s) => Self::Shape(s),
+        }
+    }
+}
+
 /// One quadrotor in a rapier world.
 pub struct RigidPlant {
     world: PhysicsWorld,
     body: RigidBodyHandle,
-    rotors: Vec<Rotor>,
-    /// Rotor positions relative to the centre of mass, body frame, m.
-    arms_m: Vec<[f64; 3]>,
-    com_m: [f64; 3],
-    mixer: Mixer,
-    commanded: Vec<f64>,
-    speeds: Vec<f64>,
-    mass_kg: f64,
-    inertia_kg_m2: [[f64; 3]; 3],
-    /// 0.5 rho Cd A per body axis, kg/m.
-    drag_k: [f64; 3],
-    info: AirframeInfo,
+    /// Rotors, motors and drag (shared with the fast plant).
+    model: ForceModel,
     applied: Applied,
     /// The vehicle's colliders, and the names of the others.
     own_colliders: Vec<ColliderHandle>,
@@ -71,23 +70,16 @@ pub struct RigidPlant {
     /// No step taken yet: contacts found in the first step were there from the start (a
     /// vehicle resting on the ground touches it, it does not collide with it).
     first_step: bool,
-    /// Speeds held by stuck rotors (captured at the onset).
-    stuck_hold: Vec<Option<f64>>,
     specific_force_m_s2: [f64; 3],
 }
 
 impl std::fmt::Debug for RigidPlant {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("RigidPlant")
-            .field("rotors", &self.rotors.len())
-            .field("com_m", &self.com_m)
+            .field("rotors", &self.model.rotor_count())
+            .field("com_m", &self.model.com_m())
             .finish_non_exhaustive()
     }
-}
-
-fn mean(values: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
-    if n == 0 { 0.0 } else { s / n as f64 }
 }
 
 impl RigidPlant {
@@ -101,12 +93,7 @@ impl RigidPlant {
         gravity_m_s2: f64,
         physics_dt_s: f64,
     ) -> Result<Self, RigidPlantError> {
-        let specs: Vec<RotorSpec> = af
-            .rotors
-            .iter()
-            .map(|r| RotorSpec::from_airframe(r, af.com_m))
-            .collect();
-        let mixer = Mixer::new(&specs)?;
+        let model = ForceModel::new(af, cfg, gravity_m_s2)?;
         let mut world = PhysicsWorld {
             gravity: Vector::new(0.0, 0.0, -gravity_m_s2),
             ..Default::default()
@@ -132,13 +119,9 @@ impl RigidPlant {
             .build();
         let body = world.bodies.insert(rb);
         let colliders = shapes::colliders(af).map_err(RigidPlantError::Shape)?;
-        let mut extent = [0.0f64; 3];
         let mut lowest_m = f64::INFINITY;
         let mut own_colliders = Vec::new();
-        for (collider, half) in colliders {
-            for k in 0..3 {
-                extent[k] = extent[k].max(half[k]);
-            }
+        for (collider, _half) in colliders {
             let h = world.colliders.insert_with_parent(collider, body, &mut world.bodies);
             lowest_m = lowest_m.min(world.colliders[h].compute_aabb().mins.z);
             own_colliders.push(h);
@@ -167,67 +150,11 @@ impl RigidPlant {
         names.extend(inserted.names);
         let mut obstacle_poses = Vec::new();
         obstacles::poses(&world, &inserted.dynamic, &mut obstacle_poses);
-        // Frontal areas of the collision bounding box (full sides 2 x half extents).
-        let area = cfg.drag_area_m2.unwrap_or([
-            4.0 * extent[1] * extent[2],
-            4.0 * extent[0] * extent[2],
-            4.0 * extent[0] * extent[1],
-        ]);
-        let drag_k = area.map(|a| 0.5 * cfg.air_density_kg_m3 * cfg.drag_coefficient * a);
-
-        let torque = mixer.torque_limits_nm();
-        let arms: Vec<[f64; 3]> = specs.iter().map(|s| s.position_m).collect();
-        let info = AirframeInfo {
-            mass_kg: af.mass_kg,
-            inertia_kg_m2: [i[0][0], i[1][1], i[2][2]],
-            arm_length_m: mean(arms.iter().map(|r| r[0].hypot(r[1]))),
-            thrust_coeff_n_s2: mean(af.rotors.iter().map(|r| r.thrust_coeff_n_s2)),
-            drag_coeff_nm_s2: mean(af.rotors.iter().map(|r| r.torque_coeff_nm_s2)),
-            rotor_inertia_kg_m2: mean(af.rotors.iter().map(|r| r.inertia_kg_m2)),
-            gravity_m_s2,
-            limits: InputLimits {
-                u1_min_n: 0.0,
-                u1_max_n: mixer.max_thrust_n(),
-                u2_max_nm: torque[0],
-                u3_max_nm: torque[1],
-                u4_max_nm: torque[2],
-            },
-            rotors: af
-                .rotors
-                .iter()
-                .zip(&specs)
-                .map(|(r, s)| quadsim_controllers::RotorInfo {
-                    position_m: s.position_m,
-                    axis: normalised(s.axis),
-                    spin_sign: s.spin_sign,
-                    thrust_coeff_n_s2: r.thrust_coeff_n_s2,
-                    torque_coeff_nm_s2: r.torque_coeff_nm_s2,
-                    min_speed_rad_s: r.min_speed_rad_s,
-                    max_speed_rad_s: r.max_speed_rad_s,
-                    time_constant_s: r.time_constant_s,
-                    inertia_kg_m2: r.inertia_kg_m2,
-                })
-                .collect(),
-            actuation: quadsim_controllers::types::Actuation::Rotors,
-        };
-        let n = af.rotors.len();
         let plant = Self {
             world,
             body,
-            rotors: af.rotors.clone(),
-            arms_m: arms,
-            com_m: af.com_m,
-            mixer,
-            commanded: vec![0.0; n],
-            speeds: vec![0.0; n],
-            mass_kg: af.mass_kg,
-            inertia_kg_m2: i,
-            drag_k,
-            info,
-            applied: Applied {
-                wrench: [0.0; 4],
-                rotor_speeds_rad_s: vec![0.0; n],
-            },
+            applied: model.initial_applied(),
+            model,
             own_colliders,
             names,
             touching: Vec::new(),
@@ -235,7 +162,6 @@ impl RigidPlant {
             dynamic_obstacles: inserted.dynamic,
             obstacle_poses,
             first_step: true,
-            stuck_hold: vec![None; n],
             specific_force_m_s2: [0.0, 0.0, gravity_m_s2],
         };
         Ok(plant)
@@ -244,20 +170,22 @@ impl RigidPlant {
     /// The constants a model-based controller gets for this airframe: mass, the diagonal of
     /// the inertia, mean rotor coefficients and arm length, and input limits from the mixer.
     pub fn controller_info(&self) -> &AirframeInfo {
-        &self.info
+        self.model.info()
     }
 
     /// Sets the rotor speeds (rad/s) directly, e.g. to start in hover.
     pub fn set_rotor_speeds(&mut self, speeds: &[f64]) {
-        for (w, (s, r)) in self.speeds.iter_mut().zip(speeds.iter().zip(&self.rotors)) {
-            *w = s.clamp(r.min_speed_rad_s, r.max_speed_rad_s);
-        }
-        self.commanded.copy_from_slice(&self.speeds);
+        self.model.set_rotor_speeds(speeds);
+    }
+
+    /// Starts every rotor at the speed that carries the weight (gravity `gravity_m_s2`, m/s^2).
+    pub fn start_at_hover_speed(&mut self, gravity_m_s2: f64) {
+        self.model.start_at_hover_speed(gravity_m_s2);
     }
 
     /// The mixer of this airframe.
     pub fn mixer(&self) -> &Mixer {
-        &self.mixer
+        self.model.mixer()
     }
 
     /// Records the colliders that began touching the vehicle in the last step.
@@ -295,11 +223,6 @@ impl RigidPlant {
         self.touching = now;
         self.first_step = false;
     }
-
-    fn body_inertia_times(&self, v: [f64; 3]) -> [f64; 3] {
-        let i = &self.inertia_kg_m2;
-        std::array::from_fn(|r| i[r][0] * v[0] + i[r][1] * v[1] + i[r][2] * v[2])
-    }
 }
 
 impl Plant for RigidPlant {
@@ -326,71 +249,21 @@ impl Plant for RigidPlant {
     }
 
     fn rotor_count(&self) -> usize {
-        self.rotors.len()
+        self.model.rotor_count()
     }
 
     fn step(&mut self, input: &PlantInput<'_>, dt_s: f64) {
-        match input.command {
-            Command::Wrench(u) => {
-                self.mixer.mix(*u, &mut self.commanded);
-            }
-            Command::RotorSpeeds(w) => {
-                for (c, (s, r)) in self.commanded.iter_mut().zip(w.iter().zip(&self.rotors)) {
-                    *c = s.clamp(r.min_speed_rad_s, r.max_speed_rad_s);
-                }
-            }
-        }
+        self.model.command(input.command);
         let rb = &self.world.bodies[self.body];
         let q = *rb.rotation();
         let origin = rb.translation();
         let omega_body = arr3(q.inverse() * rb.angvel());
         let v_before = rb.linvel();
         let v_body = arr3(q.inverse() * (v_before - vec3(input.wind_m_s)));
+        let wrench = self.model.body_wrench(input, omega_body, v_body, dt_s);
+        let (force_body, torque_body) = (wrench.force_n, wrench.torque_nm);
 
-        let mut force_body = [0.0; 3];
-        let mut torque_body = [0.0; 3];
-        let mut momentum = [0.0; 3];
-        for (k, r) in self.rotors.iter().enumerate() {
-            let cond = input.rotors.get(k).copied().unwrap_or_default();
-            let target = match cond.stuck {
-                Some(Some(w)) => w,
-                Some(None) => *self.stuck_hold[k].get_or_insert(self.speeds[k]),
-                None => {
-                    self.stuck_hold[k] = None;
-                    self.commanded[k]
-                }
-            };
-            // First-order motor lag, exact for a held command over the tick.
-            let tau = cond.time_constant_s.unwrap_or(r.time_constant_s);
-            let alpha = if tau > 0.0 { 1.0 - (-dt_s / tau).exp() } else { 1.0 };
-            let w_old = self.speeds[k];
-            let w = (w_old + alpha * (target - w_old)).clamp(r.min_speed_rad_s, r.max_speed_rad_s);
-            self.speeds[k] = w;
-            let thrust = cond.effectiveness * r.thrust_coeff_n_s2 * w * w;
-            let f = r.axis.map(|a| thrust * a);
-            let arm = self.arms_m[k];
-            let t = Vector3::from(arm).cross(&Vector3::from(f));
-            let drag = cond.effectiveness * r.spin.reaction_sign() * r.torque_coeff_nm_s2 * w * w;
-            // Reaction to the rotor's angular acceleration, and its angular momentum.
-            let spin = r.spin.rotation_sign();
-            let accel_reaction = -r.inertia_kg_m2 * spin * (w - w_old) / dt_s;
-            for j in 0..3 {
-                force_body[j] += f[j];
-                torque_body[j] += t[j] + (drag + accel_reaction) * r.axis[j];
-                momentum[j] += r.inertia_kg_m2 * spin * w * r.axis[j];
-            }
-        }
-        let gyro = Vector3::from(momentum).cross(&Vector3::from(omega_body));
-        let fault = input.actuator_fault;
-        let disturbance = self.body_inertia_times(input.disturbance_rad_s2);
-        for j in 0..3 {
-            torque_body[j] += gyro[j] + fault[1 + j] + disturbance[j];
-            // Quadratic body drag from the air-relative velocity.
-            force_body[j] -= self.drag_k[j] * v_body[j].abs() * v_body[j];
-        }
-        force_body[2] += self.mass_kg * fault[0];
-
-        let com_world = origin + q * vec3(self.com_m);
+        let com_world = origin + q * vec3(self.model.com_m());
         let rb = &mut self.world.bodies[self.body];
         rb.reset_forces(false);
         rb.reset_torques(false);
@@ -403,8 +276,7 @@ impl Plant for RigidPlant {
         let accel = (rb.linvel() - v_before) / dt_s - self.world.gravity;
         self.specific_force_m_s2 = arr3(rb.rotation().inverse() * accel);
 
-        self.applied.wrench = self.mixer.wrench(&self.speeds);
-        self.applied.rotor_speeds_rad_s.copy_from_slice(&self.speeds);
+        self.model.record(&mut self.applied);
     }
 
     fn applied(&self) -> &Applied {
@@ -418,10 +290,4 @@ impl Plant for RigidPlant {
     fn obstacle_poses(&self) -> &[ObstaclePose] {
         &self.obstacle_poses
     }
-}
-
-/// `v` scaled to unit length (unchanged when zero).
-fn normalised(v: [f64; 3]) -> [f64; 3] {
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if n > 0.0 { v.map(|x| x / n) } else { v }
 }
