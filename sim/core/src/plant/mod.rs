@@ -3,6 +3,8 @@
 //! force model ([`force_model`]) integrated without rapier and without contacts.
 
 mod fast;
+#[cfg(test)]
+mod fast_tests;
 pub mod force_model;
 pub mod mixer;
 pub(crate) mod paper;
