@@ -197,12 +197,12 @@ pub const BOUNDS: &[Bound] = &[
 pub const RULES: &[(&str, &str)] = &[
     (
         "duration",
-        "duration x tick rate (rates.physics_hz on the rigid plant, rates.control_hz on the paper plant) \
+        "duration x tick rate (rates.physics_hz on the rigid and fast plants, rates.control_hz on the paper plant) \
          at most MAX_TICKS = 1e8 ticks",
     ),
     (
         "rates.physics_hz",
-        "an integer multiple of rates.control_hz; rigid plant only",
+        "an integer multiple of rates.control_hz; rigid and fast plants only",
     ),
     ("vehicle.limits.u1_min_n", "at most vehicle.limits.u1_max_n"),
     ("metrics.window_s", "start < end"),
