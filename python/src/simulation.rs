@@ -58,9 +58,15 @@ impl Simulation {
     }
 
     fn check_signals(&mut self, py: Python<'_>, k: u64) -> PyResult<()> {
-        if k.is_multiple_of(SIGNAL_CHECK_STEPS)
-            && let Err(e) = py.check_signals()
-        {
+        if k.is_multiple_of(SIGNAL_CHECK_STEPS) {
+            self.interrupt_on_signal(py)?;
+        }
+        Ok(())
+    }
+
+    /// Ends the episode as interrupted if a signal handler raised (Ctrl-C).
+    fn interrupt_on_signal(&mut self, py: Python<'_>) -> PyResult<()> {
+        if let Err(e) = py.check_signals() {
             let t = self.world.sim().time_s();
             self.world
                 .end(Status::Interrupted, format!("interrupted at t = {t:.3} s"))
@@ -68,6 +74,41 @@ impl Simulation {
             return Err(e);
         }
         Ok(())
+    }
+
+    /// Up to `steps` control steps of `one`, in chunks of [`SIGNAL_CHECK_STEPS`] run with the
+    /// GIL released (other Python threads run meanwhile), the signal handlers run between
+    /// chunks. A short call keeps the GIL: releasing it costs more than a few steps. Returns
+    /// `done`.
+    fn stepped<F>(&mut self, py: Python<'_>, steps: u64, mut one: F) -> PyResult<bool>
+    where
+        F: FnMut(&mut World) -> Result<(), quadsim::SimError> + Send,
+    {
+        let mut left = steps;
+        while left > 0 && !self.world.is_done() {
+            let n = left.min(SIGNAL_CHECK_STEPS);
+            let world = &mut self.world;
+            let mut chunk = || {
+                for _ in 0..n {
+                    if world.is_done() {
+                        break;
+                    }
+                    one(world)?;
+                }
+                Ok(())
+            };
+            if n < SIGNAL_CHECK_STEPS {
+                chunk()
+            } else {
+                py.detach(chunk)
+            }
+            .map_err(sim_error)?;
+            left -= n;
+            if n == SIGNAL_CHECK_STEPS {
+                self.interrupt_on_signal(py)?;
+            }
+        }
+        Ok(self.world.is_done())
     }
 
     fn report(&self) -> RunReport {
@@ -90,10 +131,7 @@ impl Simulation {
                 sim.steps().0,
                 Default::default(),
                 Vec::new(),
-                match sc.plant.kind {
-                    quadsim::scenario::PlantKind::Paper => "paper".into(),
-                    _ => "rigid".into(),
-                },
+                sim.plant_name().to_string(),
             ),
         };
         RunReport {
@@ -240,18 +278,12 @@ impl Simulation {
         guard(|| {
             let cmd = command(wrench, rotor_speeds, self.world.sim().airframe().rotor_count())?;
             self.ensure_telemetry(&[])?;
-            for k in 1..=steps {
-                if self.world.is_done() {
-                    break;
-                }
+            self.stepped(py, steps, |world| {
                 let c = cmd.clone();
-                self.world
+                world
                     .step_with(&mut [], |_, _| Ok::<_, std::convert::Infallible>((c, None)))
-                    .map_err(sim_error)?
-                    .unwrap_or_else(|e| match e {});
-                self.check_signals(py, k)?;
-            }
-            Ok(self.world.is_done())
+                    .map(|r| r.unwrap_or_else(|e| match e {}))
+            })
         })
     }
 
@@ -272,20 +304,13 @@ impl Simulation {
                 self.ensure_telemetry(&names)?;
                 self.controller_name = c.name();
                 let mut telemetry = vec![0.0; names.len()];
-                for k in 1..=steps {
-                    if self.world.is_done() {
-                        break;
+                let c: &mut Controller = &mut c;
+                return self.stepped(py, steps, |world| {
+                    match world.step_with(&mut telemetry, |input, out| c.decide(input, out))? {
+                        Ok(()) => Ok(()),
+                        Err(reason) => world.end(Status::Error, reason),
                     }
-                    let r = self
-                        .world
-                        .step_with(&mut telemetry, |input, out| c.decide(input, out))
-                        .map_err(sim_error)?;
-                    if let Err(reason) = r {
-                        self.world.end(Status::Error, reason).map_err(sim_error)?;
-                    }
-                    self.check_signals(py, k)?;
-                }
-                return Ok(self.world.is_done());
+                });
             }
             let mut adapter = PyControllerAdapter::new(controller)?;
             self.ensure_telemetry(&adapter.telemetry_names)?;
@@ -470,10 +495,7 @@ impl Simulation {
         format!(
             "Simulation(scenario={:?}, plant={:?}, t={:.3} s, status={})",
             self.world.scenario().name,
-            match self.world.scenario().plant.kind {
-                quadsim::scenario::PlantKind::Paper => "paper",
-                _ => "rigid",
-            },
+            self.world.sim().plant_name(),
             self.world.sim().time_s(),
             self.status()
         )

@@ -120,3 +120,37 @@ def test_pettingzoo_parallel_env_is_left_for_several_vehicles():
     # Several vehicles in one world is its own issue; until it lands there is no multi-agent
     # environment, and the package says so rather than offering independent worlds as agents.
     assert not hasattr(quadsim.envs, "ParallelEnv")
+
+
+@pytest.mark.parametrize("env_id", ["quadsim/Hover-v0", "quadsim/FaultRecovery-v0"])
+def test_the_fast_plant_flies_the_same_episode_as_the_rigid_plant(env_id):
+    # The contact-free plant is the rigid plant's force model without rapier: until something
+    # touches, the two agree to rounding (bound: a millimetre, and 1e-3 on the rotation
+    # matrix's entries, about 0.06 deg). Random actions may put the vehicle on the ground:
+    # there the rigid episode ends crashed and the fast vehicle falls on through z = 0.
+    def episode(plant):
+        env = gym.make(env_id, plant=plant, episode_s=2.0)
+        obs, _ = env.reset(seed=5)
+        out = [obs]
+        rng = np.random.default_rng(2)
+        while True:
+            obs, r, te, tr, info = env.step(rng.uniform(-0.3, 0.3, env.action_space.shape).astype(np.float32))
+            out.append(obs)
+            if te or tr:
+                return np.array(out), info["status"]
+
+    rigid, status_r = episode("rigid")
+    fast, status_f = episode("fast")
+    n = min(len(rigid), len(fast))
+    if status_r == "crashed":
+        n -= 1  # the contact step itself
+    else:
+        assert rigid.shape == fast.shape and status_r == status_f
+    assert n > 100 and status_f != "crashed"
+    assert np.abs(rigid[:n, :3] - fast[:n, :3]).max() < 1e-3  # position error, m
+    assert np.abs(rigid[:n, 6:15] - fast[:n, 6:15]).max() < 1e-3  # rotation matrix entries
+
+
+def test_the_waypoints_task_refuses_the_fast_plant():
+    with pytest.raises(ValueError, match=r"waypoints.toml: key `world.obstacles`: the fast plant"):
+        gym.make("quadsim/Waypoints-v0", plant="fast").reset(seed=0)

@@ -108,7 +108,7 @@ class HoverFromProtocol:
 
 @pytest.mark.parametrize("urdf", ["x_quad.urdf", "cf2x.urdf"])
 def test_a_python_controller_in_process_and_over_the_protocol_fly_the_same_trajectory(urdf):
-    overrides = [f"airframe={URDF / urdf}", "duration=2", "reference.initial.position_m=[0.5, -0.3, 1.2]"]
+    overrides = [f"airframe={URDF / urdf}", "duration=5", "reference.initial.position_m=[0.5, -0.3, 1.2]"]
     a = quadsim.Simulation("hover", overrides)
     a.run(HoverFromProtocol(a))
     script = REPO / "assets/controllers/hover.py"
@@ -125,7 +125,7 @@ def test_a_python_controller_in_process_and_over_the_protocol_fly_the_same_traje
 
 def test_same_seed_same_observations_bit_for_bit():
     def trace(seed):
-        sim = quadsim.Simulation("gust_rejection", ["duration=1", "sensors.gyro.noise_std_rad_s=0.01"])
+        sim = quadsim.Simulation("gust_rejection", ["duration=1", "sensors.gyro.noise_density=0.001"])
         sim.reset(seed=seed)
         sim.run(sim.controller())
         return sim.log()

@@ -255,6 +255,11 @@ impl<'s> Simulation<'s> {
         &self.state
     }
 
+    /// The plant's short name (`paper`, `rigid`, `fast`).
+    pub fn plant_name(&self) -> &str {
+        self.plant.name()
+    }
+
     /// The scenario this run flies.
     pub fn scenario(&self) -> &Scenario {
         self.sc
