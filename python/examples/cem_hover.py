@@ -3,11 +3,13 @@
 A linear policy a = tanh(W obs + b) flies ``quadsim/Hover-v0``'s task (collective thrust and
 body rates) from random start offsets; every candidate of a generation is flown on the same
 start states in one batch of Rust worlds (``quadsim.Worlds``), the best fifth are kept, and the
-sampling distribution moves towards them. On a 2-core machine it lifts the mean return of
-2-second episodes from about 140 (the zero policy: hover thrust, no rate command) to over 500
-(of 800 possible) in well under a minute.
+sampling distribution moves towards them. With the defaults (10 generations of 32, 3-second
+episodes at 400 Hz, the rigid plant) it lifts the mean return on start states it was not
+trained on from 658 (the zero policy: hover thrust, no rate command; it drifts out of the box
+on its initial tilt) to 956 of 1200 possible, in about 3 s on 2 cores (measured 2026-12-24;
+python/tests/test_learning.py asserts the gain).
 
-    python python/examples/cem_hover.py [--generations 15] [--plant rigid]
+    python python/examples/cem_hover.py [--generations 10] [--population 32] [--plant fast]
 """
 
 from __future__ import annotations
@@ -56,8 +58,8 @@ def evaluate(worlds: quadsim.Worlds, params: np.ndarray, episodes: int, seed: in
     return total.reshape(pop, episodes).mean(axis=1)
 
 
-def train(generations: int = 15, population: int = 24, episodes: int = 2, seed: int = 0,
-          plant: str | None = None, episode_s: float = 3.0, init_std: float = 0.1, log=print) -> list[float]:
+def train(generations: int = 10, population: int = 32, episodes: int = 2, seed: int = 0,
+          plant: str | None = None, episode_s: float = 3.0, init_std: float = 0.3, log=print) -> list[float]:
     """Runs the cross-entropy method; returns the mean return of each generation's mean policy
     (the zero policy) and of the trained one, on the same fresh start states."""
     overrides = [f"plant.kind={plant}"] if plant else []
@@ -90,8 +92,8 @@ def train(generations: int = 15, population: int = 24, episodes: int = 2, seed: 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--generations", type=int, default=15)
-    ap.add_argument("--population", type=int, default=24)
+    ap.add_argument("--generations", type=int, default=10)
+    ap.add_argument("--population", type=int, default=32)
     ap.add_argument("--plant", default=None, help="plant kind (default: the scenario's, rigid)")
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()

@@ -11,8 +11,9 @@ Registered on ``import quadsim``:
   a random onset in ``onset_s``; 6 s episodes.
 
 Every environment takes ``scenario=`` (a file or built-in name), ``airframe=`` (a URDF),
-``plant=`` (``"rigid"``, or another plant kind of the scenario format), ``overrides=`` (more
-``--set``-style overrides) and ``action=``:
+``plant=`` (``"rigid"``, the default: rapier with the ground and obstacles; ``"fast"``: the same
+force model without rapier or contacts, several times faster, for the tasks without obstacles),
+``overrides=`` (more ``--set``-style overrides) and ``action=``:
 
 - ``"rotor_speeds"`` (default): one number per rotor in [-1, 1]; 0 is the speed at which equal
   rotors carry the weight, +1 a rotor's top speed, -1 its lowest.

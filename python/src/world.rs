@@ -6,7 +6,7 @@ use quadsim::SimError;
 use quadsim::controllers::{Command, ControlInput};
 use quadsim::log::Recording;
 use quadsim::plant::VehicleState;
-use quadsim::runner::{Outcome, RowSink, Simulation, Status, build_plant};
+use quadsim::runner::{AirframeCache, Outcome, RowSink, Simulation, Status, build_plant_cached};
 use quadsim::scenario::{Override, Scenario};
 
 self_cell::self_cell!(
@@ -39,8 +39,20 @@ impl World {
     /// A fresh run of `scenario` (its plant built, nothing stepped), logging the controller
     /// telemetry `telemetry_names`; `record` keeps every logged row in memory.
     pub fn new(scenario: Scenario, telemetry_names: Vec<String>, record: bool) -> Result<Self, SimError> {
+        Self::new_cached(scenario, telemetry_names, record, &mut AirframeCache::new())
+    }
+
+    /// [`World::new`], the airframe read through `airframes` (once per file).
+    pub fn new_cached(
+        scenario: Scenario,
+        telemetry_names: Vec<String>,
+        record: bool,
+        airframes: &mut AirframeCache,
+    ) -> Result<Self, SimError> {
         let names = telemetry_names.clone();
-        let cell = Cell::try_new(scenario, |sc| Simulation::new(sc, build_plant(sc)?, names))?;
+        let cell = Cell::try_new(scenario, |sc| {
+            Simulation::new(sc, build_plant_cached(sc, airframes)?, names)
+        })?;
         let recording = record.then(|| Recording::new(cell.borrow_dependent().columns().to_vec()));
         Ok(Self {
             cell,

@@ -10,7 +10,7 @@ import cem_hover  # noqa: E402
 
 
 def test_cem_improves_the_hover_return_by_a_stated_margin():
-    history = cem_hover.train(generations=10, population=32, episodes=2, init_std=0.3, log=lambda s: None)
+    history = cem_hover.train(log=lambda s: None)  # the example's defaults
     zero, trained = history[0], history[-1]
     steps = 3.0 * 400  # the return's ceiling: 1 per control step of a 3 s episode
     # The zero policy drifts out of the 2 m box on its initial tilt (about 55 % of the ceiling);

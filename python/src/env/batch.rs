@@ -5,6 +5,7 @@
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use rayon::prelude::*;
 
 use super::action::ActionKind;
 use super::episode::{EnvWorld, StepResult};
@@ -22,6 +23,8 @@ pub struct Worlds {
     act_len: usize,
     autoreset: bool,
     threads: usize,
+    /// The worker threads (`None` for one thread: the caller's).
+    pool: Option<rayon::ThreadPool>,
     /// Results of the last step, per world.
     results: Vec<StepResult>,
 }
@@ -128,11 +131,22 @@ impl Worlds {
             let threads = threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()))
                 .clamp(1, n);
+            let pool = if threads > 1 {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .thread_name(|i| format!("quadsim-worlds-{i}"))
+                    .build()
+                    .map_err(|e| PyRuntimeError::new_err(format!("cannot start {threads} threads: {e}")))?;
+                Some(pool)
+            } else {
+                None
+            };
             Ok(Self {
                 worlds,
                 act_len: action_kind.len(rotors),
                 autoreset,
                 threads,
+                pool,
                 results: vec![StepResult::default(); n],
             })
         })
@@ -226,23 +240,20 @@ impl Worlds {
             let (act_len, autoreset, threads) = (self.act_len, self.autoreset, self.threads);
             let worlds = &mut self.worlds;
             let results = &mut self.results;
+            let pool = self.pool.as_ref();
             let outcome: Result<(), String> = py.detach(|| {
-                if threads <= 1 {
+                let Some(pool) = pool else {
                     return step_chunk(worlds, &a, act_len, results, autoreset);
-                }
+                };
+                // One chunk per thread, the same split whatever the load: each world's result
+                // depends on its own state only, so the thread count never changes a result.
                 let per = worlds.len().div_ceil(threads);
-                std::thread::scope(|s| {
-                    let handles: Vec<_> = worlds
-                        .chunks_mut(per)
-                        .zip(a.chunks(per * act_len))
-                        .zip(results.chunks_mut(per))
-                        .map(|((w, a), r)| s.spawn(move || step_chunk(w, a, act_len, r, autoreset)))
-                        .collect();
-                    handles.into_iter().try_for_each(|h| {
-                        h.join().unwrap_or_else(|p| {
-                            Err(format!("a world panicked: {}", quadsim::runner::panic_message(&p)))
-                        })
-                    })
+                pool.install(|| {
+                    worlds
+                        .par_chunks_mut(per)
+                        .zip(a.par_chunks(per * act_len))
+                        .zip(results.par_chunks_mut(per))
+                        .try_for_each(|((w, a), r)| step_chunk(w, a, act_len, r, autoreset))
                 })
             });
             outcome.map_err(PyRuntimeError::new_err)?;

@@ -1,7 +1,7 @@
 //! One environment world: a task's episodes flown one after the other, free of the
 //! interpreter (so that the batched worlds step on threads).
 
-use quadsim::runner::Status;
+use quadsim::runner::{AirframeCache, Status};
 use quadsim::scenario::{Override, PlantKind};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -30,6 +30,8 @@ pub struct EnvWorld {
     task: Task,
     kind: super::action::ActionKind,
     world: World,
+    /// The airframe file, read at the first episode and reused by the next.
+    airframes: AirframeCache,
     map: ActionMap,
     rng: ChaCha8Rng,
     obs: [f32; OBS_LEN],
@@ -55,7 +57,8 @@ impl EnvWorld {
         seed: u64,
     ) -> Result<Self, String> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let world = Self::draw(&source, &base, &task, &mut rng)?;
+        let mut airframes = AirframeCache::new();
+        let world = Self::draw(&source, &base, &task, &mut rng, &mut airframes)?;
         let map = ActionMap::new(kind, world.sim().airframe(), 1.0 / world.scenario().rates.control_hz);
         let mut w = Self {
             source,
@@ -63,6 +66,7 @@ impl EnvWorld {
             task,
             kind,
             world,
+            airframes,
             map,
             rng,
             obs: [0.0; OBS_LEN],
@@ -72,7 +76,13 @@ impl EnvWorld {
         Ok(w)
     }
 
-    fn draw(source: &Source, base: &[Override], task: &Task, rng: &mut ChaCha8Rng) -> Result<World, String> {
+    fn draw(
+        source: &Source,
+        base: &[Override],
+        task: &Task,
+        rng: &mut ChaCha8Rng,
+        airframes: &mut AirframeCache,
+    ) -> Result<World, String> {
         let mut all = base.to_vec();
         all.extend(task.episode(rng));
         let sc = quadsim::scenario::load_str(&source.text, &source.path, &all).map_err(|e| e.to_string())?;
@@ -82,7 +92,7 @@ impl EnvWorld {
                 source.path.display()
             ));
         }
-        World::new(sc, Vec::new(), false).map_err(|e| e.to_string())
+        World::new_cached(sc, Vec::new(), false, airframes).map_err(|e| e.to_string())
     }
 
     /// A new episode; `seed` restarts the world's random numbers.
@@ -90,7 +100,7 @@ impl EnvWorld {
         if let Some(s) = seed {
             self.rng = ChaCha8Rng::seed_from_u64(s);
         }
-        self.world = Self::draw(&self.source, &self.base, &self.task, &mut self.rng)?;
+        self.world = Self::draw(&self.source, &self.base, &self.task, &mut self.rng, &mut self.airframes)?;
         self.map = ActionMap::new(
             self.kind,
             self.world.sim().airframe(),

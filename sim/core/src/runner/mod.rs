@@ -176,9 +176,40 @@ impl std::fmt::Debug for BuiltPlant {
 
 /// Loads the scenario's airframe (rigid and fast plants) and checks its rotor faults against
 /// its rotor count.
-fn load_airframe(scenario: &Scenario) -> Result<(std::path::PathBuf, crate::airframe::Airframe), SimError> {
+/// Airframes read once and reused by [`build_plant_cached`], for a stepper that rebuilds the
+/// same scenario's plant at every episode (a training environment resets thousands of times:
+/// parsing the URDF was most of a reset). Keyed by the scenario's `airframe` path as given; a
+/// file is read once, so an edit made while the cache lives is not seen.
+#[derive(Debug, Default)]
+pub struct AirframeCache {
+    loaded: Vec<(std::path::PathBuf, crate::airframe::Airframe)>,
+}
+
+impl AirframeCache {
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The airframe at `path`, read on first use.
+    fn get(&mut self, path: &std::path::Path) -> Result<&crate::airframe::Airframe, SimError> {
+        let i = match self.loaded.iter().position(|(p, _)| p == path) {
+            Some(i) => i,
+            None => {
+                self.loaded.push((path.to_path_buf(), crate::airframe::load(path)?));
+                self.loaded.len() - 1
+            }
+        };
+        Ok(&self.loaded[i].1)
+    }
+}
+
+fn load_airframe<'c>(
+    scenario: &Scenario,
+    cache: &'c mut AirframeCache,
+) -> Result<(std::path::PathBuf, &'c crate::airframe::Airframe), SimError> {
     let path = scenario.airframe.clone().unwrap_or_default();
-    let af = crate::airframe::load(&path)?;
+    let af = cache.get(&path)?;
     scenario
         .faults
         .validate(Some(af.rotors.len()))
@@ -194,6 +225,11 @@ fn load_airframe(scenario: &Scenario) -> Result<(std::path::PathBuf, crate::airf
 
 /// Builds the plant a scenario asks for (loading its airframe for the rigid and fast plants).
 pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
+    build_plant_cached(scenario, &mut AirframeCache::new())
+}
+
+/// [`build_plant`], the airframe taken from `cache` (read into it on first use).
+pub fn build_plant_cached(scenario: &Scenario, cache: &mut AirframeCache) -> Result<BuiltPlant, SimError> {
     match scenario.plant.kind {
         PlantKind::Paper => Ok(BuiltPlant {
             plant: Box::new(PaperPlant::new(&scenario.vehicle, &scenario.initial)),
@@ -201,10 +237,10 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
             physics_hz: scenario.rates.control_hz,
         }),
         PlantKind::Fast => {
-            let (path, af) = load_airframe(scenario)?;
+            let (path, af) = load_airframe(scenario, cache)?;
             let physics_hz = scenario.rates.rigid_physics_hz();
             let mut plant = FastPlant::new(
-                &af,
+                af,
                 &scenario.plant.rigid,
                 &scenario.initial,
                 scenario.vehicle.gravity_m_s2,
@@ -222,10 +258,10 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
             })
         }
         PlantKind::Rigid => {
-            let (path, af) = load_airframe(scenario)?;
+            let (path, af) = load_airframe(scenario, cache)?;
             let physics_hz = scenario.rates.rigid_physics_hz();
             let mut plant = RigidPlant::new(
-                &af,
+                af,
                 &scenario.plant.rigid,
                 &scenario.world,
                 &scenario.initial,

@@ -1,0 +1,116 @@
+"""Throughput of quadsim from Python: one world and the vector environment, both plants.
+
+Cases (each a JSON line on stdout):
+
+- `Simulation.step`: one world stepped from a Python loop, one control step per call, the
+  hover wrench as a numpy array (what a controller written in Python does);
+- `env.step`: `gymnasium.make("quadsim/Hover-v0")`, random actions, reset on episode end;
+- `vector_env`: `gymnasium.make_vec("quadsim/Hover-v0", num_envs=N,
+  vectorization_mode="vector_entry_point")`, random actions, autoreset, all cores.
+
+Each is timed for about `--seconds` after a short warm-up; `control_steps_per_s` counts every
+world's control steps (400 Hz control, 800 Hz physics on the `hover` scenario). `build_s` is
+the time to build the environment, `rss_per_world_kb` the resident memory the worlds added
+over the number of worlds, `process_s` the process's wall time so far (import included).
+
+    python benches/python/steps.py [--seconds 3] [--worlds 1000]
+"""
+
+import argparse
+import json
+import os
+import time
+
+T0 = time.perf_counter()
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+
+import quadsim  # noqa: E402
+
+
+def rss_kb() -> int:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    return 0
+
+
+def timed(step, seconds: float, block: int = 100) -> tuple[int, float]:
+    for _ in range(block):
+        step()
+    k, t = 0, time.perf_counter()
+    while time.perf_counter() - t < seconds:
+        for _ in range(block):
+            step()
+        k += block
+    return k, time.perf_counter() - t
+
+
+def report(case: str, plant: str, worlds: int, steps: int, dt: float, **extra) -> None:
+    line = {"case": case, "plant": plant, "worlds": worlds, "control_steps_per_s": worlds * steps / dt,
+            "process_s": time.perf_counter() - T0, **extra}
+    print(json.dumps(line), flush=True)
+
+
+def simulation_step(plant: str, seconds: float) -> None:
+    sim = quadsim.Simulation("hover", [f"plant.kind={plant}", "duration=1e5", "plant.rigid.start_at_hover_speed=true"],
+                             record=False)
+    w = np.array([sim.airframe["weight_n"], 0.0, 0.0, 0.0])
+    k, dt = timed(lambda: sim.step(wrench=w), seconds)
+    report("Simulation.step", plant, 1, k, dt)
+
+
+def env_step(plant: str, seconds: float) -> None:
+    env = gym.make("quadsim/Hover-v0", plant=plant)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-0.2, 0.2, (64,) + env.action_space.shape).astype(np.float32)
+    i = [0]
+
+    def step():
+        i[0] += 1
+        _, _, te, tr, _ = env.step(actions[i[0] % 64])
+        if te or tr:
+            env.reset()
+
+    k, dt = timed(step, seconds)
+    report("env.step", plant, 1, k, dt)
+
+
+def vector_env(plant: str, n: int, seconds: float) -> None:
+    before = rss_kb()
+    t = time.perf_counter()
+    venv = gym.make_vec("quadsim/Hover-v0", num_envs=n, vectorization_mode="vector_entry_point", plant=plant)
+    venv.reset(seed=0)
+    build_s = time.perf_counter() - t
+    per_world = (rss_kb() - before) / n
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-0.2, 0.2, (8,) + venv.action_space.shape).astype(np.float32)
+    i = [0]
+
+    def step():
+        i[0] += 1
+        venv.step(actions[i[0] % 8])
+
+    k, dt = timed(step, seconds, block=10)
+    report("vector_env", plant, n, k, dt, threads=os.cpu_count(), build_s=build_s, rss_per_world_kb=per_world)
+    venv.close()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=3.0)
+    ap.add_argument("--worlds", type=int, nargs="+", default=[1000])
+    ap.add_argument("--plants", nargs="+", default=["fast", "rigid"])
+    a = ap.parse_args()
+    for plant in a.plants:
+        simulation_step(plant, a.seconds)
+        env_step(plant, a.seconds)
+        for n in a.worlds:
+            vector_env(plant, n, a.seconds)
+
+
+if __name__ == "__main__":
+    main()
