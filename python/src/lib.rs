@@ -6,7 +6,7 @@
 //! |---|---|
 //! | [`simulation`] | `quadsim.Simulation`: one world stepped from Python |
 //! | [`controller`] | `quadsim.Controller` (a registered controller) and Python callables as controllers |
-//! | [`env`] | the Gymnasium environments' tasks, actions and batched worlds |
+//! | [`mod@env`] | the Gymnasium environments' tasks, actions and batched worlds |
 //! | [`observation`] | the observation dicts (the controller's view, the privileged truth) |
 //! | [`airframe`] | the airframe constants as a dict |
 //! | [`scenario_source`] | scenarios from files, built-in names or TOML text; overrides from Python |
