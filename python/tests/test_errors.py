@@ -47,6 +47,12 @@ def test_an_unknown_scenario_controller_or_action():
         quadsim.Worlds("hover", "hover", 0)
     with pytest.raises(ValueError, match="box_m"):
         quadsim.Worlds("hover", "hover", 1, box_m=float("nan"))
+    with pytest.raises(ValueError, match="n = 100000: expected 1 to 65536"):
+        quadsim.Worlds("hover", "hover", 100_000)
+    with pytest.raises(ValueError, match="threads = 100000"):
+        quadsim.Worlds("hover", "hover", 2, threads=100_000)
+    with pytest.raises(ValueError, match="threads = 0"):
+        quadsim.Worlds("hover", "hover", 2, threads=0)
 
 
 def test_a_nan_command_is_a_clear_error():

@@ -15,6 +15,8 @@ use crate::scenario_source::Source;
 
 /// Largest number of worlds in one batch.
 pub const MAX_WORLDS: usize = 65_536;
+/// Most worker threads of one batch: more than any machine this runs on has cores.
+pub const MAX_THREADS: usize = 256;
 
 /// N worlds of one task.
 #[pyclass(module = "quadsim._quadsim", unsendable)]
@@ -128,9 +130,16 @@ impl Worlds {
                 .map_err(PyValueError::new_err)?;
                 worlds.push(w);
             }
+            if let Some(t) = threads
+                && !(1..=MAX_THREADS).contains(&t)
+            {
+                return Err(PyValueError::new_err(format!(
+                    "threads = {t}: expected 1 to {MAX_THREADS} (or None: one per core)"
+                )));
+            }
             let threads = threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()))
-                .clamp(1, n);
+                .clamp(1, n.min(MAX_THREADS));
             let pool = if threads > 1 {
                 let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
