@@ -16,6 +16,38 @@ use crate::world::World;
 /// Control steps between two looks for Ctrl-C in a long `step` or `run`.
 pub const SIGNAL_CHECK_STEPS: u64 = 256;
 
+/// Largest log a `Simulation` keeps in memory, bytes (rows x columns x 8).
+pub const MAX_RECORDING_BYTES: u64 = 4 << 30;
+
+/// Refuses an episode whose in-memory log would pass [`MAX_RECORDING_BYTES`].
+fn check_recording(world: &World) -> PyResult<()> {
+    let sc = world.scenario();
+    let sim = world.sim();
+    let steps = sim.steps().1;
+    let rows = match sc.log.mode {
+        quadsim::scenario::LogMode::Full if sc.log.every_tick => {
+            steps.saturating_mul((sc.rates.rigid_physics_hz() / sc.rates.control_hz).round().max(1.0) as u64)
+        }
+        quadsim::scenario::LogMode::Full => steps,
+        quadsim::scenario::LogMode::Decimated => {
+            steps / ((sc.log.every_s * sc.rates.control_hz).round().max(1.0) as u64)
+        }
+        quadsim::scenario::LogMode::Summary => 0,
+    };
+    let bytes = rows.saturating_mul(sim.columns().len() as u64).saturating_mul(8);
+    if bytes > MAX_RECORDING_BYTES {
+        return Err(PyValueError::new_err(format!(
+            "{}: key `duration`: {rows} log rows of {} columns would take {:.1} GB in memory (at most {} GB): \
+             pass record=False, or set log.mode = \"decimated\" or \"summary\", or a shorter duration",
+            sc.source.display(),
+            sim.columns().len(),
+            bytes as f64 / 1e9,
+            MAX_RECORDING_BYTES >> 30
+        )));
+    }
+    Ok(())
+}
+
 /// A scenario flown one control step at a time from Python.
 ///
 /// ``Simulation("hover", ["duration=5"])`` loads a scenario file or built-in name with
@@ -39,7 +71,11 @@ pub struct Simulation {
 
 impl Simulation {
     fn new_world(&self, scenario: Scenario, telemetry: Vec<String>) -> PyResult<World> {
-        World::new(scenario, telemetry, self.record).map_err(sim_error)
+        let world = World::new(scenario, telemetry, self.record).map_err(sim_error)?;
+        if self.record {
+            check_recording(&world)?;
+        }
+        Ok(world)
     }
 
     /// The world, rebuilt (same scenario, nothing stepped yet) if it logs other telemetry.
@@ -213,6 +249,9 @@ impl Simulation {
             let base = crate::scenario_source::overrides(overrides)?;
             let sc = source.load(&base)?;
             let world = World::new(sc, Vec::new(), record).map_err(sim_error)?;
+            if record {
+                check_recording(&world)?;
+            }
             Ok(Self {
                 source,
                 base,

@@ -96,17 +96,36 @@ def test_a_python_controller_that_raises_or_returns_nan_ends_the_episode_with_an
         sim.run(lambda view: [1, 2, 3])
 
 
+def test_a_log_too_large_for_memory_is_refused_before_flying():
+    # 10^5 s at 400 Hz is 4e7 rows of about 80 columns: 25 GB. record=False flies it.
+    with pytest.raises(ValueError, match=r"hover.toml: key `duration`: 40000000 log rows .* record=False"):
+        quadsim.Simulation("hover", ["duration=100000"])
+    sim = quadsim.Simulation("hover", ["duration=100000"], record=False)
+    assert sim.total_steps == 40_000_000
+    with pytest.raises(ValueError, match="log rows"):
+        quadsim.Simulation("hover").reset(options={"duration": 100000})
+
+
 def test_a_rust_panic_becomes_a_runtime_error_not_a_panic_exception():
     with pytest.raises(RuntimeError, match="internal error"):
         quadsim._quadsim._panic_for_test()
 
 
 def test_ctrl_c_interrupts_a_long_step():
-    sim = quadsim.Simulation("hover", ["duration=100000"])
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        sim.step(wrench=[sim.airframe["weight_n"], 0, 0, 0], steps=10**9)
-    timer.join()
+    # A process started in the background by a non-interactive shell (as CI runs this) starts
+    # with SIGINT ignored, and Python then installs no KeyboardInterrupt handler: install it,
+    # as an interactive Python has it. 2,000 s of flight (800,000 steps, several seconds) is
+    # far longer than the 0.3 s before the signal, and short enough that a missed signal fails
+    # the test instead of hanging it; nothing is recorded, so memory stays flat.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        sim = quadsim.Simulation("hover", ["duration=2000"], record=False)
+        timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            sim.step(wrench=[sim.airframe["weight_n"], 0, 0, 0], steps=10**9)
+        timer.join()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert sim.status == "interrupted"
-    assert 0 < sim.time_s < 100000
+    assert 0 < sim.time_s < 2000
