@@ -18,6 +18,7 @@
 //! | [`wind`] | wind layers: constant, "1 - cosine" gusts, Dryden turbulence |
 //! | [`world`] | obstacles, crash criteria and bounds of a scenario; OBJ/STL mesh loading |
 //! | [`sensors`] | sensor models: noise, biases, bias walk, sample-and-hold |
+//! | [`latency`] | control latency: delay lines on the command and the measurement, jitter |
 //! | [`trajectory`] | reference trajectories with feed-forward (min-snap waypoints, circle, figure eight) |
 //! | [`runner`] | the steppable `Simulation`, row sinks, and the run loop |
 //! | [`log`] | the log schema's home: in-memory recording, CSV log and its column sidecar |
@@ -46,6 +47,7 @@ pub mod check;
 pub mod error;
 pub mod faults;
 pub mod files;
+pub mod latency;
 pub mod limits;
 pub mod log;
 pub mod metrics;

@@ -61,6 +61,10 @@ pub const MAX_DRAG_AREA_M2: f64 = 1e4;
 /// Rotors of one airframe.
 pub const MAX_ROTORS: usize = 64;
 
+/// Longest control latency (`latency.*_steps`, and their sum with the jitter), control steps:
+/// 25 s at 400 Hz; a delay line holds one command per step of it.
+pub const MAX_LATENCY_STEPS: u32 = 10_000;
+
 /// Size of a scenario file, bytes (the built-in ones are below 4 KiB).
 pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
 /// Size of a URDF file, bytes.

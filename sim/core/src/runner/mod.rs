@@ -12,6 +12,8 @@ use quadsim_controllers::{AirframeInfo, Controller};
 use serde::{Deserialize, Serialize};
 
 mod judge;
+#[cfg(test)]
+mod latency_tests;
 mod measure;
 mod row;
 mod simulation;

@@ -29,6 +29,7 @@ use super::sink::RowSink;
 use super::{BuiltPlant, Measurer, Status};
 use crate::error::SimError;
 use crate::faults::{CHANNELS, RotorCondition};
+use crate::latency::{CommandDelay, MeasurementDelay};
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::plant::{Contact, ObstaclePose, Plant, PlantInput, VehicleState};
 use crate::scenario::ReferenceSchedule;
@@ -86,6 +87,10 @@ pub struct Simulation<'s> {
     /// The dynamic obstacles' poses at the time of `state`.
     obstacle_poses: Vec<ObstaclePose>,
     held: Command,
+    /// The command delay line (`[latency]`).
+    commands: CommandDelay<Command>,
+    /// The measurement delay line: each reading with the sensor faults in it.
+    readings: MeasurementDelay<(Measurement, [f64; CHANNELS])>,
     sample: ControlSample,
     pending: Option<Pending>,
     /// Physics ticks done.
@@ -189,6 +194,10 @@ impl<'s> Simulation<'s> {
             references: sc.reference.schedule(),
             rotor_conditions: vec![RotorCondition::default(); if sc.faults.rotor.is_empty() { 0 } else { rotors }],
             held: Command::Wrench([0.0; 4]),
+            commands: CommandDelay::new(&sc.latency, || {
+                crate::sensors::stream_rng(sc.seed, crate::sensors::stream::LATENCY_JITTER)
+            }),
+            readings: MeasurementDelay::new(sc.latency.measurement_steps),
             sample: ControlSample {
                 meas: Measurement::default(),
                 reference: Reference::default(),
@@ -305,7 +314,8 @@ impl<'s> Simulation<'s> {
         }
         if self.pending.is_none() {
             let t_s = self.time_s();
-            let (meas, sensor_faults) = self.measurer.measure(t_s, &self.state);
+            let taken = self.measurer.measure(t_s, &self.state);
+            let (meas, sensor_faults) = *self.readings.take(taken);
             let reference = self.references.advance(t_s);
             let n = self.applied_ticks;
             let applied_wrench = (n > 0).then(|| self.applied_sum.map(|v| v / n as f64));
@@ -369,7 +379,9 @@ impl<'s> Simulation<'s> {
             },
             sensor_faults: p.sensor_faults,
         };
-        self.held = command;
+        if let Some(arrived) = self.commands.send(self.k, command) {
+            self.held = arrived;
+        }
         let logged = self.log_every_steps.is_some_and(|e| self.k.is_multiple_of(e));
         self.k += 1;
         for j in 0..self.ticks_per_control {

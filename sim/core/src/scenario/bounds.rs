@@ -163,6 +163,21 @@ pub const BOUNDS: &[Bound] = &[
     positive("sensors.attitude.rate_hz"),
     positive("sensors.position.rate_hz"),
     positive("sensors.velocity.rate_hz"),
+    non_negative_at_most(
+        "latency.command_steps",
+        lim::MAX_LATENCY_STEPS as f64,
+        "MAX_LATENCY_STEPS",
+    ),
+    non_negative_at_most(
+        "latency.measurement_steps",
+        lim::MAX_LATENCY_STEPS as f64,
+        "MAX_LATENCY_STEPS",
+    ),
+    non_negative_at_most(
+        "latency.jitter_steps",
+        lim::MAX_LATENCY_STEPS as f64,
+        "MAX_LATENCY_STEPS",
+    ),
     positive("world.crash.max_impact_speed_m_s"),
     positive("world.crash.max_tilt_deg"),
     magnitude("world.bounds_min_m[]", lim::MAX_COORDINATE_M, "MAX_COORDINATE_M"),

@@ -77,6 +77,9 @@ pub struct Scenario {
     /// Sensor models (default: perfect).
     #[serde(default)]
     pub sensors: crate::sensors::SensorsConfig,
+    /// Control latency: delay lines on the command and the measurement (default: none).
+    #[serde(default)]
+    pub latency: crate::latency::LatencyConfig,
     /// Obstacles, world bounds and crash criteria (rigid plant).
     #[serde(default)]
     pub world: crate::world::WorldConfig,

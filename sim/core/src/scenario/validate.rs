@@ -237,6 +237,7 @@ pub fn validate(s: &Scenario) -> Checked {
     crate::wind::validate(&s.wind)?;
     needs_rigid(s)?;
     crate::sensors::validate_at(&s.sensors, s.rates.control_hz)?;
+    crate::latency::validate(&s.latency)?;
     crate::world::validate(&s.world)?;
     video(s)?;
     non_negative("disturbance.start_s", s.disturbance.start_s)?;

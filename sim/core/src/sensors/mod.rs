@@ -127,7 +127,7 @@ pub struct Reading {
 }
 
 /// Fixed ids of the random streams (part of the reproducibility contract: do not renumber).
-mod stream {
+pub(crate) mod stream {
     pub const GYRO_NOISE: u64 = 1;
     pub const GYRO_BIAS_WALK: u64 = 2;
     pub const ACCEL_NOISE: u64 = 3;
@@ -135,6 +135,8 @@ mod stream {
     pub const ATTITUDE: u64 = 5;
     pub const POSITION: u64 = 6;
     pub const VELOCITY: u64 = 7;
+    /// The command delay's jitter (`crate::latency`).
+    pub const LATENCY_JITTER: u64 = 8;
 }
 
 /// SplitMix64 finalizer: a bijective 64-bit mixer.
@@ -151,7 +153,7 @@ fn stream_seed(seed: u64, id: u64) -> u64 {
     splitmix64(splitmix64(seed) ^ splitmix64(id ^ 0x5E45_0125))
 }
 
-fn stream_rng(seed: u64, id: u64) -> ChaCha8Rng {
+pub(crate) fn stream_rng(seed: u64, id: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(stream_seed(seed, id))
 }
 
