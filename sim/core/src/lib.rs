@@ -19,6 +19,7 @@
 //! | [`world`] | obstacles, crash criteria and bounds of a scenario; OBJ/STL mesh loading |
 //! | [`sensors`] | sensor models: noise, biases, bias walk, sample-and-hold |
 //! | [`latency`] | control latency: delay lines on the command and the measurement, jitter |
+//! | [`mismatch`] | parameter mismatch: the plant flies a scaled airframe, the controller the nominal |
 //! | [`trajectory`] | reference trajectories with feed-forward (min-snap waypoints, circle, figure eight) |
 //! | [`runner`] | the steppable `Simulation`, row sinks, and the run loop |
 //! | [`log`] | the log schema's home: in-memory recording, CSV log and its column sidecar |
@@ -51,6 +52,7 @@ pub mod latency;
 pub mod limits;
 pub mod log;
 pub mod metrics;
+pub mod mismatch;
 pub mod plant;
 pub mod runner;
 pub mod scenario;

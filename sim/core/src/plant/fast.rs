@@ -146,6 +146,11 @@ impl FastPlant {
         self.model.start_at_hover_speed(gravity_m_s2);
     }
 
+    /// Mixes wrench commands as for the airframe `believed` ([`ForceModel::allocate_as`]).
+    pub fn allocate_as(&mut self, believed: &Airframe) -> Result<(), super::force_model::ForceModelError> {
+        self.model.allocate_as(believed)
+    }
+
     /// The mixer of this airframe.
     pub fn mixer(&self) -> &Mixer {
         self.model.mixer()

@@ -46,6 +46,9 @@ pub struct ForceModel {
     /// Centre of mass relative to the base link origin, body frame, m.
     com_m: [f64; 3],
     mixer: Mixer,
+    /// The flight stack's allocation of a wrench command onto rotor speeds when it believes
+    /// another airframe than the one flown (`[mismatch]`); `None`: the flown airframe's mixer.
+    allocation: Option<Mixer>,
     /// Commanded rotor speeds, rad/s.
     commanded: Vec<f64>,
     /// Actual rotor speeds, rad/s.
@@ -190,6 +193,7 @@ impl ForceModel {
             arms_m: arms,
             com_m: af.com_m,
             mixer,
+            allocation: None,
             commanded: vec![0.0; n],
             speeds: vec![0.0; n],
             mass_kg: af.mass_kg,
@@ -248,12 +252,29 @@ impl ForceModel {
         self.set_rotor_speeds(&w);
     }
 
-    /// Takes the controller's command: a wrench through the mixer, or rotor speeds clamped to
-    /// each rotor's range.
+    /// Mixes wrench commands with the rotor layout and coefficients of `believed` (the
+    /// nominal airframe of a `[mismatch]`) instead of the flown airframe's: the rotors then
+    /// produce what the flown coefficients make of those speeds, as on a vehicle whose flight
+    /// stack has the wrong model. `believed` must have the same rotor count.
+    pub fn allocate_as(&mut self, believed: &Airframe) -> Result<(), ForceModelError> {
+        let specs: Vec<RotorSpec> = believed
+            .rotors
+            .iter()
+            .map(|r| RotorSpec::from_airframe(r, believed.com_m))
+            .collect();
+        self.allocation = Some(Mixer::new(&specs)?);
+        Ok(())
+    }
+
+    /// Takes the controller's command: a wrench through the mixer (the allocation of
+    /// [`ForceModel::allocate_as`] when set), or rotor speeds clamped to each rotor's range.
     pub fn command(&mut self, command: &Command) {
         match command {
             Command::Wrench(u) => {
-                self.mixer.mix(*u, &mut self.commanded);
+                self.allocation
+                    .as_ref()
+                    .unwrap_or(&self.mixer)
+                    .mix(*u, &mut self.commanded);
             }
             Command::RotorSpeeds(w) => {
                 for (c, (s, r)) in self.commanded.iter_mut().zip(w.iter().zip(&self.rotors)) {

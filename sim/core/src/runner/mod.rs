@@ -15,6 +15,8 @@ mod judge;
 #[cfg(test)]
 mod latency_tests;
 mod measure;
+#[cfg(test)]
+mod mismatch_tests;
 mod row;
 mod simulation;
 mod sink;
@@ -234,25 +236,38 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
 pub fn build_plant_cached(scenario: &Scenario, cache: &mut AirframeCache) -> Result<BuiltPlant, SimError> {
     match scenario.plant.kind {
         PlantKind::Paper => Ok(BuiltPlant {
-            plant: Box::new(PaperPlant::new(&scenario.vehicle, &scenario.initial)),
+            plant: Box::new(PaperPlant::new(
+                &scenario.mismatch.flown_vehicle(&scenario.vehicle),
+                &scenario.initial,
+            )),
             info: scenario.vehicle.clone().with_plus_rotors(),
             physics_hz: scenario.rates.control_hz,
         }),
         PlantKind::Fast => {
-            let (path, af) = load_airframe(scenario, cache)?;
+            let (path, nominal) = load_airframe(scenario, cache)?;
+            let af = scenario.mismatch.flown(nominal);
             let physics_hz = scenario.rates.rigid_physics_hz();
             let mut plant = FastPlant::new(
-                af,
+                &af,
                 &scenario.plant.rigid,
                 &scenario.initial,
                 scenario.vehicle.gravity_m_s2,
                 1.0 / physics_hz,
             )
-            .map_err(|source| SimError::FastPlant { path, source })?;
+            .map_err(|source| SimError::FastPlant {
+                path: path.clone(),
+                source,
+            })?;
             if scenario.plant.rigid.start_at_hover_speed {
                 plant.start_at_hover_speed(scenario.vehicle.gravity_m_s2);
             }
-            let info = plant.controller_info().clone();
+            if !scenario.mismatch.is_nominal() {
+                plant.allocate_as(nominal).map_err(|e| SimError::FastPlant {
+                    path: path.clone(),
+                    source: e.into(),
+                })?;
+            }
+            let info = nominal_info(scenario, &path, nominal, plant.controller_info())?;
             Ok(BuiltPlant {
                 plant: Box::new(plant),
                 info,
@@ -260,10 +275,11 @@ pub fn build_plant_cached(scenario: &Scenario, cache: &mut AirframeCache) -> Res
             })
         }
         PlantKind::Rigid => {
-            let (path, af) = load_airframe(scenario, cache)?;
+            let (path, nominal) = load_airframe(scenario, cache)?;
+            let af = scenario.mismatch.flown(nominal);
             let physics_hz = scenario.rates.rigid_physics_hz();
             let mut plant = RigidPlant::new(
-                af,
+                &af,
                 &scenario.plant.rigid,
                 &scenario.world,
                 &scenario.initial,
@@ -274,7 +290,12 @@ pub fn build_plant_cached(scenario: &Scenario, cache: &mut AirframeCache) -> Res
             if scenario.plant.rigid.start_at_hover_speed {
                 plant.start_at_hover_speed(scenario.vehicle.gravity_m_s2);
             }
-            let info = plant.controller_info().clone();
+            if !scenario.mismatch.is_nominal() {
+                plant
+                    .allocate_as(nominal)
+                    .map_err(|e| plant_error(scenario, &path, e.into()))?;
+            }
+            let info = nominal_info(scenario, &path, nominal, plant.controller_info())?;
             Ok(BuiltPlant {
                 plant: Box::new(plant),
                 info,
@@ -282,6 +303,25 @@ pub fn build_plant_cached(scenario: &Scenario, cache: &mut AirframeCache) -> Res
             })
         }
     }
+}
+
+/// What the controller is told of the airframe: the plant's own constants (`flown`), or under
+/// a `[mismatch]` the nominal airframe's.
+fn nominal_info(
+    scenario: &Scenario,
+    path: &std::path::Path,
+    nominal: &crate::airframe::Airframe,
+    flown: &quadsim_controllers::AirframeInfo,
+) -> Result<quadsim_controllers::AirframeInfo, SimError> {
+    if scenario.mismatch.is_nominal() {
+        return Ok(flown.clone());
+    }
+    crate::plant::force_model::ForceModel::new(nominal, &scenario.plant.rigid, scenario.vehicle.gravity_m_s2)
+        .map(|m| m.info().clone())
+        .map_err(|e| SimError::FastPlant {
+            path: path.to_path_buf(),
+            source: e.into(),
+        })
 }
 
 /// The error of building the rigid plant, blamed on the right file: an obstacle on the scenario

@@ -49,6 +49,16 @@ const fn positive_at_most(key: &'static str, max: f64, source: &'static str) -> 
 const fn non_negative_at_most(key: &'static str, max: f64, source: &'static str) -> Bound {
     b(key, Some(0.0), false, Some(max), source)
 }
+/// `[1 / MAX_SCALE, MAX_SCALE]`: a `[mismatch]` scale factor.
+const fn scale(key: &'static str) -> Bound {
+    b(
+        key,
+        Some(1.0 / crate::mismatch::MAX_SCALE),
+        false,
+        Some(crate::mismatch::MAX_SCALE),
+        "MAX_SCALE",
+    )
+}
 /// `[-max, max]`.
 const fn magnitude(key: &'static str, max: f64, source: &'static str) -> Bound {
     b(key, Some(-max), false, Some(max), source)
@@ -178,6 +188,11 @@ pub const BOUNDS: &[Bound] = &[
         lim::MAX_LATENCY_STEPS as f64,
         "MAX_LATENCY_STEPS",
     ),
+    scale("mismatch.mass_scale"),
+    scale("mismatch.inertia_scale[]"),
+    scale("mismatch.thrust_coefficient_scale"),
+    scale("mismatch.torque_coefficient_scale"),
+    scale("mismatch.motor_time_constant_scale"),
     positive("world.crash.max_impact_speed_m_s"),
     positive("world.crash.max_tilt_deg"),
     magnitude("world.bounds_min_m[]", lim::MAX_COORDINATE_M, "MAX_COORDINATE_M"),

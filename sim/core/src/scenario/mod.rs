@@ -80,6 +80,10 @@ pub struct Scenario {
     /// Control latency: delay lines on the command and the measurement (default: none).
     #[serde(default)]
     pub latency: crate::latency::LatencyConfig,
+    /// Parameter mismatch: the plant flies a scaled airframe, the controller is built for the
+    /// nominal one (default: none).
+    #[serde(default)]
+    pub mismatch: crate::mismatch::MismatchConfig,
     /// Obstacles, world bounds and crash criteria (rigid plant).
     #[serde(default)]
     pub world: crate::world::WorldConfig,
