@@ -209,7 +209,7 @@ impl Plant for FastPlant {
         let h = dt_s / SUBSTEPS as f64;
         // Held over the tick: the world force with gravity, and the angular increment with the
         // world inverse inertia at the start (`I_w^-1 (q0 tau_b) = q0 (I^-1 tau_b)`).
-        let force_w = q0 * v3(wrench.force_n) + self.gravity * self.effective_mass;
+        let force_w = q0 * v3(wrench.force_n) + self.gravity * self.effective_mass + v3(input.push.force_world_n);
         let dv = force_w * self.inv_mass * h;
         let domega = q0 * (self.inv_inertia * v3(wrench.torque_nm)) * h;
         let max_angular = MAX_ROTATION_PER_TICK_RAD / dt_s;

@@ -165,6 +165,7 @@ fn hover_speed_carries_the_weight() {
             disturbance_rad_s2: [0.0; 3],
             wind_m_s: [0.0; 3],
             rotors: &[],
+            push: Default::default(),
         };
         plant.step(&input, 1.0 / 800.0);
         let s = plant.state();
@@ -249,6 +250,7 @@ fn agrees_with_the_rigid_plant_off_centre_and_tumbling() {
             disturbance_rad_s2: [0.2, 0.1, -0.3],
             wind_m_s: [2.0, -1.0, 0.5],
             rotors: &[],
+            push: Default::default(),
         };
         rigid.step(&input, dt);
         fast.step(&input, dt);

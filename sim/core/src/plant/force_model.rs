@@ -332,7 +332,7 @@ impl ForceModel {
         let fault = input.actuator_fault;
         let disturbance = self.body_inertia_times(input.disturbance_rad_s2);
         for j in 0..3 {
-            torque_body[j] += gyro[j] + fault[1 + j] + disturbance[j];
+            torque_body[j] += gyro[j] + fault[1 + j] + disturbance[j] + input.push.torque_body_nm[j];
             // Quadratic body drag from the air-relative velocity.
             force_body[j] -= self.drag_k[j] * v_air_body[j].abs() * v_air_body[j];
         }

@@ -49,6 +49,9 @@ pub struct PlantInput<'a> {
     pub wind_m_s: [f64; 3],
     /// Rotor faults, one per rotor (empty: all healthy). Rigid and fast plants only.
     pub rotors: &'a [crate::faults::RotorCondition],
+    /// External pushes acting now (`[[pushes]]`), resolved into a world force and a body
+    /// torque.
+    pub push: crate::push::PushNow,
 }
 
 /// What the plant actually applied in the last step.

@@ -30,6 +30,8 @@ struct Held {
     u: [f64; 4],
     omega_m: f64,
     d: [f64; 3],
+    /// Acceleration of the pushes' force, world frame, m/s^2.
+    push_m_s2: [f64; 3],
 }
 
 impl PaperPlant {
@@ -70,9 +72,9 @@ impl PaperPlant {
             dphi,
             dth,
             dpsi,
-            u1m * (cphi * sth * cpsi + sphi * spsi),
-            u1m * (cphi * sth * spsi - sphi * cpsi),
-            -af.gravity_m_s2 + u1m * cphi * cth,
+            u1m * (cphi * sth * cpsi + sphi * spsi) + h.push_m_s2[0],
+            u1m * (cphi * sth * spsi - sphi * cpsi) + h.push_m_s2[1],
+            -af.gravity_m_s2 + u1m * cphi * cth + h.push_m_s2[2],
             (i2 - i3) / i1 * dth * dpsi + dth * ir / i1 * h.omega_m + h.u[1] / i1 + h.d[0],
             (i3 - i1) / i2 * dphi * dpsi - dphi * ir / i2 * h.omega_m + h.u[2] / i2 + h.d[1],
             (i1 - i2) / i3 * dphi * dth + h.u[3] / i3 + h.d[2],
@@ -138,7 +140,12 @@ impl Plant for PaperPlant {
                 sat[3] + f[3],
             ],
             omega_m: -w[0] + w[1] - w[2] + w[3],
-            d: input.disturbance_rad_s2,
+            // The pushes' torque as angular acceleration about each axis (the paper's model
+            // takes Euler-angle accelerations as body ones: small angles).
+            d: std::array::from_fn(|j| {
+                input.disturbance_rad_s2[j] + input.push.torque_body_nm[j] / self.af.inertia_kg_m2[j]
+            }),
+            push_m_s2: input.push.force_world_n.map(|f| f / self.af.mass_kg),
         };
         let x = self.x;
         let k1 = self.derivative(&x, &held);
@@ -147,7 +154,15 @@ impl Plant for PaperPlant {
         let k4 = self.derivative(&axpy(&x, &k3, dt_s), &held);
         self.x = std::array::from_fn(|i| x[i] + dt_s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
         self.applied.wrench = sat;
+        // Thrust along body z, and the pushes' force (world frame) seen in the body frame.
         self.specific_force_m_s2 = [0.0, 0.0, held.u[0] / self.af.mass_kg];
+        if held.push_m_s2 != [0.0; 3] {
+            let push_b = quadsim_controllers::frames::rotation_from_euler_zyx([self.x[3], self.x[4], self.x[5]])
+                .inverse_transform_vector(&nalgebra::Vector3::from(held.push_m_s2));
+            for (s, p) in self.specific_force_m_s2.iter_mut().zip(push_b.iter()) {
+                *s += p;
+            }
+        }
         self.applied.rotor_speeds_rad_s.copy_from_slice(&w);
     }
 
@@ -170,6 +185,7 @@ mod tests {
             disturbance_rad_s2: [0.0; 3],
             wind_m_s: [0.0; 3],
             rotors: &[],
+            push: Default::default(),
         };
         for _ in 0..400 {
             p.step(&input, 0.0025);
@@ -190,6 +206,7 @@ mod tests {
             disturbance_rad_s2: [0.0; 3],
             wind_m_s: [0.0; 3],
             rotors: &[],
+            push: Default::default(),
         };
         for _ in 0..4000 {
             p.step(&input, 0.0025);

@@ -17,6 +17,8 @@ mod latency_tests;
 mod measure;
 #[cfg(test)]
 mod mismatch_tests;
+#[cfg(test)]
+mod push_tests;
 mod row;
 mod simulation;
 mod sink;

@@ -452,6 +452,7 @@ impl<'s> Simulation<'s> {
             disturbance_rad_s2: sc.disturbance.at(t),
             wind_m_s,
             rotors: &self.rotor_conditions,
+            push: crate::push::at(&sc.pushes, t, self.state.quaternion),
         };
         let plant = &mut self.plant;
         let dt = self.dt_physics_s;

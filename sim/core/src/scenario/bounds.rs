@@ -188,6 +188,8 @@ pub const BOUNDS: &[Bound] = &[
         lim::MAX_LATENCY_STEPS as f64,
         "MAX_LATENCY_STEPS",
     ),
+    non_negative_at_most("pushes[].start_s", lim::MAX_DURATION_S, "MAX_DURATION_S"),
+    positive_at_most("pushes[].duration_s", lim::MAX_DURATION_S, "MAX_DURATION_S"),
     scale("mismatch.mass_scale"),
     scale("mismatch.inertia_scale[]"),
     scale("mismatch.thrust_coefficient_scale"),

@@ -80,6 +80,9 @@ pub struct Scenario {
     /// Control latency: delay lines on the command and the measurement (default: none).
     #[serde(default)]
     pub latency: crate::latency::LatencyConfig,
+    /// External pushes on the vehicle: forces and torques over windows (default: none).
+    #[serde(default)]
+    pub pushes: Vec<crate::push::Push>,
     /// Parameter mismatch: the plant flies a scaled airframe, the controller is built for the
     /// nominal one (default: none).
     #[serde(default)]

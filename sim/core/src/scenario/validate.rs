@@ -238,6 +238,7 @@ pub fn validate(s: &Scenario) -> Checked {
     needs_rigid(s)?;
     crate::sensors::validate_at(&s.sensors, s.rates.control_hz)?;
     crate::latency::validate(&s.latency)?;
+    crate::push::validate(&s.pushes)?;
     crate::mismatch::validate(&s.mismatch, s.plant.kind != PlantKind::Paper)?;
     crate::world::validate(&s.world)?;
     video(s)?;

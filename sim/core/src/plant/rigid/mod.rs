@@ -274,6 +274,7 @@ impl Plant for RigidPlant {
         rb.reset_torques(false);
         rb.add_force_at_point(q * vec3(force_body), com_world, false);
         rb.add_torque(q * vec3(torque_body), false);
+        rb.add_force(vec3(input.push.force_world_n), false);
         self.world.step();
         self.detect_contacts(v_before.length());
         obstacles::poses(&self.world, &self.dynamic_obstacles, &mut self.obstacle_poses);
