@@ -44,6 +44,7 @@ fn step(plant: &mut RigidPlant, cmd: &Command) {
         disturbance_rad_s2: [0.0; 3],
         wind_m_s: [0.0; 3],
         rotors: &[],
+        push: Default::default(),
     };
     plant.step(&input, DT);
 }
@@ -410,6 +411,7 @@ fn the_applied_wrench_is_that_of_the_rotor_speeds_on_a_healthy_airframe() {
         disturbance_rad_s2: [0.0; 3],
         wind_m_s: [0.0; 3],
         rotors: &health,
+        push: Default::default(),
     };
     plant.step(&input, DT);
     let u = plant.applied().wrench;

@@ -59,6 +59,6 @@ fn peak(signal: &crate::signal::Signal, start_s: f64, end_s: Option<f64>, durati
         Signal::Step { value } | Signal::Ramp { value, .. } => value.abs(),
         Signal::Sine { offset, amplitude, .. } => offset.abs() + amplitude.abs(),
         Signal::Drift { rate_per_s } => (rate_per_s * (end - start_s).max(0.0)).abs(),
-        Signal::Stuck { .. } | Signal::Scale { .. } => 0.0,
+        Signal::Stuck { .. } | Signal::Scale { .. } | Signal::Dropout { .. } | Signal::Delay { .. } => 0.0,
     }
 }

@@ -78,7 +78,7 @@ pub fn scale_signal(s: &mut Signal, k: f64) {
             *amplitude *= k;
         }
         Signal::Drift { rate_per_s } => *rate_per_s *= k,
-        Signal::Stuck { .. } | Signal::Scale { .. } => {}
+        Signal::Stuck { .. } | Signal::Scale { .. } | Signal::Dropout { .. } | Signal::Delay { .. } => {}
     }
 }
 

@@ -353,42 +353,86 @@ pub enum RotorCount {
     Known(usize),
 }
 
-/// Applies the sensor faults of a schedule to readings, keeping the frozen values of stuck
-/// channels.
+/// Applies the sensor faults of a schedule to readings, keeping what each needs between
+/// readings: the frozen value of a stuck channel, the last delivered reading and the draws of a
+/// dropout, the past readings of a delay.
 #[derive(Debug, Clone)]
 pub struct SensorFaults<'a> {
     faults: &'a [SensorFault],
-    held: Vec<Option<f64>>,
+    memory: Vec<Memory>,
 }
 
+/// One fault's state between readings.
+#[derive(Debug, Clone, Default)]
+struct Memory {
+    /// A stuck channel's frozen value.
+    held: Option<f64>,
+    /// A dropout's last delivered reading.
+    last: Option<f64>,
+    /// A dropout's draws.
+    rng: Option<rand_chacha::ChaCha8Rng>,
+    /// A delay's past readings, oldest first (at most `steps + 1`).
+    history: std::collections::VecDeque<f64>,
+}
+
+/// The random stream of the dropout of sensor fault `i` (after the sensors' own streams).
+const DROPOUT_STREAM_BASE: u64 = 0x0D50_0000;
+
 impl<'a> SensorFaults<'a> {
-    /// A fresh state for these faults.
-    pub fn new(faults: &'a [SensorFault]) -> Self {
-        Self {
-            faults,
-            held: vec![None; faults.len()],
-        }
+    /// A fresh state for these faults; dropouts draw from streams seeded by `seed`.
+    pub fn new(faults: &'a [SensorFault], seed: u64) -> Self {
+        let memory = faults
+            .iter()
+            .enumerate()
+            .map(|(i, f)| Memory {
+                rng: matches!(f.signal, Signal::Dropout { .. })
+                    .then(|| crate::sensors::stream_rng(seed, DROPOUT_STREAM_BASE + i as u64)),
+                ..Memory::default()
+            })
+            .collect();
+        Self { faults, memory }
     }
 
     /// Applies the faults active at `t_s` to `reading` (in place, in file order) and returns
-    /// the effective error per channel.
+    /// the effective error per channel. Called once per control step.
     pub fn apply(&mut self, t_s: f64, reading: &mut [f64; CHANNELS]) -> [f64; CHANNELS] {
+        use rand::Rng;
         let mut error = [0.0; CHANNELS];
-        for (f, held) in self.faults.iter().zip(self.held.iter_mut()) {
+        for (f, m) in self.faults.iter().zip(self.memory.iter_mut()) {
+            let c = f.channel.index();
+            let before = reading[c];
+            if let Signal::Delay { steps } = f.signal {
+                // The history runs through the whole flight: a delay that starts at its onset
+                // reads the readings before it.
+                m.history.push_back(before);
+                while m.history.len() > steps as usize + 1 {
+                    m.history.pop_front();
+                }
+            }
             if !f.window().contains(t_s) {
-                *held = None;
+                m.held = None;
+                m.last = Some(before);
                 continue;
             }
-            let c = f.channel.index();
             if f.signal.is_additive() {
                 let v = f.signal.value(t_s, f.start_s);
                 reading[c] += v;
                 error[c] += v;
-            } else {
-                let before = reading[c];
-                reading[c] = f.signal.apply(before, t_s, f.start_s, held);
-                error[c] += reading[c] - before;
+                continue;
             }
+            reading[c] = match f.signal {
+                Signal::Dropout { probability } => {
+                    let lost = m.rng.as_mut().is_some_and(|r| r.random::<f64>() < probability);
+                    match m.last {
+                        Some(last) if lost => last,
+                        _ => before,
+                    }
+                }
+                Signal::Delay { .. } => m.history.front().copied().unwrap_or(before),
+                _ => f.signal.apply(before, t_s, f.start_s, &mut m.held),
+            };
+            m.last = Some(reading[c]);
+            error[c] += reading[c] - before;
         }
         error
     }
@@ -407,13 +451,63 @@ mod tests {
         }
     }
 
+    /// Feeds the roll channel the reading k at control step k (t = k / 100 s) through `signal`
+    /// from t = 1 s; returns what it delivered.
+    fn delivered(signal: Signal, seed: u64, steps: usize) -> Vec<f64> {
+        let faults = [sensor(SensorChannel::Roll, 1.0, signal)];
+        let mut state = SensorFaults::new(&faults, seed);
+        (0..steps)
+            .map(|k| {
+                let mut r = [0.0; CHANNELS];
+                r[6] = k as f64;
+                state.apply(k as f64 / 100.0, &mut r);
+                r[6]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_total_dropout_holds_the_last_reading_before_the_onset() {
+        let d = delivered(Signal::Dropout { probability: 1.0 }, 0, 300);
+        // The window is (1 s, ...]: step 100 is the last reading delivered.
+        assert!(d[..=100].iter().enumerate().all(|(k, &v)| v == k as f64));
+        assert!(d[101..].iter().all(|&v| v == 100.0), "{:?}", &d[95..110]);
+    }
+
+    #[test]
+    fn a_partial_dropout_loses_its_fraction_of_readings_and_repeats_with_the_seed() {
+        let n = 20_100;
+        let d = delivered(Signal::Dropout { probability: 0.3 }, 4, n);
+        let lost = d.windows(2).skip(100).filter(|w| w[1] == w[0]).count() as f64;
+        // Binomial: 20,000 draws of 0.3 have a standard deviation of 0.0032 in the fraction.
+        let fraction = lost / (n - 101) as f64;
+        assert!((fraction - 0.3).abs() < 0.015, "lost {fraction}");
+        // A reading once lost is the last one delivered, never a new value out of order.
+        assert!(d.windows(2).all(|w| w[1] >= w[0]));
+        assert_eq!(d, delivered(Signal::Dropout { probability: 0.3 }, 4, n));
+        assert_ne!(d, delivered(Signal::Dropout { probability: 0.3 }, 5, n));
+        assert_eq!(
+            delivered(Signal::Dropout { probability: 0.0 }, 4, 300),
+            delivered(Signal::Step { value: 0.0 }, 0, 300)
+        );
+    }
+
+    #[test]
+    fn a_delay_reads_the_value_of_steps_before_through_the_onset() {
+        let d = delivered(Signal::Delay { steps: 7 }, 0, 300);
+        for (k, &v) in d.iter().enumerate() {
+            let expected = if k > 100 { (k - 7) as f64 } else { k as f64 };
+            assert_eq!(v, expected, "step {k}");
+        }
+    }
+
     #[test]
     fn stuck_and_scale_transform_the_reading_and_report_the_error() {
         let faults = [
             sensor(SensorChannel::Roll, 1.0, Signal::Stuck { value: None }),
             sensor(SensorChannel::AccelZ, 1.0, Signal::Scale { factor: 0.5 }),
         ];
-        let mut state = SensorFaults::new(&faults);
+        let mut state = SensorFaults::new(&faults, 0);
         let mut r = [0.0; CHANNELS];
         r[6] = 0.1;
         r[14] = 9.81;

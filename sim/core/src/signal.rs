@@ -4,7 +4,8 @@ use serde::{Deserialize, Serialize};
 
 /// The shape of a scheduled fault. Time arguments of `sine` are simulation time t (s), as in
 /// the paper's eq. (40) (`0.5 sin(pi t / 2)` for t > 40 s); `ramp` and `drift` start at the
-/// onset. `stuck` and `scale` transform the channel instead of adding to it.
+/// onset. `stuck`, `scale`, `dropout` and `delay` transform the channel instead of adding to
+/// it (sensor faults only).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Signal {
@@ -50,12 +51,29 @@ pub enum Signal {
         /// Factor, dimensionless.
         factor: f64,
     },
+    /// Readings are lost: at each control step, with probability `probability`, the channel
+    /// keeps the reading it last delivered instead of a new one (1: it freezes at its last
+    /// reading before the onset). The draws are seeded from the run's seed, one stream per
+    /// fault.
+    Dropout {
+        /// Chance that a reading is lost, dimensionless, in [0, 1].
+        probability: f64,
+    },
+    /// The channel reads its value of `steps` control steps before (a lagging sensor, a stale
+    /// estimate), counted through the onset.
+    Delay {
+        /// Age of the reading, control steps.
+        steps: u32,
+    },
 }
 
 impl Signal {
     /// True for the shapes that add to the channel (step, ramp, sine, drift).
     pub fn is_additive(&self) -> bool {
-        !matches!(self, Signal::Stuck { .. } | Signal::Scale { .. })
+        !matches!(
+            self,
+            Signal::Stuck { .. } | Signal::Scale { .. } | Signal::Dropout { .. } | Signal::Delay { .. }
+        )
     }
 
     /// True when the signal changes nothing (a zero step, ramp, sine or drift, a scale of 1):
@@ -67,6 +85,8 @@ impl Signal {
             Signal::Sine { offset, amplitude, .. } => offset == 0.0 && amplitude == 0.0,
             Signal::Drift { rate_per_s } => rate_per_s == 0.0,
             Signal::Scale { factor } => factor == 1.0,
+            Signal::Dropout { probability } => probability == 0.0,
+            Signal::Delay { steps } => steps == 0,
             Signal::Stuck { .. } => false,
         }
     }
@@ -83,15 +103,18 @@ impl Signal {
                 phase_rad,
             } => offset + amplitude * (std::f64::consts::TAU * frequency_hz * t_s + phase_rad).sin(),
             Signal::Drift { rate_per_s } => rate_per_s * (t_s - onset_s),
-            Signal::Stuck { .. } | Signal::Scale { .. } => 0.0,
+            Signal::Stuck { .. } | Signal::Scale { .. } | Signal::Dropout { .. } | Signal::Delay { .. } => 0.0,
         }
     }
 
     /// Applies the fault to a reading `x`; `held` keeps a stuck channel's frozen value.
+    /// `dropout` and `delay` need a history and draws: [`crate::faults::SensorFaults`] applies
+    /// them (here they pass `x` through).
     pub fn apply(&self, x: f64, t_s: f64, onset_s: f64, held: &mut Option<f64>) -> f64 {
         match *self {
             Signal::Stuck { value } => *held.get_or_insert(value.unwrap_or(x)),
             Signal::Scale { factor } => x * factor,
+            Signal::Dropout { .. } | Signal::Delay { .. } => x,
             _ => x + self.value(t_s, onset_s),
         }
     }
@@ -101,6 +124,14 @@ impl Signal {
         match *self {
             Signal::Ramp { duration_s, .. } => crate::check::positive("duration_s", duration_s),
             Signal::Sine { frequency_hz, .. } => crate::check::non_negative("frequency_hz", frequency_hz),
+            Signal::Dropout { probability } => crate::check::in_range("probability", probability, 0.0, 1.0),
+            Signal::Delay { steps } if steps > crate::limits::MAX_LATENCY_STEPS => Err(crate::check::Invalid::new(
+                "steps",
+                format!(
+                    "{steps} control steps: at most {} (MAX_LATENCY_STEPS)",
+                    crate::limits::MAX_LATENCY_STEPS
+                ),
+            )),
             _ => Ok(()),
         }
     }

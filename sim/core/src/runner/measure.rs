@@ -35,7 +35,7 @@ impl<'a> Measurer<'a> {
     ) -> Self {
         Self {
             sensors: Sensors::new(sensors, seed, dt_s),
-            faults: SensorFaults::new(faults),
+            faults: SensorFaults::new(faults, seed),
             gyro_is_euler_rate,
         }
     }
