@@ -19,6 +19,7 @@
 //! | [`world`] | obstacles, crash criteria and bounds of a scenario; OBJ/STL mesh loading |
 //! | [`sensors`] | sensor models: noise, biases, bias walk, sample-and-hold |
 //! | [`latency`] | control latency: delay lines on the command and the measurement, jitter |
+//! | [`payload`] | payloads: point masses carried from an attach time to a release time |
 //! | [`push`] | pushes: external forces and torques on the vehicle over a window |
 //! | [`mismatch`] | parameter mismatch: the plant flies a scaled airframe, the controller the nominal |
 //! | [`trajectory`] | reference trajectories with feed-forward (min-snap waypoints, circle, figure eight) |
@@ -54,6 +55,7 @@ pub mod limits;
 pub mod log;
 pub mod metrics;
 pub mod mismatch;
+pub mod payload;
 pub mod plant;
 pub mod push;
 pub mod runner;

@@ -78,6 +78,8 @@ pub struct FastPlant {
     /// Body-frame inertia about the centre of mass and its inverse.
     inertia: Matrix3<f64>,
     inv_inertia: Matrix3<f64>,
+    /// The airframe's own mass properties (payloads add to them).
+    airframe: crate::payload::MassProps,
     specific_force_m_s2: [f64; 3],
 }
 
@@ -127,6 +129,11 @@ impl FastPlant {
             effective_mass: 1.0 / inv_mass,
             inertia,
             inv_inertia,
+            airframe: crate::payload::MassProps {
+                mass_kg: af.mass_kg,
+                com_m: af.com_m,
+                inertia_kg_m2: af.inertia_kg_m2,
+            },
             specific_force_m_s2: [0.0, 0.0, gravity_m_s2],
         })
     }
@@ -173,6 +180,22 @@ impl FastPlant {
 }
 
 impl Plant for FastPlant {
+    fn carry(&mut self, carried: &[(f64, [f64; 3])]) {
+        let props = self.airframe.with(carried);
+        // The base link stays where it is; the centre of mass moves in it (its velocity is
+        // kept, as rapier keeps a body's linvel when its mass properties change).
+        let origin = self.com_w - self.q * self.com_b;
+        self.com_b = v3(props.com_m);
+        self.com_w = origin + self.q * self.com_b;
+        self.inv_mass = 1.0 / props.mass_kg;
+        self.effective_mass = 1.0 / self.inv_mass;
+        let i = props.inertia_kg_m2;
+        self.inertia = Matrix3::from_fn(|r, c| i[r][c]);
+        // The sum of a positive definite inertia and point masses' is positive definite.
+        self.inv_inertia = self.inertia.try_inverse().unwrap_or(self.inv_inertia);
+        self.model.carry(&props);
+    }
+
     fn name(&self) -> &str {
         "fast"
     }

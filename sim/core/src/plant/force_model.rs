@@ -235,6 +235,18 @@ impl ForceModel {
         self.com_m
     }
 
+    /// Flies the body of `props` (the airframe with payloads, [`crate::payload`]): its mass,
+    /// inertia, and centre of mass, about which the rotors' arms are then taken. The mixer is
+    /// left as it was: the flight stack does not know the payload.
+    pub fn carry(&mut self, props: &crate::payload::MassProps) {
+        for (arm, r) in self.arms_m.iter_mut().zip(&self.rotors) {
+            *arm = std::array::from_fn(|j| r.position_m[j] - props.com_m[j]);
+        }
+        self.com_m = props.com_m;
+        self.mass_kg = props.mass_kg;
+        self.inertia_kg_m2 = props.inertia_kg_m2;
+    }
+
     /// Sets the rotor speeds (rad/s, clamped to each rotor's range) and holds them as the
     /// command, e.g. to start in hover.
     pub fn set_rotor_speeds(&mut self, speeds: &[f64]) {

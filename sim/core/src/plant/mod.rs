@@ -93,6 +93,10 @@ pub trait Plant: Send {
     fn state(&self) -> VehicleState;
     /// Number of rotors (columns `w1..wN` of the log).
     fn rotor_count(&self) -> usize;
+    /// Carries the point masses `carried` (mass kg, offset in the base link frame m) on top of
+    /// the airframe, replacing what it carried before (empty: nothing); see
+    /// [`crate::payload`].
+    fn carry(&mut self, carried: &[(f64, [f64; 3])]);
     /// Advances by `dt_s` under `input`.
     fn step(&mut self, input: &PlantInput<'_>, dt_s: f64);
     /// What was applied in the last step.

@@ -19,6 +19,8 @@ type State = [f64; 12];
 #[derive(Debug, Clone)]
 pub struct PaperPlant {
     af: AirframeInfo,
+    /// The vehicle without payloads.
+    nominal: AirframeInfo,
     x: State,
     applied: Applied,
     /// Specific force of the last step (body z: the faulty thrust over the mass), m/s^2.
@@ -44,6 +46,7 @@ impl PaperPlant {
         x[9..12].copy_from_slice(&init.euler_rate_rad_s);
         Self {
             af: af.clone(),
+            nominal: af.clone(),
             x,
             applied: Applied {
                 wrench: [af.weight_n(), 0.0, 0.0, 0.0],
@@ -101,6 +104,20 @@ fn axpy(x: &State, k: &State, a: f64) -> State {
 }
 
 impl Plant for PaperPlant {
+    fn carry(&mut self, carried: &[(f64, [f64; 3])]) {
+        // Eq. (1) has no centre of mass: the payloads add their mass, and their inertia about
+        // the airframe's centre (the origin) to the diagonal.
+        let extra: f64 = carried.iter().map(|(m, _)| m).sum();
+        self.af.mass_kg = self.nominal.mass_kg + extra;
+        for j in 0..3 {
+            let arm2: f64 = carried
+                .iter()
+                .map(|(m, r)| m * ((0..3).filter(|&k| k != j).map(|k| r[k] * r[k]).sum::<f64>()))
+                .sum();
+            self.af.inertia_kg_m2[j] = self.nominal.inertia_kg_m2[j] + arm2;
+        }
+    }
+
     fn name(&self) -> &str {
         "paper"
     }

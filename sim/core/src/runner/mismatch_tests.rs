@@ -2,34 +2,22 @@
 //! the plant flies the scaled one, and the wrench it is sent is allocated with the nominal
 //! model, so a heavier vehicle or weaker rotors sink at the rate the mismatch predicts.
 
-use quadsim_controllers::Command;
-
-use super::{Simulation, build_plant};
+use super::build_plant;
+use super::open_loop_tests::{hover, scenario as on};
 use crate::scenario::{Scenario, load_str};
 
 fn scenario(plant: &str, mismatch: &str) -> Scenario {
-    let text = format!(
-        "duration = 1.0\nairframe = \"{}/../../urdf/x_quad.urdf\"\n[plant]\nkind = \"{plant}\"\n\
-         [plant.rigid]\nstart_at_hover_speed = true\ndrag_coefficient = 0.0\n\
-         [initial]\nposition_m = [0.0, 0.0, 5.0]\n[controller]\nkind = \"pid\"\n[mismatch]\n{mismatch}\n",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    load_str(&text, "mismatch.toml".as_ref(), &[]).expect("scenario")
+    on(plant, 1.0, &format!("[mismatch]\n{mismatch}"))
 }
 
-/// Flies 1 s open loop at the wrench the controller believes is hover (its mass times
-/// gravity); returns the vertical velocity at the end (m/s), the mass the controller was told
-/// (kg), and the mean motor time constant (s).
+/// Flies 1 s open loop at the wrench the controller believes is hover; returns the vertical
+/// velocity at the end (m/s), the mass the controller was told (kg), and the mean motor time
+/// constant (s).
 fn sink(sc: &Scenario) -> (f64, f64, f64) {
-    let built = build_plant(sc).expect("plant");
-    let info = built.info.clone();
-    let hover = [info.mass_kg * info.gravity_m_s2, 0.0, 0.0, 0.0];
-    let mut sim = Simulation::new(sc, built, Vec::new()).expect("simulation");
-    while sim.observe().is_some() {
-        sim.apply(Command::Wrench(hover), None, &[], &mut []).expect("apply");
-    }
-    let tau = info.rotors.iter().map(|r| r.time_constant_s).sum::<f64>() / info.rotors.len() as f64;
-    (sim.state().velocity_m_s[2], info.mass_kg, tau)
+    let f = hover(sc);
+    let rotors = &f.info.rotors;
+    let tau = rotors.iter().map(|r| r.time_constant_s).sum::<f64>() / rotors.len() as f64;
+    (f.state.velocity_m_s[2], f.info.mass_kg, tau)
 }
 
 #[test]

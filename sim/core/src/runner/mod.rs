@@ -18,6 +18,10 @@ mod measure;
 #[cfg(test)]
 mod mismatch_tests;
 #[cfg(test)]
+mod open_loop_tests;
+#[cfg(test)]
+mod payload_tests;
+#[cfg(test)]
 mod push_tests;
 mod row;
 mod simulation;

@@ -2,62 +2,20 @@
 //! velocity by its impulse over the mass, a torque about z spins the vehicle up at torque over
 //! inertia, on every plant.
 
-use quadsim_controllers::Command;
-
-use super::{Simulation, build_plant};
-use crate::scenario::{Scenario, load_str};
-
-fn scenario(plant: &str, push: &str) -> Scenario {
-    let (airframe, rigid) = if plant == "paper" {
-        (String::new(), "")
-    } else {
-        (
-            format!("airframe = \"{}/../../urdf/x_quad.urdf\"\n", env!("CARGO_MANIFEST_DIR")),
-            "[plant.rigid]\nstart_at_hover_speed = true\ndrag_coefficient = 0.0\n",
-        )
-    };
-    let text = format!(
-        "duration = 1.0\n{airframe}[plant]\nkind = \"{plant}\"\n{rigid}[initial]\nposition_m = [0.0, 0.0, 5.0]\n\
-         [controller]\nkind = \"pid\"\n[[pushes]]\n{push}\n"
-    );
-    load_str(&text, "push.toml".as_ref(), &[]).expect("scenario")
-}
-
-/// Flies `sc` open loop at the hover wrench; returns the final velocity (m/s), body rates
-/// (rad/s), the mass (kg), the inertia diagonal (kg m^2) and the physics step (s).
-fn fly(sc: &Scenario) -> ([f64; 3], [f64; 3], f64, [f64; 3], f64) {
-    let built = build_plant(sc).expect("plant");
-    let info = built.info.clone();
-    let dt = 1.0 / built.physics_hz;
-    let hover = [info.mass_kg * info.gravity_m_s2, 0.0, 0.0, 0.0];
-    let mut sim = Simulation::new(sc, built, Vec::new()).expect("simulation");
-    while sim.observe().is_some() {
-        sim.apply(Command::Wrench(hover), None, &[], &mut []).expect("apply");
-    }
-    let s = sim.state();
-    (s.velocity_m_s, s.body_rate_rad_s, info.mass_kg, info.inertia_kg_m2, dt)
-}
-
-/// Physics ticks `n dt` inside [start, start + duration).
-fn ticks(start: f64, duration: f64, dt: f64, total: usize) -> f64 {
-    (0..total)
-        .filter(|&n| {
-            let t = n as f64 / (1.0 / dt);
-            t >= start && t < start + duration
-        })
-        .count() as f64
-}
+use super::open_loop_tests::{hover, scenario, ticks_within};
 
 #[test]
 fn a_force_changes_the_velocity_by_its_impulse_over_the_mass() {
     for plant in ["paper", "fast", "rigid"] {
-        let (v, _, m, _, dt) = fly(&scenario(
+        let f = hover(&scenario(
             plant,
-            "force_n = [0.6, -0.3, 0.2]\nstart_s = 0.2\nduration_s = 0.5",
+            1.0,
+            "[[pushes]]\nforce_n = [0.6, -0.3, 0.2]\nstart_s = 0.2\nduration_s = 0.5",
         ));
-        let n = ticks(0.2, 0.5, dt, (1.0 / dt).round() as usize);
-        for (j, f) in [0.6, -0.3, 0.2].into_iter().enumerate() {
-            let expected = f * n * dt / m;
+        let n = ticks_within(0.2, 0.7, f.dt_s);
+        let v = f.state.velocity_m_s;
+        for (j, force) in [0.6, -0.3, 0.2].into_iter().enumerate() {
+            let expected = force * n * f.dt_s / f.info.mass_kg;
             assert!(
                 (v[j] - expected).abs() <= 1e-9 + 1e-6 * expected.abs(),
                 "{plant}: v[{j}] = {} m/s, impulse / mass = {expected} m/s",
@@ -70,12 +28,14 @@ fn a_force_changes_the_velocity_by_its_impulse_over_the_mass() {
 #[test]
 fn a_torque_about_z_spins_the_vehicle_up_at_torque_over_inertia() {
     for plant in ["paper", "fast", "rigid"] {
-        let (_, w, _, i, dt) = fly(&scenario(
+        let f = hover(&scenario(
             plant,
-            "frame = \"body\"\ntorque_nm = [0.0, 0.0, 0.004]\nstart_s = 0.1\nduration_s = 0.3",
+            1.0,
+            "[[pushes]]\nframe = \"body\"\ntorque_nm = [0.0, 0.0, 0.004]\nstart_s = 0.1\nduration_s = 0.3",
         ));
-        let n = ticks(0.1, 0.3, dt, (1.0 / dt).round() as usize);
-        let expected = 0.004 * n * dt / i[2];
+        let n = ticks_within(0.1, 0.4, f.dt_s);
+        let w = f.state.body_rate_rad_s;
+        let expected = 0.004 * n * f.dt_s / f.info.inertia_kg_m2[2];
         assert!(
             (w[2] - expected).abs() <= 1e-6 * expected,
             "{plant}: r = {} rad/s, torque x time / Iz = {expected} rad/s",

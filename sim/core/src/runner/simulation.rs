@@ -87,6 +87,9 @@ pub struct Simulation<'s> {
     /// The dynamic obstacles' poses at the time of `state`.
     obstacle_poses: Vec<ObstaclePose>,
     held: Command,
+    /// Which payloads the plant carries (bit i: payload i), and a buffer for them.
+    carried_key: u64,
+    carried: Vec<(f64, [f64; 3])>,
     /// The command delay line (`[latency]`).
     commands: CommandDelay<Command>,
     /// The measurement delay line: each reading with the sensor faults in it.
@@ -194,6 +197,8 @@ impl<'s> Simulation<'s> {
             references: sc.reference.schedule(),
             rotor_conditions: vec![RotorCondition::default(); if sc.faults.rotor.is_empty() { 0 } else { rotors }],
             held: Command::Wrench([0.0; 4]),
+            carried_key: 0,
+            carried: Vec::new(),
             commands: CommandDelay::new(&sc.latency, || {
                 crate::sensors::stream_rng(sc.seed, crate::sensors::stream::LATENCY_JITTER)
             }),
@@ -440,6 +445,13 @@ impl<'s> Simulation<'s> {
         let actuator_fault = sc.faults.actuator_at(t);
         if !self.rotor_conditions.is_empty() {
             sc.faults.rotors_at(t, &mut self.rotor_conditions);
+        }
+        if !sc.payloads.is_empty() {
+            let key = crate::payload::carried(&sc.payloads, t, &mut self.carried);
+            if key != self.carried_key {
+                self.carried_key = key;
+                self.plant.carry(&self.carried);
+            }
         }
         let wind_m_s = if self.wind.is_calm() {
             [0.0; 3]

@@ -189,6 +189,8 @@ pub const BOUNDS: &[Bound] = &[
         "MAX_LATENCY_STEPS",
     ),
     non_negative_at_most("pushes[].start_s", lim::MAX_DURATION_S, "MAX_DURATION_S"),
+    positive_at_most("payloads[].mass_kg", lim::MAX_MASS_KG, "MAX_MASS_KG"),
+    non_negative_at_most("payloads[].attach_s", lim::MAX_DURATION_S, "MAX_DURATION_S"),
     positive_at_most("pushes[].duration_s", lim::MAX_DURATION_S, "MAX_DURATION_S"),
     scale("mismatch.mass_scale"),
     scale("mismatch.inertia_scale[]"),

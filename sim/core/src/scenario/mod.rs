@@ -80,6 +80,10 @@ pub struct Scenario {
     /// Control latency: delay lines on the command and the measurement (default: none).
     #[serde(default)]
     pub latency: crate::latency::LatencyConfig,
+    /// Payloads carried over windows: point masses the controller is not told of (rigid, fast
+    /// and paper plants; default: none).
+    #[serde(default)]
+    pub payloads: Vec<crate::payload::Payload>,
     /// External pushes on the vehicle: forces and torques over windows (default: none).
     #[serde(default)]
     pub pushes: Vec<crate::push::Push>,

@@ -123,6 +123,7 @@ fn probe_bases() -> Vec<String> {
         "[[faults.actuator]]\nchannel = \"roll\"\nstart_s = 0.5\nsignal = { shape = \"ramp\", value = 0.1, duration_s = 1.0 }\n",
         "[[reference.steps]]\ntime_s = 0.5\naxis = \"x\"\nvalue = 1.0\n",
         "[[pushes]]\nforce_n = [1.0, 0.0, 0.0]\nstart_s = 0.5\nduration_s = 0.1\n",
+        "[[payloads]]\nmass_kg = 0.1\n",
         "[[reference.waypoints]]\ntime_s = 0.5\nposition_m = [1.0, 0.0, 1.0]\n",
         "[reference.trajectory]\nkind = \"circle\"\ncentre_m = [0.0, 0.0, 1.0]\nradius_m = 1.0\nperiod_s = 4.0\n",
         "[reference.trajectory]\nkind = \"figure_eight\"\ncentre_m = [0.0, 0.0, 1.0]\nhalf_size_m = [1.0, 0.5]\nperiod_s = 4.0\n",

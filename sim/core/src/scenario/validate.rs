@@ -239,6 +239,7 @@ pub fn validate(s: &Scenario) -> Checked {
     crate::sensors::validate_at(&s.sensors, s.rates.control_hz)?;
     crate::latency::validate(&s.latency)?;
     crate::push::validate(&s.pushes)?;
+    crate::payload::validate(&s.payloads)?;
     crate::mismatch::validate(&s.mismatch, s.plant.kind != PlantKind::Paper)?;
     crate::world::validate(&s.world)?;
     video(s)?;

@@ -54,6 +54,8 @@ impl From<ForceModelError> for RigidPlantError {
 
 /// One quadrotor in a rapier world.
 pub struct RigidPlant {
+    /// The airframe's own mass properties (payloads add to them).
+    airframe: crate::payload::MassProps,
     world: PhysicsWorld,
     body: RigidBodyHandle,
     /// Rotors, motors and drag (shared with the fast plant).
@@ -100,13 +102,12 @@ impl RigidPlant {
         };
         world.integration_parameters.dt = physics_dt_s;
 
-        let i = af.inertia_kg_m2;
-        let inertia = Matrix::from_cols(
-            Vector::new(i[0][0], i[1][0], i[2][0]),
-            Vector::new(i[0][1], i[1][1], i[2][1]),
-            Vector::new(i[0][2], i[1][2], i[2][2]),
-        );
-        let mprops = MassProperties::with_inertia_matrix(vec3(af.com_m), af.mass_kg, inertia);
+        let airframe = crate::payload::MassProps {
+            mass_kg: af.mass_kg,
+            com_m: af.com_m,
+            inertia_kg_m2: af.inertia_kg_m2,
+        };
+        let mprops = rapier_mass_properties(&airframe);
         let rotation = rotation_zyx(init.euler_rad);
         let body_rates = frames::euler_rates_to_body(init.euler_rad, init.euler_rate_rad_s);
         let rb = RigidBodyBuilder::dynamic()
@@ -151,6 +152,7 @@ impl RigidPlant {
         let mut obstacle_poses = Vec::new();
         obstacles::poses(&world, &inserted.dynamic, &mut obstacle_poses);
         let plant = Self {
+            airframe,
             world,
             body,
             applied: model.initial_applied(),
@@ -230,7 +232,27 @@ impl RigidPlant {
     }
 }
 
+/// rapier's form of a body's mass, centre of mass and full inertia tensor.
+fn rapier_mass_properties(p: &crate::payload::MassProps) -> MassProperties {
+    let i = p.inertia_kg_m2;
+    let inertia = Matrix::from_cols(
+        Vector::new(i[0][0], i[1][0], i[2][0]),
+        Vector::new(i[0][1], i[1][1], i[2][1]),
+        Vector::new(i[0][2], i[1][2], i[2][2]),
+    );
+    MassProperties::with_inertia_matrix(vec3(p.com_m), p.mass_kg, inertia)
+}
+
 impl Plant for RigidPlant {
+    fn carry(&mut self, carried: &[(f64, [f64; 3])]) {
+        let props = self.airframe.with(carried);
+        let mprops = rapier_mass_properties(&props);
+        let rb = &mut self.world.bodies[self.body];
+        rb.set_additional_mass_properties(mprops, false);
+        rb.recompute_mass_properties_from_colliders(&self.world.colliders);
+        self.model.carry(&props);
+    }
+
     fn name(&self) -> &str {
         "rigid"
     }
