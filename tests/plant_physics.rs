@@ -149,9 +149,9 @@ fn spinning_rotors_under_a_body_rate_give_the_gyroscopic_torque_h_cross_omega() 
         let cmd = Command::RotorSpeeds(speeds.clone());
         let n = (t / DT).round() as usize;
         let mut with = free_plant(&af, &init, 0.0);
-        with.set_rotor_speeds(&speeds);
+        with.force_model_mut().set_rotor_speeds(&speeds);
         let mut without = free_plant(&massless, &init, 0.0);
-        without.set_rotor_speeds(&speeds);
+        without.force_model_mut().set_rotor_speeds(&speeds);
         let gyro = diff(
             body_rate_after(&mut with, &cmd, n),
             body_rate_after(&mut without, &cmd, n),
@@ -287,7 +287,7 @@ fn x_quad_time_constant_and_minimum_speed_are_those_of_the_file() {
         r.min_speed_rad_s = 150.0;
     }
     let mut plant = free_plant(&slow, &at_rest(), 9.81);
-    plant.set_rotor_speeds(&[400.0; 4]);
+    plant.force_model_mut().set_rotor_speeds(&[400.0; 4]);
     let stop = Command::RotorSpeeds(vec![-50.0; 4]);
     for _ in 0..300 {
         step(&mut plant, &stop);
@@ -401,7 +401,7 @@ fn the_applied_wrench_is_that_of_the_rotor_speeds_on_a_healthy_airframe() {
     let kf = af.rotors[0].thrust_coeff_n_s2;
     let w = (9.81 / 4.0 / kf).sqrt();
     let mut plant = free_plant(&af, &at_rest(), 9.81);
-    plant.set_rotor_speeds(&[w; 4]);
+    plant.force_model_mut().set_rotor_speeds(&[w; 4]);
     let cmd = Command::RotorSpeeds(vec![w; 4]);
     let mut health = vec![quadsim::faults::RotorCondition::default(); 4];
     health[0].effectiveness = 0.5;

@@ -98,6 +98,16 @@ def _worlds(task: str, n: int, seed: int, autoreset: bool, scenario, airframe, p
     )
 
 
+def _task_options(task: str, task_kw: dict) -> dict:
+    """The task's keyword arguments (``offset_m``, ``tilt_rad``, ``box_m``, ``episode_s``,
+    ``onset_s``), with the task's episode length by default; anything else is a TypeError."""
+    known = ("offset_m", "tilt_rad", "box_m", "episode_s", "onset_s")
+    unknown = set(task_kw) - set(known)
+    if unknown:
+        raise TypeError(f"unknown argument(s) {sorted(unknown)}")
+    return {"episode_s": TASKS[task]["episode_s"], **task_kw}
+
+
 class QuadsimEnv(gymnasium.Env):
     """One world of a quadsim task as a ``gymnasium.Env`` (see the module's documentation)."""
 
@@ -115,12 +125,7 @@ class QuadsimEnv(gymnasium.Env):
     ):
         self._task = task
         self._args = dict(scenario=scenario, airframe=airframe, plant=plant, overrides=overrides, action=action)
-        self._task_kw = {k: v for k, v in task_kw.items() if k in ("offset_m", "tilt_rad", "box_m", "episode_s", "onset_s")}
-        unknown = set(task_kw) - set(self._task_kw)
-        if unknown:
-            raise TypeError(f"unknown argument(s) {sorted(unknown)}")
-        if "episode_s" not in self._task_kw:
-            self._task_kw["episode_s"] = TASKS[task]["episode_s"]
+        self._task_kw = _task_options(task, task_kw)
         self._worlds = _worlds(task, 1, 0, False, **self._args, **self._task_kw)
         self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_LEN,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (self._worlds.act_len,), np.float32)
@@ -164,12 +169,7 @@ class QuadsimVectorEnv(VectorEnv):
         threads: int | None = None,
         **task_kw,
     ):
-        kw = {k: v for k, v in task_kw.items() if k in ("offset_m", "tilt_rad", "box_m", "episode_s", "onset_s")}
-        unknown = set(task_kw) - set(kw)
-        if unknown:
-            raise TypeError(f"unknown argument(s) {sorted(unknown)}")
-        if "episode_s" not in kw:
-            kw["episode_s"] = TASKS[task]["episode_s"]
+        kw = _task_options(task, task_kw)
         self._worlds = _worlds(task, num_envs, 0, True, scenario, airframe, plant, overrides, action, threads=threads, **kw)
         self.num_envs = num_envs
         self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_LEN,), np.float32)

@@ -20,10 +20,9 @@
 //! There is no ground: the vehicle falls through z = 0 (the divergence checks still apply).
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
-use quadsim_controllers::{AirframeInfo, frames};
+use quadsim_controllers::frames;
 
 use super::force_model::{ForceModel, ForceModelError};
-use super::mixer::Mixer;
 use super::{Applied, Plant, PlantInput, VehicleState};
 use crate::airframe::Airframe;
 use crate::scenario::{InitialState, RigidPlantConfig};
@@ -138,29 +137,15 @@ impl FastPlant {
         })
     }
 
-    /// The constants a model-based controller gets for this airframe (the rigid plant's).
-    pub fn controller_info(&self) -> &AirframeInfo {
-        self.model.info()
+    /// The rotors, motors, drag and mixer ([`ForceModel`], shared by the fast and rigid
+    /// plants): the controller's constants (`info`), hover start, rotor speeds, allocation.
+    pub fn force_model(&self) -> &ForceModel {
+        &self.model
     }
 
-    /// Sets the rotor speeds (rad/s) directly, e.g. to start in hover.
-    pub fn set_rotor_speeds(&mut self, speeds: &[f64]) {
-        self.model.set_rotor_speeds(speeds);
-    }
-
-    /// Starts every rotor at the speed that carries the weight (gravity `gravity_m_s2`, m/s^2).
-    pub fn start_at_hover_speed(&mut self, gravity_m_s2: f64) {
-        self.model.start_at_hover_speed(gravity_m_s2);
-    }
-
-    /// Mixes wrench commands as for the airframe `believed` ([`ForceModel::allocate_as`]).
-    pub fn allocate_as(&mut self, believed: &Airframe) -> Result<(), super::force_model::ForceModelError> {
-        self.model.allocate_as(believed)
-    }
-
-    /// The mixer of this airframe.
-    pub fn mixer(&self) -> &Mixer {
-        self.model.mixer()
+    /// [`Self::force_model`], to change (start at hover speed, set rotor speeds, allocate).
+    pub fn force_model_mut(&mut self) -> &mut ForceModel {
+        &mut self.model
     }
 
     /// rapier's gyroscopic correction of the world angular velocity over `h_s` (s) at attitude

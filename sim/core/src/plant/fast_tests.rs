@@ -157,7 +157,7 @@ fn hover_speed_carries_the_weight() {
         };
         let g = 9.81;
         let mut plant = FastPlant::new(&af, &cfg, &init, g, 1.0 / 800.0).expect("fast plant");
-        plant.start_at_hover_speed(g);
+        plant.force_model_mut().start_at_hover_speed(g);
         let command = Command::Wrench([af.mass_kg * g, 0.0, 0.0, 0.0]);
         let input = PlantInput {
             command: &command,
@@ -236,8 +236,8 @@ fn agrees_with_the_rigid_plant_off_centre_and_tumbling() {
     let mut rigid =
         super::RigidPlant::new(&af, &cfg, &crate::world::WorldConfig::default(), &init, g, dt).expect("rigid");
     let mut fast = FastPlant::new(&af, &cfg, &init, g, dt).expect("fast");
-    rigid.start_at_hover_speed(g);
-    fast.start_at_hover_speed(g);
+    rigid.force_model_mut().start_at_hover_speed(g);
+    fast.force_model_mut().start_at_hover_speed(g);
     let n = af.rotors.len();
     let (mut dp, mut da) = (0.0f64, 0.0f64);
     for k in 0..1600 {

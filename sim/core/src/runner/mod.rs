@@ -264,16 +264,11 @@ pub fn build_plant_cached(scenario: &Scenario, cache: &mut AirframeCache) -> Res
                 path: path.clone(),
                 source,
             })?;
-            if scenario.plant.rigid.start_at_hover_speed {
-                plant.start_at_hover_speed(scenario.vehicle.gravity_m_s2);
-            }
-            if !scenario.mismatch.is_nominal() {
-                plant.allocate_as(nominal).map_err(|e| SimError::FastPlant {
+            let info =
+                finish_rotor_plant(scenario, nominal, plant.force_model_mut()).map_err(|e| SimError::FastPlant {
                     path: path.clone(),
                     source: e.into(),
                 })?;
-            }
-            let info = nominal_info(scenario, &path, nominal, plant.controller_info())?;
             Ok(BuiltPlant {
                 plant: Box::new(plant),
                 info,
@@ -293,15 +288,8 @@ pub fn build_plant_cached(scenario: &Scenario, cache: &mut AirframeCache) -> Res
                 1.0 / physics_hz,
             )
             .map_err(|e| plant_error(scenario, &path, e))?;
-            if scenario.plant.rigid.start_at_hover_speed {
-                plant.start_at_hover_speed(scenario.vehicle.gravity_m_s2);
-            }
-            if !scenario.mismatch.is_nominal() {
-                plant
-                    .allocate_as(nominal)
-                    .map_err(|e| plant_error(scenario, &path, e.into()))?;
-            }
-            let info = nominal_info(scenario, &path, nominal, plant.controller_info())?;
+            let info = finish_rotor_plant(scenario, nominal, plant.force_model_mut())
+                .map_err(|e| plant_error(scenario, &path, e.into()))?;
             Ok(BuiltPlant {
                 plant: Box::new(plant),
                 info,
@@ -311,23 +299,27 @@ pub fn build_plant_cached(scenario: &Scenario, cache: &mut AirframeCache) -> Res
     }
 }
 
-/// What the controller is told of the airframe: the plant's own constants (`flown`), or under
-/// a `[mismatch]` the nominal airframe's.
-fn nominal_info(
+/// What the fast and rigid plants share once built: the rotors started at the hover speed
+/// when the scenario asks, a `[mismatch]`'s wrench allocation with the nominal airframe, and
+/// the constants the controller is told (the nominal airframe's under a mismatch).
+fn finish_rotor_plant(
     scenario: &Scenario,
-    path: &std::path::Path,
     nominal: &crate::airframe::Airframe,
-    flown: &quadsim_controllers::AirframeInfo,
-) -> Result<quadsim_controllers::AirframeInfo, SimError> {
-    if scenario.mismatch.is_nominal() {
-        return Ok(flown.clone());
+    model: &mut crate::plant::force_model::ForceModel,
+) -> Result<quadsim_controllers::AirframeInfo, crate::plant::force_model::ForceModelError> {
+    let g = scenario.vehicle.gravity_m_s2;
+    if scenario.plant.rigid.start_at_hover_speed {
+        model.start_at_hover_speed(g);
     }
-    crate::plant::force_model::ForceModel::new(nominal, &scenario.plant.rigid, scenario.vehicle.gravity_m_s2)
-        .map(|m| m.info().clone())
-        .map_err(|e| SimError::FastPlant {
-            path: path.to_path_buf(),
-            source: e.into(),
-        })
+    if scenario.mismatch.is_nominal() {
+        return Ok(model.info().clone());
+    }
+    model.allocate_as(nominal)?;
+    Ok(
+        crate::plant::force_model::ForceModel::new(nominal, &scenario.plant.rigid, g)?
+            .info()
+            .clone(),
+    )
 }
 
 /// The error of building the rigid plant, blamed on the right file: an obstacle on the scenario

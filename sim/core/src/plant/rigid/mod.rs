@@ -11,11 +11,9 @@ mod convert;
 mod obstacles;
 mod shapes;
 
-use quadsim_controllers::AirframeInfo;
 use rapier3d_f64::prelude::*;
 
 use super::force_model::{ForceModel, ForceModelError};
-use super::mixer::Mixer;
 use super::{Applied, Contact, ObstaclePose, Plant, PlantInput, VehicleState};
 use crate::airframe::Airframe;
 use crate::scenario::{InitialState, RigidPlantConfig};
@@ -169,30 +167,15 @@ impl RigidPlant {
         Ok(plant)
     }
 
-    /// The constants a model-based controller gets for this airframe: mass, the diagonal of
-    /// the inertia, mean rotor coefficients and arm length, and input limits from the mixer.
-    pub fn controller_info(&self) -> &AirframeInfo {
-        self.model.info()
+    /// The rotors, motors, drag and mixer ([`ForceModel`], shared by the fast and rigid
+    /// plants): the controller's constants (`info`), hover start, rotor speeds, allocation.
+    pub fn force_model(&self) -> &ForceModel {
+        &self.model
     }
 
-    /// Sets the rotor speeds (rad/s) directly, e.g. to start in hover.
-    pub fn set_rotor_speeds(&mut self, speeds: &[f64]) {
-        self.model.set_rotor_speeds(speeds);
-    }
-
-    /// Starts every rotor at the speed that carries the weight (gravity `gravity_m_s2`, m/s^2).
-    pub fn start_at_hover_speed(&mut self, gravity_m_s2: f64) {
-        self.model.start_at_hover_speed(gravity_m_s2);
-    }
-
-    /// Mixes wrench commands as for the airframe `believed` ([`ForceModel::allocate_as`]).
-    pub fn allocate_as(&mut self, believed: &Airframe) -> Result<(), super::force_model::ForceModelError> {
-        self.model.allocate_as(believed)
-    }
-
-    /// The mixer of this airframe.
-    pub fn mixer(&self) -> &Mixer {
-        self.model.mixer()
+    /// [`Self::force_model`], to change (start at hover speed, set rotor speeds, allocate).
+    pub fn force_model_mut(&mut self) -> &mut ForceModel {
+        &mut self.model
     }
 
     /// Records the colliders that began touching the vehicle in the last step.
