@@ -136,18 +136,25 @@ impl<T> MeasurementDelay<T> {
     pub fn new(steps: u32) -> Self {
         Self {
             steps: steps as usize,
-            taken: VecDeque::with_capacity(steps as usize + 1),
+            taken: VecDeque::with_capacity(if steps == 0 { 0 } else { steps as usize + 1 }),
         }
     }
 
     /// Takes the measurement of this step; returns the one the controller sees now (the
-    /// oldest kept: `steps` steps old, or the first while fewer have been taken).
-    pub fn take(&mut self, m: T) -> &T {
+    /// oldest kept: `steps` steps old, or the first while fewer have been taken). Without a
+    /// delay nothing is kept.
+    pub fn take(&mut self, m: T) -> T
+    where
+        T: Copy,
+    {
+        if self.steps == 0 {
+            return m;
+        }
         self.taken.push_back(m);
         while self.taken.len() > self.steps + 1 {
             self.taken.pop_front();
         }
-        &self.taken[0]
+        self.taken[0]
     }
 }
 
@@ -218,10 +225,10 @@ mod tests {
     #[test]
     fn the_measurement_line_shows_the_reading_of_steps_ago() {
         let mut m = MeasurementDelay::new(2);
-        let seen: Vec<u32> = (0..6).map(|k| *m.take(k)).collect();
+        let seen: Vec<u32> = (0..6).map(|k| m.take(k)).collect();
         assert_eq!(seen, vec![0, 0, 0, 1, 2, 3]);
         let mut m = MeasurementDelay::new(0);
-        let seen: Vec<u32> = (0..3).map(|k| *m.take(k)).collect();
+        let seen: Vec<u32> = (0..3).map(|k| m.take(k)).collect();
         assert_eq!(seen, vec![0, 1, 2]);
     }
 

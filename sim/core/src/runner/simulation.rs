@@ -286,7 +286,9 @@ impl<'s> Simulation<'s> {
 
     /// The true faults at the current control instant, privileged (a controller never sees
     /// them): the effective error of each measured channel (in [`crate::faults::SensorChannel`]
-    /// order, zero before the first [`Simulation::observe`] of the step), the additive actuator
+    /// order, zero before the first [`Simulation::observe`] of the step; the error in the
+    /// reading the controller is shown, so with `latency.measurement_steps` that of the delayed
+    /// reading), the additive actuator
     /// faults on (tau_z m/s^2, U2, U3, U4 N m), and each rotor's condition (empty without rotor
     /// faults).
     pub fn true_faults(&self) -> ([f64; CHANNELS], [f64; 4], &[RotorCondition]) {
@@ -320,7 +322,7 @@ impl<'s> Simulation<'s> {
         if self.pending.is_none() {
             let t_s = self.time_s();
             let taken = self.measurer.measure(t_s, &self.state);
-            let (meas, sensor_faults) = *self.readings.take(taken);
+            let (meas, sensor_faults) = self.readings.take(taken);
             let reference = self.references.advance(t_s);
             let n = self.applied_ticks;
             let applied_wrench = (n > 0).then(|| self.applied_sum.map(|v| v / n as f64));
