@@ -5,11 +5,15 @@
      Parameters as published and used by gym-pybullet-drones (DroneModel.CF2X, MIT licence):
      mass 0.027 kg, inertia 1.4e-5, 1.4e-5, 2.17e-5 kg m^2 (Landry 2015, MIT), kf = 3.16e-10 N/RPM^2,
      km = 7.94e-12 N m/RPM^2 (Foerster 2015, ETH), arm 0.0397 m (rotors at +-0.028 m on both axes),
-     thrust-to-weight 2.25, propeller radius 23.1 mm. The loader adds its defaults for what the
-     convention has no field for: motor time constant 0.02 s, rotor inertia 0.5 % of Izz.
+     thrust-to-weight 2.25, propeller radius 23.1 mm; aerodynamics as gym-pybullet-drones' cf2x.urdf:
+     drag_coeff_xy = 9.1785e-7, drag_coeff_z = 10.311e-7 kg/rad (rotor drag and inflow, Foerster 2015),
+     gnd_eff_coeff = 11.36859 (its empirical ground effect, after Shi et al. 2019), downwash
+     coefficients (read and not used: one vehicle). The loader adds its defaults for what the
+     convention has no field for: motor time constant 0.02 s (a guess; RotorPy's Crazyflie has
+     0.072 s), rotor inertia 0.5 % of Izz (a guess).
      Visual: simple shapes (not the Bitcraze mesh). -->
 <robot name="cf2x">
-  <properties arm="0.0397" kf="3.16e-10" km="7.94e-12" thrust2weight="2.25" max_speed_kmh="30" gnd_eff_coeff="0" prop_radius="0.0231348" drag_coeff_xy="0" drag_coeff_z="0" dw_coeff_1="0" dw_coeff_2="0" dw_coeff_3="1"/>
+  <properties arm="0.0397" kf="3.16e-10" km="7.94e-12" thrust2weight="2.25" max_speed_kmh="30" gnd_eff_coeff="11.36859" prop_radius="0.0231348" drag_coeff_xy="9.1785e-7" drag_coeff_z="10.311e-7" dw_coeff_1="2267.18" dw_coeff_2=".16" dw_coeff_3="-.11"/>
 
   <link name="base_link">
     <inertial>

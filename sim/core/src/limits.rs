@@ -58,6 +58,22 @@ pub const MAX_DRAG_COEFFICIENT: f64 = 100.0;
 /// Body drag area, m^2.
 pub const MAX_DRAG_AREA_M2: f64 = 1e4;
 
+/// Body drag coefficient per axis (RotorPy's `c_D`), N/(m/s)^2.
+pub const MAX_BODY_DRAG_N_S2_M2: f64 = 1e3;
+
+/// A rotor aerodynamic coefficient (rotor drag, inflow, translational lift, flapping), in its
+/// SI unit (the Crazyflie's are about 1e-6).
+pub const MAX_ROTOR_AERO_COEFF: f64 = 10.0;
+
+/// The empirical ground-effect coefficient, dimensionless (gym-pybullet-drones' cf2x: 11.4).
+pub const MAX_GROUND_EFFECT_COEFF: f64 = 1e3;
+
+/// A motor time constant, s.
+pub const MAX_MOTOR_TIME_CONSTANT_S: f64 = 10.0;
+
+/// A rotor's inertia about its axis, kg m^2.
+pub const MAX_ROTOR_INERTIA_KG_M2: f64 = 1e3;
+
 /// Rotors of one airframe.
 pub const MAX_ROTORS: usize = 64;
 

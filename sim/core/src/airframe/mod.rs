@@ -20,6 +20,6 @@ mod urdf;
 mod tests;
 
 pub use error::AirframeError;
-pub use model::{Airframe, Collision, Pose, Rotor, Shape, Spin, Visual};
+pub use model::{Airframe, AirframeAero, Collision, GroundEffectSpec, Pose, Rotor, Shape, Spin, Visual};
 pub use rotors::{DEFAULT_ROTOR_INERTIA_FRACTION_OF_IZZ, DEFAULT_TIME_CONSTANT_S, PER_RPM2_TO_PER_RAD_S2};
 pub use urdf::{load, load_str};

@@ -22,6 +22,9 @@ pub struct Airframe {
     pub collision: Vec<Collision>,
     /// Visual shapes of the base link, in the base link frame.
     pub visuals: Vec<Visual>,
+    /// Aerodynamic coefficients the file gives (`<quadsim_aero>`, or gym-pybullet-drones'
+    /// `drag_coeff_*` and `gnd_eff_coeff`); all `None` when it gives none.
+    pub aero: AirframeAero,
     /// What the loader noticed and did not use, or replaced (a visual mesh it cannot find, a
     /// gym-pybullet-drones `arm` that disagrees with the rotor positions, `<properties>`
     /// attributes quadsim does not model): warnings for `quadsim check` and `gains`, each a
@@ -89,14 +92,19 @@ pub struct Rotor {
     pub thrust_coeff_n_s2: f64,
     /// Drag-torque coefficient, N m per (rad/s)^2.
     pub torque_coeff_nm_s2: f64,
-    /// First-order motor time constant, s.
+    /// First-order motor time constant while the rotor speeds up, s.
     pub time_constant_s: f64,
+    /// First-order motor time constant while the rotor slows down, s (RotorS has the two
+    /// distinct; equal to [`Rotor::time_constant_s`] when the file gives one only).
+    pub time_constant_down_s: f64,
     /// Minimum rotor speed, rad/s.
     pub min_speed_rad_s: f64,
     /// Maximum rotor speed, rad/s.
     pub max_speed_rad_s: f64,
     /// Rotor (motor + propeller) inertia about its axis, kg m^2.
     pub inertia_kg_m2: f64,
+    /// Propeller radius, m, when the file gives one (ground effect needs it).
+    pub radius_m: Option<f64>,
 }
 
 impl Rotor {
@@ -104,6 +112,54 @@ impl Rotor {
     pub fn max_thrust_n(&self) -> f64 {
         self.thrust_coeff_n_s2 * self.max_speed_rad_s * self.max_speed_rad_s
     }
+}
+
+/// The aerodynamic coefficients an airframe file may carry, in RotorPy's model (J. Folk et al.,
+/// RotorPy, 2023; `docs/aerodynamics.md`): each `None` when the file does not give it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AirframeAero {
+    /// Parasitic (body) drag coefficients along body x, y, z, N/(m/s)^2: `-|v| diag(c) v` at
+    /// the centre of mass (RotorPy's `c_Dx`, `c_Dy`, `c_Dz`).
+    pub body_drag_n_s2_m2: Option<[f64; 3]>,
+    /// Rotor drag (H-force) coefficient, N/(rad/s)/(m/s) = kg/rad: `-k_d w v_inplane` at each
+    /// hub (RotorPy's `k_d`; gym-pybullet-drones' `drag_coeff_xy`).
+    pub rotor_drag_kg_rad: Option<f64>,
+    /// Induced-inflow coefficient, kg/rad: `-k_z w v_axial` along each rotor axis (RotorPy's
+    /// `k_z`; gym-pybullet-drones' `drag_coeff_z`).
+    pub induced_inflow_kg_rad: Option<f64>,
+    /// Translational-lift coefficient, N/(m/s)^2 = kg/m: `+k_h |v_inplane|^2` of thrust
+    /// (RotorPy's `k_h`).
+    pub translational_lift_kg_m: Option<f64>,
+    /// Blade-flapping moment coefficient, N m/(rad/s)/(m/s) = kg m/rad: `-k_flap w (v x axis)`
+    /// (RotorPy's `k_flap`).
+    pub flapping_kg_m_rad: Option<f64>,
+    /// The ground-effect model the file names, with its coefficient.
+    pub ground_effect: Option<GroundEffectSpec>,
+}
+
+impl AirframeAero {
+    /// True when the file gives any aerodynamic coefficient.
+    pub fn any(&self) -> bool {
+        self.body_drag_n_s2_m2.is_some()
+            || self.rotor_drag_kg_rad.is_some()
+            || self.induced_inflow_kg_rad.is_some()
+            || self.translational_lift_kg_m.is_some()
+            || self.flapping_kg_m_rad.is_some()
+            || self.ground_effect.is_some()
+    }
+}
+
+/// A ground-effect model named by an airframe file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GroundEffectSpec {
+    /// I. Cheeseman and W. Bennett (1955): `T / T_inf = 1 / (1 - (R / 4 z)^2)`.
+    CheesemanBennett,
+    /// gym-pybullet-drones' fit (after G. Shi et al., Neural Lander, 2019): extra thrust
+    /// `coeff kf w^2 (R / 4 z)^2`, with `z` held at its clip height.
+    Empirical {
+        /// The fitted coefficient (gym-pybullet-drones' `gnd_eff_coeff`), dimensionless.
+        coeff: f64,
+    },
 }
 
 /// A placement in the link frame: translation, then roll-pitch-yaw (fixed axes x, y, z).

@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use super::error::AirframeError;
-use super::model::{Airframe, Rotor, Spin};
+use super::model::{Airframe, AirframeAero, GroundEffectSpec, Rotor, Spin};
 use super::urdf::finite;
 
 /// Motor time constant used when a gym-pybullet-drones file gives none (ours), s.
@@ -17,7 +17,7 @@ pub const DEFAULT_ROTOR_INERTIA_FRACTION_OF_IZZ: f64 = 0.005;
 /// Factor from per-RPM^2 to per-(rad/s)^2 coefficients: (60 / (2 pi))^2.
 pub const PER_RPM2_TO_PER_RAD_S2: f64 = (60.0 / (2.0 * PI)) * (60.0 / (2.0 * PI));
 
-const QUADSIM_ATTRS: [&str; 10] = [
+const QUADSIM_ATTRS: [&str; 12] = [
     "name",
     "xyz",
     "axis",
@@ -25,9 +25,20 @@ const QUADSIM_ATTRS: [&str; 10] = [
     "thrust_coeff",
     "torque_coeff",
     "time_constant",
+    "time_constant_down",
     "min_speed",
     "max_speed",
     "inertia",
+    "radius",
+];
+const AERO_ATTRS: [&str; 7] = [
+    "body_drag",
+    "rotor_drag",
+    "induced_inflow",
+    "translational_lift",
+    "flapping",
+    "ground_effect",
+    "ground_effect_coeff",
 ];
 const GYM_ATTRS: [&str; 13] = [
     "arm",
@@ -45,7 +56,7 @@ const GYM_ATTRS: [&str; 13] = [
     "name",
 ];
 
-/// The rotors of the file, from whichever convention it uses.
+/// The rotors of the file and its aerodynamic coefficients, from whichever convention it uses.
 pub(super) fn read(
     doc: &roxmltree::Document,
     robot: &urdf_rs::Robot,
@@ -53,10 +64,47 @@ pub(super) fn read(
     mass_kg: f64,
     base_izz: f64,
     notes: &mut Vec<String>,
-) -> Result<Vec<Rotor>, AirframeError> {
+) -> Result<(Vec<Rotor>, AirframeAero), AirframeError> {
     let root = doc.root_element();
     let own: Vec<roxmltree::Node> = root.children().filter(|n| n.has_tag_name("quadsim_rotor")).collect();
     let gym = root.children().find(|n| n.has_tag_name("properties"));
+    let aero_nodes: Vec<roxmltree::Node> = root.children().filter(|n| n.has_tag_name("quadsim_aero")).collect();
+    if aero_nodes.len() > 1 {
+        return Err(bad(
+            path,
+            "<robot>",
+            "quadsim_aero",
+            format!("{} <quadsim_aero> elements; give at most one", aero_nodes.len()),
+        ));
+    }
+    if let (Some(_), Some(_)) = (aero_nodes.first(), gym) {
+        return Err(bad(
+            path,
+            "<robot>",
+            "quadsim_aero / properties",
+            "<quadsim_aero> belongs to the <quadsim_rotor> convention; a gym-pybullet-drones file gives \
+             its aerodynamics in <properties>"
+                .to_string(),
+        ));
+    }
+    let rotors = rotors_of(&own, gym, robot, path, mass_kg, base_izz, notes)?;
+    let aero = match (aero_nodes.first(), gym) {
+        (Some(n), _) => quadsim_aero(*n, &rotors, path)?,
+        (None, Some(p)) => gym_aero(p, path)?,
+        (None, None) => AirframeAero::default(),
+    };
+    Ok((rotors, aero))
+}
+
+fn rotors_of(
+    own: &[roxmltree::Node],
+    gym: Option<roxmltree::Node>,
+    robot: &urdf_rs::Robot,
+    path: &Path,
+    mass_kg: f64,
+    base_izz: f64,
+    notes: &mut Vec<String>,
+) -> Result<Vec<Rotor>, AirframeError> {
     match (own.is_empty(), gym) {
         (false, Some(_)) => Err(AirframeError::Value {
             path: path.to_path_buf(),
@@ -195,6 +243,14 @@ fn quadsim_rotor(node: roxmltree::Node, path: &Path) -> Result<Rotor, AirframeEr
     let torque = non_negative(required(node, &el, "torque_coeff", path)?, &el, "torque_coeff", path)?;
     let tc = number(node, &el, "time_constant", path)?.unwrap_or(DEFAULT_TIME_CONSTANT_S);
     let tc = non_negative(tc, &el, "time_constant", path)?;
+    let tc_down = number(node, &el, "time_constant_down", path)?.unwrap_or(tc);
+    let tc_down = non_negative(tc_down, &el, "time_constant_down", path)?;
+    let radius = match number(node, &el, "radius", path)? {
+        Some(r) => Some(super::urdf::check(path, &el, "radius", r, |k, v| {
+            crate::check::positive_at_most(k, v, crate::limits::MAX_SIZE_M, "m")
+        })?),
+        None => None,
+    };
     let min = non_negative(
         number(node, &el, "min_speed", path)?.unwrap_or(0.0),
         &el,
@@ -219,20 +275,128 @@ fn quadsim_rotor(node: roxmltree::Node, path: &Path) -> Result<Rotor, AirframeEr
         thrust_coeff_n_s2: thrust,
         torque_coeff_nm_s2: torque,
         time_constant_s: tc,
+        time_constant_down_s: tc_down,
         min_speed_rad_s: min,
         max_speed_rad_s: max,
         inertia_kg_m2: inertia,
+        radius_m: radius,
+    })
+}
+
+/// A non-negative coefficient attribute of `<quadsim_aero>` (or `<properties>`), if given.
+fn coefficient(node: roxmltree::Node, el: &str, attr: &str, path: &Path) -> Result<Option<f64>, AirframeError> {
+    number(node, el, attr, path)?
+        .map(|v| non_negative(v, el, attr, path))
+        .transpose()
+}
+
+/// `<quadsim_aero body_drag="cx cy cz" rotor_drag induced_inflow translational_lift flapping
+/// ground_effect="none|cheeseman_bennett|empirical" ground_effect_coeff/>` (SI, RotorPy's
+/// coefficients; `urdf/README.md`).
+fn quadsim_aero(node: roxmltree::Node, rotors: &[Rotor], path: &Path) -> Result<AirframeAero, AirframeError> {
+    let el = "<quadsim_aero>";
+    check_attrs(node, el, &AERO_ATTRS, path)?;
+    let body_drag = numbers::<3>(node, el, "body_drag", path)?;
+    if let Some(c) = body_drag {
+        for v in c {
+            non_negative(v, el, "body_drag", path)?;
+        }
+    }
+    let coeff = coefficient(node, el, "ground_effect_coeff", path)?;
+    let ground_effect = match node.attribute("ground_effect") {
+        None | Some("none") => {
+            if coeff.is_some() {
+                return Err(bad(
+                    path,
+                    el,
+                    "ground_effect_coeff",
+                    "given without ground_effect=\"empirical\"".to_string(),
+                ));
+            }
+            None
+        }
+        Some("cheeseman_bennett") => Some(GroundEffectSpec::CheesemanBennett),
+        Some("empirical") => Some(GroundEffectSpec::Empirical {
+            coeff: coeff.ok_or_else(|| missing(path, el, "ground_effect_coeff"))?,
+        }),
+        Some(other) => {
+            return Err(bad(
+                path,
+                el,
+                "ground_effect",
+                format!("`{other}`: expected `none`, `cheeseman_bennett` or `empirical`"),
+            ));
+        }
+    };
+    if ground_effect.is_some() && rotors.iter().any(|r| r.radius_m.is_none()) {
+        return Err(bad(
+            path,
+            el,
+            "ground_effect",
+            "ground effect needs every <quadsim_rotor> to give its `radius` (m)".to_string(),
+        ));
+    }
+    Ok(AirframeAero {
+        body_drag_n_s2_m2: body_drag,
+        rotor_drag_kg_rad: coefficient(node, el, "rotor_drag", path)?,
+        induced_inflow_kg_rad: coefficient(node, el, "induced_inflow", path)?,
+        translational_lift_kg_m: coefficient(node, el, "translational_lift", path)?,
+        flapping_kg_m_rad: coefficient(node, el, "flapping", path)?,
+        ground_effect,
+    })
+}
+
+/// gym-pybullet-drones' `prop_radius`, m: `None` when absent or 0 (its `hb.urdf` gives 0).
+fn gym_prop_radius(props: roxmltree::Node, path: &Path) -> Result<Option<f64>, AirframeError> {
+    let el = "<properties>";
+    Ok(match number(props, el, "prop_radius", path)? {
+        Some(r) => Some(super::urdf::check(path, el, "prop_radius", r, |k, v| {
+            crate::check::non_negative_at_most(k, v, crate::limits::MAX_SIZE_M, "m")
+        })?)
+        .filter(|r| *r > 0.0),
+        None => None,
+    })
+}
+
+/// gym-pybullet-drones' aerodynamics: `drag_coeff_xy` and `drag_coeff_z` (per rad/s, as its
+/// `_drag` uses them) are RotorPy's rotor drag `k_d` and inflow `k_z` (both after Forster 2015);
+/// `gnd_eff_coeff` with `prop_radius` its empirical ground effect. A 0 is a model left off.
+fn gym_aero(props: roxmltree::Node, path: &Path) -> Result<AirframeAero, AirframeError> {
+    let el = "<properties>";
+    // gym-pybullet-drones' files write 0 for a model they leave off (`hb.urdf`).
+    let given = |attr: &str| -> Result<Option<f64>, AirframeError> {
+        Ok(coefficient(props, el, attr, path)?.filter(|v| *v > 0.0))
+    };
+    let ground_effect = match (given("gnd_eff_coeff")?, gym_prop_radius(props, path)?) {
+        (Some(coeff), Some(_)) => Some(GroundEffectSpec::Empirical { coeff }),
+        _ => None,
+    };
+    Ok(AirframeAero {
+        rotor_drag_kg_rad: given("drag_coeff_xy")?,
+        induced_inflow_kg_rad: given("drag_coeff_z")?,
+        ground_effect,
+        ..AirframeAero::default()
     })
 }
 
 /// The `<properties>` attributes quadsim reads (`arm` only to check it).
-const GYM_USED: [&str; 5] = ["arm", "kf", "km", "thrust2weight", "name"];
+const GYM_USED: [&str; 9] = [
+    "arm",
+    "kf",
+    "km",
+    "thrust2weight",
+    "name",
+    "gnd_eff_coeff",
+    "prop_radius",
+    "drag_coeff_xy",
+    "drag_coeff_z",
+];
 /// How far `arm` may be from the rotors' mean distance to the body axis, relative.
 pub const ARM_TOLERANCE: f64 = 0.05;
 
 /// What a gym-pybullet-drones file says that quadsim does not use: an `arm` that disagrees with
 /// the rotor positions by more than [`ARM_TOLERANCE`] (the positions are flown), and the
-/// attributes of models quadsim does not have (ground effect, downwash, drag, `max_speed_kmh`),
+/// attributes read but not used (downwash, which acts between vehicles, and `max_speed_kmh`),
 /// listed once.
 fn gym_notes(props: roxmltree::Node, rotors: &[Rotor], path: &Path) -> Result<Vec<String>, AirframeError> {
     let el = "<properties>";
@@ -250,6 +414,13 @@ fn gym_notes(props: roxmltree::Node, rotors: &[Rotor], path: &Path) -> Result<Ve
             ));
         }
     }
+    let coeff = number(props, el, "gnd_eff_coeff", path)?.unwrap_or(0.0);
+    if coeff > 0.0 && gym_prop_radius(props, path)?.is_none() {
+        notes.push(format!(
+            "{el} gnd_eff_coeff is read and not used: without a positive prop_radius there is no \
+             ground effect"
+        ));
+    }
     let ignored: Vec<String> = props
         .attributes()
         .filter(|a| !GYM_USED.contains(&a.name()))
@@ -257,8 +428,8 @@ fn gym_notes(props: roxmltree::Node, rotors: &[Rotor], path: &Path) -> Result<Ve
         .collect();
     if !ignored.is_empty() {
         notes.push(format!(
-            "{el} attributes not modelled by quadsim, ignored: {} (ground effect, downwash, \
-             body drag and the speed limit come from quadsim's own models and the scenario)",
+            "{el} attributes read and not used: {} (downwash acts between vehicles and a \
+             one-vehicle world has none; quadsim does not cap the flight speed)",
             ignored.join(" ")
         ));
     }
@@ -282,6 +453,7 @@ fn gym_rotors(
     let km = non_negative(required(props, el, "km", path)?, el, "km", path)? * PER_RPM2_TO_PER_RAD_S2;
     let t2w = positive(required(props, el, "thrust2weight", path)?, el, "thrust2weight", path)?;
     let max_speed = (t2w * mass_kg * Airframe::GRAVITY_M_S2 / (4.0 * kf)).sqrt();
+    let prop_radius = gym_prop_radius(props, path)?;
     (0..4)
         .map(|i| {
             let link_name = format!("prop{i}_link");
@@ -305,9 +477,11 @@ fn gym_rotors(
                 thrust_coeff_n_s2: kf,
                 torque_coeff_nm_s2: km,
                 time_constant_s: DEFAULT_TIME_CONSTANT_S,
+                time_constant_down_s: DEFAULT_TIME_CONSTANT_S,
                 min_speed_rad_s: 0.0,
                 max_speed_rad_s: max_speed,
                 inertia_kg_m2: DEFAULT_ROTOR_INERTIA_FRACTION_OF_IZZ * base_izz,
+                radius_m: prop_radius,
             })
         })
         .collect()

@@ -196,27 +196,37 @@ fn a_missing_visual_mesh_is_a_note_not_an_error() {
 }
 
 /// gym-pybullet-drones files: an `arm` that disagrees with the rotor positions is a note
-/// naming both values (the positions are flown), and the attributes quadsim does not model
-/// are listed once; a file whose `arm` agrees says nothing about it.
+/// naming both values (the positions are flown), the attributes read and not used (downwash,
+/// `max_speed_kmh`) are listed once, and the aerodynamic ones are used (rotor drag, inflow,
+/// ground effect with the propeller radius); a file whose `arm` agrees says nothing about it.
 #[test]
 fn gym_arm_and_ignored_properties_are_noted() {
     let text = std::fs::read_to_string(shipped("cf2x.urdf")).unwrap();
     let a = load_str(&text, &shipped("cf2x.urdf")).unwrap();
     assert!(!a.notes.iter().any(|n| n.contains("arm=")), "{:?}", a.notes);
-    let ignored: Vec<&String> = a.notes.iter().filter(|n| n.contains("not modelled")).collect();
+    let ignored: Vec<&String> = a.notes.iter().filter(|n| n.contains("read and not used")).collect();
     assert_eq!(ignored.len(), 1, "{:?}", a.notes);
-    for attr in [
-        "gnd_eff_coeff",
-        "prop_radius",
-        "drag_coeff_xy",
-        "dw_coeff_1",
-        "max_speed_kmh",
-    ] {
+    for attr in ["dw_coeff_1", "dw_coeff_2", "dw_coeff_3", "max_speed_kmh"] {
         assert!(ignored[0].contains(attr), "{attr}: {}", ignored[0]);
     }
-    for used in ["kf=", "km=", "thrust2weight="] {
+    for used in [
+        "kf=",
+        "km=",
+        "thrust2weight=",
+        "gnd_eff_coeff",
+        "prop_radius",
+        "drag_coeff",
+    ] {
         assert!(!ignored[0].contains(used), "{used}: {}", ignored[0]);
     }
+    // The values of cf2x.urdf (gym-pybullet-drones' own).
+    assert_eq!(a.aero.rotor_drag_kg_rad, Some(9.1785e-7));
+    assert_eq!(a.aero.induced_inflow_kg_rad, Some(10.311e-7));
+    assert_eq!(
+        a.aero.ground_effect,
+        Some(crate::airframe::GroundEffectSpec::Empirical { coeff: 11.36859 })
+    );
+    assert!(a.rotors.iter().all(|r| r.radius_m == Some(2.31348e-2)));
     let wrong = load_str(&text.replace(r#"arm="0.0397""#, r#"arm="0.1""#), &shipped("cf2x.urdf")).unwrap();
     let arm: Vec<&String> = wrong.notes.iter().filter(|n| n.contains("arm=")).collect();
     assert_eq!(arm.len(), 1, "{:?}", wrong.notes);

@@ -102,7 +102,7 @@ pub fn load_str(text: &str, path: &Path) -> Result<Airframe, AirframeError> {
         });
     }
 
-    let rotors = rotors::read(&doc, &robot, path, mass_kg, inertia_kg_m2[2][2], &mut notes)?;
+    let (rotors, aero) = rotors::read(&doc, &robot, path, mass_kg, inertia_kg_m2[2][2], &mut notes)?;
     // Each note once (two visuals of one missing mesh say it once).
     let mut seen = std::collections::HashSet::new();
     notes.retain(|n| seen.insert(n.clone()));
@@ -114,6 +114,7 @@ pub fn load_str(text: &str, path: &Path) -> Result<Airframe, AirframeError> {
         rotors,
         collision,
         visuals,
+        aero,
         notes,
     })
 }

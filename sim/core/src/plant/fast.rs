@@ -22,7 +22,7 @@
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use quadsim_controllers::frames;
 
-use super::force_model::{ForceModel, ForceModelError};
+use super::force_model::{AirState, ForceModel, ForceModelError};
 use super::{Applied, Plant, PlantInput, VehicleState};
 use crate::airframe::Airframe;
 use crate::scenario::{InitialState, RigidPlantConfig};
@@ -211,9 +211,13 @@ impl Plant for FastPlant {
         let omega_body = q0.inverse_transform_vector(&self.omega);
         let v_before = self.v;
         let v_air_body = q0.inverse_transform_vector(&(self.v - v3(input.wind_m_s)));
-        let wrench = self
-            .model
-            .body_wrench(input, omega_body.into(), v_air_body.into(), dt_s);
+        let air = AirState {
+            omega_body_rad_s: omega_body.into(),
+            v_air_body_m_s: v_air_body.into(),
+            up_body: q0.inverse_transform_vector(&Vector3::z()).into(),
+            com_height_m: self.com_w.z,
+        };
+        let wrench = self.model.body_wrench(input, &air, dt_s);
         let h = dt_s / SUBSTEPS as f64;
         // Held over the tick: the world force with gravity, and the angular increment with the
         // world inverse inertia at the start (`I_w^-1 (q0 tau_b) = q0 (I^-1 tau_b)`).

@@ -144,13 +144,15 @@ fn agrees_with_the_rigid_plant_under_rotor_and_actuator_faults() {
     );
 }
 
-/// At hover speed, the rotors carry the weight: no acceleration beyond f64 rounding.
+/// At hover speed, the rotors carry the weight: no acceleration beyond f64 rounding (out of
+/// ground effect: cf2x's empirical model still adds 1.5e-5 of the thrust at 5 m).
 #[test]
 fn hover_speed_carries_the_weight() {
     for af_name in AIRFRAMES {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../urdf").join(af_name);
         let af = crate::airframe::load(&path).expect("airframe");
-        let cfg = RigidPlantConfig::default();
+        let mut cfg = RigidPlantConfig::default();
+        cfg.aero.ground_effect = crate::scenario::GroundEffectModel::None;
         let init = InitialState {
             position_m: [0.0, 0.0, 5.0],
             ..InitialState::default()

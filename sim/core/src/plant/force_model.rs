@@ -2,19 +2,22 @@
 //! fast plant (integrated without it), so that the two cannot drift apart.
 //!
 //! Per physics tick: command -> mixer (wrench to rotor speeds, or rotor speeds directly) ->
-//! first-order motor lag -> per-rotor thrust at its arm, reaction (drag) torque, the reaction to
-//! the rotor's angular acceleration, the rotors' gyroscopic torque, quadratic body drag on the
-//! air-relative velocity, the paper's additive actuator faults as a body wrench and the
+//! first-order motor lag (its time constant distinct for spin-up and spin-down) -> per-rotor
+//! thrust at its arm with ground effect, reaction (drag) torque, the aerodynamics of
+//! [`super::aero`] (rotor drag, induced inflow, translational lift, flapping, body drag on the
+//! air-relative velocity), the reaction to the rotor's angular acceleration, the rotors'
+//! gyroscopic torque, the paper's additive actuator faults as a body wrench and the
 //! angular-acceleration disturbance as `I d`. The result is one body-frame wrench about the
 //! centre of mass; gravity is the integrator's. Nothing here allocates after construction.
 
 use nalgebra::Vector3;
 use quadsim_controllers::{AirframeInfo, Command, InputLimits};
 
+use super::aero::{Aero, AeroError};
 use super::mixer::{Mixer, MixerError, RotorSpec};
 use super::{Applied, PlantInput};
 use crate::airframe::{Airframe, Rotor, Shape};
-use crate::scenario::RigidPlantConfig;
+use crate::scenario::{MotorConfig, RigidPlantConfig};
 
 /// The force model could not be built from the airframe.
 #[derive(Debug, thiserror::Error)]
@@ -26,6 +29,22 @@ pub enum ForceModelError {
     /// A collision shape (whose bounding box gives the default drag areas) is unusable.
     #[error("collision shape: {0}")]
     Shape(String),
+    /// The aerodynamics cannot be resolved.
+    #[error(transparent)]
+    Aero(#[from] AeroError),
+}
+
+/// The vehicle's motion through the air at the start of a tick, as the force model reads it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AirState {
+    /// Body rates, rad/s.
+    pub omega_body_rad_s: [f64; 3],
+    /// Velocity of the centre of mass relative to the air, body frame, m/s.
+    pub v_air_body_m_s: [f64; 3],
+    /// The world's up direction (+Z) in the body frame (unit).
+    pub up_body: [f64; 3],
+    /// Height of the centre of mass above z = 0, m (ground effect).
+    pub com_height_m: f64,
 }
 
 /// The wrench on the body about its centre of mass, body frame.
@@ -56,8 +75,7 @@ pub struct ForceModel {
     mass_kg: f64,
     /// Inertia about the centre of mass, body frame, kg m^2.
     inertia_kg_m2: [[f64; 3]; 3],
-    /// 0.5 rho Cd A per body axis, kg/m.
-    drag_k: [f64; 3],
+    aero: Aero,
     info: AirframeInfo,
     /// Speeds held by stuck rotors (captured at the onset), rad/s.
     stuck_hold: Vec<Option<f64>>,
@@ -66,6 +84,31 @@ pub struct ForceModel {
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
     if n == 0 { 0.0 } else { s / n as f64 }
+}
+
+/// `r` with the motor options of `[plant.rigid.motor]` applied.
+fn with_motor(r: &Rotor, m: &MotorConfig) -> Rotor {
+    let mut r = r.clone();
+    if let Some(up) = m.time_constant_up_s {
+        r.time_constant_s = up;
+        if m.time_constant_down_s.is_none() {
+            r.time_constant_down_s = up;
+        }
+    }
+    if let Some(down) = m.time_constant_down_s {
+        r.time_constant_down_s = down;
+    }
+    if !m.lag {
+        r.time_constant_s = 0.0;
+        r.time_constant_down_s = 0.0;
+    }
+    if let Some(i) = m.rotor_inertia_kg_m2 {
+        r.inertia_kg_m2 = i;
+    }
+    if !m.rotor_inertia {
+        r.inertia_kg_m2 = 0.0;
+    }
+    r
 }
 
 /// `v` scaled to unit length (unchanged when zero).
@@ -134,23 +177,15 @@ pub fn body_half_extents_m(af: &Airframe) -> Result<[f64; 3], String> {
 }
 
 impl ForceModel {
-    /// Builds the model of `af` with the drag of `cfg` (its collision options are not read);
-    /// `gravity_m_s2` goes into the controller's [`AirframeInfo`].
+    /// Builds the model of `af` with the aerodynamics and motors of `cfg` (its collision
+    /// options are not read); `gravity_m_s2` goes into the controller's [`AirframeInfo`], which
+    /// describes the rotors as flown (`[plant.rigid.motor]` applied).
     pub fn new(af: &Airframe, cfg: &RigidPlantConfig, gravity_m_s2: f64) -> Result<Self, ForceModelError> {
-        let specs: Vec<RotorSpec> = af
-            .rotors
-            .iter()
-            .map(|r| RotorSpec::from_airframe(r, af.com_m))
-            .collect();
+        let rotors: Vec<Rotor> = af.rotors.iter().map(|r| with_motor(r, &cfg.motor)).collect();
+        let specs: Vec<RotorSpec> = rotors.iter().map(|r| RotorSpec::from_airframe(r, af.com_m)).collect();
         let mixer = Mixer::new(&specs)?;
         let extent = body_half_extents_m(af).map_err(ForceModelError::Shape)?;
-        // Frontal areas of the collision bounding box (full sides 2 x half extents).
-        let area = cfg.drag_area_m2.unwrap_or([
-            4.0 * extent[1] * extent[2],
-            4.0 * extent[0] * extent[2],
-            4.0 * extent[0] * extent[1],
-        ]);
-        let drag_k = area.map(|a| 0.5 * cfg.air_density_kg_m3 * cfg.drag_coefficient * a);
+        let aero = Aero::resolve(af, cfg, extent)?;
         let i = af.inertia_kg_m2;
         let torque = mixer.torque_limits_nm();
         let arms: Vec<[f64; 3]> = specs.iter().map(|s| s.position_m).collect();
@@ -158,9 +193,9 @@ impl ForceModel {
             mass_kg: af.mass_kg,
             inertia_kg_m2: [i[0][0], i[1][1], i[2][2]],
             arm_length_m: mean(arms.iter().map(|r| r[0].hypot(r[1]))),
-            thrust_coeff_n_s2: mean(af.rotors.iter().map(|r| r.thrust_coeff_n_s2)),
-            drag_coeff_nm_s2: mean(af.rotors.iter().map(|r| r.torque_coeff_nm_s2)),
-            rotor_inertia_kg_m2: mean(af.rotors.iter().map(|r| r.inertia_kg_m2)),
+            thrust_coeff_n_s2: mean(rotors.iter().map(|r| r.thrust_coeff_n_s2)),
+            drag_coeff_nm_s2: mean(rotors.iter().map(|r| r.torque_coeff_nm_s2)),
+            rotor_inertia_kg_m2: mean(rotors.iter().map(|r| r.inertia_kg_m2)),
             gravity_m_s2,
             limits: InputLimits {
                 u1_min_n: 0.0,
@@ -169,8 +204,7 @@ impl ForceModel {
                 u3_max_nm: torque[1],
                 u4_max_nm: torque[2],
             },
-            rotors: af
-                .rotors
+            rotors: rotors
                 .iter()
                 .zip(&specs)
                 .map(|(r, s)| quadsim_controllers::RotorInfo {
@@ -187,9 +221,9 @@ impl ForceModel {
                 .collect(),
             actuation: quadsim_controllers::types::Actuation::Rotors,
         };
-        let n = af.rotors.len();
+        let n = rotors.len();
         Ok(Self {
-            rotors: af.rotors.clone(),
+            rotors,
             arms_m: arms,
             com_m: af.com_m,
             mixer,
@@ -198,7 +232,7 @@ impl ForceModel {
             speeds: vec![0.0; n],
             mass_kg: af.mass_kg,
             inertia_kg_m2: i,
-            drag_k,
+            aero,
             info,
             stuck_hold: vec![None; n],
         })
@@ -208,6 +242,11 @@ impl ForceModel {
     /// the inertia, mean rotor coefficients and arm length, and input limits from the mixer.
     pub fn info(&self) -> &AirframeInfo {
         &self.info
+    }
+
+    /// The aerodynamics flown, with where each term came from.
+    pub fn aero(&self) -> &Aero {
+        &self.aero
     }
 
     /// The mixer of this airframe.
@@ -297,21 +336,14 @@ impl ForceModel {
     }
 
     /// Advances the motors by `dt_s` (s) towards the command (or the stuck speeds of
-    /// `input.rotors`) and returns the wrench of the tick about the centre of mass, body frame.
-    /// `omega_body` is the body rate (rad/s), `v_air_body` the air-relative velocity of the
-    /// centre of mass in the body frame (m/s), both at the start of the tick.
-    pub fn body_wrench(
-        &mut self,
-        input: &PlantInput<'_>,
-        omega_body: [f64; 3],
-        v_air_body: [f64; 3],
-        dt_s: f64,
-    ) -> BodyWrench {
-        let mut force_body = [0.0; 3];
-        let mut torque_body = [0.0; 3];
-        let mut momentum = [0.0; 3];
-        for (k, r) in self.rotors.iter().enumerate() {
+    /// `input.rotors`) and returns the wrench of the tick about the centre of mass, body frame,
+    /// for the vehicle's motion `air` at the start of the tick.
+    pub fn body_wrench(&mut self, input: &PlantInput<'_>, air: &AirState, dt_s: f64) -> BodyWrench {
+        let mut out = BodyWrench::default();
+        let mut momentum = Vector3::zeros();
+        for k in 0..self.rotors.len() {
             let cond = input.rotors.get(k).copied().unwrap_or_default();
+            let r = &self.rotors[k];
             let target = match cond.stuck {
                 Some(Some(w)) => w,
                 Some(None) => *self.stuck_hold[k].get_or_insert(self.speeds[k]),
@@ -320,38 +352,109 @@ impl ForceModel {
                     self.commanded[k]
                 }
             };
-            // First-order motor lag, exact for a held command over the tick.
-            let tau = cond.time_constant_s.unwrap_or(r.time_constant_s);
-            let alpha = if tau > 0.0 { 1.0 - (-dt_s / tau).exp() } else { 1.0 };
+            // First-order motor lag, exact for a held command over the tick; its time constant
+            // is the spin-up one when the target is above the speed, else the spin-down one.
             let w_old = self.speeds[k];
+            let own = if target > w_old {
+                r.time_constant_s
+            } else {
+                r.time_constant_down_s
+            };
+            let tau = cond.time_constant_s.unwrap_or(own);
+            let alpha = if tau > 0.0 { 1.0 - (-dt_s / tau).exp() } else { 1.0 };
             let w = (w_old + alpha * (target - w_old)).clamp(r.min_speed_rad_s, r.max_speed_rad_s);
             self.speeds[k] = w;
-            let thrust = cond.effectiveness * r.thrust_coeff_n_s2 * w * w;
-            let f = r.axis.map(|a| thrust * a);
-            let arm = self.arms_m[k];
-            let t = Vector3::from(arm).cross(&Vector3::from(f));
-            let drag = cond.effectiveness * r.spin.reaction_sign() * r.torque_coeff_nm_s2 * w * w;
+            self.add_rotor(k, w, cond.effectiveness, air, &mut out);
             // Reaction to the rotor's angular acceleration, and its angular momentum.
+            let r = &self.rotors[k];
             let spin = r.spin.rotation_sign();
             let accel_reaction = -r.inertia_kg_m2 * spin * (w - w_old) / dt_s;
-            for j in 0..3 {
-                force_body[j] += f[j];
-                torque_body[j] += t[j] + (drag + accel_reaction) * r.axis[j];
-                momentum[j] += r.inertia_kg_m2 * spin * w * r.axis[j];
-            }
+            let axis = Vector3::from(r.axis);
+            out.torque_nm = (Vector3::from(out.torque_nm) + axis * accel_reaction).into();
+            momentum += axis * (r.inertia_kg_m2 * spin * w);
         }
-        let gyro = Vector3::from(momentum).cross(&Vector3::from(omega_body));
+        let gyro = momentum.cross(&Vector3::from(air.omega_body_rad_s));
         let fault = input.actuator_fault;
         let disturbance = self.body_inertia_times(input.disturbance_rad_s2);
         for j in 0..3 {
-            torque_body[j] += gyro[j] + fault[1 + j] + disturbance[j] + input.push.torque_body_nm[j];
-            // Quadratic body drag from the air-relative velocity.
-            force_body[j] -= self.drag_k[j] * v_air_body[j].abs() * v_air_body[j];
+            out.torque_nm[j] += gyro[j] + fault[1 + j] + disturbance[j] + input.push.torque_body_nm[j];
         }
-        force_body[2] += self.mass_kg * fault[0];
-        BodyWrench {
-            force_n: force_body,
-            torque_nm: torque_body,
+        self.add_body_drag(air, &mut out);
+        out.force_n[2] += self.mass_kg * fault[0];
+        out
+    }
+
+    /// The wrench of rotors held at `speeds_rad_s` (one per rotor, rad/s) for the motion `air`:
+    /// thrust with ground effect, reaction torques, the aerodynamics and the rotors' gyroscopic
+    /// torque; no motor lag, faults or pushes. What `tools/rotorpy_check.py` compares with
+    /// RotorPy's `compute_body_wrench`.
+    ///
+    /// # Panics
+    /// If `speeds_rad_s.len() != self.rotor_count()`.
+    pub fn held_wrench(&self, speeds_rad_s: &[f64], air: &AirState) -> BodyWrench {
+        assert_eq!(
+            speeds_rad_s.len(),
+            self.rotors.len(),
+            "held_wrench: one speed per rotor"
+        );
+        let mut out = BodyWrench::default();
+        let mut momentum = Vector3::zeros();
+        for (k, &w) in speeds_rad_s.iter().enumerate() {
+            self.add_rotor(k, w, 1.0, air, &mut out);
+            let r = &self.rotors[k];
+            momentum += Vector3::from(r.axis) * (r.inertia_kg_m2 * r.spin.rotation_sign() * w);
+        }
+        let gyro = momentum.cross(&Vector3::from(air.omega_body_rad_s));
+        out.torque_nm = (Vector3::from(out.torque_nm) + gyro).into();
+        self.add_body_drag(air, &mut out);
+        out
+    }
+
+    /// Adds rotor `k`'s force and torque at speed `w` (rad/s) and effectiveness `eff` to `out`:
+    /// thrust (with ground effect and translational lift), reaction torque, rotor drag, induced
+    /// inflow and flapping (`super::aero`).
+    fn add_rotor(&self, k: usize, w: f64, eff: f64, air: &AirState, out: &mut BodyWrench) {
+        let r = &self.rotors[k];
+        let arm = Vector3::from(self.arms_m[k]);
+        let axis = Vector3::from(r.axis);
+        let ra = &self.aero.rotor;
+        let mut ground = 1.0;
+        if self.aero.ground_plane && self.aero.ground != super::aero::GroundModel::None {
+            // Upright rotors only: a rotor blowing sideways or up sees no ground below it.
+            let up = Vector3::from(air.up_body);
+            if axis.dot(&up) > 0.0 {
+                let height = air.com_height_m + arm.dot(&up);
+                ground = self.aero.ground.thrust_ratio(self.aero.radii_m[k], height);
+            }
+        }
+        let mut thrust = eff * r.thrust_coeff_n_s2 * w * w * ground;
+        let mut f = Vector3::zeros();
+        let mut flap = Vector3::zeros();
+        if !ra.is_zero() {
+            let v = Vector3::from(air.v_air_body_m_s) + Vector3::from(air.omega_body_rad_s).cross(&arm);
+            let v_ax = v.dot(&axis);
+            let v_p = v - axis * v_ax;
+            thrust += eff * ra.translational_lift_kg_m * v_p.norm_squared();
+            f -= (v_p * ra.rotor_drag_kg_rad + axis * (ra.induced_inflow_kg_rad * v_ax)) * (eff * w);
+            flap = -v.cross(&axis) * (eff * ra.flapping_kg_m_rad * w);
+        }
+        f += axis * thrust;
+        let drag = eff * r.spin.reaction_sign() * r.torque_coeff_nm_s2 * w * w;
+        let t = arm.cross(&f) + axis * drag + flap;
+        for j in 0..3 {
+            out.force_n[j] += f[j];
+            out.torque_nm[j] += t[j];
+        }
+    }
+
+    /// Adds the body drag at the centre of mass: `-c_j |v_j| v_j` per body axis for the box,
+    /// RotorPy's `-|v| c_j v_j` for coefficients.
+    fn add_body_drag(&self, air: &AirState, out: &mut BodyWrench) {
+        let v = air.v_air_body_m_s;
+        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        for ((f, c), v) in out.force_n.iter_mut().zip(self.aero.body_drag_n_s2_m2).zip(v) {
+            let scale = if self.aero.box_drag { v.abs() } else { speed };
+            *f -= c * scale * v;
         }
     }
 

@@ -864,9 +864,11 @@ mod tests {
             thrust_coeff_n_s2: KF,
             torque_coeff_nm_s2: KM,
             time_constant_s: 0.02,
+            time_constant_down_s: 0.02,
             min_speed_rad_s: 10.0,
             max_speed_rad_s: W_MAX,
             inertia_kg_m2: 6e-5,
+            radius_m: None,
         };
         let s = RotorSpec::from_airframe(&rotor, [0.1, 0.0, 0.05]);
         assert_eq!(s.position_m, [0.0, 0.2, 0.0]);

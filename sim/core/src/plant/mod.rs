@@ -2,6 +2,9 @@
 //! airframe in rapier, with ground and obstacles); and the fast plant, the same airframe and
 //! force model ([`force_model`]) integrated without rapier and without contacts.
 
+pub mod aero;
+#[cfg(test)]
+mod aero_tests;
 mod fast;
 #[cfg(test)]
 mod fast_tests;

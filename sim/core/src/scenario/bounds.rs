@@ -98,6 +98,52 @@ pub const BOUNDS: &[Bound] = &[
         "MAX_AIR_DENSITY_KG_M3",
     ),
     non_negative_at_most("plant.rigid.drag_area_m2[]", lim::MAX_DRAG_AREA_M2, "MAX_DRAG_AREA_M2"),
+    non_negative_at_most(
+        "plant.rigid.aero.body_drag_n_s2_m2[]",
+        lim::MAX_BODY_DRAG_N_S2_M2,
+        "MAX_BODY_DRAG_N_S2_M2",
+    ),
+    non_negative_at_most(
+        "plant.rigid.aero.rotor_drag_kg_rad",
+        lim::MAX_ROTOR_AERO_COEFF,
+        "MAX_ROTOR_AERO_COEFF",
+    ),
+    non_negative_at_most(
+        "plant.rigid.aero.induced_inflow_kg_rad",
+        lim::MAX_ROTOR_AERO_COEFF,
+        "MAX_ROTOR_AERO_COEFF",
+    ),
+    non_negative_at_most(
+        "plant.rigid.aero.translational_lift_kg_m",
+        lim::MAX_ROTOR_AERO_COEFF,
+        "MAX_ROTOR_AERO_COEFF",
+    ),
+    non_negative_at_most(
+        "plant.rigid.aero.flapping_kg_m_rad",
+        lim::MAX_ROTOR_AERO_COEFF,
+        "MAX_ROTOR_AERO_COEFF",
+    ),
+    non_negative_at_most(
+        "plant.rigid.aero.ground_effect_coeff",
+        lim::MAX_GROUND_EFFECT_COEFF,
+        "MAX_GROUND_EFFECT_COEFF",
+    ),
+    positive_at_most("plant.rigid.aero.rotor_radius_m", lim::MAX_SIZE_M, "MAX_SIZE_M"),
+    non_negative_at_most(
+        "plant.rigid.motor.time_constant_up_s",
+        lim::MAX_MOTOR_TIME_CONSTANT_S,
+        "MAX_MOTOR_TIME_CONSTANT_S",
+    ),
+    non_negative_at_most(
+        "plant.rigid.motor.time_constant_down_s",
+        lim::MAX_MOTOR_TIME_CONSTANT_S,
+        "MAX_MOTOR_TIME_CONSTANT_S",
+    ),
+    non_negative_at_most(
+        "plant.rigid.motor.rotor_inertia_kg_m2",
+        lim::MAX_ROTOR_INERTIA_KG_M2,
+        "MAX_ROTOR_INERTIA_KG_M2",
+    ),
     positive_at_most("vehicle.mass_kg", lim::MAX_MASS_KG, "MAX_MASS_KG"),
     positive("vehicle.inertia_kg_m2[]"),
     positive_at_most("vehicle.arm_length_m", lim::MAX_SIZE_M, "MAX_SIZE_M"),

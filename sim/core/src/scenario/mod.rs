@@ -189,6 +189,100 @@ pub struct RigidPlantConfig {
     pub drag_area_m2: Option<[f64; 3]>,
     /// Start with every rotor at the speed that carries the weight (instead of at rest).
     pub start_at_hover_speed: bool,
+    /// `[plant.rigid.aero]`: rotor aerodynamics, body drag model and ground effect.
+    pub aero: AeroConfig,
+    /// `[plant.rigid.motor]`: motor lag and rotor inertia.
+    pub motor: MotorConfig,
+}
+
+/// The body drag model (`plant.rigid.aero.body_drag`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum BodyDragModel {
+    /// The airframe's own coefficients when its file gives any aerodynamics (`<quadsim_aero>`,
+    /// gym-pybullet-drones' `drag_coeff_*`), else the collision box.
+    #[default]
+    Auto,
+    /// `0.5 rho Cd A |v| v` per body axis with the collision box's frontal areas
+    /// (`drag_coefficient`, `air_density_kg_m3`, `drag_area_m2`): quadsim's older model, a guess.
+    Box,
+    /// RotorPy's parasitic drag `-|v| diag(c) v` with `body_drag_n_s2_m2` or the file's
+    /// `body_drag` (0 when neither gives it).
+    Coefficients,
+    /// No body drag.
+    None,
+}
+
+/// The ground-effect model (`plant.rigid.aero.ground_effect`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum GroundEffectModel {
+    /// The airframe file's model (gym-pybullet-drones files: `empirical` with their
+    /// `gnd_eff_coeff`), none when it names none.
+    #[default]
+    Auto,
+    /// No ground effect.
+    None,
+    /// Cheeseman and Bennett (1955): `T / T_inf = 1 / (1 - (R / 4 h)^2)`, held below h = R / 2.
+    CheesemanBennett,
+    /// gym-pybullet-drones' fit: `T / T_inf = 1 + c (R / 4 h)^2`, h held at its clip height.
+    Empirical,
+}
+
+/// `[plant.rigid.aero]`: every key overrides the airframe file's value (`docs/aerodynamics.md`
+/// lists each term's source and size). Left out, a term is the file's, else off.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct AeroConfig {
+    /// Body drag model.
+    pub body_drag: BodyDragModel,
+    /// Body drag coefficients along body x, y, z, N/(m/s)^2 (`body_drag = "coefficients"`, or
+    /// `"auto"`).
+    pub body_drag_n_s2_m2: Option<[f64; 3]>,
+    /// Rotor drag (H-force) coefficient k_d, N per (rad/s)(m/s) = kg/rad.
+    pub rotor_drag_kg_rad: Option<f64>,
+    /// Induced-inflow coefficient k_z, kg/rad.
+    pub induced_inflow_kg_rad: Option<f64>,
+    /// Translational-lift coefficient k_h, N/(m/s)^2 = kg/m.
+    pub translational_lift_kg_m: Option<f64>,
+    /// Blade-flapping moment coefficient k_flap, N m per (rad/s)(m/s) = kg m/rad.
+    pub flapping_kg_m_rad: Option<f64>,
+    /// Ground-effect model.
+    pub ground_effect: GroundEffectModel,
+    /// The empirical model's coefficient, dimensionless (default: the file's `gnd_eff_coeff`).
+    pub ground_effect_coeff: Option<f64>,
+    /// Propeller radius of every rotor, m (default: the file's `radius` / `prop_radius`).
+    pub rotor_radius_m: Option<f64>,
+}
+
+/// `[plant.rigid.motor]`: the motors' first-order lag and the rotors' inertia.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct MotorConfig {
+    /// Model the motor lag (false: each rotor reaches its command within the tick).
+    pub lag: bool,
+    /// Spin-up time constant of every rotor, s (default: the airframe file's `time_constant`).
+    pub time_constant_up_s: Option<f64>,
+    /// Spin-down time constant of every rotor, s (default: the file's `time_constant_down`,
+    /// else its spin-up one).
+    pub time_constant_down_s: Option<f64>,
+    /// Model the rotors' inertia: the reaction to their angular acceleration and their
+    /// gyroscopic torque (false: massless rotors).
+    pub rotor_inertia: bool,
+    /// Inertia of every rotor about its axis, kg m^2 (default: the file's `inertia`).
+    pub rotor_inertia_kg_m2: Option<f64>,
+}
+
+impl Default for MotorConfig {
+    fn default() -> Self {
+        Self {
+            lag: true,
+            time_constant_up_s: None,
+            time_constant_down_s: None,
+            rotor_inertia: true,
+            rotor_inertia_kg_m2: None,
+        }
+    }
 }
 
 impl Default for RigidPlantConfig {
@@ -201,6 +295,8 @@ impl Default for RigidPlantConfig {
             air_density_kg_m3: 1.225,
             drag_area_m2: None,
             start_at_hover_speed: false,
+            aero: AeroConfig::default(),
+            motor: MotorConfig::default(),
         }
     }
 }

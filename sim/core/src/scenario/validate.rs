@@ -91,6 +91,63 @@ fn rigid_plant(s: &Scenario) -> Checked {
             non_negative_at_most(k, v, lim::MAX_DRAG_AREA_M2, "m^2")
         })?;
     }
+    aero_and_motor(r)
+}
+
+/// `[plant.rigid.aero]` and `[plant.rigid.motor]`.
+fn aero_and_motor(r: &super::RigidPlantConfig) -> Checked {
+    let a = &r.aero;
+    if let Some(c) = &a.body_drag_n_s2_m2 {
+        each("plant.rigid.aero.body_drag_n_s2_m2", c, |k, v| {
+            non_negative_at_most(k, v, lim::MAX_BODY_DRAG_N_S2_M2, "N/(m/s)^2")
+        })?;
+    }
+    for (key, v, unit) in [
+        ("plant.rigid.aero.rotor_drag_kg_rad", a.rotor_drag_kg_rad, "kg/rad"),
+        (
+            "plant.rigid.aero.induced_inflow_kg_rad",
+            a.induced_inflow_kg_rad,
+            "kg/rad",
+        ),
+        (
+            "plant.rigid.aero.translational_lift_kg_m",
+            a.translational_lift_kg_m,
+            "kg/m",
+        ),
+        ("plant.rigid.aero.flapping_kg_m_rad", a.flapping_kg_m_rad, "kg m/rad"),
+    ] {
+        if let Some(v) = v {
+            non_negative_at_most(key, v, lim::MAX_ROTOR_AERO_COEFF, unit)?;
+        }
+    }
+    if let Some(v) = a.ground_effect_coeff {
+        non_negative_at_most(
+            "plant.rigid.aero.ground_effect_coeff",
+            v,
+            lim::MAX_GROUND_EFFECT_COEFF,
+            "",
+        )?;
+    }
+    if let Some(v) = a.rotor_radius_m {
+        positive_at_most("plant.rigid.aero.rotor_radius_m", v, lim::MAX_SIZE_M, "m")?;
+    }
+    let m = &r.motor;
+    for (key, v) in [
+        ("plant.rigid.motor.time_constant_up_s", m.time_constant_up_s),
+        ("plant.rigid.motor.time_constant_down_s", m.time_constant_down_s),
+    ] {
+        if let Some(v) = v {
+            non_negative_at_most(key, v, lim::MAX_MOTOR_TIME_CONSTANT_S, "s")?;
+        }
+    }
+    if let Some(v) = m.rotor_inertia_kg_m2 {
+        non_negative_at_most(
+            "plant.rigid.motor.rotor_inertia_kg_m2",
+            v,
+            lim::MAX_ROTOR_INERTIA_KG_M2,
+            "kg m^2",
+        )?;
+    }
     Ok(())
 }
 

@@ -13,7 +13,7 @@ mod shapes;
 
 use rapier3d_f64::prelude::*;
 
-use super::force_model::{ForceModel, ForceModelError};
+use super::force_model::{AirState, ForceModel, ForceModelError};
 use super::{Applied, Contact, ObstaclePose, Plant, PlantInput, VehicleState};
 use crate::airframe::Airframe;
 use crate::scenario::{InitialState, RigidPlantConfig};
@@ -31,6 +31,9 @@ pub enum RigidPlantError {
     /// A collision shape is unusable.
     #[error("collision shape: {0}")]
     Shape(String),
+    /// The aerodynamics cannot be resolved.
+    #[error(transparent)]
+    Aero(#[from] crate::plant::aero::AeroError),
     /// An obstacle of the scenario is unusable (`key` is its dotted scenario key).
     #[error("`{key}`: {reason}")]
     Obstacle {
@@ -46,6 +49,7 @@ impl From<ForceModelError> for RigidPlantError {
         match e {
             ForceModelError::Mixer(m) => Self::Mixer(m),
             ForceModelError::Shape(s) => Self::Shape(s),
+            ForceModelError::Aero(a) => Self::Aero(a),
         }
     }
 }
@@ -270,10 +274,16 @@ impl Plant for RigidPlant {
         let omega_body = arr3(q.inverse() * rb.angvel());
         let v_before = rb.linvel();
         let v_body = arr3(q.inverse() * (v_before - vec3(input.wind_m_s)));
-        let wrench = self.model.body_wrench(input, omega_body, v_body, dt_s);
+        let com_world = origin + q * vec3(self.model.com_m());
+        let air = AirState {
+            omega_body_rad_s: omega_body,
+            v_air_body_m_s: v_body,
+            up_body: arr3(q.inverse() * vec3([0.0, 0.0, 1.0])),
+            com_height_m: com_world.z,
+        };
+        let wrench = self.model.body_wrench(input, &air, dt_s);
         let (force_body, torque_body) = (wrench.force_n, wrench.torque_nm);
 
-        let com_world = origin + q * vec3(self.model.com_m());
         let rb = &mut self.world.bodies[self.body];
         rb.reset_forces(false);
         rb.reset_torques(false);
