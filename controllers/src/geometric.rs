@@ -81,6 +81,11 @@ pub struct GeometricConfig {
     /// Use the reference's velocity, acceleration, jerk and yaw rate as feed-forward (module
     /// docs). Default true; without derivatives (setpoints) it changes nothing.
     pub feedforward: Option<bool>,
+    /// Desired body rates from the reference's jerk (step 4; default true). False: the jerk is
+    /// not used, `Omega_d` comes from the yaw rate alone (zero for a fixed heading), as in
+    /// RotorPy's `SE3Control` (`w_des = [0, 0, yaw_dot]`); with a fixed heading the law is then
+    /// RotorPy's.
+    pub rate_feedforward: Option<bool>,
 }
 
 /// The gains `geometric` flies with, after the defaults are derived.
@@ -98,6 +103,8 @@ pub struct GeometricGains {
     pub max_tilt_rad: f64,
     /// Feed-forward of the reference's derivatives.
     pub feedforward: bool,
+    /// Desired body rates from the reference's jerk.
+    pub rate_feedforward: bool,
 }
 
 impl GeometricGains {
@@ -158,6 +165,7 @@ impl GeometricGains {
             k_omega: cfg.k_omega_1_s.unwrap_or(wn_att.map(|w| 2.0 * w)),
             max_tilt_rad: cfg.max_tilt_deg.map_or(default_tilt, f64::to_radians),
             feedforward: cfg.feedforward.unwrap_or(true),
+            rate_feedforward: cfg.rate_feedforward.unwrap_or(true),
         })
     }
 }
@@ -356,7 +364,10 @@ impl Controller for GeometricSe3 {
     }
 
     fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControllerError> {
-        let target = FlatTarget::of(input.reference, self.gains.feedforward);
+        let mut target = FlatTarget::of(input.reference, self.gains.feedforward);
+        if !self.gains.rate_feedforward {
+            target.jerk_m_s3 = [0.0; 3];
+        }
         Ok(Command::Wrench(self.track(input, &target)))
     }
 

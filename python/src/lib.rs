@@ -11,6 +11,7 @@
 //! | [`airframe`] | the airframe constants as a dict |
 //! | [`scenario_source`] | scenarios from files, built-in names or TOML text; overrides from Python |
 //! | [`world`] | an owned run (scenario + simulation), free of the interpreter |
+//! | [`wrench`] | `quadsim.held_wrench`: the force model's wrench at given rotor speeds and airspeed |
 //! | [`error`] | errors as `ValueError` / `OSError` / `RuntimeError`; panics kept out of Python |
 
 use pyo3::prelude::*;
@@ -23,6 +24,7 @@ pub mod observation;
 pub mod scenario_source;
 pub mod simulation;
 pub mod world;
+pub mod wrench;
 
 /// The names of the built-in scenarios.
 #[pyfunction]
@@ -58,6 +60,7 @@ fn _quadsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::batch::Worlds>()?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(controllers, m)?)?;
+    m.add_function(wrap_pyfunction!(wrench::held_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     Ok(())
 }

@@ -780,6 +780,7 @@ fn check(session: &Session<'_>, name: &str, set: &[String], print: bool) -> Resu
         .filter(|_| matches!(sc.plant.kind, scenario::PlantKind::Rigid | scenario::PlantKind::Fast))
     {
         airframe_warnings(urdf);
+        aero_summary(urdf, &sc);
     }
     for w in crate::envelope::warnings(&sc, &built.info) {
         eprintln!("{}: warning: {w}", path.display());
@@ -794,6 +795,34 @@ fn airframe_warnings(urdf: &std::path::Path) {
         for n in &af.notes {
             eprintln!("{}: warning: {n}", urdf.display());
         }
+    }
+}
+
+/// Prints the aerodynamic terms and motor constants the plant flies, with where each came
+/// from (the scenario, the airframe file, or a default), for `quadsim check`.
+fn aero_summary(urdf: &std::path::Path, sc: &scenario::Scenario) {
+    let Ok(af) = crate::airframe::load(urdf) else {
+        return;
+    };
+    let Ok(model) = crate::plant::force_model::ForceModel::new(&af, &sc.plant.rigid, sc.vehicle.gravity_m_s2) else {
+        return;
+    };
+    for line in &model.aero().provenance {
+        eprintln!("{}: aero: {line}", urdf.display());
+    }
+    let m = &sc.plant.rigid.motor;
+    let from = |set: bool| if set { "scenario" } else { "airframe file" };
+    if let Some(r) = model.info().rotors.first() {
+        eprintln!(
+            "{}: motor: time constant {} s up ({}), lag {}; rotor inertia {} kg m^2 ({}), {}",
+            urdf.display(),
+            r.time_constant_s,
+            from(m.time_constant_up_s.is_some() || !m.lag),
+            if m.lag { "on" } else { "off" },
+            r.inertia_kg_m2,
+            from(m.rotor_inertia_kg_m2.is_some() || !m.rotor_inertia),
+            if m.rotor_inertia { "on" } else { "off" },
+        );
     }
 }
 
