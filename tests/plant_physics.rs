@@ -6,7 +6,7 @@
 use quadsim::airframe::{Airframe, Spin, load};
 use quadsim::controllers::Command;
 use quadsim::plant::{Plant, PlantInput, RigidPlant};
-use quadsim::scenario::{InitialState, RigidPlantConfig};
+use quadsim::scenario::{BodyDragModel, InitialState, RigidPlantConfig};
 use quadsim::world::WorldConfig;
 
 use crate::common::airframes;
@@ -18,13 +18,17 @@ fn airframe(path: &std::path::Path) -> Airframe {
     load(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
-/// No ground, no body drag: only what the rotors do acts on the body (and gravity `g`).
+/// No ground, no drag: only the rotors' thrust, torque and inertia act on the body (and
+/// gravity `g`); the rotor aerodynamics an airframe file gives (cf2x's rotor drag) are off.
 fn free_plant(af: &Airframe, init: &InitialState, g: f64) -> RigidPlant {
-    let cfg = RigidPlantConfig {
+    let mut cfg = RigidPlantConfig {
         ground: false,
         drag_coefficient: 0.0,
         ..Default::default()
     };
+    cfg.aero.body_drag = BodyDragModel::None;
+    cfg.aero.rotor_drag_kg_rad = Some(0.0);
+    cfg.aero.induced_inflow_kg_rad = Some(0.0);
     RigidPlant::new(af, &cfg, &WorldConfig::default(), init, g, DT).expect("plant builds")
 }
 

@@ -126,9 +126,15 @@ fn min_snap_is_tracked_and_feedforward_cuts_the_error() {
 const ROTORPY_SE3_RMSE_M: [(&str, f64); 2] = [("figure_eight", 0.0293), ("circle", 0.0070)];
 
 /// 3-D position RMSE of `name` flown by `set` on `airframe`, m.
+/// The rotor aerodynamics an airframe file gives (cf2x's rotor drag) are off, as in the
+/// RotorPy figures (aerodynamics off).
 fn rmse_of(name: &str, airframe: &str, set: &[&str]) -> f64 {
     let af = format!("airframe={}", airframe_path(airframe).display());
-    let mut all: Vec<&str> = vec![&af];
+    let mut all: Vec<&str> = vec![
+        &af,
+        "plant.rigid.aero.rotor_drag_kg_rad=0.0",
+        "plant.rigid.aero.induced_inflow_kg_rad=0.0",
+    ];
     all.extend_from_slice(set);
     position_rmse(&scenario(name, &all))
 }

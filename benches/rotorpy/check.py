@@ -2,7 +2,7 @@
 """quadsim's rigid-plant aerodynamics against RotorPy (rotorpy from PyPI), term by term.
 
 Both sides fly RotorPy's Crazyflie (``rotorpy/vehicles/crazyflie_params.py``; quadsim's copy is
-``urdf/rotorpy_cf.urdf``, every number cited there).
+``benches/rotorpy/rotorpy_cf.urdf``, every number cited there).
 
 1. **Wrench.** For 100 random states (rotor speeds, body rates, body-frame airspeeds), the body
    force and torque of ``quadsim.held_wrench`` against RotorPy's
@@ -44,7 +44,7 @@ except ImportError as e:  # pragma: no cover - the message is the point
     sys.exit(2)
 
 ROOT = Path(__file__).resolve().parents[2]
-AIRFRAME = ROOT / "urdf" / "rotorpy_cf.urdf"
+AIRFRAME = Path(__file__).resolve().parent / "rotorpy_cf.urdf"
 CONTROL_HZ = 400.0
 G = 9.81  # RotorPy's gravity, quadsim's default vehicle.gravity_m_s2
 

@@ -17,7 +17,10 @@ fn vec3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
     match v.as_slice() {
         [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
         [_, _, _] => Err(PyValueError::new_err(format!("{what}: not finite: {v:?}"))),
-        _ => Err(PyValueError::new_err(format!("{what}: expected 3 numbers, got {}", v.len()))),
+        _ => Err(PyValueError::new_err(format!(
+            "{what}: expected 3 numbers, got {}",
+            v.len()
+        ))),
     }
 }
 

@@ -491,6 +491,14 @@ fn run_scenario(
 ) -> Result<(), Failure> {
     let overrides = overrides(set)?;
     let (sc, _) = scenario::load(name, &overrides).map_err(SimError::from)?;
+    // What the airframe file says that is not flown (an `arm` that disagrees with the rotors).
+    if let Some(urdf) = sc
+        .airframe
+        .as_ref()
+        .filter(|_| matches!(sc.plant.kind, scenario::PlantKind::Rigid | scenario::PlantKind::Fast))
+    {
+        airframe_warnings(urdf);
+    }
     let out = run_folder(&sc, out)?;
     let job = Job {
         scenario: &sc,
