@@ -5,7 +5,10 @@
      Rotor 1 at -x, 2 at -y, 3 at +x, 4 at +y (L = 0.1 m) so that, with thrust along +z,
      U2 = (F4 - F2) L is the torque about +x and U3 = (F1 - F3) L the torque about +y;
      rotors 1 and 3 CCW, 2 and 4 CW so that U4 = -tau1 + tau2 - tau3 + tau4 about +z.
-     max_speed = sqrt(3.625 N / 2.9842e-5 N s^2) rad/s (3.625 N per rotor). -->
+     max_speed = sqrt(3.625 N / 2.9842e-5 N s^2) rad/s (3.625 N per rotor). Rotor inertia: the
+     paper's Jr = 6e-5 kg m^2; motor time constant 0.02 s both ways: a guess (eq. (1) has no motor
+     lag). No aerodynamic coefficients: the rigid plant flies the collision box's drag (Cd = 1, a
+     guess; docs/aerodynamics.md). -->
 <robot name="paper_quad">
   <quadsim_rotor name="rotor1" xyz="-0.1 0 0" axis="0 0 1" spin="ccw" thrust_coeff="2.9842e-5" torque_coeff="3.2320e-7" time_constant="0.02" min_speed="0" max_speed="348.52990060516106" inertia="6e-5"/>
   <quadsim_rotor name="rotor2" xyz="0 -0.1 0" axis="0 0 1" spin="cw" thrust_coeff="2.9842e-5" torque_coeff="3.2320e-7" time_constant="0.02" min_speed="0" max_speed="348.52990060516106" inertia="6e-5"/>

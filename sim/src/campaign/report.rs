@@ -160,6 +160,19 @@ pub fn markdown(t: &Table, figures: &[PathBuf], dir: &Path) -> String {
             let _ = writeln!(s, "| {range} | {} |", cells.join(" | "));
         }
     }
+    // Axes of strings or booleans (a model switched on and off): one row per value.
+    for (a, axis) in i.axes.iter().enumerate().filter(|(_, x)| !x.numeric) {
+        let _ = writeln!(s, "\n## Success rate against `{}`\n", axis.key);
+        let _ = writeln!(s, "| `{}` | {} |", axis.key, i.controllers.join(" | "));
+        let _ = writeln!(s, "|---|{}", "---|".repeat(i.controllers.len()));
+        for (value, counts) in success_by_value(t, a) {
+            let cells: Vec<String> = counts
+                .iter()
+                .map(|&(n, ok)| format!("{} ({ok}/{n})", percent(ok, n)))
+                .collect();
+            let _ = writeln!(s, "| {} | {} |", cell(&value), cells.join(" | "));
+        }
+    }
     if let Some(m) = metric {
         let _ = writeln!(s, "\n## Distribution of `{m}` (completed runs)\n");
         if let Some(f) = figures.iter().find(|f| {
@@ -225,4 +238,31 @@ mod tests {
         assert_eq!(number_short(2.0), "2");
         assert_eq!(number_short(1.5e-5), "1.500e-5");
     }
+}
+
+/// Runs and successes (completed) per controller for each value of axis `a`, values in the
+/// order they first appear.
+fn success_by_value(t: &Table, a: usize) -> Vec<(String, Vec<(u64, u64)>)> {
+    let n = t.info.controllers.len();
+    let mut out: Vec<(String, Vec<(u64, u64)>)> = Vec::new();
+    for r in &t.rows {
+        let (Some(c), Some(v)) = (
+            t.info.controllers.iter().position(|c| *c == r.controller),
+            r.values.get(a),
+        ) else {
+            continue;
+        };
+        let k = match out.iter().position(|(x, _)| x == v) {
+            Some(k) => k,
+            None => {
+                out.push((v.clone(), vec![(0, 0); n]));
+                out.len() - 1
+            }
+        };
+        out[k].1[c].0 += 1;
+        if r.status == "completed" {
+            out[k].1[c].1 += 1;
+        }
+    }
+    out
 }
