@@ -225,21 +225,6 @@ fn number_short(v: f64) -> String {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn shell_words_are_quoted_when_needed() {
-        assert_eq!(shell_word("seed=5"), "seed=5");
-        assert_eq!(shell_word("faults.rotor[0].start_s=6"), "'faults.rotor[0].start_s=6'");
-        assert_eq!(shell_word("a'b"), "'a'\\''b'");
-        assert_eq!(number_short(0.123456), "0.1235");
-        assert_eq!(number_short(2.0), "2");
-        assert_eq!(number_short(1.5e-5), "1.500e-5");
-    }
-}
-
 /// Runs and successes (completed) per controller for each value of axis `a`, values in the
 /// order they first appear.
 fn success_by_value(t: &Table, a: usize) -> Vec<(String, Vec<(u64, u64)>)> {
@@ -265,4 +250,19 @@ fn success_by_value(t: &Table, a: usize) -> Vec<(String, Vec<(u64, u64)>)> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shell_words_are_quoted_when_needed() {
+        assert_eq!(shell_word("seed=5"), "seed=5");
+        assert_eq!(shell_word("faults.rotor[0].start_s=6"), "'faults.rotor[0].start_s=6'");
+        assert_eq!(shell_word("a'b"), "'a'\\''b'");
+        assert_eq!(number_short(0.123456), "0.1235");
+        assert_eq!(number_short(2.0), "2");
+        assert_eq!(number_short(1.5e-5), "1.500e-5");
+    }
 }
