@@ -22,20 +22,22 @@
          hover speed sqrt(0.826*9.81/(4*7.64e-6)) = 514.9 rad/s.
        rotor inertia: rotorpy models none (no gyroscopic or rotor-acceleration term in
          multirotor.py _s_dot_fn / compute_body_wrench), so 0 here.
-     Not representable in this format (must be set, or is missing, on the quadsim side):
+     Aerodynamics (<quadsim_aero> below, multirotor.py l.331 and quadrotor.py l.50-59):
        - rotor drag ("H force") H_i = -w_i * diag(k_d, k_d, k_z) * v_air,i with
-         k_d = 1.19e-4, k_z = 2.32e-4 kg/rad (l.57-58; multirotor.py l.331), active because
-         Multirotor(aero=True) by default (l.61). This is the only path by which AQB's wind acts.
-       - parasitic drag: c_Dx = c_Dy = c_Dz = 0 (l.50-52) => none (set quadsim's
-         plant.rigid.drag_coefficient = 0). cd1x/cd1y/cd1z = 0.62 (l.42-44) are NOT used: the
-         rotorpy fork only reads keys 'cd1_x' etc. (multirotor.py l.125), which quadrotor.py lacks.
-       - k_flap = 0 (l.59): no flapping moment.
+         k_d = 1.19e-4, k_z = 2.32e-4 kg/rad (l.57-58), active because Multirotor(aero=True) by
+         default (l.61). This is the only path by which AQB's wind acts.
+       - parasitic drag: c_Dx = c_Dy = c_Dz = 0 (l.50-52) => none. cd1x/cd1y/cd1z = 0.62
+         (l.42-44) are NOT used: the rotorpy fork only reads keys 'cd1_x' etc. (multirotor.py
+         l.125), which quadrotor.py lacks.
+       - k_flap = 0 (l.59): no flapping moment; no translational lift.
+     Not representable in this format (must be set, or is missing, on the quadsim side):
        - motor_noise_std 50 rad/s (l.65): Gaussian noise added to the rotor-speed state after every
          0.01 s step (multirotor.py l.240).
        - no ground: AQB flies in free space from (0,0,0) with rotors at rest.
      The collision box and visuals are quadsim-only (AQB has none; rotor_radius 0.10 m, l.28, is
      for drawing only): box spans the rotor discs, 2*(0.1173797+0.10) = 0.4355 m. -->
 <robot name="aqb_quad">
+  <quadsim_aero body_drag="0 0 0" rotor_drag="1.19e-4" induced_inflow="2.32e-4" translational_lift="0" flapping="0"/>
   <quadsim_rotor name="r1_front_left" xyz="0.1173797 0.1173797 0" axis="0 0 1" spin="cw" thrust_coeff="7.64e-6" torque_coeff="1.0696e-7" time_constant="0.005" min_speed="0" max_speed="1000" inertia="0"/>
   <quadsim_rotor name="r2_front_right" xyz="0.1173797 -0.1173797 0" axis="0 0 1" spin="ccw" thrust_coeff="7.64e-6" torque_coeff="1.0696e-7" time_constant="0.005" min_speed="0" max_speed="1000" inertia="0"/>
   <quadsim_rotor name="r3_back_right" xyz="-0.1173797 -0.1173797 0" axis="0 0 1" spin="cw" thrust_coeff="7.64e-6" torque_coeff="1.0696e-7" time_constant="0.005" min_speed="0" max_speed="1000" inertia="0"/>
