@@ -80,6 +80,7 @@ impl MismatchConfig {
             r.thrust_coeff_n_s2 *= self.thrust_coefficient_scale;
             r.torque_coeff_nm_s2 *= self.torque_coefficient_scale;
             r.time_constant_s *= self.motor_time_constant_scale;
+            r.time_constant_down_s *= self.motor_time_constant_scale;
         }
         Cow::Owned(af)
     }
@@ -135,6 +136,21 @@ pub fn validate(c: &MismatchConfig, rotors: bool) -> Checked {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The motor time-constant scale applies to spin-up and spin-down alike.
+    #[test]
+    fn both_motor_time_constants_scale() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../urdf/x_quad.urdf");
+        let mut nominal = crate::airframe::load(&path).expect("x_quad");
+        nominal.rotors[0].time_constant_down_s = 0.05;
+        let m = MismatchConfig {
+            motor_time_constant_scale: 2.0,
+            ..MismatchConfig::default()
+        };
+        let flown = m.flown(&nominal);
+        assert_eq!(flown.rotors[0].time_constant_s, 2.0 * nominal.rotors[0].time_constant_s);
+        assert_eq!(flown.rotors[0].time_constant_down_s, 0.1);
+    }
 
     #[test]
     fn the_inertia_scales_per_axis_and_stays_symmetric() {
