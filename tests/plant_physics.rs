@@ -45,6 +45,7 @@ fn step(plant: &mut RigidPlant, cmd: &Command) {
         wind_m_s: [0.0; 3],
         rotors: &[],
         push: Default::default(),
+        battery_cells_lost: 0,
     };
     plant.step(&input, DT);
 }
@@ -412,6 +413,7 @@ fn the_applied_wrench_is_that_of_the_rotor_speeds_on_a_healthy_airframe() {
         wind_m_s: [0.0; 3],
         rotors: &health,
         push: Default::default(),
+        battery_cells_lost: 0,
     };
     plant.step(&input, DT);
     let u = plant.applied().wrench;

@@ -6,7 +6,8 @@
 //! - the paper's additive faults on the virtual inputs u = (tau_z, U2, U3, U4), after
 //!   saturation;
 //! - rotor faults (rigid plant): loss of effectiveness, stuck at a speed, complete failure, a
-//!   motor time-constant change.
+//!   motor time-constant change;
+//! - battery faults (rigid and fast plants with a battery): cells lost, a step down in voltage.
 
 use serde::{Deserialize, Serialize};
 
@@ -176,6 +177,38 @@ window_of!(SensorFault);
 window_of!(ActuatorFault);
 window_of!(RotorFault);
 
+/// `[[faults.battery]]`: cells of the pack lost (shorted) from `start_s` on: the open-circuit
+/// voltage drops by `cells_lost` cells, a step in voltage. Needs `plant.rigid.battery.enabled`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BatteryFault {
+    /// Onset, s: the cells are lost after it, to the end of the run.
+    pub start_s: f64,
+    /// Cells lost, at least 1 and fewer than `plant.rigid.battery.cells` (with every battery
+    /// fault counted).
+    pub cells_lost: u32,
+}
+
+impl BatteryFault {
+    /// The active window `(start_s, end of run)`.
+    pub fn window(&self) -> Window {
+        Window {
+            start_s: self.start_s,
+            end_s: None,
+        }
+    }
+}
+
+impl FaultsConfig {
+    /// Battery cells lost at `t_s`: the sum over the active battery faults.
+    pub fn battery_cells_lost_at(&self, t_s: f64) -> u32 {
+        self.battery
+            .iter()
+        .filter(|f| f.window().contains(t_s))
+            .fold(0u32, |n, f| n.saturating_add(f.cells_lost))
+    }
+}
+
 /// `[faults]`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
@@ -186,6 +219,8 @@ pub struct FaultsConfig {
     pub actuator: Vec<ActuatorFault>,
     /// Rotor faults (rigid plant).
     pub rotor: Vec<RotorFault>,
+    /// Battery faults: cells lost (rigid and fast plants with `[plant.rigid.battery]`).
+    pub battery: Vec<BatteryFault>,
 }
 
 /// True fault values at one instant.

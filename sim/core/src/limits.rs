@@ -74,6 +74,18 @@ pub const MAX_MOTOR_TIME_CONSTANT_S: f64 = 10.0;
 /// A rotor's inertia about its axis, kg m^2.
 pub const MAX_ROTOR_INERTIA_KG_M2: f64 = 1e3;
 
+/// Cells in series of a battery pack (the largest multirotor packs are 14S to 24S).
+pub const MAX_BATTERY_CELLS: u32 = 32;
+
+/// Capacity of a battery pack, mAh (10,000 Ah).
+pub const MAX_BATTERY_CAPACITY_MAH: f64 = 1e7;
+
+/// Internal resistance of a battery pack, ohm (a small LiPo pack: about 0.01 to 0.1).
+pub const MAX_BATTERY_RESISTANCE_OHM: f64 = 100.0;
+
+/// A cell voltage, V (lithium cells: at most 4.35 V).
+pub const MAX_CELL_V: f64 = 10.0;
+
 /// Rotors of one airframe.
 pub const MAX_ROTORS: usize = 64;
 

@@ -9,6 +9,16 @@ pub fn base_name(column: &str) -> &str {
     column.split_once('[').map_or(column, |(n, _)| n)
 }
 
+/// What a battery column (`[plant.rigid.battery]`) holds, if `name` is one.
+fn battery(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "battery_v" => "battery terminal voltage (open-circuit voltage minus the internal resistance's sag)",
+        "battery_i" => "battery current drawn by the motors",
+        "battery_soc" => "battery state of charge (1 full, 0 empty)",
+        _ => return None,
+    })
+}
+
 /// One column as documented in a log's `*.columns.json`.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ColumnInfo {
@@ -61,6 +71,8 @@ pub fn describe(column: &str) -> ColumnInfo {
         format!("wind velocity at the vehicle, world frame: {w}")
     } else if let Some(f) = name.strip_prefix("fault_") {
         format!("true injected fault on {f} (additive; 0 when inactive)")
+    } else if let Some(d) = battery(name) {
+        d.to_string()
     } else if let Some(k) = name.strip_prefix("health_w") {
         format!("effectiveness of rotor {k} (1 healthy, 0 lost)")
     } else if name.len() > 1 && name.starts_with('w') && name[1..].chars().all(|c| c.is_ascii_digit()) {

@@ -211,6 +211,7 @@ fn motor_lag_up_and_down() {
         wind_m_s: [0.0; 3],
         rotors: &[],
         push: Default::default(),
+        battery_cells_lost: 0,
     };
     m.body_wrench(&input, &upright(1e6), dt);
     let mut applied = m.initial_applied();

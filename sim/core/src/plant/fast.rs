@@ -249,4 +249,8 @@ impl Plant for FastPlant {
     fn applied(&self) -> &Applied {
         &self.applied
     }
+
+    fn battery(&self) -> Option<super::battery::BatteryTelemetry> {
+        self.model.battery()
+    }
 }

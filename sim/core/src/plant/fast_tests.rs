@@ -168,6 +168,7 @@ fn hover_speed_carries_the_weight() {
             wind_m_s: [0.0; 3],
             rotors: &[],
             push: Default::default(),
+            battery_cells_lost: 0,
         };
         plant.step(&input, 1.0 / 800.0);
         let s = plant.state();
@@ -253,6 +254,7 @@ fn agrees_with_the_rigid_plant_off_centre_and_tumbling() {
             wind_m_s: [2.0, -1.0, 0.5],
             rotors: &[],
             push: Default::default(),
+            battery_cells_lost: 0,
         };
         rigid.step(&input, dt);
         fast.step(&input, dt);

@@ -8,12 +8,16 @@
 //! air-relative velocity), the reaction to the rotor's angular acceleration, the rotors'
 //! gyroscopic torque, the paper's additive actuator faults as a body wrench and the
 //! angular-acceleration disturbance as `I d`. The result is one body-frame wrench about the
-//! centre of mass; gravity is the integrator's. Nothing here allocates after construction.
+//! centre of mass; gravity is the integrator's. With `[plant.rigid.battery]` the rotors' shaft
+//! power drains a battery ([`super::battery`]) whose terminal voltage limits the speed commands
+//! (the mixer keeps the nominal limits) and whose cut-off stops the motors. Nothing here
+//! allocates after construction.
 
 use nalgebra::Vector3;
 use quadsim_controllers::{AirframeInfo, Command, InputLimits};
 
 use super::aero::{Aero, AeroError};
+use super::battery::{Battery, BatteryTelemetry};
 use super::mixer::{Mixer, MixerError, RotorSpec};
 use super::{Applied, PlantInput};
 use crate::airframe::{Airframe, Rotor, Shape};
@@ -79,6 +83,8 @@ pub struct ForceModel {
     info: AirframeInfo,
     /// Speeds held by stuck rotors (captured at the onset), rad/s.
     stuck_hold: Vec<Option<f64>>,
+    /// The battery (`None`: an ideal supply).
+    battery: Option<Battery>,
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
@@ -235,6 +241,7 @@ impl ForceModel {
             aero,
             info,
             stuck_hold: vec![None; n],
+            battery: Battery::new(&cfg.battery),
         })
     }
 
@@ -247,6 +254,11 @@ impl ForceModel {
     /// The aerodynamics flown, with where each term came from.
     pub fn aero(&self) -> &Aero {
         &self.aero
+    }
+
+    /// The battery's voltage, current and state of charge now (`None` without a battery).
+    pub fn battery(&self) -> Option<BatteryTelemetry> {
+        self.battery.as_ref().map(Battery::telemetry)
     }
 
     /// The mixer of this airframe.
@@ -337,10 +349,15 @@ impl ForceModel {
 
     /// Advances the motors by `dt_s` (s) towards the command (or the stuck speeds of
     /// `input.rotors`) and returns the wrench of the tick about the centre of mass, body frame,
-    /// for the vehicle's motion `air` at the start of the tick.
+    /// for the vehicle's motion `air` at the start of the tick. With a battery, each target
+    /// speed is at most the rotor's maximum scaled by the terminal voltage at the start of the
+    /// tick (after the cut-off: 0, to which the rotors spin down with their lag), and the
+    /// battery is then stepped with the tick's shaft power.
     pub fn body_wrench(&mut self, input: &PlantInput<'_>, air: &AirState, dt_s: f64) -> BodyWrench {
         let mut out = BodyWrench::default();
         let mut momentum = Vector3::zeros();
+        let supply = self.battery.as_ref().map(|b| (b.is_cut(), b.speed_scale()));
+        let mut shaft_power_w = 0.0;
         for k in 0..self.rotors.len() {
             let cond = input.rotors.get(k).copied().unwrap_or_default();
             let r = &self.rotors[k];
@@ -350,6 +367,14 @@ impl ForceModel {
                 None => {
                     self.stuck_hold[k] = None;
                     self.commanded[k]
+                }
+            };
+            let (target, lowest) = match supply {
+                None => (target, r.min_speed_rad_s),
+                Some((true, _)) => (0.0, 0.0),
+                Some((false, scale)) => {
+                    let most = (r.max_speed_rad_s * scale).max(r.min_speed_rad_s);
+                    (target.min(most), r.min_speed_rad_s)
                 }
             };
             // First-order motor lag, exact for a held command over the tick; its time constant
@@ -362,8 +387,9 @@ impl ForceModel {
             };
             let tau = cond.time_constant_s.unwrap_or(own);
             let alpha = if tau > 0.0 { 1.0 - (-dt_s / tau).exp() } else { 1.0 };
-            let w = (w_old + alpha * (target - w_old)).clamp(r.min_speed_rad_s, r.max_speed_rad_s);
+            let w = (w_old + alpha * (target - w_old)).clamp(lowest, r.max_speed_rad_s);
             self.speeds[k] = w;
+            shaft_power_w += cond.effectiveness * r.torque_coeff_nm_s2 * w * w * w;
             self.add_rotor(k, w, cond.effectiveness, air, &mut out);
             // Reaction to the rotor's angular acceleration, and its angular momentum.
             let r = &self.rotors[k];
@@ -372,6 +398,9 @@ impl ForceModel {
             let axis = Vector3::from(r.axis);
             out.torque_nm = (Vector3::from(out.torque_nm) + axis * accel_reaction).into();
             momentum += axis * (r.inertia_kg_m2 * spin * w);
+        }
+        if let Some(b) = &mut self.battery {
+            b.step(shaft_power_w, input.battery_cells_lost, dt_s);
         }
         let gyro = momentum.cross(&Vector3::from(air.omega_body_rad_s));
         let fault = input.actuator_fault;

@@ -5,6 +5,9 @@
 pub mod aero;
 #[cfg(test)]
 mod aero_tests;
+pub mod battery;
+#[cfg(test)]
+mod battery_tests;
 mod fast;
 #[cfg(test)]
 mod fast_tests;
@@ -55,6 +58,9 @@ pub struct PlantInput<'a> {
     /// External pushes acting now (`[[pushes]]`), resolved into a world force and a body
     /// torque.
     pub push: crate::push::PushNow,
+    /// Battery cells lost now (`[[faults.battery]]`; 0: none). Rigid and fast plants with a
+    /// battery only.
+    pub battery_cells_lost: u32,
 }
 
 /// What the plant actually applied in the last step.
@@ -112,5 +118,10 @@ pub trait Plant: Send {
     /// `world.obstacles` (fixed ones skipped); empty for a plant without a world.
     fn obstacle_poses(&self) -> &[ObstaclePose] {
         &[]
+    }
+    /// The battery's voltage, current and state of charge after the last step (`None`: no
+    /// battery model, the default).
+    fn battery(&self) -> Option<battery::BatteryTelemetry> {
+        None
     }
 }

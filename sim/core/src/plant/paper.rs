@@ -203,6 +203,7 @@ mod tests {
             wind_m_s: [0.0; 3],
             rotors: &[],
             push: Default::default(),
+            battery_cells_lost: 0,
         };
         for _ in 0..400 {
             p.step(&input, 0.0025);
@@ -224,6 +225,7 @@ mod tests {
             wind_m_s: [0.0; 3],
             rotors: &[],
             push: Default::default(),
+            battery_cells_lost: 0,
         };
         for _ in 0..4000 {
             p.step(&input, 0.0025);

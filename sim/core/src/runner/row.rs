@@ -3,6 +3,7 @@
 use quadsim_controllers::{Measurement, Reference};
 
 use crate::faults::{CHANNELS, RotorCondition, SensorChannel};
+use crate::plant::battery::BatteryTelemetry;
 use crate::plant::{Applied, ObstaclePose, VehicleState};
 
 /// Names of the measured channels in log columns (order of [`SensorChannel`]).
@@ -23,6 +24,10 @@ const CHANNEL_NAMES: [(&str, &str); CHANNELS] = [
     ("ay", "m/s^2"),
     ("az", "m/s^2"),
 ];
+
+/// The battery's columns (`[plant.rigid.battery]` enabled): terminal voltage, current, state
+/// of charge.
+pub const BATTERY_COLUMNS: [&str; 3] = ["battery_v[V]", "battery_i[A]", "battery_soc[1]"];
 
 /// The paper's sensor-fault columns: (channel, column).
 const PAPER_FAULT_COLUMNS: [(SensorChannel, &str); 4] = [
@@ -60,6 +65,8 @@ pub struct RowLayout {
     health: bool,
     /// Dynamic obstacles logged as `obs_<name>_*` (see [`crate::log::obstacle_columns`]).
     obstacles: usize,
+    /// Log [`BATTERY_COLUMNS`] (the plant has a battery).
+    battery: bool,
 }
 
 /// What a run logs beyond the fixed columns.
@@ -90,6 +97,8 @@ pub struct RowInput<'a> {
     pub actuator_fault: [f64; 4],
     /// Poses of the dynamic obstacles at `t` (as many as [`RowLayout::with_obstacles`] named).
     pub obstacles: &'a [ObstaclePose],
+    /// The battery after the tick (`None`: no battery; its columns, if laid out, are NaN).
+    pub battery: Option<BatteryTelemetry>,
 }
 
 impl RowLayout {
@@ -162,6 +171,7 @@ impl RowLayout {
             wind: extras.wind,
             health: extras.rotor_health,
             obstacles: 0,
+            battery: false,
         }
     }
 
@@ -172,6 +182,15 @@ impl RowLayout {
             self.columns.extend(crate::log::obstacle_columns::pose_columns(n));
         }
         self.obstacles = names.len();
+        self
+    }
+
+    /// The layout with the [`BATTERY_COLUMNS`] appended when `battery` (false: unchanged).
+    pub fn with_battery(mut self, battery: bool) -> Self {
+        if battery && !self.battery {
+            self.columns.extend(BATTERY_COLUMNS.map(String::from));
+        }
+        self.battery |= battery;
         self
     }
 
@@ -231,6 +250,10 @@ impl RowLayout {
             put(&o.position_m);
             put(&o.quaternion);
             put(&o.velocity_m_s);
+        }
+        if self.battery {
+            let b = r.battery.map_or([f64::NAN; 3], |b| [b.voltage_v, b.current_a, b.soc]);
+            put(&b);
         }
         debug_assert_eq!(i, self.columns.len());
     }

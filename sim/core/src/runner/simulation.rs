@@ -162,7 +162,8 @@ impl<'s> Simulation<'s> {
             } else {
                 &[]
             },
-        ));
+        ))
+        .with_battery(plant.battery().is_some());
         let mut columns = layout.columns().to_vec();
         check_telemetry_names(&columns, &telemetry_names).map_err(|reason| SimError::Controller {
             path: sc.source.clone(),
@@ -467,6 +468,7 @@ impl<'s> Simulation<'s> {
             wind_m_s,
             rotors: &self.rotor_conditions,
             push: crate::push::at(&sc.pushes, t, self.state.quaternion),
+            battery_cells_lost: sc.faults.battery_cells_lost_at(t),
         };
         let plant = &mut self.plant;
         let dt = self.dt_physics_s;
@@ -509,6 +511,7 @@ impl<'s> Simulation<'s> {
                     rotors: &self.rotor_conditions,
                     actuator_fault,
                     obstacles: &self.obstacle_poses,
+                    battery: self.plant.battery(),
                 },
             );
             let n_base = self.layout.columns().len();

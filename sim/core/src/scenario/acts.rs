@@ -74,6 +74,13 @@ fn paper_only(s: &Scenario) -> Check {
             format!("{why} (the paper plant flies the [vehicle] constants)"),
         );
     }
+    let no_battery = "the paper plant (plant.kind = \"paper\") has no battery; set plant.kind = \"rigid\" or \"fast\"";
+    if s.plant.rigid.battery != super::BatteryConfig::default() {
+        return fail("plant.rigid.battery", no_battery);
+    }
+    if !s.faults.battery.is_empty() {
+        return fail("faults.battery", no_battery);
+    }
     if s.plant.rigid != RigidPlantConfig::default() {
         return fail("plant.rigid", why);
     }

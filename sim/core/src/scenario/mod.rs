@@ -5,6 +5,7 @@
 //! `--set` overrides and `validate` for the range checks.
 
 mod acts;
+mod battery;
 pub mod bounds;
 mod load;
 pub mod reference;
@@ -19,8 +20,11 @@ use quadsim_controllers::{AirframeInfo, Reference};
 use serde::{Deserialize, Serialize};
 
 pub use crate::faults::{
-    ActuatorFault, FaultValues, FaultsConfig, InputChannel, RotorEffect, RotorFault, SensorChannel, SensorFault,
+    ActuatorFault, BatteryFault, FaultValues, FaultsConfig, InputChannel, RotorEffect, RotorFault, SensorChannel,
+    SensorFault,
 };
+
+pub use battery::BatteryConfig;
 
 pub use load::{NoBuiltins, Override, Resolver, load_str, load_with};
 pub use schema::{schema, schema_text};
@@ -193,6 +197,9 @@ pub struct RigidPlantConfig {
     pub aero: AeroConfig,
     /// `[plant.rigid.motor]`: motor lag and rotor inertia.
     pub motor: MotorConfig,
+    /// `[plant.rigid.battery]`: a battery pack whose voltage limits the rotor speeds, with a
+    /// low-voltage cut-off (default: off, an ideal supply; `docs/battery.md`).
+    pub battery: BatteryConfig,
 }
 
 /// The body drag model (`plant.rigid.aero.body_drag`).
@@ -297,6 +304,7 @@ impl Default for RigidPlantConfig {
             start_at_hover_speed: false,
             aero: AeroConfig::default(),
             motor: MotorConfig::default(),
+            battery: BatteryConfig::default(),
         }
     }
 }

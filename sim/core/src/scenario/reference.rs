@@ -64,6 +64,9 @@ const SUFFIX_UNITS: &[(&str, &str)] = &[
     ("_s", "s"),
     ("_m", "m"),
     ("_rgb", "linear RGB"),
+    ("_mah", "mAh"),
+    ("_ohm", "ohm"),
+    ("_v", "V"),
 ];
 
 /// Units of keys whose type is shared by channels of different units (the IMU settings).

@@ -134,6 +134,7 @@ fn probe_bases() -> Vec<String> {
         "[[faults.rotor]]\nrotor = 1\nstart_s = 0.5\neffect = { kind = \"loss_of_effectiveness\", fraction = 0.5 }\n".into(),
         "[[faults.rotor]]\nrotor = 1\nstart_s = 0.5\neffect = { kind = \"stuck\", speed_rad_s = 100.0 }\n".into(),
         "[[faults.rotor]]\nrotor = 1\nstart_s = 0.5\neffect = { kind = \"time_constant\", time_constant_s = 0.1 }\n".into(),
+        "[plant.rigid.battery]\nenabled = true\n[[faults.battery]]\nstart_s = 0.5\ncells_lost = 1\n".into(),
         "[[wind.layers]]\nkind = \"constant\"\nvelocity_m_s = [1.0, 0.0, 0.0]\n".into(),
         "[[wind.layers]]\nkind = \"gust\"\nstart_s = 0.1\nduration_s = 0.5\npeak_m_s = [1.0, 0.0, 0.0]\n".into(),
         "[[wind.layers]]\nkind = \"dryden\"\nintensity_m_s = [1.0, 1.0, 1.0]\nscale_length_m = [10.0, 10.0, 10.0]\nairspeed_m_s = 3.0\n".into(),

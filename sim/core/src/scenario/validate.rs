@@ -291,6 +291,7 @@ pub fn validate(s: &Scenario) -> Checked {
         PlantKind::Paper => crate::faults::RotorCount::PaperPlant,
     };
     s.faults.validate_for(rotors)?;
+    super::battery::check(s)?;
     crate::wind::validate(&s.wind)?;
     needs_rigid(s)?;
     crate::sensors::validate_at(&s.sensors, s.rates.control_hz)?;

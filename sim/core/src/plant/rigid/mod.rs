@@ -304,6 +304,10 @@ impl Plant for RigidPlant {
         &self.applied
     }
 
+    fn battery(&self) -> Option<super::battery::BatteryTelemetry> {
+        self.model.battery()
+    }
+
     fn new_contacts(&mut self) -> Vec<Contact> {
         std::mem::take(&mut self.contacts)
     }
