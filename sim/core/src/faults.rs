@@ -204,7 +204,7 @@ impl FaultsConfig {
     pub fn battery_cells_lost_at(&self, t_s: f64) -> u32 {
         self.battery
             .iter()
-        .filter(|f| f.window().contains(t_s))
+            .filter(|f| f.window().contains(t_s))
             .fold(0u32, |n, f| n.saturating_add(f.cells_lost))
     }
 }

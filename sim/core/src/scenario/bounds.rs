@@ -335,8 +335,14 @@ pub const RULES: &[(&str, &str)] = &[
         "faults.battery[].cells_lost",
         "with the battery faults before it, fewer than plant.rigid.battery.cells; needs plant.rigid.battery.enabled",
     ),
-    ("plant.rigid.battery.cell_empty_v", "below plant.rigid.battery.cell_full_v"),
-    ("plant.rigid.battery.cutoff_cell_v", "below plant.rigid.battery.cell_full_v"),
+    (
+        "plant.rigid.battery.cell_empty_v",
+        "below plant.rigid.battery.cell_full_v",
+    ),
+    (
+        "plant.rigid.battery.cutoff_cell_v",
+        "below plant.rigid.battery.cell_full_v",
+    ),
     ("sensors.attitude.rate_hz", "at most rates.control_hz"),
     ("sensors.position.rate_hz", "at most rates.control_hz"),
     ("sensors.velocity.rate_hz", "at most rates.control_hz"),
