@@ -143,8 +143,9 @@ impl Battery {
     /// Latches the cut-off when the terminal voltage is below the ESC's threshold or the
     /// charge is gone.
     fn check_cut(&mut self) {
-        // `!(V >= cut)` also cuts on a NaN voltage.
-        if !(self.state.voltage_v >= self.cutoff_v) || self.state.soc <= 0.0 {
+        let v = self.state.voltage_v;
+        // A NaN voltage (never from validated keys) cuts too.
+        if v.is_nan() || v < self.cutoff_v || self.state.soc <= 0.0 {
             self.state.cut = true;
         }
     }
