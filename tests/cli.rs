@@ -128,6 +128,40 @@ fn every_built_in_scenario_checks() {
     }
 }
 
+/// `check` names each aerodynamic term with its value and source: cf2x's rotor drag from its
+/// file, a scenario override as the scenario's, the box drag of an airframe without any; and
+/// `run` repeats the airframe's notes (the downwash keys it reads and does not use).
+#[test]
+fn check_prints_the_aerodynamics_and_where_each_term_came_from() {
+    let check = |set: &[&str]| {
+        let mut args = vec!["check", "hover"];
+        for s in set {
+            args.extend(["--set", s]);
+        }
+        let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let cf = check(&["airframe=urdf/cf2x.urdf"]);
+    assert!(
+        cf.contains("aero: rotor drag k_d = 9.1785e-7 kg/rad (airframe file)"),
+        "{cf}"
+    );
+    assert!(
+        cf.contains("aero: ground effect = empirical (coefficient 11.36859) (airframe file)"),
+        "{cf}"
+    );
+    assert!(cf.contains("dw_coeff_1") && cf.contains("read and not used"), "{cf}");
+    let over = check(&["airframe=urdf/cf2x.urdf", "plant.rigid.aero.rotor_drag_kg_rad=0.0"]);
+    assert!(over.contains("aero: rotor drag k_d = 0 kg/rad (scenario)"), "{over}");
+    let x = check(&[]);
+    assert!(x.contains("collision box, Cd = 1: a guess"), "{x}");
+    assert!(x.contains("motor: time constant 0.03 s up (airframe file)"), "{x}");
+}
+
 #[test]
 fn the_flagship_flies_its_obstacle_field_without_touching_anything() {
     let sc = crate::common::scenario("obstacle_gusts", &[]);

@@ -85,6 +85,16 @@ impl GroundModel {
     }
 }
 
+impl std::fmt::Display for GroundModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GroundModel::None => write!(f, "none"),
+            GroundModel::CheesemanBennett => write!(f, "cheeseman_bennett"),
+            GroundModel::Empirical { coeff } => write!(f, "empirical (coefficient {coeff})"),
+        }
+    }
+}
+
 /// Where each aerodynamic term of a plant came from: the scenario, the airframe file, or the
 /// default (a guess); one line per term, for `quadsim check`.
 pub type Provenance = Vec<String>;
@@ -144,7 +154,8 @@ fn pick(
         (None, Some(v)) => (v, "airframe file"),
         (None, None) => (default, "default (off)"),
     };
-    out.push(format!("{name} = {v} {unit} ({from})"));
+    let shown = if v == 0.0 { "0".to_string() } else { format!("{v:e}") };
+    out.push(format!("{name} = {shown} {unit} ({from})"));
     v
 }
 
@@ -266,11 +277,12 @@ impl Aero {
                 (None, None) => Err(AeroError::NoRadius { rotor: r.name.clone() }),
             })
             .collect::<Result<Vec<f64>, AeroError>>()?;
-        let from = match a.ground_effect {
-            GroundEffectModel::Auto => "airframe file, or none when it names no model",
+        let from = match (a.ground_effect, file.ground_effect) {
+            (GroundEffectModel::Auto, Some(_)) => "airframe file",
+            (GroundEffectModel::Auto, None) => "default: the airframe file names no model",
             _ => "scenario",
         };
-        prov.push(format!("ground effect = {ground:?} ({from})"));
+        prov.push(format!("ground effect = {ground} ({from})"));
         Ok(Self {
             body_drag_n_s2_m2,
             box_drag,
