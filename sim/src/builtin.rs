@@ -75,6 +75,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "waypoints.toml",
         include_str!("../../assets/scenarios/waypoints.toml"),
     ),
+    (
+        "battery_cell_loss",
+        "battery_cell_loss.toml",
+        include_str!("../../assets/scenarios/battery_cell_loss.toml"),
+    ),
 ];
 
 /// The `description` of a built-in scenario's TOML text (empty when it has none).

@@ -215,6 +215,14 @@ fn fault_marks(sc: &Scenario) -> Vec<FaultMark> {
             end_s: f.end_s,
         });
     }
+    for f in &sc.faults.battery {
+        let cells = if f.cells_lost == 1 { "cell" } else { "cells" };
+        marks.push(FaultMark {
+            label: format!("battery loses {} {cells}", f.cells_lost),
+            onset_s: f.start_s,
+            end_s: None,
+        });
+    }
     marks.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s));
     marks
 }

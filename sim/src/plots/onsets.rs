@@ -70,6 +70,10 @@ pub fn fault_onsets(faults: &FaultsConfig) -> Vec<Onset> {
                 .filter(|f| !f.effect.is_null())
                 .map(|f| (f.start_s, format!("rotor {}", f.rotor))),
         )
+        .chain(faults.battery.iter().map(|f| {
+            let cells = if f.cells_lost == 1 { "cell" } else { "cells" };
+            (f.start_s, format!("battery -{} {cells}", f.cells_lost))
+        }))
         .filter(|(t, _)| t.is_finite())
         .collect();
     all.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -129,6 +133,24 @@ mod tests {
         assert!(fault_onsets(&sc.faults).is_empty(), "{:?}", fault_onsets(&sc.faults));
         let (sc, _) = scenario::load("rotor_loss_flight", &set(&["faults.rotor[0].effect.fraction=0.2"])).unwrap();
         assert_eq!(fault_onsets(&sc.faults).len(), 1);
+    }
+
+    /// A battery cell loss is an onset like any fault (plots, recovery, the video's markers).
+    #[test]
+    fn a_cell_loss_is_an_onset() {
+        let set = |s: &[&str]| -> Vec<crate::scenario::Override> { s.iter().map(|a| a.parse().unwrap()).collect() };
+        let (sc, _) = scenario::load(
+            "rotor_loss_flight",
+            &set(&[
+                "faults.rotor=[]",
+                "plant.rigid.battery.enabled=true",
+                "faults.battery=[{start_s=7.5, cells_lost=1}]",
+            ]),
+        )
+        .unwrap();
+        let onsets = fault_onsets(&sc.faults);
+        assert_eq!(onsets.len(), 1, "{onsets:?}");
+        assert_eq!((onsets[0].t_s, onsets[0].label.as_str()), (7.5, "battery -1 cell"));
     }
 
     #[test]
