@@ -76,6 +76,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         include_str!("../../assets/scenarios/waypoints.toml"),
     ),
     (
+        "aero_terms_flight",
+        "aero_terms_flight.toml",
+        include_str!("../../assets/scenarios/aero_terms_flight.toml"),
+    ),
+    (
         "battery_cell_loss",
         "battery_cell_loss.toml",
         include_str!("../../assets/scenarios/battery_cell_loss.toml"),
