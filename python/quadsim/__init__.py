@@ -5,7 +5,7 @@
 - ``quadsim.Controller``: a registered controller (``sim.controller("proposed")``).
 - ``quadsim.scenarios()`` / ``quadsim.controllers()``: the built-in names.
 - ``quadsim.held_wrench(...)``: the rigid plant's body wrench at given rotor speeds, body rates
-  and airspeed (what ``tools/rotorpy_check.py`` compares with RotorPy).
+  and airspeed (what ``benches/rotorpy/check.py`` compares with RotorPy).
 - Gymnasium environments, registered on import: ``quadsim/Hover-v0``,
   ``quadsim/Waypoints-v0``, ``quadsim/FaultRecovery-v0`` (see ``quadsim.envs``).
 

@@ -1,7 +1,7 @@
 //! `quadsim.held_wrench`: the wrench the rigid plant's force model makes of rotors held at
 //! given speeds, for a given motion through the air (thrust, reaction torques, aerodynamics,
 //! ground effect, the rotors' gyroscopic torque; no motor lag, faults or pushes). The
-//! cross-check with RotorPy (`tools/rotorpy_check.py`) compares it with RotorPy's
+//! cross-check with RotorPy (`benches/rotorpy/check.py`) compares it with RotorPy's
 //! `compute_body_wrench` on the same states.
 
 use pyo3::exceptions::PyValueError;

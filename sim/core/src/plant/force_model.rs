@@ -415,7 +415,7 @@ impl ForceModel {
 
     /// The wrench of rotors held at `speeds_rad_s` (one per rotor, rad/s) for the motion `air`:
     /// thrust with ground effect, reaction torques, the aerodynamics and the rotors' gyroscopic
-    /// torque; no motor lag, faults or pushes. What `tools/rotorpy_check.py` compares with
+    /// torque; no motor lag, faults or pushes. What `benches/rotorpy/check.py` compares with
     /// RotorPy's `compute_body_wrench`.
     ///
     /// # Panics
