@@ -169,8 +169,8 @@ pub enum PlantKind {
 pub struct PlantConfig {
     /// Plant kind.
     pub kind: PlantKind,
-    /// Options of the rigid plant (the fast plant reads the force options: drag and
-    /// `start_at_hover_speed`).
+    /// Options of the rigid plant (the fast plant reads the force options: drag, `aero`,
+    /// `motor`, `battery` and `start_at_hover_speed`).
     pub rigid: RigidPlantConfig,
 }
 
