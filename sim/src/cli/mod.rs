@@ -492,11 +492,7 @@ fn run_scenario(
     let overrides = overrides(set)?;
     let (sc, _) = scenario::load(name, &overrides).map_err(SimError::from)?;
     // What the airframe file says that is not flown (an `arm` that disagrees with the rotors).
-    if let Some(urdf) = sc
-        .airframe
-        .as_ref()
-        .filter(|_| matches!(sc.plant.kind, scenario::PlantKind::Rigid | scenario::PlantKind::Fast))
-    {
+    if let Some(urdf) = flown_urdf(&sc) {
         airframe_warnings(urdf);
     }
     let out = run_folder(&sc, out)?;
@@ -782,11 +778,7 @@ fn check(session: &Session<'_>, name: &str, set: &[String], print: bool) -> Resu
         ctrl.name()
     );
     // What the airframe file says that is not flown (each listed once).
-    if let Some(urdf) = sc
-        .airframe
-        .as_ref()
-        .filter(|_| matches!(sc.plant.kind, scenario::PlantKind::Rigid | scenario::PlantKind::Fast))
-    {
+    if let Some(urdf) = flown_urdf(&sc) {
         airframe_warnings(urdf);
         aero_summary(urdf, &sc);
     }
@@ -794,6 +786,13 @@ fn check(session: &Session<'_>, name: &str, set: &[String], print: bool) -> Resu
         eprintln!("{}: warning: {w}", path.display());
     }
     Ok(())
+}
+
+/// The airframe file a rigid or fast plant flies (the paper plant's `airframe` only draws).
+fn flown_urdf(sc: &scenario::Scenario) -> Option<&std::path::Path> {
+    sc.airframe
+        .as_deref()
+        .filter(|_| matches!(sc.plant.kind, scenario::PlantKind::Rigid | scenario::PlantKind::Fast))
 }
 
 /// Prints the notes of the airframe file `urdf` ([`crate::airframe::Airframe::notes`]) as

@@ -190,13 +190,24 @@ impl Aero {
                 [0.0; 3]
             }
         };
-        let box_drag = matches!(a.body_drag, BodyDragModel::Box)
-            || (a.body_drag == BodyDragModel::Auto && !file.any() && a.body_drag_n_s2_m2.is_none());
-        let body_drag_n_s2_m2 = match a.body_drag {
+        // `auto` is the file's coefficients when it gives any aerodynamics, else the box.
+        let own = file.any() || a.body_drag_n_s2_m2.is_some();
+        let model = match a.body_drag {
+            BodyDragModel::Auto if own => BodyDragModel::Coefficients,
+            BodyDragModel::Auto => BodyDragModel::Box,
+            m => m,
+        };
+        let box_drag = model == BodyDragModel::Box;
+        let body_drag_n_s2_m2 = match model {
             BodyDragModel::Box => {
                 let c = box_coeffs();
+                let why = if a.body_drag == BodyDragModel::Auto {
+                    "; the airframe file gives no aerodynamics"
+                } else {
+                    ""
+                };
                 prov.push(format!(
-                    "body drag = {c:?} N/(m/s)^2 (collision box, Cd = {}: a guess)",
+                    "body drag = {c:?} N/(m/s)^2 (collision box, Cd = {}: a guess{why})",
                     cfg.drag_coefficient
                 ));
                 c
@@ -205,17 +216,7 @@ impl Aero {
                 prov.push("body drag = 0 (scenario: none)".to_string());
                 [0.0; 3]
             }
-            BodyDragModel::Coefficients => coefficients(&mut prov),
-            BodyDragModel::Auto if file.any() || a.body_drag_n_s2_m2.is_some() => coefficients(&mut prov),
-            BodyDragModel::Auto => {
-                let c = box_coeffs();
-                prov.push(format!(
-                    "body drag = {c:?} N/(m/s)^2 (collision box, Cd = {}: a guess; the airframe file \
-                     gives no aerodynamics)",
-                    cfg.drag_coefficient
-                ));
-                c
-            }
+            BodyDragModel::Coefficients | BodyDragModel::Auto => coefficients(&mut prov),
         };
         let rotor = RotorAero {
             rotor_drag_kg_rad: pick(
