@@ -61,6 +61,7 @@ pub mod envelope;
 pub mod error;
 pub mod fault_scaling;
 pub mod flagship;
+pub mod fleet_run;
 pub mod gains;
 pub mod output;
 pub mod plots;

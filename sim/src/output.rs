@@ -25,6 +25,7 @@ pub const RUN_FILES: &[&str] = &[
     "video.mp4",
     "video.gif",
     "frames",
+    "vehicles",
 ];
 
 /// Longest scenario name accepted as a folder name, bytes.

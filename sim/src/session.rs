@@ -174,6 +174,9 @@ pub fn resolved_toml(sc: &Scenario) -> Result<String, Error> {
     let mut sc = sc.clone();
     let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     sc.airframe = sc.airframe.as_deref().map(abs);
+    for v in &mut sc.vehicles {
+        v.airframe = v.airframe.as_deref().map(abs);
+    }
     for o in &mut sc.world.obstacles {
         if let crate::world::ObstacleShape::Mesh { path, .. } = &mut o.shape {
             *path = abs(path);

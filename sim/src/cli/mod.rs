@@ -504,6 +504,9 @@ fn run_scenario(
         record: !no_plots,
     };
     install_signal_handler();
+    if !sc.vehicles.is_empty() {
+        return run_fleet_scenario(session, &job, no_plots, render);
+    }
     let done = match render {
         None => session.run_job(&job, &mut [])?,
         Some(v) => render_with_run(session, &job, v, &out)?,
@@ -557,6 +560,92 @@ fn run_scenario(
     }
     outln!("summary: {}", done.dir.file("summary.json").display());
     run_outcome(report)
+}
+
+/// `quadsim run` of a scenario with `[[vehicles]]`: one folder per vehicle, a line per vehicle.
+fn run_fleet_scenario(
+    session: &Session<'_>,
+    job: &Job<'_>,
+    no_plots: bool,
+    render: Option<&VideoArgs>,
+) -> Result<(), Failure> {
+    let sc = job.scenario;
+    if let Some(urdf) = sc.vehicles.iter().find_map(|v| v.airframe.as_deref()) {
+        airframe_warnings(urdf);
+    }
+    let done = crate::fleet_run::run_fleet_job(session, job)?;
+    if !no_plots && done.reports.iter().all(|r| !r.recording.is_empty()) {
+        let series: Vec<plots::Series<'_>> = done
+            .reports
+            .iter()
+            .zip(&sc.vehicles)
+            .map(|(r, v)| plots::Series {
+                label: &v.name,
+                recording: &r.recording,
+            })
+            .collect();
+        let mut marks = plots::Marks::of(sc);
+        for (view, v) in done.views.iter().zip(&sc.vehicles) {
+            marks
+                .onsets
+                .extend(plots::Marks::of(view).onsets.into_iter().map(|mut o| {
+                    o.label = format!("{}: {}", v.name, o.label);
+                    o
+                }));
+        }
+        marks.onsets.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+        let title = plots::scenario_title(sc);
+        plots::tracking_with(&done.dir.file("tracking.png"), &title, &series, &marks)?;
+        plots::inputs_with(&done.dir.file("inputs.png"), &title, &series, &marks)?;
+    }
+    for (r, v) in done.reports.iter().zip(&sc.vehicles) {
+        let m = &r.metrics;
+        let how = match r.status {
+            Status::Completed => format!(
+                "completed, RMSE x {:.3e} y {:.3e} z {:.3e} m",
+                m.rmse.x, m.rmse.y, m.rmse.z
+            ),
+            s => format!(
+                "{} at {:.2} s: {}",
+                s.as_str(),
+                r.simulated_s,
+                r.reason.as_deref().unwrap_or("")
+            ),
+        };
+        outln!("{}/{} ({}): {how}", sc.name, v.name, r.controller);
+    }
+    let (simulated_s, wall_s) = (
+        done.reports.iter().map(|r| r.simulated_s).fold(0.0, f64::max),
+        done.reports.first().map_or(0.0, |r| r.wall_s),
+    );
+    outln!(
+        "{}: {} vehicles, {} after {simulated_s:.2} s simulated in {wall_s:.3} s ({:.0}x real time)",
+        sc.name,
+        done.reports.len(),
+        done.status.as_str(),
+        simulated_s / wall_s.max(1e-12)
+    );
+    outln!("vehicles: {}", done.dir.file("vehicles").display());
+    outln!("summary: {}", done.dir.file("summary.json").display());
+    if let Some(v) = render {
+        render_fleet(&done, v)?;
+    }
+    let worst = done.reports.iter().find(|r| r.status == done.status);
+    match worst {
+        Some(r) => run_outcome(r),
+        None => Ok(()),
+    }
+}
+
+/// The video of a fleet run, from its folder.
+fn render_fleet(_done: &crate::fleet_run::FleetDone, _v: &VideoArgs) -> Result<(), Failure> {
+    Err(Failure::Input(
+        SimError::Output {
+            path: _done.dir.file("video.mp4"),
+            source: std::io::Error::other("--render of a run with [[vehicles]] is not built yet"),
+        }
+        .into(),
+    ))
 }
 
 #[cfg(feature = "render")]

@@ -18,7 +18,7 @@ mod rigid;
 
 pub use fast::{FastPlant, FastPlantError};
 pub use paper::PaperPlant;
-pub use rigid::{RigidPlant, RigidPlantError};
+pub use rigid::{FleetMember, RigidPlant, RigidPlantError, RigidWorld, VehicleSpec};
 
 /// The true state of the vehicle (world frame Z-up; Z-Y-X Euler angles).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -110,6 +110,9 @@ pub trait Plant: Send {
     fn step(&mut self, input: &PlantInput<'_>, dt_s: f64);
     /// What was applied in the last step.
     fn applied(&self) -> &Applied;
+    /// Reads the state after a step taken by someone else: a vehicle of a shared world
+    /// ([`FleetMember`]) whose world the fleet stepped. Nothing for a plant that steps itself.
+    fn sync(&mut self) {}
     /// Contacts that began during the last step (time left at 0 for the runner to stamp).
     fn new_contacts(&mut self) -> Vec<Contact> {
         Vec::new()

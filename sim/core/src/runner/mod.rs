@@ -11,6 +11,7 @@ use quadsim_controllers::registry::{BuildContext, Params, Registry};
 use quadsim_controllers::{AirframeInfo, Controller};
 use serde::{Deserialize, Serialize};
 
+mod fleet;
 mod judge;
 #[cfg(test)]
 mod latency_tests;
@@ -27,6 +28,7 @@ mod row;
 mod simulation;
 mod sink;
 
+pub use fleet::{BuiltFleet, Fleet, build_fleet, run_fleet};
 pub use judge::{MAX_BODY_RATE_RAD_S, MAX_DISTANCE_M, MAX_EULER_PITCH_RAD, MAX_SPEED_M_S, crash_reason, divergence};
 pub use measure::Measurer;
 pub use row::{BATTERY_COLUMNS, ControlSample, Extras, RowInput, RowLayout};

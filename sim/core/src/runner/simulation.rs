@@ -108,6 +108,20 @@ pub struct Simulation<'s> {
     judge_crashes: bool,
     ended: Option<(Status, String)>,
     columns_sent: bool,
+    /// The current control interval's first row goes to the log.
+    interval_logged: bool,
+    /// What the current physics tick began with (between `tick_begin` and `tick_end`).
+    tick: Option<TickStart>,
+    /// A force and torque from the rest of the world (downwash), added to the pushes.
+    extra_push: Option<crate::push::PushNow>,
+}
+
+/// What a physics tick began with, for its row.
+#[derive(Debug, Clone, Copy)]
+struct TickStart {
+    t: f64,
+    actuator_fault: [f64; 4],
+    wind_m_s: [f64; 3],
 }
 
 impl std::fmt::Debug for Simulation<'_> {
@@ -194,7 +208,7 @@ impl<'s> Simulation<'s> {
                 &sc.faults.sensor,
                 sc.plant.kind == PlantKind::Paper,
             ),
-            wind: Wind::new(&sc.wind, sc.seed, dt_physics_s),
+            wind: Wind::new(&sc.wind, sc.wind.seed.unwrap_or(sc.seed), dt_physics_s),
             references: sc.reference.schedule(),
             rotor_conditions: vec![RotorCondition::default(); if sc.faults.rotor.is_empty() { 0 } else { rotors }],
             held: Command::Wrench([0.0; 4]),
@@ -223,6 +237,9 @@ impl<'s> Simulation<'s> {
             judge_crashes: sc.world.crash.enabled && sc.plant.kind == PlantKind::Rigid,
             ended: None,
             columns_sent: false,
+            interval_logged: false,
+            tick: None,
+            extra_push: None,
             plant,
             info,
             physics_hz,
@@ -301,6 +318,11 @@ impl<'s> Simulation<'s> {
         )
     }
 
+    /// How and why the run ended early, once it has (crash, divergence, error, stop).
+    pub fn ended_reason(&self) -> Option<(Status, &str)> {
+        self.ended.as_ref().map(|(s, r)| (*s, r.as_str()))
+    }
+
     /// True once the run has ended (its time is up, or it crashed, diverged or was stopped).
     pub fn is_finished(&self) -> bool {
         self.ended.is_some() || self.n >= self.total_ticks
@@ -360,21 +382,46 @@ impl<'s> Simulation<'s> {
         telemetry: &[f64],
         sinks: &mut [&mut dyn RowSink],
     ) -> Result<(), SimError> {
+        if !self.accept(command, attitude, telemetry, sinks)? {
+            return Ok(());
+        }
+        for j in 0..self.ticks_per_control {
+            if self.tick_begin() {
+                self.tick_end(j, sinks)?;
+            }
+            if self.ended.is_some() {
+                break;
+            }
+        }
+        self.interval_done(sinks);
+        Ok(())
+    }
+
+    /// The first half of [`Simulation::apply`]: takes the command for the control interval
+    /// that begins now. False when no interval follows (the run has ended, or ends now on a
+    /// rejected command).
+    pub(crate) fn accept(
+        &mut self,
+        command: Command,
+        attitude: Option<[f64; 3]>,
+        telemetry: &[f64],
+        sinks: &mut [&mut dyn RowSink],
+    ) -> Result<bool, SimError> {
         self.send_columns(sinks)?;
         if self.is_finished() {
-            return Ok(());
+            return Ok(false);
         }
         let Some(p) = self.pending.take() else {
             self.end(
                 Status::Error,
                 "a command was applied without an observation (call observe first)",
             );
-            return Ok(());
+            return Ok(false);
         };
         let t = p.t_s;
         if let Some(reason) = self.reject(&command, telemetry, t) {
             self.end(Status::Error, reason);
-            return Ok(());
+            return Ok(false);
         }
         self.telemetry.copy_from_slice(telemetry);
         self.sample = ControlSample {
@@ -390,19 +437,27 @@ impl<'s> Simulation<'s> {
         if let Some(arrived) = self.commands.send(self.k, command) {
             self.held = arrived;
         }
-        let logged = self.log_every_steps.is_some_and(|e| self.k.is_multiple_of(e));
+        self.interval_logged = self.log_every_steps.is_some_and(|e| self.k.is_multiple_of(e));
         self.k += 1;
-        for j in 0..self.ticks_per_control {
-            let every_tick = self.sc.log.every_tick && self.log_every_steps == Some(1);
-            self.physics_tick(j == 0, (j == 0 && logged) || (j > 0 && every_tick), sinks)?;
-            if self.ended.is_some() {
-                break;
-            }
-        }
+        Ok(true)
+    }
+
+    /// Physics ticks per control interval.
+    pub(crate) fn ticks_per_control(&self) -> u64 {
+        self.ticks_per_control
+    }
+
+    /// The end of a control interval: progress to the sinks.
+    pub(crate) fn interval_done(&mut self, sinks: &mut [&mut dyn RowSink]) {
         for s in sinks.iter_mut() {
             s.progress(self.k, self.total_steps);
         }
-        Ok(())
+    }
+
+    /// A force (world frame, N, at the centre of mass) and torque (body frame, N m) from the
+    /// rest of the world for the coming ticks (a fleet's downwash), or none.
+    pub(crate) fn set_extra_push(&mut self, push: Option<crate::push::PushNow>) {
+        self.extra_push = push;
     }
 
     /// Why a command cannot be applied, if it cannot.
@@ -440,9 +495,10 @@ impl<'s> Simulation<'s> {
         Ok(())
     }
 
-    /// One physics tick; `control_row` marks the first tick of a control interval (its row
-    /// feeds the metrics), `log` whether the row goes to the sinks.
-    fn physics_tick(&mut self, control_row: bool, log: bool, sinks: &mut [&mut dyn RowSink]) -> Result<(), SimError> {
+    /// The first half of a physics tick: faults, payloads, wind and pushes now, and the plant
+    /// stepped (a fleet member only applies its wrench: the fleet steps the world). False when
+    /// the plant failed (the run has ended).
+    pub(crate) fn tick_begin(&mut self) -> bool {
         let sc = self.sc;
         let t = self.time_s();
         let actuator_fault = sc.faults.actuator_at(t);
@@ -461,13 +517,20 @@ impl<'s> Simulation<'s> {
         } else {
             self.wind.step(t)
         };
+        let mut push = crate::push::at(&sc.pushes, t, self.state.quaternion);
+        if let Some(extra) = &self.extra_push {
+            for k in 0..3 {
+                push.force_world_n[k] += extra.force_world_n[k];
+                push.torque_body_nm[k] += extra.torque_body_nm[k];
+            }
+        }
         let input = PlantInput {
             command: &self.held,
             actuator_fault,
             disturbance_rad_s2: sc.disturbance.at(t),
             wind_m_s,
             rotors: &self.rotor_conditions,
-            push: crate::push::at(&sc.pushes, t, self.state.quaternion),
+            push,
             battery_cells_lost: sc.faults.battery_cells_lost_at(t),
         };
         let plant = &mut self.plant;
@@ -479,8 +542,34 @@ impl<'s> Simulation<'s> {
                 super::panic_message(&p)
             );
             self.end(Status::Error, reason);
-            return Ok(());
+            return false;
         }
+        self.tick = Some(TickStart {
+            t,
+            actuator_fault,
+            wind_m_s,
+        });
+        true
+    }
+
+    /// The second half of physics tick `j` of the control interval (after the plant, or the
+    /// fleet's world, stepped): contacts, the row (the first tick's feeds the metrics), the
+    /// new state and the end criteria.
+    pub(crate) fn tick_end(&mut self, j: u64, sinks: &mut [&mut dyn RowSink]) -> Result<(), SimError> {
+        let Some(TickStart {
+            t,
+            actuator_fault,
+            wind_m_s,
+        }) = self.tick.take()
+        else {
+            return Ok(());
+        };
+        let control_row = j == 0;
+        let every_tick = self.sc.log.every_tick && self.log_every_steps == Some(1);
+        let log = (j == 0 && self.interval_logged) || (j > 0 && every_tick);
+        let sc = self.sc;
+        let dt = self.dt_physics_s;
+        self.plant.sync();
         for (s, a) in self.applied_sum.iter_mut().zip(self.plant.applied().wrench) {
             *s += a;
         }

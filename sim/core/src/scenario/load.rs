@@ -270,8 +270,18 @@ pub fn load_str(text: &str, path: &Path, overrides: &[Override]) -> Result<Scena
             .find(|o| o.key == ["airframe"])
             .and_then(|o| o.value.as_str().map(Into::into));
     }
+    let base = path.parent().unwrap_or(Path::new(""));
+    for (i, v) in scenario.vehicles.iter_mut().enumerate() {
+        // As the top-level key: relative to the file, or to the working folder from --set.
+        let set_here = overrides
+            .iter()
+            .any(|o| o.key.len() == 2 && o.key[0] == format!("vehicles[{i}]") && o.key[1] == "airframe");
+        if let Some(a) = v.airframe.as_mut().filter(|a| a.is_relative() && !set_here) {
+            *a = base.join(&*a);
+        }
+    }
     scenario.source = path.to_path_buf();
-    scenario.world.resolve_paths(path.parent().unwrap_or(Path::new("")));
+    scenario.world.resolve_paths(base);
     if scenario.name.is_empty() {
         scenario.name = path
             .file_stem()
@@ -279,6 +289,17 @@ pub fn load_str(text: &str, path: &Path, overrides: &[Override]) -> Result<Scena
     }
     validate::validate(&scenario).map_err(|e| key_error(path, e))?;
     check_airframe(&scenario, &written.unwrap_or_default(), from_override).map_err(|e| key_error(path, e))?;
+    for (i, view) in scenario
+        .vehicle_views()
+        .map_err(|e| key_error(path, e))?
+        .iter()
+        .enumerate()
+    {
+        if scenario.vehicles[i].airframe.is_some() {
+            check_airframe(view, view.airframe.as_deref().unwrap_or(Path::new("")), false)
+                .map_err(|e| key_error(path, Invalid::new(format!("vehicles[{i}].{}", e.key), e.reason)))?;
+        }
+    }
     Ok(scenario)
 }
 

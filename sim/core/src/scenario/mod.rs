@@ -14,6 +14,7 @@ mod schema;
 mod schema_tests;
 mod shape;
 mod validate;
+mod vehicles;
 mod video;
 
 use quadsim_controllers::{AirframeInfo, Reference};
@@ -29,6 +30,7 @@ pub use battery::BatteryConfig;
 pub use load::{NoBuiltins, Override, Resolver, load_str, load_with};
 pub use schema::{schema, schema_text};
 pub use validate::{MAX_VIDEO_SIZE_PX, MIN_VIDEO_SIZE_PX, validate, video_fps, video_size};
+pub use vehicles::{Formation, MAX_VEHICLES, VehicleConfig};
 pub use video::{CameraKind, DEFAULT_FIXED_EYE_M, DEFAULT_FOV_DEG, VideoConfig};
 
 /// A complete scenario.
@@ -110,6 +112,10 @@ pub struct Scenario {
     /// Video options (`quadsim run --render`, `quadsim render`); the command line overrides them.
     #[serde(default)]
     pub video: VideoConfig,
+    /// Several vehicles in one world (`[[vehicles]]`; none: the one vehicle the sections above
+    /// describe). See [`VehicleConfig`] and [`Scenario::vehicle_views`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub vehicles: Vec<VehicleConfig>,
 }
 
 impl Scenario {
@@ -418,6 +424,10 @@ pub struct ReferenceConfig {
     /// acceleration, jerk, yaw and yaw rate.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub trajectory: Option<crate::trajectory::TrajectoryConfig>,
+    /// A world-frame offset added to every reference position, m (a formation follower flies
+    /// its leader's reference moved by it); none by default.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub offset_m: Option<[f64; 3]>,
 }
 
 impl ReferenceConfig {
@@ -462,6 +472,7 @@ impl ReferenceConfig {
             waypoints,
             segment: 0,
             trajectory,
+            offset_m: self.offset_m,
         })
     }
 
@@ -492,6 +503,7 @@ pub struct ReferenceSchedule {
     waypoints: Vec<Waypoint>,
     segment: usize,
     trajectory: Option<crate::trajectory::Follower>,
+    offset_m: Option<[f64; 3]>,
 }
 
 /// Sets one axis of `r` to a step's value, with zero derivatives.
@@ -548,6 +560,18 @@ impl ReferenceSchedule {
 
     /// The reference at `t_s`; times must not decrease between calls.
     pub fn advance(&mut self, t_s: f64) -> Reference {
+        let mut r = self.unmoved(t_s);
+        // Only with an offset: adding a zero would turn a -0.0 into 0.0 in the log.
+        if let Some(o) = self.offset_m {
+            for (p, o) in r.position_m.iter_mut().zip(o) {
+                *p += o;
+            }
+        }
+        r
+    }
+
+    /// [`Self::advance`] before the offset.
+    fn unmoved(&mut self, t_s: f64) -> Reference {
         if let Some(t) = &mut self.trajectory {
             return t.advance(t_s);
         }
@@ -595,6 +619,7 @@ mod tests {
                 },
             ],
             trajectory: None,
+            offset_m: None,
         };
         let mut s = cfg.schedule();
         assert_eq!(s.advance(1.0).position_m, [1.0, 0.0, 1.0]);

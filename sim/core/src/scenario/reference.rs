@@ -423,44 +423,57 @@ fn walk(
         };
         let items = deref(root, format!("{target}/items"));
         let tagged = variants(root, &target);
-        let (ty, unit, default_text) = if is_table(root, &target) {
-            later.push(Pending {
-                key: key.clone(),
-                target: target.clone(),
-                heading: format!("[{key}]"),
-                default: default.clone(),
-                variants: Vec::new(),
-            });
-            ("table".to_string(), String::new(), String::new())
-        } else if !tagged.is_empty() {
-            later.push(Pending {
-                key: key.clone(),
-                target: target.clone(),
-                heading: key.clone(),
-                default: None,
-                variants: tagged,
-            });
-            ("table, one of the kinds below".to_string(), String::new(), default_text)
-        } else if target_node.get("type").and_then(Value::as_str) == Some("array")
-            && (is_table(root, &items) || !variants(root, &items).is_empty())
-        {
-            later.push(Pending {
-                key: format!("{key}[]"),
-                target: items.clone(),
-                heading: format!("[[{key}]]"),
-                default: None,
-                variants: variants(root, &items),
-            });
-            ("array of tables".to_string(), String::new(), default_text)
-        } else {
-            let unit = unit_of(&key, &meaning);
-            let values = enum_values(root, &target);
-            if values.iter().any(|(_, d)| !d.is_empty()) {
-                let list: Vec<String> = values.iter().map(|(v, d)| format!("`{v}`: {d}")).collect();
-                meaning = format!("{meaning} {}", list.join("; ")).trim().to_string();
-            }
-            (type_name(root, &target), unit, default_text)
-        };
+        let (ty, unit, default_text) =
+            if path == "vehicles[]" && name != "airframe" && super::vehicles::PER_VEHICLE.contains(&name.as_str()) {
+                // A vehicle's section has the top-level section's keys: documented there once.
+                let whole = if name == "payloads" || name == "pushes" {
+                    format!("[[{name}]]")
+                } else {
+                    format!("[{name}]")
+                };
+                (
+                    format!("as the top-level `{whole}`"),
+                    String::new(),
+                    "the top-level one".to_string(),
+                )
+            } else if is_table(root, &target) {
+                later.push(Pending {
+                    key: key.clone(),
+                    target: target.clone(),
+                    heading: format!("[{key}]"),
+                    default: default.clone(),
+                    variants: Vec::new(),
+                });
+                ("table".to_string(), String::new(), String::new())
+            } else if !tagged.is_empty() {
+                later.push(Pending {
+                    key: key.clone(),
+                    target: target.clone(),
+                    heading: key.clone(),
+                    default: None,
+                    variants: tagged,
+                });
+                ("table, one of the kinds below".to_string(), String::new(), default_text)
+            } else if target_node.get("type").and_then(Value::as_str) == Some("array")
+                && (is_table(root, &items) || !variants(root, &items).is_empty())
+            {
+                later.push(Pending {
+                    key: format!("{key}[]"),
+                    target: items.clone(),
+                    heading: format!("[[{key}]]"),
+                    default: None,
+                    variants: variants(root, &items),
+                });
+                ("array of tables".to_string(), String::new(), default_text)
+            } else {
+                let unit = unit_of(&key, &meaning);
+                let values = enum_values(root, &target);
+                if values.iter().any(|(_, d)| !d.is_empty()) {
+                    let list: Vec<String> = values.iter().map(|(v, d)| format!("`{v}`: {d}")).collect();
+                    meaning = format!("{meaning} {}", list.join("; ")).trim().to_string();
+                }
+                (type_name(root, &target), unit, default_text)
+            };
         let allowed = if ty == "table" {
             String::new()
         } else {

@@ -206,6 +206,9 @@ fn initial_and_reference(s: &Scenario) -> Checked {
         coordinates(&format!("reference.waypoints[{i}].position_m"), &w.position_m)?;
         finite(format!("reference.waypoints[{i}].yaw_rad"), w.yaw_rad)?;
     }
+    if let Some(o) = &r.offset_m {
+        coordinates("reference.offset_m", o)?;
+    }
     r.validate_trajectory()
 }
 
@@ -301,6 +304,7 @@ pub fn validate(s: &Scenario) -> Checked {
     crate::mismatch::validate(&s.mismatch, s.plant.kind != PlantKind::Paper)?;
     crate::world::validate(&s.world)?;
     video(s)?;
+    super::vehicles::check(s)?;
     non_negative("disturbance.start_s", s.disturbance.start_s)?;
     finite3("disturbance.angular_accel_rad_s2", &s.disturbance.angular_accel_rad_s2)?;
     let [w0, w1] = s.metrics.window_s;

@@ -41,6 +41,10 @@ use crate::limits;
 pub struct WindConfig {
     /// The layers; the wind is their sum. None: calm.
     pub layers: Vec<WindLayer>,
+    /// Seed of the turbulence (default: the scenario's `seed`). A scenario with `[[vehicles]]`
+    /// gives every vehicle's view the scenario's seed here: one wind over the world.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
 }
 
 /// One wind layer. Velocities are world frame (Z up), m/s; times are simulation time, s.

@@ -60,7 +60,7 @@ impl Dry {
 }
 
 fn cfg(layers: Vec<WindLayer>) -> WindConfig {
-    WindConfig { layers }
+    WindConfig { layers, seed: None }
 }
 
 fn run(cfg: &WindConfig, seed: u64, dt: f64, n: usize) -> Vec<[f64; 3]> {
