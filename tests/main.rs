@@ -11,6 +11,7 @@ mod contacts;
 mod determinism;
 mod environment;
 mod failures;
+mod fleet;
 mod faults;
 mod ftc_envelope;
 mod hardening;

@@ -85,6 +85,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "battery_cell_loss.toml",
         include_str!("../../assets/scenarios/battery_cell_loss.toml"),
     ),
+    (
+        "formation_figure_eight",
+        "formation_figure_eight.toml",
+        include_str!("../../assets/scenarios/formation_figure_eight.toml"),
+    ),
 ];
 
 /// The `description` of a built-in scenario's TOML text (empty when it has none).

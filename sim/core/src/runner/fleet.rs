@@ -43,8 +43,8 @@ impl std::fmt::Debug for BuiltFleet {
 /// no two vehicles starting closer than the sum of their enclosing radii.
 pub fn build_fleet(sc: &Scenario, views: &[Scenario], cache: &mut AirframeCache) -> Result<BuiltFleet, SimError> {
     let mut flown = Vec::with_capacity(views.len());
-    for view in views {
-        let (path, nominal) = super::load_airframe(view, cache)?;
+    for (i, view) in views.iter().enumerate() {
+        let (path, nominal) = super::load_airframe(view, cache).map_err(|e| in_vehicle(i, e))?;
         flown.push((path, view.mismatch.flown(nominal).into_owned()));
     }
     for (i, a) in views.iter().enumerate() {
@@ -89,9 +89,9 @@ pub fn build_fleet(sc: &Scenario, views: &[Scenario], cache: &mut AirframeCache)
     .map_err(|e| super::plant_error(sc, &flown[0].0, e))?;
     let mut infos = Vec::with_capacity(views.len());
     for (i, view) in views.iter().enumerate() {
-        let (path, nominal) = super::load_airframe(view, cache)?;
+        let (path, nominal) = super::load_airframe(view, cache).map_err(|e| in_vehicle(i, e))?;
         let info = super::finish_rotor_plant(view, nominal, world.force_model_mut(i))
-            .map_err(|e| super::plant_error(view, &path, e.into()))?;
+            .map_err(|e| in_vehicle(i, super::plant_error(view, &path, e.into())))?;
         infos.push(info);
     }
     Ok(BuiltFleet {
@@ -99,6 +99,20 @@ pub fn build_fleet(sc: &Scenario, views: &[Scenario], cache: &mut AirframeCache)
         infos,
         physics_hz,
     })
+}
+
+/// A view's scenario error, keyed under `vehicles[i]` (its sections are the vehicle's).
+fn in_vehicle(i: usize, e: SimError) -> SimError {
+    match e {
+        SimError::Scenario(crate::ScenarioError::Key { path, key, reason }) => {
+            SimError::Scenario(crate::ScenarioError::Key {
+                path,
+                key: format!("vehicles[{i}].{key}"),
+                reason,
+            })
+        }
+        other => other,
+    }
 }
 
 /// Every vehicle of a world, stepped together.

@@ -11,6 +11,8 @@ mod convert;
 mod obstacles;
 mod shapes;
 mod world;
+#[cfg(test)]
+mod world_tests;
 
 use std::sync::{Arc, Mutex, MutexGuard};
 

@@ -1,0 +1,214 @@
+//! Several vehicles in one world (`[[vehicles]]`): far apart they fly exactly as alone, a
+//! crashed vehicle falls while the others fly on, formations follow their leader, vehicles
+//! collide with each other.
+
+use std::path::{Path, PathBuf};
+
+use quadsim::fleet_run::{FleetDone, run_fleet_job};
+use quadsim::runner::Status;
+use quadsim::scenario::{Override, Scenario, load};
+use quadsim::session::Job;
+
+use crate::common::{session, temp_dir};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Loads scenario text as if it were a file of `assets/scenarios/` (so its relative airframe
+/// paths resolve).
+fn from_text(text: &str, set: &[&str]) -> Scenario {
+    let o: Vec<Override> = set.iter().map(|s| s.parse().expect("override")).collect();
+    quadsim::scenario::load_str(text, &root().join("assets/scenarios/probe.toml"), &o).expect("scenario loads")
+}
+
+fn fly(sc: &Scenario, dir: &Path) -> FleetDone {
+    let job = Job {
+        scenario: sc,
+        source: "test",
+        overrides: &[],
+        dir,
+        record: true,
+    };
+    run_fleet_job(&session(), &job).expect("fleet flies")
+}
+
+/// Two vehicles 100 m apart, with sensor noise, turbulence, a rotor fault on one and
+/// different controllers and airframes.
+const FAR_APART: &str = r#"
+name = "far_apart"
+duration = 6.0
+seed = 11
+airframe = "../../urdf/cf2x.urdf"
+[plant]
+kind = "rigid"
+[plant.rigid]
+start_at_hover_speed = true
+[sensors.gyro]
+noise_density = 0.002
+[sensors.position]
+std = [0.01, 0.01, 0.01]
+[[wind.layers]]
+kind = "constant"
+velocity_m_s = [1.0, 0.5, 0.0]
+[[wind.layers]]
+kind = "dryden"
+intensity_m_s = [0.4, 0.4, 0.2]
+scale_length_m = [20.0, 20.0, 5.0]
+airspeed_m_s = 5.0
+[controller]
+kind = "pid"
+[[vehicles]]
+name = "a"
+initial = { position_m = [0.0, 0.0, 1.0] }
+reference.initial = { position_m = [0.5, 0.0, 1.2], yaw_rad = 0.0 }
+faults.rotor = [{ rotor = 2, start_s = 3.0, effect = { kind = "loss_of_effectiveness", fraction = 0.3 } }]
+[[vehicles]]
+name = "b"
+airframe = "../../urdf/x_quad.urdf"
+controller = { kind = "px4" }
+initial = { position_m = [100.0, 0.0, 1.0] }
+reference.initial = { position_m = [100.0, 0.5, 1.5], yaw_rad = 0.3 }
+"#;
+
+#[test]
+fn vehicles_far_apart_fly_exactly_as_each_would_alone() {
+    let tmp = temp_dir("fleet_far_apart");
+    let sc = from_text(FAR_APART, &[]);
+    let done = fly(&sc, &tmp.join("fleet"));
+    assert_eq!(done.status, Status::Completed, "{:?}", done.reports[0].reason);
+    for v in &sc.vehicles {
+        let vdir = tmp.join("fleet/vehicles").join(&v.name);
+        // The vehicle's view, as written in its folder, flown alone.
+        let (alone, _) = load(vdir.join("scenario.toml").to_str().unwrap(), &[]).expect("view loads");
+        assert!(alone.vehicles.is_empty());
+        let job = Job {
+            scenario: &alone,
+            source: "alone",
+            overrides: &[],
+            dir: &tmp.join(&v.name),
+            record: false,
+        };
+        session().run_job(&job, &mut []).expect("alone flies");
+        let fleet_log = std::fs::read(vdir.join("log.csv")).unwrap();
+        let alone_log = std::fs::read(tmp.join(&v.name).join("log.csv")).unwrap();
+        assert!(fleet_log.len() > 10_000, "{} bytes", fleet_log.len());
+        assert!(
+            fleet_log == alone_log,
+            "vehicle {}: its log in the fleet differs from its log alone",
+            v.name
+        );
+    }
+    // The two vehicles did differ from each other (noise streams are the vehicle's).
+    let a = &done.reports[0].recording;
+    let (pa, pb) = (a.column("meas_p").unwrap(), done.reports[1].recording.column("meas_p").unwrap());
+    assert!(pa.len() > 100 && pa != pb);
+}
+
+#[test]
+fn vehicle_seeds_default_to_the_scenario_seed_plus_the_index() {
+    let sc = from_text(FAR_APART, &["vehicles[1].seed=5"]);
+    let views = sc.vehicle_views().unwrap();
+    assert_eq!(views[0].seed, 11);
+    assert_eq!(views[1].seed, 5);
+    let sc = from_text(FAR_APART, &[]);
+    let views = sc.vehicle_views().unwrap();
+    assert_eq!(views[1].seed, 12);
+    // One wind over the world: every view draws the turbulence from the scenario's seed.
+    assert!(views.iter().all(|v| v.wind.seed == Some(11)));
+}
+
+#[test]
+fn a_crashed_vehicle_falls_while_the_others_complete_and_each_is_reported() {
+    let tmp = temp_dir("fleet_crashed");
+    let (sc, _) = load("formation_figure_eight", &[]).unwrap();
+    let done = fly(&sc, &tmp.join("f"));
+    let status: Vec<Status> = done.reports.iter().map(|r| r.status).collect();
+    assert_eq!(
+        status,
+        [Status::Completed, Status::Completed, Status::Crashed, Status::Completed]
+    );
+    assert_eq!(done.status, Status::Crashed);
+    // The faulty vehicle ended after its fault, the others ran to the end.
+    let fault_s = 14.0;
+    assert!(done.reports[2].simulated_s > fault_s && done.reports[2].simulated_s < sc.duration);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp.join("f/summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "crashed");
+    let vehicles = summary["vehicles"].as_array().unwrap();
+    assert_eq!(vehicles.len(), 4);
+    assert_eq!(vehicles[2]["name"], "right");
+    assert_eq!(vehicles[2]["status"], "crashed");
+    assert_eq!(vehicles[0]["status"], "completed");
+    for v in vehicles {
+        let dir = tmp.join("f").join(v["dir"].as_str().unwrap());
+        let own: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(own["status"], v["status"]);
+    }
+    // An earlier run's files were not destroyed by a run that did not complete: none here, and
+    // the folder has no `previous/` to remove.
+    assert!(!tmp.join("f/previous").exists());
+}
+
+#[test]
+fn a_follower_flies_its_leaders_reference_moved_by_its_offset_exactly() {
+    let tmp = temp_dir("fleet_follower");
+    let (sc, _) = load("formation_figure_eight", &["duration=6".parse().unwrap()]).unwrap();
+    let done = fly(&sc, &tmp.join("f"));
+    let lead = &done.reports[0].recording;
+    for (i, v) in sc.vehicles.iter().enumerate().skip(1) {
+        let offset = v.formation.as_ref().unwrap().offset_m;
+        let r = &done.reports[i].recording;
+        for (k, axis) in ["ref_x", "ref_y", "ref_z"].iter().enumerate() {
+            let (a, b) = (lead.column(axis).unwrap(), r.column(axis).unwrap());
+            assert_eq!(a.len(), b.len());
+            for (x, y) in a.iter().zip(&b) {
+                assert_eq!(*y, *x + offset[k], "{} {axis}", v.name);
+            }
+        }
+        // It starts at the leader's start moved by the offset, too.
+        let x0 = r.column("x").unwrap()[0];
+        assert!((x0 - (lead.column("x").unwrap()[0] + offset[0])).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn bad_vehicle_entries_are_named() {
+    let o = |s: &str| -> Vec<Override> { vec![s.parse().unwrap()] };
+    let cases: [(&str, &str); 6] = [
+        ("vehicles[1].name=\"a\"", "vehicles[1].name"),
+        ("vehicles[1].name=\"../x\"", "vehicles[1].name"),
+        (
+            "vehicles[1].formation={ leader = \"nobody\", offset_m = [0, 0, 0] }",
+            "vehicles[1].formation",
+        ),
+        ("plant.kind=\"fast\"", "plant.kind"),
+        (
+            "vehicles[0].faults.rotor=[{ rotor = 9, start_s = 1, effect = { kind = \"failure\" } }]",
+            "vehicles[0].faults.rotor[0].rotor",
+        ),
+        ("vehicles[1].initial.position_m=[0.01, 0, 1]", "vehicles[1].initial.position_m"),
+    ];
+    for (set, key) in cases {
+        let loaded =
+            quadsim::scenario::load_str(FAR_APART, &root().join("assets/scenarios/probe.toml"), &o(set));
+        let err = match loaded {
+            Err(e) => e.to_string(),
+            Ok(sc) => {
+                let tmp = temp_dir("fleet_bad_vehicle");
+                let job = Job {
+                    scenario: &sc,
+                    source: "test",
+                    overrides: &[],
+                    dir: &tmp.join("r"),
+                    record: false,
+                };
+                let e = run_fleet_job(&session(), &job).expect_err(set).to_string();
+                assert!(!tmp.join("r").exists(), "{set}: the folder was touched");
+                e
+            }
+        };
+        assert!(err.contains(key), "{set}: {err}");
+    }
+}
