@@ -212,3 +212,34 @@ fn bad_vehicle_entries_are_named() {
         assert!(err.contains(key), "{set}: {err}");
     }
 }
+
+#[test]
+fn a_crippled_vehicle_strikes_its_neighbour_and_both_record_it() {
+    let tmp = temp_dir("fleet_collision");
+    let (sc, _) = load("vehicle_collision", &[]).unwrap();
+    let done = fly(&sc, &tmp.join("c"));
+    let (cripple, neighbour) = (&done.reports[0], &done.reports[1]);
+    // One contact each, at the same instant, each naming the other.
+    assert_eq!(cripple.contacts.len(), 1, "{:?}", cripple.contacts);
+    assert_eq!(neighbour.contacts.len(), 1, "{:?}", neighbour.contacts);
+    let (a, b) = (&cripple.contacts[0], &neighbour.contacts[0]);
+    assert_eq!((a.other.as_str(), b.other.as_str()), ("neighbour", "cripple"));
+    assert_eq!(a.time_s, b.time_s);
+    assert!(a.time_s > 3.0, "contact before the fault: {} s", a.time_s);
+    // Each is judged by its own speed: the striker crashed, the hovering neighbour did not.
+    let limit = sc.world.crash.max_impact_speed_m_s;
+    assert!(a.impact_speed_m_s > limit && b.impact_speed_m_s < 0.1);
+    assert_eq!(cripple.status, Status::Crashed);
+    assert_eq!(neighbour.status, Status::Completed);
+    // The neighbour was knocked out of its place and flew back.
+    let y = neighbour.recording.column("y").unwrap();
+    let y0 = y[0];
+    let knocked = y.iter().map(|v| (v - y0).abs()).fold(0.0, f64::max);
+    assert!(knocked > 0.3, "neighbour moved {knocked} m");
+    // Back within a tenth of the knock 6 s later (PID's integral settles the rest slowly:
+    // 0.035 m of the 0.7 m measured).
+    let off = (y.last().unwrap() - y0).abs();
+    assert!(off < 0.1 * knocked, "neighbour ended {off} m off after a {knocked} m knock");
+    // The crashed vehicle's motors were cut: it does not fly on (its log ends at the crash).
+    assert!(cripple.simulated_s < a.time_s + 0.01);
+}

@@ -90,6 +90,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "formation_figure_eight.toml",
         include_str!("../../assets/scenarios/formation_figure_eight.toml"),
     ),
+    (
+        "vehicle_collision",
+        "vehicle_collision.toml",
+        include_str!("../../assets/scenarios/vehicle_collision.toml"),
+    ),
 ];
 
 /// The `description` of a built-in scenario's TOML text (empty when it has none).
