@@ -123,6 +123,8 @@ pub struct Fleet<'s> {
     retired: Vec<bool>,
     /// Took a command for the current interval.
     flying: Vec<bool>,
+    /// Began the current tick (a buffer).
+    began: Vec<bool>,
 }
 
 impl std::fmt::Debug for Fleet<'_> {
@@ -158,6 +160,7 @@ impl<'s> Fleet<'s> {
             sims,
             retired: vec![false; n],
             flying: vec![false; n],
+            began: vec![false; n],
         })
     }
 
@@ -215,11 +218,10 @@ impl<'s> Fleet<'s> {
         let ticks = self.sims.first().map_or(0, Simulation::ticks_per_control);
         for j in 0..ticks {
             self.retire_ended();
-            let mut began = vec![false; self.sims.len()];
             for (i, sim) in self.sims.iter_mut().enumerate() {
-                began[i] = self.flying[i] && sim.ended_reason().is_none() && sim.tick_begin();
+                self.began[i] = self.flying[i] && sim.ended_reason().is_none() && sim.tick_begin();
             }
-            if !began.iter().any(|b| *b) {
+            if !self.began.iter().any(|b| *b) {
                 break;
             }
             let world = &self.world;
@@ -234,7 +236,7 @@ impl<'s> Fleet<'s> {
                 break;
             }
             for (i, sim) in self.sims.iter_mut().enumerate() {
-                if began[i] {
+                if self.began[i] {
                     sim.tick_end(j, &mut sinks[i])?;
                 }
             }

@@ -242,6 +242,17 @@ pub fn build_plant(scenario: &Scenario) -> Result<BuiltPlant, SimError> {
 
 /// [`build_plant`], the airframe taken from `cache` (read into it on first use).
 pub fn build_plant_cached(scenario: &Scenario, cache: &mut AirframeCache) -> Result<BuiltPlant, SimError> {
+    if !scenario.vehicles.is_empty() {
+        // One plant would silently fly the top-level sections and ignore every vehicle.
+        return Err(SimError::Scenario(crate::ScenarioError::Key {
+            path: scenario.source.clone(),
+            key: "vehicles".into(),
+            reason: format!(
+                "this scenario has {} vehicles; this command flies one vehicle (fly several with                  `quadsim run`, or `quadsim::fleet_run` / `runner::build_fleet` from code)",
+                scenario.vehicles.len()
+            ),
+        }));
+    }
     match scenario.plant.kind {
         PlantKind::Paper => Ok(BuiltPlant {
             plant: Box::new(PaperPlant::new(

@@ -80,7 +80,8 @@ impl WorldConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct CrashConfig {
-    /// Contact with a relative normal speed above this is a crash, m/s. Default 3.
+    /// A contact begun at a speed above this is a crash, m/s (the vehicle's own speed just
+    /// before the contact, against the ground, an obstacle or another vehicle). Default 3.
     pub max_impact_speed_m_s: f64,
     /// A tilt (angle between body z and world z) above this is a crash, deg. Default 90.
     pub max_tilt_deg: f64,

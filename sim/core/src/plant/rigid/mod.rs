@@ -205,22 +205,16 @@ impl Plant for FleetMember {
     }
 
     fn step(&mut self, input: &PlantInput<'_>, dt_s: f64) {
-        let i = self.index;
-        let mut w = self.lock();
-        w.prepare(i, input, dt_s);
-        let applied = w.applied(i).clone();
-        drop(w);
-        self.applied = applied;
+        let mut w = self.world.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        w.prepare(self.index, input, dt_s);
+        self.applied.clone_from(w.applied(self.index));
     }
 
     fn sync(&mut self) {
-        let i = self.index;
-        let w = self.lock();
-        let state = w.state(i);
-        let poses = w.obstacle_poses().to_vec();
-        drop(w);
-        self.state = state;
-        self.obstacle_poses = poses;
+        let w = self.world.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        self.state = w.state(self.index);
+        self.obstacle_poses.clear();
+        self.obstacle_poses.extend_from_slice(w.obstacle_poses());
     }
 
     fn applied(&self) -> &Applied {
