@@ -135,6 +135,10 @@ pub struct AirframeAero {
     pub flapping_kg_m_rad: Option<f64>,
     /// The ground-effect model the file names, with its coefficient.
     pub ground_effect: Option<GroundEffectSpec>,
+    /// gym-pybullet-drones' downwash coefficients `dw_coeff_1` (N), `dw_coeff_2`
+    /// (dimensionless), `dw_coeff_3` (m), when the file gives all three: flown between vehicles
+    /// only by `world.downwash.model = "gym_pybullet_drones"` ([`crate::plant::downwash`]).
+    pub gym_downwash: Option<[f64; 3]>,
 }
 
 impl AirframeAero {

@@ -343,6 +343,7 @@ fn quadsim_aero(node: roxmltree::Node, rotors: &[Rotor], path: &Path) -> Result<
         translational_lift_kg_m: coefficient(node, el, "translational_lift", path)?,
         flapping_kg_m_rad: coefficient(node, el, "flapping", path)?,
         ground_effect,
+        gym_downwash: None,
     })
 }
 
@@ -360,7 +361,8 @@ fn gym_prop_radius(props: roxmltree::Node, path: &Path) -> Result<Option<f64>, A
 
 /// gym-pybullet-drones' aerodynamics: `drag_coeff_xy` and `drag_coeff_z` (per rad/s, as its
 /// `_drag` uses them) are RotorPy's rotor drag `k_d` and inflow `k_z` (both after Forster 2015);
-/// `gnd_eff_coeff` with `prop_radius` its empirical ground effect. A 0 is a model left off.
+/// `gnd_eff_coeff` with `prop_radius` its empirical ground effect; `dw_coeff_1..3` its
+/// downwash (all three or none). A 0 is a model left off.
 fn gym_aero(props: roxmltree::Node, path: &Path) -> Result<AirframeAero, AirframeError> {
     let el = "<properties>";
     // gym-pybullet-drones' files write 0 for a model they leave off (`hb.urdf`).
@@ -375,12 +377,41 @@ fn gym_aero(props: roxmltree::Node, path: &Path) -> Result<AirframeAero, Airfram
         rotor_drag_kg_rad: given("drag_coeff_xy")?,
         induced_inflow_kg_rad: given("drag_coeff_z")?,
         ground_effect,
+        gym_downwash: gym_downwash(props, path)?,
         ..AirframeAero::default()
     })
 }
 
-/// The `<properties>` attributes quadsim reads (`arm` only to check it).
-const GYM_USED: [&str; 9] = [
+/// gym-pybullet-drones' `dw_coeff_1..3` (finite numbers): all three, or none of them.
+fn gym_downwash(props: roxmltree::Node, path: &Path) -> Result<Option<[f64; 3]>, AirframeError> {
+    let el = "<properties>";
+    let c = [
+        number(props, el, "dw_coeff_1", path)?,
+        number(props, el, "dw_coeff_2", path)?,
+        number(props, el, "dw_coeff_3", path)?,
+    ];
+    match c {
+        [Some(a), Some(b), Some(c)] => Ok(Some([a, b, c])),
+        [None, None, None] => Ok(None),
+        _ => {
+            let absent = (1..=3)
+                .filter(|k| c[k - 1].is_none())
+                .map(|k| format!("dw_coeff_{k}"))
+                .collect::<Vec<_>>()
+                .join(" ");
+            Err(bad(
+                path,
+                el,
+                &absent,
+                "the downwash coefficients dw_coeff_1..3 are given together or not at all".to_string(),
+            ))
+        }
+    }
+}
+
+/// The `<properties>` attributes quadsim reads (`arm` only to check it; `dw_coeff_*` flown by
+/// `world.downwash.model = "gym_pybullet_drones"` only).
+const GYM_USED: [&str; 12] = [
     "arm",
     "kf",
     "km",
@@ -390,14 +421,17 @@ const GYM_USED: [&str; 9] = [
     "prop_radius",
     "drag_coeff_xy",
     "drag_coeff_z",
+    "dw_coeff_1",
+    "dw_coeff_2",
+    "dw_coeff_3",
 ];
 /// How far `arm` may be from the rotors' mean distance to the body axis, relative.
 pub const ARM_TOLERANCE: f64 = 0.05;
 
 /// What a gym-pybullet-drones file says that quadsim does not use: an `arm` that disagrees with
-/// the rotor positions by more than [`ARM_TOLERANCE`] (the positions are flown), and the
-/// attributes read but not used (downwash, which acts between vehicles, and `max_speed_kmh`),
-/// listed once.
+/// the rotor positions by more than [`ARM_TOLERANCE`] (the positions are flown), that the
+/// downwash coefficients are flown only by `world.downwash.model = "gym_pybullet_drones"`, and
+/// the attributes read but not used (`max_speed_kmh`), listed once.
 fn gym_notes(props: roxmltree::Node, rotors: &[Rotor], path: &Path) -> Result<Vec<String>, AirframeError> {
     let el = "<properties>";
     let mut notes = Vec::new();
@@ -421,6 +455,12 @@ fn gym_notes(props: roxmltree::Node, rotors: &[Rotor], path: &Path) -> Result<Ve
              ground effect"
         ));
     }
+    if props.attribute("dw_coeff_1").is_some() {
+        notes.push(format!(
+            "{el} dw_coeff_1..3 (downwash, between vehicles) are flown only by \
+             world.downwash.model = \"gym_pybullet_drones\" (quadsim's default model is momentum)"
+        ));
+    }
     let ignored: Vec<String> = props
         .attributes()
         .filter(|a| !GYM_USED.contains(&a.name()))
@@ -428,8 +468,7 @@ fn gym_notes(props: roxmltree::Node, rotors: &[Rotor], path: &Path) -> Result<Ve
         .collect();
     if !ignored.is_empty() {
         notes.push(format!(
-            "{el} attributes read and not used: {} (downwash acts between vehicles and a \
-             one-vehicle world has none; quadsim does not cap the flight speed)",
+            "{el} attributes read and not used: {} (quadsim does not cap the flight speed)",
             ignored.join(" ")
         ));
     }

@@ -196,9 +196,11 @@ fn a_missing_visual_mesh_is_a_note_not_an_error() {
 }
 
 /// gym-pybullet-drones files: an `arm` that disagrees with the rotor positions is a note
-/// naming both values (the positions are flown), the attributes read and not used (downwash,
-/// `max_speed_kmh`) are listed once, and the aerodynamic ones are used (rotor drag, inflow,
-/// ground effect with the propeller radius); a file whose `arm` agrees says nothing about it.
+/// naming both values (the positions are flown), the attributes read and not used
+/// (`max_speed_kmh`) are listed once, the downwash coefficients are read and noted as flown only
+/// by `world.downwash.model = "gym_pybullet_drones"`, and the aerodynamic ones are used (rotor
+/// drag, inflow, ground effect with the propeller radius); a file whose `arm` agrees says
+/// nothing about it.
 #[test]
 fn gym_arm_and_ignored_properties_are_noted() {
     let text = std::fs::read_to_string(shipped("cf2x.urdf")).unwrap();
@@ -206,9 +208,7 @@ fn gym_arm_and_ignored_properties_are_noted() {
     assert!(!a.notes.iter().any(|n| n.contains("arm=")), "{:?}", a.notes);
     let ignored: Vec<&String> = a.notes.iter().filter(|n| n.contains("read and not used")).collect();
     assert_eq!(ignored.len(), 1, "{:?}", a.notes);
-    for attr in ["dw_coeff_1", "dw_coeff_2", "dw_coeff_3", "max_speed_kmh"] {
-        assert!(ignored[0].contains(attr), "{attr}: {}", ignored[0]);
-    }
+    assert!(ignored[0].contains("max_speed_kmh"), "{}", ignored[0]);
     for used in [
         "kf=",
         "km=",
@@ -216,9 +216,30 @@ fn gym_arm_and_ignored_properties_are_noted() {
         "gnd_eff_coeff",
         "prop_radius",
         "drag_coeff",
+        "dw_coeff",
     ] {
         assert!(!ignored[0].contains(used), "{used}: {}", ignored[0]);
     }
+    let dw: Vec<&String> = a.notes.iter().filter(|n| n.contains("dw_coeff")).collect();
+    assert_eq!(dw.len(), 1, "{:?}", a.notes);
+    assert!(
+        dw[0].contains("world.downwash.model = \"gym_pybullet_drones\""),
+        "{}",
+        dw[0]
+    );
+    assert_eq!(a.aero.gym_downwash, Some([2267.18, 0.16, -0.11]));
+    // All three or none: one alone is a typed error naming the absent ones.
+    let partial = text.replace(r#"dw_coeff_2=".16" dw_coeff_3="-.11""#, "");
+    assert_ne!(partial, text);
+    let e = load_str(&partial, &shipped("cf2x.urdf")).unwrap_err();
+    assert!(
+        matches!(&e, crate::airframe::AirframeError::Value { attribute, .. } if attribute == "dw_coeff_2 dw_coeff_3"),
+        "{e}"
+    );
+    let none = text.replace(r#"dw_coeff_1="2267.18" dw_coeff_2=".16" dw_coeff_3="-.11""#, "");
+    let b = load_str(&none, &shipped("cf2x.urdf")).unwrap();
+    assert_eq!(b.aero.gym_downwash, None);
+    assert!(!b.notes.iter().any(|n| n.contains("dw_coeff")), "{:?}", b.notes);
     // The values of cf2x.urdf (gym-pybullet-drones' own).
     assert_eq!(a.aero.rotor_drag_kg_rad, Some(9.1785e-7));
     assert_eq!(a.aero.induced_inflow_kg_rad, Some(10.311e-7));
