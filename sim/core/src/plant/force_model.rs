@@ -60,6 +60,22 @@ pub struct BodyWrench {
     pub torque_nm: [f64; 3],
 }
 
+/// One rotor disk in the body (base link) frame, for the downwash between vehicles
+/// ([`super::downwash`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RotorDiskBody {
+    /// Hub position relative to the base link origin, body frame, m.
+    pub hub_m: [f64; 3],
+    /// Unit thrust axis, body frame (up at hover).
+    pub axis: [f64; 3],
+    /// The thrust along `axis` the last [`ForceModel::body_wrench`] applied, N: `kf w^2` with the
+    /// rotor fault's effectiveness, ground effect and translational lift (not the rotor drag and
+    /// induced-inflow forces); 0 before the first tick.
+    pub thrust_n: f64,
+    /// Propeller radius, m (the aero's resolved radius; 0 when unknown).
+    pub radius_m: f64,
+}
+
 /// Rotors, mixer, motor states and drag of one airframe.
 #[derive(Debug, Clone)]
 pub struct ForceModel {
@@ -85,6 +101,8 @@ pub struct ForceModel {
     stuck_hold: Vec<Option<f64>>,
     /// The battery (`None`: an ideal supply).
     battery: Option<Battery>,
+    /// Each rotor's thrust along its axis in the last [`ForceModel::body_wrench`], N.
+    thrusts_n: Vec<f64>,
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
@@ -242,6 +260,7 @@ impl ForceModel {
             info,
             stuck_hold: vec![None; n],
             battery: Battery::new(&cfg.battery),
+            thrusts_n: vec![0.0; n],
         })
     }
 
@@ -259,6 +278,30 @@ impl ForceModel {
     /// The battery's voltage, current and state of charge now (`None` without a battery).
     pub fn battery(&self) -> Option<BatteryTelemetry> {
         self.battery.as_ref().map(Battery::telemetry)
+    }
+
+    /// Writes one [`RotorDiskBody`] per rotor, in the airframe's order, into `out` (cleared
+    /// first; no allocation once `out` has the capacity): hub, axis, the thrust of the last
+    /// [`ForceModel::body_wrench`] and the radius.
+    pub fn rotor_disks_body(&self, out: &mut Vec<RotorDiskBody>) {
+        out.clear();
+        out.extend(self.rotors.iter().enumerate().map(|(k, r)| RotorDiskBody {
+            hub_m: r.position_m,
+            axis: normalised(r.axis),
+            thrust_n: self.thrusts_n[k],
+            radius_m: self.aero.radii_m.get(k).copied().unwrap_or(0.0),
+        }));
+    }
+
+    /// The rotors' radius, m: the mean of the aero's resolved radii
+    /// (`plant.rigid.aero.rotor_radius_m`, else each rotor's `radius` in the airframe file), or
+    /// `None` when a rotor's radius is unknown.
+    pub fn rotor_radius_m(&self) -> Option<f64> {
+        let radii = &self.aero.radii_m;
+        if radii.is_empty() || !radii.iter().all(|r| *r > 0.0) {
+            return None;
+        }
+        Some(radii.iter().sum::<f64>() / radii.len() as f64)
     }
 
     /// The mixer of this airframe.
@@ -390,7 +433,8 @@ impl ForceModel {
             let w = (w_old + alpha * (target - w_old)).clamp(lowest, r.max_speed_rad_s);
             self.speeds[k] = w;
             shaft_power_w += cond.effectiveness * r.torque_coeff_nm_s2 * w * w * w;
-            self.add_rotor(k, w, cond.effectiveness, air, &mut out);
+            let thrust = self.add_rotor(k, w, cond.effectiveness, air, &mut out);
+            self.thrusts_n[k] = thrust;
             // Reaction to the rotor's angular acceleration, and its angular momentum.
             let r = &self.rotors[k];
             let spin = r.spin.rotation_sign();
@@ -441,8 +485,8 @@ impl ForceModel {
 
     /// Adds rotor `k`'s force and torque at speed `w` (rad/s) and effectiveness `eff` to `out`:
     /// thrust (with ground effect and translational lift), reaction torque, rotor drag, induced
-    /// inflow and flapping (`super::aero`).
-    fn add_rotor(&self, k: usize, w: f64, eff: f64, air: &AirState, out: &mut BodyWrench) {
+    /// inflow and flapping (`super::aero`). Returns the thrust along the rotor's axis, N.
+    fn add_rotor(&self, k: usize, w: f64, eff: f64, air: &AirState, out: &mut BodyWrench) -> f64 {
         let r = &self.rotors[k];
         let arm = Vector3::from(self.arms_m[k]);
         let axis = Vector3::from(r.axis);
@@ -474,6 +518,7 @@ impl ForceModel {
             out.force_n[j] += f[j];
             out.torque_nm[j] += t[j];
         }
+        thrust
     }
 
     /// Adds the body drag at the centre of mass: `-c_j |v_j| v_j` per body axis for the box,
