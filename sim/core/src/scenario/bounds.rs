@@ -295,6 +295,8 @@ pub const BOUNDS: &[Bound] = &[
     non_negative_at_most("world.obstacles[].friction", lim::MAX_FRICTION, "MAX_FRICTION"),
     non_negative_at_most("world.obstacles[].restitution", lim::MAX_RESTITUTION, "MAX_RESTITUTION"),
     non_negative_at_most("world.obstacles[].color_rgb[]", 1.0, ""),
+    non_negative_at_most("world.downwash.absorption", 1.0, ""),
+    non_negative_at_most("world.downwash.spreading_rate", 1.0, ""),
     b("video.fov_deg", Some(1.0), false, Some(170.0), ""),
     b("video.width", Some(2.0), false, Some(3840.0), ""),
     b("video.height", Some(2.0), false, Some(3840.0), ""),

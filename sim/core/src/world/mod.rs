@@ -24,12 +24,14 @@
 //! dynamic = true
 //! ```
 
+pub mod downwash;
 mod mesh;
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+pub use downwash::{DownwashConfig, DownwashModel};
 pub use mesh::{MeshError, TriMesh, load_mesh, load_mesh_scaled};
 
 use crate::check::{self, Checked, Invalid};
@@ -48,6 +50,9 @@ pub struct WorldConfig {
     pub bounds_min_m: [f64; 3],
     /// Upper corner of the world's bounds, m. Default [1000, 1000, 1000].
     pub bounds_max_m: [f64; 3],
+    /// The wakes of the vehicles acting on each other (`[world.downwash]`); off by default.
+    #[serde(skip_serializing_if = "DownwashConfig::is_off_default")]
+    pub downwash: DownwashConfig,
 }
 
 impl Default for WorldConfig {
@@ -57,6 +62,7 @@ impl Default for WorldConfig {
             crash: CrashConfig::default(),
             bounds_min_m: [-1000.0, -1000.0, -10.0],
             bounds_max_m: [1000.0, 1000.0, 1000.0],
+            downwash: DownwashConfig::default(),
         }
     }
 }
@@ -210,9 +216,10 @@ fn coordinates(key: &str, v: &[f64; 3]) -> Checked {
 /// [0, 1]; positions and angles finite; crash limits positive (infinity allowed: the criterion
 /// is off); bounds finite with min < max on every axis; mesh files are regular files that load
 /// (relative paths are taken from the current directory, so call
-/// [`WorldConfig::resolve_paths`] first). Keys are prefixed `world.`, e.g.
-/// `world.obstacles[3].shape.size_m[0]`.
+/// [`WorldConfig::resolve_paths`] first); `[world.downwash]` by [`downwash::validate`]. Keys
+/// are prefixed `world.`, e.g. `world.obstacles[3].shape.size_m[0]`.
 pub fn validate(cfg: &WorldConfig) -> Checked {
+    downwash::validate(&cfg.downwash)?;
     let c = &cfg.crash;
     check::positive_or_off("world.crash.max_impact_speed_m_s", c.max_impact_speed_m_s)?;
     check::positive_or_off("world.crash.max_tilt_deg", c.max_tilt_deg)?;
