@@ -8,6 +8,9 @@ mod aero_tests;
 pub mod battery;
 #[cfg(test)]
 mod battery_tests;
+pub mod downwash;
+#[cfg(test)]
+mod downwash_tests;
 mod fast;
 #[cfg(test)]
 mod fast_tests;
