@@ -111,6 +111,28 @@ mod tests {
     }
 
     #[test]
+    fn module_doc_example_parses() {
+        let example: String = include_str!("downwash.rs")
+            .lines()
+            .skip_while(|l| *l != "//! ```toml")
+            .skip(1)
+            .take_while(|l| *l != "//! ```")
+            .map(|l| format!("{}\n", l.trim_start_matches("//!").trim_start()))
+            .collect();
+        let w: toml::Table = toml::from_str(&example).unwrap();
+        let cfg: DownwashConfig = w["world"]["downwash"].clone().try_into().unwrap();
+        assert!(cfg.enabled);
+        assert_eq!(
+            cfg,
+            DownwashConfig {
+                enabled: true,
+                ..DownwashConfig::default()
+            }
+        );
+        validate(&cfg).unwrap();
+    }
+
+    #[test]
     fn bad_values_are_rejected_naming_the_key() {
         for (field, bad) in [
             ("absorption", f64::NAN),
