@@ -297,7 +297,9 @@ impl Downwash {
         jet.centre_m_s * jet.centre_m_s * (-r2 / (jet.sigma_m * jet.sigma_m)).exp()
     }
 
-    /// The force of `upper`'s wake on the rotor disk `lower` (momentum model), N, world frame.
+    /// The force of `upper`'s wake on the rotor disk `lower` (momentum model), N, world frame:
+    /// `absorption rho |a_u . a_l|` times the 60-point integral of `w^2` over `lower`, along
+    /// `-upper.axis`; zero when `lower` is wholly above `upper` or out of its wake.
     pub fn disk_force_n(&self, upper: &Disk, lower: &Disk) -> [f64; 3] {
         let zero = [0.0; 3];
         let (ri, rj) = (upper.radius_m, lower.radius_m);
