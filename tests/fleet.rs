@@ -101,7 +101,10 @@ fn vehicles_far_apart_fly_exactly_as_each_would_alone() {
     }
     // The two vehicles did differ from each other (noise streams are the vehicle's).
     let a = &done.reports[0].recording;
-    let (pa, pb) = (a.column("meas_p").unwrap(), done.reports[1].recording.column("meas_p").unwrap());
+    let (pa, pb) = (
+        a.column("meas_p").unwrap(),
+        done.reports[1].recording.column("meas_p").unwrap(),
+    );
     assert!(pa.len() > 100 && pa != pb);
 }
 
@@ -188,11 +191,13 @@ fn bad_vehicle_entries_are_named() {
             "vehicles[0].faults.rotor=[{ rotor = 9, start_s = 1, effect = { kind = \"failure\" } }]",
             "vehicles[0].faults.rotor[0].rotor",
         ),
-        ("vehicles[1].initial.position_m=[0.01, 0, 1]", "vehicles[1].initial.position_m"),
+        (
+            "vehicles[1].initial.position_m=[0.01, 0, 1]",
+            "vehicles[1].initial.position_m",
+        ),
     ];
     for (set, key) in cases {
-        let loaded =
-            quadsim::scenario::load_str(FAR_APART, &root().join("assets/scenarios/probe.toml"), &o(set));
+        let loaded = quadsim::scenario::load_str(FAR_APART, &root().join("assets/scenarios/probe.toml"), &o(set));
         let err = match loaded {
             Err(e) => e.to_string(),
             Ok(sc) => {
@@ -239,7 +244,85 @@ fn a_crippled_vehicle_strikes_its_neighbour_and_both_record_it() {
     // Back within a tenth of the knock 6 s later (PID's integral settles the rest slowly:
     // 0.035 m of the 0.7 m measured).
     let off = (y.last().unwrap() - y0).abs();
-    assert!(off < 0.1 * knocked, "neighbour ended {off} m off after a {knocked} m knock");
+    assert!(
+        off < 0.1 * knocked,
+        "neighbour ended {off} m off after a {knocked} m knock"
+    );
     // The crashed vehicle's motors were cut: it does not fly on (its log ends at the crash).
     assert!(cripple.simulated_s < a.time_s + 0.01);
+}
+
+/// A cf2x hovering coaxially one rotor diameter (2 x 0.0231348 m) below another.
+const STACKED: &str = r#"
+name = "stacked"
+duration = 8.0
+airframe = "../../urdf/cf2x.urdf"
+[plant]
+kind = "rigid"
+[plant.rigid]
+start_at_hover_speed = true
+[world.downwash]
+enabled = true
+[controller]
+kind = "pid"
+[[vehicles]]
+name = "upper"
+initial = { position_m = [0.0, 0.0, 1.0462696] }
+reference.initial = { position_m = [0.0, 0.0, 1.0462696], yaw_rad = 0.0 }
+[[vehicles]]
+name = "lower"
+initial = { position_m = [0.0, 0.0, 1.0] }
+reference.initial = { position_m = [0.0, 0.0, 1.0], yaw_rad = 0.0 }
+"#;
+
+/// The mean of `column` over the last `span_s` of a recording.
+fn tail_mean(r: &quadsim::log::Recording, column: &str, span_s: f64) -> f64 {
+    let (t, v) = (r.column("t").unwrap(), r.column(column).unwrap());
+    let t_end = *t.last().unwrap();
+    let tail: Vec<f64> = t
+        .iter()
+        .zip(&v)
+        .filter(|(t, _)| **t > t_end - span_s)
+        .map(|(_, v)| *v)
+        .collect();
+    tail.iter().sum::<f64>() / tail.len() as f64
+}
+
+#[test]
+fn with_downwash_a_vehicle_one_rotor_diameter_below_another_needs_the_models_extra_thrust() {
+    let tmp = temp_dir("fleet_downwash");
+    let on = fly(&from_text(STACKED, &[]), &tmp.join("on"));
+    let off = fly(&from_text(STACKED, &["world.downwash.enabled=false"]), &tmp.join("off"));
+    let alone = {
+        // The lower vehicle by itself.
+        let sc = from_text(STACKED, &["world.downwash.enabled=false"]);
+        let view = sc.vehicle_views().unwrap().remove(1);
+        crate::common::simulate(&view, None)
+    };
+    assert!(
+        on.reports
+            .iter()
+            .chain(&off.reports)
+            .all(|r| r.status == Status::Completed)
+    );
+    let lower = &on.reports[1].recording;
+    let extra_n = tail_mean(lower, "U1", 3.0) - tail_mean(&alone.recording, "U1", 3.0);
+    let model_n = -tail_mean(lower, "dw_fz", 3.0);
+    let weight_n = 0.027 * 9.81;
+    eprintln!("extra thrust {extra_n} N, model {model_n} N, weight {weight_n} N");
+    // The model's force here is a sizeable fraction of the weight (docs/downwash.md's table).
+    assert!(
+        model_n > 0.2 * weight_n && model_n < weight_n,
+        "downwash {model_n} N on a {weight_n} N vehicle"
+    );
+    assert!(
+        (extra_n - model_n).abs() < 0.05 * model_n,
+        "the lower vehicle needs {extra_n} N more thrust; the model pushes it down with {model_n} N"
+    );
+    // The upper vehicle feels nothing: the wake goes down.
+    assert_eq!(tail_mean(&on.reports[0].recording, "dw_fz", 8.0), 0.0);
+    // Off: none, the lower vehicle flies exactly as alone.
+    let off_u1 = off.reports[1].recording.column("U1").unwrap();
+    assert_eq!(off_u1, alone.recording.column("U1").unwrap());
+    assert!(off.reports[1].recording.column("dw_fz").is_none());
 }

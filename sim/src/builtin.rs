@@ -95,6 +95,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "vehicle_collision.toml",
         include_str!("../../assets/scenarios/vehicle_collision.toml"),
     ),
+    (
+        "crossing_downwash",
+        "crossing_downwash.toml",
+        include_str!("../../assets/scenarios/crossing_downwash.toml"),
+    ),
 ];
 
 /// The `description` of a built-in scenario's TOML text (empty when it has none).

@@ -67,6 +67,8 @@ pub fn describe(column: &str) -> ColumnInfo {
         format!(
             "applied {name} (mean over the physics tick, without faults): thrust U1, torques U2 to U4 about body x, y, z"
         )
+    } else if let Some(f) = name.strip_prefix("dw_f") {
+        format!("downwash force of the other vehicles' wakes on this one, world frame: {f}")
     } else if let Some(w) = name.strip_prefix("wind_") {
         format!("wind velocity at the vehicle, world frame: {w}")
     } else if let Some(f) = name.strip_prefix("fault_") {

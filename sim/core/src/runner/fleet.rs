@@ -16,6 +16,8 @@ use quadsim_controllers::{AirframeInfo, Command, ControlInput, Controller};
 use super::{AirframeCache, RowSink, RunOptions, RunReport, Simulation, Status, panic_message};
 use crate::error::SimError;
 use crate::log::{CsvLog, Recording};
+use crate::plant::downwash::{Disk, Downwash, VehicleParams, VehicleWake, Wrench};
+use crate::plant::force_model::RotorDiskBody;
 use crate::plant::{FleetMember, RigidWorld, VehicleSpec};
 use crate::scenario::Scenario;
 
@@ -27,6 +29,9 @@ pub struct BuiltFleet {
     pub infos: Vec<AirframeInfo>,
     /// Physics ticks per second.
     pub physics_hz: f64,
+    /// The wakes between vehicles (`[world.downwash]` enabled), with each vehicle's model
+    /// parameters.
+    pub downwash: Option<(Downwash, Vec<VehicleParams>)>,
 }
 
 impl std::fmt::Debug for BuiltFleet {
@@ -40,28 +45,37 @@ impl std::fmt::Debug for BuiltFleet {
 
 /// Builds the world of a scenario's `views` (one per `[[vehicles]]` entry): every airframe
 /// loaded (from `cache`), each vehicle's force model finished as a one-vehicle plant's is, and
-/// no two vehicles starting closer than the sum of their enclosing radii.
+/// no two vehicles starting with their collision boxes (unrotated) overlapping.
 pub fn build_fleet(sc: &Scenario, views: &[Scenario], cache: &mut AirframeCache) -> Result<BuiltFleet, SimError> {
     let mut flown = Vec::with_capacity(views.len());
     for (i, view) in views.iter().enumerate() {
         let (path, nominal) = super::load_airframe(view, cache).map_err(|e| in_vehicle(i, e))?;
         flown.push((path, view.mismatch.flown(nominal).into_owned()));
     }
+    let mut boxes = Vec::with_capacity(views.len());
+    for (i, (path, af)) in flown.iter().enumerate() {
+        let half = crate::plant::force_model::body_half_extents_m(af).map_err(|reason| {
+            in_vehicle(
+                i,
+                SimError::Plant {
+                    path: path.clone(),
+                    source: crate::plant::RigidPlantError::Shape(reason),
+                },
+            )
+        })?;
+        boxes.push(half);
+    }
     for (i, a) in views.iter().enumerate() {
         for (j, b) in views.iter().enumerate().take(i) {
-            let d: f64 = (0..3)
-                .map(|k| (a.initial.position_m[k] - b.initial.position_m[k]).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            let need = crate::plant::force_model::enclosing_radius_m(&flown[i].1, false)
-                + crate::plant::force_model::enclosing_radius_m(&flown[j].1, false);
-            if d < need {
+            let (pa, pb) = (a.initial.position_m, b.initial.position_m);
+            let overlap = (0..3).all(|k| (pa[k] - pb[k]).abs() < boxes[i][k] + boxes[j][k]);
+            if overlap {
                 return Err(SimError::Scenario(crate::ScenarioError::Key {
                     path: sc.source.clone(),
                     key: format!("vehicles[{i}].initial.position_m"),
                     reason: format!(
-                        "starts {d:.3} m from vehicle {:?}; the two need at least {need:.3} m (their enclosing radii)",
-                        sc.vehicles[j].name
+                        "{pa:?} m puts its collision box into that of vehicle {:?} at {pb:?} m (half extents {:?} and {:?} m)",
+                        sc.vehicles[j].name, boxes[i], boxes[j]
                     ),
                 }));
             }
@@ -94,11 +108,38 @@ pub fn build_fleet(sc: &Scenario, views: &[Scenario], cache: &mut AirframeCache)
             .map_err(|e| in_vehicle(i, super::plant_error(view, &path, e.into())))?;
         infos.push(info);
     }
+    let downwash = if sc.world.downwash.enabled {
+        let params: Vec<VehicleParams> = flown
+            .iter()
+            .enumerate()
+            .map(|(i, (_, af))| VehicleParams::of(af, world.force_model(i)))
+            .collect();
+        let model = Downwash::new(&sc.world.downwash, sc.plant.rigid.air_density_kg_m3, &params).map_err(|e| {
+            SimError::Scenario(crate::ScenarioError::Key {
+                path: sc.source.clone(),
+                key: "world.downwash".into(),
+                reason: name_vehicles(&e.to_string(), sc),
+            })
+        })?;
+        Some((model, params))
+    } else {
+        None
+    };
     Ok(BuiltFleet {
         world,
         infos,
         physics_hz,
+        downwash,
     })
+}
+
+/// `vehicle 2` in a message as `vehicle 2 ("tail")`.
+fn name_vehicles(message: &str, sc: &Scenario) -> String {
+    let mut m = message.to_string();
+    for (i, v) in sc.vehicles.iter().enumerate().rev() {
+        m = m.replace(&format!("vehicle {i} "), &format!("vehicle {i} ({:?}) ", v.name));
+    }
+    m
 }
 
 /// A view's scenario error, keyed under `vehicles[i]` (its sections are the vehicle's).
@@ -125,6 +166,55 @@ pub struct Fleet<'s> {
     flying: Vec<bool>,
     /// Began the current tick (a buffer).
     began: Vec<bool>,
+    downwash: Option<Wakes>,
+}
+
+/// The downwash model and its buffers.
+struct Wakes {
+    model: Downwash,
+    params: Vec<VehicleParams>,
+    body: Vec<RotorDiskBody>,
+    disks: Vec<Vec<Disk>>,
+    poses: Vec<([f64; 3], [f64; 4], [f64; 3])>,
+    out: Vec<Wrench>,
+}
+
+impl Wakes {
+    /// Each live vehicle's downwash force and torque from the world as it stands, into its
+    /// run's pushes (a vehicle that ended makes no wake).
+    fn apply(&mut self, world: &RigidWorld, sims: &mut [Simulation<'_>], retired: &[bool]) {
+        let n = sims.len();
+        self.poses.clear();
+        for i in 0..n {
+            world.force_model(i).rotor_disks_body(&mut self.body);
+            if retired[i] {
+                for d in &mut self.body {
+                    d.thrust_n = 0.0;
+                }
+            }
+            let (origin, q, com) = world.pose(i);
+            crate::plant::downwash::disks_world(&self.body, origin, q, &mut self.disks[i]);
+            self.poses.push((origin, q, com));
+        }
+        let wakes: Vec<VehicleWake<'_>> = (0..n)
+            .map(|i| VehicleWake {
+                com_m: self.poses[i].2,
+                up: crate::plant::downwash::up_world(self.poses[i].1),
+                disks: &self.disks[i],
+                gym: self.params[i].gym(),
+            })
+            .collect();
+        self.model.wrenches(&wakes, &mut self.out);
+        for (i, sim) in sims.iter_mut().enumerate() {
+            let [w, x, y, z] = self.poses[i].1;
+            let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+            let torque_body = q.inverse() * nalgebra::Vector3::from(self.out[i].torque_nm);
+            sim.set_extra_push(Some(crate::push::PushNow {
+                force_world_n: self.out[i].force_n,
+                torque_body_nm: torque_body.into(),
+            }));
+        }
+    }
 }
 
 impl std::fmt::Debug for Fleet<'_> {
@@ -142,7 +232,17 @@ impl<'s> Fleet<'s> {
             world,
             infos,
             physics_hz,
+            downwash,
         } = built;
+        let n = infos.len();
+        let downwash = downwash.map(|(model, params)| Wakes {
+            model,
+            params,
+            body: Vec::new(),
+            disks: vec![Vec::new(); n],
+            poses: Vec::with_capacity(n),
+            out: Vec::with_capacity(n),
+        });
         let world = Arc::new(Mutex::new(world));
         let mut sims = Vec::with_capacity(views.len());
         for ((i, view), (info, names)) in views.iter().enumerate().zip(infos.into_iter().zip(telemetry)) {
@@ -161,6 +261,7 @@ impl<'s> Fleet<'s> {
             retired: vec![false; n],
             flying: vec![false; n],
             began: vec![false; n],
+            downwash,
         })
     }
 
@@ -218,6 +319,10 @@ impl<'s> Fleet<'s> {
         let ticks = self.sims.first().map_or(0, Simulation::ticks_per_control);
         for j in 0..ticks {
             self.retire_ended();
+            if let Some(wakes) = &mut self.downwash {
+                let world = self.world.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                wakes.apply(&world, &mut self.sims, &self.retired);
+            }
             for (i, sim) in self.sims.iter_mut().enumerate() {
                 self.began[i] = self.flying[i] && sim.ended_reason().is_none() && sim.tick_begin();
             }

@@ -31,7 +31,7 @@ mod sink;
 pub use fleet::{BuiltFleet, Fleet, build_fleet, run_fleet};
 pub use judge::{MAX_BODY_RATE_RAD_S, MAX_DISTANCE_M, MAX_EULER_PITCH_RAD, MAX_SPEED_M_S, crash_reason, divergence};
 pub use measure::Measurer;
-pub use row::{BATTERY_COLUMNS, ControlSample, Extras, RowInput, RowLayout};
+pub use row::{BATTERY_COLUMNS, ControlSample, DOWNWASH_COLUMNS, Extras, RowInput, RowLayout};
 pub use simulation::{Outcome, Simulation};
 pub use sink::RowSink;
 

@@ -29,6 +29,10 @@ const CHANNEL_NAMES: [(&str, &str); CHANNELS] = [
 /// of charge.
 pub const BATTERY_COLUMNS: [&str; 3] = ["battery_v[V]", "battery_i[A]", "battery_soc[1]"];
 
+/// The downwash columns (`[world.downwash]` enabled): the force of the other vehicles' wakes on
+/// this one, world frame.
+pub const DOWNWASH_COLUMNS: [&str; 3] = ["dw_fx[N]", "dw_fy[N]", "dw_fz[N]"];
+
 /// The paper's sensor-fault columns: (channel, column).
 const PAPER_FAULT_COLUMNS: [(SensorChannel, &str); 4] = [
     (SensorChannel::ZDot, "fault_f_s_zdot[m/s]"),
@@ -67,6 +71,8 @@ pub struct RowLayout {
     obstacles: usize,
     /// Log [`BATTERY_COLUMNS`] (the plant has a battery).
     battery: bool,
+    /// Log [`DOWNWASH_COLUMNS`] (`[world.downwash]` enabled).
+    downwash: bool,
 }
 
 /// What a run logs beyond the fixed columns.
@@ -99,6 +105,8 @@ pub struct RowInput<'a> {
     pub obstacles: &'a [ObstaclePose],
     /// The battery after the tick (`None`: no battery; its columns, if laid out, are NaN).
     pub battery: Option<BatteryTelemetry>,
+    /// The downwash force on the vehicle over the tick, world frame, N.
+    pub downwash_n: [f64; 3],
 }
 
 impl RowLayout {
@@ -172,6 +180,7 @@ impl RowLayout {
             health: extras.rotor_health,
             obstacles: 0,
             battery: false,
+            downwash: false,
         }
     }
 
@@ -191,6 +200,15 @@ impl RowLayout {
             self.columns.extend(BATTERY_COLUMNS.map(String::from));
         }
         self.battery |= battery;
+        self
+    }
+
+    /// The layout with the [`DOWNWASH_COLUMNS`] appended when `downwash` (false: unchanged).
+    pub fn with_downwash(mut self, downwash: bool) -> Self {
+        if downwash && !self.downwash {
+            self.columns.extend(DOWNWASH_COLUMNS.map(String::from));
+        }
+        self.downwash |= downwash;
         self
     }
 
@@ -254,6 +272,9 @@ impl RowLayout {
         if self.battery {
             let b = r.battery.map_or([f64::NAN; 3], |b| [b.voltage_v, b.current_a, b.soc]);
             put(&b);
+        }
+        if self.downwash {
+            put(&r.downwash_n);
         }
         debug_assert_eq!(i, self.columns.len());
     }

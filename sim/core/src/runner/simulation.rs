@@ -177,7 +177,8 @@ impl<'s> Simulation<'s> {
                 &[]
             },
         ))
-        .with_battery(plant.battery().is_some());
+        .with_battery(plant.battery().is_some())
+        .with_downwash(sc.world.downwash.enabled);
         let mut columns = layout.columns().to_vec();
         check_telemetry_names(&columns, &telemetry_names).map_err(|reason| SimError::Controller {
             path: sc.source.clone(),
@@ -601,6 +602,7 @@ impl<'s> Simulation<'s> {
                     actuator_fault,
                     obstacles: &self.obstacle_poses,
                     battery: self.plant.battery(),
+                    downwash_n: self.extra_push.map_or([0.0; 3], |p| p.force_world_n),
                 },
             );
             let n_base = self.layout.columns().len();

@@ -76,7 +76,10 @@ fn a_head_on_collision_between_two_vehicles_conserves_momentum() {
     let after = momentum(&world);
     // They met (the closing speed reversed or vanished) and each saw the other.
     let (va, vb) = (world.state(0).velocity_m_s[0], world.state(1).velocity_m_s[0]);
-    assert!(va < 2.0 - 0.5 && vb > -1.0 + 0.5, "a {va} m/s, b {vb} m/s: no collision");
+    assert!(
+        va < 2.0 - 0.5 && vb > -1.0 + 0.5,
+        "a {va} m/s, b {vb} m/s: no collision"
+    );
     assert_eq!(contacts[0].first().map(|c| c.other.as_str()), Some("b"));
     assert_eq!(contacts[1].first().map(|c| c.other.as_str()), Some("a"));
     // Each is judged by its own speed before the contact.
