@@ -12,6 +12,8 @@ mod determinism;
 mod environment;
 mod failures;
 mod faults;
+#[cfg(feature = "render")]
+mod fleet_video;
 mod ftc_envelope;
 mod hardening;
 mod metrics;

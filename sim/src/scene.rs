@@ -54,6 +54,17 @@ pub struct FaultMark {
     pub end_s: Option<f64>,
 }
 
+/// One vehicle of a multi-vehicle ("fleet") run: its name and its one-vehicle run folder.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneVehicle {
+    /// The vehicle's name (its label in a video).
+    pub name: String,
+    /// Its run folder (`log.csv`, `scene.json`, `summary.json`), relative to the fleet's folder,
+    /// e.g. `vehicles/lead`.
+    pub dir: String,
+}
+
 /// The content of `scene.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -81,6 +92,11 @@ pub struct SceneDescription {
     /// The scenario's video options.
     #[serde(default)]
     pub video: crate::scenario::VideoConfig,
+    /// The vehicles of a fleet run, each with its own run folder (empty, and not written, for
+    /// a one-vehicle run: the scene's own visuals and rotors are the vehicle). A fleet's
+    /// top-level `scene.json` describes the shared world: obstacles, ground, video.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub vehicles: Vec<SceneVehicle>,
 }
 
 impl SceneDescription {
@@ -265,6 +281,7 @@ impl SceneDescription {
             // The fast plant has no ground (it can fall through z = 0).
             ground: sc.plant.kind == crate::scenario::PlantKind::Rigid && sc.plant.rigid.ground,
             video: sc.video.clone(),
+            vehicles: Vec::new(),
         })
     }
 
@@ -302,6 +319,66 @@ impl SceneDescription {
                 })
                 .map_err(|e| bad(e.to_string()))?;
         }
+        for (i, v) in scene.vehicles.iter().enumerate() {
+            let inside = !v.dir.is_empty()
+                && Path::new(&v.dir)
+                    .components()
+                    .all(|c| matches!(c, std::path::Component::Normal(_)));
+            if v.name.trim().is_empty() {
+                return Err(bad(format!("`vehicles[{i}].name` is empty")).into());
+            }
+            if !inside {
+                return Err(bad(format!(
+                    "`vehicles[{i}].dir` must be a relative path inside the run folder, got `{}`",
+                    v.dir
+                ))
+                .into());
+            }
+            if scene.vehicles[..i].iter().any(|o| o.name == v.name) {
+                return Err(bad(format!("`vehicles[{i}].name`: `{}` appears twice", v.name)).into());
+            }
+        }
         Ok(scene)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene() -> SceneDescription {
+        SceneDescription {
+            scenario: "s".into(),
+            controller: "pid".into(),
+            plant: "rigid".into(),
+            airframe: None,
+            visuals: Vec::new(),
+            rotors: Vec::new(),
+            obstacles: Vec::new(),
+            faults: Vec::new(),
+            ground: true,
+            video: Default::default(),
+            vehicles: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_one_vehicle_scene_is_written_without_a_vehicle_list_and_a_fleet_one_round_trips() {
+        let one = serde_json::to_string(&scene()).unwrap();
+        assert!(!one.contains("vehicles"), "{one}");
+        let fleet = SceneDescription {
+            vehicles: vec![SceneVehicle {
+                name: "lead".into(),
+                dir: "vehicles/lead".into(),
+            }],
+            ..scene()
+        };
+        let text = serde_json::to_string(&fleet).unwrap();
+        assert!(
+            text.contains(r#""vehicles":[{"name":"lead","dir":"vehicles/lead"}]"#),
+            "{text}"
+        );
+        assert_eq!(serde_json::from_str::<SceneDescription>(&text).unwrap(), fleet);
+        assert_eq!(serde_json::from_str::<SceneDescription>(&one).unwrap(), scene());
     }
 }

@@ -157,6 +157,7 @@ pub(super) fn bench_scene(renderer: &mut Renderer) -> Scene {
             width_px: 2.0,
         }],
         overlay: vec!["frame 0".into(), "t = 0.000 s".into(), "bench scene".into()],
+        labels: vec![],
         sky_rgb: [0.45, 0.65, 0.9],
     }
 }

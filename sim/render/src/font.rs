@@ -19,6 +19,8 @@ const MIN_PX: f32 = 10.0;
 const PAD_EM: f32 = 0.3;
 /// Sub-pixel positions a glyph is rasterised at, per pixel.
 const SUBPIXEL: f32 = 4.0;
+/// The overlay's text colour.
+const WHITE: [u8; 3] = [255, 255, 255];
 /// The glyph cache is emptied when it holds this many bitmaps.
 const MAX_CACHED: usize = 4096;
 /// A colour channel behind the box: 2/5 of its value.
@@ -136,11 +138,30 @@ impl Overlay {
         (x0 < width && y0 < height).then(|| (x0, y0, x1.min(width), y1.min(height)))
     }
 
+    /// The size `(width, height)` of the box [`Overlay::draw_box`] needs for one line of
+    /// `text`, px (padding included).
+    pub(crate) fn box_size(&self, text: &str) -> (u32, u32) {
+        let pad = self.pad();
+        (
+            2 * pad + self.line_width(text).ceil() as u32,
+            2 * pad + self.line_height().ceil() as u32,
+        )
+    }
+
     /// Draws `lines` top-left in `pane`: white text on a darkened box.
     pub(crate) fn draw(&mut self, pane: &mut Pane<'_>, lines: &[String]) {
-        let Some((x0, y0, x1, y1)) = self.rect(lines, pane.width, pane.height) else {
+        let Some(rect) = self.rect(lines, pane.width, pane.height) else {
             return;
         };
+        self.draw_box(pane, rect, lines, WHITE);
+    }
+
+    /// Draws `lines` in `rgb` on a darkened box covering `(x0, y0, x1, y1)` (pane coordinates,
+    /// exclusive ends, inside the pane), the text a padding in from its top-left corner and
+    /// clipped to the box.
+    pub(crate) fn draw_box(&mut self, pane: &mut Pane<'_>, rect: (u32, u32, u32, u32), lines: &[String], rgb: [u8; 3]) {
+        let (x0, y0) = (rect.0, rect.1);
+        let (x1, y1) = (rect.2.min(pane.width), rect.3.min(pane.height));
         for y in y0..y1 {
             let start = (pane.y + y) as usize * pane.stride + 4 * (pane.x + x0) as usize;
             let end = start + 4 * (x1 - x0) as usize;
@@ -173,7 +194,14 @@ impl Overlay {
                 let Some(bitmap) = self.bitmap(&font, id, sub) else {
                     continue;
                 };
-                blit(pane, bitmap, whole as i32 + bitmap.dx, baseline + bitmap.dy, (x1, y1));
+                blit(
+                    pane,
+                    bitmap,
+                    whole as i32 + bitmap.dx,
+                    baseline + bitmap.dy,
+                    (x1, y1),
+                    rgb,
+                );
             }
         }
     }
@@ -208,9 +236,9 @@ impl Overlay {
     }
 }
 
-/// Blends `bitmap` in white into `pane` with its top-left at `(left, top)` (pane
+/// Blends `bitmap` in `rgb` into `pane` with its top-left at `(left, top)` (pane
 /// coordinates), clipped to the pane and to `(x1, y1)`.
-fn blit(pane: &mut Pane<'_>, bitmap: &Bitmap, left: i32, top: i32, (x1, y1): (u32, u32)) {
+fn blit(pane: &mut Pane<'_>, bitmap: &Bitmap, left: i32, top: i32, (x1, y1): (u32, u32), rgb: [u8; 3]) {
     let right = i64::from(x1.min(pane.width));
     let bottom = i64::from(y1.min(pane.height));
     let width = bitmap.width as usize;
@@ -235,10 +263,10 @@ fn blit(pane: &mut Pane<'_>, bitmap: &Bitmap, left: i32, top: i32, (x1, y1): (u3
                 continue;
             }
             let c = u32::from(c);
-            for v in &mut p[..3] {
-                // v + (255 - v) * c / 255, rounded.
+            for (v, &t) in p[..3].iter_mut().zip(&rgb) {
+                // v + (t - v) * c / 255, rounded (for white: v + (255 - v) * c / 255).
                 let v32 = u32::from(*v);
-                *v = ((v32 * 255 + (255 - v32) * c + 127) / 255) as u8;
+                *v = ((v32 * (255 - c) + u32::from(t) * c + 127) / 255) as u8;
             }
         }
     }

@@ -3,7 +3,8 @@
 //! The renderer knows nothing of the physics: callers describe one instant as a [`Scene`]
 //! (camera, objects drawn from meshes added once with [`Renderer::add_mesh`], polylines and
 //! overlay text, all in the world frame, Z up, metres) and [`Renderer::render`] returns the
-//! picture. It draws a sky gradient, a 60 m ground square at z = 0 with a 1 m grid (10 m lines
+//! picture. [`Label`]s put a line of text beside a world point (a vehicle's name), in the
+//! overlay's font; [`Renderer::last_labels`] says where they went. It draws a sky gradient, a 60 m ground square at z = 0 with a 1 m grid (10 m lines
 //! darker), the objects with Lambert + ambient lighting from a fixed sun, the polylines as
 //! screen-space quads of the requested width in pixels, and the overlay text top-left (white on
 //! a dark box, DejaVu Sans drawn on the CPU after readback, sized to the image, so it is the
@@ -30,6 +31,7 @@
 //!     objects: vec![Object::new(cube, [0.0, 0.0, 0.5], [1.0, 0.2, 0.2, 1.0])],
 //!     lines: vec![],
 //!     overlay: vec!["t = 0.00 s".into()],
+//!     labels: vec![],
 //!     sky_rgb: [0.45, 0.65, 0.9],
 //! };
 //! renderer.render(&scene)?.save("frame.png")?;
@@ -42,6 +44,7 @@ mod bench;
 mod device;
 mod font;
 mod frame;
+mod labels;
 mod lines;
 mod mesh;
 mod pipelines;
@@ -60,6 +63,7 @@ use wgpu::util::DeviceExt;
 pub use bench::{BenchResult, bare_loop, bench_frames};
 use device::Gpu;
 pub use device::quiet_runtime_dir;
+pub use labels::{DrawnLabel, Label};
 use pipelines::{FrameUniform, Pipelines};
 use shadow::{ShadowFrame, ShadowMap};
 use targets::{DynBuffer, InFlight, Targets};
@@ -75,6 +79,8 @@ pub struct Scene {
     pub lines: Vec<Polyline>,
     /// Text lines drawn top-left.
     pub overlay: Vec<String>,
+    /// Text beside world points, drawn under the overlay (see [`Renderer::last_labels`]).
+    pub labels: Vec<Label>,
     /// Colour of the sky at the zenith (RGB in 0..1); the horizon is a lighter shade of it.
     pub sky_rgb: [f32; 3],
 }
@@ -332,6 +338,8 @@ pub struct Renderer {
     shadows: bool,
     /// The overlay's text at this image size, with its glyph cache.
     overlay: font::Overlay,
+    /// Where the labels of the frame read back last were drawn.
+    last_labels: Vec<DrawnLabel>,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -399,6 +407,7 @@ impl Renderer {
             meshes: Vec::new(),
             shadows: false,
             overlay: font::Overlay::new(width, height),
+            last_labels: Vec::new(),
         })
     }
 
@@ -492,6 +501,12 @@ impl Renderer {
         ])
     }
 
+    /// Where the [`Scene::labels`] of the frame read back last ([`Renderer::render`],
+    /// [`Renderer::finish_next_into`], ...) were drawn, in their order.
+    pub fn last_labels(&self) -> &[DrawnLabel] {
+        &self.last_labels
+    }
+
     /// Renders `scene` offscreen and reads it back as a `width` x `height` RGBA image (waits
     /// for it; nothing may be in flight from [`Renderer::submit`]).
     pub fn render(&mut self, scene: &Scene) -> Result<image::RgbaImage, RenderError> {
@@ -570,7 +585,8 @@ impl Renderer {
         result.map(|()| true)
     }
 
-    /// Waits for `frame`'s readback, copies it into `target` at `origin` and draws its overlay.
+    /// Waits for `frame`'s readback, copies it into `target` at `origin` and draws its labels
+    /// and overlay.
     fn read_back(
         &mut self,
         frame: &InFlight,
@@ -601,7 +617,12 @@ impl Renderer {
             width,
             height,
         };
+        for (label, drawn) in frame.labels.iter().filter_map(|l| Some((l, l.rect?))) {
+            self.overlay
+                .draw_box(&mut pane, drawn, std::slice::from_ref(&label.text), label.rgb);
+        }
         self.overlay.draw(&mut pane, &frame.overlay);
+        self.last_labels.clone_from(&frame.labels);
         Ok(())
     }
 
@@ -622,11 +643,15 @@ impl Renderer {
             let _ = sender.send(r);
         });
         self.gpu.check(scopes, "rendering")?;
+        let labels = labels::layout(&scene.labels, &self.overlay, self.size(), |p| {
+            self.project(&scene.camera, p)
+        });
         self.in_flight.push_back(InFlight {
             slot,
             submission,
             mapped,
             overlay: scene.overlay.clone(),
+            labels,
         });
         Ok(())
     }

@@ -202,4 +202,6 @@ pub(super) struct InFlight {
     pub(super) mapped: Receiver<Result<(), wgpu::BufferAsyncError>>,
     /// The overlay text, drawn on the CPU after readback.
     pub(super) overlay: Vec<String>,
+    /// The labels, laid out at submission, drawn with the overlay.
+    pub(super) labels: Vec<crate::DrawnLabel>,
 }

@@ -53,6 +53,7 @@ fn golden_scene(r: &mut Renderer) -> Scene {
         objects: vec![block, ball],
         lines: vec![],
         overlay: vec![],
+        labels: vec![],
         sky_rgb: [0.45, 0.65, 0.9],
     }
 }
@@ -145,6 +146,7 @@ fn project_agrees_with_the_rendered_sphere() {
             objects: vec![ball],
             lines: vec![],
             overlay: vec![],
+            labels: vec![],
             sky_rgb: [0.0, 0.0, 0.02],
         };
         let image = r.render(&scene).expect("render");
@@ -187,6 +189,7 @@ fn readback_strips_row_padding() {
         objects: vec![pole],
         lines: vec![],
         overlay: vec![],
+        labels: vec![],
         sky_rgb: [0.0, 0.0, 0.0],
     };
     let image = r.render(&scene).expect("render");
@@ -224,6 +227,70 @@ fn overlay_changes_only_the_top_left_corner() {
     assert!(changed > 200, "overlay changed only {changed} pixels");
 }
 
+/// A label is drawn beside its projected point, in its colour, inside its box only; one near
+/// an edge is moved inside the image, one behind the camera is not drawn.
+#[test]
+fn labels_sit_beside_their_point_in_their_colour_and_inside_the_image() {
+    let Some(mut r) = renderer(320, 180) else { return };
+    let mut scene = golden_scene(&mut r);
+    let plain = r.render(&scene).expect("render");
+    assert!(r.last_labels().is_empty());
+    let behind = [8.0, -10.0, 6.0];
+    let yellow = [1.0, 0.9, 0.1, 1.0];
+    scene.labels = vec![
+        Label {
+            position_m: BOX_CENTRE,
+            text: "box".into(),
+            rgba: yellow,
+        },
+        Label {
+            position_m: [0.5, 0.3, 6.0],
+            text: "a label near the top edge".into(),
+            rgba: [1.0, 0.2, 0.2, 1.0],
+        },
+        Label {
+            position_m: behind,
+            text: "behind".into(),
+            rgba: yellow,
+        },
+    ];
+    let image = r.render(&scene).expect("render");
+    let drawn = r.last_labels().to_vec();
+    assert_eq!(drawn.len(), 3);
+    let at = r.project(&scene.camera, BOX_CENTRE).unwrap();
+    let (x0, y0, x1, y1) = drawn[0].rect.unwrap();
+    assert!(!drawn[0].clamped && !drawn[0].clipped, "{:?}", drawn[0]);
+    // Just right of the point, vertically centred on it.
+    assert!(
+        f64::from(x0) > at[0] && f64::from(x0) < at[0] + 10.0,
+        "{at:?} {:?}",
+        drawn[0]
+    );
+    assert!(f64::from(y0) < at[1] && f64::from(y1) > at[1]);
+    assert_eq!(drawn[0].rgb, [255, 230, 26]);
+    let ink = (x0..x1)
+        .flat_map(|x| (y0..y1).map(move |y| (x, y)))
+        .filter(|&(x, y)| {
+            // Within 64 per channel: text (the box behind it is darkened to 2/5 of full scale).
+            let p = image.get_pixel(x, y).0;
+            (0..3).all(|i| p[i].abs_diff(drawn[0].rgb[i]) <= 64)
+        })
+        .count();
+    assert!(ink > 10, "{ink} pixels of the label's colour");
+    let top = &drawn[1];
+    let (_, y0, _, _) = top.rect.unwrap();
+    assert!(top.clamped && !top.clipped && y0 == 0, "{top:?}");
+    assert!(drawn[2].rect.is_none() && drawn[2].clipped && drawn[2].anchor_px.is_none());
+    // Pixels change only inside the drawn boxes.
+    let rects: Vec<_> = drawn.iter().filter_map(|d| d.rect).collect();
+    for (x, y, p) in image.enumerate_pixels() {
+        let inside = rects
+            .iter()
+            .any(|&(x0, y0, x1, y1)| (x0..x1).contains(&x) && (y0..y1).contains(&y));
+        assert!(inside || p == plain.get_pixel(x, y), "pixel ({x}, {y}) changed");
+    }
+}
+
 /// Lines are drawn with their width and occluded by objects; blended discs and unknown meshes
 /// behave.
 #[test]
@@ -240,6 +307,7 @@ fn lines_and_errors() {
         objects: vec![],
         lines: vec![line],
         overlay: vec![],
+        labels: vec![],
         sky_rgb: [0.0, 0.0, 0.0],
     };
     let image = r.render(&scene).expect("render");
@@ -309,6 +377,7 @@ fn floating_box_casts_a_shadow_on_the_ground() {
         objects: vec![Object::new(cube, centre, grey)],
         lines: vec![],
         overlay: vec![],
+        labels: vec![],
         sky_rgb: [0.45, 0.65, 0.9],
     };
     let without_box = Scene {

@@ -277,6 +277,15 @@ fn render_or_bench_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path, 
     let mut loaded = Vec::new();
     for d in dirs {
         let scene = crate::scene::SceneDescription::read(&d.join("scene.json"))?;
+        if !scene.vehicles.is_empty() {
+            if dirs.len() > 1 || bench {
+                return Err(Failure::Input(anyhow::anyhow!(
+                    "{}: a fleet run (several vehicles) is rendered on its own: not beside other runs, nor as a benchmark",
+                    d.display()
+                )));
+            }
+            return render_fleet_dir(d, scene, v, mp4);
+        }
         let csv = d.join("log.csv");
         let (log, cut) = crate::log::read_csv_partial(&csv)?;
         let summary = crate::files::read_text(&d.join("summary.json"), crate::limits::MAX_SUMMARY_BYTES)
@@ -314,6 +323,39 @@ fn render_or_bench_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path, 
         opts.width,
         opts.height,
         opts.fps,
+        r.wall_s,
+        r.adapter
+    );
+    if let Some(g) = &opts.gif {
+        outln!("gif: {}", g.display());
+    }
+    Ok(())
+}
+
+/// Renders the fleet run in `dir` (its top-level `scene.json` is `world`) into `mp4`: every
+/// vehicle in one view.
+#[cfg(feature = "render")]
+fn render_fleet_dir(
+    dir: &std::path::Path,
+    world: crate::scene::SceneDescription,
+    v: &VideoArgs,
+    mp4: &std::path::Path,
+) -> Result<(), Failure> {
+    let run = crate::replay::FleetRun::read(dir, world)?;
+    for w in run.vehicles.iter().flat_map(|v| &v.warnings) {
+        eprintln!("warning: {w}");
+    }
+    let opts = v.options(&run.world.video, mp4).map_err(|e| Failure::Input(e.into()))?;
+    eprintln!("rendering {} ...", mp4.display());
+    let r = crate::replay::render_fleet(&run, &opts, mp4)?;
+    outln!(
+        "video: {} ({} frames of {}x{} at {} frames/s, {} vehicles, {:.1} s on {})",
+        mp4.display(),
+        r.frames,
+        opts.width,
+        opts.height,
+        opts.fps,
+        run.vehicles.len(),
         r.wall_s,
         r.adapter
     );

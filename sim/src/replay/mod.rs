@@ -1,6 +1,7 @@
 //! Videos of runs: a run's `scene.json` and `log.csv` become frames (feature `render`), side by
 //! side when several runs are shown on one clock, then an MP4 (and optionally PNG frames and a
-//! GIF). The renderer only ever sees plain scene snapshots.
+//! GIF). The renderer only ever sees plain scene snapshots. A fleet run (several vehicles in
+//! one world, [`FleetRun`]) is drawn in one view, each vehicle labelled ([`render_fleet`]).
 //!
 //! The options ([`VideoOptions`], [`VideoArgs`], [`CameraConfig`]) exist without the `render`
 //! feature too, so that a command line parses the same either way.
@@ -10,13 +11,23 @@ mod args;
 mod bench;
 mod camera;
 #[cfg(feature = "render")]
+mod fleet;
+#[cfg(feature = "render")]
+mod fleet_camera;
+#[cfg(feature = "render")]
+mod fleet_run;
+#[cfg(feature = "render")]
 mod frame;
 #[cfg(feature = "render")]
 mod layout;
+#[cfg(feature = "render")]
+mod meshes;
 mod obstacle_track;
 mod output;
 #[cfg(feature = "render")]
 mod progress;
+#[cfg(feature = "render")]
+mod vehicle;
 #[cfg(feature = "render")]
 mod video;
 
@@ -30,11 +41,17 @@ pub use args::{OptionError, RenderOutArgs, VideoArgs};
 pub use bench::{Phase, VideoBench, bench_video};
 pub use camera::CameraConfig;
 #[cfg(feature = "render")]
+pub use fleet::{FAULT_LABEL_RGBA, FleetBuilder, LABEL_RGBA, latest_fault, vehicle_label};
+#[cfg(feature = "render")]
+pub use fleet_camera::{FOLLOW_TAU_S, FleetCamera, SHRINK_TAU_S};
+#[cfg(feature = "render")]
+pub use fleet_run::{FleetRun, FleetVehicle};
+#[cfg(feature = "render")]
 pub use frame::FrameBuilder;
 pub use obstacle_track::ObstacleTrack;
 pub use output::partial_path;
 #[cfg(feature = "render")]
-pub use video::{LiveMessage, LiveSink, render_live, render_video};
+pub use video::{LiveMessage, LiveSink, render_fleet, render_live, render_video};
 
 /// One run to show.
 pub struct RunView<'a> {

@@ -161,6 +161,36 @@ pub fn render_video(views: &[RunView<'_>], opts: &VideoOptions, mp4: &Path) -> R
     })
 }
 
+/// Renders every vehicle of `run` in one view into `mp4` ([`super::FleetBuilder`]), up to the
+/// end of the longest log.
+pub fn render_fleet(run: &super::FleetRun, opts: &VideoOptions, mp4: &Path) -> Result<VideoReport, Error> {
+    let start = std::time::Instant::now();
+    let (width, height) = (opts.width & !1, opts.height & !1);
+    let mut renderer = open_renderer((width, height), opts, mp4)?;
+    let adapter = renderer.adapter_info();
+    let mut builder = super::FleetBuilder::new(&mut renderer, run, opts.camera)?;
+    let frames = builder.frame_count(opts.fps);
+    let frames = encode(opts, mp4, (width, height), Some(frames), |tx, spare| {
+        let mut panes = Panes {
+            renderer: &mut renderer,
+            composer: Composer::new(Grid { cols: 1, rows: 1 }, (width, height), 1, spare),
+            tx,
+            mp4,
+        };
+        for k in 0..frames {
+            if !panes.push(&builder.scene_at(k as f64 / f64::from(opts.fps)))? {
+                return Ok(()); // the encoder stopped: its error is reported
+            }
+        }
+        panes.drain()
+    })?;
+    Ok(VideoReport {
+        frames,
+        adapter,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
 /// The grid of `panes` runs in a frame of `opts`' size, and the size of each pane.
 pub(super) fn layout(panes: usize, opts: &VideoOptions) -> (Grid, (u32, u32)) {
     let grid = Grid::for_panes(panes, opts.width, opts.height);
