@@ -122,11 +122,33 @@ fn a_fleet_renders_every_vehicle_labelled_in_one_view_frame_by_frame() {
     let mut builder = FleetBuilder::new(&mut renderer, &run, CameraConfig::chase()).unwrap();
     let frames = builder.frame_count(FPS);
     assert_eq!(frames, (DURATION_S * f64::from(FPS)) as u64);
+    // `c` crashes after losing its rotor: its log is the shortest, and it is shown at its
+    // last pose after that.
+    let end = |v: &quadsim::replay::FleetVehicle| *v.log.column("t").unwrap().last().unwrap();
+    let c_end = end(&run.vehicles[2]);
+    assert!(
+        c_end < DURATION_S - 0.3 && end(&run.vehicles[0]) > DURATION_S - 0.01,
+        "{c_end}"
+    );
     let mut red_frames = 0;
     let mut labels_by_frame = Vec::new();
+    let mut last_target: Option<[f64; 3]> = None;
     for k in 0..frames {
         let t = k as f64 / f64::from(FPS);
         let scene = builder.scene_at(t);
+        // The view follows smoothly: the point looked at moves less than 1 m per frame.
+        if let Some(p) = last_target {
+            let d = (0..3).map(|i| (scene.camera.target_m[i] - p[i]).powi(2)).sum::<f64>();
+            assert!(d.sqrt() < 1.0, "frame {k}: the camera jumped {} m", d.sqrt());
+        }
+        last_target = Some(scene.camera.target_m);
+        let c_status = format!("c: {}", run.vehicles[2].status);
+        assert_eq!(
+            scene.overlay.contains(&c_status),
+            t >= c_end,
+            "frame {k}: {:?}",
+            scene.overlay
+        );
         let image = renderer.render(&scene).unwrap();
         let labels = renderer.last_labels().to_vec();
         if let Ok(d) = std::env::var("QUADSIM_FLEET_FRAMES") {
