@@ -152,4 +152,19 @@ mod tests {
         cam.camera(0.2, &[[0.0, 0.0, 1.0], [0.5, 0.0, 1.0]], &[0.0, 0.0], &spans);
         assert!(cam.distance_m < big && cam.distance_m > 0.9 * big);
     }
+
+    #[test]
+    fn top_down_and_fixed_look_at_the_centroid_and_a_set_distance_is_the_least() {
+        let config = CameraConfig {
+            kind: CameraKind::TopDown,
+            distance_m: Some(30.0),
+            ..CameraConfig::chase()
+        };
+        let mut cam = FleetCamera::new(config, 1.0);
+        let c = cam.camera(0.0, &[[0.0, 0.0, 1.0], [2.0, 2.0, 1.0]], &[0.0, 0.0], &[0.2, 0.2]);
+        assert_eq!((c.target_m, c.eye_m), ([1.0, 1.0, 1.0], [1.0, 1.0, 31.0]));
+        let mut fixed = FleetCamera::new(CameraConfig::fixed([-5.0, 0.0, 3.0]), 1.0);
+        let c = fixed.camera(0.0, &[[0.0, 0.0, 1.0], [2.0, 2.0, 1.0]], &[0.0, 0.0], &[0.2, 0.2]);
+        assert_eq!((c.target_m, c.eye_m), ([1.0, 1.0, 1.0], [-5.0, 0.0, 3.0]));
+    }
 }
