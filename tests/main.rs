@@ -13,6 +13,8 @@ mod environment;
 mod failures;
 mod faults;
 mod fleet;
+#[cfg(feature = "render")]
+mod fleet_video;
 mod ftc_envelope;
 mod hardening;
 mod metrics;
