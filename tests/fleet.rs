@@ -252,7 +252,9 @@ fn a_crippled_vehicle_strikes_its_neighbour_and_both_record_it() {
     assert!(cripple.simulated_s < a.time_s + 0.01);
 }
 
-/// A cf2x hovering coaxially one rotor diameter (2 x 0.0231348 m) below another.
+/// A cf2x hovering coaxially one rotor diameter (2 x 0.0231348 m) below another. The paper's
+/// fault-tolerant controller holds the lower one there: its observer takes the wake's push as
+/// an actuator fault (PID, without it, sags 0.6 m at once and climbs back over tens of seconds).
 const STACKED: &str = r#"
 name = "stacked"
 duration = 8.0
@@ -264,7 +266,7 @@ start_at_hover_speed = true
 [world.downwash]
 enabled = true
 [controller]
-kind = "pid"
+kind = "proposed"
 [[vehicles]]
 name = "upper"
 initial = { position_m = [0.0, 0.0, 1.0462696] }
@@ -306,6 +308,9 @@ fn with_downwash_a_vehicle_one_rotor_diameter_below_another_needs_the_models_ext
             .all(|r| r.status == Status::Completed)
     );
     let lower = &on.reports[1].recording;
+    // It does hover one rotor diameter below the upper one (to 5 mm) while it is measured.
+    let gap_m = tail_mean(&on.reports[0].recording, "z", 3.0) - tail_mean(lower, "z", 3.0);
+    assert!((gap_m - 0.0462696).abs() < 0.005, "gap {gap_m} m");
     let extra_n = tail_mean(lower, "U1", 3.0) - tail_mean(&alone.recording, "U1", 3.0);
     let model_n = -tail_mean(lower, "dw_fz", 3.0);
     let weight_n = 0.027 * 9.81;

@@ -268,3 +268,86 @@ fn a_fleet_folder_with_a_missing_vehicle_or_a_bad_scene_is_an_error_naming_the_f
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("vehicles[0].dir") && err.contains("../elsewhere"), "{err}");
 }
+
+/// The shipped formation (`formation_figure_eight`, cut at 16 s: `right` loses rotor 1 at 14 s
+/// and falls) flown and rendered by `quadsim run --render`, checked frame by frame: every
+/// vehicle in view and labelled, `right`'s label red from its fault on.
+#[test]
+fn the_formation_with_its_rotor_loss_renders_every_vehicle_labelled_frame_by_frame() {
+    if !adapter_available() {
+        return;
+    }
+    const FPS: u32 = 4;
+    const DURATION_S: f64 = 16.0;
+    let dir = temp_dir("formation_video").join("run");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_quadsim"))
+        .args([
+            "run",
+            "formation_figure_eight",
+            "--set",
+            "duration=16",
+            "--no-plots",
+            "--quiet",
+        ])
+        .args([
+            "--render",
+            "--width",
+            "320",
+            "--height",
+            "180",
+            "--fps",
+            "4",
+            "--png-frames",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    // Exit 3: a vehicle crashed (the one that lost its rotor), as the scenario says.
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    let world = SceneDescription::read(&dir.join("scene.json")).unwrap();
+    let run = FleetRun::read(&dir, world).unwrap();
+    let names: Vec<&str> = run.vehicles.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names, ["lead", "left", "right", "tail"]);
+    let mut renderer = Renderer::with_samples(W, H, false, 1).unwrap();
+    let mut builder = FleetBuilder::new(&mut renderer, &run, CameraConfig::chase()).unwrap();
+    let frames = builder.frame_count(FPS);
+    assert_eq!(frames, (DURATION_S * f64::from(FPS)) as u64);
+    let info = quadsim::video::probe_mp4(&dir.join("video.mp4")).unwrap();
+    assert_eq!((info.width, info.height, info.frames), (W, H, frames));
+    let mut red = 0;
+    for k in 0..frames {
+        let t = k as f64 / f64::from(FPS);
+        let scene = builder.scene_at(t);
+        let image = renderer.render(&scene).unwrap();
+        let labels = renderer.last_labels().to_vec();
+        let png = image::open(dir.join("frames").join(format!("frame_{k:05}.png")))
+            .unwrap()
+            .to_rgba8();
+        assert_eq!(labels.len(), 4, "frame {k}");
+        for (v, label) in run.vehicles.iter().zip(&labels) {
+            let at = renderer
+                .project(&scene.camera, position_at(&v.log, t))
+                .unwrap_or_else(|| panic!("frame {k}: {} behind the camera", v.name));
+            assert!(
+                (0.0..f64::from(W)).contains(&at[0]) && (0.0..f64::from(H)).contains(&at[1]),
+                "frame {k} (t = {t}): {} at {at:?}, outside the frame",
+                v.name
+            );
+            assert!(!label.clipped && label.rect.is_some(), "frame {k}: {label:?}");
+            let faulted = v.name == "right" && t > 14.0;
+            let (text, colour) = if faulted {
+                ("right: rotor 1 failure".to_string(), FAULT_LABEL_RGBA)
+            } else {
+                (v.name.clone(), LABEL_RGBA)
+            };
+            assert_eq!((&label.text, label.rgb), (&text, rgb(colour)), "frame {k}");
+            red += usize::from(faulted);
+            // The label is in the library's frame and in the CLI's, where the library put it.
+            assert!(label_ink(&image, label, label.rgb) >= 3, "frame {k}: {label:?}");
+            assert!(label_ink(&png, label, label.rgb) >= 3, "frame {k} (png): {label:?}");
+        }
+    }
+    // Frames at 14.25 to 15.75 s.
+    assert_eq!(red, 7);
+}

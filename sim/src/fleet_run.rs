@@ -244,21 +244,14 @@ fn joined_names(names: &[&str]) -> String {
 /// The run's `scene.json`: the shared world (the first vehicle's scene for the ground,
 /// obstacles and video) with the list of vehicles and their folders.
 fn write_world_scene(dir: &RunDir, first: &SceneDescription, sc: &Scenario, names: &[&str]) -> Result<(), Error> {
-    let path = dir.file("scene.json");
-    let mut value = serde_json::to_value(first).map_err(|e| SimError::Output {
-        path: path.clone(),
-        source: std::io::Error::other(e),
-    })?;
-    if let Some(obj) = value.as_object_mut() {
-        obj.insert("scenario".into(), sc.name.clone().into());
-        obj.insert(
-            "vehicles".into(),
-            names
-                .iter()
-                .map(|n| serde_json::json!({ "name": n, "dir": vehicle_dir(n) }))
-                .collect::<Vec<_>>()
-                .into(),
-        );
-    }
-    crate::summary::write_json(&path, &value)
+    let mut world = first.clone();
+    world.scenario = sc.name.clone();
+    world.vehicles = names
+        .iter()
+        .map(|n| crate::scene::SceneVehicle {
+            name: n.to_string(),
+            dir: vehicle_dir(n),
+        })
+        .collect();
+    world.write(&dir.file("scene.json"))
 }

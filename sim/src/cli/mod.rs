@@ -679,15 +679,16 @@ fn run_fleet_scenario(
     }
 }
 
-/// The video of a fleet run, from its folder.
-fn render_fleet(_done: &crate::fleet_run::FleetDone, _v: &VideoArgs) -> Result<(), Failure> {
-    Err(Failure::Input(
-        SimError::Output {
-            path: _done.dir.file("video.mp4"),
-            source: std::io::Error::other("--render of a run with [[vehicles]] is not built yet"),
-        }
-        .into(),
-    ))
+/// The video of a fleet run, from its folder (`video.mp4` in it).
+#[cfg(feature = "render")]
+fn render_fleet(done: &crate::fleet_run::FleetDone, v: &VideoArgs) -> Result<(), Failure> {
+    let world = crate::scene::SceneDescription::read(&done.dir.file("scene.json"))?;
+    render_fleet_dir(done.dir.path(), world, v, &done.dir.file("video.mp4"))
+}
+
+#[cfg(not(feature = "render"))]
+fn render_fleet(_: &crate::fleet_run::FleetDone, _: &VideoArgs) -> Result<(), Failure> {
+    Err(no_render())
 }
 
 #[cfg(feature = "render")]

@@ -103,7 +103,11 @@ fn every_key_of_every_shipped_scenario_is_documented() {
         for k in keys {
             // A vehicle's section has the keys of the top-level one (documented there once).
             let k = match k.strip_prefix("vehicles[].") {
-                Some(rest) if super::vehicles::PER_VEHICLE.iter().any(|s| rest.starts_with(&format!("{s}."))) => {
+                Some(rest)
+                    if super::vehicles::PER_VEHICLE
+                        .iter()
+                        .any(|s| rest.starts_with(&format!("{s}."))) =>
+                {
                     rest.to_string()
                 }
                 _ => k,
