@@ -6,7 +6,7 @@
 //! |---|---|
 //! | [`simulation`] | `quadsim.Simulation`: one world stepped from Python |
 //! | [`controller`] | `quadsim.Controller` (a registered controller) and Python callables as controllers |
-//! | [`mod@env`] | the Gymnasium environments' tasks, actions and batched worlds |
+//! | [`mod@env`] | the Gymnasium environments' tasks, actions and batched worlds; the PettingZoo env's fleet episodes |
 //! | [`observation`] | the observation dicts (the controller's view, the privileged truth) |
 //! | [`airframe`] | the airframe constants as a dict |
 //! | [`scenario_source`] | scenarios from files, built-in names or TOML text; overrides from Python |
@@ -58,6 +58,7 @@ fn _quadsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<simulation::Simulation>()?;
     m.add_class::<controller::Controller>()?;
     m.add_class::<env::batch::Worlds>()?;
+    m.add_class::<env::fleet::FleetEpisodes>()?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(controllers, m)?)?;
     m.add_function(wrap_pyfunction!(wrench::held_wrench, m)?)?;

@@ -116,12 +116,6 @@ def test_vector_env_results_do_not_depend_on_the_thread_count():
             assert np.array_equal(u, v)
 
 
-def test_pettingzoo_parallel_env_is_left_for_several_vehicles():
-    # Several vehicles in one world is its own issue; until it lands there is no multi-agent
-    # environment, and the package says so rather than offering independent worlds as agents.
-    assert not hasattr(quadsim.envs, "ParallelEnv")
-
-
 @pytest.mark.parametrize("env_id", ["quadsim/Hover-v0", "quadsim/FaultRecovery-v0"])
 def test_the_fast_plant_flies_the_same_episode_as_the_rigid_plant(env_id):
     # The contact-free plant is the rigid plant's force model without rapier: until something
