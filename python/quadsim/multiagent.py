@@ -20,7 +20,8 @@ Needs the ``multiagent`` extra (``pip install "quadsim[multiagent]"``: PettingZo
   the vehicle's contacts (with the ground, an obstacle or another vehicle) grew.
 - Tasks: ``"hover"`` (hold each vehicle's own reference; a formation follower flies its
   leader's, moved by its offset) and ``"fault_recovery"`` (the same through a fault drawn per
-  vehicle, replacing the vehicle's own faults). Each reset draws every vehicle's start (within
+  vehicle: a drawn rotor fault replaces the vehicle's own rotor faults, a sensor fault its
+  sensor faults). Each reset draws every vehicle's start (within
   ``offset_m`` of its reference at t = 0, roll and pitch within ``tilt_rad``, rotors at hover
   speed) and its sensor seed, as ``vehicles[i].initial.*`` / ``vehicles[i].seed`` overrides;
   the same seed gives the same episode bit for bit.

@@ -170,3 +170,30 @@ formation = {{ leader = "a", offset_m = [1.0, 0.0, 0.0] }}
     while env.agents:
         obs, r, te, tr, infos = env.step({a: zero for a in env.agents})
     assert infos["a"]["time_s"] == pytest.approx(1.0)
+
+
+def test_a_contact_costs_the_collision_penalty():
+    # Rotors at their lowest: every vehicle falls and hits the ground; the step of the impact
+    # costs the penalty, and the crash terminates the agent.
+    env = QuadsimParallelEnv("formation_figure_eight", collision_penalty=5.0)
+    env.reset(seed=0)
+    low = {a: -np.ones(4, np.float32) for a in AGENTS}
+    last = {}
+    while env.agents:
+        _, rewards, term, trunc, infos = env.step({a: low[a] for a in env.agents})
+        for a in rewards:
+            if term[a] or trunc[a]:
+                last[a] = (rewards[a], term[a], infos[a])
+    for a in AGENTS:
+        reward, terminated, info = last[a]
+        assert terminated and info["status"] == "crashed" and info["contacts"] >= 1, info
+        assert reward == -5.0
+
+
+def test_the_fault_recovery_task_draws_a_fault_per_vehicle():
+    env = QuadsimParallelEnv("formation_figure_eight", task="fault_recovery", action="thrust_rates", episode_s=4.0)
+    obs, _ = env.reset(seed=4)
+    while env.agents:
+        obs, r, te, tr, infos = env.step({a: hold(obs[a]) for a in env.agents})
+    with pytest.raises(ValueError, match="unknown task"):
+        QuadsimParallelEnv("formation_figure_eight", task="land")

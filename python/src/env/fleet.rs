@@ -49,6 +49,8 @@ pub struct FleetEpisode {
     setpoints: Vec<[f64; 3]>,
     /// Action length of each vehicle.
     act_lens: Vec<usize>,
+    /// Rotors of each vehicle (a drawn rotor fault hits one of them).
+    rotors: Vec<usize>,
     collision_penalty: f64,
     cell: FleetCell,
     airframes: AirframeCache,
@@ -116,17 +118,18 @@ impl FleetEpisode {
         let (views, built) = build(&sc, &mut airframes)?;
         let names: Vec<String> = sc.vehicles.iter().map(|v| v.name.clone()).collect();
         let mut probe = fleet_cell(views, built)?;
-        let (setpoints, act_lens) = probe.with_dependent_mut(|_, fleet| {
+        let (setpoints, rotors) = probe.with_dependent_mut(|_, fleet| {
             let mut setpoints = Vec::with_capacity(fleet.len());
-            let mut act_lens = Vec::with_capacity(fleet.len());
+            let mut rotors = Vec::with_capacity(fleet.len());
             for i in 0..fleet.len() {
-                act_lens.push(kind.len(fleet.vehicle(i).airframe().rotor_count()));
+                rotors.push(fleet.vehicle(i).airframe().rotor_count());
                 let here = fleet.vehicle(i).state().position_m;
                 let p = fleet.observe(i).map_or(here, |input| input.reference.position_m);
                 setpoints.push(p);
             }
-            (setpoints, act_lens)
+            (setpoints, rotors)
         });
+        let act_lens = rotors.iter().map(|r| kind.len(*r)).collect();
         let n = names.len();
         let obs_len = OBS_LEN + PEER_LEN * (n - 1);
         let mut e = Self {
@@ -137,6 +140,7 @@ impl FleetEpisode {
             names,
             setpoints,
             act_lens,
+            rotors,
             collision_penalty,
             cell: probe,
             airframes,
@@ -155,9 +159,10 @@ impl FleetEpisode {
     /// shared ones (plant, duration) once.
     fn draw(&mut self) -> Vec<Override> {
         let mut all = self.base.clone();
-        for (i, p) in self.setpoints.iter().enumerate() {
+        for (i, (p, rotors)) in self.setpoints.iter().zip(&self.rotors).enumerate() {
             let mut t = self.task.clone();
             t.setpoint_m = *p;
+            t.rotors = *rotors;
             for o in t.episode(&mut self.rng) {
                 if PER_VEHICLE_KEYS.contains(&o.key[0].as_str()) {
                     let mut key = vec![format!("vehicles[{i}]")];
@@ -428,9 +433,9 @@ impl FleetEpisodes {
                 box_m,
                 episode_s,
                 onset_s,
+                // Both per vehicle (its reference at t = 0, its airframe's rotors).
                 setpoint_m: [0.0; 3],
-                // Rotor faults are drawn on rotors 1 to 4 (every airframe of a fleet has them).
-                rotors: 4,
+                rotors: 0,
             };
             let episode = FleetEpisode::new(source, base, t, action_kind, collision_penalty, seed)
                 .map_err(PyValueError::new_err)?;
