@@ -185,9 +185,9 @@ impl Wakes {
     fn apply(&mut self, world: &RigidWorld, sims: &mut [Simulation<'_>], retired: &[bool]) {
         let n = sims.len();
         self.poses.clear();
-        for i in 0..n {
+        for (i, retired) in retired.iter().enumerate().take(n) {
             world.force_model(i).rotor_disks_body(&mut self.body);
-            if retired[i] {
+            if *retired {
                 for d in &mut self.body {
                     d.thrust_n = 0.0;
                 }
