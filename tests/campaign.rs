@@ -775,6 +775,16 @@ fn every_shipped_campaign_and_scenario_file_loads() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
             let (sc, _) = quadsim::scenario::load(p.to_str().unwrap(), &[]).unwrap_or_else(|e| panic!("{e}"));
+            if !sc.vehicles.is_empty() {
+                // Several vehicles: the world and each vehicle's controller.
+                let views = sc.vehicle_views().unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                let built = quadsim::runner::build_fleet(&sc, &views, &mut quadsim::runner::AirframeCache::new())
+                    .unwrap_or_else(|e| panic!("{e}"));
+                for (view, info) in views.iter().zip(&built.infos) {
+                    quadsim::runner::build_controller_for(view, info, &registry).unwrap_or_else(|e| panic!("{e}"));
+                }
+                continue;
+            }
             let built = quadsim::runner::build_plant(&sc).unwrap_or_else(|e| panic!("{e}"));
             quadsim::runner::build_controller_for(&sc, &built.info, &registry).unwrap_or_else(|e| panic!("{e}"));
         }

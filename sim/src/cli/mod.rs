@@ -612,8 +612,8 @@ fn run_fleet_scenario(
     render: Option<&VideoArgs>,
 ) -> Result<(), Failure> {
     let sc = job.scenario;
-    if let Some(urdf) = sc.vehicles.iter().find_map(|v| v.airframe.as_deref()) {
-        airframe_warnings(urdf);
+    if let Ok(views) = sc.vehicle_views() {
+        fleet_airframe_warnings(&views);
     }
     let done = crate::fleet_run::run_fleet_job(session, job)?;
     if !no_plots && done.reports.iter().all(|r| !r.recording.is_empty()) {
@@ -897,6 +897,9 @@ fn compare_runs(
 
 fn check(session: &Session<'_>, name: &str, set: &[String], print: bool) -> Result<(), Failure> {
     let (sc, path) = scenario::load(name, &overrides(set)?).map_err(SimError::from)?;
+    if !sc.vehicles.is_empty() {
+        return check_fleet(session, &sc, &path, print);
+    }
     let (built, ctrl) = session.build(&sc)?;
     if print {
         out!("{}", session::resolved_toml(&sc)?);
@@ -918,6 +921,67 @@ fn check(session: &Session<'_>, name: &str, set: &[String], print: bool) -> Resu
         eprintln!("{}: warning: {w}", path.display());
     }
     Ok(())
+}
+
+/// `quadsim check` of a scenario with `[[vehicles]]`: the world and every vehicle's controller
+/// built as `run` builds them, then a line, the airframe notes and the envelope warnings per
+/// vehicle.
+fn check_fleet(
+    session: &Session<'_>,
+    sc: &scenario::Scenario,
+    path: &std::path::Path,
+    print: bool,
+) -> Result<(), Failure> {
+    let views = sc.vehicle_views().map_err(|crate::check::Invalid { key, reason }| {
+        SimError::from(crate::ScenarioError::Key {
+            path: sc.source.clone(),
+            key,
+            reason,
+        })
+    })?;
+    let built = runner::build_fleet(sc, &views, &mut runner::AirframeCache::new())?;
+    let mut controllers = Vec::with_capacity(views.len());
+    for (view, info) in views.iter().zip(&built.infos) {
+        controllers.push(runner::build_controller_for(view, info, session.registry)?);
+    }
+    if print {
+        out!("{}", session::resolved_toml(sc)?);
+    }
+    eprintln!(
+        "{}: ok ({}, {} s, {} vehicles in one rigid world{})",
+        path.display(),
+        sc.name,
+        sc.duration,
+        views.len(),
+        if sc.world.downwash.enabled { ", downwash on" } else { "" }
+    );
+    fleet_airframe_warnings(&views);
+    for ((view, v), (c, info)) in views.iter().zip(&sc.vehicles).zip(controllers.iter().zip(&built.infos)) {
+        eprintln!(
+            "{}: vehicle {:?}: controller {}, airframe {}",
+            path.display(),
+            v.name,
+            c.name(),
+            view.airframe
+                .as_deref()
+                .map_or_else(|| "none".into(), |a| a.display().to_string())
+        );
+        for w in crate::envelope::warnings(view, info) {
+            eprintln!("{}: vehicle {:?}: warning: {w}", path.display(), v.name);
+        }
+    }
+    Ok(())
+}
+
+/// The notes of every airframe file a fleet's vehicles fly, each file once.
+fn fleet_airframe_warnings(views: &[scenario::Scenario]) {
+    let mut seen: Vec<&std::path::Path> = Vec::new();
+    for urdf in views.iter().filter_map(flown_urdf) {
+        if !seen.contains(&urdf) {
+            seen.push(urdf);
+            airframe_warnings(urdf);
+        }
+    }
 }
 
 /// The airframe file a rigid or fast plant flies (the paper plant's `airframe` only draws).

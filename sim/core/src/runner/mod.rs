@@ -248,7 +248,7 @@ pub fn build_plant_cached(scenario: &Scenario, cache: &mut AirframeCache) -> Res
             path: scenario.source.clone(),
             key: "vehicles".into(),
             reason: format!(
-                "this scenario has {} vehicles; this command flies one vehicle (fly several with                  `quadsim run`, or `quadsim::fleet_run` / `runner::build_fleet` from code)",
+                "this scenario has {} vehicles; this command flies one vehicle (fly several with `quadsim run`, or `quadsim::fleet_run` / `runner::build_fleet` from code)",
                 scenario.vehicles.len()
             ),
         }));
