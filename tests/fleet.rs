@@ -331,3 +331,65 @@ fn with_downwash_a_vehicle_one_rotor_diameter_below_another_needs_the_models_ext
     assert_eq!(off_u1, alone.recording.column("U1").unwrap());
     assert!(off.reports[1].recording.column("dw_fz").is_none());
 }
+
+#[test]
+fn compare_flies_the_fleet_once_per_controller_and_ranks_by_vehicles_completed_then_rmse() {
+    let tmp = temp_dir("fleet_compare");
+    let set: Vec<Override> = vec!["duration=16".parse().unwrap()];
+    let controllers: Vec<quadsim::compare::ControllerSpec> = ["pid", "geometric"]
+        .iter()
+        .map(|c| quadsim::compare::ControllerSpec::parse(c).unwrap())
+        .collect();
+    let opts = quadsim::compare::CompareOptions {
+        scenario: "formation_figure_eight",
+        overrides: &set,
+        controllers: &controllers,
+        out: &tmp,
+        band_m: None,
+    };
+    let c = quadsim::compare::fleet::compare_fleet(&session(), &opts).expect("compares");
+    assert_eq!(c.entries.len(), 2);
+    for e in &c.entries {
+        // Each controller flew every vehicle (none names its own); `right` loses its rotor.
+        assert_eq!(e.vehicles.len(), 4);
+        assert!(e.vehicles.iter().all(|v| v.controller == e.controller));
+        assert_eq!(e.completed, 3, "{}", e.controller);
+        assert_eq!(e.vehicles[2].status, Status::Crashed);
+        let mean = e
+            .vehicles
+            .iter()
+            .filter(|v| v.status == Status::Completed)
+            .map(|v| v.rmse_position_m)
+            .sum::<f64>()
+            / 3.0;
+        assert!((e.mean_rmse_position_m - mean).abs() < 1e-12);
+        assert!(e.dir.join("vehicles/right/log.csv").is_file());
+    }
+    assert!(c.entries[0].mean_rmse_position_m <= c.entries[1].mean_rmse_position_m);
+    assert_eq!((c.entries[0].rank, c.entries[1].rank), (1, 2));
+    let md = std::fs::read_to_string(tmp.join("compare.md")).unwrap();
+    assert!(md.contains("| 1 | ") && md.contains("right"));
+    // Nothing to compare when every vehicle names its own controller.
+    let tmp2 = temp_dir("fleet_compare_pinned");
+    let text = FAR_APART.replace(
+        "[[vehicles]]\nname = \"a\"",
+        "[[vehicles]]\nname = \"a\"\ncontroller = { kind = \"pid\" }",
+    );
+    let file = tmp2.join("pinned.toml");
+    std::fs::write(
+        &file,
+        text.replace("../../urdf/", &format!("{}/urdf/", root().display())),
+    )
+    .unwrap();
+    let opts = quadsim::compare::CompareOptions {
+        scenario: file.to_str().unwrap(),
+        overrides: &[],
+        controllers: &controllers,
+        out: &tmp2.join("out"),
+        band_m: None,
+    };
+    let e = quadsim::compare::fleet::compare_fleet(&session(), &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("vehicles") && e.contains("own controller"), "{e}");
+}

@@ -848,6 +848,29 @@ fn run_compare(
         None => run_folder(&sc, None)?.with_file_name(format!("compare_{}", sc.name)),
     };
     install_signal_handler();
+    if !sc.vehicles.is_empty() {
+        if render.is_some() {
+            return Err(Failure::Input(anyhow::anyhow!(
+                "{name}: --render of a comparison of several vehicles is not built; render each run folder with `quadsim render`"
+            )));
+        }
+        let c = crate::compare::fleet::compare_fleet(
+            session,
+            &crate::compare::CompareOptions {
+                scenario: name,
+                overrides: &overrides,
+                controllers,
+                out: &out,
+                band_m,
+            },
+        )?;
+        outln!("{}", crate::compare::fleet::markdown(&c));
+        outln!("wrote {}/compare.md, compare.json", out.display());
+        if INTERRUPTED.load(Ordering::Relaxed) {
+            return Err(Failure::Interrupted("interrupted".into()));
+        }
+        return Ok(());
+    }
     let flown = crate::compare::compare(
         session,
         &crate::compare::CompareOptions {

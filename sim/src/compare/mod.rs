@@ -6,6 +6,7 @@
 //! name or an external program with its label ([`ControllerSpec`]); a plain `external` is
 //! labelled by its child's `ready.name`. [`compare_runs`] ranks run folders flown before.
 
+pub mod fleet;
 mod runs;
 mod score;
 pub mod spec;
