@@ -950,3 +950,92 @@ fn record_metric_names(out: &Path) -> Vec<&'static str> {
         .map(|m| &*m.as_str().unwrap().to_string().leak())
         .collect()
 }
+
+/// A campaign over a scenario with several vehicles: each run flies the whole fleet; its status
+/// is the fleet's (completed only when every vehicle completed) and each metric its worst
+/// vehicle's (the largest RMSE, the shortest time flown).
+#[test]
+fn a_campaign_over_a_fleet_keeps_the_fleets_status_and_its_worst_vehicle() {
+    let dir = temp_dir("campaign_fleet");
+    let file = write(
+        &dir,
+        "fleet.toml",
+        r#"
+seed = 1
+scenario = "formation_figure_eight"
+set = ["duration=10", "metrics.window_s=[4.0, 10.0]"]
+controllers = ["pid"]
+metrics = ["rmse_position_m", "flown_s"]
+[[axes]]
+key = "vehicles[2].faults.rotor[0].start_s"
+grid = [6.0, 30.0]
+"#,
+    );
+    let out = dir.join("out");
+    let o = fly_campaign(&file, &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = csv_rows(&out.join("results.csv"));
+    assert_eq!(rows.len(), 3, "{rows:?}");
+    let col = |name: &str| rows[0].iter().position(|c| c == name).unwrap();
+    let (start, status, flown, rmse) = (
+        col("vehicles[2].faults.rotor[0].start_s"),
+        col("status"),
+        col("flown_s"),
+        col("rmse_position_m"),
+    );
+    let row = |v: &str| {
+        rows[1..]
+            .iter()
+            .find(|r| r[start].parse::<f64>().unwrap() == v.parse::<f64>().unwrap())
+            .unwrap()
+    };
+    // The same fleet flown by itself, with the fault at `start_s`.
+    let fleet = |start_s: &str, folder: &str| {
+        let set: Vec<quadsim::scenario::Override> = [
+            "duration=10".to_string(),
+            "metrics.window_s=[4.0, 10.0]".to_string(),
+            format!("vehicles[2].faults.rotor[0].start_s={start_s}"),
+        ]
+        .iter()
+        .map(|s| s.parse().unwrap())
+        .collect();
+        let sc = quadsim::scenario::load("formation_figure_eight", &set).unwrap().0;
+        let job = quadsim::session::Job {
+            scenario: &sc,
+            source: "test",
+            overrides: &[],
+            dir: &dir.join(folder),
+            record: false,
+        };
+        quadsim::fleet_run::run_fleet_job(&crate::common::session(), &job).unwrap()
+    };
+    // The rotor lost at 6 s: `right` tumbles and its run ends early (a crash, or a divergence
+    // once it spins past the rate bound), so the fleet did not complete and its shortest
+    // flight is `right`'s.
+    let lost = row("6.0");
+    let alone = fleet("6.0", "lost");
+    assert_eq!(lost[status], alone.status.as_str());
+    assert_ne!(lost[status], "completed");
+    let shortest = alone
+        .reports
+        .iter()
+        .map(|r| r.simulated_s)
+        .fold(f64::INFINITY, f64::min);
+    assert!(shortest < 10.0 && shortest > 6.0);
+    assert_eq!(lost[flown].parse::<f64>().unwrap(), shortest);
+    // No fault within the run: every vehicle completed; the RMSE is the worst vehicle's.
+    let calm = row("30.0");
+    assert_eq!(calm[status], "completed");
+    assert_eq!(calm[flown].parse::<f64>().unwrap(), 10.0);
+    let done = fleet("30.0", "calm");
+    let worst = done
+        .reports
+        .iter()
+        .map(|r| (r.metrics.rmse.x.powi(2) + r.metrics.rmse.y.powi(2) + r.metrics.rmse.z.powi(2)).sqrt())
+        .fold(0.0, f64::max);
+    let kept: f64 = calm[rmse].parse().unwrap();
+    assert!(
+        (kept - worst).abs() <= 1e-9 * worst,
+        "campaign {kept}, worst vehicle {worst}"
+    );
+}

@@ -72,6 +72,12 @@ struct FleetSummary<'a> {
 
 /// The worst of the vehicles' statuses (`completed` only when all completed).
 pub fn fleet_status(reports: &[RunReport]) -> Status {
+    worst_status(reports.iter().map(|r| r.status))
+}
+
+/// The worst of `statuses`: error > running > interrupted > diverged > crashed > completed
+/// (`completed` for none).
+pub fn worst_status(statuses: impl Iterator<Item = Status>) -> Status {
     let rank = |s: Status| match s {
         Status::Completed => 0,
         Status::Crashed => 1,
@@ -80,11 +86,7 @@ pub fn fleet_status(reports: &[RunReport]) -> Status {
         Status::Running => 4,
         Status::Error => 5,
     };
-    reports
-        .iter()
-        .map(|r| r.status)
-        .max_by_key(|s| rank(*s))
-        .unwrap_or(Status::Completed)
+    statuses.max_by_key(|s| rank(*s)).unwrap_or(Status::Completed)
 }
 
 /// A vehicle's folder, relative to the run folder.

@@ -1,6 +1,7 @@
 //! The one call into the simulator per campaign run: scenario from the base text and the run's
 //! overrides, controller, then `runner::run_on` with no log, no recording and no progress (the
-//! campaign keeps the metrics only). When a kept metric needs the time series (recovery after
+//! campaign keeps the metrics only); a scenario with `[[vehicles]]` flies its whole fleet
+//! (`runner::run_fleet`) and keeps its worst vehicle ([`results::record_fleet`]). When a kept metric needs the time series (recovery after
 //! each fault, control effort: see [`results::Measured`]), a sink keeps the few columns they
 //! read ([`Rows`]) until the run is measured. Kept in one place: the run loop and the controller
 //! registry are being reworked, and only this file needs to follow.
@@ -32,6 +33,58 @@ pub fn from_registry(
     move |sc, info| Ok(runner::build_controller_for(sc, info, registry)?)
 }
 
+/// Builds what `sc` flies and its controllers (every vehicle's, for a scenario with
+/// `[[vehicles]]`): the check a campaign makes of its base scenario, controllers and axis values
+/// before anything flies.
+pub fn check_builds(sc: &Scenario, registry: &Registry) -> Result<(), SimError> {
+    if sc.vehicles.is_empty() {
+        let built = runner::build_plant(sc)?;
+        runner::build_controller_for(sc, &built.info, registry)?;
+        return Ok(());
+    }
+    let views = sc.vehicle_views().map_err(|crate::check::Invalid { key, reason }| {
+        SimError::Scenario(crate::ScenarioError::Key {
+            path: sc.source.clone(),
+            key,
+            reason,
+        })
+    })?;
+    let built = runner::build_fleet(sc, &views, &mut runner::AirframeCache::new())?;
+    for (view, info) in views.iter().zip(&built.infos) {
+        runner::build_controller_for(view, info, registry)?;
+    }
+    Ok(())
+}
+
+/// What a campaign run flew: one vehicle (its scenario, report and kept rows), or a fleet (each
+/// vehicle's view and report, its recording kept when a metric needs rows).
+enum Flown {
+    One(Box<(Scenario, runner::RunReport, Recording)>),
+    Fleet(Vec<Scenario>, Vec<runner::RunReport>),
+}
+
+/// Flies the fleet of `sc`: each vehicle's controller from `factory`, no log.
+fn fly_fleet(
+    sc: &Scenario,
+    factory: &ControllerFactory<'_>,
+    record: bool,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<Flown, String> {
+    let views = sc.vehicle_views().map_err(|e| e.to_string())?;
+    let built = runner::build_fleet(sc, &views, &mut runner::AirframeCache::new()).map_err(|e| e.to_string())?;
+    let mut controllers = Vec::with_capacity(views.len());
+    for (view, info) in views.iter().zip(&built.infos) {
+        controllers.push(factory(view, info).map_err(|e| e.to_string())?);
+    }
+    let opts = RunOptions {
+        csv: None,
+        record,
+        cancel,
+    };
+    let reports = runner::run_fleet(&views, built, &mut controllers, &[], opts).map_err(|e| e.to_string())?;
+    Ok(Flown::Fleet(views, reports))
+}
+
 /// Flies run `spec` and returns its result. Never fails: a scenario or controller that cannot be
 /// built, a run that ends in `error` and a panic anywhere in the run are all recorded.
 /// `cancel` ends the run early (status `interrupted`).
@@ -45,6 +98,10 @@ pub fn fly(
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<_, String> {
         let base = &plan.campaign.base;
         let sc = scenario::load_str(&base.text, &base.path, &plan.overrides(spec)).map_err(|e| e.to_string())?;
+        let needs_rows = plan.campaign.metrics.iter().any(|m| results::needs_rows(m));
+        if !sc.vehicles.is_empty() {
+            return fly_fleet(&sc, factory, needs_rows, cancel);
+        }
         let built = runner::build_plant(&sc).map_err(|e| e.to_string())?;
         let mut ctrl = factory(&sc, &built.info).map_err(|e| e.to_string())?;
         let opts = RunOptions {
@@ -53,18 +110,29 @@ pub fn fly(
             cancel,
         };
         let mut rows = Rows::default();
-        let report = if plan.campaign.metrics.iter().any(|m| results::needs_rows(m)) {
+        let report = if needs_rows {
             runner::run_on(&sc, built, ctrl.as_mut(), opts, &mut [&mut rows])
         } else {
             runner::run_on(&sc, built, ctrl.as_mut(), opts, &mut [])
         }
         .map_err(|e| e.to_string())?;
-        Ok((sc, report, rows.recording))
+        Ok(Flown::One(Box::new((sc, report, rows.recording))))
     }));
     let outcome = outcome.unwrap_or_else(|p| Err(format!("panicked: {}", runner::panic_message(&p))));
     let wall_s = start.elapsed().as_secs_f64();
     match &outcome {
-        Ok((sc, report, rows)) => results::record(plan, spec, Ok(&results::Measured::new(sc, report, rows)), wall_s),
+        Ok(Flown::One(one)) => {
+            let (sc, report, rows) = &**one;
+            results::record(plan, spec, Ok(&results::Measured::new(sc, report, rows)), wall_s)
+        }
+        Ok(Flown::Fleet(views, reports)) => {
+            let measured: Vec<results::Measured<'_>> = views
+                .iter()
+                .zip(reports)
+                .map(|(view, r)| results::Measured::new(view, r, &r.recording))
+                .collect();
+            results::record_fleet(plan, spec, &measured, wall_s)
+        }
         Err(why) => results::record(plan, spec, Err(why.clone()), wall_s),
     }
 }

@@ -283,7 +283,7 @@ pub fn file_name(id: u64) -> String {
 /// that ended early (a crash before the metric window, say) keeps its status, the metric null.
 pub fn record(plan: &Plan, spec: &RunSpec, outcome: Result<&Measured<'_>, String>, wall_s: f64) -> RunResult {
     let c = &plan.campaign;
-    let (mut status, mut reason, metrics) = match outcome {
+    let (status, reason, metrics) = match outcome {
         Ok(m) => (
             status_name(m.report.status).to_string(),
             m.report.reason.clone(),
@@ -294,6 +294,59 @@ pub fn record(plan: &Plan, spec: &RunSpec, outcome: Result<&Measured<'_>, String
         ),
         Err(why) => ("error".to_string(), Some(why), vec![None; c.metrics.len()]),
     };
+    finish(plan, spec, status, reason, metrics, wall_s)
+}
+
+/// The metrics where more is better (a fleet run keeps its vehicles' least of them).
+const MORE_IS_BETTER: [&str; 3] = ["recovered", "flown_s", "time_to_crash_s"];
+
+/// The result of a run of several vehicles (`[[vehicles]]`), from each vehicle's measure: its
+/// status the fleet's (completed only when every vehicle completed, else the worst vehicle's),
+/// and every metric its worst vehicle's (the largest error, effort, contacts, impact or
+/// recovery time; the smallest `recovered`, `flown_s` and `time_to_crash_s`), over the vehicles
+/// where the metric is defined.
+pub fn record_fleet(plan: &Plan, spec: &RunSpec, vehicles: &[Measured<'_>], wall_s: f64) -> RunResult {
+    let c = &plan.campaign;
+    let status = crate::fleet_run::worst_status(vehicles.iter().map(|m| m.report.status));
+    let reasons: Vec<String> = vehicles
+        .iter()
+        .filter(|m| m.report.status != Status::Completed)
+        .map(|m| {
+            format!(
+                "{}: {}: {}",
+                m.report.scenario,
+                m.report.status.as_str(),
+                m.report.reason.as_deref().unwrap_or("")
+            )
+        })
+        .collect();
+    let metrics = c
+        .metrics
+        .iter()
+        .map(|name| {
+            let m = metric(name)?;
+            let values = vehicles.iter().filter_map(|v| m.of(v));
+            if MORE_IS_BETTER.contains(&name.as_str()) {
+                values.reduce(f64::min)
+            } else {
+                values.reduce(f64::max)
+            }
+        })
+        .collect();
+    let reason = (!reasons.is_empty()).then(|| reasons.join("; "));
+    finish(plan, spec, status_name(status).to_string(), reason, metrics, wall_s)
+}
+
+/// The result record: a non-finite metric turns a completed run into an `error`.
+fn finish(
+    plan: &Plan,
+    spec: &RunSpec,
+    mut status: String,
+    mut reason: Option<String>,
+    metrics: Vec<Option<f64>>,
+    wall_s: f64,
+) -> RunResult {
+    let c = &plan.campaign;
     if let Some((name, v)) = c
         .metrics
         .iter()

@@ -338,8 +338,7 @@ pub fn load_str(text: &str, path: &Path, registry: &Registry) -> Result<Campaign
         };
         let sc = probe(&[o]).map_err(|e| key_error(format!("controllers[{i}]"), e.to_string()))?;
         // The controller must exist and accept its parameters on the base scenario's airframe.
-        crate::runner::build_plant(&sc)
-            .and_then(|built| crate::runner::build_controller_for(&sc, &built.info, registry))
+        super::flight::check_builds(&sc, registry)
             .map_err(|e| key_error(format!("controllers[{i}]"), e.to_string()))?;
         if spec.controllers[..i].contains(c) {
             return Err(key_error(format!("controllers[{i}]"), format!("`{c}` is listed twice")));
@@ -362,7 +361,7 @@ pub fn load_str(text: &str, path: &Path, registry: &Registry) -> Result<Campaign
                 e => bad_value(e.to_string()),
             })?;
             // What only the airframe can tell (a rotor it does not have, an airframe file).
-            crate::runner::build_plant(&sc).map_err(|e| bad_value(e.to_string()))?;
+            super::flight::check_builds(&sc, registry).map_err(|e| bad_value(e.to_string()))?;
         }
         if axes.iter().any(|b: &Axis| b.key == axis.key) {
             return Err(key_error(
