@@ -393,3 +393,33 @@ fn compare_flies_the_fleet_once_per_controller_and_ranks_by_vehicles_completed_t
         .to_string();
     assert!(e.contains("vehicles") && e.contains("own controller"), "{e}");
 }
+
+#[test]
+fn every_project_airframe_hovers_in_one_world_without_a_top_level_airframe() {
+    let tmp = temp_dir("fleet_airframes");
+    let airframes = ["aqb_quad", "cf2x", "hex", "paper_quad", "racer", "x_quad"];
+    let mut text = "name = \"airframes\"\nduration = 6.0\n[plant]\nkind = \"rigid\"\n[plant.rigid]\n\
+                    start_at_hover_speed = true\n[controller]\nkind = \"pid\"\n"
+        .to_string();
+    for (i, a) in airframes.iter().enumerate() {
+        let x = 3.0 * i as f64;
+        text.push_str(&format!(
+            "[[vehicles]]\nname = \"{a}\"\nairframe = \"../../urdf/{a}.urdf\"\ninitial = {{ position_m = [{x}, 0.0, 1.5] }}\n\
+             reference.initial = {{ position_m = [{x}, 0.0, 1.5], yaw_rad = 0.0 }}\n"
+        ));
+    }
+    let done = fly(&from_text(&text, &[]), &tmp.join("f"));
+    for (r, a) in done.reports.iter().zip(airframes) {
+        // Started at hover speed at the reference: each holds it (its own gains, its own
+        // airframe) to a millimetre.
+        assert_eq!(r.status, Status::Completed, "{a}: {:?}", r.reason);
+        let e = &r.metrics.rmse;
+        assert!(e.x.hypot(e.y).hypot(e.z) < 1e-3, "{a}: {e:?}");
+    }
+    // A vehicle with no airframe of its own and none at the top level is named.
+    let bare = text.replacen("airframe = \"../../urdf/aqb_quad.urdf\"\n", "", 1);
+    let err = quadsim::scenario::load_str(&bare, &root().join("assets/scenarios/probe.toml"), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("airframe") && err.contains("aqb_quad"), "{err}");
+}

@@ -55,7 +55,8 @@ fn run_length(s: &Scenario) -> Checked {
 }
 
 fn rigid_plant(s: &Scenario) -> Checked {
-    if s.airframe.is_none() {
+    // With `[[vehicles]]` each vehicle's view checks the airframe it flies (its own or this one).
+    if s.airframe.is_none() && s.vehicles.is_empty() {
         let kind = if s.plant.kind == PlantKind::Fast {
             "fast"
         } else {
