@@ -17,6 +17,8 @@ mod fleet;
 mod fleet_video;
 mod ftc_envelope;
 mod hardening;
+#[cfg(feature = "mcap")]
+mod mcap;
 mod metrics;
 mod paper;
 mod plant_physics;

@@ -19,7 +19,7 @@ use serde::Serialize;
 
 use crate::error::{Error, SimError};
 use crate::output::RunDir;
-use crate::runner::{self, RunOptions, RunReport, Status};
+use crate::runner::{self, RowSink, RunOptions, RunReport, Status};
 use crate::scenario::Scenario;
 use crate::scene::SceneDescription;
 use crate::session::{Job, Session, resolved_toml};
@@ -105,6 +105,7 @@ fn scenario_error(sc: &Scenario, e: quadsim_core::check::Invalid) -> Error {
 /// Flies the fleet of `job.scenario` (which has `[[vehicles]]`) into `job.dir`.
 pub fn run_fleet_job(session: &Session<'_>, job: &Job<'_>) -> Result<FleetDone, Error> {
     let sc = job.scenario;
+    crate::run_log::check_formats(sc)?;
     let views = sc.vehicle_views().map_err(|e| scenario_error(sc, e))?;
     let mut cache = runner::AirframeCache::new();
     let built = runner::build_fleet(sc, &views, &mut cache)?;
@@ -162,7 +163,8 @@ pub fn run_fleet_job(session: &Session<'_>, job: &Job<'_>) -> Result<FleetDone, 
         crate::output::write_atomic(&vdir.join("scenario.toml"), resolved_views[i].as_bytes())?;
         Summary::running(&view.name, controller_names[i], "rigid", view.seed).write(&vdir.join("summary.json"))?;
         scenes[i].write(&vdir.join("scene.json"))?;
-        csv.push((sc.log.mode != crate::scenario::LogMode::Summary).then(|| vdir.join("log.csv")));
+        let logging = sc.log.mode != crate::scenario::LogMode::Summary;
+        csv.push((logging && sc.log.format.has(crate::scenario::LogFormat::Csv)).then(|| vdir.join("log.csv")));
     }
 
     let opts = RunOptions {
@@ -170,7 +172,18 @@ pub fn run_fleet_job(session: &Session<'_>, job: &Job<'_>) -> Result<FleetDone, 
         record: job.record,
         cancel: session.cancel,
     };
-    let mut reports = runner::run_fleet(&views, built, &mut controllers, &csv, opts)?;
+    let vehicle_scenes: Vec<(Option<&str>, &SceneDescription)> = names.iter().map(|n| Some(*n)).zip(&scenes).collect();
+    let extra_logs = crate::run_log::ExtraLogs::open(sc, &dir, &scenes[0], &vehicle_scenes)?;
+    let mut extra_sinks: Vec<Vec<Box<dyn RowSink>>> = (0..views.len()).map(|i| extra_logs.sinks(i)).collect();
+    let mut extra: Vec<Vec<&mut dyn RowSink>> = extra_sinks
+        .iter_mut()
+        .map(|v| v.iter_mut().map(|b| b.as_mut() as &mut dyn RowSink).collect())
+        .collect();
+    let reports = runner::run_fleet_with(&views, built, &mut controllers, &csv, opts, &mut extra);
+    drop(extra);
+    drop(extra_sinks);
+    let mut reports = reports?;
+    extra_logs.finish()?;
     if let Some(name) = session
         .cancel_signal
         .and_then(|s| crate::session::signal_name(s.load(std::sync::atomic::Ordering::SeqCst)))

@@ -21,6 +21,8 @@
 //! | [`cli`] | the command line (`quadsim::cli::main_with(registry)` for downstream binaries) |
 //! | [`output`] | safe output folders: plain names, atomic files, no writes through symlinks |
 //! | [`summary`] | `summary.json`, with provenance |
+//! | [`run_log`] | the log files beside the CSV (`log.format`), and reading back whichever a run folder has |
+//! | `mcap_log` | `log.mcap` for Foxglove and PlotJuggler: typed messages, transforms, the 3D scene (feature `mcap`) |
 //! | [`scene`] | `scene.json`: the static scene of a run, for re-rendering |
 //! | [`compare`] | `quadsim compare`: one scenario flown by several controllers, ranked |
 //! | [`recovery`] | recovery after a fault, one definition for `metrics.md`, `compare` and campaigns |
@@ -63,11 +65,14 @@ pub mod fault_scaling;
 pub mod flagship;
 pub mod fleet_run;
 pub mod gains;
+#[cfg(feature = "mcap")]
+pub mod mcap_log;
 pub mod output;
 pub mod plots;
 pub mod progress;
 pub mod recovery;
 pub mod replay;
+pub mod run_log;
 pub mod repro;
 pub mod repro_manifest;
 pub mod scene;

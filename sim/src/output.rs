@@ -16,6 +16,7 @@ use crate::error::{Error, SimError};
 /// The files a run writes into its folder (moved to `previous/` by the next run there).
 pub const RUN_FILES: &[&str] = &[
     "log.csv",
+    "log.mcap",
     "log.columns.json",
     "summary.json",
     "scenario.toml",

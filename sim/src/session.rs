@@ -16,7 +16,7 @@ use crate::error::{Error, SimError};
 use crate::output::RunDir;
 use crate::progress::{Progress, Ticker};
 use crate::runner::{self, BuiltPlant, RowSink, RunOptions, RunReport, Status};
-use crate::scenario::{Override, Scenario};
+use crate::scenario::{LogFormat, Override, Scenario};
 use crate::scene::SceneDescription;
 use crate::summary::{FileStamp, Provenance, Summary};
 
@@ -207,6 +207,7 @@ pub struct Prepared<'a> {
 
 fn prepare<'a>(session: Session<'a>, job: &'a Job<'a>) -> Result<Prepared<'a>, Error> {
     let sc = job.scenario;
+    crate::run_log::check_formats(sc)?;
     let (built, ctrl) = session.build(sc)?;
     let plant_name = built.plant.name().to_string();
     let scene = SceneDescription::of(sc, ctrl.name(), &plant_name)?;
@@ -251,8 +252,10 @@ impl Prepared<'_> {
         } = self;
         let sc = job.scenario;
         let csv = dir.file("log.csv");
-        let csv = (sc.log.mode != crate::scenario::LogMode::Summary).then_some(csv.as_path());
-        let mut report = session.run_on(sc, built, ctrl.as_mut(), csv, job.record, sinks)?;
+        let logging = sc.log.mode != crate::scenario::LogMode::Summary;
+        let csv = (logging && sc.log.format.has(LogFormat::Csv)).then_some(csv.as_path());
+        let extra = crate::run_log::ExtraLogs::open(sc, &dir, &scene, &[(None, &scene)])?;
+        let mut report = extra.around(sinks, 0, |all| session.run_on(sc, built, ctrl.as_mut(), csv, job.record, all))?;
         if report.status == Status::Interrupted
             && let Some(name) = session
                 .cancel_signal

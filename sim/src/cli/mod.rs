@@ -286,8 +286,7 @@ fn render_or_bench_dirs(dirs: &[PathBuf], v: &VideoArgs, mp4: &std::path::Path, 
             }
             return render_fleet_dir(d, scene, v, mp4);
         }
-        let csv = d.join("log.csv");
-        let (log, cut) = crate::log::read_csv_partial(&csv)?;
+        let (log, cut, csv) = crate::run_log::read_run_log(d)?;
         let summary = crate::files::read_text(&d.join("summary.json"), crate::limits::MAX_SUMMARY_BYTES)
             .ok()
             .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());

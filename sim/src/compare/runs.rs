@@ -81,7 +81,11 @@ fn read(dir: &Path) -> Result<RunFolder, Error> {
         },
     };
     let scene = SceneDescription::read(&dir.join("scene.json"))?;
-    let recording = crate::log::read_csv(&dir.join("log.csv"))?;
+    let (mut recording, cut, file) = crate::run_log::read_run_log(dir)?;
+    if cut {
+        // A cut last line is an error here (read strictly, it names the line).
+        recording = crate::log::read_csv(&file)?;
+    }
     Ok(RunFolder {
         dir: dir.to_path_buf(),
         summary,

@@ -60,8 +60,7 @@ impl FleetRun {
                 .into());
             }
             let scene = SceneDescription::read(&vdir.join("scene.json"))?;
-            let csv = vdir.join("log.csv");
-            let (log, cut) = crate::log::read_csv_partial(&csv)?;
+            let (log, cut, csv) = crate::run_log::read_run_log(&vdir)?;
             if log.is_empty() {
                 return Err(SimError::RunFile {
                     path: csv,

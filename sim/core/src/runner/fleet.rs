@@ -394,6 +394,19 @@ pub fn run_fleet(
     csv: &[Option<std::path::PathBuf>],
     opts: RunOptions<'_>,
 ) -> Result<Vec<RunReport>, SimError> {
+    run_fleet_with(views, built, controllers, csv, opts, &mut [])
+}
+
+/// [`run_fleet`], with more sinks per vehicle (`extra[i]` receives vehicle `i`'s rows, as its
+/// CSV log does; missing entries have none), e.g. one file of every vehicle's rows.
+pub fn run_fleet_with(
+    views: &[Scenario],
+    built: BuiltFleet,
+    controllers: &mut [Box<dyn Controller>],
+    csv: &[Option<std::path::PathBuf>],
+    opts: RunOptions<'_>,
+    extra: &mut [Vec<&mut dyn RowSink>],
+) -> Result<Vec<RunReport>, SimError> {
     let names = controllers.iter().map(|c| c.telemetry_names()).collect();
     let mut fleet = Fleet::new(views, built, names)?;
     let n = fleet.len();
@@ -407,6 +420,7 @@ pub fn run_fleet(
     let mut recordings: Vec<Recording> = (0..n)
         .map(|i| Recording::new(fleet.vehicle(i).columns().to_vec()))
         .collect();
+    let mut extra = extra.iter_mut();
     let mut sinks: Vec<Vec<&mut dyn RowSink>> = csvs
         .iter_mut()
         .zip(recordings.iter_mut())
@@ -417,6 +431,11 @@ pub fn run_fleet(
             }
             if opts.record {
                 v.push(r);
+            }
+            if let Some(more) = extra.next() {
+                for s in more.iter_mut() {
+                    v.push(&mut **s);
+                }
             }
             v
         })

@@ -8,6 +8,7 @@ mod acts;
 mod battery;
 pub mod bounds;
 mod load;
+mod log_format;
 pub mod reference;
 mod schema;
 #[cfg(test)]
@@ -27,6 +28,7 @@ pub use crate::faults::{
 
 pub use battery::BatteryConfig;
 
+pub use log_format::{LogFormat, LogFormats, McapConfig, McapPrecision};
 pub use load::{NoBuiltins, Override, Resolver, load_str, load_with};
 pub use schema::{schema, schema_text};
 pub use validate::{MAX_VIDEO_SIZE_PX, MIN_VIDEO_SIZE_PX, validate, video_fps, video_size};
@@ -753,6 +755,13 @@ pub struct LogConfig {
     /// With `full`: log every physics tick instead of every control step (same on the paper
     /// plant).
     pub every_tick: bool,
+    /// The files the rows go to: `"csv"` (`log.csv`, the default), `"mcap"` (`log.mcap`, for
+    /// Foxglove and PlotJuggler), or a list of both.
+    #[serde(skip_serializing_if = "LogFormats::is_default")]
+    pub format: LogFormats,
+    /// How `log.mcap` is written.
+    #[serde(skip_serializing_if = "McapConfig::is_default")]
+    pub mcap: McapConfig,
 }
 
 impl Default for LogConfig {
@@ -761,6 +770,8 @@ impl Default for LogConfig {
             mode: LogMode::Full,
             every_s: 0.1,
             every_tick: false,
+            format: LogFormats::default(),
+            mcap: McapConfig::default(),
         }
     }
 }

@@ -305,6 +305,7 @@ pub fn validate(s: &Scenario) -> Checked {
     crate::mismatch::validate(&s.mismatch, s.plant.kind != PlantKind::Paper)?;
     crate::world::validate(&s.world)?;
     video(s)?;
+    super::log_format::check(&s.log.format, &s.log.mcap)?;
     super::vehicles::check(s)?;
     non_negative("disturbance.start_s", s.disturbance.start_s)?;
     finite3("disturbance.angular_accel_rad_s2", &s.disturbance.angular_accel_rad_s2)?;

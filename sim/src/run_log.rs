@@ -1,0 +1,155 @@
+//! The run log's files in a run folder beyond the CSV the core writes (`log.format`): the
+//! MCAP file of a run or a fleet ([`ExtraLogs`]), and reading back whichever log a folder
+//! has ([`read_run_log`]).
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, SimError};
+use crate::log::Recording;
+use crate::output::RunDir;
+use crate::runner::RowSink;
+use crate::scenario::{LogFormat, LogMode, Scenario};
+use crate::scene::SceneDescription;
+
+/// Refuses a format this build cannot write (before the folder is touched).
+pub fn check_formats(sc: &Scenario) -> Result<(), Error> {
+    if cfg!(not(feature = "mcap")) && sc.log.format.has(LogFormat::Mcap) {
+        return Err(Error::Option {
+            option: "log.format = \"mcap\"".into(),
+            reason: "this quadsim was built without MCAP support (the `mcap` feature)".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The log files of a run other than the CSV, open while it flies.
+#[derive(Debug, Default)]
+pub struct ExtraLogs {
+    #[cfg(feature = "mcap")]
+    mcap: Option<crate::mcap_log::McapFile>,
+}
+
+impl ExtraLogs {
+    /// Opens `log.mcap` in `dir` when the scenario asks for it and logs rows. `vehicles` are
+    /// the vehicles' names (`None`: the one vehicle of a run) and scenes; `world` gives the
+    /// ground and obstacles.
+    pub fn open(
+        sc: &Scenario,
+        dir: &RunDir,
+        world: &SceneDescription,
+        vehicles: &[(Option<&str>, &SceneDescription)],
+    ) -> Result<ExtraLogs, Error> {
+        let wanted = sc.log.mode != LogMode::Summary && sc.log.format.has(LogFormat::Mcap);
+        #[cfg(feature = "mcap")]
+        {
+            use crate::mcap_log::{McapFile, SINGLE_VEHICLE, VehicleTopics};
+            let mcap = if wanted {
+                let topics = vehicles
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (name, scene))| VehicleTopics {
+                        name: name.unwrap_or(SINGLE_VEHICLE).to_string(),
+                        scene: (*scene).clone(),
+                        obstacles: i == 0,
+                    })
+                    .collect();
+                Some(McapFile::create(&dir.file("log.mcap"), &sc.log.mcap, world, topics)?)
+            } else {
+                None
+            };
+            Ok(ExtraLogs { mcap })
+        }
+        #[cfg(not(feature = "mcap"))]
+        {
+            let _ = (dir, world, vehicles);
+            if wanted {
+                check_formats(sc)?;
+            }
+            Ok(ExtraLogs {})
+        }
+    }
+
+    /// The sinks of vehicle `i` (none when no extra log is open).
+    pub fn sinks(&self, i: usize) -> Vec<Box<dyn RowSink>> {
+        let mut out: Vec<Box<dyn RowSink>> = Vec::new();
+        #[cfg(feature = "mcap")]
+        if let Some(m) = &self.mcap {
+            out.push(Box::new(m.vehicle(i)));
+        }
+        let _ = i;
+        out
+    }
+
+    /// Runs `f` with `sinks` and vehicle `i`'s extra sinks, then closes the files. `f`'s error
+    /// comes first; a file that could not be finished is an error after a good run.
+    pub fn around<T>(
+        self,
+        sinks: &mut [&mut dyn RowSink],
+        i: usize,
+        f: impl FnOnce(&mut [&mut dyn RowSink]) -> Result<T, SimError>,
+    ) -> Result<T, Error> {
+        let mut mine = self.sinks(i);
+        let mut all: Vec<&mut dyn RowSink> = Vec::with_capacity(sinks.len() + mine.len());
+        for s in sinks.iter_mut() {
+            all.push(&mut **s);
+        }
+        for s in mine.iter_mut() {
+            all.push(s.as_mut());
+        }
+        let result = f(&mut all);
+        drop(all);
+        drop(mine);
+        let value = result?;
+        self.finish()?;
+        Ok(value)
+    }
+
+    /// Closes the files (every sink of [`ExtraLogs::sinks`] must be dropped first).
+    pub fn finish(self) -> Result<(), Error> {
+        #[cfg(feature = "mcap")]
+        if let Some(m) = self.mcap {
+            m.finish()?;
+        }
+        Ok(())
+    }
+}
+
+/// The log of the run folder `dir`: `log.csv` when there is one, else `log.mcap` (the
+/// vehicle `vehicle`'s rows: `vehicle` for a one-vehicle run; a fleet vehicle's folder reads
+/// its rows from the fleet's file two levels up). Returns the rows, whether a cut last line
+/// was dropped, and the file read.
+pub fn read_run_log(dir: &Path) -> Result<(Recording, bool, PathBuf), Error> {
+    let csv = dir.join("log.csv");
+    #[cfg(feature = "mcap")]
+    if !csv.exists() {
+        let (file, vehicle) = mcap_of(dir);
+        if file.exists() {
+            let mut all = crate::mcap_log::read_mcap(&file)?;
+            let rec = all.remove(&vehicle).ok_or_else(|| SimError::RunFile {
+                path: file.clone(),
+                what: "MCAP log",
+                message: format!("no rows of vehicle `{vehicle}` in it"),
+            })?;
+            return Ok((rec, false, file));
+        }
+    }
+    // Neither file: the CSV's error names what is missing.
+    let (rec, cut) = crate::log::read_csv_partial(&csv)?;
+    Ok((rec, cut, csv))
+}
+
+/// The MCAP file holding the rows of the run folder `dir`, and the vehicle's topic prefix.
+#[cfg(feature = "mcap")]
+fn mcap_of(dir: &Path) -> (PathBuf, String) {
+    let own = dir.join("log.mcap");
+    if own.exists() {
+        return (own, crate::mcap_log::SINGLE_VEHICLE.into());
+    }
+    // vehicles/<name> of a fleet folder.
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned());
+    let fleet = dir.parent().filter(|p| p.file_name().is_some_and(|n| n == "vehicles")).and_then(Path::parent);
+    match (fleet, name) {
+        (Some(f), Some(n)) => (f.join("log.mcap"), n),
+        _ => (own, crate::mcap_log::SINGLE_VEHICLE.into()),
+    }
+}
