@@ -32,7 +32,7 @@ pub(super) struct Batches {
 }
 
 /// Column-major f32 copy of a matrix.
-fn to_f32(m: &Matrix4<f64>) -> [f32; 16] {
+pub(super) fn to_f32(m: &Matrix4<f64>) -> [f32; 16] {
     let mut out = [0.0; 16];
     for (o, v) in out.iter_mut().zip(m.as_slice()) {
         *o = *v as f32;
@@ -97,18 +97,7 @@ pub(super) fn batch_draws(scene: &Scene, view: &Matrix4<f64>) -> Batches {
         .chain(blended.iter().map(|(_, o)| *o))
         .map(instance)
         .collect();
-    let mut draws: Vec<DrawBatch> = Vec::new();
-    for (i, o) in opaque.iter().enumerate() {
-        match draws.last_mut() {
-            Some(d) if d.mesh == o.mesh.0 => d.count += 1,
-            _ => draws.push(DrawBatch {
-                mesh: o.mesh.0,
-                first: i as u32,
-                count: 1,
-                blended: false,
-            }),
-        }
-    }
+    let mut draws = mesh_runs(opaque.iter().map(|o| o.mesh.0));
     for (k, (_, o)) in blended.iter().enumerate() {
         draws.push(DrawBatch {
             mesh: o.mesh.0,
@@ -118,6 +107,24 @@ pub(super) fn batch_draws(scene: &Scene, view: &Matrix4<f64>) -> Batches {
         });
     }
     Batches { instances, draws }
+}
+
+/// Opaque batches of consecutive instances of the same mesh, given each instance's mesh in
+/// instance order (sort them by mesh first for the fewest draws).
+pub(super) fn mesh_runs(meshes: impl IntoIterator<Item = usize>) -> Vec<DrawBatch> {
+    let mut draws: Vec<DrawBatch> = Vec::new();
+    for (i, mesh) in meshes.into_iter().enumerate() {
+        match draws.last_mut() {
+            Some(d) if d.mesh == mesh => d.count += 1,
+            _ => draws.push(DrawBatch {
+                mesh,
+                first: i as u32,
+                count: 1,
+                blended: false,
+            }),
+        }
+    }
+    draws
 }
 
 /// Buffers and bind groups a pass reads.
@@ -130,7 +137,8 @@ pub(super) struct PassInputs<'a> {
     pub(super) meshes: &'a [GpuMesh],
 }
 
-fn draw_batch(pass: &mut wgpu::RenderPass<'_>, m: &GpuMesh, d: &DrawBatch) {
+/// Draws the instances of `d` with mesh `m`.
+pub(super) fn draw_batch(pass: &mut wgpu::RenderPass<'_>, m: &GpuMesh, d: &DrawBatch) {
     pass.set_vertex_buffer(0, m.vertices.slice(..));
     pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
     pass.draw_indexed(0..m.index_count, 0, d.first..d.first + d.count);
@@ -265,7 +273,7 @@ fn unit_quaternion(wxyz: [f64; 4]) -> UnitQuaternion<f64> {
 }
 
 /// The instance data of an object.
-fn instance(o: &Object) -> Instance {
+pub(super) fn instance(o: &Object) -> Instance {
     let r = unit_quaternion(o.rotation_wxyz).to_rotation_matrix().into_inner();
     let s = Vector3::from(o.scale);
     let rs = r * Matrix3::from_diagonal(&s);

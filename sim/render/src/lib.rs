@@ -48,6 +48,7 @@ mod labels;
 mod lines;
 mod mesh;
 mod pipelines;
+pub mod sensor;
 mod shadow;
 mod targets;
 #[cfg(test)]
@@ -57,14 +58,17 @@ pub mod video;
 use std::collections::VecDeque;
 
 use nalgebra::{Matrix4, Point3, Vector3, Vector4};
-use wgpu::util::DeviceExt;
 
 #[doc(hidden)]
 pub use bench::{BenchResult, bare_loop, bench_frames};
 use device::Gpu;
 pub use device::quiet_runtime_dir;
 pub use labels::{DrawnLabel, Label};
+use mesh::GpuMesh;
 use pipelines::{FrameUniform, Pipelines};
+pub use sensor::{
+    Intrinsics, Pinhole, SensorCamera, SensorFrame, SensorGround, SensorObject, SensorRenderer, SensorScene,
+};
 use shadow::{ShadowFrame, ShadowMap};
 use targets::{DynBuffer, InFlight, Targets};
 
@@ -281,10 +285,39 @@ pub enum RenderError {
     /// An object refers to a mesh this renderer does not have.
     #[error("object {index} refers to unknown mesh {mesh:?}")]
     UnknownMesh {
-        /// Index of the object in [`Scene::objects`].
+        /// Index of the object in [`Scene::objects`] (or [`SensorScene::objects`]).
         index: usize,
         /// Its mesh.
         mesh: MeshId,
+    },
+    /// A camera given to [`SensorRenderer::render`] has a parameter out of range.
+    #[error("sensor camera {index}: {field} = {value} is invalid (expected {expected})")]
+    InvalidSensorCamera {
+        /// Index of the camera in the call.
+        index: usize,
+        /// The field, e.g. `hfov_rad`, `eye_m`.
+        field: &'static str,
+        /// Its value.
+        value: String,
+        /// What it must be.
+        expected: String,
+    },
+    /// An object given to [`SensorRenderer::render`] has a non-finite field.
+    #[error("sensor object {index}: {field} is not finite")]
+    InvalidSensorObject {
+        /// Index of the object in [`SensorScene::objects`].
+        index: usize,
+        /// The field, e.g. `position_m`.
+        field: &'static str,
+    },
+    /// More cameras in one [`SensorRenderer::render`] call than the device has texture
+    /// layers.
+    #[error("{count} sensor cameras in one call, more than the device's {max}")]
+    TooManyCameras {
+        /// Cameras in the call.
+        count: usize,
+        /// The device's limit.
+        max: u32,
     },
     /// [`Renderer::finish_next_into`] was given a target the image does not fit in.
     #[error("a {size:?} image at {origin:?} does not fit in a {target:?} target")]
@@ -303,15 +336,6 @@ const WANTED_SAMPLES: u32 = 4;
 /// Readback buffers of a renderer: up to this many frames minus one stay in flight after
 /// [`Renderer::submit`] returns.
 pub const FRAME_RING: usize = 3;
-
-/// A mesh on the GPU.
-struct GpuMesh {
-    vertices: wgpu::Buffer,
-    indices: wgpu::Buffer,
-    index_count: u32,
-    /// Largest distance of a vertex from the mesh's origin.
-    radius: f32,
-}
 
 /// An offscreen renderer of a fixed image size.
 ///
@@ -436,47 +460,7 @@ impl Renderer {
 
     /// Uploads a mesh once; objects then refer to it by the returned id.
     pub fn add_mesh(&mut self, source: MeshSource) -> MeshId {
-        let data = mesh::build(&source);
-        let radius = data
-            .vertices
-            .iter()
-            .map(|v| Vector3::from(v.position).norm())
-            .filter(|r| r.is_finite())
-            .fold(0.0f32, f32::max);
-        let mut vertices: &[mesh::Vertex] = &data.vertices;
-        let mut indices: &[u32] = &data.indices;
-        // Zero-sized buffers are not allowed as vertex buffers: keep one degenerate vertex.
-        let placeholder_v = [mesh::Vertex {
-            position: [0.0; 3],
-            normal: [0.0, 0.0, 1.0],
-        }];
-        let placeholder_i = [0u32; 3];
-        if indices.is_empty() {
-            vertices = &placeholder_v;
-            indices = &placeholder_i;
-        }
-        let index_count = if data.indices.is_empty() {
-            0
-        } else {
-            indices.len() as u32
-        };
-        let device = &self.gpu.device;
-        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("mesh vertices"),
-            contents: bytemuck::cast_slice(vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("mesh indices"),
-            contents: bytemuck::cast_slice(indices),
-            usage: wgpu::BufferUsages::INDEX,
-        });
-        self.meshes.push(GpuMesh {
-            vertices,
-            indices,
-            index_count,
-            radius,
-        });
+        self.meshes.push(GpuMesh::upload(&self.gpu.device, &source));
         MeshId(self.meshes.len() - 1)
     }
 
@@ -593,18 +577,7 @@ impl Renderer {
         target: &mut image::RgbaImage,
         origin: (u32, u32),
     ) -> Result<(), RenderError> {
-        self.gpu
-            .device
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(frame.submission.clone()),
-                timeout: None,
-            })
-            .map_err(targets::gpu_error)?;
-        frame
-            .mapped
-            .recv()
-            .map_err(targets::gpu_error)?
-            .map_err(targets::gpu_error)?;
+        targets::wait_mapped(&self.gpu.device, frame.submission.clone(), &frame.mapped)?;
         let stride = 4 * target.width() as usize;
         self.targets.read_into(&self.ring[frame.slot], target, stride, origin)?;
         self.gpu.take_async_error(targets::READBACK)?;
@@ -638,10 +611,7 @@ impl Renderer {
         let buffer = &self.ring[slot];
         self.targets.copy_to(&mut encoder, buffer);
         let submission = self.gpu.queue.submit([encoder.finish()]);
-        let (sender, mapped) = std::sync::mpsc::channel();
-        buffer.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = sender.send(r);
-        });
+        let mapped = targets::map_for_read(buffer);
         self.gpu.check(scopes, "rendering")?;
         let labels = labels::layout(&scene.labels, &self.overlay, self.size(), |p| {
             self.project(&scene.camera, p)

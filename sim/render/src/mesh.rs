@@ -2,6 +2,8 @@
 
 use std::f32::consts::TAU;
 
+use wgpu::util::DeviceExt;
+
 use super::MeshSource;
 
 /// One vertex as uploaded: position and unit normal, both in the mesh's own frame.
@@ -31,6 +33,55 @@ impl MeshData {
     fn quad(&mut self, corners: [[f32; 3]; 4], normal: [f32; 3]) {
         let i: Vec<u32> = corners.iter().map(|&p| self.push(p, normal)).collect();
         self.indices.extend_from_slice(&[i[0], i[1], i[2], i[0], i[2], i[3]]);
+    }
+}
+
+/// A mesh on the GPU.
+pub(crate) struct GpuMesh {
+    pub(crate) vertices: wgpu::Buffer,
+    pub(crate) indices: wgpu::Buffer,
+    pub(crate) index_count: u32,
+    /// Largest distance of a vertex from the mesh's origin.
+    pub(crate) radius: f32,
+}
+
+impl GpuMesh {
+    /// Builds `source` ([`build`]) and uploads it to `device`.
+    pub(crate) fn upload(device: &wgpu::Device, source: &MeshSource) -> Self {
+        let data = build(source);
+        let radius = data
+            .vertices
+            .iter()
+            .map(|v| nalgebra::Vector3::from(v.position).norm())
+            .filter(|r| r.is_finite())
+            .fold(0.0f32, f32::max);
+        // Zero-sized buffers are not allowed as vertex buffers: keep one degenerate vertex.
+        let placeholder_v = [Vertex {
+            position: [0.0; 3],
+            normal: [0.0, 0.0, 1.0],
+        }];
+        let placeholder_i = [0u32; 3];
+        let (vertices, indices, index_count): (&[Vertex], &[u32], u32) = if data.indices.is_empty() {
+            (&placeholder_v, &placeholder_i, 0)
+        } else {
+            (&data.vertices, &data.indices, data.indices.len() as u32)
+        };
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("mesh vertices"),
+            contents: bytemuck::cast_slice(vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("mesh indices"),
+            contents: bytemuck::cast_slice(indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        Self {
+            vertices,
+            indices,
+            index_count,
+            radius,
+        }
     }
 }
 

@@ -1,6 +1,7 @@
 // quadsim offscreen renderer: sky, ground grid, lit meshes with sun shadows (a shadow map),
 // screen-space lines.
 // World frame: Z up, metres. Colours are display values (no sRGB conversion).
+// shared.wgsl is prepended (MeshIn, facing, lit).
 
 struct Frame {
     view_proj: mat4x4<f32>,
@@ -174,19 +175,6 @@ fn fs_ground_shadow(in: GroundOut) -> @location(0) vec4<f32> {
 
 // ---- meshes: instanced, Lambert (shadowed) + ambient --------------------------------------
 
-struct MeshIn {
-    @location(0) position: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) m0: vec4<f32>,
-    @location(3) m1: vec4<f32>,
-    @location(4) m2: vec4<f32>,
-    @location(5) m3: vec4<f32>,
-    @location(6) n0: vec4<f32>,
-    @location(7) n1: vec4<f32>,
-    @location(8) n2: vec4<f32>,
-    @location(9) colour: vec4<f32>,
-};
-
 struct MeshOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) normal: vec3<f32>,
@@ -209,18 +197,13 @@ fn vs_mesh(in: MeshIn) -> MeshOut {
 
 // The lit colour of a mesh fragment; `shadowed` looks the sun up in the shadow map.
 fn mesh_colour(in: MeshOut, shadowed: bool) -> vec4<f32> {
-    var n = normalize(in.normal);
     // Two-sided lighting: light the side that faces the camera.
-    if (dot(n, frame.eye.xyz - in.world) < 0.0) {
-        n = -n;
-    }
+    let n = facing(in.normal, frame.eye.xyz - in.world);
     var lambert = max(dot(n, frame.light_dir.xyz), 0.0);
     if (shadowed && lambert > 0.0) {
         lambert *= sun_visibility(in.world, n);
     }
-    let ambient = frame.params.y;
-    let c = in.colour.rgb * (ambient + (1.0 - ambient) * lambert);
-    return vec4<f32>(c, in.colour.a);
+    return vec4<f32>(lit(in.colour.rgb, lambert, frame.params.y), in.colour.a);
 }
 
 @fragment

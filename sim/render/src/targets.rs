@@ -192,6 +192,31 @@ pub(super) fn gpu_error(e: impl std::fmt::Display) -> RenderError {
     }
 }
 
+/// Starts mapping `buffer` for reading; the receiver fires when it is mapped.
+pub(super) fn map_for_read(buffer: &wgpu::Buffer) -> Receiver<Result<(), wgpu::BufferAsyncError>> {
+    let (sender, mapped) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = sender.send(r);
+    });
+    mapped
+}
+
+/// Waits until `submission` is done and the buffer whose [`map_for_read`] gave `mapped` is
+/// mapped.
+pub(super) fn wait_mapped(
+    device: &wgpu::Device,
+    submission: wgpu::SubmissionIndex,
+    mapped: &Receiver<Result<(), wgpu::BufferAsyncError>>,
+) -> Result<(), RenderError> {
+    device
+        .poll(wgpu::PollType::Wait {
+            submission_index: Some(submission),
+            timeout: None,
+        })
+        .map_err(gpu_error)?;
+    mapped.recv().map_err(gpu_error)?.map_err(gpu_error)
+}
+
 /// A frame submitted and not yet read back.
 pub(super) struct InFlight {
     /// Its readback buffer (index into the ring).

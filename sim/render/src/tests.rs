@@ -12,12 +12,17 @@ use super::*;
 
 /// A software renderer, or `None` (with a message) when this machine has no software adapter.
 fn renderer(width: u32, height: u32) -> Option<Renderer> {
-    match Renderer::new(width, height, false) {
-        Ok(mut r) => {
-            eprintln!("render test on {}", r.adapter_info());
-            r.set_shadows(true);
-            Some(r)
-        }
+    let mut r = or_skip(Renderer::new(width, height, false))?;
+    eprintln!("render test on {}", r.adapter_info());
+    r.set_shadows(true);
+    Some(r)
+}
+
+/// What made a renderer, or `None` (with a message) when this machine has no software
+/// adapter; fails under `CI=true` then, and on any other error.
+pub(crate) fn or_skip<T>(made: Result<T, RenderError>) -> Option<T> {
+    match made {
+        Ok(r) => Some(r),
         Err(e @ RenderError::NoAdapter { .. }) => {
             // In CI a missing adapter is a failure, not a green skip.
             assert!(
