@@ -60,7 +60,7 @@ use std::collections::VecDeque;
 use nalgebra::{Matrix4, Point3, Vector3, Vector4};
 
 #[doc(hidden)]
-pub use bench::{BenchResult, bare_loop, bench_frames};
+pub use bench::{BenchResult, CameraBenchResult, bare_loop, bench_cameras, bench_frames};
 use device::Gpu;
 pub use device::quiet_runtime_dir;
 pub use labels::{DrawnLabel, Label};

@@ -476,6 +476,30 @@ fn bench_render_sizes() {
     }
 }
 
+/// Cost of a call of 1 and 5 sensor cameras at 64x48, 300 calls each (`taskset -c 0 cargo
+/// test -p quadsim-render --lib -- --ignored --nocapture bench_sensor_cameras`; the dev
+/// profile is optimised).
+#[test]
+#[ignore]
+fn bench_sensor_cameras() {
+    for cameras in [1, 5] {
+        match bench::bench_cameras(cameras, 64, 48, 300, false) {
+            Ok(b) => eprintln!(
+                "{} cameras {}x{}: {:.2} ms a call, CPU {} ({} calls) on {}",
+                b.cameras,
+                b.width,
+                b.height,
+                b.ms_per_call,
+                b.cpu_ms_per_call
+                    .map_or("unknown".into(), |c| format!("{c:.2} ms a call")),
+                b.calls,
+                b.adapter
+            ),
+            Err(e) => eprintln!("SKIPPED {cameras} cameras: {e}"),
+        }
+    }
+}
+
 /// Writes the bench scene and the golden scene at 1280x720 to the temporary folder, for
 /// looking at.
 #[test]
