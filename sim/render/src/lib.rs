@@ -18,6 +18,10 @@
 //! light. Shadows fade out towards the border of that square. Blended objects (rotor discs) receive shadows but cast
 //! none.
 //!
+//! [`SensorRenderer`] is the other renderer of the crate: onboard cameras (colour,
+//! optical-axis depth, segmentation labels) of many pinhole cameras per call, for sensors
+//! rather than videos (see [`sensor`]).
+//!
 //! No GPU is needed: with `allow_gpu = false` only a software adapter is used (Mesa's lavapipe
 //! on Vulkan, or llvmpipe on GL); colours are display values (no sRGB conversion), and 4x
 //! multisampling is used where the adapter supports it.

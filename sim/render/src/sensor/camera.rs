@@ -5,6 +5,12 @@ use nalgebra::{Matrix3, Matrix4, Quaternion, UnitQuaternion, Vector3};
 
 use crate::RenderError;
 
+/// The least [`Pinhole::near_m`], m.
+pub const MIN_NEAR_M: f64 = 1e-6;
+/// The greatest [`Pinhole::far_m`], m (and of each coordinate of a camera's eye), so that
+/// positions and depths stay well inside f32 range.
+pub const MAX_FAR_M: f64 = 1e6;
+
 /// A pinhole camera's image and clipping: square pixels, the optical axis through the image
 /// centre.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -15,9 +21,10 @@ pub struct Pinhole {
     pub height_px: u32,
     /// Horizontal field of view, rad, in (0, pi).
     pub hfov_rad: f64,
-    /// Nearest distance seen along the optical axis, m (> 0).
+    /// Nearest distance seen along the optical axis, m, in [[`MIN_NEAR_M`], `far_m`).
     pub near_m: f64,
-    /// Farthest distance seen along the optical axis, m (> near, finite); beyond it is sky.
+    /// Farthest distance seen along the optical axis, m, in (`near_m`, [`MAX_FAR_M`]]; beyond
+    /// it is sky.
     pub far_m: f64,
 }
 
@@ -74,7 +81,8 @@ impl Intrinsics {
 pub struct SensorCamera {
     /// Image size, field of view and clipping.
     pub pinhole: Pinhole,
-    /// Eye (centre of projection) position, world frame, m.
+    /// Eye (centre of projection) position, world frame, m (each coordinate within
+    /// [`MAX_FAR_M`]).
     pub eye_m: [f64; 3],
     /// Orientation world-from-camera, quaternion (w, x, y, z) (normalised when used; must be
     /// finite and non-zero). The camera looks along its +x with +z up.
@@ -124,18 +132,26 @@ impl SensorCamera {
         if !(p.hfov_rad > 0.0 && p.hfov_rad < std::f64::consts::PI) {
             return fail("hfov_rad", p.hfov_rad.to_string(), "in (0, pi)".into());
         }
-        if !(p.near_m > 0.0 && p.near_m.is_finite()) {
-            return fail("near_m", p.near_m.to_string(), "finite and > 0".into());
+        if !(p.near_m >= MIN_NEAR_M && p.near_m < MAX_FAR_M) {
+            return fail(
+                "near_m",
+                p.near_m.to_string(),
+                format!("in [{MIN_NEAR_M}, {MAX_FAR_M})"),
+            );
         }
-        if !(p.far_m > p.near_m && p.far_m.is_finite()) {
+        if !(p.far_m > p.near_m && p.far_m <= MAX_FAR_M) {
             return fail(
                 "far_m",
                 p.far_m.to_string(),
-                format!("finite and > near_m = {}", p.near_m),
+                format!("in (near_m = {}, {MAX_FAR_M}]", p.near_m),
             );
         }
-        if !self.eye_m.iter().all(|v| v.is_finite()) {
-            return fail("eye_m", format!("{:?}", self.eye_m), "finite".into());
+        if !self.eye_m.iter().all(|v| v.abs() <= MAX_FAR_M) {
+            return fail(
+                "eye_m",
+                format!("{:?}", self.eye_m),
+                format!("finite, each within {MAX_FAR_M}"),
+            );
         }
         if self.rotation().is_none() {
             return fail(

@@ -57,7 +57,7 @@ mod targets;
 #[cfg(test)]
 mod tests;
 
-pub use camera::{Intrinsics, Pinhole, SensorCamera};
+pub use camera::{Intrinsics, MAX_FAR_M, MIN_NEAR_M, Pinhole, SensorCamera};
 pub use renderer::SensorRenderer;
 
 use super::Object;

@@ -332,6 +332,35 @@ fn a_vehicle_is_hidden_from_its_own_camera_only() {
     assert!((frames[1].depth_m[centre] - 0.3).abs() < 0.01);
 }
 
+/// Colours are lit as the scene renderer lights its meshes: the wall (normal -x, turned away
+/// from the sun) gets the ambient share only, the ground (normal +z) ambient + Lambert.
+#[test]
+fn colour_is_lambert_plus_ambient_from_the_scene_sun() {
+    let Some(mut r) = sensors(W, H) else { return };
+    let scene = wall_scene(&mut r);
+    let camera = SensorCamera::new(pinhole(W, H, 90.0), EYE, [1.0, 0.0, 0.0, 0.0]);
+    let frame = &r.render(&scene, &[camera]).expect("render")[0];
+    let sun = Vector3::from(crate::shadow::LIGHT_DIR).normalize();
+    let ambient = f64::from(crate::frame::AMBIENT);
+    let expect =
+        |rgb: [f32; 3], lambert: f64| rgb.map(|c| 255.0 * f64::from(c) * (ambient + (1.0 - ambient) * lambert));
+    let wall = expect([0.8, 0.7, 0.6], (-sun.x).max(0.0));
+    let ground = expect(scene.ground.expect("ground").rgb, sun.z);
+    for (k, label, _) in clear_pixels(&camera) {
+        let want = match label {
+            WALL => wall,
+            GROUND => ground,
+            _ => continue,
+        };
+        for (got, want) in frame.rgb[3 * k..3 * k + 3].iter().zip(want) {
+            assert!(
+                (f64::from(*got) - want).abs() <= 1.0,
+                "pixel {k} ({label}): {got} vs {want:.1}"
+            );
+        }
+    }
+}
+
 /// Bad cameras and objects are typed errors naming the field; no cameras, no frames.
 #[test]
 fn bad_input_is_a_typed_error_naming_the_field() {
@@ -351,7 +380,7 @@ fn bad_input_is_a_typed_error_naming_the_field() {
         f(&mut c);
         c
     };
-    let cases: [(SensorCamera, &str); 11] = [
+    let cases: [(SensorCamera, &str); 14] = [
         (with(|c| c.pinhole.width_px = 32), "width_px"),
         (with(|c| c.pinhole.height_px = 49), "height_px"),
         (with(|c| c.pinhole.hfov_rad = 0.0), "hfov_rad"),
@@ -361,6 +390,9 @@ fn bad_input_is_a_typed_error_naming_the_field() {
         (with(|c| c.pinhole.far_m = 0.01), "far_m"),
         (with(|c| c.pinhole.far_m = f64::INFINITY), "far_m"),
         (with(|c| c.eye_m[1] = f64::NAN), "eye_m"),
+        (with(|c| c.eye_m[0] = 1e30), "eye_m"),
+        (with(|c| c.pinhole.near_m = 1e-300), "near_m"),
+        (with(|c| c.pinhole.far_m = 1e30), "far_m"),
         (with(|c| c.rotation_wxyz = [0.0; 4]), "rotation_wxyz"),
         (with(|c| c.rotation_wxyz[2] = f64::INFINITY), "rotation_wxyz"),
     ];
