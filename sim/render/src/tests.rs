@@ -12,12 +12,17 @@ use super::*;
 
 /// A software renderer, or `None` (with a message) when this machine has no software adapter.
 fn renderer(width: u32, height: u32) -> Option<Renderer> {
-    match Renderer::new(width, height, false) {
-        Ok(mut r) => {
-            eprintln!("render test on {}", r.adapter_info());
-            r.set_shadows(true);
-            Some(r)
-        }
+    let mut r = or_skip(Renderer::new(width, height, false))?;
+    eprintln!("render test on {}", r.adapter_info());
+    r.set_shadows(true);
+    Some(r)
+}
+
+/// What made a renderer, or `None` (with a message) when this machine has no software
+/// adapter; fails under `CI=true` then, and on any other error.
+pub(crate) fn or_skip<T>(made: Result<T, RenderError>) -> Option<T> {
+    match made {
+        Ok(r) => Some(r),
         Err(e @ RenderError::NoAdapter { .. }) => {
             // In CI a missing adapter is a failure, not a green skip.
             assert!(
@@ -467,6 +472,30 @@ fn bench_render_sizes() {
                 ),
                 Err(e) => eprintln!("SKIPPED {w}x{h}: {e}"),
             }
+        }
+    }
+}
+
+/// Cost of a call of 1 and 5 sensor cameras at 64x48, 300 calls each (`taskset -c 0 cargo
+/// test -p quadsim-render --lib -- --ignored --nocapture bench_sensor_cameras`; the dev
+/// profile is optimised).
+#[test]
+#[ignore]
+fn bench_sensor_cameras() {
+    for cameras in [1, 5] {
+        match bench::bench_cameras(cameras, 64, 48, 300, false) {
+            Ok(b) => eprintln!(
+                "{} cameras {}x{}: {:.2} ms a call, CPU {} ({} calls) on {}",
+                b.cameras,
+                b.width,
+                b.height,
+                b.ms_per_call,
+                b.cpu_ms_per_call
+                    .map_or("unknown".into(), |c| format!("{c:.2} ms a call")),
+                b.calls,
+                b.adapter
+            ),
+            Err(e) => eprintln!("SKIPPED {cameras} cameras: {e}"),
         }
     }
 }
