@@ -147,7 +147,10 @@ fn mcap_of(dir: &Path) -> (PathBuf, String) {
     }
     // vehicles/<name> of a fleet folder.
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned());
-    let fleet = dir.parent().filter(|p| p.file_name().is_some_and(|n| n == "vehicles")).and_then(Path::parent);
+    let fleet = dir
+        .parent()
+        .filter(|p| p.file_name().is_some_and(|n| n == "vehicles"))
+        .and_then(Path::parent);
     match (fleet, name) {
         (Some(f), Some(n)) => (f.join("log.mcap"), n),
         _ => (own, crate::mcap_log::SINGLE_VEHICLE.into()),

@@ -255,7 +255,9 @@ impl Prepared<'_> {
         let logging = sc.log.mode != crate::scenario::LogMode::Summary;
         let csv = (logging && sc.log.format.has(LogFormat::Csv)).then_some(csv.as_path());
         let extra = crate::run_log::ExtraLogs::open(sc, &dir, &scene, &[(None, &scene)])?;
-        let mut report = extra.around(sinks, 0, |all| session.run_on(sc, built, ctrl.as_mut(), csv, job.record, all))?;
+        let mut report = extra.around(sinks, 0, |all| {
+            session.run_on(sc, built, ctrl.as_mut(), csv, job.record, all)
+        })?;
         if report.status == Status::Interrupted
             && let Some(name) = session
                 .cancel_signal

@@ -1,6 +1,6 @@
 //! `quadsim compare --runs DIR...`: ranks run folders flown before (by `quadsim run`, an earlier
 //! comparison, another machine) as if they had been flown together: same table, JSON and
-//! figures. Each folder needs `summary.json`, `scene.json` and `log.csv`; the runs must be of one
+//! figures. Each folder needs `summary.json`, `scene.json` and `log.csv` (or `log.mcap`); the runs must be of one
 //! scenario (same name and metric window).
 
 use serde::Deserialize;

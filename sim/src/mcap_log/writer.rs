@@ -5,7 +5,8 @@
 //! slow disk holds the simulation up, as the CSV log does); the writer thread splits each row
 //! into its messages ([`super::topics::Plan`]), encodes them ([`super::proto`]) and writes them
 //! with the `mcap` crate: zstd chunks, message indexes (Foxglove reads a chunk through them),
-//! single-threaded compression. Log and publish times are the simulation time in ns; nothing
+//! compression on one zstd worker thread beside the writer (a fixed worker count: the same
+//! bytes on every run). Log and publish times are the simulation time in ns; nothing
 //! reads the clock, so a rerun writes the same bytes.
 
 use std::collections::BTreeMap;
@@ -69,7 +70,9 @@ pub struct McapFile {
 
 impl std::fmt::Debug for McapFile {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("McapFile").field("path", &self.path).finish_non_exhaustive()
+        f.debug_struct("McapFile")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
     }
 }
 
@@ -94,7 +97,7 @@ impl McapFile {
         let options = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(config.compression_level)
-            .compression_threads(0)
+            .compression_threads(1)
             .chunk_size(Some(MCAP_CHUNK_BYTES))
             .profile("")
             .library(format!("quadsim {}", env!("CARGO_PKG_VERSION")));
@@ -170,7 +173,9 @@ pub struct McapLog {
 
 impl std::fmt::Debug for McapLog {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("McapLog").field("index", &self.index).finish_non_exhaustive()
+        f.debug_struct("McapLog")
+            .field("index", &self.index)
+            .finish_non_exhaustive()
     }
 }
 
@@ -179,7 +184,10 @@ impl McapLog {
         let Some(tx) = &self.tx else { return Ok(()) };
         tx.send(m).map_err(|_| {
             self.tx = None;
-            io_error(&self.path, "the MCAP writer stopped (see the error at the end of the run)")
+            io_error(
+                &self.path,
+                "the MCAP writer stopped (see the error at the end of the run)",
+            )
         })
     }
 
@@ -403,7 +411,15 @@ impl Writer {
                     let col = |s: &str| index(&format!("{}{o}_{s}", obstacle_columns::PREFIX));
                     Some((
                         o.clone(),
-                        [col("x")?, col("y")?, col("z")?, col("qw")?, col("qx")?, col("qy")?, col("qz")?],
+                        [
+                            col("x")?,
+                            col("y")?,
+                            col("z")?,
+                            col("qw")?,
+                            col("qx")?,
+                            col("qy")?,
+                            col("qz")?,
+                        ],
                     ))
                 })
                 .collect()
@@ -425,9 +441,7 @@ impl Writer {
             return Err("rows before columns".into());
         };
         let width = self.values_width(&plan);
-        let r = rows
-            .chunks_exact(width)
-            .try_for_each(|row| self.row(v, &plan, row));
+        let r = rows.chunks_exact(width).try_for_each(|row| self.row(v, &plan, row));
         self.vehicles[v].plan = Some(plan);
         r
     }
@@ -490,13 +504,19 @@ impl Writer {
             transforms.push(tf(state.topics.name.clone(), pose.position, pose.attitude));
         }
         for (name, c) in &state.obstacle_cols {
-            transforms.push(tf(scene::obstacle_frame(name), [c[0], c[1], c[2]], [c[3], c[4], c[5], c[6]]));
+            transforms.push(tf(
+                scene::obstacle_frame(name),
+                [c[0], c[1], c[2]],
+                [c[3], c[4], c[5], c[6]],
+            ));
         }
         if transforms.is_empty() {
             return Ok(());
         }
         let mut data = Vec::new();
-        FrameTransforms { transforms }.encode(&mut data).map_err(|e| e.to_string())?;
+        FrameTransforms { transforms }
+            .encode(&mut data)
+            .map_err(|e| e.to_string())?;
         let (id, seq) = (state.tf, state.tf_sequence);
         self.vehicles[v].tf_sequence = seq.wrapping_add(1);
         self.write(id, seq, t, &data)
@@ -522,7 +542,10 @@ impl Writer {
 /// (`column_index`, JSON), the vehicle's frame.
 fn channel_metadata(fields: &[ColumnInfo], index: &[usize], frame: &str) -> BTreeMap<String, String> {
     let mut meta = BTreeMap::new();
-    meta.insert(COLUMN_INDEX_KEY.into(), serde_json::to_string(index).unwrap_or_default());
+    meta.insert(
+        COLUMN_INDEX_KEY.into(),
+        serde_json::to_string(index).unwrap_or_default(),
+    );
     for f in fields {
         meta.insert(format!("unit.{}", f.name), f.unit.clone());
     }

@@ -132,7 +132,8 @@ pub struct McapConfig {
     /// Rate of the vehicle pose transforms (`foxglove.FrameTransform`), Hz; at most the log's
     /// rate (every logged row then has one).
     pub transform_hz: f64,
-    /// zstd compression level of the chunks, 1 (fastest) to 19 (smallest).
+    /// zstd compression level of the chunks, 1 (fastest, the default) to 19 (smallest; 3 is
+    /// about 6 % smaller than 1 on the paper's runs and costs about twice the CPU).
     pub compression_level: u32,
 }
 
@@ -141,7 +142,7 @@ impl Default for McapConfig {
         Self {
             precision: McapPrecision::F32,
             transform_hz: 100.0,
-            compression_level: 3,
+            compression_level: 1,
         }
     }
 }
@@ -157,11 +158,17 @@ impl McapConfig {
 pub fn check(formats: &LogFormats, mcap: &McapConfig) -> Checked {
     let list = formats.as_slice();
     if list.is_empty() {
-        return Err(Invalid::new("log.format", "give at least one format (\"csv\" or \"mcap\")"));
+        return Err(Invalid::new(
+            "log.format",
+            "give at least one format (\"csv\" or \"mcap\")",
+        ));
     }
     for (i, f) in list.iter().enumerate() {
         if list[..i].contains(f) {
-            return Err(Invalid::new("log.format", format!("`{}` is listed twice", f.file_name())));
+            return Err(Invalid::new(
+                "log.format",
+                format!("`{}` is listed twice", f.file_name()),
+            ));
         }
     }
     let hz = mcap.transform_hz;
