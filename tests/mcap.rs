@@ -188,3 +188,23 @@ fn quadsim_render_of_a_run_logged_as_mcap_alone_gives_the_frames_of_its_csv_twin
     assert_eq!((a.width, a.height, a.frames), (b.width, b.height, b.frames));
     assert_eq!(a.frames, 15);
 }
+
+#[test]
+fn bad_log_formats_are_errors_naming_the_key() {
+    for (set, key, reason) in [
+        ("log.format=\"hdf5\"", "log.format", "hdf5"),
+        ("log.format=[\"mcap\",\"mcap\"]", "log.format", "twice"),
+        ("log.format=[]", "log.format", "at least one"),
+        ("log.mcap.compression_level=40", "log.mcap.compression_level", "1 to 19"),
+        ("log.mcap.transform_hz=nan", "log.mcap.transform_hz", "finite"),
+        ("log.mcap.transform_hz=0", "log.mcap.transform_hz", "Hz"),
+        ("log.mcap.precision=\"f16\"", "log.mcap.precision", "f16"),
+    ] {
+        let o: Vec<quadsim::scenario::Override> = vec![set.parse().unwrap()];
+        let e = match quadsim::scenario::load("hover", &o) {
+            Ok((sc, _)) => quadsim::runner::build_plant(&sc).map(|_| ()).unwrap_err().to_string(),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains(&format!("`{key}`")) && e.contains(reason), "{set}: {e}");
+    }
+}

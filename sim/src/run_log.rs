@@ -71,13 +71,12 @@ impl ExtraLogs {
 
     /// The sinks of vehicle `i` (none when no extra log is open).
     pub fn sinks(&self, i: usize) -> Vec<Box<dyn RowSink>> {
-        let mut out: Vec<Box<dyn RowSink>> = Vec::new();
         #[cfg(feature = "mcap")]
         if let Some(m) = &self.mcap {
-            out.push(Box::new(m.vehicle(i)));
+            return vec![Box::new(m.vehicle(i))];
         }
         let _ = i;
-        out
+        Vec::new()
     }
 
     /// Runs `f` with `sinks` and vehicle `i`'s extra sinks, then closes the files. `f`'s error

@@ -97,7 +97,7 @@ impl McapFile {
         let options = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(config.compression_level)
-            .compression_threads(1)
+            .compression_threads(0)
             .chunk_size(Some(MCAP_CHUNK_BYTES))
             .profile("")
             .library(format!("quadsim {}", env!("CARGO_PKG_VERSION")));
