@@ -157,6 +157,14 @@ fn a_run_logged_as_mcap_alone_has_no_csv_and_is_read_back_from_its_mcap() {
     let dt = 1.0 / sc.rates.control_hz;
     assert_eq!(t.len(), (2.0 / dt).round() as usize, "rows");
     assert!((t[t.len() - 1] - (2.0 - dt)).abs() < 1e-9, "{}", t[t.len() - 1]);
+    // A file cut while written (a killed run) reads up to its last whole chunk.
+    let long = temp_dir("mcap-cut");
+    fly(&scenario("obstacle_gusts", &["duration=20", "log.format=\"mcap\""]), &long);
+    let full = std::fs::read(long.join("log.mcap")).unwrap();
+    let whole = read_mcap(&long.join("log.mcap")).unwrap()["vehicle"].len();
+    std::fs::write(long.join("log.mcap"), &full[..full.len() * 2 / 3]).unwrap();
+    let cut = read_mcap(&long.join("log.mcap")).unwrap()["vehicle"].len();
+    assert!(cut > 0 && cut < whole, "{cut} of {whole} rows");
     // Garbage where the MCAP should be is an error naming the file, not a panic.
     std::fs::write(dir.join("log.mcap"), b"not an mcap file").unwrap();
     let e = quadsim::run_log::read_run_log(&dir).unwrap_err().to_string();
