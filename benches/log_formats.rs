@@ -5,7 +5,7 @@
 //!
 //! Scenarios: the paper's 100 s actuator + sensor fault run (paper plant, 40,000 rows of 97
 //! columns) and `obstacle_gusts` (rigid plant, 45 s, 22 obstacles). Formats: CSV, MCAP (f32,
-//! the default), MCAP f64, both. Each is run `QUADSIM_BENCH_RUNS` times (default 7), the formats
+//! the default), MCAP f64, CSV + MCAP, Parquet. Each is run `QUADSIM_BENCH_RUNS` times (default 7), the formats
 //! interleaved so that a change of load hits them alike; the median wall time and the median
 //! CPU time (user + system of the child) are printed as a Markdown table.
 
@@ -39,23 +39,26 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(7);
     let out = std::env::temp_dir().join(format!("quadsim-bench-logs-{}", std::process::id()));
-    let formats: [(&str, &[&str]); 4] = [
+    let formats: [(&str, &[&str]); 5] = [
         ("csv", &["log.format=\"csv\""]),
         ("mcap (f32)", &["log.format=\"mcap\""]),
         ("mcap (f64)", &["log.format=\"mcap\"", "log.mcap.precision=\"f64\""]),
         ("csv + mcap", &["log.format=[\"csv\",\"mcap\"]"]),
+        ("parquet", &["log.format=\"parquet\""]),
     ];
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
         "load average at start: {}",
         load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
     );
-    println!("| scenario | log.format | wall (median of {runs}) | CPU | log.csv | log.mcap | mcap / csv |");
-    println!("|---|---|---|---|---|---|---|");
+    println!(
+        "| scenario | log.format | wall (median of {runs}) | CPU | log.csv | log.mcap | log.parquet | of the csv |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
     for scenario in ["paper_actuator_sensor_fault", "obstacle_gusts"] {
         let mut wall = vec![Vec::new(); formats.len()];
         let mut cpu = vec![Vec::new(); formats.len()];
-        let mut sizes = vec![(None, None); formats.len()];
+        let mut sizes = vec![(None, None, None); formats.len()];
         for _ in 0..runs {
             for (k, (_, sets)) in formats.iter().enumerate() {
                 let _ = std::fs::remove_dir_all(&out);
@@ -70,7 +73,11 @@ fn main() {
                 wall[k].push(t0.elapsed().as_secs_f64());
                 cpu[k].push(children_cpu_s() - c0);
                 assert!(status.success(), "{scenario} {sets:?}: {status}");
-                sizes[k] = (size(&out.join("log.csv")), size(&out.join("log.mcap")));
+                sizes[k] = (
+                    size(&out.join("log.csv")),
+                    size(&out.join("log.mcap")),
+                    size(&out.join("log.parquet")),
+                );
             }
         }
         let csv_size = sizes[0].0.unwrap_or(0) as f64;

@@ -159,7 +159,10 @@ fn a_run_logged_as_mcap_alone_has_no_csv_and_is_read_back_from_its_mcap() {
     assert!((t[t.len() - 1] - (2.0 - dt)).abs() < 1e-9, "{}", t[t.len() - 1]);
     // A file cut while written (a killed run) reads up to its last whole chunk.
     let long = temp_dir("mcap-cut");
-    fly(&scenario("obstacle_gusts", &["duration=20", "log.format=\"mcap\""]), &long);
+    fly(
+        &scenario("obstacle_gusts", &["duration=20", "log.format=\"mcap\""]),
+        &long,
+    );
     let full = std::fs::read(long.join("log.mcap")).unwrap();
     let whole = read_mcap(&long.join("log.mcap")).unwrap()["vehicle"].len();
     std::fs::write(long.join("log.mcap"), &full[..full.len() * 2 / 3]).unwrap();
@@ -214,5 +217,81 @@ fn bad_log_formats_are_errors_naming_the_key() {
             Err(e) => e.to_string(),
         };
         assert!(e.contains(&format!("`{key}`")) && e.contains(reason), "{set}: {e}");
+    }
+}
+
+/// A Parquet log's columns and rows.
+#[cfg(feature = "parquet")]
+fn read_parquet(path: &Path) -> (Vec<String>, Vec<Vec<f64>>, String) {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let reader = SerializedFileReader::new(std::fs::File::open(path).unwrap()).unwrap();
+    let meta = reader.metadata().file_metadata();
+    let names = meta
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    let docs = meta
+        .key_value_metadata()
+        .and_then(|kv| kv.iter().find(|k| k.key == quadsim::parquet_log::COLUMNS_KEY))
+        .and_then(|k| k.value.clone())
+        .unwrap_or_default();
+    let rows = reader
+        .get_row_iter(None)
+        .unwrap()
+        .map(|r| {
+            r.unwrap()
+                .get_column_iter()
+                .map(|(_, f)| match f {
+                    Field::Double(v) => *v,
+                    other => panic!("not a double: {other:?}"),
+                })
+                .collect()
+        })
+        .collect();
+    (names, rows, docs)
+}
+
+#[cfg(feature = "parquet")]
+#[test]
+fn the_parquet_log_is_the_csv_exactly_with_its_units_and_per_vehicle_in_a_fleet() {
+    let dir = temp_dir("parquet");
+    // 68,000 rows (85 s at 800 Hz physics): more than one row group.
+    let sc = scenario(
+        "hover",
+        &["duration=85", "log.every_tick=true", "log.format=[\"csv\",\"parquet\"]"],
+    );
+    fly(&sc, &dir);
+    let csv = quadsim::log::read_csv(&dir.join("log.csv")).unwrap();
+    let (names, rows, docs) = read_parquet(&dir.join("log.parquet"));
+    assert_eq!(names, csv.columns());
+    assert_eq!(rows.len(), csv.len());
+    assert!(rows.len() > quadsim::parquet_log::ROW_GROUP_ROWS, "{} rows", rows.len());
+    for (k, row) in rows.iter().enumerate() {
+        assert!(
+            row.iter()
+                .zip(csv.row(k))
+                .all(|(a, b)| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())),
+            "row {k}"
+        );
+    }
+    let units: Vec<quadsim::log::ColumnInfo> = serde_json::from_str(&docs).unwrap();
+    let sidecar: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("log.columns.json")).unwrap()).unwrap();
+    assert_eq!(serde_json::to_value(&units).unwrap(), sidecar["columns"]);
+
+    let fleet = temp_dir("parquet-fleet");
+    fly(
+        &scenario("formation_figure_eight", &["duration=2", "log.format=\"parquet\""]),
+        &fleet,
+    );
+    let sc = scenario("formation_figure_eight", &[]);
+    for v in &sc.vehicles {
+        let vdir = fleet.join("vehicles").join(&v.name);
+        assert!(!vdir.join("log.csv").exists());
+        let (_, rows, _) = read_parquet(&vdir.join("log.parquet"));
+        assert_eq!(rows.len(), 800, "{}: 2 s at 400 Hz", v.name);
     }
 }

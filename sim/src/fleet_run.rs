@@ -172,9 +172,21 @@ pub fn run_fleet_job(session: &Session<'_>, job: &Job<'_>) -> Result<FleetDone, 
         record: job.record,
         cancel: session.cancel,
     };
-    let vehicle_scenes: Vec<(Option<&str>, &SceneDescription)> = names.iter().map(|n| Some(*n)).zip(&scenes).collect();
-    let extra_logs = crate::run_log::ExtraLogs::open(sc, &dir, &scenes[0], &vehicle_scenes)?;
-    let mut extra_sinks: Vec<Vec<Box<dyn RowSink>>> = (0..views.len()).map(|i| extra_logs.sinks(i)).collect();
+    let vdirs: Vec<PathBuf> = names.iter().map(|n| dir.file(&vehicle_dir(n))).collect();
+    let log_vehicles: Vec<crate::run_log::LogVehicle<'_>> = names
+        .iter()
+        .zip(&scenes)
+        .zip(&vdirs)
+        .map(|((n, scene), d)| crate::run_log::LogVehicle {
+            name: Some(n),
+            scene,
+            dir: d,
+        })
+        .collect();
+    let extra_logs = crate::run_log::ExtraLogs::open(sc, &dir, &scenes[0], &log_vehicles)?;
+    let mut extra_sinks: Vec<Vec<Box<dyn RowSink>>> = (0..views.len())
+        .map(|i| extra_logs.sinks(i))
+        .collect::<Result<_, _>>()?;
     let mut extra: Vec<Vec<&mut dyn RowSink>> = extra_sinks
         .iter_mut()
         .map(|v| v.iter_mut().map(|b| b.as_mut() as &mut dyn RowSink).collect())

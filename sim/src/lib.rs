@@ -22,6 +22,7 @@
 //! | [`output`] | safe output folders: plain names, atomic files, no writes through symlinks |
 //! | [`summary`] | `summary.json`, with provenance |
 //! | [`run_log`] | the log files beside the CSV (`log.format`), and reading back whichever a run folder has |
+//! | `parquet_log` | `log.parquet`: the log as one columnar table (feature `parquet`) |
 //! | `mcap_log` | `log.mcap` for Foxglove and PlotJuggler: typed messages, transforms, the 3D scene (feature `mcap`) |
 //! | [`scene`] | `scene.json`: the static scene of a run, for re-rendering |
 //! | [`compare`] | `quadsim compare`: one scenario flown by several controllers, ranked |
@@ -68,6 +69,8 @@ pub mod gains;
 #[cfg(feature = "mcap")]
 pub mod mcap_log;
 pub mod output;
+#[cfg(feature = "parquet")]
+pub mod parquet_log;
 pub mod plots;
 pub mod progress;
 pub mod recovery;

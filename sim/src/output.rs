@@ -17,6 +17,7 @@ use crate::error::{Error, SimError};
 pub const RUN_FILES: &[&str] = &[
     "log.csv",
     "log.mcap",
+    "log.parquet",
     "log.columns.json",
     "summary.json",
     "scenario.toml",

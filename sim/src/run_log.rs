@@ -13,11 +13,16 @@ use crate::scene::SceneDescription;
 
 /// Refuses a format this build cannot write (before the folder is touched).
 pub fn check_formats(sc: &Scenario) -> Result<(), Error> {
-    if cfg!(not(feature = "mcap")) && sc.log.format.has(LogFormat::Mcap) {
-        return Err(Error::Option {
-            option: "log.format = \"mcap\"".into(),
-            reason: "this quadsim was built without MCAP support (the `mcap` feature)".into(),
-        });
+    for (format, built, feature) in [
+        (LogFormat::Mcap, cfg!(feature = "mcap"), "mcap"),
+        (LogFormat::Parquet, cfg!(feature = "parquet"), "parquet"),
+    ] {
+        if !built && sc.log.format.has(format) {
+            return Err(Error::Option {
+                option: format!("log.format = \"{feature}\""),
+                reason: format!("this quadsim was built without the `{feature}` feature"),
+            });
+        }
     }
     Ok(())
 }
@@ -27,19 +32,41 @@ pub fn check_formats(sc: &Scenario) -> Result<(), Error> {
 pub struct ExtraLogs {
     #[cfg(feature = "mcap")]
     mcap: Option<crate::mcap_log::McapFile>,
+    /// Each vehicle's `log.parquet` path, opened when its sinks are asked for.
+    parquet: Vec<PathBuf>,
+}
+
+/// A vehicle of [`ExtraLogs::open`].
+#[derive(Debug, Clone, Copy)]
+pub struct LogVehicle<'a> {
+    /// Its name in a fleet (`None`: the one vehicle of a run).
+    pub name: Option<&'a str>,
+    /// Its scene (airframe visuals and rotors).
+    pub scene: &'a SceneDescription,
+    /// Its run folder (its own files: `log.parquet`).
+    pub dir: &'a Path,
 }
 
 impl ExtraLogs {
-    /// Opens `log.mcap` in `dir` when the scenario asks for it and logs rows. `vehicles` are
-    /// the vehicles' names (`None`: the one vehicle of a run) and scenes; `world` gives the
-    /// ground and obstacles.
+    /// Opens `log.mcap` in `dir` (one file of every vehicle) when the scenario asks for it and
+    /// logs rows, and notes each vehicle's `log.parquet`; `world` gives the ground and
+    /// obstacles.
     pub fn open(
         sc: &Scenario,
         dir: &RunDir,
         world: &SceneDescription,
-        vehicles: &[(Option<&str>, &SceneDescription)],
+        vehicles: &[LogVehicle<'_>],
     ) -> Result<ExtraLogs, Error> {
-        let wanted = sc.log.mode != LogMode::Summary && sc.log.format.has(LogFormat::Mcap);
+        let logging = sc.log.mode != LogMode::Summary;
+        let parquet = if logging && sc.log.format.has(LogFormat::Parquet) {
+            vehicles
+                .iter()
+                .map(|v| v.dir.join(LogFormat::Parquet.file_name()))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let wanted = logging && sc.log.format.has(LogFormat::Mcap);
         #[cfg(feature = "mcap")]
         {
             use crate::mcap_log::{McapFile, SINGLE_VEHICLE, VehicleTopics};
@@ -47,9 +74,9 @@ impl ExtraLogs {
                 let topics = vehicles
                     .iter()
                     .enumerate()
-                    .map(|(i, (name, scene))| VehicleTopics {
-                        name: name.unwrap_or(SINGLE_VEHICLE).to_string(),
-                        scene: (*scene).clone(),
+                    .map(|(i, v)| VehicleTopics {
+                        name: v.name.unwrap_or(SINGLE_VEHICLE).to_string(),
+                        scene: v.scene.clone(),
                         obstacles: i == 0,
                     })
                     .collect();
@@ -57,26 +84,34 @@ impl ExtraLogs {
             } else {
                 None
             };
-            Ok(ExtraLogs { mcap })
+            Ok(ExtraLogs { mcap, parquet })
         }
         #[cfg(not(feature = "mcap"))]
         {
-            let _ = (dir, world, vehicles);
+            let _ = (dir, world);
             if wanted {
                 check_formats(sc)?;
             }
-            Ok(ExtraLogs {})
+            Ok(ExtraLogs { parquet })
         }
     }
 
-    /// The sinks of vehicle `i` (none when no extra log is open).
-    pub fn sinks(&self, i: usize) -> Vec<Box<dyn RowSink>> {
+    /// The sinks of vehicle `i` (none when no extra log is open); its `log.parquet` is
+    /// created here.
+    pub fn sinks(&self, i: usize) -> Result<Vec<Box<dyn RowSink>>, Error> {
+        #[cfg_attr(not(any(feature = "mcap", feature = "parquet")), allow(unused_mut))]
+        let mut out: Vec<Box<dyn RowSink>> = Vec::new();
         #[cfg(feature = "mcap")]
         if let Some(m) = &self.mcap {
-            return vec![Box::new(m.vehicle(i))];
+            out.push(Box::new(m.vehicle(i)));
         }
-        let _ = i;
-        Vec::new()
+        #[cfg(feature = "parquet")]
+        if let Some(p) = self.parquet.get(i) {
+            out.push(Box::new(crate::parquet_log::ParquetLog::create(p)?));
+        }
+        #[cfg(not(feature = "parquet"))]
+        let _ = (i, &self.parquet);
+        Ok(out)
     }
 
     /// Runs `f` with `sinks` and vehicle `i`'s extra sinks, then closes the files. `f`'s error
@@ -87,7 +122,7 @@ impl ExtraLogs {
         i: usize,
         f: impl FnOnce(&mut [&mut dyn RowSink]) -> Result<T, SimError>,
     ) -> Result<T, Error> {
-        let mut mine = self.sinks(i);
+        let mut mine = self.sinks(i)?;
         let mut all: Vec<&mut dyn RowSink> = Vec::with_capacity(sinks.len() + mine.len());
         for s in sinks.iter_mut() {
             all.push(&mut **s);

@@ -254,7 +254,12 @@ impl Prepared<'_> {
         let csv = dir.file("log.csv");
         let logging = sc.log.mode != crate::scenario::LogMode::Summary;
         let csv = (logging && sc.log.format.has(LogFormat::Csv)).then_some(csv.as_path());
-        let extra = crate::run_log::ExtraLogs::open(sc, &dir, &scene, &[(None, &scene)])?;
+        let me = crate::run_log::LogVehicle {
+            name: None,
+            scene: &scene,
+            dir: dir.path(),
+        };
+        let extra = crate::run_log::ExtraLogs::open(sc, &dir, &scene, &[me])?;
         let mut report = extra.around(sinks, 0, |all| {
             session.run_on(sc, built, ctrl.as_mut(), csv, job.record, all)
         })?;

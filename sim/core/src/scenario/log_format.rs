@@ -21,6 +21,9 @@ pub enum LogFormat {
     /// state, measurements, references and commands, true faults and health; the vehicle's
     /// pose as transforms; the world as a 3D scene), units in the channel metadata.
     Mcap,
+    /// `log.parquet`: one DOUBLE column per CSV column (exact values, zstd pages), the units in
+    /// the file's metadata; per vehicle in a fleet.
+    Parquet,
 }
 
 impl LogFormat {
@@ -29,6 +32,7 @@ impl LogFormat {
         match self {
             LogFormat::Csv => "log.csv",
             LogFormat::Mcap => "log.mcap",
+            LogFormat::Parquet => "log.parquet",
         }
     }
 }
@@ -80,7 +84,7 @@ impl<'de> Deserialize<'de> for LogFormats {
         impl<'de> Visitor<'de> for OneOrMany {
             type Value = LogFormats;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a log format (\"csv\" or \"mcap\") or a list of them")
+                f.write_str("a log format (\"csv\", \"mcap\" or \"parquet\") or a list of them")
             }
             fn visit_str<E: de::Error>(self, v: &str) -> Result<LogFormats, E> {
                 LogFormat::deserialize(de::value::StrDeserializer::new(v)).map(|f| LogFormats(vec![f]))
@@ -160,7 +164,7 @@ pub fn check(formats: &LogFormats, mcap: &McapConfig) -> Checked {
     if list.is_empty() {
         return Err(Invalid::new(
             "log.format",
-            "give at least one format (\"csv\" or \"mcap\")",
+            "give at least one format (\"csv\", \"mcap\" or \"parquet\")",
         ));
     }
     for (i, f) in list.iter().enumerate() {

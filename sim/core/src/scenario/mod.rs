@@ -756,7 +756,7 @@ pub struct LogConfig {
     /// plant).
     pub every_tick: bool,
     /// The files the rows go to: `"csv"` (`log.csv`, the default), `"mcap"` (`log.mcap`, for
-    /// Foxglove and PlotJuggler), or a list of both.
+    /// Foxglove and PlotJuggler), `"parquet"` (`log.parquet`, for analysis), or a list of them.
     #[serde(skip_serializing_if = "LogFormats::is_default")]
     pub format: LogFormats,
     /// How `log.mcap` is written.
