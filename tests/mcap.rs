@@ -63,7 +63,11 @@ fn the_mcap_log_holds_every_row_of_the_csv_exactly_in_f64_and_to_f32_rounding_by
         let dir = temp_dir(&format!("mcap-{precision}"));
         let sc = scenario(
             "obstacle_gusts",
-            &["duration=6", "log.format=[\"csv\",\"mcap\"]", &format!("log.mcap.precision=\"{precision}\"")],
+            &[
+                "duration=6",
+                "log.format=[\"csv\",\"mcap\"]",
+                &format!("log.mcap.precision=\"{precision}\""),
+            ],
         );
         fly(&sc, &dir);
         let csv = quadsim::log::read_csv(&dir.join("log.csv")).unwrap();
@@ -102,7 +106,10 @@ fn a_rerun_writes_the_same_mcap_bytes_and_the_f32_file_is_at_most_a_third_of_the
     fly(&sc, &a);
     fly(&sc, &b);
     let bytes = std::fs::read(a.join("log.mcap")).unwrap();
-    assert!(bytes == std::fs::read(b.join("log.mcap")).unwrap(), "MCAP differs between reruns");
+    assert!(
+        bytes == std::fs::read(b.join("log.mcap")).unwrap(),
+        "MCAP differs between reruns"
+    );
     let csv = std::fs::metadata(a.join("log.csv")).unwrap().len() as f64;
     let ratio = bytes.len() as f64 / csv;
     assert!(ratio <= 1.0 / 3.0, "log.mcap is {ratio:.3} of log.csv");
@@ -113,7 +120,11 @@ fn a_fleet_is_one_file_with_a_topic_set_per_vehicle_equal_to_each_vehicles_csv()
     let dir = temp_dir("mcap-fleet");
     let sc = scenario(
         "formation_figure_eight",
-        &["duration=4", "log.format=[\"csv\",\"mcap\"]", "log.mcap.precision=\"f64\""],
+        &[
+            "duration=4",
+            "log.format=[\"csv\",\"mcap\"]",
+            "log.mcap.precision=\"f64\"",
+        ],
     );
     fly(&sc, &dir);
     let all = read_mcap(&dir.join("log.mcap")).unwrap();

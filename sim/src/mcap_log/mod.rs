@@ -36,5 +36,9 @@ pub const SINGLE_VEHICLE: &str = "vehicle";
 
 /// Simulation time `t_s` as MCAP nanoseconds (negative times as 0).
 pub fn nanos(t_s: f64) -> u64 {
-    if t_s.is_finite() && t_s > 0.0 { (t_s * 1e9).round() as u64 } else { 0 }
+    if t_s.is_finite() && t_s > 0.0 {
+        (t_s * 1e9).round() as u64
+    } else {
+        0
+    }
 }

@@ -116,7 +116,10 @@ pub fn decode(bytes: &[u8], fields: usize, out: &mut Vec<f64>) -> Result<(), Dec
         let mut key: u64 = 0;
         let mut shift = 0;
         loop {
-            let b = *bytes.get(at).ok_or(DecodeError { at, what: "truncated tag" })?;
+            let b = *bytes.get(at).ok_or(DecodeError {
+                at,
+                what: "truncated tag",
+            })?;
             at += 1;
             key |= u64::from(b & 0x7f) << shift;
             if b < 0x80 {
@@ -124,19 +127,28 @@ pub fn decode(bytes: &[u8], fields: usize, out: &mut Vec<f64>) -> Result<(), Dec
             }
             shift += 7;
             if shift > 28 {
-                return Err(DecodeError { at: start, what: "tag too long" });
+                return Err(DecodeError {
+                    at: start,
+                    what: "tag too long",
+                });
             }
         }
         let number = (key >> 3) as usize;
         if number == 0 || number > fields {
-            return Err(DecodeError { at: start, what: "unknown field number" });
+            return Err(DecodeError {
+                at: start,
+                what: "unknown field number",
+            });
         }
         let value = match key & 7 {
             5 => {
                 let b: [u8; 4] = bytes
                     .get(at..at + 4)
                     .and_then(|s| s.try_into().ok())
-                    .ok_or(DecodeError { at, what: "truncated 32-bit value" })?;
+                    .ok_or(DecodeError {
+                        at,
+                        what: "truncated 32-bit value",
+                    })?;
                 at += 4;
                 f64::from(f32::from_le_bytes(b))
             }
@@ -144,11 +156,19 @@ pub fn decode(bytes: &[u8], fields: usize, out: &mut Vec<f64>) -> Result<(), Dec
                 let b: [u8; 8] = bytes
                     .get(at..at + 8)
                     .and_then(|s| s.try_into().ok())
-                    .ok_or(DecodeError { at, what: "truncated 64-bit value" })?;
+                    .ok_or(DecodeError {
+                        at,
+                        what: "truncated 64-bit value",
+                    })?;
                 at += 8;
                 f64::from_le_bytes(b)
             }
-            _ => return Err(DecodeError { at: start, what: "not a float or double field" }),
+            _ => {
+                return Err(DecodeError {
+                    at: start,
+                    what: "not a float or double field",
+                });
+            }
         };
         out[number - 1] = value;
     }

@@ -48,7 +48,11 @@ pub fn read_mcap(path: &Path) -> Result<BTreeMap<String, Recording>, SimError> {
         };
         let key = (vehicle.to_string(), ch.id);
         if !channels.contains_key(&key) {
-            let parse = |k: &str| ch.metadata.get(k).ok_or_else(|| bad(format!("channel {} has no `{k}` metadata", ch.topic)));
+            let parse = |k: &str| {
+                ch.metadata
+                    .get(k)
+                    .ok_or_else(|| bad(format!("channel {} has no `{k}` metadata", ch.topic)))
+            };
             let index: Vec<usize> = serde_json::from_str(parse(COLUMN_INDEX_KEY)?)
                 .map_err(|e| bad(format!("channel {}: `{COLUMN_INDEX_KEY}`: {e}", ch.topic)))?;
             let fields: Vec<ColumnInfo> = serde_json::from_str(parse(COLUMNS_KEY)?)
@@ -76,10 +80,15 @@ pub fn read_mcap(path: &Path) -> Result<BTreeMap<String, Recording>, SimError> {
     }
     let mut out = BTreeMap::new();
     for (vehicle, chans) in by_vehicle {
-        out.insert(vehicle.clone(), assemble(&chans).map_err(|m| bad(format!("vehicle `{vehicle}`: {m}")))?);
+        out.insert(
+            vehicle.clone(),
+            assemble(&chans).map_err(|m| bad(format!("vehicle `{vehicle}`: {m}")))?,
+        );
     }
     if out.is_empty() {
-        return Err(bad("no quadsim log channels (not a quadsim log, or a run that logged no rows)".into()));
+        return Err(bad(
+            "no quadsim log channels (not a quadsim log, or a run that logged no rows)".into(),
+        ));
     }
     Ok(out)
 }
@@ -90,7 +99,9 @@ fn assemble(chans: &[Channel]) -> Result<Recording, String> {
     let mut names = vec![String::new(); width];
     for c in chans {
         for (&i, f) in c.index.iter().zip(&c.fields) {
-            let slot = names.get_mut(i).ok_or(format!("column index {i} beyond the {width} columns"))?;
+            let slot = names
+                .get_mut(i)
+                .ok_or(format!("column index {i} beyond the {width} columns"))?;
             *slot = f.name.clone();
         }
     }

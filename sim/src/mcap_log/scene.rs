@@ -30,7 +30,11 @@ pub fn timestamp(t_s: f64) -> Timestamp {
 }
 
 fn vector(v: [f64; 3]) -> Vector3 {
-    Vector3 { x: v[0], y: v[1], z: v[2] }
+    Vector3 {
+        x: v[0],
+        y: v[1],
+        z: v[2],
+    }
 }
 
 /// A quaternion of Z-Y-X Euler angles (roll, pitch, yaw), rad.
@@ -93,7 +97,15 @@ fn add_shape(e: &mut SceneEntity, shape: &ObstacleShape, at: Pose, rgba: Color) 
         ObstacleShape::Mesh { .. } => match shape.load_mesh() {
             Some(Ok(mesh)) => e.triangles.push(TriangleListPrimitive {
                 pose: Some(at),
-                points: mesh.vertices.iter().map(|v| Point3 { x: v[0], y: v[1], z: v[2] }).collect(),
+                points: mesh
+                    .vertices
+                    .iter()
+                    .map(|v| Point3 {
+                        x: v[0],
+                        y: v[1],
+                        z: v[2],
+                    })
+                    .collect(),
                 color: Some(rgba),
                 colors: vec![],
                 indices: mesh.triangles.iter().flatten().copied().collect(),
@@ -154,7 +166,11 @@ pub fn vehicle_entity(scene: &SceneDescription, frame: &str) -> SceneEntity {
         add_shape(&mut e, &v.shape, pose(v.xyz_m, v.rpy_rad), color([r, g, b, a]));
     }
     for r in &scene.rotors {
-        let rgba = if r.spin > 0.0 { [0.2, 0.45, 0.95, 0.5] } else { [0.95, 0.55, 0.15, 0.5] };
+        let rgba = if r.spin > 0.0 {
+            [0.2, 0.45, 0.95, 0.5]
+        } else {
+            [0.95, 0.55, 0.15, 0.5]
+        };
         e.cylinders.push(CylinderPrimitive {
             pose: Some(pose(r.position_m, [0.0; 3])),
             size: Some(vector([2.0 * r.radius_m, 2.0 * r.radius_m, DISC_THICKNESS_M])),
@@ -174,7 +190,14 @@ pub fn reference_entity(frame: &str, points: &[[f64; 3]]) -> SceneEntity {
         pose: Some(pose([0.0; 3], [0.0; 3])),
         thickness: 2.0,
         scale_invariant: true,
-        points: points.iter().map(|p| Point3 { x: p[0], y: p[1], z: p[2] }).collect(),
+        points: points
+            .iter()
+            .map(|p| Point3 {
+                x: p[0],
+                y: p[1],
+                z: p[2],
+            })
+            .collect(),
         color: Some(color([0.1, 0.8, 0.2, 1.0])),
         ..Default::default()
     });

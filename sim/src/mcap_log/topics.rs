@@ -114,7 +114,10 @@ impl Plan {
                     .collect();
                 (!cols.is_empty()).then(|| Topic {
                     kind,
-                    fields: std::iter::once(t).chain(cols.iter().copied()).map(|i| describe(&columns[i])).collect(),
+                    fields: std::iter::once(t)
+                        .chain(cols.iter().copied())
+                        .map(|i| describe(&columns[i]))
+                        .collect(),
                     columns: cols,
                 })
             })
@@ -136,8 +139,19 @@ mod tests {
     #[test]
     fn every_column_goes_to_exactly_one_topic_by_its_meaning() {
         let cols: Vec<String> = [
-            "t[s]", "x[m]", "qw", "meas_p[rad/s]", "ref_z[m]", "cmd_U1[N]", "U1[N]", "w1[rad/s]",
-            "fault_f_s_p[rad/s]", "health_w2", "obs_crate_x[m]", "f_a_hat_z", "wind_x[m/s]",
+            "t[s]",
+            "x[m]",
+            "qw",
+            "meas_p[rad/s]",
+            "ref_z[m]",
+            "cmd_U1[N]",
+            "U1[N]",
+            "w1[rad/s]",
+            "fault_f_s_p[rad/s]",
+            "health_w2",
+            "obs_crate_x[m]",
+            "f_a_hat_z",
+            "wind_x[m/s]",
         ]
         .map(String::from)
         .to_vec();

@@ -69,7 +69,9 @@ pub struct McapFile {
 
 impl std::fmt::Debug for McapFile {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("McapFile").field("path", &self.path).finish_non_exhaustive()
+        f.debug_struct("McapFile")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
     }
 }
 
@@ -170,7 +172,9 @@ pub struct McapLog {
 
 impl std::fmt::Debug for McapLog {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("McapLog").field("index", &self.index).finish_non_exhaustive()
+        f.debug_struct("McapLog")
+            .field("index", &self.index)
+            .finish_non_exhaustive()
     }
 }
 
@@ -179,7 +183,10 @@ impl McapLog {
         let Some(tx) = &self.tx else { return Ok(()) };
         tx.send(m).map_err(|_| {
             self.tx = None;
-            io_error(&self.path, "the MCAP writer stopped (see the error at the end of the run)")
+            io_error(
+                &self.path,
+                "the MCAP writer stopped (see the error at the end of the run)",
+            )
         })
     }
 
@@ -403,7 +410,15 @@ impl Writer {
                     let col = |s: &str| index(&format!("{}{o}_{s}", obstacle_columns::PREFIX));
                     Some((
                         o.clone(),
-                        [col("x")?, col("y")?, col("z")?, col("qw")?, col("qx")?, col("qy")?, col("qz")?],
+                        [
+                            col("x")?,
+                            col("y")?,
+                            col("z")?,
+                            col("qw")?,
+                            col("qx")?,
+                            col("qy")?,
+                            col("qz")?,
+                        ],
                     ))
                 })
                 .collect()
@@ -425,9 +440,7 @@ impl Writer {
             return Err("rows before columns".into());
         };
         let width = self.values_width(&plan);
-        let r = rows
-            .chunks_exact(width)
-            .try_for_each(|row| self.row(v, &plan, row));
+        let r = rows.chunks_exact(width).try_for_each(|row| self.row(v, &plan, row));
         self.vehicles[v].plan = Some(plan);
         r
     }
@@ -490,13 +503,19 @@ impl Writer {
             transforms.push(tf(state.topics.name.clone(), pose.position, pose.attitude));
         }
         for (name, c) in &state.obstacle_cols {
-            transforms.push(tf(scene::obstacle_frame(name), [c[0], c[1], c[2]], [c[3], c[4], c[5], c[6]]));
+            transforms.push(tf(
+                scene::obstacle_frame(name),
+                [c[0], c[1], c[2]],
+                [c[3], c[4], c[5], c[6]],
+            ));
         }
         if transforms.is_empty() {
             return Ok(());
         }
         let mut data = Vec::new();
-        FrameTransforms { transforms }.encode(&mut data).map_err(|e| e.to_string())?;
+        FrameTransforms { transforms }
+            .encode(&mut data)
+            .map_err(|e| e.to_string())?;
         let (id, seq) = (state.tf, state.tf_sequence);
         self.vehicles[v].tf_sequence = seq.wrapping_add(1);
         self.write(id, seq, t, &data)
@@ -522,7 +541,10 @@ impl Writer {
 /// (`column_index`, JSON), the vehicle's frame.
 fn channel_metadata(fields: &[ColumnInfo], index: &[usize], frame: &str) -> BTreeMap<String, String> {
     let mut meta = BTreeMap::new();
-    meta.insert(COLUMN_INDEX_KEY.into(), serde_json::to_string(index).unwrap_or_default());
+    meta.insert(
+        COLUMN_INDEX_KEY.into(),
+        serde_json::to_string(index).unwrap_or_default(),
+    );
     for f in fields {
         meta.insert(format!("unit.{}", f.name), f.unit.clone());
     }

@@ -157,11 +157,17 @@ impl McapConfig {
 pub fn check(formats: &LogFormats, mcap: &McapConfig) -> Checked {
     let list = formats.as_slice();
     if list.is_empty() {
-        return Err(Invalid::new("log.format", "give at least one format (\"csv\" or \"mcap\")"));
+        return Err(Invalid::new(
+            "log.format",
+            "give at least one format (\"csv\" or \"mcap\")",
+        ));
     }
     for (i, f) in list.iter().enumerate() {
         if list[..i].contains(f) {
-            return Err(Invalid::new("log.format", format!("`{}` is listed twice", f.file_name())));
+            return Err(Invalid::new(
+                "log.format",
+                format!("`{}` is listed twice", f.file_name()),
+            ));
         }
     }
     let hz = mcap.transform_hz;

@@ -28,8 +28,8 @@ pub use crate::faults::{
 
 pub use battery::BatteryConfig;
 
-pub use log_format::{LogFormat, LogFormats, McapConfig, McapPrecision};
 pub use load::{NoBuiltins, Override, Resolver, load_str, load_with};
+pub use log_format::{LogFormat, LogFormats, McapConfig, McapPrecision};
 pub use schema::{schema, schema_text};
 pub use validate::{MAX_VIDEO_SIZE_PX, MIN_VIDEO_SIZE_PX, validate, video_fps, video_size};
 pub use vehicles::{Formation, MAX_VEHICLES, VehicleConfig};
