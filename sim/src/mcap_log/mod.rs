@@ -4,9 +4,9 @@
 //! Per vehicle (prefix `vehicle`, or the vehicle's name in a fleet, where one file holds every
 //! vehicle): `/<v>/state`, `/<v>/sensors`, `/<v>/control`, `/<v>/faults` and, with dynamic
 //! obstacles, `/<v>/obstacles` at the log's rate, protobuf messages `quadsim.State`, ... whose
-//! fields are the CSV's columns ([`topics`]); `/<v>/tf` with the vehicle's (and the dynamic
+//! fields are the CSV's columns (module `topics`); `/<v>/tf` with the vehicle's (and the dynamic
 //! obstacles') pose as `foxglove.FrameTransforms` at `log.mcap.transform_hz`; `/scene` with the
-//! world, the vehicles and their reference paths as `foxglove.SceneUpdate` ([`scene`]). Units
+//! world, the vehicles and their reference paths as `foxglove.SceneUpdate` (module `scene`). Units
 //! and meanings are in each channel's metadata.
 //!
 //! Schemas: the scalar messages' `FileDescriptorSet`s are built here from the column list

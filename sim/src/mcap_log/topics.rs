@@ -59,9 +59,10 @@ impl Kind {
             Kind::Faults
         } else if name.starts_with(quadsim_core::log::obstacle_columns::PREFIX) {
             Kind::Obstacles
-        } else if name.starts_with("ref_") || name.starts_with("cmd_") {
-            Kind::Control
-        } else if describe(name).description == "controller telemetry" {
+        } else if name.starts_with("ref_")
+            || name.starts_with("cmd_")
+            || describe(name).description == "controller telemetry"
+        {
             Kind::Control
         } else {
             Kind::State
