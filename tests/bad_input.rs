@@ -5,8 +5,8 @@ use std::process::Command;
 
 use crate::common::temp_dir;
 
-/// Writes `text` to a scenario file and runs `quadsim check` on it.
-fn check(dir: &Path, name: &str, text: &str) -> (i32, String) {
+/// Writes `text` to a scenario file and runs `quadsim check` on it: the exit code and stderr.
+pub fn check(dir: &Path, name: &str, text: &str) -> (i32, String) {
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_quadsim"))

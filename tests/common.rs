@@ -218,3 +218,19 @@ pub fn csv_column(text: &str, name: &str) -> Vec<f64> {
         .map(|r| r[i].parse().unwrap_or_else(|e| panic!("{name}: `{}`: {e}", r[i])))
         .collect()
 }
+
+/// Flies `sc` into the run folder `dir` (a fleet when it has `[[vehicles]]`).
+pub fn fly(sc: &Scenario, dir: &Path) {
+    let job = quadsim::session::Job {
+        scenario: sc,
+        source: "test",
+        overrides: &[],
+        dir,
+        record: false,
+    };
+    if sc.vehicles.is_empty() {
+        session().run_job(&job, &mut []).expect("run");
+    } else {
+        quadsim::fleet_run::run_fleet_job(&session(), &job).expect("fleet");
+    }
+}

@@ -3,6 +3,8 @@
 mod airframes;
 mod bad_input;
 mod bench;
+#[cfg(feature = "render")]
+mod cameras;
 mod campaign;
 mod cli;
 mod common;

@@ -8,25 +8,8 @@ use std::path::Path;
 
 use quadsim::log::Recording;
 use quadsim::mcap_log::read_mcap;
-use quadsim::scenario::Scenario;
-use quadsim::session::Job;
 
-use crate::common::{scenario, session, temp_dir};
-
-fn fly(sc: &Scenario, dir: &Path) {
-    let job = Job {
-        scenario: sc,
-        source: "test",
-        overrides: &[],
-        dir,
-        record: false,
-    };
-    if sc.vehicles.is_empty() {
-        session().run_job(&job, &mut []).expect("run");
-    } else {
-        quadsim::fleet_run::run_fleet_job(&session(), &job).expect("fleet");
-    }
-}
+use crate::common::{fly, scenario, temp_dir};
 
 /// The channels of an MCAP file: topic -> (schema name, message count).
 fn channels(path: &Path) -> BTreeMap<String, (String, usize)> {

@@ -26,6 +26,40 @@ pub fn adapter_available() -> bool {
     }
 }
 
+/// An independent decoder counts the frames of `mp4` (FFmpeg's ffprobe): required in CI,
+/// which installs it; elsewhere the check says it is skipped.
+pub fn assert_ffprobe_frames(mp4: &std::path::Path, frames: u64) {
+    let probe = std::process::Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-count_frames",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+            "stream=nb_read_frames",
+            "-of",
+            "csv=p=0",
+        ])
+        .arg(mp4)
+        .output();
+    match probe {
+        Ok(out) => {
+            let n = String::from_utf8_lossy(&out.stdout).trim().to_string();
+            assert_eq!(
+                n,
+                frames.to_string(),
+                "ffprobe: {n} {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!("CI=true and no ffprobe ({e}): .ci/run installs it")
+        }
+        Err(e) => eprintln!("skipped: the ffprobe frame count (ffprobe: {e})"),
+    }
+}
+
 #[test]
 fn a_run_renders_to_an_mp4_of_duration_times_fps_frames() {
     if !adapter_available() {
@@ -62,32 +96,7 @@ fn a_run_renders_to_an_mp4_of_duration_times_fps_frames() {
     assert_eq!((info.width, info.height, info.frames), (320, 180, 20));
     assert!((info.duration_s - 2.0).abs() < 1e-3, "{info:?}");
     assert!(std::fs::metadata(dir.join("v.gif")).unwrap().len() > 1000);
-    // An independent decoder counts the frames (FFmpeg's ffprobe): required in CI, which
-    // installs it; elsewhere the check says it is skipped.
-    let probe = std::process::Command::new("ffprobe")
-        .args([
-            "-v",
-            "error",
-            "-count_frames",
-            "-select_streams",
-            "v:0",
-            "-show_entries",
-            "stream=nb_read_frames",
-            "-of",
-            "csv=p=0",
-        ])
-        .arg(&mp4)
-        .output();
-    match probe {
-        Ok(out) => {
-            let n = String::from_utf8_lossy(&out.stdout).trim().to_string();
-            assert_eq!(n, "20", "ffprobe: {n} {}", String::from_utf8_lossy(&out.stderr));
-        }
-        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
-            panic!("CI=true and no ffprobe ({e}): .ci/run installs it")
-        }
-        Err(e) => eprintln!("skipped: the ffprobe frame count (ffprobe: {e})"),
-    }
+    assert_ffprobe_frames(&mp4, 20);
 }
 
 #[test]

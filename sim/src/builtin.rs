@@ -76,6 +76,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         include_str!("../../assets/scenarios/waypoints.toml"),
     ),
     (
+        "camera_obstacles",
+        "camera_obstacles.toml",
+        include_str!("../../assets/scenarios/camera_obstacles.toml"),
+    ),
+    (
         "aero_terms_flight",
         "aero_terms_flight.toml",
         include_str!("../../assets/scenarios/aero_terms_flight.toml"),

@@ -7,6 +7,7 @@
 //! <run>/vehicles/<name>/         each vehicle's folder, a complete one-vehicle run folder:
 //!       scenario.toml            its view: what it flies alone (`quadsim run` of it repeats it alone)
 //!       log.csv, log.columns.json, summary.json, scene.json
+//!       camera_<name>.mp4, .json  its onboard cameras (`[[sensors.camera]]`), if any
 //! ```
 //!
 //! As for one vehicle, bad input fails before the folder is touched, every summary says
@@ -119,6 +120,16 @@ pub fn run_fleet_job(session: &Session<'_>, job: &Job<'_>) -> Result<FleetDone, 
     }
     let resolved = resolved_toml(sc)?;
     let resolved_views = views.iter().map(resolved_toml).collect::<Result<Vec<_>, _>>()?;
+    let mut cameras = Vec::with_capacity(views.len());
+    for (i, (view, v)) in views.iter().zip(&sc.vehicles).enumerate() {
+        let vdir = job.dir.join(vehicle_dir(&v.name));
+        cameras.push(crate::run_log::open_cameras(
+            view,
+            &scenes[i],
+            (i as u16, v.name.as_str()),
+            &vdir,
+        )?);
+    }
 
     // Every input is good: now the folder.
     let dir = RunDir::prepare(job.dir)?;
@@ -177,11 +188,19 @@ pub fn run_fleet_job(session: &Session<'_>, job: &Job<'_>) -> Result<FleetDone, 
     let mut extra_sinks: Vec<Vec<Box<dyn RowSink>>> = (0..views.len()).map(|i| extra_logs.sinks(i)).collect();
     let mut extra: Vec<Vec<&mut dyn RowSink>> = extra_sinks
         .iter_mut()
-        .map(|v| v.iter_mut().map(|b| b.as_mut() as &mut dyn RowSink).collect())
+        .zip(cameras.iter_mut())
+        .map(|(v, c)| {
+            let mut sinks: Vec<&mut dyn RowSink> = v.iter_mut().map(|b| b.as_mut() as &mut dyn RowSink).collect();
+            if let Some(c) = c.as_mut() {
+                sinks.push(c.as_mut());
+            }
+            sinks
+        })
         .collect();
     let reports = runner::run_fleet_with(&views, built, &mut controllers, &csv, opts, &mut extra);
     drop(extra);
     drop(extra_sinks);
+    drop(cameras);
     let mut reports = reports?;
     extra_logs.finish()?;
     if let Some(name) = session

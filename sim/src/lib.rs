@@ -56,6 +56,8 @@ macro_rules! outln {
 
 pub mod bench;
 pub mod builtin;
+#[cfg(feature = "render")]
+pub mod cameras;
 pub mod campaign;
 pub mod cli;
 pub mod compare;
@@ -72,9 +74,9 @@ pub mod plots;
 pub mod progress;
 pub mod recovery;
 pub mod replay;
-pub mod run_log;
 pub mod repro;
 pub mod repro_manifest;
+pub mod run_log;
 pub mod scene;
 pub mod session;
 mod stdout;

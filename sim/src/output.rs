@@ -29,6 +29,10 @@ pub const RUN_FILES: &[&str] = &[
     "vehicles",
 ];
 
+/// The prefixes of the other files a run writes into its folder (moved to `previous/` too):
+/// `camera_<name>.mp4` and `camera_<name>.json` of the onboard cameras.
+pub const RUN_FILE_PREFIXES: &[&str] = &["camera_"];
+
 /// Longest scenario name accepted as a folder name, bytes.
 pub const MAX_NAME_LEN: usize = 128;
 
@@ -86,7 +90,8 @@ pub struct RunDir {
 
 impl RunDir {
     /// Creates `path` if needed (refusing a symlink or a file there) and moves an earlier run's
-    /// files into `previous/`.
+    /// files ([`RUN_FILES`], and those starting with one of [`RUN_FILE_PREFIXES`]) into
+    /// `previous/`.
     pub fn prepare(path: &Path) -> Result<Self, Error> {
         match fs::symlink_metadata(path) {
             Ok(m) if m.file_type().is_symlink() => {
@@ -104,16 +109,27 @@ impl RunDir {
         let dir = Self {
             path: path.to_path_buf(),
         };
-        let earlier: Vec<&str> = RUN_FILES
+        let mut earlier: Vec<String> = RUN_FILES
             .iter()
-            .copied()
             .filter(|f| fs::symlink_metadata(path.join(f)).is_ok())
+            .map(|f| f.to_string())
             .collect();
+        let entries = fs::read_dir(path).map_err(|e| io_err(path, e))?;
+        for entry in entries {
+            let name = entry
+                .map_err(|e| io_err(path, e))?
+                .file_name()
+                .to_string_lossy()
+                .into_owned();
+            if RUN_FILE_PREFIXES.iter().any(|p| name.starts_with(p)) {
+                earlier.push(name);
+            }
+        }
         if !earlier.is_empty() {
             let prev = dir.previous();
             remove_entry(&prev, true)?;
             fs::create_dir(&prev).map_err(|e| io_err(&prev, e))?;
-            for f in earlier {
+            for f in &earlier {
                 fs::rename(path.join(f), prev.join(f)).map_err(|e| io_err(&path.join(f), e))?;
             }
         }
@@ -202,8 +218,14 @@ mod tests {
         fs::write(d.join("summary.json"), "old").unwrap();
         fs::write(d.join("log.csv"), "old log").unwrap();
         fs::write(d.join("notes.txt"), "mine").unwrap();
+        fs::write(d.join("camera_front.json"), "old camera").unwrap();
         let run = RunDir::prepare(&d).unwrap();
         assert!(!d.join("summary.json").exists());
+        assert!(!d.join("camera_front.json").exists());
+        assert_eq!(
+            fs::read_to_string(d.join("previous/camera_front.json")).unwrap(),
+            "old camera"
+        );
         assert_eq!(fs::read_to_string(d.join("previous/summary.json")).unwrap(), "old");
         assert_eq!(fs::read_to_string(d.join("notes.txt")).unwrap(), "mine");
         run.completed().unwrap();

@@ -22,6 +22,37 @@ pub fn check_formats(sc: &Scenario) -> Result<(), Error> {
     Ok(())
 }
 
+/// The onboard cameras of a vehicle as a sink ([`crate::cameras::CameraRig`]).
+pub type CameraSink = Box<dyn RowSink + Send>;
+
+/// The camera rig of vehicle `vehicle` (index and name) flying `sc` (a one-vehicle scenario or
+/// a fleet vehicle's view), writing into `dir`; `None` without `[[sensors.camera]]`. The
+/// renderers are opened here: call it before the folder is touched, so that a machine without
+/// an adapter (or a build without the `render` feature) fails first.
+pub fn open_cameras(
+    sc: &Scenario,
+    scene: &SceneDescription,
+    vehicle: (u16, &str),
+    dir: &Path,
+) -> Result<Option<CameraSink>, Error> {
+    #[cfg(feature = "render")]
+    {
+        Ok(crate::cameras::open_rig(sc, scene, vehicle, dir)?.map(|r| Box::new(r) as CameraSink))
+    }
+    #[cfg(not(feature = "render"))]
+    {
+        let _ = (scene, vehicle, dir);
+        if sc.sensors.camera.is_empty() {
+            Ok(None)
+        } else {
+            Err(Error::Option {
+                option: "sensors.camera".into(),
+                reason: "this quadsim was built without rendering (the `render` feature)".into(),
+            })
+        }
+    }
+}
+
 /// The log files of a run other than the CSV, open while it flies.
 #[derive(Debug, Default)]
 pub struct ExtraLogs {
@@ -147,7 +178,10 @@ fn mcap_of(dir: &Path) -> (PathBuf, String) {
     }
     // vehicles/<name> of a fleet folder.
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned());
-    let fleet = dir.parent().filter(|p| p.file_name().is_some_and(|n| n == "vehicles")).and_then(Path::parent);
+    let fleet = dir
+        .parent()
+        .filter(|p| p.file_name().is_some_and(|n| n == "vehicles"))
+        .and_then(Path::parent);
     match (fleet, name) {
         (Some(f), Some(n)) => (f.join("log.mcap"), n),
         _ => (own, crate::mcap_log::SINGLE_VEHICLE.into()),

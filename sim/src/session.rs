@@ -203,6 +203,8 @@ pub struct Prepared<'a> {
     pub scene: SceneDescription,
     dir: RunDir,
     provenance: Provenance,
+    /// The onboard cameras (`[[sensors.camera]]`), their renderers open.
+    cameras: Option<crate::run_log::CameraSink>,
 }
 
 fn prepare<'a>(session: Session<'a>, job: &'a Job<'a>) -> Result<Prepared<'a>, Error> {
@@ -212,6 +214,7 @@ fn prepare<'a>(session: Session<'a>, job: &'a Job<'a>) -> Result<Prepared<'a>, E
     let plant_name = built.plant.name().to_string();
     let scene = SceneDescription::of(sc, ctrl.name(), &plant_name)?;
     let resolved = resolved_toml(sc)?;
+    let cameras = crate::run_log::open_cameras(sc, &scene, (0, "vehicle"), job.dir)?;
     let dir = RunDir::prepare(job.dir)?;
     crate::output::write_atomic(&dir.file("scenario.toml"), resolved.as_bytes())?;
     let provenance = Provenance {
@@ -233,6 +236,7 @@ fn prepare<'a>(session: Session<'a>, job: &'a Job<'a>) -> Result<Prepared<'a>, E
         scene,
         dir,
         provenance,
+        cameras,
     })
 }
 
@@ -249,13 +253,25 @@ impl Prepared<'_> {
             scene,
             dir,
             provenance,
+            mut cameras,
         } = self;
         let sc = job.scenario;
         let csv = dir.file("log.csv");
         let logging = sc.log.mode != crate::scenario::LogMode::Summary;
         let csv = (logging && sc.log.format.has(LogFormat::Csv)).then_some(csv.as_path());
         let extra = crate::run_log::ExtraLogs::open(sc, &dir, &scene, &[(None, &scene)])?;
-        let mut report = extra.around(sinks, 0, |all| session.run_on(sc, built, ctrl.as_mut(), csv, job.record, all))?;
+        let mut with_cameras: Vec<&mut dyn RowSink> = Vec::with_capacity(sinks.len() + 1);
+        for s in sinks.iter_mut() {
+            with_cameras.push(&mut **s);
+        }
+        if let Some(c) = cameras.as_mut() {
+            with_cameras.push(c.as_mut());
+        }
+        let mut report = extra.around(&mut with_cameras, 0, |all| {
+            session.run_on(sc, built, ctrl.as_mut(), csv, job.record, all)
+        })?;
+        drop(with_cameras);
+        drop(cameras);
         if report.status == Status::Interrupted
             && let Some(name) = session
                 .cancel_signal

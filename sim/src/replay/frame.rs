@@ -10,7 +10,7 @@ use crate::render::{Object, Renderer, Scene};
 use crate::scene::SceneDescription;
 
 /// The sky's colour at the zenith.
-pub(super) const SKY_RGB: [f32; 3] = [0.45, 0.62, 0.85];
+pub(crate) const SKY_RGB: [f32; 3] = [0.45, 0.62, 0.85];
 
 /// Builds the scene of one run at successive times (times must not decrease).
 pub struct FrameBuilder<'a> {

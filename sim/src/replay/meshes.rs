@@ -1,21 +1,40 @@
 //! The meshes a replay draws with ([`Meshes`]: unit primitives, the rotor disc, loaded mesh
-//! files) and the world's static objects (obstacles at their start pose).
+//! files) and the world's static objects (obstacles at their start pose), uploaded to any
+//! [`AddMesh`]: the video's [`Renderer`] or the onboard cameras' renderers.
 
 use quadsim_controllers::frames;
 
 use crate::error::Error;
-use crate::render::{MeshId, MeshSource, Object, Renderer};
+use crate::render::{MeshId, MeshSource, Object, Renderer, SensorRenderer};
 use crate::scene::VisualShape;
 use crate::world::{Obstacle, ObstacleShape};
 
 /// Quaternion `[w, x, y, z]` of fixed-axis roll, pitch, yaw (URDF rpy = Z-Y-X Euler).
-pub(super) fn q_rpy(rpy: [f64; 3]) -> [f64; 4] {
+pub(crate) fn q_rpy(rpy: [f64; 3]) -> [f64; 4] {
     frames::quat_to_wxyz(&frames::quat_from_euler_zyx(rpy))
+}
+
+/// A renderer that meshes are uploaded to, once, and then referred to by id.
+pub(crate) trait AddMesh {
+    /// Uploads `source`; objects then refer to it by the returned id.
+    fn add_mesh(&mut self, source: MeshSource) -> MeshId;
+}
+
+impl AddMesh for Renderer {
+    fn add_mesh(&mut self, source: MeshSource) -> MeshId {
+        Renderer::add_mesh(self, source)
+    }
+}
+
+impl AddMesh for SensorRenderer {
+    fn add_mesh(&mut self, source: MeshSource) -> MeshId {
+        SensorRenderer::add_mesh(self, source)
+    }
 }
 
 /// The unit meshes of a replay, uploaded once to one renderer.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct Meshes {
+pub(crate) struct Meshes {
     /// A unit cube.
     pub cube: MeshId,
     /// A cylinder of radius 1 and length 1 along z.
@@ -28,7 +47,7 @@ pub(super) struct Meshes {
 
 impl Meshes {
     /// Uploads the cube, cylinder and sphere to `renderer`.
-    pub fn new(renderer: &mut Renderer) -> Self {
+    pub fn new(renderer: &mut impl AddMesh) -> Self {
         Self {
             cube: renderer.add_mesh(MeshSource::UnitBox),
             cyl: renderer.add_mesh(MeshSource::UnitCylinder),
@@ -38,12 +57,12 @@ impl Meshes {
     }
 
     /// The rotor disc (uploaded once).
-    pub fn disc(&mut self, renderer: &mut Renderer) -> MeshId {
+    pub fn disc(&mut self, renderer: &mut impl AddMesh) -> MeshId {
         *self.disc.get_or_insert_with(|| renderer.add_mesh(MeshSource::Disc))
     }
 
     /// The mesh of `shape` and its scale (a mesh file is loaded and uploaded).
-    pub fn shape(&self, shape: &VisualShape, renderer: &mut Renderer) -> Result<(MeshId, [f64; 3]), Error> {
+    pub fn shape(&self, shape: &VisualShape, renderer: &mut impl AddMesh) -> Result<(MeshId, [f64; 3]), Error> {
         Ok(match shape {
             VisualShape::Box { size_m } => (self.cube, *size_m),
             VisualShape::Cylinder { radius_m, length_m } => (self.cyl, [*radius_m, *radius_m, *length_m]),
@@ -63,7 +82,7 @@ impl Meshes {
     }
 
     /// The obstacles as objects at their start pose.
-    pub fn statics(&self, obstacles: &[Obstacle], renderer: &mut Renderer) -> Result<Vec<Object>, Error> {
+    pub fn statics(&self, obstacles: &[Obstacle], renderer: &mut impl AddMesh) -> Result<Vec<Object>, Error> {
         let mut statics = Vec::new();
         for o in obstacles {
             let rgba = o

@@ -17,17 +17,17 @@ mod fleet_camera;
 #[cfg(feature = "render")]
 mod fleet_run;
 #[cfg(feature = "render")]
-mod frame;
+pub(crate) mod frame;
 #[cfg(feature = "render")]
 mod layout;
 #[cfg(feature = "render")]
-mod meshes;
+pub(crate) mod meshes;
 mod obstacle_track;
-mod output;
+pub(crate) mod output;
 #[cfg(feature = "render")]
 mod progress;
 #[cfg(feature = "render")]
-mod vehicle;
+pub(crate) mod vehicle;
 #[cfg(feature = "render")]
 mod video;
 

@@ -2,8 +2,8 @@
 //! columns of [`crate::log::obstacle_columns`]), everything else at its start pose. A log
 //! without those columns (older runs, or a fixed obstacle) keeps the start pose.
 
-use crate::log::Recording;
 use crate::log::obstacle_columns::{dynamic_obstacle_names, pose_columns};
+use crate::log::{Recording, base_name};
 use crate::world::Obstacle;
 
 /// Column indices of each obstacle's logged pose (x, y, z, qw, qx, qy, qz), if it has one.
@@ -15,6 +15,13 @@ pub struct ObstacleTrack {
 impl ObstacleTrack {
     /// Finds the pose columns of `obstacles` (the scene's, in its order) in `log`.
     pub fn new(obstacles: &[Obstacle], log: &Recording) -> Self {
+        Self::of_columns(obstacles, log.columns())
+    }
+
+    /// Finds the pose columns of `obstacles` (the scene's, in its order) among `columns` (a
+    /// log's column names, e.g. as a [`crate::runner::RowSink`] receives them).
+    pub fn of_columns(obstacles: &[Obstacle], columns: &[String]) -> Self {
+        let index = |name: &str| columns.iter().position(|c| c == name || base_name(c) == name);
         let mut names = dynamic_obstacle_names(obstacles).into_iter();
         let columns = obstacles
             .iter()
@@ -25,7 +32,7 @@ impl ObstacleTrack {
                 let cols = pose_columns(&names.next()?);
                 let mut idx = [0; 7];
                 for (i, c) in idx.iter_mut().zip(&cols) {
-                    *i = log.index(c)?;
+                    *i = index(c)?;
                 }
                 Some(idx)
             })

@@ -18,7 +18,7 @@ pub fn partial_path(path: &Path) -> PathBuf {
 /// A file being written under its [`partial_path`]; removed on drop unless committed.
 #[cfg(feature = "render")]
 #[derive(Debug)]
-pub(super) struct Partial {
+pub(crate) struct Partial {
     target: PathBuf,
     temp: PathBuf,
     committed: bool,
@@ -26,7 +26,7 @@ pub(super) struct Partial {
 
 #[cfg(feature = "render")]
 impl Partial {
-    pub(super) fn new(target: &Path) -> Self {
+    pub(crate) fn new(target: &Path) -> Self {
         Self {
             target: target.to_path_buf(),
             temp: partial_path(target),
@@ -35,12 +35,12 @@ impl Partial {
     }
 
     /// Where to write.
-    pub(super) fn path(&self) -> &Path {
+    pub(crate) fn path(&self) -> &Path {
         &self.temp
     }
 
     /// Renames the finished file into place (replacing the target atomically).
-    pub(super) fn commit(mut self) -> Result<(), Error> {
+    pub(crate) fn commit(mut self) -> Result<(), Error> {
         std::fs::rename(&self.temp, &self.target).map_err(|source| SimError::Output {
             path: self.target.clone(),
             source,

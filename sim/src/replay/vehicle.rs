@@ -8,10 +8,10 @@ use std::path::{Path, PathBuf};
 use nalgebra::{UnitQuaternion, Vector3};
 use quadsim_controllers::frames;
 
-use super::meshes::Meshes;
+use super::meshes::{AddMesh, Meshes};
 use crate::error::{Error, SimError};
 use crate::log::Recording;
-use crate::render::{MeshId, Object, Polyline, Renderer};
+use crate::render::{MeshId, Object, Polyline};
 use crate::scene::SceneDescription;
 
 /// `v` rotated by `q`.
@@ -19,7 +19,7 @@ fn rotate(q: &UnitQuaternion<f64>, v: [f64; 3]) -> [f64; 3] {
     (q * Vector3::from(v)).into()
 }
 
-pub(super) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
@@ -30,6 +30,42 @@ struct Part {
     q: UnitQuaternion<f64>,
     scale: [f64; 3],
     rgba: [f32; 4],
+}
+
+/// A vehicle's body: the visuals of its scene description, placed by its pose.
+pub(crate) struct Body {
+    parts: Vec<Part>,
+}
+
+impl Body {
+    /// Uploads the meshes of `scene`'s visuals to `renderer`.
+    pub fn new(renderer: &mut impl AddMesh, meshes: &Meshes, scene: &SceneDescription) -> Result<Self, Error> {
+        let mut parts = Vec::new();
+        for v in &scene.visuals {
+            let (mesh, scale) = meshes.shape(&v.shape, renderer)?;
+            parts.push(Part {
+                mesh,
+                xyz_m: v.xyz_m,
+                q: frames::quat_from_euler_zyx(v.rpy_rad),
+                scale,
+                rgba: v.rgba,
+            });
+        }
+        Ok(Self { parts })
+    }
+
+    /// Appends the parts of the body at position `p` (m) and attitude `q` (body to world).
+    pub fn push(&self, p: [f64; 3], q: &UnitQuaternion<f64>, objects: &mut Vec<Object>) {
+        for part in &self.parts {
+            objects.push(Object {
+                mesh: part.mesh,
+                position_m: add(p, rotate(q, part.xyz_m)),
+                rotation_wxyz: frames::quat_to_wxyz(&(q * part.q)),
+                scale: part.scale,
+                rgba: part.rgba,
+            });
+        }
+    }
 }
 
 /// Column indices of the log a vehicle's frames read.
@@ -92,7 +128,7 @@ pub(super) struct VehicleTrack<'a> {
     /// The airframe's span, rotor tip to rotor tip, m (scales the camera and the markers).
     span_m: f64,
     cols: Cols,
-    body: Vec<Part>,
+    body: Body,
     disc: MeshId,
     blade: MeshId,
     marker: MeshId,
@@ -105,23 +141,13 @@ impl<'a> VehicleTrack<'a> {
     /// Uploads the vehicle's meshes of `scene` to `renderer` and finds the columns it reads in
     /// `log` (read from `log_path`, which errors name).
     pub fn new(
-        renderer: &mut Renderer,
+        renderer: &mut impl AddMesh,
         meshes: &mut Meshes,
         scene: &'a SceneDescription,
         log: &Recording,
         log_path: PathBuf,
     ) -> Result<Self, Error> {
-        let mut body = Vec::new();
-        for v in &scene.visuals {
-            let (mesh, scale) = meshes.shape(&v.shape, renderer)?;
-            body.push(Part {
-                mesh,
-                xyz_m: v.xyz_m,
-                q: frames::quat_from_euler_zyx(v.rpy_rad),
-                scale,
-                rgba: v.rgba,
-            });
-        }
+        let body = Body::new(renderer, meshes, scene)?;
         let rotors = scene.rotors.len();
         Ok(Self {
             scene,
@@ -193,15 +219,7 @@ impl<'a> VehicleTrack<'a> {
         let q = frames::quat_from_wxyz(c.quat.map(|i| row[i]));
         let dt = (t_s - self.last_t).max(0.0);
         self.last_t = t_s;
-        for part in &self.body {
-            objects.push(Object {
-                mesh: part.mesh,
-                position_m: add(p, rotate(&q, part.xyz_m)),
-                rotation_wxyz: frames::quat_to_wxyz(&(q * part.q)),
-                scale: part.scale,
-                rgba: part.rgba,
-            });
-        }
+        self.body.push(p, &q, objects);
         for (k, r) in self.scene.rotors.iter().enumerate() {
             let w = row[c.speeds[k]];
             let health = c.health[k].map_or(1.0, |i| row[i]).clamp(0.0, 1.0) as f32;

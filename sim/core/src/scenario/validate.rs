@@ -299,6 +299,12 @@ pub fn validate(s: &Scenario) -> Checked {
     crate::wind::validate(&s.wind)?;
     needs_rigid(s)?;
     crate::sensors::validate_at(&s.sensors, s.rates.control_hz)?;
+    if !s.sensors.camera.is_empty() && s.log.mode == super::LogMode::Summary {
+        return Err(Invalid::new(
+            "sensors.camera",
+            "needs logged rows (log.mode = \"full\" or \"decimated\"): frames are taken at the logged poses",
+        ));
+    }
     crate::latency::validate(&s.latency)?;
     crate::push::validate(&s.pushes)?;
     crate::payload::validate(&s.payloads)?;

@@ -10,6 +10,9 @@
 //! | position (world) | truth + white noise, sample-and-hold | [`NoiseConfig`] |
 //! | velocity (world) | truth + white noise, sample-and-hold | [`NoiseConfig`] |
 //!
+//! and `[[sensors.camera]]` onboard cameras ([`camera::CameraConfig`]), which the controller
+//! does not receive: they are recorded from the logged pose.
+//!
 //! The default is a perfect sensor suite: zero noise, zero bias, sampled at every control step.
 //! Then [`Sensors::read`] returns the truth bit-for-bit and draws no random numbers.
 //!
@@ -42,6 +45,7 @@
 //! per draw, one per axis). Enabling or changing one sensor therefore never changes another's
 //! noise, and a run is reproducible from its seed.
 
+pub mod camera;
 #[cfg(test)]
 mod tests;
 
@@ -68,6 +72,10 @@ pub struct SensorsConfig {
     pub position: NoiseConfig,
     /// `[sensors.velocity]`: world velocity, m/s.
     pub velocity: NoiseConfig,
+    /// `[[sensors.camera]]`: onboard cameras (at most 8), recorded from the logged pose
+    /// (see [`camera`]). Default none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub camera: Vec<camera::CameraConfig>,
 }
 
 /// An IMU channel (3 axes): white noise of the given density, a constant bias, and a bias
@@ -388,5 +396,6 @@ pub fn validate_at(cfg: &SensorsConfig, read_hz: f64) -> Checked {
     imu("sensors.accel", &cfg.accel)?;
     held("sensors.attitude", &cfg.attitude, read_hz)?;
     held("sensors.position", &cfg.position, read_hz)?;
-    held("sensors.velocity", &cfg.velocity, read_hz)
+    held("sensors.velocity", &cfg.velocity, read_hz)?;
+    camera::validate(&cfg.camera, read_hz)
 }

@@ -326,6 +326,7 @@ fn deterministic_per_seed_and_streams_independent() {
         attitude: white.clone(),
         position: white.clone(),
         velocity: white,
+        camera: Vec::new(),
     };
     let r = Sensors::new(&same, 5, DT).read(0.0, &Truth::default());
     let noises = [r.gyro_rad_s, r.accel_m_s2, r.euler_rad, r.position_m, r.velocity_m_s];
@@ -396,4 +397,29 @@ fn toml_section_parses_with_defaults_and_rejects_unknown_keys() {
     assert!(toml::from_str::<SensorsConfig>("[gyro]\nnoise = 0.01\n").is_err());
     assert!(toml::from_str::<SensorsConfig>("[magnetometer]\n").is_err());
     assert_eq!(toml::from_str::<SensorsConfig>("").unwrap(), SensorsConfig::default());
+}
+
+#[test]
+fn cameras_default_to_none_and_are_not_written_when_there_are_none() {
+    let text = toml::to_string(&SensorsConfig::default()).unwrap();
+    assert!(!text.contains("camera"), "{text}");
+    let cfg: SensorsConfig =
+        toml::from_str("[[camera]]\nname = \"f\"\nwidth = 64\nheight = 48\nfov_deg = 60.0\nrate_hz = 10.0\n").unwrap();
+    let c = &cfg.camera[0];
+    assert_eq!((c.near_m, c.far_m, c.video), (0.05, 100.0, true));
+    assert_eq!((c.xyz_m, c.rpy_deg), ([0.0; 3], [0.0; 3]));
+    assert_eq!(c.outputs, camera::CameraOutput::ALL);
+    assert!(validate_at(&cfg, 400.0).is_ok());
+    assert_eq!(validate_at(&cfg, 5.0).unwrap_err().key, "sensors.camera[0].rate_hz");
+    let mut many = cfg.clone();
+    for i in 1..=camera::MAX_CAMERAS {
+        let mut c = cfg.camera[0].clone();
+        c.name = format!("f{i}");
+        many.camera.push(c);
+    }
+    assert_eq!(validate_at(&many, 400.0).unwrap_err().key, "sensors.camera");
+    let mut bad = cfg;
+    bad.camera[0].video = true;
+    bad.camera[0].outputs = vec![camera::CameraOutput::Depth];
+    assert_eq!(validate_at(&bad, 400.0).unwrap_err().key, "sensors.camera[0].video");
 }

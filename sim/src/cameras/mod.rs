@@ -1,0 +1,58 @@
+//! Onboard cameras recorded during a run (`[[sensors.camera]]`, feature `render`): a
+//! [`CameraRig`] per vehicle receives the logged rows ([`crate::runner::RowSink`]) and, at each
+//! camera's rate (frames at t = k / rate_hz, each on the first logged row at or after it),
+//! renders the vehicle's cameras from its logged pose with [`crate::render::SensorRenderer`]
+//! (one renderer per image size, all the cameras due at a row in one call), then writes each
+//! camera's `camera_<name>.mp4` (colour, H.264, when `video = true`) and `camera_<name>.json`
+//! (intrinsics, mount, label map, frame times and per-frame depth and segmentation
+//! statistics) into the run folder.
+//!
+//! - **Pose** ([`Mount`]): the eye is `p + R_body * xyz_m`, the rotation world-from-camera
+//!   `R_body * R_mount(rpy_deg)`; the camera looks along its +x with +z up in the image.
+//! - **World** (built once from the run's scene description): the ground, the obstacles
+//!   (dynamic ones at their logged `obs_<name>_*` pose) and the vehicle itself, which its own
+//!   cameras do not see. Labels: 0 sky, 1 ground, 2.. the obstacles in scene order, then the
+//!   vehicle (in a fleet, vehicle `i` has label `2 + obstacles + i`; the other vehicles are not
+//!   drawn yet).
+//! - The rig only reads the rows: nothing simulated changes, and the controller does not
+//!   receive the images.
+
+mod pose;
+mod record;
+mod rig;
+mod world;
+
+pub use pose::{CameraPose, Mount};
+pub use record::video_fps;
+pub use rig::CameraRig;
+pub use world::{FIRST_OBSTACLE_LABEL, GROUND_LABEL, SKY_LABEL};
+
+use std::path::Path;
+
+use crate::error::Error;
+use crate::scenario::Scenario;
+use crate::scene::SceneDescription;
+
+/// The camera rig of the vehicle flying `sc` (a one-vehicle scenario or a fleet vehicle's
+/// view), vehicle `vehicle` named `name`, writing into `dir`; `None` when it has no camera.
+/// Opens the renderers now, so that a machine without an adapter fails before the run folder
+/// is touched.
+pub fn open_rig(
+    sc: &Scenario,
+    scene: &SceneDescription,
+    (vehicle, name): (u16, &str),
+    dir: &Path,
+) -> Result<Option<CameraRig>, Error> {
+    if sc.sensors.camera.is_empty() {
+        return Ok(None);
+    }
+    let rig = CameraRig::new(
+        &sc.sensors.camera,
+        scene,
+        (vehicle, name),
+        sc.rates.control_hz,
+        dir,
+        false,
+    )?;
+    Ok(Some(rig))
+}

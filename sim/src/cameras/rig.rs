@@ -1,0 +1,234 @@
+//! [`CameraRig`]: the [`RowSink`] that renders a vehicle's cameras at their rates from the
+//! logged rows and writes their files.
+
+use std::path::{Path, PathBuf};
+
+use quadsim_controllers::frames;
+
+use super::pose::Mount;
+use super::record::{Recorder, output_error};
+use super::world::RigWorld;
+use crate::error::{Error, SimError};
+use crate::render::{Pinhole, SensorCamera, SensorFrame, SensorRenderer};
+use crate::runner::RowSink;
+use crate::scene::SceneDescription;
+use crate::sensors::camera::CameraConfig;
+
+/// One camera of the rig and when its next frame is due.
+struct RigCamera {
+    cfg: CameraConfig,
+    mount: Mount,
+    pinhole: Pinhole,
+    /// Its renderer (the one of its image size).
+    group: usize,
+    /// Index k of the next frame time k / rate_hz.
+    next: u64,
+    recorder: Option<Recorder>,
+}
+
+impl RigCamera {
+    /// Whether a frame is due at the row logged at `t_s`.
+    fn due(&self, t_s: f64, tol_s: f64) -> bool {
+        t_s >= self.next as f64 / self.cfg.rate_hz - tol_s
+    }
+
+    /// After a frame at `t_s`: the next frame time is the first k / rate_hz after it.
+    fn advance(&mut self, t_s: f64, tol_s: f64) {
+        let rate = self.cfg.rate_hz;
+        let guess = ((t_s + tol_s) * rate).floor();
+        let mut k = self.next + 1;
+        if guess.is_finite() && guess >= k as f64 {
+            k = guess as u64;
+        }
+        while t_s >= k as f64 / rate - tol_s {
+            k += 1;
+        }
+        self.next = k;
+    }
+}
+
+/// Column indices of the pose a rig reads.
+struct Cols {
+    t: usize,
+    pos: [usize; 3],
+    quat: [usize; 4],
+}
+
+/// The onboard cameras of one vehicle, recorded from its logged rows (see [`super`]).
+pub struct CameraRig {
+    dir: PathBuf,
+    vehicle: u16,
+    tol_s: f64,
+    renderers: Vec<SensorRenderer>,
+    world: RigWorld,
+    cameras: Vec<RigCamera>,
+    cols: Option<Cols>,
+    /// Scratch of one render call: the cameras due and their frames.
+    due: Vec<usize>,
+    calls: Vec<SensorCamera>,
+    frames: Vec<SensorFrame>,
+}
+
+impl std::fmt::Debug for CameraRig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CameraRig")
+            .field("dir", &self.dir)
+            .field("vehicle", &self.vehicle)
+            .field("cameras", &self.cameras.len())
+            .field("renderers", &self.renderers.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl CameraRig {
+    /// The rig of `cameras` on vehicle `vehicle` (named `vehicle_name`) of the run described
+    /// by `scene`, writing into `dir` once the run starts (nothing is written before the first
+    /// [`RowSink::columns`]). `control_hz` is the rate of the logged rows. Opens one renderer
+    /// per image size (software adapter unless `allow_gpu`) and uploads the scene's meshes.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Render`] (naming `dir`) when no adapter can be opened, [`Error::Option`] for
+    /// no cameras, or a mesh file of the scene that cannot be read.
+    pub fn new(
+        cameras: &[CameraConfig],
+        scene: &SceneDescription,
+        (vehicle, vehicle_name): (u16, &str),
+        control_hz: f64,
+        dir: &Path,
+        allow_gpu: bool,
+    ) -> Result<Self, Error> {
+        let mut sizes: Vec<(u32, u32)> = Vec::new();
+        let mut rig_cameras = Vec::with_capacity(cameras.len());
+        for c in cameras {
+            let size = (c.width, c.height);
+            let group = sizes.iter().position(|s| *s == size).unwrap_or_else(|| {
+                sizes.push(size);
+                sizes.len() - 1
+            });
+            rig_cameras.push(RigCamera {
+                cfg: c.clone(),
+                mount: Mount::of(c),
+                pinhole: Pinhole {
+                    width_px: c.width,
+                    height_px: c.height,
+                    hfov_rad: c.fov_deg.to_radians(),
+                    near_m: c.near_m,
+                    far_m: c.far_m,
+                },
+                group,
+                next: 0,
+                recorder: None,
+            });
+        }
+        let mut renderers = sizes
+            .iter()
+            .map(|&(w, h)| {
+                SensorRenderer::new(w, h, allow_gpu).map_err(|e| Error::Render {
+                    path: dir.to_path_buf(),
+                    source: format!("the onboard cameras (sensors.camera) cannot be rendered: {e}").into(),
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let Some((first, rest)) = renderers.split_first_mut() else {
+            return Err(Error::Option {
+                option: "sensors.camera".into(),
+                reason: "a camera rig needs at least one camera".into(),
+            });
+        };
+        let world = RigWorld::new((first, rest), scene, vehicle, vehicle_name)?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            vehicle,
+            tol_s: 1e-3 / control_hz,
+            renderers,
+            world,
+            cameras: rig_cameras,
+            cols: None,
+            due: Vec::new(),
+            calls: Vec::new(),
+            frames: Vec::new(),
+        })
+    }
+
+    /// The adapter the rig renders on.
+    pub fn adapter_info(&self) -> String {
+        self.renderers
+            .first()
+            .map(SensorRenderer::adapter_info)
+            .unwrap_or_default()
+    }
+}
+
+impl RowSink for CameraRig {
+    fn columns(&mut self, columns: &[String]) -> Result<(), SimError> {
+        let col = |name: &str| {
+            columns
+                .iter()
+                .position(|c| c == name || crate::log::base_name(c) == name)
+                .ok_or_else(|| output_error(&self.dir, format!("the log has no column `{name}` for the cameras")))
+        };
+        self.cols = Some(Cols {
+            t: col("t")?,
+            pos: [col("x")?, col("y")?, col("z")?],
+            quat: [col("qw")?, col("qx")?, col("qy")?, col("qz")?],
+        });
+        self.world.columns(columns);
+        for c in &mut self.cameras {
+            c.recorder = Some(Recorder::create(&self.dir, &c.cfg, c.mount, c.pinhole.intrinsics())?);
+        }
+        Ok(())
+    }
+
+    fn row(&mut self, row: &[f64]) -> Result<(), SimError> {
+        let Some(cols) = &self.cols else {
+            return Ok(());
+        };
+        let t = row[cols.t];
+        if !self.cameras.iter().any(|c| c.due(t, self.tol_s)) {
+            return Ok(());
+        }
+        let p = cols.pos.map(|i| row[i]);
+        let q = frames::quat_from_wxyz(cols.quat.map(|i| row[i]));
+        let scene = self.world.at(row, p, &q);
+        for (g, renderer) in self.renderers.iter_mut().enumerate() {
+            self.due.clear();
+            self.calls.clear();
+            for (k, c) in self.cameras.iter().enumerate() {
+                if c.group == g && c.due(t, self.tol_s) {
+                    let pose = c.mount.world_pose(p, &q);
+                    self.due.push(k);
+                    self.calls.push(SensorCamera {
+                        pinhole: c.pinhole,
+                        eye_m: pose.eye_m,
+                        rotation_wxyz: pose.rotation_wxyz(),
+                        mounted_on: Some(self.vehicle),
+                    });
+                }
+            }
+            if self.calls.is_empty() {
+                continue;
+            }
+            renderer
+                .render_into(scene, &self.calls, &mut self.frames)
+                .map_err(|e| output_error(&self.dir, format!("rendering the cameras at t = {t} s: {e}")))?;
+            for ((&k, call), frame) in self.due.iter().zip(&self.calls).zip(&self.frames) {
+                let c = &mut self.cameras[k];
+                if let Some(r) = &mut c.recorder {
+                    r.push(t, (call.eye_m, call.rotation_wxyz), frame)?;
+                }
+                c.advance(t, self.tol_s);
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<(), SimError> {
+        for c in &mut self.cameras {
+            if let Some(r) = c.recorder.take() {
+                r.finish(&self.world.labels)?;
+            }
+        }
+        Ok(())
+    }
+}

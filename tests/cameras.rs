@@ -1,0 +1,247 @@
+//! Onboard cameras recorded during a run (`[[sensors.camera]]`, feature `render`): the mount's
+//! pose math, the files a run writes (MP4 frame count, the JSON's frames, intrinsics, labels
+//! and the depth of a wall seen ahead), a log that the cameras leave unchanged, and bad camera
+//! config refused with its key and exit code 2. Rendering tests skip without a software
+//! adapter, and fail instead when `CI=true` (as in `video.rs`).
+
+use std::path::Path;
+
+use quadsim::cameras::Mount;
+use quadsim::controllers::frames;
+use quadsim::scenario::Scenario;
+
+use crate::common::{airframe_path, fly, temp_dir};
+use crate::video::{adapter_available, assert_ffprobe_frames};
+
+fn close(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
+}
+
+#[test]
+fn a_camera_ahead_and_pitched_down_on_a_yawed_vehicle_is_where_the_hand_computation_puts_it() {
+    // 0.1 m ahead of the body origin, pitched 30 degrees down; the vehicle at (1, 2, 3) m yawed
+    // 90 degrees (body +x along world +y).
+    let mount = Mount::new([0.1, 0.0, 0.0], [0.0, 30.0, 0.0]);
+    let q = frames::quat_from_euler_zyx([0.0, 0.0, std::f64::consts::FRAC_PI_2]);
+    let pose = mount.world_pose([1.0, 2.0, 3.0], &q);
+    // Ahead along world +y.
+    assert!(close(pose.eye_m, [1.0, 2.1, 3.0], 1e-12), "{:?}", pose.eye_m);
+    // The optical axis: body (cos 30, 0, -sin 30), yawed onto world y.
+    let (s, c) = (0.5, 3f64.sqrt() / 2.0);
+    assert!(close(pose.forward(), [0.0, c, -s], 1e-12), "{:?}", pose.forward());
+    // The image's up: body (sin 30, 0, cos 30), yawed likewise.
+    assert!(close(pose.up(), [0.0, s, c], 1e-12), "{:?}", pose.up());
+    // A level, unyawed vehicle with the default mount looks along world +x.
+    let level = Mount::new([0.0; 3], [0.0; 3]).world_pose([0.0; 3], &frames::quat_from_euler_zyx([0.0; 3]));
+    assert!(close(level.forward(), [1.0, 0.0, 0.0], 1e-15));
+}
+
+/// Hover at the origin, a wall whose near face is 2.9 m ahead (x = 2.9 m), a forward camera
+/// 0.1 m ahead of the body origin.
+fn wall_scenario(dir: &Path, duration_s: f64, rate_hz: f64) -> Scenario {
+    let text = format!(
+        r#"name = "camera_wall"
+duration = {duration_s}
+airframe = "{airframe}"
+[plant]
+kind = "rigid"
+[plant.rigid]
+start_at_hover_speed = true
+[initial]
+position_m = [0.0, 0.0, 1.0]
+[reference]
+initial = {{ position_m = [0.0, 0.0, 1.0], yaw_rad = 0.0 }}
+[controller]
+kind = "pid"
+[world]
+obstacles = [
+    {{ name = "wall", shape = {{ kind = "box", size_m = [0.2, 4.0, 3.0] }}, position_m = [3.0, 0.0, 1.5] }},
+]
+[[sensors.camera]]
+name = "front"
+xyz_m = [0.1, 0.0, 0.0]
+width = 64
+height = 48
+fov_deg = 60.0
+rate_hz = {rate_hz}
+"#,
+        airframe = airframe_path("urdf/x_quad.urdf").display()
+    );
+    let path = dir.join("camera_wall.toml");
+    std::fs::write(&path, text).unwrap();
+    quadsim::scenario::load(path.to_str().unwrap(), &[])
+        .expect("scenario loads")
+        .0
+}
+
+/// Flies `sc` into `dir`, which must complete.
+fn run(sc: &Scenario, dir: &Path) {
+    fly(sc, dir);
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    assert!(summary.contains("\"completed\""), "{summary}");
+}
+
+#[test]
+fn a_hover_facing_a_wall_records_the_promised_frames_and_sees_the_wall_at_its_distance() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("camera-wall");
+    let sc = wall_scenario(&dir, 2.0, 10.0);
+    let out = dir.join("run");
+    run(&sc, &out);
+    // The log ends at 1.9975 s: frames at 0, 0.1, ..., 1.9 s.
+    let frames = 20;
+    let mp4 = out.join("camera_front.mp4");
+    let info = quadsim::video::probe_mp4(&mp4).unwrap();
+    assert_eq!((info.width, info.height, info.frames), (64, 48, frames));
+    assert_ffprobe_frames(&mp4, frames);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("camera_front.json")).unwrap()).unwrap();
+    let list = json["frames"].as_array().unwrap();
+    assert_eq!(list.len() as u64, frames);
+    for (k, f) in list.iter().enumerate() {
+        assert_eq!(f["index"], k);
+        let t = f["t_s"].as_f64().unwrap();
+        // Each frame on the first logged row (every 2.5 ms) at or after k / 10 s.
+        assert!(
+            t >= k as f64 * 0.1 - 1e-9 && t < k as f64 * 0.1 + 0.0025,
+            "frame {k} at {t} s"
+        );
+        // The wall's near face is 2.8 m from the eye, straight ahead (the hover barely tilts).
+        let centre = f["depth"]["centre_m"].as_f64().unwrap();
+        assert!((centre - 2.8).abs() < 0.03, "frame {k}: centre depth {centre} m");
+        // The wall fills the middle of the image: its label has the most pixels.
+        let pixels = f["label_pixels"].as_object().unwrap();
+        let (top, _) = pixels.iter().max_by_key(|(_, n)| n.as_u64()).unwrap();
+        assert_eq!(json["labels"][top], "wall", "{pixels:?}");
+    }
+    assert_eq!(json["labels"]["0"], "sky");
+    assert_eq!(json["labels"]["1"], "ground");
+    assert_eq!(json["labels"]["3"], "vehicle");
+    // fx = (64 / 2) / tan(30 deg), cx = 31.5, cy = 23.5.
+    let fx = 32.0 / 30f64.to_radians().tan();
+    assert!(
+        (json["intrinsics"]["fx"].as_f64().unwrap() - fx).abs() < 1e-9,
+        "{}",
+        json["intrinsics"]
+    );
+    assert_eq!(json["intrinsics"]["cx"], 31.5);
+    assert_eq!(json["intrinsics"]["cy"], 23.5);
+    assert_eq!(json["mount"]["xyz_m"], serde_json::json!([0.1, 0.0, 0.0]));
+    assert_eq!(json["video"], "camera_front.mp4");
+    // A second run in the folder keeps the first one's camera files in previous/ until it
+    // completes.
+    run(&sc, &out);
+    assert!(out.join("camera_front.json").exists());
+    assert!(!out.join("previous").exists());
+}
+
+#[test]
+fn the_log_is_byte_identical_with_and_without_the_camera() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("camera-log");
+    let with = wall_scenario(&dir, 1.0, 30.0);
+    let mut without = with.clone();
+    without.sensors.camera.clear();
+    run(&with, &dir.join("with"));
+    run(&without, &dir.join("without"));
+    assert!(dir.join("with/camera_front.mp4").exists());
+    assert!(!dir.join("without/camera_front.mp4").exists());
+    let a = std::fs::read(dir.join("with/log.csv")).unwrap();
+    let b = std::fs::read(dir.join("without/log.csv")).unwrap();
+    assert!(a.len() > 1000);
+    assert!(a == b, "log.csv differs with the camera");
+}
+
+#[test]
+fn a_fleet_vehicle_with_its_own_camera_writes_its_files_into_its_folder() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("camera-fleet");
+    // The wall scenario's file, its camera moved onto the first of two vehicles.
+    wall_scenario(&dir, 0.5, 10.0);
+    let mut text = std::fs::read_to_string(dir.join("camera_wall.toml")).unwrap();
+    let cameras = text.split_off(text.find("[[sensors.camera]]").unwrap());
+    text.push_str(&format!(
+        "[[vehicles]]\nname = \"a\"\n{}\n[[vehicles]]\nname = \"b\"\n\
+         initial = {{ position_m = [0.0, 2.0, 1.0] }}\n\
+         reference.initial = {{ position_m = [0.0, 2.0, 1.0], yaw_rad = 0.0 }}\n",
+        cameras.replace("[[sensors.camera]]", "[[vehicles.sensors.camera]]")
+    ));
+    let path = dir.join("fleet.toml");
+    std::fs::write(&path, text).unwrap();
+    let fleet = quadsim::scenario::load(path.to_str().unwrap(), &[])
+        .expect("fleet loads")
+        .0;
+    fly(&fleet, &dir.join("run"));
+    let a = dir.join("run/vehicles/a");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("camera_front.json")).unwrap()).unwrap();
+    // Frames at 0, 0.1, ..., 0.4 s; the vehicle is the first of the fleet, after the wall.
+    assert_eq!(json["frames"].as_array().unwrap().len(), 5);
+    assert_eq!(json["labels"]["3"], "a");
+    assert_eq!(
+        quadsim::video::probe_mp4(&a.join("camera_front.mp4")).unwrap().frames,
+        5
+    );
+    assert!(!dir.join("run/vehicles/b/camera_front.json").exists());
+    assert!(!dir.join("run/camera_front.json").exists());
+}
+
+/// `quadsim check` of a scenario with the camera entries `entries`.
+fn check_camera(name: &str, entries: &str) -> (i32, String) {
+    let text = format!("duration = 2.0\n[controller]\nkind = \"proposed\"\n{entries}");
+    crate::bad_input::check(&temp_dir(name), &format!("{name}.toml"), &text)
+}
+
+fn camera(name: &str, extra: &str) -> String {
+    format!("[[sensors.camera]]\nname = \"{name}\"\nwidth = 64\nheight = 48\nfov_deg = 60.0\nrate_hz = 10.0\n{extra}")
+}
+
+#[test]
+fn bad_camera_config_is_refused_naming_the_key_with_exit_code_2() {
+    let (code, err) = check_camera("camera-good", &camera("front", ""));
+    assert_eq!(code, 0, "{err}");
+    let cases = [
+        (
+            "camera-duplicate",
+            format!("{}{}", camera("front", ""), camera("front", "")),
+            "sensors.camera[1].name",
+            "earlier camera",
+        ),
+        (
+            "camera-odd",
+            camera("front", "").replace("width = 64", "width = 63"),
+            "sensors.camera[0].width",
+            "even",
+        ),
+        (
+            "camera-rate",
+            camera("front", "").replace("rate_hz = 10.0", "rate_hz = 5000.0"),
+            "sensors.camera[0].rate_hz",
+            "rates.control_hz",
+        ),
+        (
+            "camera-nan",
+            camera("front", "xyz_m = [nan, 0.0, 0.0]\n"),
+            "sensors.camera[0].xyz_m",
+            "finite",
+        ),
+        (
+            "camera-name",
+            camera("front/left", ""),
+            "sensors.camera[0].name",
+            "plain name",
+        ),
+    ];
+    for (file, text, key, reason) in cases {
+        let (code, err) = check_camera(file, &text);
+        assert_eq!(code, 2, "{file}: {err}");
+        assert!(err.contains(key), "{file}: no key `{key}` in: {err}");
+        assert!(err.contains(reason), "{file}: no reason `{reason}` in: {err}");
+    }
+}
