@@ -219,6 +219,7 @@ pub fn csv_column(text: &str, name: &str) -> Vec<f64> {
         .collect()
 }
 
+#[cfg(any(feature = "mcap", feature = "render"))]
 /// Flies `sc` into the run folder `dir` (a fleet when it has `[[vehicles]]`).
 pub fn fly(sc: &Scenario, dir: &Path) {
     let job = quadsim::session::Job {
