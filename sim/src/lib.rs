@@ -57,6 +57,8 @@ macro_rules! outln {
 
 pub mod bench;
 pub mod builtin;
+#[cfg(feature = "render")]
+pub mod cameras;
 pub mod campaign;
 pub mod cli;
 pub mod compare;
