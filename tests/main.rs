@@ -19,6 +19,8 @@ mod fleet;
 mod fleet_video;
 mod ftc_envelope;
 mod hardening;
+#[cfg(feature = "live")]
+mod live;
 #[cfg(feature = "mcap")]
 mod mcap;
 mod metrics;

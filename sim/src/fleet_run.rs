@@ -194,7 +194,7 @@ pub fn run_fleet_job(session: &Session<'_>, job: &Job<'_>) -> Result<FleetDone, 
             dir: d,
         })
         .collect();
-    let extra_logs = crate::run_log::ExtraLogs::open(sc, &dir, &scenes[0], &log_vehicles)?;
+    let extra_logs = crate::run_log::ExtraLogs::open(sc, &dir, &scenes[0], &log_vehicles, session.live)?;
     let mut extra_sinks: Vec<Vec<Box<dyn RowSink>>> = (0..views.len())
         .map(|i| extra_logs.sinks(i))
         .collect::<Result<_, _>>()?;

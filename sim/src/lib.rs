@@ -23,6 +23,7 @@
 //! | [`summary`] | `summary.json`, with provenance |
 //! | [`run_log`] | the log files beside the CSV (`log.format`), and reading back whichever a run folder has |
 //! | `parquet_log` | `log.parquet`: the log as one columnar table (feature `parquet`) |
+//! | `live` | the live view: a run's messages over the Foxglove WebSocket protocol while it flies, or a finished run's (feature `live`) |
 //! | `mcap_log` | `log.mcap` for Foxglove and PlotJuggler: typed messages, transforms, the 3D scene (feature `mcap`) |
 //! | [`scene`] | `scene.json`: the static scene of a run, for re-rendering |
 //! | [`compare`] | `quadsim compare`: one scenario flown by several controllers, ranked |
@@ -68,6 +69,8 @@ pub mod fault_scaling;
 pub mod flagship;
 pub mod fleet_run;
 pub mod gains;
+#[cfg(feature = "live")]
+pub mod live;
 #[cfg(feature = "mcap")]
 pub mod mcap_log;
 pub mod output;

@@ -58,13 +58,25 @@ pub fn open_cameras(
     }
 }
 
-/// The log files of a run other than the CSV, open while it flies.
+/// The live view a run is served to (`quadsim run --live`; feature `live`: without it a type
+/// without values, so `Option<&LiveView>` is always `None`).
+#[cfg(feature = "live")]
+pub type LiveView = crate::live::Live;
+/// The live view a run is served to (`quadsim run --live`; feature `live`: without it a type
+/// without values, so `Option<&LiveView>` is always `None`).
+#[cfg(not(feature = "live"))]
+pub type LiveView = std::convert::Infallible;
+
+/// The log files of a run other than the CSV, open while it flies, and its live view.
 #[derive(Debug, Default)]
 pub struct ExtraLogs {
     #[cfg(feature = "mcap")]
     mcap: Option<crate::mcap_log::McapFile>,
     /// Each vehicle's `log.parquet` path, opened when its sinks are asked for.
     parquet: Vec<PathBuf>,
+    /// The live view's pacer, given to the first vehicle's sinks.
+    #[cfg(feature = "live")]
+    pacer: std::cell::RefCell<Option<crate::live::LivePacer>>,
 }
 
 /// A vehicle of [`ExtraLogs::open`].
@@ -81,12 +93,14 @@ pub struct LogVehicle<'a> {
 impl ExtraLogs {
     /// Opens `log.mcap` in `dir` (one file of every vehicle) when the scenario asks for it and
     /// logs rows, and notes each vehicle's `log.parquet`; `world` gives the ground and
-    /// obstacles.
+    /// obstacles. With `live`, the same messages as the MCAP's also go to the live view
+    /// (whether or not the file is written), and the first vehicle's sinks pace the run.
     pub fn open(
         sc: &Scenario,
         dir: &RunDir,
         world: &SceneDescription,
         vehicles: &[LogVehicle<'_>],
+        live: Option<&LiveView>,
     ) -> Result<ExtraLogs, Error> {
         let logging = sc.log.mode != LogMode::Summary;
         let parquet = if logging && sc.log.format.has(LogFormat::Parquet) {
@@ -101,7 +115,11 @@ impl ExtraLogs {
         #[cfg(feature = "mcap")]
         {
             use crate::mcap_log::{McapFile, SINGLE_VEHICLE, VehicleTopics};
-            let mcap = if wanted {
+            #[cfg(feature = "live")]
+            let hub = live.map(crate::live::Live::hub);
+            #[cfg(not(feature = "live"))]
+            let hub: Option<crate::mcap_log::LiveHub> = live.map(|l| match *l {});
+            let mcap = if wanted || hub.is_some() {
                 let topics = vehicles
                     .iter()
                     .enumerate()
@@ -111,15 +129,27 @@ impl ExtraLogs {
                         obstacles: i == 0,
                     })
                     .collect();
-                Some(McapFile::create(&dir.file("log.mcap"), &sc.log.mcap, world, topics)?)
+                let file = wanted.then(|| dir.file("log.mcap"));
+                Some(McapFile::create_with(
+                    file.as_deref(),
+                    &sc.log.mcap,
+                    world,
+                    topics,
+                    hub,
+                )?)
             } else {
                 None
             };
-            Ok(ExtraLogs { mcap, parquet })
+            Ok(ExtraLogs {
+                mcap,
+                parquet,
+                #[cfg(feature = "live")]
+                pacer: std::cell::RefCell::new(live.and_then(crate::live::Live::pacer)),
+            })
         }
         #[cfg(not(feature = "mcap"))]
         {
-            let _ = (dir, world);
+            let _ = (dir, world, live);
             if wanted {
                 check_formats(sc)?;
             }
@@ -142,6 +172,13 @@ impl ExtraLogs {
         }
         #[cfg(not(feature = "parquet"))]
         let _ = (i, &self.parquet);
+        #[cfg(feature = "live")]
+        if i == 0
+            && let Some(p) = self.pacer.borrow_mut().take()
+        {
+            // Last: the other sinks have the row when the pacer holds it back.
+            out.push(Box::new(p));
+        }
         Ok(out)
     }
 

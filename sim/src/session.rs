@@ -42,6 +42,8 @@ pub struct Session<'a> {
     pub cancel_signal: Option<&'a AtomicI32>,
     /// Progress display of each run.
     pub progress: Progress,
+    /// The live view the runs are served to (`quadsim run --live`).
+    pub live: Option<&'a crate::run_log::LiveView>,
 }
 
 impl<'a> Session<'a> {
@@ -52,7 +54,13 @@ impl<'a> Session<'a> {
             cancel: None,
             cancel_signal: None,
             progress: Progress::Quiet,
+            live: None,
         }
+    }
+
+    /// The same session, serving its runs to `live`.
+    pub fn with_live(self, live: Option<&'a crate::run_log::LiveView>) -> Self {
+        Self { live, ..self }
     }
 
     /// The same session, stopped by `cancel`.
@@ -264,7 +272,7 @@ impl Prepared<'_> {
             scene: &scene,
             dir: dir.path(),
         };
-        let extra = crate::run_log::ExtraLogs::open(sc, &dir, &scene, &[me])?;
+        let extra = crate::run_log::ExtraLogs::open(sc, &dir, &scene, &[me], session.live)?;
         let mut with_cameras: Vec<&mut dyn RowSink> = Vec::with_capacity(sinks.len() + 1);
         for s in sinks.iter_mut() {
             with_cameras.push(&mut **s);

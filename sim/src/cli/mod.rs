@@ -7,6 +7,9 @@
 //! interrupted, 130 by SIGINT, 143 by SIGTERM (log readable, summary says `interrupted` and its
 //! reason names the signal).
 
+#[cfg(feature = "live")]
+mod live;
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
@@ -108,6 +111,18 @@ enum Command {
         render: bool,
         #[command(flatten)]
         video: VideoArgs,
+        #[cfg(feature = "live")]
+        #[command(flatten)]
+        live: live::LiveArgs,
+    },
+    /// Serve a finished run's log.mcap over the Foxglove WebSocket protocol, as `run --live`
+    /// does while a run flies (a fleet's folder serves every vehicle).
+    #[cfg(feature = "live")]
+    Watch {
+        /// The run's folder (with log.mcap).
+        run_dir: PathBuf,
+        #[command(flatten)]
+        serve: live::ServeArgs,
     },
     /// Render a finished run (its scene.json and log.csv) as a video, without simulating.
     Render {
@@ -1075,17 +1090,30 @@ fn dispatch(cli: Cli, registry: &Registry) -> Result<(), Failure> {
             no_plots,
             render,
             video,
+            #[cfg(feature = "live")]
+            live,
         }) => {
             let progress = if video.quiet { Progress::Quiet } else { Progress::Auto };
-            run_scenario(
-                &session.with_progress(progress),
+            #[cfg(feature = "live")]
+            let view = live.start()?;
+            #[cfg(not(feature = "live"))]
+            let view: Option<crate::run_log::LiveView> = None;
+            let result = run_scenario(
+                &session.with_progress(progress).with_live(view.as_ref()),
                 &scenario,
                 out,
                 &set,
                 no_plots,
                 render.then_some(&video),
-            )
+            );
+            #[cfg(feature = "live")]
+            if let Some(v) = view {
+                live::finish(v);
+            }
+            result
         }
+        #[cfg(feature = "live")]
+        Some(Command::Watch { run_dir, serve }) => Ok(live::watch(&run_dir, &serve, &INTERRUPTED)?),
         Some(Command::Render {
             run_dir,
             beside,

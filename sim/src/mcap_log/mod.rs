@@ -16,6 +16,7 @@
 //! reads), written with the `mcap` crate directly, so that time is simulation time and nothing
 //! else (no clock, no global state) enters the file.
 
+mod out;
 mod proto;
 mod read;
 mod scene;
@@ -25,7 +26,7 @@ mod writer;
 pub use proto::{DecodeError, PACKAGE};
 pub use read::read_mcap;
 pub use topics::{Kind, Plan};
-pub use writer::{McapFile, McapLog, VehicleTopics};
+pub use writer::{LiveHub, McapFile, McapLog, VehicleTopics};
 
 /// The metadata key of a scalar channel's fields, as `log.columns.json` lists columns.
 pub const COLUMNS_KEY: &str = "columns";

@@ -10,7 +10,6 @@
 //! reads the clock, so a rerun writes the same bytes.
 
 use std::collections::BTreeMap;
-use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
@@ -21,6 +20,7 @@ use foxglove::messages::{FrameTransform, FrameTransforms, Quaternion, SceneEntit
 use quadsim_core::log::{ColumnInfo, obstacle_columns};
 use quadsim_core::scenario::{McapConfig, McapPrecision};
 
+use super::out::{Outputs, Result2};
 use super::scene::{self, WORLD};
 use super::topics::{Plan, PoseColumns};
 use super::{COLUMN_INDEX_KEY, COLUMNS_KEY, nanos, proto};
@@ -32,6 +32,10 @@ use crate::scene::SceneDescription;
 const CHUNK_ROWS: usize = 256;
 /// Chunks waiting for the writer (bounds the memory a slow disk can hold up).
 const CHUNKS_IN_FLIGHT: usize = 4;
+/// Rows per chunk with a live view (10 ms at 400 Hz: a viewer sees the rows as they come).
+const LIVE_CHUNK_ROWS: usize = 4;
+/// Chunks waiting for the writer with a live view (the same rows in flight as without).
+const LIVE_CHUNKS_IN_FLIGHT: usize = CHUNK_ROWS * CHUNKS_IN_FLIGHT / LIVE_CHUNK_ROWS;
 /// Uncompressed size of an MCAP chunk, bytes.
 const MCAP_CHUNK_BYTES: u64 = 4 << 20;
 /// Spacing of the reference path's points, s.
@@ -64,6 +68,7 @@ pub struct VehicleTopics {
 pub struct McapFile {
     path: PathBuf,
     vehicles: usize,
+    chunk_rows: usize,
     tx: Option<SyncSender<Message>>,
     thread: Option<JoinHandle<Result<(), String>>>,
 }
@@ -93,18 +98,51 @@ impl McapFile {
         world: &SceneDescription,
         vehicles: Vec<VehicleTopics>,
     ) -> Result<McapFile, SimError> {
-        let file = crate::output::create_fresh(path).map_err(|e| io_error(path, e))?;
-        let options = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_level(config.compression_level)
-            .compression_threads(0)
-            .chunk_size(Some(MCAP_CHUNK_BYTES))
-            .profile("")
-            .library(format!("quadsim {}", env!("CARGO_PKG_VERSION")));
-        let writer = options.create(BufWriter::new(file)).map_err(|e| io_error(path, e))?;
+        Self::create_with(Some(path), config, world, vehicles, None)
+    }
+
+    /// [`McapFile::create`] into the file `path` (`None`: no file), the same records also
+    /// published to `live` (the live view's hub, feature `live`).
+    pub fn create_with(
+        path: Option<&Path>,
+        config: &McapConfig,
+        world: &SceneDescription,
+        vehicles: Vec<VehicleTopics>,
+        live: Option<LiveHub>,
+    ) -> Result<McapFile, SimError> {
+        let label = path.map_or_else(|| PathBuf::from("live view"), Path::to_path_buf);
+        let file = match path {
+            Some(path) => {
+                let file = crate::output::create_fresh(path).map_err(|e| io_error(path, e))?;
+                let options = mcap::WriteOptions::new()
+                    .compression(Some(mcap::Compression::Zstd))
+                    .compression_level(config.compression_level)
+                    .compression_threads(0)
+                    .chunk_size(Some(MCAP_CHUNK_BYTES))
+                    .profile("")
+                    .library(format!("quadsim {}", env!("CARGO_PKG_VERSION")));
+                Some(options.create(BufWriter::new(file)).map_err(|e| io_error(path, e))?)
+            }
+            None => None,
+        };
+        let chunk_rows = if live.is_some() { LIVE_CHUNK_ROWS } else { CHUNK_ROWS };
+        let in_flight = if live.is_some() {
+            LIVE_CHUNKS_IN_FLIGHT
+        } else {
+            CHUNKS_IN_FLIGHT
+        };
+        #[cfg(feature = "live")]
+        let out = Outputs::new(file, live);
+        #[cfg(not(feature = "live"))]
+        let out = {
+            let _: Option<LiveHub> = live;
+            Outputs::new(file)
+        };
+        let path = label;
+        let path = path.as_path();
         let dynamic = obstacle_columns::dynamic_obstacle_names(&world.obstacles);
         let mut state = Writer {
-            out: writer,
+            out,
             precision: config.precision,
             transform_every_s: 1.0 / config.transform_hz,
             scene_channel: 0,
@@ -115,7 +153,7 @@ impl McapFile {
             buf: Vec::new(),
         };
         state.start(world).map_err(|e| io_error(path, e))?;
-        let (tx, rx) = sync_channel(CHUNKS_IN_FLIGHT);
+        let (tx, rx) = sync_channel(in_flight);
         let thread = std::thread::Builder::new()
             .name("mcap-log".into())
             .spawn(move || state.run(rx))
@@ -123,6 +161,7 @@ impl McapFile {
         Ok(McapFile {
             path: path.to_path_buf(),
             vehicles: vehicles.len(),
+            chunk_rows,
             tx: Some(tx),
             thread: Some(thread),
         })
@@ -135,6 +174,7 @@ impl McapFile {
             tx: self.tx.clone(),
             index,
             width: 0,
+            chunk_rows: self.chunk_rows,
             chunk: Vec::new(),
             path: self.path.clone(),
         }
@@ -167,6 +207,7 @@ pub struct McapLog {
     tx: Option<SyncSender<Message>>,
     index: usize,
     width: usize,
+    chunk_rows: usize,
     chunk: Vec<f64>,
     path: PathBuf,
 }
@@ -195,7 +236,7 @@ impl McapLog {
         if self.chunk.is_empty() {
             return Ok(());
         }
-        let rows = std::mem::replace(&mut self.chunk, Vec::with_capacity(CHUNK_ROWS * self.width));
+        let rows = std::mem::replace(&mut self.chunk, Vec::with_capacity(self.chunk_rows * self.width));
         self.send(Message::Rows(self.index, rows))
     }
 }
@@ -203,13 +244,13 @@ impl McapLog {
 impl RowSink for McapLog {
     fn columns(&mut self, columns: &[String]) -> Result<(), SimError> {
         self.width = columns.len();
-        self.chunk = Vec::with_capacity(CHUNK_ROWS * self.width);
+        self.chunk = Vec::with_capacity(self.chunk_rows * self.width);
         self.send(Message::Columns(self.index, columns.to_vec()))
     }
 
     fn row(&mut self, row: &[f64]) -> Result<(), SimError> {
         self.chunk.extend_from_slice(row);
-        if self.chunk.len() >= CHUNK_ROWS * self.width.max(1) {
+        if self.chunk.len() >= self.chunk_rows * self.width.max(1) {
             self.send_chunk()?;
         }
         Ok(())
@@ -228,6 +269,15 @@ impl Drop for McapLog {
         let _ = self.send_chunk();
     }
 }
+
+/// The live view's hub a file's records are also published to (feature `live`; without it,
+/// never anything).
+#[cfg(feature = "live")]
+pub type LiveHub = std::sync::Arc<crate::live::Hub>;
+/// The live view's hub a file's records are also published to (feature `live`; without it,
+/// never anything).
+#[cfg(not(feature = "live"))]
+pub type LiveHub = std::convert::Infallible;
 
 /// A scalar topic's channel and field layout.
 struct Channel {
@@ -269,7 +319,7 @@ impl VehicleState {
 
 /// The writer thread's state.
 struct Writer {
-    out: mcap::Writer<BufWriter<File>>,
+    out: Outputs,
     precision: McapPrecision,
     transform_every_s: f64,
     scene_channel: u16,
@@ -280,12 +330,6 @@ struct Writer {
     buf: Vec<u8>,
 }
 
-type Result2<T> = Result<T, String>;
-
-fn mcap_err(e: mcap::McapError) -> String {
-    e.to_string()
-}
-
 fn schema_of<T: Encode>() -> foxglove::Schema {
     T::get_schema().expect("foxglove's well-known messages have schemas")
 }
@@ -293,22 +337,11 @@ fn schema_of<T: Encode>() -> foxglove::Schema {
 impl Writer {
     fn add_schema<T: Encode>(&mut self) -> Result2<u16> {
         let s = schema_of::<T>();
-        self.out.add_schema(&s.name, &s.encoding, &s.data).map_err(mcap_err)
+        self.out.add_schema(&s.name, &s.encoding, &s.data)
     }
 
     fn write(&mut self, channel: u16, sequence: u32, t_s: f64, data: &[u8]) -> Result2<()> {
-        let time = nanos(t_s);
-        self.out
-            .write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: channel,
-                    sequence,
-                    log_time: time,
-                    publish_time: time,
-                },
-                data,
-            )
-            .map_err(mcap_err)
+        self.out.write(channel, sequence, nanos(t_s), data)
     }
 
     fn write_scene(&mut self, entities: Vec<SceneEntity>, t_s: f64) -> Result2<()> {
@@ -335,20 +368,12 @@ impl Writer {
             serde_json::to_string(&self.vehicles.iter().map(|v| v.topics.name.clone()).collect::<Vec<_>>())
                 .unwrap_or_default(),
         );
-        self.out
-            .write_metadata(&mcap::records::Metadata {
-                name: "quadsim".into(),
-                metadata: meta,
-            })
-            .map_err(mcap_err)?;
+        self.out.metadata("quadsim", meta)?;
         let scene_schema = self.add_schema::<SceneUpdate>()?;
         let mut scene_meta = BTreeMap::new();
         scene_meta.insert("frame".to_string(), WORLD.to_string());
         scene_meta.insert("units".to_string(), "m, rad".to_string());
-        self.scene_channel = self
-            .out
-            .add_channel(scene_schema, "/scene", "protobuf", &scene_meta)
-            .map_err(mcap_err)?;
+        self.scene_channel = self.out.add_channel(scene_schema, "/scene", "protobuf", &scene_meta)?;
         self.tf_schema = self.add_schema::<FrameTransforms>()?;
         let dynamic = self.dynamic.clone();
         self.write_scene(scene::world_entities(world, &dynamic), 0.0)
@@ -370,9 +395,7 @@ impl Writer {
             return Err(e);
         }
         self.references()?;
-        self.out.finish().map_err(mcap_err)?;
-        use std::io::Write as _;
-        self.out.into_inner().flush().map_err(|e| e.to_string())
+        self.out.finish()
     }
 
     /// A vehicle's channels and its entity in the scene.
@@ -383,13 +406,12 @@ impl Writer {
         for topic in &plan.topics {
             let schema_name = format!("{}.{}", proto::PACKAGE, topic.kind.message());
             let data = proto::descriptor(topic.kind.message(), &topic.fields, self.precision);
-            let schema = self.out.add_schema(&schema_name, "protobuf", &data).map_err(mcap_err)?;
+            let schema = self.out.add_schema(&schema_name, "protobuf", &data)?;
             let index: Vec<usize> = std::iter::once(plan.t).chain(topic.columns.iter().copied()).collect();
             let meta = channel_metadata(&topic.fields, &index, &name);
             let id = self
                 .out
-                .add_channel(schema, &format!("/{name}/{}", topic.kind.topic()), "protobuf", &meta)
-                .map_err(mcap_err)?;
+                .add_channel(schema, &format!("/{name}/{}", topic.kind.topic()), "protobuf", &meta)?;
             channels.push(Channel {
                 id,
                 columns: topic.columns.clone(),
@@ -401,8 +423,7 @@ impl Writer {
         tf_meta.insert("units".to_string(), "m".to_string());
         let tf = self
             .out
-            .add_channel(self.tf_schema, &format!("/{name}/tf"), "protobuf", &tf_meta)
-            .map_err(mcap_err)?;
+            .add_channel(self.tf_schema, &format!("/{name}/tf"), "protobuf", &tf_meta)?;
         let index = |n: &str| columns.iter().position(|c| quadsim_core::log::base_name(c) == n);
         let obstacle_cols = if self.vehicles[v].topics.obstacles {
             self.dynamic
@@ -477,6 +498,9 @@ impl Writer {
         if t + 1e-9 >= due {
             state.transforms_done = (t / self.transform_every_s + 1e-6).floor() as u64 + 1;
             self.transforms(v, plan.pose, t, row)?;
+        }
+        if v == 0 {
+            self.out.time(nanos(t));
         }
         Ok(())
     }
