@@ -13,20 +13,9 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-/// The CPU time (user + system) of the terminated children so far, s.
-fn children_cpu_s() -> f64 {
-    // SAFETY: getrusage writes the struct it is given; a zeroed rusage is a valid value.
-    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-    // SAFETY: RUSAGE_CHILDREN is a valid `who`, `u` a valid pointer.
-    unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) };
-    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-    s(u.ru_utime) + s(u.ru_stime)
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
+#[path = "support/mod.rs"]
+mod support;
+use support::{children_cpu_s, median};
 
 fn size(p: &Path) -> Option<u64> {
     std::fs::metadata(p).ok().map(|m| m.len())
@@ -34,11 +23,8 @@ fn size(p: &Path) -> Option<u64> {
 
 fn main() {
     let bin = env!("CARGO_BIN_EXE_quadsim");
-    let runs: usize = std::env::var("QUADSIM_BENCH_RUNS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(7);
-    let out = std::env::temp_dir().join(format!("quadsim-bench-logs-{}", std::process::id()));
+    let runs = support::runs();
+    let out = support::scratch("logs");
     let formats: [(&str, &[&str]); 5] = [
         ("csv", &["log.format=\"csv\""]),
         ("mcap (f32)", &["log.format=\"mcap\""]),
@@ -46,11 +32,7 @@ fn main() {
         ("csv + mcap", &["log.format=[\"csv\",\"mcap\"]"]),
         ("parquet", &["log.format=\"parquet\""]),
     ];
-    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    println!(
-        "load average at start: {}",
-        load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
-    );
+    println!("load average at start: {}", support::load_average());
     println!(
         "| scenario | log.format | wall (median of {runs}) | CPU | log.csv | log.mcap | log.parquet | of the csv |"
     );

@@ -6,7 +6,7 @@
 //! client that never reads costs the run at most a queue's memory, and nothing of its time.
 
 use std::collections::{BTreeMap, VecDeque};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::Duration;
 
@@ -151,6 +151,8 @@ pub struct Hub {
     dropped: AtomicU64,
     /// Messages published.
     published: AtomicU64,
+    /// Subscriptions open now, over all clients.
+    subscriptions: AtomicUsize,
 }
 
 /// What the hub counted over a run.
@@ -171,6 +173,7 @@ impl Hub {
             name: name.into(),
             dropped: AtomicU64::new(0),
             published: AtomicU64::new(0),
+            subscriptions: AtomicUsize::new(0),
         }
     }
 
@@ -180,6 +183,11 @@ impl Hub {
             published: self.published.load(Ordering::Relaxed),
             dropped: self.dropped.load(Ordering::Relaxed),
         }
+    }
+
+    /// Whether any client subscribes to anything now.
+    pub fn has_subscriptions(&self) -> bool {
+        self.subscriptions.load(Ordering::Relaxed) > 0
     }
 
     /// A new channel, advertised to every client.
@@ -208,9 +216,8 @@ impl Hub {
             let mut s = lock(&c.state);
             if let Some(sub) = s.subscription_of(channel) {
                 let p = payload.get_or_insert_with(|| data.into()).clone();
+                // No wake-up: client threads look at their queue every few ms.
                 s.push(Outgoing::Data(sub, time_ns, p), &self.dropped);
-                drop(s);
-                c.ready.notify_one();
             }
         }
     }
@@ -227,7 +234,6 @@ impl Hub {
         inner.last_time_ns = Some(time_ns);
         for c in &inner.clients {
             lock(&c.state).push(Outgoing::Time(time_ns), &self.dropped);
-            c.ready.notify_one();
         }
     }
 
@@ -256,6 +262,9 @@ impl Hub {
     /// A client went away.
     pub fn leave(&self, client: &Arc<Client>) {
         lock(&self.inner).clients.retain(|c| !Arc::ptr_eq(c, client));
+        let mut s = lock(&client.state);
+        self.subscriptions.fetch_sub(s.subscriptions.len(), Ordering::Relaxed);
+        s.subscriptions.clear();
     }
 
     /// `client` subscribes to `channel` as `subscription`; the reason when it cannot.
@@ -272,6 +281,7 @@ impl Hub {
             return Err(format!("channel {channel} is already subscribed"));
         }
         s.subscriptions.insert(subscription, channel);
+        self.subscriptions.fetch_add(1, Ordering::Relaxed);
         for (ch, t, p) in &inner.latched {
             if *ch == channel {
                 s.push(Outgoing::Data(subscription, *t, p.clone()), &self.dropped);
@@ -286,7 +296,9 @@ impl Hub {
 
     /// `client` ends `subscription` (unknown ids are ignored, as the protocol allows).
     pub fn unsubscribe(&self, client: &Client, subscription: u32) {
-        lock(&client.state).subscriptions.remove(&subscription);
+        if lock(&client.state).subscriptions.remove(&subscription).is_some() {
+            self.subscriptions.fetch_sub(1, Ordering::Relaxed);
+        }
     }
 
     /// Waits up to `timeout` for a first subscription by any client; whether there was one.

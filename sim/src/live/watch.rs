@@ -30,7 +30,7 @@ pub fn mcap_of(dir: &Path) -> Result<PathBuf, SimError> {
             path: own,
             what: "MCAP log",
             message: "the run has no log.mcap: fly it with `--set 'log.format=[\"csv\",\"mcap\"]'` \
-                      (or `--live` while it flies)"
+                     , to watch it afterwards"
                 .into(),
         }),
     }

@@ -40,7 +40,14 @@ pub(super) struct Outputs {
     schemas: Vec<LiveSchema>,
     schema_count: u16,
     channel_count: u16,
+    /// The last time sent to the live view, ns.
+    #[cfg(feature = "live")]
+    last_time_ns: Option<u64>,
 }
+
+/// The live view's clock goes out at most this often, ns of simulation time.
+#[cfg(feature = "live")]
+const TIME_EVERY_NS: u64 = 10_000_000;
 
 impl Outputs {
     /// Records into `file` (an MCAP writer) and, with the `live` feature, `live`.
@@ -60,6 +67,8 @@ impl Outputs {
             schemas: Vec::new(),
             schema_count: 0,
             channel_count: 0,
+            #[cfg(feature = "live")]
+            last_time_ns: None,
         }
     }
 
@@ -126,6 +135,17 @@ impl Outputs {
         Ok(id)
     }
 
+    /// Whether a message on `channel` goes anywhere now: into the file, or to a live view
+    /// with a subscriber (a live view nobody watches costs no encoding).
+    pub(super) fn wanted(&self, channel: u16) -> bool {
+        #[cfg(feature = "live")]
+        if self.file.is_none() {
+            return self.live.as_ref().is_some_and(|h| h.has_subscriptions());
+        }
+        let _ = channel;
+        self.file.is_some()
+    }
+
     /// A message on `channel` at `time_ns` (simulation time).
     pub(super) fn write(&mut self, channel: u16, sequence: u32, time_ns: u64, data: &[u8]) -> Result2<()> {
         if let Some(f) = &mut self.file {
@@ -151,7 +171,12 @@ impl Outputs {
     /// The simulation clock reached `time_ns` (the live view's time; the file has none).
     pub(super) fn time(&mut self, time_ns: u64) {
         #[cfg(feature = "live")]
-        if let Some(hub) = &self.live {
+        if let Some(hub) = &self.live
+            && self
+                .last_time_ns
+                .is_none_or(|last| time_ns >= last.saturating_add(TIME_EVERY_NS))
+        {
+            self.last_time_ns = Some(time_ns);
             hub.time(time_ns);
         }
         #[cfg(not(feature = "live"))]

@@ -32,10 +32,11 @@ use crate::scene::SceneDescription;
 const CHUNK_ROWS: usize = 256;
 /// Chunks waiting for the writer (bounds the memory a slow disk can hold up).
 const CHUNKS_IN_FLIGHT: usize = 4;
-/// Rows per chunk with a live view (10 ms at 400 Hz: a viewer sees the rows as they come).
-const LIVE_CHUNK_ROWS: usize = 4;
-/// Chunks waiting for the writer with a live view (the same rows in flight as without).
-const LIVE_CHUNKS_IN_FLIGHT: usize = CHUNK_ROWS * CHUNKS_IN_FLIGHT / LIVE_CHUNK_ROWS;
+/// With a live view, a chunk also goes once its first row is this old (wall time), so that a
+/// viewer sees a paced run's rows as they come.
+const LIVE_CHUNK_AGE: std::time::Duration = std::time::Duration::from_millis(10);
+/// Chunks waiting for the writer with a live view (a paced run sends small ones).
+const LIVE_CHUNKS_IN_FLIGHT: usize = 64;
 /// Uncompressed size of an MCAP chunk, bytes.
 const MCAP_CHUNK_BYTES: u64 = 4 << 20;
 /// Spacing of the reference path's points, s.
@@ -68,7 +69,7 @@ pub struct VehicleTopics {
 pub struct McapFile {
     path: PathBuf,
     vehicles: usize,
-    chunk_rows: usize,
+    live: bool,
     tx: Option<SyncSender<Message>>,
     thread: Option<JoinHandle<Result<(), String>>>,
 }
@@ -125,7 +126,7 @@ impl McapFile {
             }
             None => None,
         };
-        let chunk_rows = if live.is_some() { LIVE_CHUNK_ROWS } else { CHUNK_ROWS };
+        let is_live = live.is_some();
         let in_flight = if live.is_some() {
             LIVE_CHUNKS_IN_FLIGHT
         } else {
@@ -161,7 +162,7 @@ impl McapFile {
         Ok(McapFile {
             path: path.to_path_buf(),
             vehicles: vehicles.len(),
-            chunk_rows,
+            live: is_live,
             tx: Some(tx),
             thread: Some(thread),
         })
@@ -174,7 +175,8 @@ impl McapFile {
             tx: self.tx.clone(),
             index,
             width: 0,
-            chunk_rows: self.chunk_rows,
+            live: self.live,
+            started: None,
             chunk: Vec::new(),
             path: self.path.clone(),
         }
@@ -207,7 +209,10 @@ pub struct McapLog {
     tx: Option<SyncSender<Message>>,
     index: usize,
     width: usize,
-    chunk_rows: usize,
+    /// Whether chunks also go by age ([`LIVE_CHUNK_AGE`]).
+    live: bool,
+    /// When the chunk's first row came (live only).
+    started: Option<std::time::Instant>,
     chunk: Vec<f64>,
     path: PathBuf,
 }
@@ -236,7 +241,7 @@ impl McapLog {
         if self.chunk.is_empty() {
             return Ok(());
         }
-        let rows = std::mem::replace(&mut self.chunk, Vec::with_capacity(self.chunk_rows * self.width));
+        let rows = std::mem::replace(&mut self.chunk, Vec::with_capacity(CHUNK_ROWS * self.width));
         self.send(Message::Rows(self.index, rows))
     }
 }
@@ -244,13 +249,17 @@ impl McapLog {
 impl RowSink for McapLog {
     fn columns(&mut self, columns: &[String]) -> Result<(), SimError> {
         self.width = columns.len();
-        self.chunk = Vec::with_capacity(self.chunk_rows * self.width);
+        self.chunk = Vec::with_capacity(CHUNK_ROWS * self.width);
         self.send(Message::Columns(self.index, columns.to_vec()))
     }
 
     fn row(&mut self, row: &[f64]) -> Result<(), SimError> {
         self.chunk.extend_from_slice(row);
-        if self.chunk.len() >= self.chunk_rows * self.width.max(1) {
+        let full = self.chunk.len() >= CHUNK_ROWS * self.width.max(1);
+        let old = self.live
+            && *self.started.get_or_insert_with(std::time::Instant::now) + LIVE_CHUNK_AGE <= std::time::Instant::now();
+        if full || old {
+            self.started = None;
             self.send_chunk()?;
         }
         Ok(())
@@ -475,6 +484,9 @@ impl Writer {
         let t = row[plan.t];
         for k in 0..self.vehicles[v].channels.len() {
             let ch = &self.vehicles[v].channels[k];
+            if !self.out.wanted(ch.id) {
+                continue;
+            }
             let mut buf = std::mem::take(&mut self.buf);
             proto::encode(t, ch.columns.iter().map(|&i| row[i]), self.precision, &mut buf);
             let (id, seq) = (ch.id, ch.sequence);
@@ -534,7 +546,7 @@ impl Writer {
                 [c[3], c[4], c[5], c[6]],
             ));
         }
-        if transforms.is_empty() {
+        if transforms.is_empty() || !self.out.wanted(state.tf) {
             return Ok(());
         }
         let mut data = Vec::new();
