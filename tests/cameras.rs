@@ -1,7 +1,8 @@
 //! Onboard cameras recorded during a run (`[[sensors.camera]]`, feature `render`): the mount's
 //! pose math, the files a run writes (MP4 frame count, the JSON's frames, intrinsics, labels
 //! and the depth of a wall seen ahead), a log that the cameras leave unchanged, and bad camera
-//! config refused with its key and exit code 2. Rendering tests skip without a software
+//! config refused with its key and exit code 2, and camera faults (`[[faults.camera]]`) seen in
+//! the JSON's frames. Rendering tests skip without a software
 //! adapter, and fail instead when `CI=true` (as in `video.rs`).
 
 use std::path::Path;
@@ -167,7 +168,9 @@ fn a_fleet_vehicle_with_its_own_camera_writes_its_files_into_its_folder() {
     let mut text = std::fs::read_to_string(dir.join("camera_wall.toml")).unwrap();
     let cameras = text.split_off(text.find("[[sensors.camera]]").unwrap());
     text.push_str(&format!(
-        "[[vehicles]]\nname = \"a\"\n{}\n[[vehicles]]\nname = \"b\"\n\
+        "[[vehicles]]\nname = \"a\"\n\
+         faults.camera = [{{ camera = \"front\", start_s = 0.15, end_s = 0.35, effect = {{ kind = \"blackout\" }} }}]\n\
+         {}\n[[vehicles]]\nname = \"b\"\n\
          initial = {{ position_m = [0.0, 2.0, 1.0] }}\n\
          reference.initial = {{ position_m = [0.0, 2.0, 1.0], yaw_rad = 0.0 }}\n",
         cameras.replace("[[sensors.camera]]", "[[vehicles.sensors.camera]]")
@@ -184,12 +187,117 @@ fn a_fleet_vehicle_with_its_own_camera_writes_its_files_into_its_folder() {
     // Frames at 0, 0.1, ..., 0.4 s; the vehicle is the first of the fleet, after the wall.
     assert_eq!(json["frames"].as_array().unwrap().len(), 5);
     assert_eq!(json["labels"]["3"], "a");
+    // Vehicle a's camera fault: frames at 0.2 and 0.3 s black.
+    let codes: Vec<u64> = json["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["fault"].as_u64().unwrap())
+        .collect();
+    assert_eq!(codes, [0, 0, 1, 1, 0]);
     assert_eq!(
         quadsim::video::probe_mp4(&a.join("camera_front.mp4")).unwrap().frames,
         5
     );
     assert!(!dir.join("run/vehicles/b/camera_front.json").exists());
     assert!(!dir.join("run/camera_front.json").exists());
+}
+
+/// The frames of `camera_front.json` in `dir`.
+fn front_frames(dir: &Path) -> Vec<serde_json::Value> {
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("camera_front.json")).unwrap()).unwrap();
+    json["frames"].as_array().unwrap().clone()
+}
+
+#[test]
+fn a_blackout_and_a_frozen_window_show_in_the_frames_fault_codes_and_depth_statistics() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("camera-faults");
+    let mut sc = wall_scenario(&dir, 2.0, 10.0);
+    let faults: quadsim::faults::FaultsConfig = toml::from_str(
+        r#"
+[[camera]]
+camera = "front"
+start_s = 0.45
+end_s = 0.95
+effect = { kind = "blackout" }
+[[camera]]
+camera = "front"
+start_s = 1.25
+end_s = 1.65
+effect = { kind = "frozen" }
+"#,
+    )
+    .unwrap();
+    sc.faults = faults;
+    quadsim::scenario::validate(&sc).expect("valid faults");
+    let out = dir.join("run");
+    run(&sc, &out);
+    let frames = front_frames(&out);
+    assert_eq!(frames.len(), 20);
+    for (k, f) in frames.iter().enumerate() {
+        let (code, depth) = (f["fault"].as_u64().unwrap(), &f["depth"]);
+        match k {
+            // Frames at 0.5 .. 0.9 s: no image, no return.
+            5..=9 => {
+                assert_eq!(code, 1, "frame {k}");
+                assert!(
+                    depth["centre_m"].is_null() && depth["min_m"].is_null(),
+                    "frame {k}: {depth}"
+                );
+                assert_eq!(depth["hit_share"], 0.0, "frame {k}");
+                assert_eq!(f["label_pixels"], serde_json::json!({"0": 64 * 48}), "frame {k}");
+            }
+            // Frames at 1.3 .. 1.6 s: frame 12 (1.2 s) repeated exactly.
+            13..=16 => {
+                assert_eq!(code, 2, "frame {k}");
+                assert_eq!(depth, &frames[12]["depth"], "frame {k}");
+                assert_eq!(f["label_pixels"], frames[12]["label_pixels"], "frame {k}");
+                // The pose is still the true one.
+                assert!(f["t_s"].as_f64().unwrap() > frames[12]["t_s"].as_f64().unwrap());
+            }
+            _ => {
+                assert_eq!(code, 0, "frame {k}");
+                let centre = depth["centre_m"].as_f64().unwrap();
+                assert!((centre - 2.8).abs() < 0.03, "frame {k}: centre depth {centre} m");
+                assert!(depth["hit_share"].as_f64().unwrap() > 0.5, "frame {k}: {depth}");
+            }
+        }
+    }
+    // The MP4 still has every frame; the log is the fault-free one.
+    assert_eq!(
+        quadsim::video::probe_mp4(&out.join("camera_front.mp4")).unwrap().frames,
+        20
+    );
+}
+
+#[test]
+fn camera_noise_repeats_with_the_seed_and_changes_with_it() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("camera-noise");
+    let mut sc = wall_scenario(&dir, 0.5, 10.0);
+    sc.faults = toml::from_str(
+        "[[camera]]\ncamera = \"front\"\nstart_s = 0.05\neffect = { kind = \"noise\", sigma_rgb = 8.0, sigma_depth_m = 0.2 }\n",
+    )
+    .unwrap();
+    let runs: Vec<Vec<serde_json::Value>> = [(0, "a"), (0, "b"), (1, "c")]
+        .iter()
+        .map(|&(seed, name)| {
+            let mut s = sc.clone();
+            s.seed = seed;
+            run(&s, &dir.join(name));
+            front_frames(&dir.join(name))
+        })
+        .collect();
+    assert_eq!(runs[0], runs[1], "same seed, same frames");
+    assert_ne!(runs[0], runs[2], "another seed, other noise");
+    assert!(runs[0][1..].iter().all(|f| f["fault"] == 3));
+    assert_eq!(runs[0][0]["fault"], 0);
 }
 
 /// `quadsim check` of a scenario with the camera entries `entries`.
@@ -238,6 +346,65 @@ fn bad_camera_config_is_refused_naming_the_key_with_exit_code_2() {
             "plain name",
         ),
     ];
+    let fault = |effect: &str, window: &str| {
+        format!(
+            "{}[[faults.camera]]\ncamera = \"front\"\n{window}\neffect = {{ {effect} }}\n",
+            camera("front", "")
+        )
+    };
+    let w = "start_s = 1.0\nend_s = 1.5";
+    let (code, err) = check_camera(
+        "camera-fault-good",
+        &fault(
+            "kind = \"smudge\", radius_px = 10.0, center_px = [10.0, 20.0], strength = 0.5",
+            w,
+        ),
+    );
+    assert_eq!(code, 0, "{err}");
+    let cases = cases.into_iter().chain([
+        (
+            "camera-fault-name",
+            fault("kind = \"blackout\"", w).replace("camera = \"front\"\nstart", "camera = \"back\"\nstart"),
+            "faults.camera[0].camera",
+            "no camera `back`",
+        ),
+        (
+            "camera-fault-nan",
+            fault("kind = \"noise\", sigma_rgb = nan", w),
+            "faults.camera[0].effect.sigma_rgb",
+            "finite",
+        ),
+        (
+            "camera-fault-sigma",
+            fault("kind = \"noise\", sigma_depth_m = -0.1", w),
+            "faults.camera[0].effect.sigma_depth_m",
+            "negative",
+        ),
+        (
+            "camera-fault-radius",
+            fault("kind = \"smudge\", radius_px = 100.0", w),
+            "faults.camera[0].effect.radius_px",
+            "larger side",
+        ),
+        (
+            "camera-fault-strength",
+            fault("kind = \"smudge\", radius_px = 10.0, strength = 1.5", w),
+            "faults.camera[0].effect.strength",
+            "at most 1",
+        ),
+        (
+            "camera-fault-window",
+            fault("kind = \"frozen\"", "start_s = 1.0\nend_s = 0.5"),
+            "faults.camera[0].end_s",
+            "after start_s",
+        ),
+        (
+            "camera-fault-kind",
+            fault("kind = \"fog\"", w),
+            "faults.camera[0].effect",
+            "fog",
+        ),
+    ]);
     for (file, text, key, reason) in cases {
         let (code, err) = check_camera(file, &text);
         assert_eq!(code, 2, "{file}: {err}");

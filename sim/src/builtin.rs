@@ -81,6 +81,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         include_str!("../../assets/scenarios/camera_obstacles.toml"),
     ),
     (
+        "camera_faults",
+        "camera_faults.toml",
+        include_str!("../../assets/scenarios/camera_faults.toml"),
+    ),
+    (
         "aero_terms_flight",
         "aero_terms_flight.toml",
         include_str!("../../assets/scenarios/aero_terms_flight.toml"),

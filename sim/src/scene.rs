@@ -239,6 +239,13 @@ fn fault_marks(sc: &Scenario) -> Vec<FaultMark> {
             end_s: None,
         });
     }
+    for f in &sc.faults.camera {
+        marks.push(FaultMark {
+            label: format!("camera {} {}", f.camera, f.effect.name()),
+            onset_s: f.start_s,
+            end_s: f.end_s,
+        });
+    }
     marks.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s));
     marks
 }

@@ -7,7 +7,10 @@
 //!   saturation;
 //! - rotor faults (rigid plant): loss of effectiveness, stuck at a speed, complete failure, a
 //!   motor time-constant change;
-//! - battery faults (rigid and fast plants with a battery): cells lost, a step down in voltage.
+//! - battery faults (rigid and fast plants with a battery): cells lost, a step down in voltage;
+//! - onboard-camera faults (`[[faults.camera]]` on a `[[sensors.camera]]`): blackout, a frozen
+//!   frame, noise, a smudge on the lens, applied to the rendered images
+//!   ([`crate::sensors::camera_fault`]); they change the recorded images only, nothing flown.
 
 use serde::{Deserialize, Serialize};
 
@@ -160,6 +163,82 @@ pub struct RotorFault {
     pub effect: RotorEffect,
 }
 
+fn default_strength() -> f64 {
+    1.0
+}
+
+/// What happens to the images of a faulty camera (see [`crate::sensors::camera_fault`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CameraEffect {
+    /// No image: colour all 0, depth infinite (no return), segmentation 0 (sky).
+    Blackout,
+    /// The last frame delivered before the onset, repeated (colour, depth and segmentation).
+    Frozen,
+    /// Additive Gaussian noise: on every colour channel (rounded, clamped to 0..255) and on
+    /// every finite depth (clamped at 0); segmentation unchanged.
+    Noise {
+        /// Standard deviation on colour, levels of 0..255 (at most 255). Default 0.
+        #[serde(default)]
+        sigma_rgb: f64,
+        /// Standard deviation on depth, m. Default 0.
+        #[serde(default)]
+        sigma_depth_m: f64,
+    },
+    /// A smudge on the lens: inside a disc, colour blended towards grey-brown by `strength`
+    /// with a smooth falloff to the rim; depth and segmentation unchanged.
+    Smudge {
+        /// Centre of the disc (u column, v row; pixel centres at integers), px. Default the
+        /// image centre.
+        #[serde(default)]
+        center_px: Option<[f64; 2]>,
+        /// Radius of the disc, px (at most the image's larger side).
+        radius_px: f64,
+        /// Blend at the centre, dimensionless: 0 (none) to 1 (opaque). Default 1.
+        #[serde(default = "default_strength")]
+        strength: f64,
+    },
+}
+
+impl CameraEffect {
+    /// The code of the effect in `camera_<name>.json` (`fault` of each frame): 1 blackout,
+    /// 2 frozen, 3 noise, 4 smudge (0 is no fault).
+    pub fn code(&self) -> u8 {
+        match self {
+            CameraEffect::Blackout => 1,
+            CameraEffect::Frozen => 2,
+            CameraEffect::Noise { .. } => 3,
+            CameraEffect::Smudge { .. } => 4,
+        }
+    }
+
+    /// Its `kind`: "blackout", "frozen", "noise" or "smudge".
+    pub fn name(&self) -> &'static str {
+        match self {
+            CameraEffect::Blackout => "blackout",
+            CameraEffect::Frozen => "frozen",
+            CameraEffect::Noise { .. } => "noise",
+            CameraEffect::Smudge { .. } => "smudge",
+        }
+    }
+}
+
+/// `[[faults.camera]]`: a fault of one onboard camera (`sensors.camera`, by name) over a
+/// window. In a fleet it goes under the vehicle that carries the camera (`vehicles[i].faults`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CameraFault {
+    /// Name of the faulty camera (a `sensors.camera[].name` of the same vehicle).
+    pub camera: String,
+    /// Onset, s: frames up to and including it are clean.
+    pub start_s: f64,
+    /// End, s (none: to the end of the run).
+    #[serde(default)]
+    pub end_s: Option<f64>,
+    /// What happens.
+    pub effect: CameraEffect,
+}
+
 macro_rules! window_of {
     ($t:ty) => {
         impl $t {
@@ -176,6 +255,7 @@ macro_rules! window_of {
 window_of!(SensorFault);
 window_of!(ActuatorFault);
 window_of!(RotorFault);
+window_of!(CameraFault);
 
 /// `[[faults.battery]]`: cells of the pack lost (shorted) from `start_s` on: the open-circuit
 /// voltage drops by `cells_lost` cells, a step in voltage. Needs `plant.rigid.battery.enabled`.
@@ -221,6 +301,9 @@ pub struct FaultsConfig {
     pub rotor: Vec<RotorFault>,
     /// Battery faults: cells lost (rigid and fast plants with `[plant.rigid.battery]`).
     pub battery: Vec<BatteryFault>,
+    /// Faults of the onboard cameras (`[[sensors.camera]]`): blackout, frozen, noise, smudge.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub camera: Vec<CameraFault>,
 }
 
 /// True fault values at one instant.
@@ -371,6 +454,37 @@ impl FaultsConfig {
                     check::positive(format!("{effect}.time_constant_s"), time_constant_s)?
                 }
                 _ => {}
+            }
+        }
+        for (i, f) in self.camera.iter().enumerate() {
+            let key = format!("faults.camera[{i}]");
+            check::window(&key, f.start_s, f.end_s)?;
+            let effect = format!("{key}.effect");
+            match f.effect {
+                CameraEffect::Noise {
+                    sigma_rgb,
+                    sigma_depth_m,
+                } => {
+                    check::non_negative_at_most(format!("{effect}.sigma_rgb"), sigma_rgb, 255.0, "levels")?;
+                    check::non_negative_at_most(
+                        format!("{effect}.sigma_depth_m"),
+                        sigma_depth_m,
+                        crate::sensors::camera::MAX_FAR_M,
+                        "m",
+                    )?;
+                }
+                CameraEffect::Smudge {
+                    center_px,
+                    radius_px,
+                    strength,
+                } => {
+                    if let Some(c) = center_px {
+                        check::each(&format!("{effect}.center_px"), &c, check::finite)?;
+                    }
+                    check::positive(format!("{effect}.radius_px"), radius_px)?;
+                    check::non_negative_at_most(format!("{effect}.strength"), strength, 1.0, "(opaque)")?;
+                }
+                CameraEffect::Blackout | CameraEffect::Frozen => {}
             }
         }
         Ok(())

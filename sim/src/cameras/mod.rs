@@ -14,6 +14,9 @@
 //!   cameras do not see. Labels: 0 sky, 1 ground, 2.. the obstacles in scene order, then the
 //!   vehicle (in a fleet, vehicle `i` has label `2 + obstacles + i`; the other vehicles are not
 //!   drawn yet).
+//! - **Faults** (`[[faults.camera]]`): applied to each frame after rendering, before it is
+//!   recorded ([`crate::sensors::camera_fault`]); each frame's line in the JSON has the code of
+//!   the fault active (`fault`: 0 none, 1 blackout, 2 frozen, 3 noise, 4 smudge).
 //! - The rig only reads the rows: nothing simulated changes, and the controller does not
 //!   receive the images.
 
@@ -51,6 +54,7 @@ pub fn open_rig(
         scene,
         (vehicle, name),
         sc.rates.control_hz,
+        (&sc.faults.camera, sc.seed),
         dir,
         false,
     )?;

@@ -46,6 +46,8 @@ struct FrameLine {
     index: usize,
     /// The logged row's time, s.
     t_s: f64,
+    /// The camera fault active in the frame: 0 none, 1 blackout, 2 frozen, 3 noise, 4 smudge.
+    fault: u8,
     /// The camera's eye, world, m.
     eye_m: [f64; 3],
     /// World from camera, (w, x, y, z).
@@ -142,11 +144,13 @@ impl Recorder {
         })
     }
 
-    /// Records `frame`, taken at `t_s` from `eye_m` with `rotation_wxyz`.
+    /// Records `frame`, taken at `t_s` from `eye_m` with `rotation_wxyz`, with the camera
+    /// fault `fault` active (its code, 0 none).
     pub fn push(
         &mut self,
         t_s: f64,
         (eye_m, rotation_wxyz): ([f64; 3], [f64; 4]),
+        fault: u8,
         frame: &SensorFrame,
     ) -> Result<(), SimError> {
         if let Some(v) = &mut self.video {
@@ -166,6 +170,7 @@ impl Recorder {
         self.frames.push(FrameLine {
             index: self.frames.len(),
             t_s,
+            fault,
             eye_m,
             rotation_wxyz,
             depth,

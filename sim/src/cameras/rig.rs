@@ -9,10 +9,12 @@ use super::pose::Mount;
 use super::record::{Recorder, output_error};
 use super::world::RigWorld;
 use crate::error::{Error, SimError};
+use crate::faults::CameraFault;
 use crate::render::{Pinhole, SensorCamera, SensorFrame, SensorRenderer};
 use crate::runner::RowSink;
 use crate::scene::SceneDescription;
 use crate::sensors::camera::CameraConfig;
+use crate::sensors::camera_fault::{CameraFaults, ImagesMut};
 
 /// One camera of the rig and when its next frame is due.
 struct RigCamera {
@@ -23,6 +25,8 @@ struct RigCamera {
     group: usize,
     /// Index k of the next frame time k / rate_hz.
     next: u64,
+    /// Its faults (`[[faults.camera]]` naming it) and their state.
+    faults: CameraFaults,
     recorder: Option<Recorder>,
 }
 
@@ -83,8 +87,11 @@ impl std::fmt::Debug for CameraRig {
 impl CameraRig {
     /// The rig of `cameras` on vehicle `vehicle` (named `vehicle_name`) of the run described
     /// by `scene`, writing into `dir` once the run starts (nothing is written before the first
-    /// [`RowSink::columns`]). `control_hz` is the rate of the logged rows. Opens one renderer
-    /// per image size (software adapter unless `allow_gpu`) and uploads the scene's meshes.
+    /// [`RowSink::columns`]). `control_hz` is the rate of the logged rows. `faults` are the
+    /// vehicle's `[[faults.camera]]`, applied to each frame after rendering, their noise drawn
+    /// from streams of the vehicle's `seed` (see [`crate::sensors::camera_fault`]). Opens one
+    /// renderer per image size (software adapter unless `allow_gpu`) and uploads the scene's
+    /// meshes.
     ///
     /// # Errors
     ///
@@ -95,6 +102,7 @@ impl CameraRig {
         scene: &SceneDescription,
         (vehicle, vehicle_name): (u16, &str),
         control_hz: f64,
+        (faults, seed): (&[CameraFault], u64),
         dir: &Path,
         allow_gpu: bool,
     ) -> Result<Self, Error> {
@@ -118,6 +126,7 @@ impl CameraRig {
                 },
                 group,
                 next: 0,
+                faults: CameraFaults::new(faults, &c.name, seed),
                 recorder: None,
             });
         }
@@ -212,10 +221,20 @@ impl RowSink for CameraRig {
             renderer
                 .render_into(scene, &self.calls, &mut self.frames)
                 .map_err(|e| output_error(&self.dir, format!("rendering the cameras at t = {t} s: {e}")))?;
-            for ((&k, call), frame) in self.due.iter().zip(&self.calls).zip(&self.frames) {
+            for ((&k, call), frame) in self.due.iter().zip(&self.calls).zip(&mut self.frames) {
                 let c = &mut self.cameras[k];
+                let fault = c.faults.apply(
+                    t,
+                    &mut ImagesMut {
+                        width: frame.width,
+                        height: frame.height,
+                        rgb: &mut frame.rgb,
+                        depth_m: &mut frame.depth_m,
+                        segmentation: &mut frame.segmentation,
+                    },
+                );
                 if let Some(r) = &mut c.recorder {
-                    r.push(t, (call.eye_m, call.rotation_wxyz), frame)?;
+                    r.push(t, (call.eye_m, call.rotation_wxyz), fault, frame)?;
                 }
                 c.advance(t, self.tol_s);
             }

@@ -222,6 +222,15 @@ pub const BOUNDS: &[Bound] = &[
     non_negative_at_most("faults.rotor[].effect.fraction", 1.0, ""),
     non_negative("faults.rotor[].effect.speed_rad_s"),
     positive("faults.rotor[].effect.time_constant_s"),
+    non_negative("faults.camera[].start_s"),
+    non_negative_at_most("faults.camera[].effect.sigma_rgb", 255.0, ""),
+    non_negative_at_most(
+        "faults.camera[].effect.sigma_depth_m",
+        crate::sensors::camera::MAX_FAR_M,
+        "MAX_FAR_M",
+    ),
+    positive("faults.camera[].effect.radius_px"),
+    non_negative_at_most("faults.camera[].effect.strength", 1.0, ""),
     non_negative("wind.layers[].start_s"),
     positive("wind.layers[].duration_s"),
     non_negative_at_most(
@@ -344,6 +353,18 @@ pub const RULES: &[(&str, &str)] = &[
     (
         "plant.rigid.battery.cutoff_cell_v",
         "below plant.rigid.battery.cell_full_v",
+    ),
+    (
+        "faults.camera[].camera",
+        "a sensors.camera[].name of the vehicle; windows on one camera do not overlap",
+    ),
+    (
+        "faults.camera[].effect.center_px",
+        "inside the image: [0, width - 1] x [0, height - 1]",
+    ),
+    (
+        "faults.camera[].effect.radius_px",
+        "at most the camera's larger image side",
     ),
     ("sensors.attitude.rate_hz", "at most rates.control_hz"),
     ("sensors.position.rate_hz", "at most rates.control_hz"),

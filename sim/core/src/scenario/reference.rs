@@ -77,6 +77,8 @@ const KEY_UNITS: &[(&str, &str)] = &[
     ("sensors.accel.bias", "m/s^2"),
     ("sensors.accel.noise_density", "m/s^2/sqrt(Hz)"),
     ("sensors.accel.bias_random_walk", "m/s^3/sqrt(Hz)"),
+    // Not linear RGB (the `_rgb` suffix): levels of the 8-bit image.
+    ("faults.camera[].effect.sigma_rgb", "levels (0..255)"),
 ];
 
 /// Units a doc comment may state at the end of its first sentence (`Simulated time, s.`).

@@ -137,6 +137,8 @@ fn probe_bases() -> Vec<String> {
         "[[payloads]]\nmass_kg = 0.1\n",
         "[[reference.waypoints]]\ntime_s = 0.5\nposition_m = [1.0, 0.0, 1.0]\n",
         "[[sensors.camera]]\nname = \"front\"\nwidth = 64\nheight = 48\nfov_deg = 60.0\nrate_hz = 10.0\n",
+        "[[sensors.camera]]\nname = \"front\"\nwidth = 64\nheight = 48\nfov_deg = 60.0\nrate_hz = 10.0\n[[faults.camera]]\ncamera = \"front\"\nstart_s = 0.5\neffect = { kind = \"noise\", sigma_rgb = 5.0, sigma_depth_m = 0.1 }\n",
+        "[[sensors.camera]]\nname = \"front\"\nwidth = 64\nheight = 48\nfov_deg = 60.0\nrate_hz = 10.0\n[[faults.camera]]\ncamera = \"front\"\nstart_s = 0.5\neffect = { kind = \"smudge\", radius_px = 5.0, strength = 0.5 }\n",
         "[reference.trajectory]\nkind = \"circle\"\ncentre_m = [0.0, 0.0, 1.0]\nradius_m = 1.0\nperiod_s = 4.0\n",
         "[reference.trajectory]\nkind = \"figure_eight\"\ncentre_m = [0.0, 0.0, 1.0]\nhalf_size_m = [1.0, 0.5]\nperiod_s = 4.0\n",
         "[reference.trajectory]\nkind = \"min_snap\"\nwaypoints = [{ time_s = 0.0, position_m = [0.0, 0.0, 1.0] }, { time_s = 1.0, position_m = [1.0, 0.0, 1.0] }]\n",

@@ -299,6 +299,7 @@ pub fn validate(s: &Scenario) -> Checked {
     crate::wind::validate(&s.wind)?;
     needs_rigid(s)?;
     crate::sensors::validate_at(&s.sensors, s.rates.control_hz)?;
+    crate::sensors::camera_fault::validate(&s.faults.camera, &s.sensors.camera)?;
     if !s.sensors.camera.is_empty() && s.log.mode == super::LogMode::Summary {
         return Err(Invalid::new(
             "sensors.camera",

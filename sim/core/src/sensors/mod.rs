@@ -46,6 +46,7 @@
 //! noise, and a run is reproducible from its seed.
 
 pub mod camera;
+pub mod camera_fault;
 #[cfg(test)]
 mod tests;
 
