@@ -110,6 +110,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "crossing_downwash.toml",
         include_str!("../../assets/scenarios/crossing_downwash.toml"),
     ),
+    (
+        "fleet_cameras",
+        "fleet_cameras.toml",
+        include_str!("../../assets/scenarios/fleet_cameras.toml"),
+    ),
 ];
 
 /// The `description` of a built-in scenario's TOML text (empty when it has none).
