@@ -210,15 +210,22 @@ fn front_frames(dir: &Path) -> Vec<serde_json::Value> {
     json["frames"].as_array().unwrap().clone()
 }
 
+/// The wall scenario of `duration_s` at 10 Hz in a new folder `name`, with the `[faults]`
+/// entries `faults` (checked); `None` without a software adapter.
+fn faulted_wall(name: &str, duration_s: f64, faults: &str) -> Option<(std::path::PathBuf, Scenario)> {
+    if !adapter_available() {
+        return None;
+    }
+    let dir = temp_dir(name);
+    let mut sc = wall_scenario(&dir, duration_s, 10.0);
+    sc.faults = toml::from_str(faults).unwrap();
+    quadsim::scenario::validate(&sc).expect("valid faults");
+    Some((dir, sc))
+}
+
 #[test]
 fn a_blackout_and_a_frozen_window_show_in_the_frames_fault_codes_and_depth_statistics() {
-    if !adapter_available() {
-        return;
-    }
-    let dir = temp_dir("camera-faults");
-    let mut sc = wall_scenario(&dir, 2.0, 10.0);
-    let faults: quadsim::faults::FaultsConfig = toml::from_str(
-        r#"
+    let faults = r#"
 [[camera]]
 camera = "front"
 start_s = 0.45
@@ -229,11 +236,10 @@ camera = "front"
 start_s = 1.25
 end_s = 1.65
 effect = { kind = "frozen" }
-"#,
-    )
-    .unwrap();
-    sc.faults = faults;
-    quadsim::scenario::validate(&sc).expect("valid faults");
+"#;
+    let Some((dir, sc)) = faulted_wall("camera-faults", 2.0, faults) else {
+        return;
+    };
     let out = dir.join("run");
     run(&sc, &out);
     let frames = front_frames(&out);
@@ -267,7 +273,7 @@ effect = { kind = "frozen" }
             }
         }
     }
-    // The MP4 still has every frame; the log is the fault-free one.
+    // The MP4 still has every frame.
     assert_eq!(
         quadsim::video::probe_mp4(&out.join("camera_front.mp4")).unwrap().frames,
         20
@@ -276,15 +282,11 @@ effect = { kind = "frozen" }
 
 #[test]
 fn camera_noise_repeats_with_the_seed_and_changes_with_it() {
-    if !adapter_available() {
+    let noise = "[[camera]]\ncamera = \"front\"\nstart_s = 0.05\n\
+                 effect = { kind = \"noise\", sigma_rgb = 8.0, sigma_depth_m = 0.2 }\n";
+    let Some((dir, sc)) = faulted_wall("camera-noise", 0.5, noise) else {
         return;
-    }
-    let dir = temp_dir("camera-noise");
-    let mut sc = wall_scenario(&dir, 0.5, 10.0);
-    sc.faults = toml::from_str(
-        "[[camera]]\ncamera = \"front\"\nstart_s = 0.05\neffect = { kind = \"noise\", sigma_rgb = 8.0, sigma_depth_m = 0.2 }\n",
-    )
-    .unwrap();
+    };
     let runs: Vec<Vec<serde_json::Value>> = [(0, "a"), (0, "b"), (1, "c")]
         .iter()
         .map(|&(seed, name)| {
