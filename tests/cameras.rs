@@ -300,6 +300,23 @@ fn camera_noise_repeats_with_the_seed_and_changes_with_it() {
     assert_ne!(runs[0], runs[2], "another seed, other noise");
     assert!(runs[0][1..].iter().all(|f| f["fault"] == 3));
     assert_eq!(runs[0][0]["fault"], 0);
+    // A second noisy camera draws from its own stream: the first one's frames are unchanged.
+    let mut two = sc.clone();
+    let mut down = two.sensors.camera[0].clone();
+    down.name = "down".into();
+    down.rpy_deg = [0.0, 45.0, 0.0];
+    two.sensors.camera.push(down);
+    let mut fault = two.faults.camera[0].clone();
+    fault.camera = "down".into();
+    two.faults.camera.push(fault);
+    quadsim::scenario::validate(&two).expect("valid");
+    run(&two, &dir.join("d"));
+    assert_eq!(
+        front_frames(&dir.join("d")),
+        runs[0],
+        "another camera changed front's noise"
+    );
+    assert!(dir.join("d/camera_down.json").exists());
 }
 
 /// `quadsim check` of a scenario with the camera entries `entries`.
