@@ -81,6 +81,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         include_str!("../../assets/scenarios/camera_obstacles.toml"),
     ),
     (
+        "camera_faults",
+        "camera_faults.toml",
+        include_str!("../../assets/scenarios/camera_faults.toml"),
+    ),
+    (
         "aero_terms_flight",
         "aero_terms_flight.toml",
         include_str!("../../assets/scenarios/aero_terms_flight.toml"),
@@ -104,6 +109,11 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
         "crossing_downwash",
         "crossing_downwash.toml",
         include_str!("../../assets/scenarios/crossing_downwash.toml"),
+    ),
+    (
+        "fleet_cameras",
+        "fleet_cameras.toml",
+        include_str!("../../assets/scenarios/fleet_cameras.toml"),
     ),
 ];
 
