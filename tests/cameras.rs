@@ -431,3 +431,108 @@ fn bad_camera_config_is_refused_naming_the_key_with_exit_code_2() {
         assert!(err.contains(reason), "{file}: no reason `{reason}` in: {err}");
     }
 }
+
+/// The messages of `topic` in the MCAP file at `path`: (log time ns, payload).
+#[cfg(feature = "mcap")]
+fn mcap_messages(path: &Path, topic: &str) -> Vec<(u64, Vec<u8>)> {
+    let bytes = std::fs::read(path).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == topic)
+        .map(|m| (m.log_time, m.data.into_owned()))
+        .collect()
+}
+
+#[cfg(feature = "mcap")]
+#[test]
+fn the_mcap_log_holds_every_camera_frame_with_its_calibration_and_mount() {
+    use foxglove::messages::{CameraCalibration, FrameTransforms, RawImage};
+    use prost::Message as _;
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("camera-mcap");
+    let mut sc = wall_scenario(&dir, 2.0, 10.0);
+    sc.log.format = quadsim::scenario::LogFormats::new(vec![
+        quadsim::scenario::LogFormat::Csv,
+        quadsim::scenario::LogFormat::Mcap,
+    ]);
+    let out = dir.join("run");
+    run(&sc, &out);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("camera_front.json")).unwrap()).unwrap();
+    let frames = json["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), 20);
+    let file = out.join("log.mcap");
+    let topic = |what: &str| format!("/vehicle/camera/front/{what}");
+    let depth = mcap_messages(&file, &topic("depth"));
+    let image = mcap_messages(&file, &topic("image"));
+    let labels = mcap_messages(&file, &topic("segmentation"));
+    let calibration = mcap_messages(&file, &topic("calibration"));
+    for (what, list) in [
+        ("depth", &depth),
+        ("image", &image),
+        ("segmentation", &labels),
+        ("calibration", &calibration),
+    ] {
+        assert_eq!(list.len(), frames.len(), "{what}: a message per frame");
+    }
+    for ((t_ns, data), f) in depth.iter().zip(frames) {
+        let t = f["t_s"].as_f64().unwrap();
+        assert_eq!(*t_ns, (t * 1e9).round() as u64);
+        let m = RawImage::decode(&data[..]).unwrap();
+        assert_eq!((m.width, m.height, m.encoding.as_str(), m.step), (64, 48, "32FC1", 256));
+        assert_eq!(m.frame_id, "vehicle/front");
+        let d: Vec<f32> = m
+            .data
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+            .collect();
+        // The centre as the JSON computes it (the four pixels around the image's centre), to
+        // the bit: the same frame.
+        let centre = (d[23 * 64 + 31] + d[23 * 64 + 32] + d[24 * 64 + 31] + d[24 * 64 + 32]) / 4.0;
+        assert_eq!(centre, f["depth"]["centre_m"].as_f64().unwrap() as f32, "t = {t}");
+    }
+    let rgb = RawImage::decode(&image[0].1[..]).unwrap();
+    assert_eq!(
+        (rgb.encoding.as_str(), rgb.step, rgb.data.len()),
+        ("rgb8", 192, 64 * 48 * 3)
+    );
+    let seg = RawImage::decode(&labels[0].1[..]).unwrap();
+    let wall_label = seg
+        .data
+        .chunks_exact(2)
+        .map(|b| u16::from_le_bytes([b[0], b[1]]))
+        .nth(24 * 64 + 32);
+    assert_eq!(
+        wall_label,
+        Some(quadsim::cameras::FIRST_OBSTACLE_LABEL),
+        "the wall is ahead"
+    );
+    // The pinhole of the JSON: fx = (W/2) / tan(hfov/2).
+    let cal = CameraCalibration::decode(&calibration[0].1[..]).unwrap();
+    let fx = 32.0 / (30f64.to_radians()).tan();
+    assert!(
+        (cal.k[0] - fx).abs() < 1e-9 && (cal.k[4] - fx).abs() < 1e-9,
+        "{:?}",
+        cal.k
+    );
+    assert_eq!((cal.k[2], cal.k[5]), (31.5, 23.5));
+    // The mount, once on /vehicle/tf: the optical +z is the body's +x (the camera looks ahead),
+    // +y the body's -z (image rows go down), the eye 0.1 m ahead.
+    let mount = mcap_messages(&file, "/vehicle/tf")
+        .into_iter()
+        .flat_map(|(_, d)| FrameTransforms::decode(&d[..]).unwrap().transforms)
+        .find(|t| t.child_frame_id == "vehicle/front")
+        .expect("the camera's mount transform");
+    assert_eq!(mount.parent_frame_id, "vehicle");
+    let p = mount.translation.unwrap();
+    assert_eq!((p.x, p.y, p.z), (0.1, 0.0, 0.0));
+    let q = mount.rotation.unwrap();
+    let q = frames::quat_from_wxyz([q.w, q.x, q.y, q.z]);
+    let z = q * nalgebra::Vector3::z();
+    let y = q * nalgebra::Vector3::y();
+    assert!((z - nalgebra::Vector3::x()).norm() < 1e-12, "{z}");
+    assert!((y + nalgebra::Vector3::z()).norm() < 1e-12, "{y}");
+}

@@ -195,6 +195,9 @@ pub fn run_fleet_job(session: &Session<'_>, job: &Job<'_>) -> Result<FleetDone, 
         })
         .collect();
     let extra_logs = crate::run_log::ExtraLogs::open(sc, &dir, &scenes[0], &log_vehicles, session.live)?;
+    for (i, c) in cameras.iter_mut().enumerate() {
+        extra_logs.attach_cameras(i, c.as_mut());
+    }
     let mut extra_sinks: Vec<Vec<Box<dyn RowSink>>> = (0..views.len())
         .map(|i| extra_logs.sinks(i))
         .collect::<Result<_, _>>()?;

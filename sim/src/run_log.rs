@@ -28,6 +28,10 @@ pub fn check_formats(sc: &Scenario) -> Result<(), Error> {
 }
 
 /// The onboard cameras of a vehicle as a sink ([`crate::cameras::CameraRig`]).
+#[cfg(feature = "render")]
+pub type CameraSink = Box<crate::cameras::CameraRig>;
+/// The onboard cameras of a vehicle as a sink (without the `render` feature, never made).
+#[cfg(not(feature = "render"))]
 pub type CameraSink = Box<dyn RowSink + Send>;
 
 /// The camera rig of vehicle `vehicle` (index and name) flying `sc` (a one-vehicle scenario or
@@ -42,7 +46,7 @@ pub fn open_cameras(
 ) -> Result<Option<CameraSink>, Error> {
     #[cfg(feature = "render")]
     {
-        Ok(crate::cameras::open_rig(sc, scene, vehicle, dir)?.map(|r| Box::new(r) as CameraSink))
+        Ok(crate::cameras::open_rig(sc, scene, vehicle, dir)?.map(Box::new))
     }
     #[cfg(not(feature = "render"))]
     {
@@ -180,6 +184,17 @@ impl ExtraLogs {
             out.push(Box::new(p));
         }
         Ok(out)
+    }
+
+    /// Sends the frames of vehicle `i`'s cameras to `log.mcap` and the live view too, when
+    /// either is open.
+    pub fn attach_cameras(&self, i: usize, cameras: Option<&mut CameraSink>) {
+        #[cfg(all(feature = "render", feature = "mcap"))]
+        if let (Some(m), Some(c)) = (&self.mcap, cameras) {
+            c.attach_mcap(m.camera_feed(i));
+        }
+        #[cfg(not(all(feature = "render", feature = "mcap")))]
+        let _ = (i, cameras);
     }
 
     /// Runs `f` with `sinks` and vehicle `i`'s extra sinks, then closes the files. `f`'s error

@@ -273,6 +273,7 @@ impl Prepared<'_> {
             dir: dir.path(),
         };
         let extra = crate::run_log::ExtraLogs::open(sc, &dir, &scene, &[me], session.live)?;
+        extra.attach_cameras(0, cameras.as_mut());
         let mut with_cameras: Vec<&mut dyn RowSink> = Vec::with_capacity(sinks.len() + 1);
         for s in sinks.iter_mut() {
             with_cameras.push(&mut **s);

@@ -71,6 +71,9 @@ pub struct CameraRig {
     due: Vec<usize>,
     calls: Vec<SensorCamera>,
     frames: Vec<SensorFrame>,
+    /// Where the frames also go in `log.mcap` and the live view.
+    #[cfg(feature = "mcap")]
+    mcap: Option<crate::mcap_log::CameraFeed>,
 }
 
 impl std::fmt::Debug for CameraRig {
@@ -157,7 +160,15 @@ impl CameraRig {
             due: Vec::new(),
             calls: Vec::new(),
             frames: Vec::new(),
+            #[cfg(feature = "mcap")]
+            mcap: None,
         })
+    }
+
+    /// Also hands every frame (after its faults) to `feed`: `log.mcap` and the live view.
+    #[cfg(feature = "mcap")]
+    pub fn attach_mcap(&mut self, feed: crate::mcap_log::CameraFeed) {
+        self.mcap = Some(feed);
     }
 
     /// The adapter the rig renders on.
@@ -236,6 +247,10 @@ impl RowSink for CameraRig {
                 if let Some(r) = &mut c.recorder {
                     r.push(t, (call.eye_m, call.rotation_wxyz), fault, frame)?;
                 }
+                #[cfg(feature = "mcap")]
+                if let Some(feed) = &mut self.mcap {
+                    feed.send(mcap_image(c, t, frame))?;
+                }
                 c.advance(t, self.tol_s);
             }
         }
@@ -243,11 +258,34 @@ impl RowSink for CameraRig {
     }
 
     fn finish(&mut self) -> Result<(), SimError> {
+        #[cfg(feature = "mcap")]
+        {
+            self.mcap = None;
+        }
         for c in &mut self.cameras {
             if let Some(r) = c.recorder.take() {
                 r.finish(&self.world.labels)?;
             }
         }
         Ok(())
+    }
+}
+
+/// A frame of camera `c` as the MCAP log takes it (the outputs the camera records).
+#[cfg(feature = "mcap")]
+fn mcap_image(c: &RigCamera, t_s: f64, frame: &SensorFrame) -> crate::mcap_log::CameraImage {
+    use crate::sensors::camera::CameraOutput;
+    let has = |o: CameraOutput| c.cfg.records(o);
+    let k = c.pinhole.intrinsics();
+    crate::mcap_log::CameraImage {
+        camera: c.cfg.name.clone(),
+        t_s,
+        width: frame.width,
+        height: frame.height,
+        intrinsics: [k.fx, k.fy, k.cx, k.cy],
+        mount: (c.mount.xyz_m, frames::quat_to_wxyz(&c.mount.rotation)),
+        rgb: has(CameraOutput::Rgb).then(|| frame.rgb.clone()),
+        depth_m: has(CameraOutput::Depth).then(|| frame.depth_m.clone()),
+        segmentation: has(CameraOutput::Segmentation).then(|| frame.segmentation.clone()),
     }
 }

@@ -72,9 +72,12 @@ pub fn finish(live: Live) {
 /// `quadsim watch`: serves the run folder `dir`'s `log.mcap` at the pace of `args`.
 pub fn watch(dir: &Path, args: &ServeArgs, cancel: &AtomicBool) -> Result<(), Error> {
     let path = live::watch::mcap_of(dir)?;
+    let loaded = live::watch::load(&path)?;
     let live = args.start()?;
     let hub = live.hub();
-    let messages = live::watch::load(&path, &hub)?;
+    // Every channel in one advertisement: a viewer subscribes to all it wants at once.
+    hub.advertise_all(loaded.channels);
+    let messages = loaded.messages;
     if args.live_wait > 0.0 {
         hub.wait_for_subscriber(std::time::Duration::from_secs_f64(args.live_wait));
     }

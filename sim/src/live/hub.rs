@@ -16,6 +16,8 @@ use super::protocol;
 pub const QUEUE_MESSAGES: usize = 4096;
 /// The most bytes waiting for one client.
 pub const QUEUE_BYTES: usize = 32 << 20;
+/// [`Hub::wait_for_subscriber`] waits this long after the last subscription.
+pub const SUBSCRIPTIONS_SETTLE: Duration = Duration::from_millis(300);
 /// Time messages are sent at most this often, ns of simulation time.
 const TIME_EVERY_NS: u64 = 10_000_000;
 
@@ -138,6 +140,8 @@ struct Inner {
     clients: Vec<Arc<Client>>,
     last_time_ns: Option<u64>,
     subscribed: bool,
+    /// When the last subscription came.
+    last_subscribe: Option<std::time::Instant>,
     closed: bool,
 }
 
@@ -192,13 +196,21 @@ impl Hub {
 
     /// A new channel, advertised to every client.
     pub fn advertise(&self, channel: ChannelInfo) {
+        self.advertise_all(vec![channel]);
+    }
+
+    /// New channels, advertised to every client in one message.
+    pub fn advertise_all(&self, channels: Vec<ChannelInfo>) {
+        if channels.is_empty() {
+            return;
+        }
         let mut inner = lock(&self.inner);
-        let text: Arc<str> = protocol::advertise(std::slice::from_ref(&channel)).into();
+        let text: Arc<str> = protocol::advertise(&channels).into();
         for c in &inner.clients {
             lock(&c.state).push(Outgoing::Text(text.clone()), &self.dropped);
             c.ready.notify_one();
         }
-        inner.channels.push(channel);
+        inner.channels.extend(channels);
     }
 
     /// A message on `channel` at `time_ns`, queued for every client subscribed to it.
@@ -290,6 +302,7 @@ impl Hub {
         drop(s);
         client.ready.notify_one();
         inner.subscribed = true;
+        inner.last_subscribe = Some(std::time::Instant::now());
         self.subscribed.notify_all();
         Ok(())
     }
@@ -301,14 +314,28 @@ impl Hub {
         }
     }
 
-    /// Waits up to `timeout` for a first subscription by any client; whether there was one.
+    /// Waits up to `timeout` for a first subscription by any client, then until no new
+    /// subscription has come for [`SUBSCRIPTIONS_SETTLE`] (a viewer subscribes to its topics
+    /// one message after another); whether there was one.
     pub fn wait_for_subscriber(&self, timeout: Duration) -> bool {
-        let inner = lock(&self.inner);
-        let (inner, _) = self
-            .subscribed
-            .wait_timeout_while(inner, timeout, |i| !i.subscribed && !i.closed)
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        inner.subscribed
+        let until = std::time::Instant::now() + timeout;
+        let mut inner = lock(&self.inner);
+        loop {
+            let now = std::time::Instant::now();
+            if inner.closed || now >= until {
+                return inner.subscribed;
+            }
+            let wait = match inner.last_subscribe {
+                Some(last) if now >= last + SUBSCRIPTIONS_SETTLE => return true,
+                Some(last) => last + SUBSCRIPTIONS_SETTLE - now,
+                None => until - now,
+            };
+            inner = self
+                .subscribed
+                .wait_timeout(inner, wait.min(until - now))
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .0;
+        }
     }
 
     /// The run is over: clients send what they have queued, then close.

@@ -36,9 +36,18 @@ pub fn mcap_of(dir: &Path) -> Result<PathBuf, SimError> {
     }
 }
 
-/// Reads `path`'s channels (advertised on `hub` now) and its messages in time order. A file
-/// cut short is read up to its last whole chunk.
-pub fn load(path: &Path, hub: &Hub) -> Result<Vec<Timed>, SimError> {
+/// A file's channels and its messages in time order.
+#[derive(Debug)]
+pub struct Loaded {
+    /// The channels, in the order they first appear.
+    pub channels: Vec<ChannelInfo>,
+    /// The messages: channel, time (ns), payload.
+    pub messages: Vec<Timed>,
+}
+
+/// Reads `path`'s channels and its messages in time order. A file cut short is read up to
+/// its last whole chunk.
+pub fn load(path: &Path) -> Result<Loaded, SimError> {
     let bad = |message: String| SimError::RunFile {
         path: path.to_path_buf(),
         what: "MCAP log",
@@ -49,6 +58,7 @@ pub fn load(path: &Path, hub: &Hub) -> Result<Vec<Timed>, SimError> {
     let options = enumset::EnumSet::only(mcap::read::Options::IgnoreEndMagic);
     let stream = mcap::MessageStream::new_with_options(&bytes, options).map_err(|e| bad(e.to_string()))?;
     let mut seen: Vec<u16> = Vec::new();
+    let mut channels = Vec::new();
     let mut messages = Vec::new();
     for m in stream {
         let Ok(m) = m else { break };
@@ -59,7 +69,7 @@ pub fn load(path: &Path, hub: &Hub) -> Result<Vec<Timed>, SimError> {
                 Some(s) => (s.name.clone(), s.encoding.clone(), Arc::from(&s.data[..])),
                 None => (String::new(), String::new(), Arc::from(&[][..])),
             };
-            hub.advertise(ChannelInfo {
+            channels.push(ChannelInfo {
                 id: u32::from(ch.id),
                 topic: ch.topic.clone(),
                 encoding: ch.message_encoding.clone(),
@@ -76,7 +86,7 @@ pub fn load(path: &Path, hub: &Hub) -> Result<Vec<Timed>, SimError> {
     }
     // A fleet's vehicles are written a chunk at a time each: put them on one clock.
     messages.sort_by_key(|m| m.1);
-    Ok(messages)
+    Ok(Loaded { channels, messages })
 }
 
 /// Sends `messages` (from [`load`]) to `hub` at `pace`: latched ones (the scene) first, then

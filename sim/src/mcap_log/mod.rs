@@ -6,7 +6,8 @@
 //! obstacles, `/<v>/obstacles` at the log's rate, protobuf messages `quadsim.State`, ... whose
 //! fields are the CSV's columns ([`Plan`]); `/<v>/tf` with the vehicle's (and the dynamic
 //! obstacles') pose as `foxglove.FrameTransforms` at `log.mcap.transform_hz`; `/scene` with the
-//! world, the vehicles and their reference paths as `foxglove.SceneUpdate`. Units
+//! world, the vehicles and their reference paths as `foxglove.SceneUpdate`; the onboard cameras'
+//! frames as `foxglove.RawImage`s with their calibration (`camera`). Units
 //! and meanings are in each channel's metadata.
 //!
 //! Schemas: the scalar messages' `FileDescriptorSet`s are built here from the column list
@@ -16,6 +17,7 @@
 //! reads), written with the `mcap` crate directly, so that time is simulation time and nothing
 //! else (no clock, no global state) enters the file.
 
+mod camera;
 mod out;
 mod proto;
 mod read;
@@ -23,10 +25,11 @@ mod scene;
 mod topics;
 mod writer;
 
+pub use camera::CameraImage;
 pub use proto::{DecodeError, PACKAGE};
 pub use read::read_mcap;
 pub use topics::{Kind, Plan};
-pub use writer::{LiveHub, McapFile, McapLog, VehicleTopics};
+pub use writer::{CameraFeed, LiveHub, McapFile, McapLog, VehicleTopics};
 
 /// The metadata key of a scalar channel's fields, as `log.columns.json` lists columns.
 pub const COLUMNS_KEY: &str = "columns";

@@ -16,10 +16,13 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 
 use foxglove::Encode;
-use foxglove::messages::{FrameTransform, FrameTransforms, Quaternion, SceneEntity, SceneUpdate, Vector3};
+use foxglove::messages::{
+    CameraCalibration, FrameTransform, FrameTransforms, Quaternion, RawImage, SceneEntity, SceneUpdate, Vector3,
+};
 use quadsim_core::log::{ColumnInfo, obstacle_columns};
 use quadsim_core::scenario::{McapConfig, McapPrecision};
 
+use super::camera::{self, CameraImage};
 use super::out::{Outputs, Result2};
 use super::scene::{self, WORLD};
 use super::topics::{Plan, PoseColumns};
@@ -50,6 +53,14 @@ enum Message {
     Columns(usize, Vec<String>),
     /// Rows of that vehicle, one after the other.
     Rows(usize, Vec<f64>),
+    /// A camera frame of that vehicle.
+    Image(usize, Box<CameraImage>),
+    /// Answer once everything before is done (a live run's channels are advertised before
+    /// its first row).
+    Sync(std::sync::mpsc::Sender<()>),
+    /// The end: write the summary and close (whatever senders are still alive, such as a
+    /// camera rig dropped after the file).
+    Finish,
 }
 
 /// A vehicle of the file, as the caller describes it.
@@ -182,10 +193,21 @@ impl McapFile {
         }
     }
 
+    /// The camera frames of vehicle `index` (topics `/<v>/camera/<c>/...`, see [`CameraImage`]).
+    pub fn camera_feed(&self, index: usize) -> CameraFeed {
+        CameraFeed {
+            tx: self.tx.clone(),
+            index,
+            path: self.path.clone(),
+        }
+    }
+
     /// Waits for every row sent so far (each vehicle's [`McapLog`] finished or dropped), then
     /// writes the file's summary and closes it.
     pub fn finish(mut self) -> Result<(), SimError> {
-        self.tx = None;
+        if let Some(tx) = self.tx.take() {
+            let _ = tx.send(Message::Finish);
+        }
         let result = match self.thread.take().map(JoinHandle::join) {
             Some(Ok(r)) => r,
             Some(Err(_)) => Err("the MCAP writer thread panicked".into()),
@@ -197,10 +219,34 @@ impl McapFile {
 
 impl Drop for McapFile {
     fn drop(&mut self) {
-        self.tx = None;
+        if let Some(tx) = self.tx.take() {
+            let _ = tx.send(Message::Finish);
+        }
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
+    }
+}
+
+/// One vehicle's camera frames into an [`McapFile`].
+#[derive(Debug)]
+pub struct CameraFeed {
+    tx: Option<SyncSender<Message>>,
+    index: usize,
+    path: PathBuf,
+}
+
+impl CameraFeed {
+    /// Hands a frame to the writer (it waits when the writer is behind, as rows do).
+    pub fn send(&mut self, image: CameraImage) -> Result<(), SimError> {
+        let Some(tx) = &self.tx else { return Ok(()) };
+        tx.send(Message::Image(self.index, Box::new(image))).map_err(|_| {
+            self.tx = None;
+            io_error(
+                &self.path,
+                "the MCAP writer stopped (see the error at the end of the run)",
+            )
+        })
     }
 }
 
@@ -250,7 +296,14 @@ impl RowSink for McapLog {
     fn columns(&mut self, columns: &[String]) -> Result<(), SimError> {
         self.width = columns.len();
         self.chunk = Vec::with_capacity(CHUNK_ROWS * self.width);
-        self.send(Message::Columns(self.index, columns.to_vec()))
+        self.send(Message::Columns(self.index, columns.to_vec()))?;
+        if self.live {
+            // The vehicle's channels are advertised to viewers before its first row.
+            let (tx, rx) = std::sync::mpsc::channel();
+            self.send(Message::Sync(tx))?;
+            let _ = rx.recv();
+        }
+        Ok(())
     }
 
     fn row(&mut self, row: &[f64]) -> Result<(), SimError> {
@@ -307,6 +360,8 @@ struct VehicleState {
     reference_cols: Option<[usize; 3]>,
     next_reference_s: f64,
     obstacle_cols: Vec<(String, [usize; 7])>,
+    /// Each camera's channels: name, image, depth, segmentation, calibration.
+    cameras: Vec<(String, [u16; 4], [u32; 4])>,
 }
 
 impl VehicleState {
@@ -322,6 +377,7 @@ impl VehicleState {
             reference_cols: None,
             next_reference_s: 0.0,
             obstacle_cols: Vec::new(),
+            cameras: Vec::new(),
         }
     }
 }
@@ -391,12 +447,21 @@ impl Writer {
     fn run(mut self, rx: Receiver<Message>) -> Result2<()> {
         let mut error: Option<String> = None;
         for m in rx {
+            if matches!(m, Message::Finish) {
+                break;
+            }
             if error.is_some() {
                 continue;
             }
             let r = match m {
+                Message::Finish => Ok(()),
+                Message::Sync(tx) => {
+                    let _ = tx.send(());
+                    Ok(())
+                }
                 Message::Columns(v, cols) => self.columns(v, &cols),
                 Message::Rows(v, rows) => self.rows(v, &rows),
+                Message::Image(v, image) => self.image(v, *image),
             };
             error = r.err();
         }
@@ -556,6 +621,87 @@ impl Writer {
         let (id, seq) = (state.tf, state.tf_sequence);
         self.vehicles[v].tf_sequence = seq.wrapping_add(1);
         self.write(id, seq, t, &data)
+    }
+
+    /// A camera frame: its channels (made at its first frame, with the mount's transform),
+    /// then the images the camera records and its calibration.
+    fn image(&mut self, v: usize, img: CameraImage) -> Result2<()> {
+        let name = self.vehicles[v].topics.name.clone();
+        let frame = camera::frame_id(&name, &img.camera);
+        let k = match self.vehicles[v].cameras.iter().position(|c| c.0 == img.camera) {
+            Some(k) => k,
+            None => {
+                let raw = self.add_schema::<RawImage>()?;
+                let cal = self.add_schema::<CameraCalibration>()?;
+                let mut meta = BTreeMap::new();
+                meta.insert("frame".to_string(), frame.clone());
+                let mut ids = [0u16; 4];
+                for (i, (what, schema, unit)) in [
+                    ("image", raw, "rgb8"),
+                    ("depth", raw, "m (32FC1, +inf: no return)"),
+                    ("segmentation", raw, "label (16UC1, see camera_<name>.json)"),
+                    ("calibration", cal, "px"),
+                ]
+                .into_iter()
+                .enumerate()
+                {
+                    meta.insert("unit".to_string(), unit.to_string());
+                    ids[i] =
+                        self.out
+                            .add_channel(schema, &camera::topic(&name, &img.camera, what), "protobuf", &meta)?;
+                }
+                let mut data = Vec::new();
+                FrameTransforms {
+                    transforms: vec![camera::mount_transform(&img, &name, &frame)],
+                }
+                .encode(&mut data)
+                .map_err(|e| e.to_string())?;
+                let (tf, seq) = (self.vehicles[v].tf, self.vehicles[v].tf_sequence);
+                self.vehicles[v].tf_sequence = seq.wrapping_add(1);
+                self.write(tf, seq, 0.0, &data)?;
+                self.vehicles[v].cameras.push((img.camera.clone(), ids, [0; 4]));
+                self.vehicles[v].cameras.len() - 1
+            }
+        };
+        let (ids, seqs) = (self.vehicles[v].cameras[k].1, self.vehicles[v].cameras[k].2);
+        let mut messages: Vec<(usize, Vec<u8>)> = Vec::new();
+        let mut encode = |i: usize, m: &dyn Fn() -> RawImage| -> Result2<()> {
+            let mut data = Vec::new();
+            m().encode(&mut data).map_err(|e| e.to_string())?;
+            messages.push((i, data));
+            Ok(())
+        };
+        if let Some(rgb) = &img.rgb
+            && self.out.wanted(ids[0])
+        {
+            encode(0, &|| camera::raw_image(&img, &frame, "rgb8", 3, rgb.clone()))?;
+        }
+        if let Some(d) = &img.depth_m
+            && self.out.wanted(ids[1])
+        {
+            encode(1, &|| {
+                camera::raw_image(&img, &frame, "32FC1", 4, camera::le_bytes(d, f32::to_le_bytes))
+            })?;
+        }
+        if let Some(s) = &img.segmentation
+            && self.out.wanted(ids[2])
+        {
+            encode(2, &|| {
+                camera::raw_image(&img, &frame, "16UC1", 2, camera::le_bytes(s, u16::to_le_bytes))
+            })?;
+        }
+        if self.out.wanted(ids[3]) {
+            let mut data = Vec::new();
+            camera::calibration(&img, &frame)
+                .encode(&mut data)
+                .map_err(|e| e.to_string())?;
+            messages.push((3, data));
+        }
+        for (i, data) in messages {
+            self.write(ids[i], seqs[i], img.t_s, &data)?;
+            self.vehicles[v].cameras[k].2[i] = seqs[i].wrapping_add(1);
+        }
+        Ok(())
     }
 
     /// Each vehicle's reference path, as flown, in the scene at t = 0.
