@@ -1,8 +1,9 @@
 //! What the live view costs an unpaced run: the whole process `quadsim run SCENARIO
 //! --no-plots` without it, with `--live --pace max` and nobody connected, and with one client
 //! subscribed to every channel that reads everything (a Foxglove WebSocket client written
-//! here with tungstenite; the run waits for its subscription with `--live-wait`, and the wall
-//! time includes that connection). Run with `cargo bench --bench live` (both cores, as a user
+//! here with tungstenite; the run waits for its subscription with `--live-wait`, and that wait
+//! is left out of the wall time: from the URL on stderr to
+//! [`quadsim::live::hub::SUBSCRIPTIONS_SETTLE`] after the last subscription). Run with `cargo bench --bench live` (both cores, as a user
 //! runs it; say the load with the figure). Each variant runs `QUADSIM_BENCH_RUNS` times
 //! (default 7), interleaved; medians of wall and CPU time (user + system of the child) are
 //! printed as a Markdown table with the ratio to the run without the live view.
@@ -20,8 +21,8 @@ mod support;
 use support::{children_cpu_s, median};
 
 /// Subscribes to every channel advertised at `addr` and reads until the server closes;
-/// returns the messages of the subscriptions received.
-fn read_everything(addr: &str) -> u64 {
+/// returns the messages of the subscriptions received and when the last subscription went.
+fn read_everything(addr: &str) -> (u64, Instant) {
     let stream = TcpStream::connect(addr).expect("connects");
     let mut req = format!("ws://{addr}/").into_client_request().unwrap();
     req.headers_mut()
@@ -29,6 +30,7 @@ fn read_everything(addr: &str) -> u64 {
     let (mut ws, _) = tungstenite::client(req, stream).expect("handshake");
     let mut next_id = 0u32;
     let mut received = 0;
+    let mut subscribed = Instant::now();
     while let Ok(m) = ws.read() {
         match m {
             Message::Text(t) => {
@@ -45,13 +47,14 @@ fn read_everything(addr: &str) -> u64 {
                         .collect();
                     let msg = serde_json::json!({"op": "subscribe", "subscriptions": subs});
                     ws.send(Message::text(msg.to_string())).unwrap();
+                    subscribed = Instant::now();
                 }
             }
             Message::Binary(b) if b.first() == Some(&1) => received += 1,
             _ => {}
         }
     }
-    received
+    (received, subscribed)
 }
 
 fn main() {
@@ -94,12 +97,26 @@ fn main() {
                     }
                     line.clear();
                 }
+                let t_url = Instant::now();
                 let reader = std::thread::spawn(move || std::io::copy(&mut err, &mut std::io::sink()));
+                // The run starts when the wait for a viewer ends: the settling time after the
+                // last subscription.
+                let mut start = t0;
                 if *client {
-                    received[k] = read_everything(addr.as_deref().expect("a live address"));
+                    let (n, subscribed) = read_everything(addr.as_deref().expect("a live address"));
+                    received[k] = n;
+                    start = subscribed + quadsim::live::hub::SUBSCRIPTIONS_SETTLE;
                 }
                 let status = child.wait().expect("quadsim ends");
-                wall[k].push(t0.elapsed().as_secs_f64());
+                let t_end = Instant::now();
+                // Without a client: the whole process. With one, the wait for the viewer is left
+                // out: from the URL on stderr to 0.3 s after its last subscription (the run's
+                // preparation in that span, a few ms, goes with it).
+                wall[k].push(if *client {
+                    (t_url - t0 + (t_end - start)).as_secs_f64()
+                } else {
+                    (t_end - t0).as_secs_f64()
+                });
                 cpu[k].push(children_cpu_s() - c0);
                 let _ = reader.join();
                 assert!(status.success(), "{scenario} {args:?}: {status}");

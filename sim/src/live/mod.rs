@@ -158,7 +158,9 @@ impl std::fmt::Display for LiveStats {
     }
 }
 
-/// The run's pacer with the optional wait for a first viewer before the first row.
+/// The run's pacer with the optional wait for a first viewer before the first row (in
+/// [`RowSink::columns`](crate::runner::RowSink::columns): it is the last sink of the first
+/// vehicle).
 #[derive(Debug)]
 pub struct LivePacer {
     pacer: Option<Pacer>,
@@ -169,6 +171,13 @@ pub struct LivePacer {
 
 impl crate::runner::RowSink for LivePacer {
     fn columns(&mut self, columns: &[String]) -> Result<(), crate::error::SimError> {
+        // The last sink: the logs before it have advertised their channels, and no row has
+        // gone yet.
+        if let Some(hub) = self.hub.take()
+            && !self.wait.is_zero()
+        {
+            hub.wait_for_subscriber(self.wait);
+        }
         match &mut self.pacer {
             Some(p) => p.columns(columns),
             None => Ok(()),
@@ -176,11 +185,6 @@ impl crate::runner::RowSink for LivePacer {
     }
 
     fn row(&mut self, row: &[f64]) -> Result<(), crate::error::SimError> {
-        if let Some(hub) = self.hub.take()
-            && !self.wait.is_zero()
-        {
-            hub.wait_for_subscriber(self.wait);
-        }
         match &mut self.pacer {
             Some(p) => p.row(row),
             None => Ok(()),

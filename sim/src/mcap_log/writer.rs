@@ -81,6 +81,8 @@ pub struct McapFile {
     path: PathBuf,
     vehicles: usize,
     live: bool,
+    /// The live view's hub when there is no file: rows nobody watches are not sent.
+    live_only: Option<LiveHub>,
     tx: Option<SyncSender<Message>>,
     thread: Option<JoinHandle<Result<(), String>>>,
 }
@@ -138,6 +140,7 @@ impl McapFile {
             None => None,
         };
         let is_live = live.is_some();
+        let live_only = if file.is_none() { live.clone() } else { None };
         let in_flight = if live.is_some() {
             LIVE_CHUNKS_IN_FLIGHT
         } else {
@@ -174,6 +177,7 @@ impl McapFile {
             path: path.to_path_buf(),
             vehicles: vehicles.len(),
             live: is_live,
+            live_only,
             tx: Some(tx),
             thread: Some(thread),
         })
@@ -187,6 +191,7 @@ impl McapFile {
             index,
             width: 0,
             live: self.live,
+            live_only: self.live_only.clone(),
             started: None,
             chunk: Vec::new(),
             path: self.path.clone(),
@@ -259,6 +264,9 @@ pub struct McapLog {
     live: bool,
     /// When the chunk's first row came (live only).
     started: Option<std::time::Instant>,
+    /// See [`McapFile`]'s field.
+    #[cfg_attr(not(feature = "live"), allow(dead_code))]
+    live_only: Option<LiveHub>,
     chunk: Vec<f64>,
     path: PathBuf,
 }
@@ -307,6 +315,13 @@ impl RowSink for McapLog {
     }
 
     fn row(&mut self, row: &[f64]) -> Result<(), SimError> {
+        #[cfg(feature = "live")]
+        if let Some(hub) = &self.live_only
+            && !hub.has_subscriptions()
+        {
+            // A live view nobody watches, and no file: the row would go nowhere.
+            return Ok(());
+        }
         self.chunk.extend_from_slice(row);
         let full = self.chunk.len() >= CHUNK_ROWS * self.width.max(1);
         let old = self.live
