@@ -257,7 +257,7 @@ pub fn read_run_log(dir: &Path) -> Result<(Recording, bool, PathBuf), Error> {
 
 /// The MCAP file holding the rows of the run folder `dir`, and the vehicle's topic prefix.
 #[cfg(feature = "mcap")]
-fn mcap_of(dir: &Path) -> (PathBuf, String) {
+pub(crate) fn mcap_of(dir: &Path) -> (PathBuf, String) {
     let own = dir.join("log.mcap");
     if own.exists() {
         return (own, crate::mcap_log::SINGLE_VEHICLE.into());

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use super::hub::{ChannelInfo, Hub};
 use super::pacer::{Pace, Pacer};
 use crate::error::SimError;
+use crate::mcap_log::{messages, read_file, unusable};
 
 /// A message of the file: channel, time (ns), payload.
 type Timed = (u32, u64, Vec<u8>);
@@ -15,25 +16,16 @@ type Timed = (u32, u64, Vec<u8>);
 /// The MCAP file of the run folder `dir`: its own `log.mcap`, or for a fleet vehicle's
 /// folder the fleet's.
 pub fn mcap_of(dir: &Path) -> Result<PathBuf, SimError> {
-    let own = dir.join("log.mcap");
-    if own.is_file() {
-        return Ok(own);
+    let (file, _) = crate::run_log::mcap_of(dir);
+    if file.is_file() {
+        return Ok(file);
     }
-    let fleet = dir
-        .parent()
-        .filter(|p| p.file_name().is_some_and(|n| n == "vehicles"))
-        .and_then(Path::parent)
-        .map(|f| f.join("log.mcap"));
-    match fleet {
-        Some(f) if f.is_file() => Ok(f),
-        _ => Err(SimError::RunFile {
-            path: own,
-            what: "MCAP log",
-            message: "the run has no log.mcap: fly it with `--set 'log.format=[\"csv\",\"mcap\"]'` \
-                     , to watch it afterwards"
-                .into(),
-        }),
-    }
+    Err(unusable(
+        &file,
+        "the run has no log.mcap: fly it with `--set 'log.format=[\"csv\",\"mcap\"]'` to watch it \
+         afterwards"
+            .into(),
+    ))
 }
 
 /// A file's channels and its messages in time order.
@@ -48,15 +40,8 @@ pub struct Loaded {
 /// Reads `path`'s channels and its messages in time order. A file cut short is read up to
 /// its last whole chunk.
 pub fn load(path: &Path) -> Result<Loaded, SimError> {
-    let bad = |message: String| SimError::RunFile {
-        path: path.to_path_buf(),
-        what: "MCAP log",
-        message,
-    };
-    let bytes = quadsim_core::files::read_bytes(path, quadsim_core::limits::MAX_LOG_BYTES)
-        .map_err(|e| bad(format!("cannot read: {e}")))?;
-    let options = enumset::EnumSet::only(mcap::read::Options::IgnoreEndMagic);
-    let stream = mcap::MessageStream::new_with_options(&bytes, options).map_err(|e| bad(e.to_string()))?;
+    let bytes = read_file(path)?;
+    let stream = messages(path, &bytes)?;
     let mut seen: Vec<u16> = Vec::new();
     let mut channels = Vec::new();
     let mut messages = Vec::new();
@@ -82,7 +67,7 @@ pub fn load(path: &Path) -> Result<Loaded, SimError> {
         messages.push((u32::from(ch.id), m.log_time, m.data.into_owned()));
     }
     if messages.is_empty() {
-        return Err(bad("no messages in it".into()));
+        return Err(unusable(path, "no messages in it".into()));
     }
     // A fleet's vehicles are written a chunk at a time each: put them on one clock.
     messages.sort_by_key(|m| m.1);

@@ -28,6 +28,8 @@ mod writer;
 pub use camera::CameraImage;
 pub use proto::{DecodeError, PACKAGE};
 pub use read::read_mcap;
+#[cfg(feature = "live")]
+pub(crate) use read::{messages, read_file, unusable};
 pub use topics::{Kind, Plan};
 pub use writer::{CameraFeed, LiveHub, McapFile, McapLog, VehicleTopics};
 

@@ -11,6 +11,29 @@ use quadsim_core::log::{ColumnInfo, Recording};
 use super::{COLUMN_INDEX_KEY, COLUMNS_KEY, proto};
 use crate::error::SimError;
 
+/// The error of an MCAP log at `path` that cannot be used, and why.
+pub(crate) fn unusable(path: &Path, message: String) -> SimError {
+    SimError::RunFile {
+        path: path.to_path_buf(),
+        what: "MCAP log",
+        message,
+    }
+}
+
+/// The bytes of the MCAP log at `path` (a regular file of at most
+/// [`quadsim_core::limits::MAX_LOG_BYTES`]).
+pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>, SimError> {
+    quadsim_core::files::read_bytes(path, quadsim_core::limits::MAX_LOG_BYTES)
+        .map_err(|e| unusable(path, format!("cannot read: {e}")))
+}
+
+/// The messages of `bytes` (read from `path`), in file order; a file cut short (no end
+/// magic) is read up to its last whole record.
+pub(crate) fn messages<'a>(path: &Path, bytes: &'a [u8]) -> Result<mcap::MessageStream<'a>, SimError> {
+    let options = enumset::EnumSet::only(mcap::read::Options::IgnoreEndMagic);
+    mcap::MessageStream::new_with_options(bytes, options).map_err(|e| unusable(path, e.to_string()))
+}
+
 /// One scalar channel of a vehicle.
 struct Channel {
     index: Vec<usize>,
@@ -22,15 +45,9 @@ struct Channel {
 /// run, the vehicle names of a fleet). A file cut short (a killed run: no summary at the end)
 /// is read up to its last whole chunk.
 pub fn read_mcap(path: &Path) -> Result<BTreeMap<String, Recording>, SimError> {
-    let bad = |message: String| SimError::RunFile {
-        path: path.to_path_buf(),
-        what: "MCAP log",
-        message,
-    };
-    let bytes = quadsim_core::files::read_bytes(path, quadsim_core::limits::MAX_LOG_BYTES)
-        .map_err(|e| bad(format!("cannot read: {e}")))?;
-    let options = enumset::EnumSet::only(mcap::read::Options::IgnoreEndMagic);
-    let stream = mcap::MessageStream::new_with_options(&bytes, options).map_err(|e| bad(e.to_string()))?;
+    let bad = |message: String| unusable(path, message);
+    let bytes = read_file(path)?;
+    let stream = messages(path, &bytes)?;
     let mut channels: BTreeMap<(String, u16), Channel> = BTreeMap::new();
     let mut values = Vec::new();
     for message in stream {
