@@ -52,6 +52,7 @@ fn main() {
                 reference: &reference,
                 airframe: &af,
                 applied_wrench: None,
+                cameras: &[],
             };
             match c.update(&input).expect("answer") {
                 Command::Wrench(u) => thrust += u[0],
@@ -84,6 +85,7 @@ fn main() {
             reference: &reference,
             airframe: &af,
             applied_wrench: Some([7.2594, 0.001, -0.001, 0.0]),
+            cameras: &[],
         };
         protocol::write_step(&mut out, &input, protocol::VERSION);
         protocol::parse_answer(answer, 6, &|i| format!("v{i}"), &mut values).expect("parses");

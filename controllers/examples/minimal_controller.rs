@@ -64,6 +64,7 @@ pub fn fly() -> f64 {
             reference: &reference,
             airframe: &af,
             applied_wrench: None,
+            cameras: &[],
         };
         let Command::Wrench(u) = controller.update(&input).expect("command") else {
             unreachable!("a wrench")

@@ -44,6 +44,7 @@ pub mod open_loop;
 
 // The interface every controller implements, and what the families share.
 pub mod allocation;
+pub mod camera;
 pub mod check;
 pub mod config;
 pub mod controller;
@@ -73,6 +74,7 @@ mod readme_examples;
 #[cfg(test)]
 extern crate self as quadsim_controllers;
 
+pub use camera::CameraFrame;
 pub use controller::Controller;
 pub use error::ControllerError;
 pub use paper::ItsmcConfig;

@@ -269,6 +269,7 @@ pub fn fly_with(
             reference: &r,
             airframe: af,
             applied_wrench: body.applied,
+            cameras: &[],
         };
         let command = c.update(&input).unwrap_or_else(|e| panic!("t = {t}: {e}"));
         assert!(command.is_finite(), "t = {t}: {command:?}");

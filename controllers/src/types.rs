@@ -272,6 +272,9 @@ pub struct ControlInput<'a> {
     /// (the mean over its physics ticks, without faults), as a flight controller reads it
     /// from rotor-speed telemetry. None at the first step.
     pub applied_wrench: Option<[f64; 4]>,
+    /// The latest frame of each onboard camera (`[[sensors.camera]]`, in scenario order; empty
+    /// without cameras). See [`crate::camera`].
+    pub cameras: &'a [crate::camera::CameraFrame],
 }
 
 /// What a controller asks of the vehicle.

@@ -203,19 +203,15 @@ pub fn run_fleet_job(session: &Session<'_>, job: &Job<'_>) -> Result<FleetDone, 
         .collect::<Result<_, _>>()?;
     let mut extra: Vec<Vec<&mut dyn RowSink>> = extra_sinks
         .iter_mut()
-        .zip(cameras.iter_mut())
-        .map(|(v, c)| {
-            let mut sinks: Vec<&mut dyn RowSink> = v.iter_mut().map(|b| b.as_mut() as &mut dyn RowSink).collect();
-            if let Some(c) = c.as_mut() {
-                sinks.push(c.as_mut());
-            }
-            sinks
-        })
+        .map(|v| v.iter_mut().map(|b| b.as_mut() as &mut dyn RowSink).collect())
         .collect();
-    let reports = runner::run_fleet_with(&views, built, &mut controllers, &csv, opts, &mut extra);
+    let cameras: runner::FleetCameras<'_> = cameras
+        .into_iter()
+        .map(|c| c.map(|c| c as Box<dyn runner::CameraSource>))
+        .collect();
+    let reports = runner::run_fleet_with(&views, built, &mut controllers, &csv, opts, &mut extra, cameras);
     drop(extra);
     drop(extra_sinks);
-    drop(cameras);
     let mut reports = reports?;
     extra_logs.finish()?;
     if let Some(name) = session

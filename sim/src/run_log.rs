@@ -27,12 +27,13 @@ pub fn check_formats(sc: &Scenario) -> Result<(), Error> {
     Ok(())
 }
 
-/// The onboard cameras of a vehicle as a sink ([`crate::cameras::CameraRig`]).
+/// The onboard cameras of a vehicle ([`crate::cameras::CameraRig`]), a
+/// [`crate::runner::CameraSource`] the run renders at its control instants.
 #[cfg(feature = "render")]
 pub type CameraSink = Box<crate::cameras::CameraRig>;
-/// The onboard cameras of a vehicle as a sink (without the `render` feature, never made).
+/// The onboard cameras of a vehicle (without the `render` feature, never made).
 #[cfg(not(feature = "render"))]
-pub type CameraSink = Box<dyn RowSink + Send>;
+pub type CameraSink = Box<dyn crate::runner::CameraSource>;
 
 /// The camera rig of vehicle `vehicle` (index and name) flying `sc` (a one-vehicle scenario or
 /// a fleet vehicle's view), writing into `dir`; `None` without `[[sensors.camera]]`. The

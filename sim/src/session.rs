@@ -101,24 +101,24 @@ impl<'a> Session<'a> {
         Ok(())
     }
 
-    /// Flies `sc` with `ctrl` on `built`: the core's [`runner::run_on`] with this session's cancel
-    /// flag and progress display (`csv` and `record` as in [`RunOptions`]).
+    /// Flies `sc` with `ctrl` on `built` and its onboard `cameras`: the core's
+    /// [`runner::run_on_with`] with `opts` (its `cancel` replaced by this session's cancel
+    /// flag) and this session's progress display.
     pub fn run_on(
         &self,
         sc: &Scenario,
-        built: BuiltPlant,
-        ctrl: &mut dyn Controller,
-        csv: Option<&Path>,
-        record: bool,
+        (built, ctrl): (BuiltPlant, &mut dyn Controller),
+        opts: RunOptions<'_>,
         sinks: &mut [&mut dyn RowSink],
+        cameras: Option<crate::run_log::CameraSink>,
     ) -> Result<RunReport, SimError> {
+        let cameras = cameras.map(|c| c as Box<dyn runner::CameraSource + '_>);
         let opts = RunOptions {
-            csv,
-            record,
             cancel: self.cancel,
+            ..opts
         };
         if self.progress == Progress::Quiet {
-            return runner::run_on(sc, built, ctrl, opts, sinks);
+            return runner::run_on_with(sc, built, ctrl, opts, sinks, cameras);
         }
         let label = format!("{} / {}", sc.name, ctrl.name());
         let mut ticker = Ticker::new(&label, sc.control_steps());
@@ -127,7 +127,7 @@ impl<'a> Session<'a> {
         for s in sinks.iter_mut() {
             all.push(&mut **s);
         }
-        let report = runner::run_on(sc, built, ctrl, opts, &mut all);
+        let report = runner::run_on_with(sc, built, ctrl, opts, &mut all, cameras);
         drop(all);
         ticker.done();
         report
@@ -274,18 +274,14 @@ impl Prepared<'_> {
         };
         let extra = crate::run_log::ExtraLogs::open(sc, &dir, &scene, &[me], session.live)?;
         extra.attach_cameras(0, cameras.as_mut());
-        let mut with_cameras: Vec<&mut dyn RowSink> = Vec::with_capacity(sinks.len() + 1);
-        for s in sinks.iter_mut() {
-            with_cameras.push(&mut **s);
-        }
-        if let Some(c) = cameras.as_mut() {
-            with_cameras.push(c.as_mut());
-        }
-        let mut report = extra.around(&mut with_cameras, 0, |all| {
-            session.run_on(sc, built, ctrl.as_mut(), csv, job.record, all)
+        let mut report = extra.around(sinks, 0, |all| {
+            let opts = RunOptions {
+                csv,
+                record: job.record,
+                cancel: None,
+            };
+            session.run_on(sc, (built, ctrl.as_mut()), opts, all, cameras)
         })?;
-        drop(with_cameras);
-        drop(cameras);
         if report.status == Status::Interrupted
             && let Some(name) = session
                 .cancel_signal

@@ -111,6 +111,7 @@ fn input<'a>(k: u64, m: &'a Measurement, r: &'a Reference, af: &'a AirframeInfo)
         reference: r,
         airframe: af,
         applied_wrench: None,
+        cameras: &[],
     }
 }
 

@@ -306,6 +306,7 @@ mod tests {
                     reference: &reference,
                     airframe: &af,
                     applied_wrench: None,
+                    cameras: &[],
                 };
                 c.update(&input).expect("command")
             })
@@ -369,6 +370,7 @@ mod tests {
                 reference: &reference,
                 airframe: &af,
                 applied_wrench: None,
+                cameras: &[],
             };
             let raw = wrench_of(
                 &mut c.clone(),

@@ -384,6 +384,7 @@ mod tests {
                 reference: &reference,
                 airframe: af,
                 applied_wrench: None,
+                cameras: &[],
             };
             // The same step of a copy with unbounded limits gives the unsaturated command
             // (the limits enter the law only through the final clamp and its anti-windup,
@@ -562,6 +563,7 @@ mod tests {
                 reference: &reference,
                 airframe: af,
                 applied_wrench: None,
+                cameras: &[],
             };
             let Ok(Command::Wrench(u)) = CascadePid::new(&PidConfig::default()).update(&input) else {
                 panic!("wrench expected")
@@ -595,6 +597,7 @@ mod tests {
                 reference: &reference,
                 airframe: &af,
                 applied_wrench: None,
+                cameras: &[],
             };
             c.update(&input).expect("command");
             let [roll, pitch, _] = c.attitude_reference().expect("cascade");
@@ -637,6 +640,7 @@ mod tests {
                     reference: &reference,
                     airframe: &af,
                     applied_wrench: None,
+                    cameras: &[],
                 };
                 c.update(&input).expect("command")
             })
@@ -688,6 +692,7 @@ mod tests {
                     reference: &reference,
                     airframe: &af,
                     applied_wrench: None,
+                    cameras: &[],
                 };
                 c.update(&input).expect("command");
                 // Without feed-forward the loops damp the reference velocity as an error.

@@ -495,6 +495,7 @@ mod tests {
                 reference: &reference,
                 airframe: af,
                 applied_wrench: body.applied,
+                cameras: &[],
             };
             let Ok(Command::RotorSpeeds(w)) = c.update(&input) else {
                 panic!("t = {t}: not rotor speeds");

@@ -1,9 +1,10 @@
-//! Onboard cameras recorded during a run (`[[sensors.camera]]`, feature `render`): a
-//! [`CameraRig`] per vehicle receives the logged rows ([`crate::runner::RowSink`]) and, at each
-//! camera's rate (frames at t = k / rate_hz, each on the first logged row at or after it),
-//! renders the vehicle's cameras from its logged pose with [`crate::render::SensorRenderer`]
-//! (one renderer per image size, all the cameras due at a row in one call), then writes each
-//! camera's `camera_<name>.mp4` (colour, H.264, when `video = true`) and `camera_<name>.json`
+//! Onboard cameras during a run (`[[sensors.camera]]`, feature `render`): a [`CameraRig`] per
+//! vehicle is the run's [`crate::runner::CameraSource`]: at each camera's rate (frames at
+//! t = k / rate_hz, each at the first control instant at or after it) it renders the
+//! vehicle's cameras from its true pose with [`crate::render::SensorRenderer`] (one renderer
+//! per image size, all the cameras due at an instant in one call), hands the frames to the
+//! controller ([`crate::controllers::ControlInput::cameras`]), and writes each camera's
+//! `camera_<name>.mp4` (colour, H.264, when `video = true`) and `camera_<name>.json`
 //! (intrinsics, mount, label map, frame times and per-frame depth and segmentation
 //! statistics) into the run folder.
 //!
@@ -17,8 +18,9 @@
 //! - **Faults** (`[[faults.camera]]`): applied to each frame after rendering, before it is
 //!   recorded ([`crate::sensors::camera_fault`]); each frame's line in the JSON has the code of
 //!   the fault active (`fault`: 0 none, 1 blackout, 2 frozen, 3 noise, 4 smudge).
-//! - The rig only reads the rows: nothing simulated changes, and the controller does not
-//!   receive the images.
+//! - The controller sees each camera's latest frame at every step (the frame's `index` and
+//!   `time_s` say when it was taken); rendering reads the state and changes nothing simulated,
+//!   so a controller that ignores the images flies exactly as without cameras.
 
 mod pose;
 mod record;

@@ -1,9 +1,9 @@
-//! [`CameraRig`]: the [`RowSink`] that renders a vehicle's cameras at their rates from the
-//! logged rows and writes their files.
+//! [`CameraRig`]: the [`CameraSource`] that renders a vehicle's cameras at their rates, at
+//! control instants, gives the frames to the controller and writes their files.
 
 use std::path::{Path, PathBuf};
 
-use quadsim_controllers::frames;
+use quadsim_controllers::{CameraFrame, frames};
 
 use super::pose::Mount;
 use super::record::{Recorder, output_error};
@@ -11,7 +11,7 @@ use super::world::RigWorld;
 use crate::error::{Error, SimError};
 use crate::faults::CameraFault;
 use crate::render::{Pinhole, SensorCamera, SensorFrame, SensorRenderer};
-use crate::runner::RowSink;
+use crate::runner::{CameraSource, CameraView};
 use crate::scene::SceneDescription;
 use crate::sensors::camera::CameraConfig;
 use crate::sensors::camera_fault::{CameraFaults, ImagesMut};
@@ -51,13 +51,6 @@ impl RigCamera {
     }
 }
 
-/// Column indices of the pose a rig reads.
-struct Cols {
-    t: usize,
-    pos: [usize; 3],
-    quat: [usize; 4],
-}
-
 /// The onboard cameras of one vehicle, recorded from its logged rows (see [`super`]).
 pub struct CameraRig {
     dir: PathBuf,
@@ -66,7 +59,8 @@ pub struct CameraRig {
     renderers: Vec<SensorRenderer>,
     world: RigWorld,
     cameras: Vec<RigCamera>,
-    cols: Option<Cols>,
+    /// The recorders are open (at the first frame, or at the end of a run without one).
+    started: bool,
     /// Scratch of one render call: the cameras due and their frames.
     due: Vec<usize>,
     calls: Vec<SensorCamera>,
@@ -90,7 +84,7 @@ impl std::fmt::Debug for CameraRig {
 impl CameraRig {
     /// The rig of `cameras` on vehicle `vehicle` (named `vehicle_name`) of the run described
     /// by `scene`, writing into `dir` once the run starts (nothing is written before the first
-    /// [`RowSink::columns`]). `control_hz` is the rate of the logged rows. `faults` are the
+    /// [`CameraSource::capture`]). `control_hz` is the rate of the control instants. `faults` are the
     /// vehicle's `[[faults.camera]]`, applied to each frame after rendering, their noise drawn
     /// from streams of the vehicle's `seed` (see [`crate::sensors::camera_fault`]). Opens one
     /// renderer per image size (software adapter unless `allow_gpu`) and uploads the scene's
@@ -156,7 +150,7 @@ impl CameraRig {
             renderers,
             world,
             cameras: rig_cameras,
-            cols: None,
+            started: false,
             due: Vec::new(),
             calls: Vec::new(),
             frames: Vec::new(),
@@ -180,37 +174,45 @@ impl CameraRig {
     }
 }
 
-impl RowSink for CameraRig {
-    fn columns(&mut self, columns: &[String]) -> Result<(), SimError> {
-        let col = |name: &str| {
-            columns
-                .iter()
-                .position(|c| c == name || crate::log::base_name(c) == name)
-                .ok_or_else(|| output_error(&self.dir, format!("the log has no column `{name}` for the cameras")))
-        };
-        self.cols = Some(Cols {
-            t: col("t")?,
-            pos: [col("x")?, col("y")?, col("z")?],
-            quat: [col("qw")?, col("qx")?, col("qy")?, col("qz")?],
-        });
-        self.world.columns(columns);
-        for c in &mut self.cameras {
-            c.recorder = Some(Recorder::create(&self.dir, &c.cfg, c.mount, c.pinhole.intrinsics())?);
+impl CameraRig {
+    /// Opens each camera's recorder (its files in the run folder), once.
+    fn start(&mut self) -> Result<(), SimError> {
+        if !std::mem::replace(&mut self.started, true) {
+            for c in &mut self.cameras {
+                c.recorder = Some(Recorder::create(&self.dir, &c.cfg, c.mount, c.pinhole.intrinsics())?);
+            }
         }
         Ok(())
     }
+}
 
-    fn row(&mut self, row: &[f64]) -> Result<(), SimError> {
-        let Some(cols) = &self.cols else {
-            return Ok(());
-        };
-        let t = row[cols.t];
+impl CameraSource for CameraRig {
+    fn blank_frames(&self) -> Vec<CameraFrame> {
+        self.cameras
+            .iter()
+            .map(|c| {
+                let k = c.pinhole.intrinsics();
+                CameraFrame {
+                    name: c.cfg.name.clone(),
+                    width: c.cfg.width,
+                    height: c.cfg.height,
+                    intrinsics_px: [k.fx, k.fy, k.cx, k.cy],
+                    mount: (c.mount.xyz_m, frames::quat_to_wxyz(&c.mount.rotation)),
+                    ..CameraFrame::default()
+                }
+            })
+            .collect()
+    }
+
+    fn capture(&mut self, view: &CameraView<'_>, out: &mut [CameraFrame]) -> Result<(), SimError> {
+        let t = view.time_s;
         if !self.cameras.iter().any(|c| c.due(t, self.tol_s)) {
             return Ok(());
         }
-        let p = cols.pos.map(|i| row[i]);
-        let q = frames::quat_from_wxyz(cols.quat.map(|i| row[i]));
-        let scene = self.world.at(row, p, &q);
+        self.start()?;
+        let p = view.state.position_m;
+        let q = frames::quat_from_wxyz(view.state.quaternion);
+        let scene = self.world.at(view.obstacles, p, &q);
         for (g, renderer) in self.renderers.iter_mut().enumerate() {
             self.due.clear();
             self.calls.clear();
@@ -251,6 +253,9 @@ impl RowSink for CameraRig {
                 if let Some(feed) = &mut self.mcap {
                     feed.send(mcap_image(c, t, frame))?;
                 }
+                if let Some(o) = out.get_mut(k) {
+                    shown(c, t, frame, o);
+                }
                 c.advance(t, self.tol_s);
             }
         }
@@ -262,12 +267,33 @@ impl RowSink for CameraRig {
         {
             self.mcap = None;
         }
+        self.start()?;
         for c in &mut self.cameras {
             if let Some(r) = c.recorder.take() {
                 r.finish(&self.world.labels)?;
             }
         }
         Ok(())
+    }
+}
+
+/// Writes `frame` of camera `c`, taken at `t_s`, into the controller's `out` (the outputs the
+/// camera has; the buffers reused).
+fn shown(c: &RigCamera, t_s: f64, frame: &SensorFrame, out: &mut CameraFrame) {
+    use crate::sensors::camera::CameraOutput;
+    out.index += 1;
+    out.time_s = t_s;
+    out.width = frame.width;
+    out.height = frame.height;
+    let has = |o: CameraOutput| c.cfg.records(o);
+    if has(CameraOutput::Rgb) {
+        out.rgb.clone_from(&frame.rgb);
+    }
+    if has(CameraOutput::Depth) {
+        out.depth_m.clone_from(&frame.depth_m);
+    }
+    if has(CameraOutput::Segmentation) {
+        out.segmentation.clone_from(&frame.segmentation);
     }
 }
 

@@ -5,8 +5,8 @@
 use nalgebra::UnitQuaternion;
 
 use crate::error::Error;
+use crate::plant::ObstaclePose;
 use crate::render::{MeshId, MeshSource, Object, SensorGround, SensorObject, SensorRenderer, SensorScene};
-use crate::replay::ObstacleTrack;
 use crate::replay::frame::SKY_RGB;
 use crate::replay::meshes::{AddMesh, Meshes};
 use crate::replay::vehicle::Body;
@@ -46,9 +46,8 @@ pub(super) struct RigWorld {
     scene: SensorScene,
     /// The obstacles at their start pose.
     statics: Vec<Object>,
-    /// The logged poses of the dynamic obstacles (found once the columns are known).
-    obstacles: Option<ObstacleTrack>,
-    obstacle_list: Vec<crate::world::Obstacle>,
+    /// Which obstacles move (in scene order).
+    dynamic: Vec<bool>,
     body: Body,
     /// The vehicle's label and owner id.
     vehicle_label: u16,
@@ -90,8 +89,7 @@ impl RigWorld {
                 sky_rgb: SKY_RGB,
             },
             statics,
-            obstacles: None,
-            obstacle_list: scene.obstacles.clone(),
+            dynamic: scene.obstacles.iter().map(|o| o.dynamic).collect(),
             body,
             vehicle_label,
             vehicle,
@@ -100,19 +98,19 @@ impl RigWorld {
         })
     }
 
-    /// Finds the dynamic obstacles' pose columns among the log's `columns`.
-    pub fn columns(&mut self, columns: &[String]) {
-        self.obstacles = Some(ObstacleTrack::of_columns(&self.obstacle_list, columns));
-    }
-
-    /// The scene at the logged `row`, the vehicle at `p_m` with attitude `q_body`.
-    pub fn at(&mut self, row: &[f64], p_m: [f64; 3], q_body: &UnitQuaternion<f64>) -> &SensorScene {
+    /// The scene with the dynamic obstacles at `poses` (in scene order, fixed ones skipped:
+    /// [`crate::plant::Plant::obstacle_poses`]) and the vehicle at `p_m` with attitude `q_body`.
+    pub fn at(&mut self, poses: &[ObstaclePose], p_m: [f64; 3], q_body: &UnitQuaternion<f64>) -> &SensorScene {
         let objects = &mut self.scene.objects;
         objects.clear();
+        let mut poses = poses.iter();
         for (i, o) in self.statics.iter().enumerate() {
             let mut o = *o;
-            if let Some(track) = &self.obstacles {
-                (o.position_m, o.rotation_wxyz) = track.pose(i, row, (o.position_m, o.rotation_wxyz));
+            if self.dynamic[i]
+                && let Some(pose) = poses.next()
+                && pose.position_m.iter().chain(&pose.quaternion).all(|v| v.is_finite())
+            {
+                (o.position_m, o.rotation_wxyz) = (pose.position_m, pose.quaternion);
             }
             let label = FIRST_OBSTACLE_LABEL.saturating_add(i as u16);
             objects.push(SensorObject::new(o, label));

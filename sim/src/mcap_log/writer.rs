@@ -377,6 +377,9 @@ struct VehicleState {
     obstacle_cols: Vec<(String, [usize; 7])>,
     /// Each camera's channels: name, image, depth, segmentation, calibration.
     cameras: Vec<(String, [u16; 4], [u32; 4])>,
+    /// Frames that came before the vehicle's columns (the cameras render at the first control
+    /// instant, before the first row), written once its channels exist.
+    early_images: Vec<CameraImage>,
 }
 
 impl VehicleState {
@@ -393,6 +396,7 @@ impl VehicleState {
             next_reference_s: 0.0,
             obstacle_cols: Vec::new(),
             cameras: Vec::new(),
+            early_images: Vec::new(),
         }
     }
 }
@@ -543,7 +547,12 @@ impl Writer {
         state.channels = channels;
         state.tf = tf;
         state.obstacle_cols = obstacle_cols;
-        self.write_scene(vec![entity], 0.0)
+        let early = std::mem::take(&mut state.early_images);
+        self.write_scene(vec![entity], 0.0)?;
+        for img in early {
+            self.image(v, img)?;
+        }
+        Ok(())
     }
 
     fn rows(&mut self, v: usize, rows: &[f64]) -> Result2<()> {
@@ -641,6 +650,10 @@ impl Writer {
     /// A camera frame: its channels (made at its first frame, with the mount's transform),
     /// then the images the camera records and its calibration.
     fn image(&mut self, v: usize, img: CameraImage) -> Result2<()> {
+        if self.vehicles[v].plan.is_none() {
+            self.vehicles[v].early_images.push(img);
+            return Ok(());
+        }
         let name = self.vehicles[v].topics.name.clone();
         let frame = camera::frame_id(&name, &img.camera);
         let k = match self.vehicles[v].cameras.iter().position(|c| c.0 == img.camera) {

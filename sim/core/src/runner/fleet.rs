@@ -285,6 +285,12 @@ impl<'s> Fleet<'s> {
         self.sims.iter().all(Simulation::is_finished)
     }
 
+    /// Renders `cameras` on vehicle `i` at every control instant and shows their frames to
+    /// its controller (see [`Simulation::attach_cameras`]).
+    pub fn attach_cameras(&mut self, i: usize, cameras: Box<dyn super::CameraSource + 's>) {
+        self.sims[i].attach_cameras(cameras);
+    }
+
     /// What vehicle `i`'s controller sees now (`None` once its run has ended).
     pub fn observe(&mut self, i: usize) -> Option<ControlInput<'_>> {
         self.sims[i].observe()
@@ -394,22 +400,33 @@ pub fn run_fleet(
     csv: &[Option<std::path::PathBuf>],
     opts: RunOptions<'_>,
 ) -> Result<Vec<RunReport>, SimError> {
-    run_fleet_with(views, built, controllers, csv, opts, &mut [])
+    run_fleet_with(views, built, controllers, csv, opts, &mut [], Vec::new())
 }
 
+/// The onboard cameras of each vehicle of a fleet (entry `i`: vehicle `i`'s; missing entries
+/// have none).
+pub type FleetCameras<'s> = Vec<Option<Box<dyn super::CameraSource + 's>>>;
+
 /// [`run_fleet`], with more sinks per vehicle (`extra[i]` receives vehicle `i`'s rows, as its
-/// CSV log does; missing entries have none), e.g. one file of every vehicle's rows.
-pub fn run_fleet_with(
-    views: &[Scenario],
+/// CSV log does; missing entries have none), e.g. one file of every vehicle's rows, and
+/// their onboard `cameras`.
+pub fn run_fleet_with<'s>(
+    views: &'s [Scenario],
     built: BuiltFleet,
     controllers: &mut [Box<dyn Controller>],
     csv: &[Option<std::path::PathBuf>],
     opts: RunOptions<'_>,
     extra: &mut [Vec<&mut dyn RowSink>],
+    cameras: FleetCameras<'s>,
 ) -> Result<Vec<RunReport>, SimError> {
     let names = controllers.iter().map(|c| c.telemetry_names()).collect();
     let mut fleet = Fleet::new(views, built, names)?;
     let n = fleet.len();
+    for (i, c) in cameras.into_iter().enumerate().take(n) {
+        if let Some(c) = c {
+            fleet.attach_cameras(i, c);
+        }
+    }
     let mut csvs = Vec::with_capacity(n);
     for i in 0..n {
         csvs.push(match csv.get(i).and_then(Option::as_ref) {

@@ -11,6 +11,7 @@ use quadsim_controllers::registry::{BuildContext, Params, Registry};
 use quadsim_controllers::{AirframeInfo, Controller};
 use serde::{Deserialize, Serialize};
 
+mod cameras;
 mod fleet;
 mod judge;
 #[cfg(test)]
@@ -28,7 +29,8 @@ mod row;
 mod simulation;
 mod sink;
 
-pub use fleet::{BuiltFleet, Fleet, build_fleet, run_fleet, run_fleet_with};
+pub use cameras::{CameraSource, CameraView};
+pub use fleet::{BuiltFleet, Fleet, FleetCameras, build_fleet, run_fleet, run_fleet_with};
 pub use judge::{MAX_BODY_RATE_RAD_S, MAX_DISTANCE_M, MAX_EULER_PITCH_RAD, MAX_SPEED_M_S, crash_reason, divergence};
 pub use measure::Measurer;
 pub use row::{BATTERY_COLUMNS, ControlSample, DOWNWASH_COLUMNS, Extras, RowInput, RowLayout};
@@ -371,8 +373,24 @@ pub fn run_on(
     opts: RunOptions<'_>,
     sinks: &mut [&mut dyn RowSink],
 ) -> Result<RunReport, SimError> {
+    run_on_with(scenario, built, controller, opts, sinks, None)
+}
+
+/// [`run_on`] with the vehicle's onboard `cameras` (see [`CameraSource`]): rendered at each
+/// control instant and shown to the controller.
+pub fn run_on_with<'s>(
+    scenario: &'s Scenario,
+    built: BuiltPlant,
+    controller: &mut dyn Controller,
+    opts: RunOptions<'_>,
+    sinks: &mut [&mut dyn RowSink],
+    cameras: Option<Box<dyn CameraSource + 's>>,
+) -> Result<RunReport, SimError> {
     let names = controller.telemetry_names();
     let mut sim = Simulation::new(scenario, built, names)?;
+    if let Some(c) = cameras {
+        sim.attach_cameras(c);
+    }
     let mut csv = match opts.csv {
         Some(p) => Some(CsvLog::create(p, sim.columns())?),
         None => None,

@@ -21,8 +21,9 @@
 //! `physics_hz / control_hz` ticks (scenario validation rejects rates that are not an integer
 //! multiple), so every controller sees the `dt_s` that really elapses.
 
-use quadsim_controllers::{AirframeInfo, Command, ControlInput, Measurement, Reference};
+use quadsim_controllers::{AirframeInfo, CameraFrame, Command, ControlInput, Measurement, Reference};
 
+use super::cameras::{CameraSource, CameraView};
 use super::judge;
 use super::row::{ControlSample, Extras, RowInput, RowLayout};
 use super::sink::RowSink;
@@ -114,6 +115,11 @@ pub struct Simulation<'s> {
     tick: Option<TickStart>,
     /// A force and torque from the rest of the world (downwash), added to the pushes.
     extra_push: Option<crate::push::PushNow>,
+    /// The onboard cameras, their latest frames, and the error of a failed capture (returned
+    /// by the next `apply`).
+    cameras: Option<Box<dyn CameraSource + 's>>,
+    frames: Vec<CameraFrame>,
+    camera_error: Option<SimError>,
 }
 
 /// What a physics tick began with, for its row.
@@ -241,6 +247,9 @@ impl<'s> Simulation<'s> {
             interval_logged: false,
             tick: None,
             extra_push: None,
+            cameras: None,
+            frames: Vec::new(),
+            camera_error: None,
             plant,
             info,
             physics_hz,
@@ -256,6 +265,18 @@ impl<'s> Simulation<'s> {
             obstacle_poses,
             metrics,
         })
+    }
+
+    /// Renders `cameras` at every control instant from now on and shows their frames to the
+    /// controller ([`ControlInput::cameras`]); they are finished with the run.
+    pub fn attach_cameras(&mut self, cameras: Box<dyn CameraSource + 's>) {
+        self.frames = cameras.blank_frames();
+        self.cameras = Some(cameras);
+    }
+
+    /// The latest frame of each onboard camera (empty without cameras).
+    pub fn camera_frames(&self) -> &[CameraFrame] {
+        &self.frames
     }
 
     /// The log's column names (the simulator's, then the controller telemetry).
@@ -351,6 +372,7 @@ impl<'s> Simulation<'s> {
             let n = self.applied_ticks;
             let applied_wrench = (n > 0).then(|| self.applied_sum.map(|v| v / n as f64));
             (self.applied_sum, self.applied_ticks) = ([0.0; 4], 0);
+            self.capture(t_s);
             self.pending = Some(Pending {
                 t_s,
                 meas,
@@ -368,7 +390,25 @@ impl<'s> Simulation<'s> {
             reference: &p.reference,
             airframe: &self.info,
             applied_wrench: p.applied_wrench,
+            cameras: &self.frames,
         })
+    }
+
+    /// The cameras' frames at `t_s` (from the state now); a failure ends the run and is
+    /// returned by the next `apply`.
+    fn capture(&mut self, t_s: f64) {
+        let Some(cameras) = self.cameras.as_mut() else {
+            return;
+        };
+        let view = CameraView {
+            time_s: t_s,
+            state: &self.state,
+            obstacles: &self.obstacle_poses,
+        };
+        if let Err(e) = cameras.capture(&view, &mut self.frames) {
+            self.end(Status::Error, format!("the onboard cameras failed at t = {t_s} s: {e}"));
+            self.camera_error.get_or_insert(e);
+        }
     }
 
     /// Applies the controller's answer to the last [`Simulation::observe`] and advances one
@@ -408,6 +448,9 @@ impl<'s> Simulation<'s> {
         telemetry: &[f64],
         sinks: &mut [&mut dyn RowSink],
     ) -> Result<bool, SimError> {
+        if let Some(e) = self.camera_error.take() {
+            return Err(e);
+        }
         self.send_columns(sinks)?;
         if self.is_finished() {
             return Ok(false);
@@ -643,6 +686,12 @@ impl<'s> Simulation<'s> {
         self.send_columns(sinks)?;
         for s in sinks.iter_mut() {
             s.finish()?;
+        }
+        if let Some(mut cameras) = self.cameras.take() {
+            cameras.finish()?;
+        }
+        if let Some(e) = self.camera_error.take() {
+            return Err(e);
         }
         let (status, reason) = match self.ended.clone() {
             Some((s, r)) => (s, Some(r)),

@@ -1,5 +1,6 @@
-//! `[[sensors.camera]]`: onboard pinhole cameras, recorded from the logged pose of the vehicle
-//! that carries them (the quadsim crate renders them; the core only configures and checks).
+//! `[[sensors.camera]]`: onboard pinhole cameras, rendered at control instants from the true
+//! pose of the vehicle that carries them and shown to its controller (the quadsim crate
+//! renders them through [`crate::runner::CameraSource`]; the core only configures and checks).
 //!
 //! A camera looks along its own +x with +z up in the image (x forward, y left, z up). Its mount
 //! is given in the body frame: `xyz_m` is the eye's position, `rpy_deg` the camera frame's
@@ -79,8 +80,8 @@ pub struct CameraConfig {
     pub height: u32,
     /// Horizontal field of view, degrees, in (0, 170].
     pub fov_deg: f64,
-    /// Frame rate, Hz: frames at t = k / rate_hz, each on the first logged row at or after it;
-    /// at most `rates.control_hz`.
+    /// Frame rate, Hz: frames at t = k / rate_hz, each at the first control instant at or
+    /// after it; at most `rates.control_hz`.
     pub rate_hz: f64,
     /// Nearest distance seen along the optical axis, m. Default 0.05.
     #[serde(default = "default_near_m")]

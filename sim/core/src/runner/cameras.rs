@@ -1,0 +1,77 @@
+//! [`CameraSource`]: the onboard cameras of a vehicle, rendered at control instants so that the
+//! controller receives their frames ([`quadsim_controllers::ControlInput::cameras`]).
+//!
+//! The core has no renderer: the quadsim crate's camera rig implements this trait (feature
+//! `render`) and is attached to a [`super::Simulation`] with
+//! [`super::Simulation::attach_cameras`]. At each control instant, before the controller is
+//! shown its input, the simulation hands the source the true pose of the vehicle and of the
+//! dynamic obstacles; the source renders the cameras that are due and updates their frames in
+//! place. Nothing simulated depends on the images unless the controller reads them.
+
+use quadsim_controllers::CameraFrame;
+
+use crate::error::SimError;
+use crate::plant::{ObstaclePose, VehicleState};
+
+/// The world at a control instant, as the cameras see it.
+#[derive(Debug, Clone, Copy)]
+pub struct CameraView<'a> {
+    /// Simulation time, s.
+    pub time_s: f64,
+    /// The vehicle's true state.
+    pub state: &'a VehicleState,
+    /// The dynamic obstacles' poses, in the scenario's order of `world.obstacles` (fixed ones
+    /// skipped; empty without a rigid-body world).
+    pub obstacles: &'a [ObstaclePose],
+}
+
+/// The onboard cameras of one vehicle (see [`self`]).
+pub trait CameraSource: Send {
+    /// One frame per camera, in scenario order, before the first capture: names, sizes,
+    /// intrinsics and mounts set, [`CameraFrame::index`] 0 and the images empty.
+    fn blank_frames(&self) -> Vec<CameraFrame>;
+
+    /// Renders the cameras due at `view.time_s` and writes their new frames into `frames`
+    /// (as [`CameraSource::blank_frames`] made them; a camera not due keeps its frame).
+    ///
+    /// # Errors
+    ///
+    /// When a frame cannot be rendered or recorded: the run stops with this error at the
+    /// next [`super::Simulation::apply`].
+    fn capture(&mut self, view: &CameraView<'_>, frames: &mut [CameraFrame]) -> Result<(), SimError>;
+
+    /// The run has ended: finishes the files the cameras write.
+    ///
+    /// # Errors
+    ///
+    /// When a file cannot be finished.
+    fn finish(&mut self) -> Result<(), SimError>;
+}
+
+impl<T: CameraSource + ?Sized> CameraSource for &mut T {
+    fn blank_frames(&self) -> Vec<CameraFrame> {
+        (**self).blank_frames()
+    }
+
+    fn capture(&mut self, view: &CameraView<'_>, frames: &mut [CameraFrame]) -> Result<(), SimError> {
+        (**self).capture(view, frames)
+    }
+
+    fn finish(&mut self) -> Result<(), SimError> {
+        (**self).finish()
+    }
+}
+
+impl<T: CameraSource + ?Sized> CameraSource for Box<T> {
+    fn blank_frames(&self) -> Vec<CameraFrame> {
+        (**self).blank_frames()
+    }
+
+    fn capture(&mut self, view: &CameraView<'_>, frames: &mut [CameraFrame]) -> Result<(), SimError> {
+        (**self).capture(view, frames)
+    }
+
+    fn finish(&mut self) -> Result<(), SimError> {
+        (**self).finish()
+    }
+}
