@@ -536,3 +536,96 @@ fn the_mcap_log_holds_every_camera_frame_with_its_calibration_and_mount() {
     assert!((z - nalgebra::Vector3::x()).norm() < 1e-12, "{z}");
     assert!((y + nalgebra::Vector3::z()).norm() < 1e-12, "{y}");
 }
+
+/// Wraps the scenario's controller: at each new frame of the first camera, the position goal
+/// along x becomes `target_m` from what the camera's centre pixels see (the goal the depth
+/// says, x now + depth - target); the scenario's own setpoint is ignored. Keeps each frame's
+/// index, time and centre depth.
+struct DepthKeeper {
+    inner: Box<dyn quadsim::controllers::Controller>,
+    target_m: f64,
+    goal_x_m: Option<f64>,
+    seen: Vec<(u64, f64, f32)>,
+}
+
+impl quadsim::controllers::Controller for DepthKeeper {
+    fn name(&self) -> &str {
+        "depth_keeper"
+    }
+
+    fn update(
+        &mut self,
+        input: &quadsim::controllers::ControlInput<'_>,
+    ) -> Result<quadsim::controllers::Command, quadsim::controllers::ControllerError> {
+        let f = &input.cameras[0];
+        if f.is_taken() && self.seen.last().is_none_or(|s| s.0 != f.index) {
+            // A frame is given at the control instant it was taken: the depth and the
+            // measured position are of the same instant.
+            assert_eq!(f.time_s, input.time_s, "a new frame is of this instant");
+            let w = f.width as usize;
+            let (r, c) = (f.height as usize / 2, w / 2);
+            let d = &f.depth_m;
+            let centre = (d[(r - 1) * w + c - 1] + d[(r - 1) * w + c] + d[r * w + c - 1] + d[r * w + c]) / 4.0;
+            self.seen.push((f.index, f.time_s, centre));
+            self.goal_x_m = Some(input.measurement.position_m[0] + f64::from(centre) - self.target_m);
+        }
+        let mut reference = *input.reference;
+        if let Some(x) = self.goal_x_m {
+            reference.position_m[0] = x;
+        }
+        self.inner.update(&quadsim::controllers::ControlInput {
+            reference: &reference,
+            ..*input
+        })
+    }
+}
+
+#[test]
+fn a_controller_that_sees_the_wall_only_through_depth_stops_at_the_distance_it_keeps() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("camera-keeper");
+    let sc = wall_scenario(&dir, 6.0, 20.0);
+    let out = dir.join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    let built = quadsim::runner::build_plant(&sc).unwrap();
+    let inner = quadsim::runner::build_controller_for(&sc, &built.info, crate::common::registry()).unwrap();
+    let mut keeper = DepthKeeper {
+        inner,
+        target_m: 1.0,
+        goal_x_m: None,
+        seen: Vec::new(),
+    };
+    let scene = quadsim::scene::SceneDescription::of(&sc, "depth_keeper", "rigid").unwrap();
+    let rig = quadsim::cameras::open_rig(&sc, &scene, (0, "vehicle"), &out)
+        .unwrap()
+        .expect("the scenario has a camera");
+    let opts = quadsim::runner::RunOptions {
+        record: true,
+        ..Default::default()
+    };
+    let report = quadsim::runner::run_on_with(&sc, built, &mut keeper, opts, &mut [], Some(Box::new(rig))).unwrap();
+    assert_eq!(report.status, quadsim::runner::Status::Completed, "{:?}", report.reason);
+    // The controller saw every frame the camera recorded, the same images (the JSON's centre
+    // depth, to the bit), at 20 Hz.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("camera_front.json")).unwrap()).unwrap();
+    let frames = json["frames"].as_array().unwrap();
+    assert_eq!(keeper.seen.len(), frames.len());
+    assert_eq!(frames.len(), 120, "frames at 0, 0.05, ..., 5.95 s");
+    for ((index, t, centre), f) in keeper.seen.iter().zip(frames) {
+        assert_eq!(*index, f["index"].as_u64().unwrap() + 1);
+        assert_eq!(*t, f["t_s"].as_f64().unwrap());
+        assert_eq!(*centre, f["depth"]["centre_m"].as_f64().unwrap() as f32);
+    }
+    // It started 2.8 m from the wall (the setpoint says stay at x = 0) and flew to where the
+    // depth ahead is 1 m: the eye (0.1 m ahead of the body) 1 m from the face at x = 2.9 m,
+    // i.e. x = 1.8 m. 2 cm: the PID's settling after 6 s and the hover's tilt on the depth.
+    let rec = &report.recording;
+    let x = rec.column("x").unwrap();
+    let x_end = *x.last().unwrap();
+    assert!((x_end - 1.8).abs() < 0.02, "x at the end {x_end} m");
+    let (_, _, last) = keeper.seen.last().unwrap();
+    assert!((f64::from(*last) - 1.0).abs() < 0.02, "depth ahead at the end {last} m");
+}
