@@ -4,7 +4,7 @@
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quadsim::controllers::{ControlInput, frames};
+use quadsim::controllers::{CameraFrame, ControlInput, frames};
 use quadsim::runner::Simulation;
 
 /// A float64 array of `v`.
@@ -63,6 +63,39 @@ pub fn controller_view<'py>(py: Python<'py>, input: &ControlInput<'_>) -> PyResu
     match input.applied_wrench {
         Some(w) => d.set_item("applied_wrench", array(py, &w))?,
         None => d.set_item("applied_wrench", py.None())?,
+    }
+    let cameras = PyDict::new(py);
+    for f in input.cameras {
+        cameras.set_item(&f.name, camera_view(py, f)?)?;
+    }
+    d.set_item("cameras", cameras)?;
+    Ok(d)
+}
+
+/// One camera's latest frame: when it was taken, its pinhole and mount, and its images as
+/// arrays of rows (`rgb` uint8 (H, W, 3), `depth_m` float32 (H, W), `segmentation` uint16
+/// (H, W)), each only when the camera records it.
+fn camera_view<'py>(py: Python<'py>, f: &CameraFrame) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("index", f.index)?;
+    d.set_item("time_s", f.time_s)?;
+    d.set_item("width", f.width)?;
+    d.set_item("height", f.height)?;
+    d.set_item("intrinsics_px", array(py, &f.intrinsics_px))?;
+    d.set_item("mount_xyz_m", array(py, &f.mount.0))?;
+    d.set_item("mount_wxyz", array(py, &f.mount.1))?;
+    let (h, w) = (f.height as usize, f.width as usize);
+    if !f.rgb.is_empty() {
+        d.set_item("rgb", PyArray1::from_slice(py, &f.rgb).reshape([h, w, 3])?)?;
+    }
+    if !f.depth_m.is_empty() {
+        d.set_item("depth_m", PyArray1::from_slice(py, &f.depth_m).reshape([h, w])?)?;
+    }
+    if !f.segmentation.is_empty() {
+        d.set_item(
+            "segmentation",
+            PyArray1::from_slice(py, &f.segmentation).reshape([h, w])?,
+        )?;
     }
     Ok(d)
 }

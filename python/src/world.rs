@@ -51,7 +51,14 @@ impl World {
     ) -> Result<Self, SimError> {
         let names = telemetry_names.clone();
         let cell = Cell::try_new(scenario, |sc| {
-            Simulation::new(sc, build_plant_cached(sc, airframes)?, names)
+            let built = build_plant_cached(sc, airframes)?;
+            let plant = built.plant.name().to_string();
+            let mut sim = Simulation::new(sc, built, names)?;
+            // `[[sensors.camera]]`: rendered at the control instants, frames in the observation.
+            if let Some(rig) = quadsim::run_log::open_camera_frames(sc, "python", &plant)? {
+                sim.attach_cameras(rig);
+            }
+            Ok::<_, SimError>(sim)
         })?;
         let recording = record.then(|| Recording::new(cell.borrow_dependent().columns().to_vec()));
         Ok(Self {

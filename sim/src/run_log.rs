@@ -63,6 +63,30 @@ pub fn open_cameras(
     }
 }
 
+/// The camera rig of a vehicle flying `sc` (with `controller` on the plant named `plant`) for
+/// a caller that wants the frames and no files (the Python bindings): rendered at the control instants and shown to the controller,
+/// nothing written. `None` without `[[sensors.camera]]`.
+///
+/// # Errors
+///
+/// [`SimError::Camera`] (naming the scenario) when the cameras cannot be rendered here: no
+/// software adapter, a mesh that cannot be read, or a build without the `render` feature.
+pub fn open_camera_frames(sc: &Scenario, controller: &str, plant: &str) -> Result<Option<CameraSink>, SimError> {
+    if sc.sensors.camera.is_empty() {
+        return Ok(None);
+    }
+    let camera_error = |e: Error| SimError::Camera {
+        path: sc.source.clone(),
+        message: e.to_string(),
+    };
+    let scene = SceneDescription::of(sc, controller, plant).map_err(camera_error)?;
+    let dir = sc.source.parent().unwrap_or(Path::new(""));
+    let rig = open_cameras(sc, &scene, (0, "vehicle"), dir).map_err(camera_error)?;
+    #[cfg(feature = "render")]
+    let rig = rig.map(|r| Box::new(r.without_files()));
+    Ok(rig)
+}
+
 /// The live view a run is served to (`quadsim run --live`; feature `live`: without it a type
 /// without values, so `Option<&LiveView>` is always `None`).
 #[cfg(feature = "live")]

@@ -96,6 +96,14 @@ pub enum SimError {
         /// The cause.
         source: std::io::Error,
     },
+    /// The onboard cameras (`[[sensors.camera]]`) cannot be rendered or recorded.
+    #[error("{path}: the onboard cameras (sensors.camera): {message}")]
+    Camera {
+        /// The scenario (or the run folder) they belong to.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
     /// A file of a run folder (`log.csv`, `scene.json`) is missing, too large, or malformed.
     #[error("{path}: unusable {what}: {message}")]
     RunFile {

@@ -61,6 +61,8 @@ pub struct CameraRig {
     cameras: Vec<RigCamera>,
     /// The recorders are open (at the first frame, or at the end of a run without one).
     started: bool,
+    /// Whether the cameras' files are written (not for frames only, e.g. from Python).
+    files: bool,
     /// Scratch of one render call: the cameras due and their frames.
     due: Vec<usize>,
     calls: Vec<SensorCamera>,
@@ -151,6 +153,7 @@ impl CameraRig {
             world,
             cameras: rig_cameras,
             started: false,
+            files: true,
             due: Vec::new(),
             calls: Vec::new(),
             frames: Vec::new(),
@@ -165,6 +168,12 @@ impl CameraRig {
         self.mcap = Some(feed);
     }
 
+    /// The rig renders the frames for the controller and writes no file (no video, no JSON).
+    pub fn without_files(mut self) -> Self {
+        self.files = false;
+        self
+    }
+
     /// The adapter the rig renders on.
     pub fn adapter_info(&self) -> String {
         self.renderers
@@ -177,7 +186,7 @@ impl CameraRig {
 impl CameraRig {
     /// Opens each camera's recorder (its files in the run folder), once.
     fn start(&mut self) -> Result<(), SimError> {
-        if !std::mem::replace(&mut self.started, true) {
+        if !std::mem::replace(&mut self.started, true) && self.files {
             for c in &mut self.cameras {
                 c.recorder = Some(Recorder::create(&self.dir, &c.cfg, c.mount, c.pinhole.intrinsics())?);
             }

@@ -1,0 +1,130 @@
+"""Onboard cameras (`[[sensors.camera]]`) in the observations: the frames a controller sees,
+as numpy arrays, rendered by the software adapter at the camera's rate.
+
+A hover facing a wall whose near face is 2.8 m ahead of the camera's eye: the depth at the
+image's centre is that distance, the segmentation labels the wall there, and a new frame comes
+at every k / rate_hz. Without Mesa's lavapipe the scenario is refused (RuntimeError naming the
+cameras); these tests skip then, and fail under CI=true.
+"""
+
+import os
+
+import numpy as np
+import pytest
+
+import quadsim
+from conftest import URDF
+
+RATE_HZ = 20.0
+
+
+def wall_toml(duration_s: float) -> str:
+    return f"""
+name = "camera_wall"
+duration = {duration_s}
+airframe = "{URDF / 'x_quad.urdf'}"
+[plant]
+kind = "rigid"
+[plant.rigid]
+start_at_hover_speed = true
+[initial]
+position_m = [0.0, 0.0, 1.0]
+[reference]
+initial = {{ position_m = [0.0, 0.0, 1.0], yaw_rad = 0.0 }}
+[controller]
+kind = "pid"
+[world]
+obstacles = [
+    {{ name = "wall", shape = {{ kind = "box", size_m = [0.2, 4.0, 3.0] }}, position_m = [3.0, 0.0, 1.5] }},
+]
+[[sensors.camera]]
+name = "front"
+xyz_m = [0.1, 0.0, 0.0]
+width = 64
+height = 48
+fov_deg = 60.0
+rate_hz = {RATE_HZ}
+[[sensors.camera]]
+name = "down"
+rpy_deg = [0.0, 90.0, 0.0]
+width = 32
+height = 16
+fov_deg = 90.0
+rate_hz = 10.0
+outputs = ["depth"]
+video = false
+"""
+
+
+def simulation(duration_s: float) -> quadsim.Simulation:
+    try:
+        return quadsim.Simulation(toml=wall_toml(duration_s))
+    except RuntimeError as e:
+        if "sensors.camera" in str(e) and os.environ.get("CI") != "true":
+            pytest.skip(f"no software adapter to render the cameras: {e}")
+        raise
+
+
+def centre(img: np.ndarray) -> float:
+    h, w = img.shape[:2]
+    return float(img[h // 2 - 1:h // 2 + 1, w // 2 - 1:w // 2 + 1].astype(np.float32).sum(dtype=np.float32) / np.float32(4))
+
+
+def test_the_observation_holds_each_camera_frame_as_arrays_that_see_the_wall():
+    sim = simulation(0.5)
+    obs = sim.observe()
+    cams = obs["cameras"]
+    assert list(cams) == ["front", "down"]
+    f = cams["front"]
+    assert (f["index"], f["time_s"], f["width"], f["height"]) == (1, 0.0, 64, 48)
+    assert f["rgb"].shape == (48, 64, 3) and f["rgb"].dtype == np.uint8
+    assert f["depth_m"].shape == (48, 64) and f["depth_m"].dtype == np.float32
+    assert f["segmentation"].shape == (48, 64) and f["segmentation"].dtype == np.uint16
+    # The wall's near face (x = 2.9 m) is 2.8 m from the eye (0.1 m ahead): the hover starts
+    # level, so to the depth buffer's precision.
+    assert abs(centre(f["depth_m"]) - 2.8) < 0.01
+    # Labels: 0 sky, 1 ground, 2 the first obstacle (the wall).
+    assert f["segmentation"][24, 32] == 2
+    # fx = (W/2) / tan(fov/2), the principal point at the image's centre.
+    fx = 32.0 / np.tan(np.radians(30.0))
+    np.testing.assert_allclose(f["intrinsics_px"], [fx, fx, 31.5, 23.5], rtol=1e-12)
+    np.testing.assert_array_equal(f["mount_xyz_m"], [0.1, 0.0, 0.0])
+    # The downward camera records depth only: 1 m to the ground under the hover.
+    d = cams["down"]
+    assert set(d) >= {"depth_m"} and "rgb" not in d and "segmentation" not in d
+    assert d["depth_m"].shape == (16, 32)
+    assert abs(centre(d["depth_m"]) - 1.0) < 0.02
+
+
+def test_new_frames_come_at_the_camera_rate_and_a_python_controller_sees_them():
+    sim = simulation(1.0)
+    seen = {}
+
+    af = sim.airframe
+    weight_n = af["mass_kg"] * af["gravity_m_s2"]
+
+    class Recorder:
+        # Holds the hover wrench (the rigid plant starts level at hover speed, nothing pushes).
+        name = "recorder"
+
+        def update(self, view):
+            f = view["cameras"]["front"]
+            if f["index"] not in seen:
+                # A new frame is of this instant.
+                assert f["time_s"] == view["time_s"]
+                seen[f["index"]] = (f["time_s"], centre(f["depth_m"]))
+            return [weight_n, 0.0, 0.0, 0.0]
+
+    sim.run(Recorder())
+    assert sim.status == "completed", sim.reason
+    # Frames at 0, 0.05, ..., 0.95 s, each at the first control instant at or after k / 20 s.
+    dt = sim.dt_s
+    assert sorted(seen) == list(range(1, 21))
+    for k, (t, depth) in seen.items():
+        assert (k - 1) / RATE_HZ - 1e-9 <= t < (k - 1) / RATE_HZ + dt
+        assert abs(depth - 2.8) < 0.03, (k, depth)
+
+
+def test_a_scenario_without_cameras_has_an_empty_camera_dict():
+    sim = quadsim.Simulation("hover", ["duration=0.1"])
+    assert sim.observe()["cameras"] == {}
