@@ -29,6 +29,13 @@ gyro (rad/s, 3). Reward per control step: 1 at the setpoint falling linearly to 
 collision, divergence or leaving the box (``box_m`` from the setpoint), and is truncated when
 its time is up. ``info`` holds ``status``, ``reason`` and ``time_s``.
 
+With onboard cameras (a scenario with ``[[sensors.camera]]``, e.g. ``scenario="camera_obstacles"``)
+the observation is a ``spaces.Dict``: ``"state"`` (the 18 numbers above) and ``"cameras"``, per
+camera name a Dict of its outputs: ``"rgb"`` uint8 (H, W, 3), ``"depth_m"`` float32 (H, W), m
+along the optical axis (+inf where nothing is within its far distance), ``"segmentation"`` uint16
+(H, W) labels (0 sky, 1 ground, 2.. the obstacles in scenario order). Each is the camera's latest
+frame (it renders at its ``rate_hz`` on the software adapter; Mesa's lavapipe must be installed).
+
 The vector environments (``gymnasium.make_vec(id, num_envs=N,
 vectorization_mode="vector_entry_point")``) step all N worlds in Rust threads with the GIL
 released and reset finished worlds at the next step (Gymnasium's ``NEXT_STEP`` autoreset).
@@ -47,6 +54,41 @@ from gymnasium.vector.utils import batch_space
 from quadsim._quadsim import Worlds
 
 OBS_LEN = 18
+
+#: The observation space of each camera output: (dtype, low, high, extra dimensions).
+_CAMERA_OUTPUTS = {
+    "rgb": (np.uint8, 0, 255, (3,)),
+    "depth_m": (np.float32, 0.0, np.inf, ()),
+    "segmentation": (np.uint16, 0, np.iinfo(np.uint16).max, ()),
+}
+
+
+def _observation_space(worlds: Worlds) -> spaces.Space:
+    """The space of one world's observation: the state vector, with the cameras' images when
+    the scenario has cameras."""
+    state = spaces.Box(-np.inf, np.inf, (OBS_LEN,), np.float32)
+    cameras = worlds.cameras
+    if not cameras:
+        return state
+    per_camera = {}
+    for name, width, height, outputs in cameras:
+        images = {}
+        for o in outputs:
+            dtype, low, high, extra = _CAMERA_OUTPUTS[o]
+            images[o] = spaces.Box(low, high, (height, width) + extra, dtype)
+        per_camera[name] = spaces.Dict(images)
+    return spaces.Dict({"state": state, "cameras": spaces.Dict(per_camera)})
+
+
+def _observations(worlds: Worlds, state: np.ndarray, one: bool):
+    """The observations of every world (``one``: of world 0 alone, unbatched)."""
+    if not worlds.cameras:
+        return state[0] if one else state
+    cams = worlds.camera_observations()
+    if one:
+        cams = {name: {o: a[0] for o, a in imgs.items()} for name, imgs in cams.items()}
+        return {"state": state[0], "cameras": cams}
+    return {"state": state, "cameras": cams}
 
 #: Defaults of each task: scenario, episode length (s), start offset (m), tilt (rad), box (m).
 TASKS: dict[str, dict[str, Any]] = {
@@ -127,7 +169,7 @@ class QuadsimEnv(gymnasium.Env):
         self._args = dict(scenario=scenario, airframe=airframe, plant=plant, overrides=overrides, action=action)
         self._task_kw = _task_options(task, task_kw)
         self._worlds = _worlds(task, 1, 0, False, **self._args, **self._task_kw)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_LEN,), np.float32)
+        self.observation_space = _observation_space(self._worlds)
         self.action_space = spaces.Box(-1.0, 1.0, (self._worlds.act_len,), np.float32)
 
     def _info(self) -> dict[str, Any]:
@@ -144,12 +186,13 @@ class QuadsimEnv(gymnasium.Env):
             self._worlds.reset_one(0, seed)
         else:
             self._worlds.reset_one(0)
-        return self._worlds.observations()[0], self._info()
+        return _observations(self._worlds, self._worlds.observations(), True), self._info()
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float32).reshape(1, -1)
         obs, reward, terminated, truncated = self._worlds.step(a)
-        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._info()
+        obs = _observations(self._worlds, obs, True)
+        return obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._info()
 
 
 class QuadsimVectorEnv(VectorEnv):
@@ -172,7 +215,7 @@ class QuadsimVectorEnv(VectorEnv):
         kw = _task_options(task, task_kw)
         self._worlds = _worlds(task, num_envs, 0, True, scenario, airframe, plant, overrides, action, threads=threads, **kw)
         self.num_envs = num_envs
-        self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_LEN,), np.float32)
+        self.single_observation_space = _observation_space(self._worlds)
         self.single_action_space = spaces.Box(-1.0, 1.0, (self._worlds.act_len,), np.float32)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
@@ -184,12 +227,12 @@ class QuadsimVectorEnv(VectorEnv):
             obs = self._worlds.observations()
         else:
             obs = self._worlds.reset(seed)
-        return obs, {}
+        return _observations(self._worlds, obs, False), {}
 
     def step(self, actions):
         a = np.ascontiguousarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
         obs, reward, terminated, truncated = self._worlds.step(a)
-        return obs, reward, terminated, truncated, {}
+        return _observations(self._worlds, obs, False), reward, terminated, truncated, {}
 
 
 def _env(task):

@@ -128,3 +128,72 @@ def test_new_frames_come_at_the_camera_rate_and_a_python_controller_sees_them():
 def test_a_scenario_without_cameras_has_an_empty_camera_dict():
     sim = quadsim.Simulation("hover", ["duration=0.1"])
     assert sim.observe()["cameras"] == {}
+
+
+def wall_env_file(tmp_path):
+    p = tmp_path / "camera_wall.toml"
+    p.write_text(wall_toml(5.0))
+    return str(p)
+
+
+def make_env(**kw):
+    import gymnasium
+
+    try:
+        return gymnasium.make("quadsim/Hover-v0", **kw)
+    except RuntimeError as e:
+        if "sensors.camera" in str(e) and os.environ.get("CI") != "true":
+            pytest.skip(f"no software adapter to render the cameras: {e}")
+        raise
+
+
+def test_a_gymnasium_env_on_a_camera_scenario_observes_the_images_in_a_dict_space(tmp_path):
+    from gymnasium import spaces
+    from gymnasium.utils.env_checker import check_env
+
+    env = make_env(scenario=wall_env_file(tmp_path), offset_m=0.3, tilt_rad=0.05)
+    space = env.observation_space
+    assert isinstance(space, spaces.Dict)
+    assert space["state"].shape == (18,)
+    front = space["cameras"]["front"]
+    assert (front["rgb"].shape, front["rgb"].dtype) == ((48, 64, 3), np.uint8)
+    assert (front["depth_m"].shape, front["depth_m"].dtype) == ((48, 64), np.float32)
+    assert (front["segmentation"].shape, front["segmentation"].dtype) == ((48, 64), np.uint16)
+    assert list(space["cameras"]["down"].spaces) == ["depth_m"]
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=3)
+    assert space.contains(obs)
+    for _ in range(50):
+        obs, *_ = env.step(np.zeros(4, np.float32))
+    # The start offset moved the vehicle along x (the setpoint is x = 0, so the position error
+    # is x): the wall's face (x = 2.9 m) is 2.8 m - x from the eye; the 0.05 rad tilt lengthens
+    # the optical axis's path by under 1/cos(0.05) - 1 = 0.13 %.
+    x = float(obs["state"][0])
+    depth = centre(obs["cameras"]["front"]["depth_m"])
+    assert abs(depth - (2.8 - x)) < 0.02, (x, depth)
+    assert obs["cameras"]["front"]["segmentation"][24, 32] == 2
+
+
+def test_a_vector_env_stacks_each_world_camera_frames(tmp_path):
+    import gymnasium
+
+    try:
+        envs = gymnasium.make_vec(
+            "quadsim/Hover-v0", num_envs=3, vectorization_mode="vector_entry_point",
+            scenario=wall_env_file(tmp_path), offset_m=0.4, tilt_rad=0.0, threads=2,
+        )
+    except RuntimeError as e:
+        if "sensors.camera" in str(e) and os.environ.get("CI") != "true":
+            pytest.skip(f"no software adapter to render the cameras: {e}")
+        raise
+    obs, _ = envs.reset(seed=11)
+    depth = obs["cameras"]["front"]["depth_m"]
+    assert depth.shape == (3, 48, 64) and obs["state"].shape == (3, 18)
+    assert obs["cameras"]["front"]["rgb"].shape == (3, 48, 64, 3)
+    # Each world's image is its own: at the start, level, the depth ahead is 2.8 m - x.
+    xs = obs["state"][:, 0]
+    assert len(set(np.round(xs, 6))) == 3, xs
+    for i in range(3):
+        assert abs(centre(depth[i]) - (2.8 - xs[i])) < 0.01, (i, xs[i], centre(depth[i]))
+    obs, *_ = envs.step(np.zeros((3, 4), np.float32))
+    assert envs.observation_space.contains(obs)

@@ -116,6 +116,17 @@ impl EnvWorld {
         &self.obs
     }
 
+    /// The latest frame of each onboard camera (`[[sensors.camera]]`; empty without), of the
+    /// current observation.
+    pub fn camera_frames(&self) -> &[quadsim::controllers::CameraFrame] {
+        self.world.sim().camera_frames()
+    }
+
+    /// The onboard cameras of the scenario.
+    pub fn camera_configs(&self) -> &[quadsim::sensors::camera::CameraConfig] {
+        &self.world.scenario().sensors.camera
+    }
+
     /// Rotors of the airframe.
     pub fn rotor_count(&self) -> usize {
         self.world.sim().airframe().rotor_count()
