@@ -9,6 +9,7 @@
 //! | [`mod@env`] | the Gymnasium environments' tasks, actions and batched worlds; the PettingZoo env's fleet episodes |
 //! | [`observation`] | the observation dicts (the controller's view, the privileged truth) |
 //! | [`airframe`] | the airframe constants as a dict |
+//! | [`cameras`] | the onboard cameras of a world, kept across its episodes |
 //! | [`scenario_source`] | scenarios from files, built-in names or TOML text; overrides from Python |
 //! | [`world`] | an owned run (scenario + simulation), free of the interpreter |
 //! | [`wrench`] | `quadsim.held_wrench`: the force model's wrench at given rotor speeds and airspeed |
@@ -17,6 +18,7 @@
 use pyo3::prelude::*;
 
 pub mod airframe;
+pub mod cameras;
 pub mod controller;
 pub mod env;
 pub mod error;

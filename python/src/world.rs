@@ -9,6 +9,8 @@ use quadsim::plant::VehicleState;
 use quadsim::runner::{AirframeCache, Outcome, RowSink, Simulation, Status, build_plant_cached};
 use quadsim::scenario::{Override, Scenario};
 
+use crate::cameras::CameraCache;
+
 self_cell::self_cell!(
     /// A scenario and the simulation flying it.
     struct Cell {
@@ -39,15 +41,17 @@ impl World {
     /// A fresh run of `scenario` (its plant built, nothing stepped), logging the controller
     /// telemetry `telemetry_names`; `record` keeps every logged row in memory.
     pub fn new(scenario: Scenario, telemetry_names: Vec<String>, record: bool) -> Result<Self, SimError> {
-        Self::new_cached(scenario, telemetry_names, record, &mut AirframeCache::new())
+        let mut caches = (AirframeCache::new(), CameraCache::default());
+        Self::new_cached(scenario, telemetry_names, record, (&mut caches.0, &mut caches.1))
     }
 
-    /// [`World::new`], the airframe read through `airframes` (once per file).
+    /// [`World::new`], the airframe read through `airframes` (once per file) and the onboard
+    /// cameras' renderers reused from `cameras` when they fit.
     pub fn new_cached(
         scenario: Scenario,
         telemetry_names: Vec<String>,
         record: bool,
-        airframes: &mut AirframeCache,
+        (airframes, cameras): (&mut AirframeCache, &mut CameraCache),
     ) -> Result<Self, SimError> {
         let names = telemetry_names.clone();
         let cell = Cell::try_new(scenario, |sc| {
@@ -55,7 +59,7 @@ impl World {
             let plant = built.plant.name().to_string();
             let mut sim = Simulation::new(sc, built, names)?;
             // `[[sensors.camera]]`: rendered at the control instants, frames in the observation.
-            if let Some(rig) = quadsim::run_log::open_camera_frames(sc, "python", &plant)? {
+            if let Some(rig) = cameras.source_for(sc, &plant)? {
                 sim.attach_cameras(rig);
             }
             Ok::<_, SimError>(sim)

@@ -197,3 +197,27 @@ def test_a_vector_env_stacks_each_world_camera_frames(tmp_path):
         assert abs(centre(depth[i]) - (2.8 - xs[i])) < 0.01, (i, xs[i], centre(depth[i]))
     obs, *_ = envs.step(np.zeros((3, 4), np.float32))
     assert envs.observation_space.contains(obs)
+
+
+def test_a_reset_with_the_same_seed_shows_the_same_images_as_a_fresh_env(tmp_path):
+    # The second episode reuses the first one's renderers (restarted, not reopened): its
+    # images equal those of a new environment's first episode, to the bit.
+    path = wall_env_file(tmp_path)
+    env = make_env(scenario=path, offset_m=0.3, tilt_rad=0.05)
+
+    def episode():
+        obs, _ = env.reset(seed=5)
+        frames = [obs["cameras"]]
+        for _ in range(40):
+            obs, *_ = env.step(np.full(4, 0.05, np.float32))
+            frames.append(obs["cameras"])
+        return frames
+
+    first, second = episode(), episode()
+    env = make_env(scenario=path, offset_m=0.3, tilt_rad=0.05)
+    fresh = episode()
+    for a, b, c in zip(first, second, fresh):
+        for cam in a:
+            for o in a[cam]:
+                np.testing.assert_array_equal(a[cam][o], b[cam][o])
+                np.testing.assert_array_equal(a[cam][o], c[cam][o])

@@ -8,6 +8,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::action::ActionMap;
 use super::task::{OBS_LEN, Task, TaskKind};
+use crate::cameras::CameraCache;
 use crate::scenario_source::Source;
 use crate::world::World;
 
@@ -32,6 +33,8 @@ pub struct EnvWorld {
     world: World,
     /// The airframe file, read at the first episode and reused by the next.
     airframes: AirframeCache,
+    /// The onboard cameras' renderers, opened at the first episode and reused by the next.
+    cameras: CameraCache,
     map: ActionMap,
     rng: ChaCha8Rng,
     obs: [f32; OBS_LEN],
@@ -58,7 +61,8 @@ impl EnvWorld {
     ) -> Result<Self, String> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut airframes = AirframeCache::new();
-        let world = Self::draw(&source, &base, &task, &mut rng, &mut airframes)?;
+        let mut cameras = CameraCache::default();
+        let world = Self::draw(&source, &base, &task, &mut rng, (&mut airframes, &mut cameras))?;
         let map = ActionMap::new(kind, world.sim().airframe(), 1.0 / world.scenario().rates.control_hz);
         let mut w = Self {
             source,
@@ -67,6 +71,7 @@ impl EnvWorld {
             kind,
             world,
             airframes,
+            cameras,
             map,
             rng,
             obs: [0.0; OBS_LEN],
@@ -81,7 +86,7 @@ impl EnvWorld {
         base: &[Override],
         task: &Task,
         rng: &mut ChaCha8Rng,
-        airframes: &mut AirframeCache,
+        caches: (&mut AirframeCache, &mut CameraCache),
     ) -> Result<World, String> {
         let mut all = base.to_vec();
         all.extend(task.episode(rng));
@@ -92,7 +97,7 @@ impl EnvWorld {
                 source.path.display()
             ));
         }
-        World::new_cached(sc, Vec::new(), false, airframes).map_err(|e| e.to_string())
+        World::new_cached(sc, Vec::new(), false, caches).map_err(|e| e.to_string())
     }
 
     /// A new episode; `seed` restarts the world's random numbers.
@@ -100,7 +105,8 @@ impl EnvWorld {
         if let Some(s) = seed {
             self.rng = ChaCha8Rng::seed_from_u64(s);
         }
-        self.world = Self::draw(&self.source, &self.base, &self.task, &mut self.rng, &mut self.airframes)?;
+        let caches = (&mut self.airframes, &mut self.cameras);
+        self.world = Self::draw(&self.source, &self.base, &self.task, &mut self.rng, caches)?;
         self.map = ActionMap::new(
             self.kind,
             self.world.sim().airframe(),

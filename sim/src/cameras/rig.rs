@@ -51,7 +51,27 @@ impl RigCamera {
     }
 }
 
-/// The onboard cameras of one vehicle, recorded from its logged rows (see [`super`]).
+/// The parts of a scene a rig's world is made of.
+#[derive(Debug, Clone, PartialEq)]
+struct BuiltFrom {
+    visuals: Vec<crate::scene::VisualItem>,
+    rotors: Vec<crate::scene::RotorVisual>,
+    obstacles: Vec<crate::world::Obstacle>,
+    ground: bool,
+}
+
+impl BuiltFrom {
+    fn of(scene: &SceneDescription) -> Self {
+        Self {
+            visuals: scene.visuals.clone(),
+            rotors: scene.rotors.clone(),
+            obstacles: scene.obstacles.clone(),
+            ground: scene.ground,
+        }
+    }
+}
+
+/// The onboard cameras of one vehicle, rendered at its control instants (see [`super`]).
 pub struct CameraRig {
     dir: PathBuf,
     vehicle: u16,
@@ -63,6 +83,9 @@ pub struct CameraRig {
     started: bool,
     /// Whether the cameras' files are written (not for frames only, e.g. from Python).
     files: bool,
+    /// What the world was built from (the scene's visuals, rotors, obstacles, ground), to tell
+    /// whether a new run can reuse it ([`CameraRig::restart`]).
+    built_from: BuiltFrom,
     /// Scratch of one render call: the cameras due and their frames.
     due: Vec<usize>,
     calls: Vec<SensorCamera>,
@@ -154,6 +177,7 @@ impl CameraRig {
             cameras: rig_cameras,
             started: false,
             files: true,
+            built_from: BuiltFrom::of(scene),
             due: Vec::new(),
             calls: Vec::new(),
             frames: Vec::new(),
@@ -172,6 +196,33 @@ impl CameraRig {
     pub fn without_files(mut self) -> Self {
         self.files = false;
         self
+    }
+
+    /// Makes a rig that writes no files ready for a new run (the next episode of an
+    /// environment): frames start again at t = 0, and each camera's faults are those of
+    /// `faults` with noise from `seed`, as a new rig's would be. False, and nothing changed,
+    /// when `cameras` or `scene` (its airframe visuals, rotors, obstacles, ground) are not the
+    /// ones the rig was built for, or the rig writes files: open a new rig then. Reusing the
+    /// renderers saves opening them (tens of milliseconds on lavapipe); the frames are the
+    /// same as a new rig's.
+    pub fn restart(
+        &mut self,
+        cameras: &[CameraConfig],
+        scene: &SceneDescription,
+        (faults, seed): (&[CameraFault], u64),
+    ) -> bool {
+        let same_cameras =
+            cameras.len() == self.cameras.len() && cameras.iter().zip(&self.cameras).all(|(c, r)| *c == r.cfg);
+        if self.files || !same_cameras || BuiltFrom::of(scene) != self.built_from {
+            return false;
+        }
+        for c in &mut self.cameras {
+            c.next = 0;
+            c.faults = CameraFaults::new(faults, &c.cfg.name, seed);
+            c.recorder = None;
+        }
+        self.started = false;
+        true
     }
 
     /// The adapter the rig renders on.
