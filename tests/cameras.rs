@@ -598,7 +598,7 @@ fn a_controller_that_sees_the_wall_only_through_depth_stops_at_the_distance_it_k
         seen: Vec::new(),
     };
     let scene = quadsim::scene::SceneDescription::of(&sc, "depth_keeper", "rigid").unwrap();
-    let rig = quadsim::cameras::open_rig(&sc, &scene, (0, "vehicle"), &out)
+    let rig = quadsim::cameras::open_rig(&sc, (&scene, &[]), (0, "vehicle"), &out)
         .unwrap()
         .expect("the scenario has a camera");
     let opts = quadsim::runner::RunOptions {
@@ -628,4 +628,44 @@ fn a_controller_that_sees_the_wall_only_through_depth_stops_at_the_distance_it_k
     assert!((x_end - 1.8).abs() < 0.02, "x at the end {x_end} m");
     let (_, _, last) = keeper.seen.last().unwrap();
     assert!((f64::from(*last) - 1.0).abs() < 0.02, "depth ahead at the end {last} m");
+}
+
+#[test]
+fn a_fleet_vehicle_camera_sees_the_other_vehicle_ahead_with_its_label() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("camera-fleet-peer");
+    // Vehicle a (camera ahead, 0.1 m in front of its origin) at x = 0; vehicle b hovers 2 m
+    // ahead of it, between it and the wall (its face at x = 2.9 m), 2 cm lower: x_quad's body
+    // box (0.12 x 0.08 x 0.04 m, its centre 2 cm above the origin) is then centred on a's
+    // optical axis.
+    wall_scenario(&dir, 0.3, 10.0);
+    let mut text = std::fs::read_to_string(dir.join("camera_wall.toml")).unwrap();
+    let cameras = text.split_off(text.find("[[sensors.camera]]").unwrap());
+    text.push_str(&format!(
+        "[[vehicles]]\nname = \"a\"\n{}\n[[vehicles]]\nname = \"b\"\n\
+         initial = {{ position_m = [2.0, 0.0, 0.98] }}\n\
+         reference.initial = {{ position_m = [2.0, 0.0, 0.98], yaw_rad = 0.0 }}\n",
+        cameras.replace("[[sensors.camera]]", "[[vehicles.sensors.camera]]")
+    ));
+    let path = dir.join("fleet.toml");
+    std::fs::write(&path, text).unwrap();
+    let fleet = quadsim::scenario::load(path.to_str().unwrap(), &[])
+        .expect("fleet loads")
+        .0;
+    fly(&fleet, &dir.join("run"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run/vehicles/a/camera_front.json")).unwrap()).unwrap();
+    // Labels: 0 sky, 1 ground, 2 the wall, then the vehicles: a 3, b 4.
+    assert_eq!(json["labels"]["3"], "a");
+    assert_eq!(json["labels"]["4"], "b");
+    // Ahead: b's body box, its near face 2 - 0.06 m from a's origin, 1.84 m from the eye
+    // (the wall behind it is at 2.8 m); 1 cm: the hovers' drift and tilt over 0.3 s.
+    for f in json["frames"].as_array().unwrap() {
+        let b_pixels = f["label_pixels"]["4"].as_u64().unwrap_or(0);
+        assert!(b_pixels > 0, "b is in view: {}", f["label_pixels"]);
+        let centre = f["depth"]["centre_m"].as_f64().unwrap();
+        assert!((centre - 1.84).abs() < 0.01, "depth ahead {centre} m");
+    }
 }

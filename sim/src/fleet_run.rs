@@ -123,9 +123,20 @@ pub fn run_fleet_job(session: &Session<'_>, job: &Job<'_>) -> Result<FleetDone, 
     let mut cameras = Vec::with_capacity(views.len());
     for (i, (view, v)) in views.iter().zip(&sc.vehicles).enumerate() {
         let vdir = job.dir.join(vehicle_dir(&v.name));
+        let peers: Vec<crate::scene::Peer<'_>> = sc
+            .vehicles
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(j, other)| crate::scene::Peer {
+                vehicle: j as u16,
+                scene: &scenes[j],
+                name: &other.name,
+            })
+            .collect();
         cameras.push(crate::run_log::open_cameras(
             view,
-            &scenes[i],
+            (&scenes[i], &peers),
             (i as u16, v.name.as_str()),
             &vdir,
         )?);

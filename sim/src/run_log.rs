@@ -36,22 +36,23 @@ pub type CameraSink = Box<crate::cameras::CameraRig>;
 pub type CameraSink = Box<dyn crate::runner::CameraSource>;
 
 /// The camera rig of vehicle `vehicle` (index and name) flying `sc` (a one-vehicle scenario or
-/// a fleet vehicle's view), writing into `dir`; `None` without `[[sensors.camera]]`. The
+/// a fleet vehicle's view, whose cameras see the fleet's other vehicles `peers`), writing into
+/// `dir`; `None` without `[[sensors.camera]]`. The
 /// renderers are opened here: call it before the folder is touched, so that a machine without
 /// an adapter (or a build without the `render` feature) fails first.
 pub fn open_cameras(
     sc: &Scenario,
-    scene: &SceneDescription,
+    (scene, peers): (&SceneDescription, &[crate::scene::Peer<'_>]),
     vehicle: (u16, &str),
     dir: &Path,
 ) -> Result<Option<CameraSink>, Error> {
     #[cfg(feature = "render")]
     {
-        Ok(crate::cameras::open_rig(sc, scene, vehicle, dir)?.map(Box::new))
+        Ok(crate::cameras::open_rig(sc, (scene, peers), vehicle, dir)?.map(Box::new))
     }
     #[cfg(not(feature = "render"))]
     {
-        let _ = (scene, vehicle, dir);
+        let _ = (scene, peers, vehicle, dir);
         if sc.sensors.camera.is_empty() {
             Ok(None)
         } else {
@@ -64,8 +65,8 @@ pub fn open_cameras(
 }
 
 /// The camera rig of a vehicle flying `sc` (with `controller` on the plant named `plant`) for
-/// a caller that wants the frames and no files (the Python bindings): rendered at the control instants and shown to the controller,
-/// nothing written. `None` without `[[sensors.camera]]`.
+/// a caller that wants the frames and no files (the Python bindings): rendered at the control
+/// instants and shown to the controller, nothing written. `None` without `[[sensors.camera]]`.
 ///
 /// # Errors
 ///
@@ -81,7 +82,7 @@ pub fn open_camera_frames(sc: &Scenario, controller: &str, plant: &str) -> Resul
     };
     let scene = SceneDescription::of(sc, controller, plant).map_err(camera_error)?;
     let dir = sc.source.parent().unwrap_or(Path::new(""));
-    let rig = open_cameras(sc, &scene, (0, "vehicle"), dir).map_err(camera_error)?;
+    let rig = open_cameras(sc, (&scene, &[]), (0, "vehicle"), dir).map_err(camera_error)?;
     #[cfg(feature = "render")]
     let rig = rig.map(|r| Box::new(r.without_files()));
     Ok(rig)

@@ -65,6 +65,18 @@ pub struct SceneVehicle {
     pub dir: String,
 }
 
+/// Another vehicle of a fleet, as the onboard cameras of one vehicle are told of it (they see
+/// its airframe's visuals).
+#[derive(Debug, Clone, Copy)]
+pub struct Peer<'a> {
+    /// Its index in the fleet.
+    pub vehicle: u16,
+    /// Its scene (its airframe's visuals are drawn).
+    pub scene: &'a SceneDescription,
+    /// Its name (its label's name).
+    pub name: &'a str,
+}
+
 /// The content of `scene.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -222,7 +222,7 @@ fn prepare<'a>(session: Session<'a>, job: &'a Job<'a>) -> Result<Prepared<'a>, E
     let plant_name = built.plant.name().to_string();
     let scene = SceneDescription::of(sc, ctrl.name(), &plant_name)?;
     let resolved = resolved_toml(sc)?;
-    let cameras = crate::run_log::open_cameras(sc, &scene, (0, "vehicle"), job.dir)?;
+    let cameras = crate::run_log::open_cameras(sc, (&scene, &[]), (0, "vehicle"), job.dir)?;
     let dir = RunDir::prepare(job.dir)?;
     crate::output::write_atomic(&dir.file("scenario.toml"), resolved.as_bytes())?;
     let provenance = Provenance {

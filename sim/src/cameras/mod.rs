@@ -13,8 +13,8 @@
 //! - **World** (built once from the run's scene description): the ground, the obstacles
 //!   (dynamic ones at their logged `obs_<name>_*` pose) and the vehicle itself, which its own
 //!   cameras do not see. Labels: 0 sky, 1 ground, 2.. the obstacles in scene order, then the
-//!   vehicle (in a fleet, vehicle `i` has label `2 + obstacles + i`; the other vehicles are not
-//!   drawn yet).
+//!   vehicle (in a fleet, vehicle `i` has label `2 + obstacles + i`, and each vehicle's cameras
+//!   see the other vehicles still in the world, with their labels).
 //! - **Faults** (`[[faults.camera]]`): applied to each frame after rendering, before it is
 //!   recorded ([`crate::sensors::camera_fault`]); each frame's line in the JSON has the code of
 //!   the fault active (`fault`: 0 none, 1 blackout, 2 frozen, 3 noise, 4 smudge).
@@ -36,15 +36,16 @@ use std::path::Path;
 
 use crate::error::Error;
 use crate::scenario::Scenario;
-use crate::scene::SceneDescription;
+use crate::scene::{Peer, SceneDescription};
 
 /// The camera rig of the vehicle flying `sc` (a one-vehicle scenario or a fleet vehicle's
-/// view), vehicle `vehicle` named `name`, writing into `dir`; `None` when it has no camera.
+/// view, the other vehicles `peers`), vehicle `vehicle` named `name`, writing into `dir`;
+/// `None` when it has no camera.
 /// Opens the renderers now, so that a machine without an adapter fails before the run folder
 /// is touched.
 pub fn open_rig(
     sc: &Scenario,
-    scene: &SceneDescription,
+    (scene, peers): (&SceneDescription, &[Peer<'_>]),
     (vehicle, name): (u16, &str),
     dir: &Path,
 ) -> Result<Option<CameraRig>, Error> {
@@ -53,7 +54,7 @@ pub fn open_rig(
     }
     let rig = CameraRig::new(
         &sc.sensors.camera,
-        scene,
+        (scene, peers),
         (vehicle, name),
         sc.rates.control_hz,
         (&sc.faults.camera, sc.seed),

@@ -12,7 +12,7 @@ use crate::error::{Error, SimError};
 use crate::faults::CameraFault;
 use crate::render::{Pinhole, SensorCamera, SensorFrame, SensorRenderer};
 use crate::runner::{CameraSource, CameraView};
-use crate::scene::SceneDescription;
+use crate::scene::{Peer, SceneDescription};
 use crate::sensors::camera::CameraConfig;
 use crate::sensors::camera_fault::{CameraFaults, ImagesMut};
 
@@ -108,7 +108,7 @@ impl std::fmt::Debug for CameraRig {
 
 impl CameraRig {
     /// The rig of `cameras` on vehicle `vehicle` (named `vehicle_name`) of the run described
-    /// by `scene`, writing into `dir` once the run starts (nothing is written before the first
+    /// by `scene` (with the other vehicles of a fleet, `peers`), writing into `dir` once the run starts (nothing is written before the first
     /// [`CameraSource::capture`]). `control_hz` is the rate of the control instants. `faults` are the
     /// vehicle's `[[faults.camera]]`, applied to each frame after rendering, their noise drawn
     /// from streams of the vehicle's `seed` (see [`crate::sensors::camera_fault`]). Opens one
@@ -121,7 +121,7 @@ impl CameraRig {
     /// no cameras, or a mesh file of the scene that cannot be read.
     pub fn new(
         cameras: &[CameraConfig],
-        scene: &SceneDescription,
+        (scene, peers): (&SceneDescription, &[Peer<'_>]),
         (vehicle, vehicle_name): (u16, &str),
         control_hz: f64,
         (faults, seed): (&[CameraFault], u64),
@@ -167,7 +167,7 @@ impl CameraRig {
                 reason: "a camera rig needs at least one camera".into(),
             });
         };
-        let world = RigWorld::new((first, rest), scene, vehicle, vehicle_name)?;
+        let world = RigWorld::new((first, rest), scene, (vehicle, vehicle_name), peers)?;
         Ok(Self {
             dir: dir.to_path_buf(),
             vehicle,
@@ -272,7 +272,7 @@ impl CameraSource for CameraRig {
         self.start()?;
         let p = view.state.position_m;
         let q = frames::quat_from_wxyz(view.state.quaternion);
-        let scene = self.world.at(view.obstacles, p, &q);
+        let scene = self.world.at((view.obstacles, view.peers), p, &q);
         for (g, renderer) in self.renderers.iter_mut().enumerate() {
             self.due.clear();
             self.calls.clear();

@@ -5,12 +5,15 @@
 use nalgebra::UnitQuaternion;
 
 use crate::error::Error;
+use quadsim_controllers::frames;
+
 use crate::plant::ObstaclePose;
 use crate::render::{MeshId, MeshSource, Object, SensorGround, SensorObject, SensorRenderer, SensorScene};
 use crate::replay::frame::SKY_RGB;
 use crate::replay::meshes::{AddMesh, Meshes};
 use crate::replay::vehicle::Body;
-use crate::scene::SceneDescription;
+use crate::runner::PeerPose;
+use crate::scene::{Peer, SceneDescription};
 
 /// The label of the sky (where nothing is hit).
 pub const SKY_LABEL: u16 = 0;
@@ -40,7 +43,7 @@ impl AddMesh for Everywhere<'_> {
     }
 }
 
-/// The scene of one vehicle's cameras, moved to each frame's logged row.
+/// The scene of one vehicle's cameras, moved to each control instant.
 pub(super) struct RigWorld {
     /// The scene of the latest frame: the obstacles (in scene order), then the vehicle.
     scene: SensorScene,
@@ -52,6 +55,8 @@ pub(super) struct RigWorld {
     /// The vehicle's label and owner id.
     vehicle_label: u16,
     vehicle: u16,
+    /// The other vehicles of a fleet: index, body, label.
+    peers: Vec<(u16, Body, u16)>,
     /// Scratch for the body's parts.
     parts: Vec<Object>,
     /// Label to name: sky, ground, each obstacle, the vehicle.
@@ -59,13 +64,14 @@ pub(super) struct RigWorld {
 }
 
 impl RigWorld {
-    /// The world of `scene` for the cameras of vehicle `vehicle` (named `vehicle_name`), its
+    /// The world of `scene` for the cameras of vehicle `vehicle` (named `vehicle_name`), with
+    /// the other vehicles of a fleet (`peers`: index, scene, name; empty for one vehicle), its
     /// meshes uploaded to every renderer of the rig (one, then the rest).
     pub fn new(
         (first, rest): (&mut SensorRenderer, &mut [SensorRenderer]),
         scene: &SceneDescription,
-        vehicle: u16,
-        vehicle_name: &str,
+        (vehicle, vehicle_name): (u16, &str),
+        peers: &[Peer<'_>],
     ) -> Result<Self, Error> {
         let mut up = Everywhere { first, rest };
         let meshes = Meshes::new(&mut up);
@@ -77,8 +83,16 @@ impl RigWorld {
             labels.push((label, o.display_name(i)));
             label = label.saturating_add(1);
         }
+        let first_vehicle_label = label;
         let vehicle_label = label.saturating_add(vehicle);
         labels.push((vehicle_label, vehicle_name.to_string()));
+        let mut peer_bodies = Vec::with_capacity(peers.len());
+        for p in peers {
+            let l = first_vehicle_label.saturating_add(p.vehicle);
+            peer_bodies.push((p.vehicle, Body::new(&mut up, &meshes, p.scene)?, l));
+            labels.push((l, p.name.to_string()));
+        }
+        labels.sort_by_key(|(l, _)| *l);
         Ok(Self {
             scene: SensorScene {
                 objects: Vec::new(),
@@ -93,14 +107,21 @@ impl RigWorld {
             body,
             vehicle_label,
             vehicle,
+            peers: peer_bodies,
             parts: Vec::new(),
             labels,
         })
     }
 
     /// The scene with the dynamic obstacles at `poses` (in scene order, fixed ones skipped:
-    /// [`crate::plant::Plant::obstacle_poses`]) and the vehicle at `p_m` with attitude `q_body`.
-    pub fn at(&mut self, poses: &[ObstaclePose], p_m: [f64; 3], q_body: &UnitQuaternion<f64>) -> &SensorScene {
+    /// [`crate::plant::Plant::obstacle_poses`]), the vehicle at `p_m` with attitude `q_body`,
+    /// and the other vehicles still in the world at theirs (`peers`).
+    pub fn at(
+        &mut self,
+        (poses, peers): (&[ObstaclePose], &[PeerPose]),
+        p_m: [f64; 3],
+        q_body: &UnitQuaternion<f64>,
+    ) -> &SensorScene {
         let objects = &mut self.scene.objects;
         objects.clear();
         let mut poses = poses.iter();
@@ -123,6 +144,27 @@ impl RigWorld {
                 label: self.vehicle_label,
                 owner: Some(self.vehicle),
             });
+        }
+        for pose in peers {
+            let Some((j, body, label)) = self.peers.iter().find(|(j, ..)| *j == pose.vehicle) else {
+                continue;
+            };
+            if !pose.position_m.iter().chain(&pose.quaternion).all(|v| v.is_finite()) {
+                continue;
+            }
+            self.parts.clear();
+            body.push(
+                pose.position_m,
+                &frames::quat_from_wxyz(pose.quaternion),
+                &mut self.parts,
+            );
+            for part in &self.parts {
+                objects.push(SensorObject {
+                    object: *part,
+                    label: *label,
+                    owner: Some(*j),
+                });
+            }
         }
         &self.scene
     }

@@ -23,6 +23,19 @@ pub struct CameraView<'a> {
     /// The dynamic obstacles' poses, in the scenario's order of `world.obstacles` (fixed ones
     /// skipped; empty without a rigid-body world).
     pub obstacles: &'a [ObstaclePose],
+    /// The other vehicles of a fleet still in the world (empty for one vehicle).
+    pub peers: &'a [PeerPose],
+}
+
+/// Another vehicle of the world at a control instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeerPose {
+    /// Its index in the fleet (`[[vehicles]]` order).
+    pub vehicle: u16,
+    /// Position, m.
+    pub position_m: [f64; 3],
+    /// Attitude quaternion (w, x, y, z), body to world.
+    pub quaternion: [f64; 4],
 }
 
 /// The onboard cameras of one vehicle (see [`self`]).

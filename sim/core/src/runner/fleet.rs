@@ -293,7 +293,30 @@ impl<'s> Fleet<'s> {
 
     /// What vehicle `i`'s controller sees now (`None` once its run has ended).
     pub fn observe(&mut self, i: usize) -> Option<ControlInput<'_>> {
+        if self.sims[i].has_cameras() {
+            self.show_peers(i);
+        }
         self.sims[i].observe()
+    }
+
+    /// Tells vehicle `i`'s cameras where the other vehicles still in the world are (every
+    /// vehicle is at the same instant between two `advance`s; one that diverged or failed has
+    /// left the world).
+    fn show_peers(&mut self, i: usize) {
+        let mut peers = std::mem::take(self.sims[i].peers_mut());
+        peers.clear();
+        for (j, sim) in self.sims.iter().enumerate() {
+            let gone = matches!(sim.ended_reason(), Some((Status::Diverged | Status::Error, _)));
+            if j != i && !gone {
+                let s = sim.state();
+                peers.push(super::PeerPose {
+                    vehicle: u16::try_from(j).unwrap_or(u16::MAX),
+                    position_m: s.position_m,
+                    quaternion: s.quaternion,
+                });
+            }
+        }
+        *self.sims[i].peers_mut() = peers;
     }
 
     /// Ends vehicle `i`'s run now (see [`Simulation::end`]).

@@ -29,7 +29,7 @@ mod row;
 mod simulation;
 mod sink;
 
-pub use cameras::{CameraSource, CameraView};
+pub use cameras::{CameraSource, CameraView, PeerPose};
 pub use fleet::{BuiltFleet, Fleet, FleetCameras, build_fleet, run_fleet, run_fleet_with};
 pub use judge::{MAX_BODY_RATE_RAD_S, MAX_DISTANCE_M, MAX_EULER_PITCH_RAD, MAX_SPEED_M_S, crash_reason, divergence};
 pub use measure::Measurer;

@@ -23,7 +23,7 @@
 
 use quadsim_controllers::{AirframeInfo, CameraFrame, Command, ControlInput, Measurement, Reference};
 
-use super::cameras::{CameraSource, CameraView};
+use super::cameras::{CameraSource, CameraView, PeerPose};
 use super::judge;
 use super::row::{ControlSample, Extras, RowInput, RowLayout};
 use super::sink::RowSink;
@@ -120,6 +120,8 @@ pub struct Simulation<'s> {
     cameras: Option<Box<dyn CameraSource + 's>>,
     frames: Vec<CameraFrame>,
     camera_error: Option<SimError>,
+    /// The other vehicles of a fleet, for the cameras (set by the fleet before `observe`).
+    peers: Vec<PeerPose>,
 }
 
 /// What a physics tick began with, for its row.
@@ -250,6 +252,7 @@ impl<'s> Simulation<'s> {
             cameras: None,
             frames: Vec::new(),
             camera_error: None,
+            peers: Vec::new(),
             plant,
             info,
             physics_hz,
@@ -272,6 +275,16 @@ impl<'s> Simulation<'s> {
     pub fn attach_cameras(&mut self, cameras: Box<dyn CameraSource + 's>) {
         self.frames = cameras.blank_frames();
         self.cameras = Some(cameras);
+    }
+
+    /// Whether onboard cameras are attached.
+    pub(crate) fn has_cameras(&self) -> bool {
+        self.cameras.is_some()
+    }
+
+    /// The other vehicles the cameras see at the next `observe` (a fleet sets them).
+    pub(crate) fn peers_mut(&mut self) -> &mut Vec<PeerPose> {
+        &mut self.peers
     }
 
     /// The latest frame of each onboard camera (empty without cameras).
@@ -404,6 +417,7 @@ impl<'s> Simulation<'s> {
             time_s: t_s,
             state: &self.state,
             obstacles: &self.obstacle_poses,
+            peers: &self.peers,
         };
         if let Err(e) = cameras.capture(&view, &mut self.frames) {
             self.end(Status::Error, format!("the onboard cameras failed at t = {t_s} s: {e}"));
