@@ -114,6 +114,12 @@ def test_a_scenario_without_vehicles_is_a_value_error():
         QuadsimParallelEnv("hover")
 
 
+def test_a_fleet_with_cameras_is_refused_naming_the_vehicle():
+    # Not rendered in this environment yet: refused rather than silently left out.
+    with pytest.raises(ValueError, match=r"vehicle `lead` has onboard cameras \(sensors.camera\)"):
+        QuadsimParallelEnv("fleet_cameras")
+
+
 def test_bad_actions_are_value_errors_naming_the_agent():
     env = QuadsimParallelEnv("formation_figure_eight")
     obs, _ = env.reset(seed=0)

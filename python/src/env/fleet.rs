@@ -89,6 +89,18 @@ fn build(sc: &Scenario, airframes: &mut AirframeCache) -> Result<(Vec<Scenario>,
             sc.source.display()
         ));
     }
+    if let Some(v) = views
+        .iter()
+        .zip(&sc.vehicles)
+        .find_map(|(view, v)| (!view.sensors.camera.is_empty()).then_some(v))
+    {
+        return Err(format!(
+            "{}: vehicle `{}` has onboard cameras (sensors.camera): the multi-agent environment does not render them \
+             yet (quadsim.Simulation and the Gymnasium environments do, for one vehicle; `quadsim run` records a fleet's)",
+            sc.source.display(),
+            v.name
+        ));
+    }
     let built = build_fleet(sc, &views, airframes).map_err(|e| e.to_string())?;
     Ok((views, built))
 }
