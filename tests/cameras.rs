@@ -669,3 +669,79 @@ fn a_fleet_vehicle_camera_sees_the_other_vehicle_ahead_with_its_label() {
         assert!((centre - 1.84).abs() < 0.01, "depth ahead {centre} m");
     }
 }
+
+/// An external controller that asks for the camera frames (`ready.cameras`): it answers the
+/// hover wrench and reports, from each frame line, the mean of the 4 centre depth pixels
+/// (`wall_depth[m]`, the last frame's) and the frame lines seen (`frames_seen[1]`); the log's
+/// columns drop the units (`wall_depth`, `frames_seen`).
+const WALL_DEPTH_PY: &str = r#"import base64, json, struct, sys
+hello = json.loads(sys.stdin.readline())
+a = hello["airframe"]
+u1 = a["mass_kg"] * a["gravity_m_s2"]
+print(json.dumps({"type": "ready", "protocol": "quadsim-controller", "version": 1,
+                  "command": "wrench", "telemetry": ["wall_depth[m]", "frames_seen[1]"],
+                  "name": "wall_depth", "cameras": True}), flush=True)
+depth, seen = 0.0, 0
+for line in sys.stdin:
+    if line.startswith("{"):
+        f = json.loads(line)
+        if f["type"] == "frame":
+            w, h = f["width"], f["height"]
+            d = struct.unpack("<%df" % (w * h), base64.b64decode(f["depth_m"]))
+            depth = sum(d[(h // 2 - j) * w + w // 2 - i] for j in (0, 1) for i in (0, 1)) / 4
+            seen += 1
+        continue
+    print(json.dumps([u1, 0.0, 0.0, 0.0, depth, seen]), flush=True)
+"#;
+
+/// The wall scenario flown by an external Python controller that asks for the frames: it sees
+/// the wall at its distance in the depth image from the first frame on, and gets each frame of
+/// `camera_front.json` once, at the control step the frame was taken.
+#[test]
+fn an_external_controller_gets_the_frames_and_sees_the_wall_in_their_depth() {
+    if !adapter_available() {
+        return;
+    }
+    let dir = temp_dir("camera-external");
+    wall_scenario(&dir, 1.0, 10.0);
+    let script = dir.join("wall_depth.py");
+    std::fs::write(&script, WALL_DEPTH_PY).unwrap();
+    let text = std::fs::read_to_string(dir.join("camera_wall.toml")).unwrap().replace(
+        "[controller]\nkind = \"pid\"\n",
+        &format!(
+            "[controller]\nkind = \"external\"\n[controller.external]\ncommand = [\"python3\", {:?}]\n",
+            script.display().to_string()
+        ),
+    );
+    assert!(text.contains("kind = \"external\""));
+    let path = dir.join("external.toml");
+    std::fs::write(&path, text).unwrap();
+    let sc = quadsim::scenario::load(path.to_str().unwrap(), &[])
+        .expect("scenario loads")
+        .0;
+    let out = dir.join("run");
+    run(&sc, &out);
+    let frames = front_frames(&out);
+    // Frames at 0, 0.1, ..., 0.9 s.
+    assert_eq!(frames.len(), 10);
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let t = crate::common::csv_column(&log, "t");
+    let depth = crate::common::csv_column(&log, "wall_depth");
+    let seen = crate::common::csv_column(&log, "frames_seen");
+    // Every frame once: the child's count at the end is the JSON's.
+    assert_eq!(*seen.last().unwrap(), frames.len() as f64);
+    for (k, f) in frames.iter().enumerate() {
+        // The row of the frame's time answers the step that brought it.
+        let t_k = f["t_s"].as_f64().unwrap();
+        let row = t.iter().position(|&t| (t - t_k).abs() < 1e-9).unwrap();
+        assert_eq!(seen[row], (k + 1) as f64, "frame {k} at {t_k} s");
+        if row > 0 {
+            assert_eq!(seen[row - 1], k as f64, "frame {k} at {t_k} s");
+        }
+    }
+    // The wall's near face is 2.8 m from the eye, from the first frame on (at t = 0).
+    assert_eq!(seen[0], 1.0);
+    for (i, d) in depth.iter().enumerate() {
+        assert!((d - 2.8).abs() < 0.03, "t = {} s: centre depth {d} m", t[i]);
+    }
+}

@@ -5,7 +5,9 @@
 //! The child is started by [`ExternalController::new`], which sends the handshake (airframe
 //! constants including the rotors, the control rate, the step fields, the user's `params`) and
 //! waits for the child's `ready` (its command kind and telemetry names). Each
-//! [`Controller::update`] sends one step line and waits for one answer. Malformed data, the wrong
+//! [`Controller::update`] sends one step line and waits for one answer; a child that asked for
+//! the cameras in `ready` (`"cameras": true`) gets, before the step line, one `frame` line for
+//! each camera whose frame is new since the last one it was sent. Malformed data, the wrong
 //! number of values, a NaN, no answer within `timeout_s` or the child exiting is a
 //! [`ControllerError::Failed`] whose message ends with the tail of the child's stderr; after it
 //! every later update fails the same way. Dropping the controller closes the child's stdin, gives
@@ -99,6 +101,14 @@ pub struct ExternalController {
     echo_step: bool,
     /// The protocol version the child chose in `ready` (the step line it reads).
     version: u64,
+    /// The child asked for the camera frames (`ready.cameras`).
+    cameras: bool,
+    /// Per camera (by position in [`ControlInput::cameras`]), the index of the last frame sent
+    /// to the child (0: none).
+    sent_index: Vec<u64>,
+    /// The new frames' lines and then the step line, when a step brings new frames (reused: it
+    /// keeps the capacity of the largest such step).
+    frames_out: Vec<u8>,
     /// The child's `ready.name` made fit for labels and file names, or [`NAME`].
     display_name: String,
     /// Where `roll_d[rad]`, `pitch_d[rad]` and `yaw_d[rad]` are in the telemetry: the attitude
@@ -144,6 +154,9 @@ impl ExternalController {
             values: Vec::with_capacity(64),
             echo_step: false,
             version: 1,
+            cameras: false,
+            sent_index: Vec::new(),
+            frames_out: Vec::new(),
             display_name: NAME.to_string(),
             attitude_at: None,
             attitude_ref: [0.0; 3],
@@ -196,6 +209,7 @@ impl ExternalController {
         };
         c.echo_step = ready.echo_step;
         c.version = ready.version;
+        c.cameras = ready.cameras;
         c.display_name = display_name(&ready.name);
         if let Err(e) = c.child.set_timeout(Duration::from_secs_f64(cfg.timeout_s)) {
             return Err(c.die(format!("cannot set the timeout: {e}")));
@@ -236,6 +250,28 @@ impl ExternalController {
             }
             process::ReadError::Io(e) => self.die(format!("reading the answer to {what}: {e}")),
         }
+    }
+
+    /// Writes into `frames_out` the `frame` line of each camera of `input` whose frame is taken
+    /// and not the one last sent to the child, then the step line (`out`); returns the number of
+    /// frames (0: `frames_out` is not used).
+    fn write_new_frames(&mut self, input: &ControlInput<'_>) -> usize {
+        self.sent_index.resize(input.cameras.len(), 0);
+        self.frames_out.clear();
+        let mut n = 0;
+        for (frame, sent) in input.cameras.iter().zip(&mut self.sent_index) {
+            if frame.index != *sent {
+                *sent = frame.index;
+                if frame.is_taken() {
+                    protocol::write_frame(&mut self.frames_out, frame);
+                    n += 1;
+                }
+            }
+        }
+        if n > 0 {
+            self.frames_out.extend_from_slice(&self.out);
+        }
+        n
     }
 
     /// The name of value `i` of an answer (0-based), for messages.
@@ -339,16 +375,31 @@ impl Controller for ExternalController {
             Err(e) => return Err(self.read_failure(e, &format!("step {}", input.step))),
         }
         protocol::write_step(&mut self.out, input, self.version);
-        if let Err(e) = self.child.send(&self.out) {
+        let new_frames = if self.cameras { self.write_new_frames(input) } else { 0 };
+        // One write: the new frames' lines, then the step line.
+        let sent = if new_frames > 0 {
+            self.child.send(&self.frames_out)
+        } else {
+            self.child.send(&self.out)
+        };
+        if let Err(e) = sent {
+            let with = match new_frames {
+                0 => String::new(),
+                n => format!(
+                    " (after {n} camera frame{}, {} bytes in all)",
+                    if n == 1 { "" } else { "s" },
+                    self.frames_out.len()
+                ),
+            };
             if e.kind() == std::io::ErrorKind::TimedOut {
                 return Err(self.die(format!(
-                    "cannot send step {}: the child has not read its input for timeout_s = {} s",
+                    "cannot send step {}{with}: the child has not read its input for timeout_s = {} s",
                     input.step, self.timeout_s
                 )));
             }
             let status = self.child.finish();
             let how = status.map_or(String::new(), |s| format!(" (the child exited, {s})"));
-            return Err(self.fail_with(format!("cannot send step {}: {e}{how}", input.step)));
+            return Err(self.fail_with(format!("cannot send step {}{with}: {e}{how}", input.step)));
         }
         let mut line = std::mem::take(&mut self.line);
         let read = self.child.read_line(&mut line);
@@ -404,6 +455,8 @@ impl Controller for ExternalController {
             let _ = self.die(format!("cannot send the reset: {e}"));
         }
         self.telemetry.iter_mut().for_each(|v| *v = 0.0);
+        // The child starts over: the next step brings every camera's latest frame again.
+        self.sent_index.iter_mut().for_each(|i| *i = 0);
     }
 
     fn telemetry_names(&self) -> Vec<String> {

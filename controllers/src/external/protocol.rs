@@ -2,13 +2,16 @@
 //! `docs/controller-protocol.md`): JSON lines, the handshake as objects, the per-step traffic as
 //! flat arrays of numbers. Version 2 appends the attitude quaternion and the setpoint's
 //! derivatives to version 1's step line ([`STEP_FIELDS`]); the child chooses its version in
-//! `ready`.
+//! `ready`. A child that asks for them in `ready` (`"cameras": true`) also gets a `frame` object
+//! line for each new camera frame before the step line ([`write_frame`]).
 
 use std::io::Write;
 
+use data_encoding::BASE64;
 use serde::Deserialize;
 use serde_json::{Map, Value, json};
 
+use crate::camera::CameraFrame;
 use crate::frames;
 use crate::types::{AirframeInfo, ControlInput};
 
@@ -98,6 +101,9 @@ pub struct Ready {
     /// Each answer starts with the index of the step it answers (`echo_step: true`), so that
     /// an answer to another step is an error naming both.
     pub echo_step: bool,
+    /// The child asks for the onboard cameras' frames (`cameras: true`): a `frame` line for
+    /// each new frame before the step line ([`write_frame`]).
+    pub cameras: bool,
 }
 
 #[derive(Deserialize)]
@@ -114,6 +120,8 @@ struct ReadyWire {
     name: String,
     #[serde(default)]
     echo_step: bool,
+    #[serde(default)]
+    cameras: bool,
 }
 
 /// The handshake line (with its newline) for `af` at `control_dt_s`, with the user's `params`.
@@ -201,6 +209,7 @@ pub fn parse_ready(line: &[u8]) -> Result<Ready, String> {
         version: wire.version,
         name: wire.name,
         echo_step: wire.echo_step,
+        cameras: wire.cameras,
     })
 }
 
@@ -263,6 +272,74 @@ pub fn write_step(out: &mut Vec<u8>, input: &ControlInput<'_>, version: u64) {
         ]);
     }
     out.extend_from_slice(b"]\n");
+}
+
+/// Appends the `frame` line (with its newline) of `frame` to `out`: a JSON object with the
+/// camera's name, the frame's index and time, its size, intrinsics and mount, and its images in
+/// standard base64 with padding (RFC 4648): `rgb` the bytes, `depth_m` little-endian f32 (+inf
+/// where nothing is hit), `segmentation` little-endian u16; a key is left out when its image is
+/// empty (the camera's `outputs` leave it out). Writes straight into `out` (no other buffer
+/// grows with the image).
+pub fn write_frame(out: &mut Vec<u8>, frame: &CameraFrame) {
+    let mut buf = ryu::Buffer::new();
+    out.extend_from_slice(b"{\"type\":\"frame\",\"camera\":");
+    serde_json::to_writer(&mut *out, &frame.name).expect("a string serialises");
+    write!(out, ",\"index\":{},\"time_s\":", frame.index).expect("writing to a Vec");
+    push_f64(out, &mut buf, frame.time_s);
+    write!(out, ",\"width\":{},\"height\":{}", frame.width, frame.height).expect("writing to a Vec");
+    let (xyz, wxyz) = &frame.mount;
+    for (key, values) in [
+        ("intrinsics_px", &frame.intrinsics_px[..]),
+        ("mount_xyz_m", &xyz[..]),
+        ("mount_wxyz", &wxyz[..]),
+    ] {
+        write!(out, ",\"{key}\":[").expect("writing to a Vec");
+        for (i, &v) in values.iter().enumerate() {
+            if i > 0 {
+                out.push(b',');
+            }
+            push_f64(out, &mut buf, v);
+        }
+        out.push(b']');
+    }
+    if !frame.rgb.is_empty() {
+        out.extend_from_slice(b",\"rgb\":\"");
+        let start = out.len();
+        out.resize(start + BASE64.encode_len(frame.rgb.len()), 0);
+        BASE64.encode_mut(&frame.rgb, &mut out[start..]);
+        out.push(b'"');
+    }
+    if !frame.depth_m.is_empty() {
+        out.extend_from_slice(b",\"depth_m\":\"");
+        push_base64_le(out, &frame.depth_m, |v| v.to_le_bytes());
+        out.push(b'"');
+    }
+    if !frame.segmentation.is_empty() {
+        out.extend_from_slice(b",\"segmentation\":\"");
+        push_base64_le(out, &frame.segmentation, |v| v.to_le_bytes());
+        out.push(b'"');
+    }
+    out.extend_from_slice(b"}\n");
+}
+
+/// Appends the base64 of `values` as little-endian bytes (`le`, N bytes each) to `out`, through
+/// a small stack buffer: 3072 bytes a chunk, a multiple of 3 (so only the last chunk can end in
+/// padding) and of N = 2 and 4.
+fn push_base64_le<T: Copy, const N: usize>(out: &mut Vec<u8>, values: &[T], le: impl Fn(T) -> [u8; N]) {
+    const CHUNK: usize = 3072;
+    let mut bytes = [0u8; CHUNK];
+    let mut at = out.len();
+    out.resize(at + BASE64.encode_len(values.len() * N), 0);
+    for chunk in values.chunks(CHUNK / N) {
+        let n = chunk.len() * N;
+        for (dst, &v) in bytes.chunks_exact_mut(N).zip(chunk) {
+            dst.copy_from_slice(&le(v));
+        }
+        let len = BASE64.encode_len(n);
+        BASE64.encode_mut(&bytes[..n], &mut out[at..at + len]);
+        at += len;
+    }
+    debug_assert_eq!(at, out.len());
 }
 
 /// What a step answer holds.

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use super::*;
+use crate::camera::CameraFrame;
 use crate::testing::{CONTROL_DT, RigidBody, Sample, fly, fly_with, hover_at, max_after, x_airframes};
 use crate::types::{Measurement, Reference};
 
@@ -494,4 +495,247 @@ fn readme_python_client_holds_altitude() {
     let drift = max_after(&run, 0.0, |s| s.body.p.x.hypot(s.body.p.y));
     assert!(err < 1e-3, "{err}");
     assert!(drift < 1e-9, "{drift}");
+}
+
+/// A synthetic frame of camera `name`, `index` (0: not taken, empty images), `w` x `h`, with the
+/// outputs `rgb`, `depth`, `seg`; the pixels depend on the index, the depth has a +inf.
+fn camera_frame(name: &str, index: u64, (w, h): (u32, u32), (rgb, depth, seg): (bool, bool, bool)) -> CameraFrame {
+    let n = (w * h) as usize;
+    let taken = index > 0;
+    CameraFrame {
+        name: name.into(),
+        index,
+        time_s: if taken { 0.1 * (index - 1) as f64 } else { 0.0 },
+        width: w,
+        height: h,
+        intrinsics_px: [55.4, 55.4, 0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)],
+        mount: ([0.1, 0.0, -0.02], [0.9659258262890683, 0.0, 0.25881904510252074, 0.0]),
+        rgb: if taken && rgb {
+            (0..3 * n).map(|i| (i as u64 * 7 + index) as u8).collect()
+        } else {
+            Vec::new()
+        },
+        depth_m: if taken && depth {
+            (0..n)
+                .map(|i| {
+                    if i == 1 {
+                        f32::INFINITY
+                    } else {
+                        0.25 + i as f32 * 0.1 + index as f32
+                    }
+                })
+                .collect()
+        } else {
+            Vec::new()
+        },
+        segmentation: if taken && seg {
+            (0..n).map(|i| (i as u16).wrapping_mul(4099) ^ index as u16).collect()
+        } else {
+            Vec::new()
+        },
+    }
+}
+
+/// A client that writes every line it gets to the file `params.record` (flushed before it
+/// answers), asks for the cameras when `cameras` is true, and answers a hover wrench with the
+/// telemetry `frames[1]`: the frame lines seen so far.
+fn recorder(record: &Path, cameras: bool) -> ExternalConfig {
+    let script = format!(
+        "import json, sys\n\
+         h = json.loads(sys.stdin.buffer.readline())\n\
+         out = open(h['params']['record'], 'wb')\n\
+         print(json.dumps({{'type': 'ready', 'protocol': 'quadsim-controller', 'version': 1, \
+         'command': 'wrench', 'telemetry': ['frames[1]']{}}}), flush=True)\n\
+         n = 0\n\
+         for line in sys.stdin.buffer:\n\
+         \x20   out.write(line); out.flush()\n\
+         \x20   if line.startswith(b'{{'):\n\
+         \x20       n += json.loads(line)['type'] == 'frame'\n\
+         \x20       continue\n\
+         \x20   print(json.dumps([h['airframe']['mass_kg'] * 9.81, 0.0, 0.0, 0.0, n]), flush=True)\n",
+        if cameras { ", 'cameras': True" } else { "" }
+    );
+    let mut params = Map::new();
+    params.insert("record".into(), Value::String(record.display().to_string()));
+    ExternalConfig {
+        command: vec!["python3".into(), "-c".into(), script],
+        params,
+        ..Default::default()
+    }
+}
+
+fn temp_file(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("quadsim-external-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir.join(name)
+}
+
+/// The cameras of steps 0 to 5: "front" (colour, depth and segmentation, 5 x 3) takes its first
+/// frame at step 1 and its second at step 3; "down" (depth only, 4 x 2) its first at step 3.
+fn camera_steps() -> Vec<Vec<CameraFrame>> {
+    let front = |i| camera_frame("front", i, (5, 3), (true, true, true));
+    let down = |i| camera_frame("down", i, (4, 2), (false, true, false));
+    [(0, 0), (1, 0), (1, 0), (2, 1), (2, 1), (2, 1)]
+        .into_iter()
+        .map(|(f, d)| vec![front(f), down(d)])
+        .collect()
+}
+
+/// Flies `cfg` through [`camera_steps`] (a reset after step 4, if `reset`); returns the lines the
+/// child got after the handshake, the step lines the simulator wrote, and the child's frame
+/// count after each step.
+fn fly_cameras(cfg: &ExternalConfig, record: &Path, reset: bool) -> (Vec<Vec<u8>>, Vec<Vec<u8>>, Vec<f64>) {
+    let af = crate::testing::x_quad();
+    let mut c = ExternalController::new(cfg, &af, CONTROL_DT).expect("starts");
+    let m = Measurement {
+        position_m: [0.0, 0.0, 1.0],
+        ..Default::default()
+    };
+    let r = hover_at([0.0, 0.0, 1.0]);
+    let (mut steps, mut counts) = (Vec::new(), Vec::new());
+    for (k, cams) in camera_steps().iter().enumerate() {
+        if reset && k == 5 {
+            c.reset();
+        }
+        let mut inp = input(k as u64, &m, &r, &af);
+        inp.cameras = cams;
+        c.update(&inp).expect("answers");
+        let mut line = Vec::new();
+        protocol::write_step(&mut line, &inp, 1);
+        steps.push(line);
+        let mut t = [0.0];
+        c.write_telemetry(&mut t);
+        counts.push(t[0]);
+    }
+    drop(c);
+    let got = std::fs::read(record).expect("the child's record");
+    let lines = got.split_inclusive(|&b| b == b'\n').map(<[u8]>::to_vec).collect();
+    (lines, steps, counts)
+}
+
+/// Checks a `frame` line against `f`: every field, and the images decoded from base64 equal to
+/// the frame's buffers bit for bit (+inf included); keys of empty images left out.
+fn check_frame_line(line: &[u8], f: &CameraFrame) {
+    let v: Value = serde_json::from_slice(line).expect("a frame line is JSON");
+    assert_eq!(*line.last().expect("line"), b'\n');
+    assert_eq!(v["type"], "frame");
+    assert_eq!(v["camera"], f.name.as_str());
+    assert_eq!(v["index"], f.index);
+    assert_eq!(v["time_s"], f.time_s);
+    assert_eq!(
+        (v["width"].as_u64(), v["height"].as_u64()),
+        (Some(f.width as u64), Some(f.height as u64))
+    );
+    assert_eq!(v["intrinsics_px"], serde_json::json!(f.intrinsics_px));
+    assert_eq!(v["mount_xyz_m"], serde_json::json!(f.mount.0));
+    assert_eq!(v["mount_wxyz"], serde_json::json!(f.mount.1));
+    let decoded = |key: &str| -> Option<Vec<u8>> {
+        v.get(key).map(|s| {
+            data_encoding::BASE64
+                .decode(s.as_str().expect("base64 is a string").as_bytes())
+                .expect("standard base64")
+        })
+    };
+    assert_eq!(decoded("rgb"), (!f.rgb.is_empty()).then(|| f.rgb.clone()));
+    let depth = decoded("depth_m").map(|b| {
+        b.chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")).to_bits())
+            .collect::<Vec<_>>()
+    });
+    let expected: Vec<u32> = f.depth_m.iter().map(|d| d.to_bits()).collect();
+    assert_eq!(depth, (!expected.is_empty()).then_some(expected));
+    let seg = decoded("segmentation").map(|b| {
+        b.chunks_exact(2)
+            .map(|c| u16::from_le_bytes(c.try_into().expect("2 bytes")))
+            .collect::<Vec<_>>()
+    });
+    assert_eq!(seg, (!f.segmentation.is_empty()).then(|| f.segmentation.clone()));
+    let keys = v.as_object().expect("object").len();
+    let images = [!f.rgb.is_empty(), !f.depth_m.is_empty(), !f.segmentation.is_empty()];
+    assert_eq!(keys, 9 + images.iter().filter(|&&b| b).count(), "{v}");
+}
+
+/// A child that asks for the cameras gets a `frame` line for each new frame (index changed,
+/// taken), before that step's line and in the cameras' order, with the images' exact bytes; the
+/// step lines are unchanged, and after a reset the latest frames come again.
+#[test]
+fn a_child_that_asks_for_the_cameras_gets_each_new_frame_once() {
+    let record = temp_file("cameras-on.jsonl");
+    let (lines, steps, counts) = fly_cameras(&recorder(&record, true), &record, true);
+    let cams = camera_steps();
+    let expected: Vec<(usize, Option<&CameraFrame>)> = vec![
+        (0, None),
+        (1, Some(&cams[1][0])),
+        (1, None),
+        (2, None),
+        (3, Some(&cams[3][0])),
+        (3, Some(&cams[3][1])),
+        (3, None),
+        (4, None),
+        // The reset, then both cameras' latest frames again.
+        (5, Some(&cams[5][0])),
+        (5, Some(&cams[5][1])),
+        (5, None),
+    ];
+    let mut lines = lines.iter();
+    for (k, frame) in expected {
+        if k == 5 && frame.is_some_and(|f| f.name == "front") {
+            assert_eq!(lines.next().expect("the reset"), protocol::RESET);
+        }
+        let line = lines.next().expect("a line");
+        match frame {
+            Some(f) => check_frame_line(line, f),
+            None => assert_eq!(line, &steps[k], "step {k}"),
+        }
+    }
+    assert!(lines.next().is_none());
+    assert_eq!(counts, [0.0, 1.0, 1.0, 3.0, 3.0, 5.0]);
+}
+
+/// A child that does not ask for them gets exactly the step lines, as before the cameras.
+#[test]
+fn a_child_that_does_not_ask_for_the_cameras_gets_the_step_lines_only() {
+    let record = temp_file("cameras-off.jsonl");
+    let (lines, steps, counts) = fly_cameras(&recorder(&record, false), &record, false);
+    assert_eq!(lines, steps);
+    assert_eq!(counts, [0.0; 6]);
+}
+
+/// A 1024 x 1024 frame with colour, depth and segmentation (12.6 MB of base64, far more
+/// than the socket holds) reaches the child whole within the default timeout: the child reads
+/// while the simulator writes, and answers only the step line.
+#[test]
+fn a_large_frame_reaches_the_child() {
+    let script = "import json, sys, base64\n\
+         h = json.loads(sys.stdin.buffer.readline())\n\
+         print(json.dumps({'type': 'ready', 'protocol': 'quadsim-controller', 'version': 1, \
+         'command': 'wrench', 'telemetry': ['bytes[1]', 'depth[m]'], 'cameras': True}), flush=True)\n\
+         got, d = 0, 0.0\n\
+         for line in sys.stdin.buffer:\n\
+         \x20   if line.startswith(b'{'):\n\
+         \x20       f = json.loads(line)\n\
+         \x20       raw = [base64.b64decode(f[k]) for k in ('rgb', 'depth_m', 'segmentation')]\n\
+         \x20       got = sum(len(r) for r in raw)\n\
+         \x20       import struct; d = struct.unpack_from('<f', raw[1], 4 * 5)[0]\n\
+         \x20       continue\n\
+         \x20   print(json.dumps([h['airframe']['mass_kg'] * 9.81, 0.0, 0.0, 0.0, got, d]), flush=True)\n";
+    let cfg = ExternalConfig {
+        command: vec!["python3".into(), "-c".into(), script.into()],
+        ..Default::default()
+    };
+    let af = crate::testing::x_quad();
+    let mut c = ExternalController::new(&cfg, &af, CONTROL_DT).expect("starts");
+    let (m, r) = (Measurement::default(), hover_at([0.0; 3]));
+    let big = [camera_frame("big", 1, (1024, 1024), (true, true, true))];
+    let mut line = Vec::new();
+    protocol::write_frame(&mut line, &big[0]);
+    assert!(line.len() > 12_000_000, "{} bytes", line.len());
+    let mut inp = input(0, &m, &r, &af);
+    inp.cameras = &big;
+    let start = Instant::now();
+    c.update(&inp).expect("answers");
+    eprintln!("a {} byte frame line and its step in {:?}", line.len(), start.elapsed());
+    let mut t = [0.0; 2];
+    c.write_telemetry(&mut t);
+    assert_eq!(t, [(1024 * 1024 * 9) as f64, big[0].depth_m[5] as f64]);
 }
