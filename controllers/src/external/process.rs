@@ -123,23 +123,48 @@ impl ChildProcess {
 
     /// Writes `bytes` whole to the child's stdin within the timeout (a child that stops reading
     /// fills the socket's buffer; the write then fails with [`ErrorKind::TimedOut`]).
+    ///
+    /// The deadline is for the whole of `bytes` (a large camera frame's line included): a write
+    /// that waited part of it waits only for the rest.
     pub fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        if bytes.is_empty() {
+            return Ok(());
+        }
         let start = Instant::now();
         let mut rest = bytes;
-        while !rest.is_empty() {
-            match self.writer.write(rest) {
-                Ok(0) => return Err(ErrorKind::WriteZero.into()),
-                Ok(n) => rest = &rest[n..],
-                Err(e) if e.kind() == ErrorKind::Interrupted => {}
-                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
-                    if start.elapsed() >= self.timeout {
-                        return Err(ErrorKind::TimedOut.into());
+        let mut shortened = false;
+        let result = loop {
+            // A write that blocks until the timeout returns what it wrote (a partial write) or,
+            // when it wrote nothing, WouldBlock: either way the next one waits only for the rest
+            // of the time. A whole write at once (every step line) costs no more system calls.
+            let waited = match self.writer.write(rest) {
+                Ok(0) => break Err(ErrorKind::WriteZero.into()),
+                Ok(n) => {
+                    rest = &rest[n..];
+                    if rest.is_empty() {
+                        break Ok(());
                     }
+                    true
                 }
-                Err(e) => return Err(e),
+                Err(e) if e.kind() == ErrorKind::Interrupted => false,
+                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => true,
+                Err(e) => break Err(e),
+            };
+            if waited {
+                let elapsed = start.elapsed();
+                if elapsed >= self.timeout {
+                    break Err(ErrorKind::TimedOut.into());
+                }
+                if let Err(e) = self.writer.set_write_timeout(Some(self.timeout - elapsed)) {
+                    break Err(e);
+                }
+                shortened = true;
             }
+        };
+        if shortened {
+            self.writer.set_write_timeout(Some(self.timeout))?;
         }
-        Ok(())
+        result
     }
 
     /// The start of what the child has written and nobody asked for yet (empty when nothing

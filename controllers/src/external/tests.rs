@@ -739,3 +739,79 @@ fn a_large_frame_reaches_the_child() {
     c.write_telemetry(&mut t);
     assert_eq!(t, [(1024 * 1024 * 9) as f64, big[0].depth_m[5] as f64]);
 }
+
+/// The frame line of `docs/controller-protocol.md` ("Camera frames (opt-in)") is what the
+/// simulator writes for the frame it describes, and its base64 holds the images it describes.
+#[test]
+fn the_documented_frame_is_real() {
+    let doc_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/controller-protocol.md");
+    let doc = std::fs::read_to_string(&doc_path).expect("docs/controller-protocol.md");
+    let block = doc
+        .split("<!-- frame:begin -->")
+        .nth(1)
+        .and_then(|rest| rest.split("<!-- frame:end -->").next())
+        .expect("frame markers");
+    let documented = block
+        .lines()
+        .find_map(|l| l.strip_prefix("> {"))
+        .map(|l| format!("{{{l}\n"))
+        .expect("a frame line");
+    let fx = 1.0 / 30f64.to_radians().tan();
+    let frame = CameraFrame {
+        name: "front".into(),
+        index: 3,
+        time_s: 0.2,
+        width: 2,
+        height: 2,
+        intrinsics_px: [fx, fx, 0.5, 0.5],
+        mount: ([0.1, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]),
+        // Sky and wall; wall and ground.
+        rgb: vec![135, 206, 235, 128, 128, 128, 128, 128, 128, 90, 160, 60],
+        depth_m: vec![f32::INFINITY, 2.8, 2.8, 1.5],
+        segmentation: vec![0, 2, 2, 1],
+    };
+    let mut line = Vec::new();
+    protocol::write_frame(&mut line, &frame);
+    assert_eq!(String::from_utf8(line).expect("utf-8"), documented);
+    check_frame_line(documented.as_bytes(), &frame);
+    // +inf is the bytes 00 00 80 7f.
+    assert_eq!(f32::INFINITY.to_le_bytes(), [0x00, 0x00, 0x80, 0x7f]);
+}
+
+/// A child that asks for the cameras and then stops reading: the big write fails after
+/// `timeout_s` (not a multiple of it later: the deadline is for the whole write), naming the
+/// frames, and the child is reaped.
+#[test]
+fn a_child_that_stops_reading_frames_times_out_on_the_write() {
+    let script = "import json, sys, time\n\
+         sys.stdin.readline()\n\
+         print(json.dumps({'type': 'ready', 'protocol': 'quadsim-controller', 'version': 1, \
+         'command': 'wrench', 'cameras': True}), flush=True)\n\
+         time.sleep(60)\n";
+    let cfg = ExternalConfig {
+        command: vec!["python3".into(), "-c".into(), script.into()],
+        timeout_s: 0.5,
+        ..Default::default()
+    };
+    let af = crate::testing::x_quad();
+    let mut c = ExternalController::new(&cfg, &af, CONTROL_DT).expect("starts");
+    let pid = c.child_id();
+    let (m, r) = (Measurement::default(), hover_at([0.0; 3]));
+    let big = [camera_frame("big", 1, (512, 512), (true, true, true))];
+    let mut inp = input(0, &m, &r, &af);
+    inp.cameras = &big;
+    let start = Instant::now();
+    let err = c.update(&inp).expect_err("cannot send").to_string();
+    let elapsed = start.elapsed();
+    eprintln!("after {elapsed:?}: {err}");
+    assert!(
+        err.contains("cannot send step 0 (after 1 camera frame, ")
+            && err.contains("bytes in all): the child has not read its input for timeout_s = 0.5 s"),
+        "{err}"
+    );
+    assert!(
+        elapsed >= Duration::from_millis(500) && elapsed < Duration::from_millis(900),
+        "{elapsed:?} for timeout_s = 0.5 s"
+    );
+    assert!(reaped(pid), "child {pid} not reaped");
+}
