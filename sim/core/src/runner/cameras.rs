@@ -38,7 +38,7 @@ pub struct PeerPose {
     pub quaternion: [f64; 4],
 }
 
-/// The onboard cameras of one vehicle (see [`self`]).
+/// The onboard cameras of one vehicle (see the documentation of the module, `runner/cameras.rs`).
 pub trait CameraSource: Send {
     /// One frame per camera, in scenario order, before the first capture: names, sizes,
     /// intrinsics and mounts set, [`CameraFrame::index`] 0 and the images empty.
