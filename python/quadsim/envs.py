@@ -63,13 +63,8 @@ _CAMERA_OUTPUTS = {
 }
 
 
-def _observation_space(worlds: Worlds) -> spaces.Space:
-    """The space of one world's observation: the state vector, with the cameras' images when
-    the scenario has cameras."""
-    state = spaces.Box(-np.inf, np.inf, (OBS_LEN,), np.float32)
-    cameras = worlds.cameras
-    if not cameras:
-        return state
+def _camera_space(cameras) -> spaces.Dict:
+    """The space of the images of ``cameras`` ((name, width, height, outputs) each)."""
     per_camera = {}
     for name, width, height, outputs in cameras:
         images = {}
@@ -77,7 +72,17 @@ def _observation_space(worlds: Worlds) -> spaces.Space:
             dtype, low, high, extra = _CAMERA_OUTPUTS[o]
             images[o] = spaces.Box(low, high, (height, width) + extra, dtype)
         per_camera[name] = spaces.Dict(images)
-    return spaces.Dict({"state": state, "cameras": spaces.Dict(per_camera)})
+    return spaces.Dict(per_camera)
+
+
+def _observation_space(worlds: Worlds) -> spaces.Space:
+    """The space of one world's observation: the state vector, with the cameras' images when
+    the scenario has cameras."""
+    state = spaces.Box(-np.inf, np.inf, (OBS_LEN,), np.float32)
+    cameras = worlds.cameras
+    if not cameras:
+        return state
+    return spaces.Dict({"state": state, "cameras": _camera_space(cameras)})
 
 
 def _observations(worlds: Worlds, state: np.ndarray, one: bool):

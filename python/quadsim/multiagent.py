@@ -26,6 +26,11 @@ Needs the ``multiagent`` extra (``pip install "quadsim[multiagent]"``: PettingZo
   speed) and its sensor seed, as ``vehicles[i].initial.*`` / ``vehicles[i].seed`` overrides;
   the same seed gives the same episode bit for bit.
 - ``infos[agent]``: ``status``, ``reason``, ``time_s``, ``contacts``.
+- Onboard cameras: an agent whose vehicle has ``[[vehicles.sensors.camera]]`` observes a
+  ``spaces.Dict``: ``"state"`` (the vector above) and ``"cameras"`` (per camera its outputs:
+  ``"rgb"`` uint8 (H, W, 3), ``"depth_m"`` float32 (H, W), ``"segmentation"`` uint16 (H, W)), as
+  in :mod:`quadsim.envs`; its cameras see the other vehicles. Each reset opens the renderers
+  anew (tens of milliseconds per camera vehicle on lavapipe).
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from quadsim._quadsim import FleetEpisodes
-from quadsim.envs import _overrides
+from quadsim.envs import _camera_space, _overrides
 
 
 class QuadsimParallelEnv(ParallelEnv):
@@ -82,15 +87,18 @@ class QuadsimParallelEnv(ParallelEnv):
         self._act_lens = list(self._fleet.act_lens)
         self._offsets = np.concatenate([[0], np.cumsum(self._act_lens)]).astype(int)
         self._obs_len = self._fleet.obs_len
+        state = spaces.Box(-np.inf, np.inf, (self._obs_len,), np.float32)
+        self._cameras = {a: self._fleet.cameras(i) for a, i in self._index.items()}
         self._observation_spaces = {
-            a: spaces.Box(-np.inf, np.inf, (self._obs_len,), np.float32) for a in self.possible_agents
+            a: spaces.Dict({"state": state, "cameras": _camera_space(self._cameras[a])}) if self._cameras[a] else state
+            for a in self.possible_agents
         }
         self._action_spaces = {
             a: spaces.Box(-1.0, 1.0, (n,), np.float32) for a, n in zip(self.possible_agents, self._act_lens)
         }
         self.agents: list[str] = list(self.possible_agents)
 
-    def observation_space(self, agent: str) -> spaces.Box:
+    def observation_space(self, agent: str) -> spaces.Space:
         return self._observation_spaces[self._agent(agent)]
 
     def action_space(self, agent: str) -> spaces.Box:
@@ -101,9 +109,14 @@ class QuadsimParallelEnv(ParallelEnv):
             raise ValueError(f"unknown agent {agent!r} (agents: {', '.join(self.possible_agents)})")
         return agent
 
-    def _split(self, flat: np.ndarray, agents) -> dict[str, np.ndarray]:
+    def _split(self, flat: np.ndarray, agents) -> dict[str, Any]:
         rows = flat.reshape(len(self.possible_agents), self._obs_len)
-        return {a: rows[self._index[a]].copy() for a in agents}
+        out: dict[str, Any] = {}
+        for a in agents:
+            i = self._index[a]
+            row = rows[i].copy()
+            out[a] = {"state": row, "cameras": self._fleet.camera_observations(i)} if self._cameras[a] else row
+        return out
 
     def _info(self, agent: str) -> dict[str, Any]:
         status, reason, t, contacts = self._fleet.episode_status(self._index[agent])

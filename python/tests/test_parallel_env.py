@@ -114,10 +114,37 @@ def test_a_scenario_without_vehicles_is_a_value_error():
         QuadsimParallelEnv("hover")
 
 
-def test_a_fleet_with_cameras_is_refused_naming_the_vehicle():
-    # Not rendered in this environment yet: refused rather than silently left out.
-    with pytest.raises(ValueError, match=r"vehicle `lead` has onboard cameras \(sensors.camera\)"):
-        QuadsimParallelEnv("fleet_cameras")
+def test_agents_with_cameras_observe_their_images_and_see_each_other():
+    import os
+
+    # fleet_cameras: five cf2x in formation, each with a forward 64x48 RGB + depth camera;
+    # segmentation added.
+    labels = ['sensors.camera[0].outputs=["rgb", "depth", "segmentation"]']
+    try:
+        env = QuadsimParallelEnv("fleet_cameras", episode_s=0.5, overrides=labels)
+    except ValueError as e:
+        if "sensors.camera" in str(e) and os.environ.get("CI") != "true":
+            pytest.skip(f"no software adapter to render the cameras: {e}")
+        raise
+    agent = env.possible_agents[0]
+    space = env.observation_space(agent)
+    assert set(space.spaces) == {"state", "cameras"}
+    front = space["cameras"]["front"]
+    assert front["rgb"].shape == (48, 64, 3) and front["depth_m"].shape == (48, 64)
+    obs, _ = env.reset(seed=2)
+    for a in env.possible_agents:
+        assert env.observation_space(a).contains(obs[a]), a
+    parallel_api_test(QuadsimParallelEnv("fleet_cameras", episode_s=0.2), num_cycles=20)
+    # The images are each agent's own: the agents fly at different places.
+    depths = [obs[a]["cameras"]["front"]["depth_m"] for a in env.possible_agents]
+    assert any(not np.array_equal(depths[0], d) for d in depths[1:])
+    # Labels: 0 sky, 1 ground, 2..5 the four obstacles, 6.. the vehicles in order. The tail
+    # and the far vehicle fly behind the others: their cameras see vehicles ahead.
+    seen = {a: set(np.unique(obs[a]["cameras"]["front"]["segmentation"]).tolist()) for a in env.possible_agents}
+    for a in ("tail", "far"):
+        own = 6 + env.possible_agents.index(a)
+        others = {label for label in seen[a] if label >= 6} - {own}
+        assert others, (a, seen[a])
 
 
 def test_bad_actions_are_value_errors_naming_the_agent():

@@ -76,13 +76,61 @@ pub fn open_camera_frames(sc: &Scenario, controller: &str, plant: &str) -> Resul
     if sc.sensors.camera.is_empty() {
         return Ok(None);
     }
-    let camera_error = |e: Error| SimError::Camera {
+    let scene = SceneDescription::of(sc, controller, plant).map_err(|e| camera_error(sc, e))?;
+    frames_only(sc, (&scene, &[]), (0, "vehicle"))
+}
+
+/// [`open_camera_frames`] for every vehicle of a fleet (`views`, named `names`, on the rigid
+/// plant): entry `i` is vehicle `i`'s rig, whose cameras see the other vehicles, or `None`
+/// when it has no camera.
+///
+/// # Errors
+///
+/// As [`open_camera_frames`].
+pub fn open_fleet_camera_frames(views: &[Scenario], names: &[String]) -> Result<Vec<Option<CameraSink>>, SimError> {
+    if views.iter().all(|v| v.sensors.camera.is_empty()) {
+        return Ok(views.iter().map(|_| None).collect());
+    }
+    let scenes = views
+        .iter()
+        .map(|v| SceneDescription::of(v, "python", "rigid").map_err(|e| camera_error(v, e)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut rigs = Vec::with_capacity(views.len());
+    for (i, view) in views.iter().enumerate() {
+        if view.sensors.camera.is_empty() {
+            rigs.push(None);
+            continue;
+        }
+        let peers: Vec<crate::scene::Peer<'_>> = (0..views.len())
+            .filter(|j| *j != i)
+            .map(|j| crate::scene::Peer {
+                vehicle: j as u16,
+                scene: &scenes[j],
+                name: names.get(j).map_or("", String::as_str),
+            })
+            .collect();
+        let name = names.get(i).map_or("vehicle", String::as_str);
+        rigs.push(frames_only(view, (&scenes[i], &peers), (i as u16, name))?);
+    }
+    Ok(rigs)
+}
+
+/// The cameras' failure to open, as the scenario's error.
+fn camera_error(sc: &Scenario, e: Error) -> SimError {
+    SimError::Camera {
         path: sc.source.clone(),
         message: e.to_string(),
-    };
-    let scene = SceneDescription::of(sc, controller, plant).map_err(camera_error)?;
+    }
+}
+
+/// The rig of `sc`'s cameras writing no files.
+fn frames_only(
+    sc: &Scenario,
+    scene: (&SceneDescription, &[crate::scene::Peer<'_>]),
+    vehicle: (u16, &str),
+) -> Result<Option<CameraSink>, SimError> {
     let dir = sc.source.parent().unwrap_or(Path::new(""));
-    let rig = open_cameras(sc, (&scene, &[]), (0, "vehicle"), dir).map_err(camera_error)?;
+    let rig = open_cameras(sc, scene, vehicle, dir).map_err(|e| camera_error(sc, e))?;
     #[cfg(feature = "render")]
     let rig = rig.map(|r| Box::new(r.without_files()));
     Ok(rig)

@@ -2,11 +2,10 @@
 //! released, with autoreset; what the Gymnasium environments (one world) and vector
 //! environments (N) are made of.
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quadsim::sensors::camera::CameraOutput;
 use rayon::prelude::*;
 
 use super::action::ActionKind;
@@ -284,20 +283,10 @@ impl Worlds {
     /// height, outputs), outputs among `"rgb"`, `"depth_m"` and `"segmentation"`. Empty
     /// without cameras.
     #[getter]
-    fn cameras(&self) -> Vec<(String, u32, u32, Vec<&'static str>)> {
-        self.worlds.first().map_or_else(Vec::new, |w| {
-            w.camera_configs()
-                .iter()
-                .map(|c| {
-                    let outputs = CameraOutput::ALL
-                        .into_iter()
-                        .filter(|o| c.records(*o))
-                        .map(output_key)
-                        .collect();
-                    (c.name.clone(), c.width, c.height, outputs)
-                })
-                .collect()
-        })
+    fn cameras(&self) -> Vec<crate::cameras::CameraSpec> {
+        self.worlds
+            .first()
+            .map_or_else(Vec::new, |w| crate::cameras::specs(w.camera_configs()))
     }
 
     /// Every world's latest camera frames, of the observations now: `{name: {output: array}}`
@@ -305,29 +294,11 @@ impl Worlds {
     /// seen) and `segmentation` uint16 (n, H, W), for the outputs each camera records.
     fn camera_observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         guard(|| {
-            let out = PyDict::new(py);
-            let n = self.worlds.len();
-            for (k, (name, w, h, outputs)) in self.cameras().into_iter().enumerate() {
-                let (w, h) = (w as usize, h as usize);
-                let cam = PyDict::new(py);
-                for o in outputs {
-                    let worlds = &self.worlds;
-                    let stacked = match o {
-                        "rgb" => stack(worlds, k, w * h * 3, 0u8, |f| &f.rgb)
-                            .map(|v| PyArray1::from_vec(py, v).reshape([n, h, w, 3]).map(Bound::into_any)),
-                        "depth_m" => stack(worlds, k, w * h, f32::INFINITY, |f| &f.depth_m)
-                            .map(|v| PyArray1::from_vec(py, v).reshape([n, h, w]).map(Bound::into_any)),
-                        _ => stack(worlds, k, w * h, 0u16, |f| &f.segmentation)
-                            .map(|v| PyArray1::from_vec(py, v).reshape([n, h, w]).map(Bound::into_any)),
-                    };
-                    let stacked = stacked.ok_or_else(|| {
-                        PyRuntimeError::new_err(format!("camera `{name}`: a world has no such camera"))
-                    })?;
-                    cam.set_item(o, stacked?)?;
-                }
-                out.set_item(name, cam)?;
-            }
-            Ok(out)
+            let Some(first) = self.worlds.first() else {
+                return Ok(PyDict::new(py));
+            };
+            let frames: Vec<_> = self.worlds.iter().map(|w| w.camera_frames()).collect();
+            crate::cameras::observations(py, first.camera_configs(), &frames, true)
         })
     }
 
@@ -339,34 +310,4 @@ impl Worlds {
             .ok_or_else(|| PyValueError::new_err(format!("world {i} of {}", self.worlds.len())))?;
         Ok((w.status().to_string(), w.reason(), w.time_s()))
     }
-}
-
-/// The key of a camera output in the observation dicts.
-fn output_key(o: CameraOutput) -> &'static str {
-    match o {
-        CameraOutput::Rgb => "rgb",
-        CameraOutput::Depth => "depth_m",
-        CameraOutput::Segmentation => "segmentation",
-    }
-}
-
-/// Camera `k`'s image `of` each world, one after the other (`len` values each; `len` copies of
-/// `fill` for a world whose camera has no such frame yet). `None` when a world has no camera `k`.
-fn stack<T: Copy>(
-    worlds: &[super::episode::EnvWorld],
-    k: usize,
-    len: usize,
-    fill: T,
-    of: impl Fn(&quadsim::controllers::CameraFrame) -> &Vec<T>,
-) -> Option<Vec<T>> {
-    let mut all = Vec::with_capacity(worlds.len() * len);
-    for world in worlds {
-        let v = of(world.camera_frames().get(k)?);
-        if v.len() == len {
-            all.extend_from_slice(v);
-        } else {
-            all.extend(std::iter::repeat_n(fill, len));
-        }
-    }
-    Some(all)
 }

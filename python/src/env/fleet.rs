@@ -89,25 +89,29 @@ fn build(sc: &Scenario, airframes: &mut AirframeCache) -> Result<(Vec<Scenario>,
             sc.source.display()
         ));
     }
-    if let Some(v) = views
-        .iter()
-        .zip(&sc.vehicles)
-        .find_map(|(view, v)| (!view.sensors.camera.is_empty()).then_some(v))
-    {
-        return Err(format!(
-            "{}: vehicle `{}` has onboard cameras (sensors.camera): the multi-agent environment does not render them \
-             yet (quadsim.Simulation and the Gymnasium environments do, for one vehicle; `quadsim run` records a fleet's)",
-            sc.source.display(),
-            v.name
-        ));
-    }
     let built = build_fleet(sc, &views, airframes).map_err(|e| e.to_string())?;
     Ok((views, built))
 }
 
-fn fleet_cell(views: Vec<Scenario>, built: BuiltFleet) -> Result<FleetCell, String> {
+/// The fleet of `views` on `built`; with `cameras` (the vehicles' names), each vehicle's
+/// onboard cameras rendered for its observations (they see the other vehicles).
+fn fleet_cell(views: Vec<Scenario>, built: BuiltFleet, cameras: Option<&[String]>) -> Result<FleetCell, String> {
     let n = views.len();
-    FleetCell::try_new(views, |v| Fleet::new(v, built, vec![Vec::new(); n])).map_err(|e| e.to_string())
+    FleetCell::try_new(views, |v| {
+        let mut fleet = Fleet::new(v, built, vec![Vec::new(); n])?;
+        if let Some(names) = cameras {
+            for (i, rig) in quadsim::run_log::open_fleet_camera_frames(v, names)?
+                .into_iter()
+                .enumerate()
+            {
+                if let Some(rig) = rig {
+                    fleet.attach_cameras(i, rig);
+                }
+            }
+        }
+        Ok::<_, quadsim::SimError>(fleet)
+    })
+    .map_err(|e| e.to_string())
 }
 
 impl FleetEpisode {
@@ -129,7 +133,7 @@ impl FleetEpisode {
         let sc = load(&source, &base)?;
         let (views, built) = build(&sc, &mut airframes)?;
         let names: Vec<String> = sc.vehicles.iter().map(|v| v.name.clone()).collect();
-        let mut probe = fleet_cell(views, built)?;
+        let mut probe = fleet_cell(views, built, None)?;
         let (setpoints, rotors) = probe.with_dependent_mut(|_, fleet| {
             let mut setpoints = Vec::with_capacity(fleet.len());
             let mut rotors = Vec::with_capacity(fleet.len());
@@ -209,7 +213,7 @@ impl FleetEpisode {
             .iter()
             .map(|info| ActionMap::new(self.kind, info, dt))
             .collect();
-        self.cell = fleet_cell(views, built)?;
+        self.cell = fleet_cell(views, built, Some(&self.names))?;
         let n = self.names.len();
         self.contacts = vec![0; n];
         self.live = vec![true; n];
@@ -221,6 +225,16 @@ impl FleetEpisode {
     /// Vehicle names.
     pub fn names(&self) -> &[String] {
         &self.names
+    }
+
+    /// Vehicle `i`'s onboard cameras (`[[vehicles.sensors.camera]]`).
+    pub fn camera_configs(&self, i: usize) -> &[quadsim::sensors::camera::CameraConfig] {
+        &self.cell.borrow_owner()[i].sensors.camera
+    }
+
+    /// Vehicle `i`'s latest camera frames, of its observation now.
+    pub fn camera_frames(&self, i: usize) -> &[quadsim::controllers::CameraFrame] {
+        self.cell.borrow_dependent().vehicle(i).camera_frames()
     }
 
     /// Length of one vehicle's observation.
@@ -381,6 +395,17 @@ impl FleetEpisode {
 #[pyclass(module = "quadsim._quadsim", unsendable)]
 pub struct FleetEpisodes {
     episode: FleetEpisode,
+}
+
+impl FleetEpisodes {
+    /// An error unless `i` is an agent's index.
+    fn agent(&self, i: usize) -> PyResult<()> {
+        let n = self.episode.names().len();
+        if i >= n {
+            return Err(PyValueError::new_err(format!("agent {i} of {n}")));
+        }
+        Ok(())
+    }
 }
 
 #[pymethods]
@@ -546,14 +571,26 @@ impl FleetEpisodes {
         })
     }
 
+    /// Agent `i`'s onboard cameras: (name, width, height, outputs), outputs among `"rgb"`,
+    /// `"depth_m"` and `"segmentation"`; empty without cameras.
+    fn cameras(&self, i: usize) -> PyResult<Vec<crate::cameras::CameraSpec>> {
+        self.agent(i)?;
+        Ok(crate::cameras::specs(self.episode.camera_configs(i)))
+    }
+
+    /// Agent `i`'s latest camera frames, of its observation now: `{name: {output: array}}`
+    /// (`rgb` uint8 (H, W, 3), `depth_m` float32 (H, W), `segmentation` uint16 (H, W)).
+    fn camera_observations<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        guard(|| {
+            self.agent(i)?;
+            let frames = [self.episode.camera_frames(i)];
+            crate::cameras::observations(py, self.episode.camera_configs(i), &frames, false)
+        })
+    }
+
     /// Agent `i`'s episode: (status, reason, time_s, contacts).
     fn episode_status(&self, i: usize) -> PyResult<(String, Option<String>, f64, usize)> {
-        if i >= self.episode.names().len() {
-            return Err(PyValueError::new_err(format!(
-                "agent {i} of {}",
-                self.episode.names().len()
-            )));
-        }
+        self.agent(i)?;
         let (s, r, t, c) = self.episode.status(i);
         Ok((s.to_string(), r, t, c))
     }
