@@ -745,3 +745,51 @@ fn an_external_controller_gets_the_frames_and_sees_the_wall_in_their_depth() {
         assert!((d - 2.8).abs() < 0.03, "t = {} s: centre depth {d} m", t[i]);
     }
 }
+
+#[test]
+fn on_every_airframe_the_cameras_see_the_wall_ahead_and_the_ground_below_not_the_vehicle() {
+    if !adapter_available() {
+        return;
+    }
+    // The project's airframes and the public anchors when present: a forward camera sees the
+    // wall's face 2.8 m from its eye, and one at the body origin looking down sees the ground
+    // 1 m below, through the vehicle's own arms and body (a camera never sees its vehicle).
+    // 3 cm: each airframe's hover tilt and height error within 1 s from the hover start.
+    for airframe in crate::common::airframes() {
+        let dir = temp_dir("camera-airframes");
+        wall_scenario(&dir, 1.0, 10.0);
+        let text = std::fs::read_to_string(dir.join("camera_wall.toml")).unwrap();
+        let text = text.replace(
+            &format!("airframe = \"{}\"", airframe_path("urdf/x_quad.urdf").display()),
+            &format!("airframe = \"{}\"", airframe.display()),
+        ) + "[[sensors.camera]]\nname = \"down\"\nrpy_deg = [0.0, 90.0, 0.0]\nwidth = 32\nheight = 32\n\
+              fov_deg = 60.0\nrate_hz = 10.0\noutputs = [\"depth\", \"segmentation\"]\nvideo = false\n";
+        let path = dir.join("airframe.toml");
+        std::fs::write(&path, text).unwrap();
+        let sc = quadsim::scenario::load(path.to_str().unwrap(), &[]).expect("loads").0;
+        assert_eq!(sc.airframe.as_deref(), Some(airframe.as_path()));
+        let out = dir.join("run");
+        run(&sc, &out);
+        let read = |name: &str| -> serde_json::Value {
+            serde_json::from_str(&std::fs::read_to_string(out.join(format!("camera_{name}.json"))).unwrap()).unwrap()
+        };
+        let (front, down) = (read("front"), read("down"));
+        for (json, want) in [(&front, 2.8), (&down, 1.0)] {
+            let frames = json["frames"].as_array().unwrap();
+            assert_eq!(frames.len(), 10, "{}", airframe.display());
+            for f in frames {
+                let d = f["depth"]["centre_m"].as_f64().unwrap();
+                assert!(
+                    (d - want).abs() < 0.03,
+                    "{}: depth {d} m, expected {want} m",
+                    airframe.display()
+                );
+            }
+        }
+        // The downward camera's labels: the ground only (its own vehicle is not drawn for it).
+        for f in down["frames"].as_array().unwrap() {
+            let labels: Vec<&String> = f["label_pixels"].as_object().unwrap().keys().collect();
+            assert_eq!(labels, ["1"], "{}: {}", airframe.display(), f["label_pixels"]);
+        }
+    }
+}
