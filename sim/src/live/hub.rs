@@ -194,6 +194,28 @@ impl Hub {
         self.subscriptions.load(Ordering::Relaxed) > 0
     }
 
+    /// Whether a message on `channel` would reach a client now: some client subscribed to it
+    /// has room in its queue. When every subscriber's queue is full, a message published now
+    /// would only push out an older one, so a view without a file skips encoding it (it counts
+    /// as dropped).
+    pub fn has_room(&self, channel: u32) -> bool {
+        let inner = lock(&self.inner);
+        let mut subscribed = false;
+        for c in &inner.clients {
+            let s = lock(&c.state);
+            if s.subscription_of(channel).is_some() {
+                if s.queue.len() < QUEUE_MESSAGES && s.queued_bytes < QUEUE_BYTES {
+                    return true;
+                }
+                subscribed = true;
+            }
+        }
+        if subscribed {
+            self.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+        false
+    }
+
     /// A new channel, advertised to every client.
     pub fn advertise(&self, channel: ChannelInfo) {
         self.advertise_all(vec![channel]);
@@ -374,6 +396,27 @@ mod tests {
             schema: Arc::from(&b"abc"[..]),
             latched,
         }
+    }
+
+    #[test]
+    fn a_channel_has_room_while_a_subscriber_s_queue_is_not_full() {
+        let hub = Hub::new("test");
+        hub.advertise(channel(0, false));
+        hub.advertise(channel(1, false));
+        let c = hub.join();
+        c.take(Duration::ZERO).unwrap();
+        assert!(!hub.has_room(0), "nobody subscribed");
+        hub.subscribe(&c, 1, 0).unwrap();
+        for i in 0..QUEUE_MESSAGES as u64 {
+            assert!(hub.has_room(0), "message {i}");
+            hub.publish(0, i, b"x");
+        }
+        assert!(!hub.has_room(0), "the queue is full");
+        assert!(!hub.has_room(1), "channel 1 has no subscriber");
+        let dropped = hub.stats().dropped;
+        assert_eq!(dropped, 1, "a refusal to a full subscriber counts as a dropped message");
+        assert_eq!(c.take(Duration::ZERO).unwrap().len(), QUEUE_MESSAGES);
+        assert!(hub.has_room(0), "drained");
     }
 
     #[test]

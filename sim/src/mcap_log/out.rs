@@ -140,7 +140,10 @@ impl Outputs {
     pub(super) fn wanted(&self, channel: u16) -> bool {
         #[cfg(feature = "live")]
         if self.file.is_none() {
-            return self.live.as_ref().is_some_and(|h| h.has_subscriptions());
+            return self
+                .live
+                .as_ref()
+                .is_some_and(|h| h.has_subscriptions() && h.has_room(u32::from(channel)));
         }
         let _ = channel;
         self.file.is_some()
