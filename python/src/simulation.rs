@@ -67,11 +67,17 @@ pub struct Simulation {
     /// Name of the controller that flew the episode (`python` for bare commands).
     controller_name: String,
     registry: quadsim::controllers::registry::Registry,
+    /// The onboard cameras' renderers, kept from one episode to the next.
+    cameras: crate::cameras::CameraCache,
 }
 
 impl Simulation {
-    fn new_world(&self, scenario: Scenario, telemetry: Vec<String>) -> PyResult<World> {
-        let world = World::new(scenario, telemetry, self.record).map_err(sim_error)?;
+    fn new_world(&mut self, scenario: Scenario, telemetry: Vec<String>) -> PyResult<World> {
+        // The airframe is read anew (a user may have edited it); the cameras' renderers are
+        // reused when they fit.
+        let mut airframes = quadsim::runner::AirframeCache::new();
+        let world = World::new_cached(scenario, telemetry, self.record, (&mut airframes, &mut self.cameras))
+            .map_err(sim_error)?;
         if self.record {
             check_recording(&world)?;
         }
@@ -248,7 +254,9 @@ impl Simulation {
             };
             let base = crate::scenario_source::overrides(overrides)?;
             let sc = source.load(&base)?;
-            let world = World::new(sc, Vec::new(), record).map_err(sim_error)?;
+            let mut cameras = crate::cameras::CameraCache::default();
+            let mut airframes = quadsim::runner::AirframeCache::new();
+            let world = World::new_cached(sc, Vec::new(), record, (&mut airframes, &mut cameras)).map_err(sim_error)?;
             if record {
                 check_recording(&world)?;
             }
@@ -259,6 +267,7 @@ impl Simulation {
                 world,
                 controller_name: "python".into(),
                 registry: quadsim::controllers::registry::Registry::default(),
+                cameras,
             })
         })
     }

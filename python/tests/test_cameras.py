@@ -94,6 +94,14 @@ def test_the_observation_holds_each_camera_frame_as_arrays_that_see_the_wall():
     assert set(d) >= {"depth_m"} and "rgb" not in d and "segmentation" not in d
     assert d["depth_m"].shape == (16, 32)
     assert abs(centre(d["depth_m"]) - 1.0) < 0.02
+    # A reset (its renderers reused) starts the frames again: the same first images.
+    first = {name: {k: np.copy(v) for k, v in cam.items()} for name, cam in cams.items()}
+    sim.step(wrench=[sim.airframe["weight_n"], 0, 0, 0], steps=100)
+    assert sim.observe()["cameras"]["front"]["index"] > 1
+    again = sim.reset()["cameras"]
+    for name, cam in first.items():
+        for k, v in cam.items():
+            np.testing.assert_array_equal(again[name][k], v, err_msg=f"{name}.{k}")
 
 
 def test_new_frames_come_at_the_camera_rate_and_a_python_controller_sees_them():
