@@ -60,31 +60,3 @@ pub trait CameraSource: Send {
     /// When a file cannot be finished.
     fn finish(&mut self) -> Result<(), SimError>;
 }
-
-impl<T: CameraSource + ?Sized> CameraSource for &mut T {
-    fn blank_frames(&self) -> Vec<CameraFrame> {
-        (**self).blank_frames()
-    }
-
-    fn capture(&mut self, view: &CameraView<'_>, frames: &mut [CameraFrame]) -> Result<(), SimError> {
-        (**self).capture(view, frames)
-    }
-
-    fn finish(&mut self) -> Result<(), SimError> {
-        (**self).finish()
-    }
-}
-
-impl<T: CameraSource + ?Sized> CameraSource for Box<T> {
-    fn blank_frames(&self) -> Vec<CameraFrame> {
-        (**self).blank_frames()
-    }
-
-    fn capture(&mut self, view: &CameraView<'_>, frames: &mut [CameraFrame]) -> Result<(), SimError> {
-        (**self).capture(view, frames)
-    }
-
-    fn finish(&mut self) -> Result<(), SimError> {
-        (**self).finish()
-    }
-}
