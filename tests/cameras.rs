@@ -157,6 +157,26 @@ fn the_log_is_byte_identical_with_and_without_the_camera() {
     assert!(a == b, "log.csv differs with the camera");
 }
 
+/// The wall scenario as a fleet in `dir`: vehicle `a` carries the camera (and `a_extra`, TOML
+/// lines of its own), vehicle `b` hovers at `b_m` without one.
+fn wall_fleet(dir: &Path, duration_s: f64, a_extra: &str, b_m: [f64; 3]) -> Scenario {
+    wall_scenario(dir, duration_s, 10.0);
+    let mut text = std::fs::read_to_string(dir.join("camera_wall.toml")).unwrap();
+    let cameras = text.split_off(text.find("[[sensors.camera]]").unwrap());
+    let b = format!("[{}, {}, {}]", b_m[0], b_m[1], b_m[2]);
+    text.push_str(&format!(
+        "[[vehicles]]\nname = \"a\"\n{a_extra}{}\n[[vehicles]]\nname = \"b\"\n\
+         initial = {{ position_m = {b} }}\n\
+         reference.initial = {{ position_m = {b}, yaw_rad = 0.0 }}\n",
+        cameras.replace("[[sensors.camera]]", "[[vehicles.sensors.camera]]")
+    ));
+    let path = dir.join("fleet.toml");
+    std::fs::write(&path, text).unwrap();
+    quadsim::scenario::load(path.to_str().unwrap(), &[])
+        .expect("fleet loads")
+        .0
+}
+
 #[test]
 fn a_fleet_vehicle_with_its_own_camera_writes_its_files_into_its_folder() {
     if !adapter_available() {
@@ -164,22 +184,12 @@ fn a_fleet_vehicle_with_its_own_camera_writes_its_files_into_its_folder() {
     }
     let dir = temp_dir("camera-fleet");
     // The wall scenario's file, its camera moved onto the first of two vehicles.
-    wall_scenario(&dir, 0.5, 10.0);
-    let mut text = std::fs::read_to_string(dir.join("camera_wall.toml")).unwrap();
-    let cameras = text.split_off(text.find("[[sensors.camera]]").unwrap());
-    text.push_str(&format!(
-        "[[vehicles]]\nname = \"a\"\n\
-         faults.camera = [{{ camera = \"front\", start_s = 0.15, end_s = 0.35, effect = {{ kind = \"blackout\" }} }}]\n\
-         {}\n[[vehicles]]\nname = \"b\"\n\
-         initial = {{ position_m = [0.0, 2.0, 1.0] }}\n\
-         reference.initial = {{ position_m = [0.0, 2.0, 1.0], yaw_rad = 0.0 }}\n",
-        cameras.replace("[[sensors.camera]]", "[[vehicles.sensors.camera]]")
-    ));
-    let path = dir.join("fleet.toml");
-    std::fs::write(&path, text).unwrap();
-    let fleet = quadsim::scenario::load(path.to_str().unwrap(), &[])
-        .expect("fleet loads")
-        .0;
+    let fleet = wall_fleet(
+        &dir,
+        0.5,
+        "faults.camera = [{ camera = \"front\", start_s = 0.15, end_s = 0.35, effect = { kind = \"blackout\" } }]\n",
+        [0.0, 2.0, 1.0],
+    );
     fly(&fleet, &dir.join("run"));
     let a = dir.join("run/vehicles/a");
     let json: serde_json::Value =
@@ -640,20 +650,7 @@ fn a_fleet_vehicle_camera_sees_the_other_vehicle_ahead_with_its_label() {
     // ahead of it, between it and the wall (its face at x = 2.9 m), 2 cm lower: x_quad's body
     // box (0.12 x 0.08 x 0.04 m, its centre 2 cm above the origin) is then centred on a's
     // optical axis.
-    wall_scenario(&dir, 0.3, 10.0);
-    let mut text = std::fs::read_to_string(dir.join("camera_wall.toml")).unwrap();
-    let cameras = text.split_off(text.find("[[sensors.camera]]").unwrap());
-    text.push_str(&format!(
-        "[[vehicles]]\nname = \"a\"\n{}\n[[vehicles]]\nname = \"b\"\n\
-         initial = {{ position_m = [2.0, 0.0, 0.98] }}\n\
-         reference.initial = {{ position_m = [2.0, 0.0, 0.98], yaw_rad = 0.0 }}\n",
-        cameras.replace("[[sensors.camera]]", "[[vehicles.sensors.camera]]")
-    ));
-    let path = dir.join("fleet.toml");
-    std::fs::write(&path, text).unwrap();
-    let fleet = quadsim::scenario::load(path.to_str().unwrap(), &[])
-        .expect("fleet loads")
-        .0;
+    let fleet = wall_fleet(&dir, 0.3, "", [2.0, 0.0, 0.98]);
     fly(&fleet, &dir.join("run"));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("run/vehicles/a/camera_front.json")).unwrap()).unwrap();
