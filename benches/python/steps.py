@@ -68,8 +68,8 @@ def simulation_step(plant: str, seconds: float) -> None:
     report("Simulation.step", plant, 1, k, dt)
 
 
-def env_step(plant: str, seconds: float) -> None:
-    env = gym.make("quadsim/Hover-v0", plant=plant)
+def timed_env(env, seconds: float) -> tuple[int, float]:
+    """`env.step` with random actions, reset on episode end, timed."""
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-0.2, 0.2, (64,) + env.action_space.shape).astype(np.float32)
@@ -81,7 +81,11 @@ def env_step(plant: str, seconds: float) -> None:
         if te or tr:
             env.reset()
 
-    k, dt = timed(step, seconds)
+    return timed(step, seconds)
+
+
+def env_step(plant: str, seconds: float) -> None:
+    k, dt = timed_env(gym.make("quadsim/Hover-v0", plant=plant), seconds)
     report("env.step", plant, 1, k, dt)
 
 
@@ -112,20 +116,11 @@ CAMERA = ('sensors.camera=[{name = "front", xyz_m = [0.08, 0.0, 0.0], width = 64
 
 def camera_cases(n: int, seconds: float) -> None:
     rng = np.random.default_rng(0)
+    i = [0]
     t = time.perf_counter()
     env = gym.make("quadsim/Hover-v0", plant="rigid", overrides=[CAMERA])
-    env.reset(seed=0)
     build_s = time.perf_counter() - t
-    actions = rng.uniform(-0.2, 0.2, (64,) + env.action_space.shape).astype(np.float32)
-    i = [0]
-
-    def step():
-        i[0] += 1
-        _, _, te, tr, _ = env.step(actions[i[0] % 64])
-        if te or tr:
-            env.reset()
-
-    k, dt = timed(step, seconds)
+    k, dt = timed_env(env, seconds)
     report("env.step+camera", "rigid", 1, k, dt, real_time_factor=k / dt / 400.0, build_s=build_s)
     env.close()
     t = time.perf_counter()
