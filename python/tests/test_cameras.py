@@ -56,13 +56,18 @@ video = false
 """
 
 
-def simulation(duration_s: float) -> quadsim.Simulation:
+def rendering(make):
+    """`make()`, skipped when the machine cannot render the cameras (failing under CI=true)."""
     try:
-        return quadsim.Simulation(toml=wall_toml(duration_s))
+        return make()
     except RuntimeError as e:
         if "sensors.camera" in str(e) and os.environ.get("CI") != "true":
             pytest.skip(f"no software adapter to render the cameras: {e}")
         raise
+
+
+def simulation(duration_s: float) -> quadsim.Simulation:
+    return rendering(lambda: quadsim.Simulation(toml=wall_toml(duration_s)))
 
 
 def centre(img: np.ndarray) -> float:
@@ -147,12 +152,7 @@ def wall_env_file(tmp_path):
 def make_env(**kw):
     import gymnasium
 
-    try:
-        return gymnasium.make("quadsim/Hover-v0", **kw)
-    except RuntimeError as e:
-        if "sensors.camera" in str(e) and os.environ.get("CI") != "true":
-            pytest.skip(f"no software adapter to render the cameras: {e}")
-        raise
+    return rendering(lambda: gymnasium.make("quadsim/Hover-v0", **kw))
 
 
 def test_a_gymnasium_env_on_a_camera_scenario_observes_the_images_in_a_dict_space(tmp_path):
@@ -185,15 +185,10 @@ def test_a_gymnasium_env_on_a_camera_scenario_observes_the_images_in_a_dict_spac
 def test_a_vector_env_stacks_each_world_camera_frames(tmp_path):
     import gymnasium
 
-    try:
-        envs = gymnasium.make_vec(
-            "quadsim/Hover-v0", num_envs=3, vectorization_mode="vector_entry_point",
-            scenario=wall_env_file(tmp_path), offset_m=0.4, tilt_rad=0.0, threads=2,
-        )
-    except RuntimeError as e:
-        if "sensors.camera" in str(e) and os.environ.get("CI") != "true":
-            pytest.skip(f"no software adapter to render the cameras: {e}")
-        raise
+    envs = rendering(lambda: gymnasium.make_vec(
+        "quadsim/Hover-v0", num_envs=3, vectorization_mode="vector_entry_point",
+        scenario=wall_env_file(tmp_path), offset_m=0.4, tilt_rad=0.0, threads=2,
+    ))
     obs, _ = envs.reset(seed=11)
     depth = obs["cameras"]["front"]["depth_m"]
     assert depth.shape == (3, 48, 64) and obs["state"].shape == (3, 18)
